@@ -1,0 +1,134 @@
+//! Where the stages of Algorithm 3 run. Each backend implements [`Backend`]: buffers, one
+//! launch per stage, and the read-back; the host loop and the layer stack are written once
+//! in [`crate::layered`]. [`AnyBackend`] picks one at run time (`--backend`).
+
+pub mod cpu;
+
+use strata_kernels::{Params, Texel};
+
+use crate::image_io::Image;
+use crate::scene::gpu::GpuScene;
+
+/// `--backend`: where the layered algorithm runs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum BackendKind {
+    /// CUDA when a GPU is present, else the CPU.
+    Auto,
+    Cpu,
+    Cuda,
+}
+
+/// `--layout`: how the GPU intersect kernel holds the sphere list (the paper's three).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Layout {
+    /// Every thread reads the sphere list from global memory.
+    #[default]
+    Naive,
+    /// Spheres staged through shared memory in fixed-size batches.
+    Incremental,
+    /// A prefix of the spheres held in shared memory, the rest read from global memory.
+    Hybrid,
+}
+
+impl Layout {
+    pub const ALL: [Layout; 3] = [Layout::Naive, Layout::Incremental, Layout::Hybrid];
+    pub fn name(self) -> &'static str {
+        match self {
+            Layout::Naive => "naive",
+            Layout::Incremental => "incremental",
+            Layout::Hybrid => "hybrid",
+        }
+    }
+}
+
+/// A backend failed to open or to render.
+#[derive(Debug, thiserror::Error)]
+pub enum BackendError {
+    #[error("backend {0} is not available: {1}")]
+    Unavailable(&'static str, String),
+}
+
+/// A backend chosen at run time.
+pub enum AnyBackend {
+    Cpu(cpu::CpuBackend),
+}
+
+impl AnyBackend {
+    /// Opens the backend `kind` asks for; `auto` falls back along CUDA, then the CPU.
+    pub fn open(kind: BackendKind, _layout: Layout) -> Result<AnyBackend, BackendError> {
+        match kind {
+            BackendKind::Auto | BackendKind::Cpu => Ok(AnyBackend::Cpu(cpu::CpuBackend)),
+            BackendKind::Cuda => Err(BackendError::Unavailable("cuda", "not built yet".into())),
+        }
+    }
+
+    pub fn describe(&self) -> String {
+        match self {
+            AnyBackend::Cpu(b) => b.describe(),
+        }
+    }
+
+    /// Renders with Algorithm 3 on this backend.
+    pub fn render(&mut self, scene: &GpuScene) -> Result<Image, BackendError> {
+        match self {
+            AnyBackend::Cpu(b) => match crate::layered::render(b, scene) {
+                Ok(img) => Ok(img),
+                Err(never) => match never {},
+            },
+        }
+    }
+}
+/// The device side of Algorithm 3. A frame holds one tile's rays, hits and shadow masks
+/// and the scene's spheres and lights; a layer is one tile of texels. The driver calls
+/// `begin` once per render, then per tile `set_tile` and the stages in SPEC order.
+pub trait Backend {
+    type Frame;
+    type Layer;
+    type Error: std::error::Error + Send + Sync + 'static;
+
+    /// A short description of the device, for logs and `strata check`.
+    fn describe(&self) -> String;
+
+    /// The largest tile (in pixels) whose buffers fit this device with `layers` layers on
+    /// the stack, or an error naming the bytes needed and available when not even one row
+    /// fits. The CPU has no such limit.
+    fn max_tile_pixels(&self, scene: &GpuScene, layers: u32) -> Result<u64, Self::Error>;
+
+    /// Uploads the scene and allocates a frame for tiles of up to `tile_pixels` pixels.
+    fn begin(&mut self, scene: &GpuScene, tile_pixels: u64) -> Result<Self::Frame, Self::Error>;
+    /// Allocates one layer (or the image being unwound) for the frame's tile size.
+    fn new_layer(&mut self, frame: &Self::Frame) -> Result<Self::Layer, Self::Error>;
+    /// Points the frame at the tile described by `params` (tile fields set).
+    fn set_tile(&mut self, frame: &mut Self::Frame, params: &Params) -> Result<(), Self::Error>;
+
+    /// Primary rays of the tile.
+    fn camera(&mut self, frame: &mut Self::Frame) -> Result<(), Self::Error>;
+    fn intersect(&mut self, frame: &mut Self::Frame) -> Result<(), Self::Error>;
+    fn shadows(&mut self, frame: &mut Self::Frame) -> Result<(), Self::Error>;
+    /// Writes this bounce's layer.
+    fn lighting(
+        &mut self,
+        frame: &mut Self::Frame,
+        layer: &mut Self::Layer,
+    ) -> Result<(), Self::Error>;
+    fn reflect(&mut self, frame: &mut Self::Frame) -> Result<(), Self::Error>;
+    /// image = lerp(image, layer), every texel of the tile.
+    fn lerp(
+        &mut self,
+        frame: &mut Self::Frame,
+        image: &mut Self::Layer,
+        layer: &Self::Layer,
+    ) -> Result<(), Self::Error>;
+    /// Clears `image` to zero before the unwind.
+    fn clear(
+        &mut self,
+        frame: &mut Self::Frame,
+        image: &mut Self::Layer,
+    ) -> Result<(), Self::Error>;
+    /// The tile's texels, row-major over the tile.
+    fn read(
+        &mut self,
+        frame: &mut Self::Frame,
+        image: &Self::Layer,
+    ) -> Result<Vec<Texel>, Self::Error>;
+}

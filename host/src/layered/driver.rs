@@ -1,0 +1,86 @@
+//! The host loop of Algorithm 3: per bounce intersect, shadows, lighting (a layer pushed on
+//! the host-side stack) and reflect; then the stack unwound with lerp, last bounce first.
+//! Images larger than the device allows are rendered tile by tile.
+
+use strata_kernels::Params;
+
+use crate::backend::Backend;
+use crate::image_io::Image;
+use crate::scene::gpu::GpuScene;
+
+/// The tiles (x, y, width, height) of a width x height image with at most `max_pixels`
+/// pixels each: whole rows when one row fits, else pieces of a row.
+pub fn tiles(width: u32, height: u32, max_pixels: u64) -> Vec<(u32, u32, u32, u32)> {
+    let max_pixels = max_pixels.max(1);
+    let mut out = Vec::new();
+    if max_pixels >= width as u64 {
+        let rows = (max_pixels / width as u64).min(height as u64) as u32;
+        let mut y = 0;
+        while y < height {
+            let h = rows.min(height - y);
+            out.push((0, y, width, h));
+            y += h;
+        }
+    } else {
+        let w = max_pixels as u32;
+        for y in 0..height {
+            let mut x = 0;
+            while x < width {
+                let tw = w.min(width - x);
+                out.push((x, y, tw, 1));
+                x += tw;
+            }
+        }
+    }
+    out
+}
+
+/// Renders `scene` with Algorithm 3 on `backend`.
+pub fn render<B: Backend>(backend: &mut B, scene: &GpuScene) -> Result<Image, B::Error> {
+    let p = scene.params;
+    let layers = scene.layers();
+    let total = p.width as u64 * p.height as u64;
+    let tile_pixels = backend.max_tile_pixels(scene, layers)?.min(total);
+
+    let mut frame = backend.begin(scene, tile_pixels)?;
+    // The stack: one layer per bounce, allocated once and reused by every tile.
+    let mut stack = Vec::with_capacity(layers as usize);
+    for _ in 0..layers {
+        stack.push(backend.new_layer(&frame)?);
+    }
+    let mut image = backend.new_layer(&frame)?;
+    let mut out = Image::new(p.width, p.height);
+
+    for (x, y, w, h) in tiles(p.width, p.height, tile_pixels) {
+        let params = Params {
+            tile_x: x,
+            tile_y: y,
+            tile_width: w,
+            tile_height: h,
+            ..p
+        };
+        backend.set_tile(&mut frame, &params)?;
+        backend.camera(&mut frame)?;
+        for (bounce, layer) in stack.iter_mut().enumerate() {
+            backend.intersect(&mut frame)?;
+            // A scene without lights has nothing to shadow: lighting then sees no lights.
+            if p.num_lights > 0 {
+                backend.shadows(&mut frame)?;
+            }
+            backend.lighting(&mut frame, layer)?;
+            if bounce + 1 < layers as usize {
+                backend.reflect(&mut frame)?;
+            }
+        }
+        backend.clear(&mut frame, &mut image)?;
+        for layer in stack.iter().rev() {
+            backend.lerp(&mut frame, &mut image, layer)?;
+        }
+        let texels = backend.read(&mut frame, &image)?;
+        for (i, t) in texels.iter().take((w * h) as usize).enumerate() {
+            let (px, py) = (x + i as u32 % w, y + i as u32 / w);
+            out.set(px, py, [t[0], t[1], t[2]]);
+        }
+    }
+    Ok(out)
+}

@@ -1,0 +1,5 @@
+//! Algorithm 3 (SPEC.md): the paper's layered iteration, written once over [`Backend`].
+
+mod driver;
+
+pub use driver::{render, tiles};

@@ -1,0 +1,14 @@
+//! strata: the raytracer of "Iterative Layer-Based Raytracing on CUDA" (Segovia, Li, Gao).
+//!
+//! - [`scene`]: the TOML scene format of SPEC.md, loaded and validated.
+//! - [`reference`]: the recursive f64 oracle (Algorithm 1) and the naive loop (Algorithm 2).
+//! - [`layered`]: Algorithm 3, the host loop and layer stack, written once over [`backend`].
+//! - [`backend`]: where the stages run: CPU (rayon), CUDA (cudarc), wgpu.
+//! - [`metrics`], [`image_io`]: image comparison and files.
+
+pub mod backend;
+pub mod image_io;
+pub mod layered;
+pub mod metrics;
+pub mod reference;
+pub mod scene;

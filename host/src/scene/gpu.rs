@@ -1,0 +1,81 @@
+//! A scene in the shared kernel structs (f32), ready to upload to any backend.
+
+use strata_kernels::{mask_words, Light, Params, Sphere};
+
+use super::{CameraBasis, Scene};
+
+#[derive(Clone, Debug)]
+pub struct GpuScene {
+    pub spheres: Vec<Sphere>,
+    pub lights: Vec<Light>,
+    /// Whole-image parameters; the tile fields cover the whole image and are set per tile
+    /// by the layered driver.
+    pub params: Params,
+    pub bounces: u32,
+}
+
+fn f32x3(v: glam::DVec3) -> [f32; 3] {
+    [v.x as f32, v.y as f32, v.z as f32]
+}
+
+impl GpuScene {
+    /// `bounces` overrides the scene's max_bounces (the CLI's --bounces).
+    pub fn new(scene: &Scene, bounces: u32) -> Self {
+        let cam = CameraBasis::new(scene);
+        let spheres = scene
+            .spheres
+            .iter()
+            .map(|s| Sphere {
+                center: f32x3(s.center),
+                radius: s.radius as f32,
+                color: f32x3(s.color),
+                alpha: s.alpha as f32,
+                specular: s.specular as f32,
+                shininess: s.shininess as f32,
+                _pad: [0.0; 2],
+            })
+            .collect::<Vec<_>>();
+        let lights = scene
+            .lights
+            .iter()
+            .map(|l| Light {
+                position: f32x3(l.position),
+                _pad0: 0.0,
+                color: f32x3(l.color),
+                _pad1: 0.0,
+            })
+            .collect::<Vec<_>>();
+        let params = Params {
+            cam_origin: f32x3(cam.origin),
+            tan_half_fov: cam.tan_half_fov as f32,
+            cam_forward: f32x3(cam.forward),
+            aspect: cam.aspect as f32,
+            cam_right: f32x3(cam.right),
+            width: scene.width,
+            cam_up: f32x3(cam.up),
+            height: scene.height,
+            ambient: f32x3(scene.ambient),
+            num_spheres: spheres.len() as u32,
+            background: f32x3(scene.background),
+            num_lights: lights.len() as u32,
+            tile_x: 0,
+            tile_y: 0,
+            tile_width: scene.width,
+            tile_height: scene.height,
+            mask_words: mask_words(lights.len() as u32),
+            shared_spheres: 0,
+            _pad: [0; 2],
+        };
+        GpuScene {
+            spheres,
+            lights,
+            params,
+            bounces,
+        }
+    }
+
+    /// Layers on the stack of one render: the primary hit and one per bounce.
+    pub fn layers(&self) -> u32 {
+        self.bounces + 1
+    }
+}

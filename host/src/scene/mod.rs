@@ -1,0 +1,11 @@
+//! Scenes: the TOML format of SPEC.md ([`load`]), validated into [`Scene`], the f64 form
+//! the reference renders, and converted by [`gpu`] into the shared kernel structs.
+
+pub mod camera;
+pub mod gpu;
+pub mod load;
+mod types;
+
+pub use camera::CameraBasis;
+pub use load::{load, parse, SceneError};
+pub use types::*;

@@ -1,0 +1,112 @@
+//! Closest intersection (SPEC "Closest intersection"). The sphere loop is split from the
+//! hit record so that the GPU layouts (naive, incremental, hybrid) can feed it spheres
+//! from global or shared memory in batches: [`nearest_in`] over each batch, in index
+//! order, then [`hit_from`] once.
+
+use crate::math::{sqrt, Vec3};
+use crate::types::{Hit, Ray, Sphere, NO_HIT};
+
+/// The best hit so far: ray parameter and sphere index (`NO_HIT`, t = +inf before any).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Nearest {
+    pub t: f32,
+    pub sphere: u32,
+}
+
+impl Nearest {
+    pub const NONE: Nearest = Nearest {
+        t: f32::INFINITY,
+        sphere: NO_HIT,
+    };
+}
+
+/// Smallest root t > 0 of |o + t d - c|^2 = r^2 (|d| = 1), or +inf when there is none.
+///
+/// Ray Tracing Gems ch. 7 (Haines et al.): the discriminant as r^2 - |f - (f.d) d|^2
+/// avoids the cancellation of b^2 - c for distant or small spheres, and the roots as
+/// c / q and q with q = -(b + sign(b) sqrt(disc)) avoid it between -b and sqrt(disc).
+#[inline(always)]
+pub fn sphere_t(o: Vec3, d: Vec3, s: &Sphere) -> f32 {
+    let f = o - Vec3::from_array(s.center);
+    let b = f.dot(d);
+    let r2 = s.radius * s.radius;
+    let disc = r2 - (f - d * b).length_squared();
+    if !(disc >= 0.0) {
+        return f32::INFINITY;
+    }
+    let root = sqrt(disc);
+    let q = if b >= 0.0 { -(b + root) } else { -(b - root) };
+    let t0 = (f.length_squared() - r2) / q;
+    let t1 = q;
+    let (lo, hi) = if t0 < t1 { (t0, t1) } else { (t1, t0) };
+    if lo > 0.0 {
+        lo
+    } else if hi > 0.0 {
+        hi
+    } else {
+        f32::INFINITY
+    }
+}
+
+/// Folds `spheres` (whose first element has index `first`) into `best`. Strictly closer
+/// wins, so visiting batches in index order resolves ties to the lower index.
+#[inline(always)]
+pub fn nearest_in(ray: &Ray, spheres: &[Sphere], first: u32, best: &mut Nearest) {
+    let o = Vec3::from_array(ray.origin);
+    let d = Vec3::from_array(ray.dir);
+    let mut index = first;
+    for s in spheres {
+        let t = sphere_t(o, d, s);
+        if t < best.t {
+            best.t = t;
+            best.sphere = index;
+        }
+        index += 1;
+    }
+}
+
+/// The hit record of `best`: point, and the normal facing the ray.
+#[inline(always)]
+pub fn hit_from(ray: &Ray, best: Nearest, s: &Sphere) -> Hit {
+    let o = Vec3::from_array(ray.origin);
+    let d = Vec3::from_array(ray.dir);
+    let point = o + d * best.t;
+    let mut normal = (point - Vec3::from_array(s.center)) * (1.0 / s.radius);
+    if normal.dot(d) > 0.0 {
+        normal = -normal;
+    }
+    Hit {
+        point: point.to_array(),
+        t: best.t,
+        normal: normal.to_array(),
+        sphere: best.sphere,
+    }
+}
+
+/// What a dead or missing ray records.
+pub const NO_HIT_RECORD: Hit = Hit {
+    point: [0.0; 3],
+    t: f32::INFINITY,
+    normal: [0.0; 3],
+    sphere: NO_HIT,
+};
+
+/// The finished hit of a ray after all spheres were folded into `best`.
+#[inline(always)]
+pub fn finish(ray: &Ray, best: Nearest, spheres: &[Sphere]) -> Hit {
+    match spheres.get(best.sphere as usize) {
+        Some(s) if ray.alive != 0 => hit_from(ray, best, s),
+        _ => NO_HIT_RECORD,
+    }
+}
+
+/// Closest hit over the whole sphere list (the naive layout, and the CPU backend).
+#[inline(always)]
+pub fn closest_hit(ray: &Ray, spheres: &[Sphere]) -> Hit {
+    if ray.alive == 0 {
+        return NO_HIT_RECORD;
+    }
+    let mut best = Nearest::NONE;
+    nearest_in(ray, spheres, 0, &mut best);
+    finish(ray, best, spheres)
+}

@@ -1,0 +1,10 @@
+//! The stages of Algorithm 3 (SPEC.md), one file each, named the same in every backend
+//! (kernels-ptx/src/stages/X.rs, wgpu-fallback/shaders/X.wgsl). Each takes one pixel's
+//! data and returns that pixel's result; looping over pixels is the caller's business.
+
+pub mod camera;
+pub mod intersect;
+pub mod lerp;
+pub mod lighting;
+pub mod reflect;
+pub mod shadows;

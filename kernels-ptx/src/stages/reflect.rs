@@ -1,0 +1,23 @@
+//! The next bounce's rays (SPEC "Algorithm 1": reflect).
+
+use crate::math::Vec3;
+use crate::shadows::offset_origin;
+use crate::types::{Hit, Ray, NO_HIT};
+
+/// The mirror ray at the hit, from the offset origin; a missed ray dies.
+#[inline(always)]
+pub fn reflect(ray: &Ray, hit: &Hit) -> Ray {
+    if ray.alive == 0 || hit.sphere == NO_HIT {
+        return Ray { alive: 0, ..*ray };
+    }
+    let d = Vec3::from_array(ray.dir);
+    let n = Vec3::from_array(hit.normal);
+    // Renormalised: exact arithmetic keeps |r| = 1, and over many bounces f32 would not.
+    let r = (d - n * (2.0 * d.dot(n))).normalize();
+    Ray {
+        origin: offset_origin(Vec3::from_array(hit.point), n).to_array(),
+        alive: 1,
+        dir: r.to_array(),
+        _pad: 0,
+    }
+}

@@ -1,0 +1,48 @@
+//! Shadow rays (SPEC "Lighting": visibility), one bit per light.
+
+use crate::intersect::sphere_t;
+use crate::math::{fmax, Vec3};
+use crate::types::{Hit, Light, Sphere, NO_HIT};
+
+/// Where a secondary ray starts: p + n eps, eps relative to the point's magnitude so the
+/// offset stays above f32 rounding of p far from the origin.
+#[inline(always)]
+pub fn offset_origin(p: Vec3, n: Vec3) -> Vec3 {
+    let eps = 1e-4 * fmax(1.0, p.max_abs_component());
+    p + n * eps
+}
+
+/// Whether any sphere blocks the segment from `o` to `target`.
+#[inline(always)]
+pub fn occluded(o: Vec3, target: Vec3, spheres: &[Sphere]) -> bool {
+    let to = target - o;
+    let dist = to.length();
+    let d = to * (1.0 / dist);
+    spheres.iter().any(|s| sphere_t(o, d, s) < dist)
+}
+
+/// Bit k set when light k of `lights` (at most 32: one word of the mask) is visible from
+/// the hit. A missed or dead ray gets 0.
+#[inline(always)]
+pub fn visibility_word(hit: &Hit, spheres: &[Sphere], lights: &[Light]) -> u32 {
+    if hit.sphere == NO_HIT {
+        return 0;
+    }
+    let origin = offset_origin(Vec3::from_array(hit.point), Vec3::from_array(hit.normal));
+    let mut word = 0u32;
+    for (k, light) in lights.iter().take(32).enumerate() {
+        if !occluded(origin, Vec3::from_array(light.position), spheres) {
+            word |= 1 << k;
+        }
+    }
+    word
+}
+
+/// Whether light `k` is marked visible in a pixel's mask words.
+#[inline(always)]
+pub fn is_visible(mask: &[u32], k: usize) -> bool {
+    match mask.get(k / 32) {
+        Some(w) => (w >> (k % 32)) & 1 != 0,
+        None => false,
+    }
+}

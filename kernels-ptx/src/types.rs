@@ -1,0 +1,125 @@
+//! The buffer layouts every backend shares: CPU, CUDA (these very structs) and wgpu (the
+//! WGSL declarations in wgpu-fallback/shaders/types.wgsl, checked against these by a test).
+//!
+//! Each struct is made of 16-byte groups: a `[f32; 3]` is always followed by one 4-byte
+//! scalar, so the layout is the same under `#[repr(C)]` and WGSL's storage rules (where a
+//! vec3 is 16-aligned and a following scalar packs into its tail), and a thread reads each
+//! group with one 16-byte load.
+
+#[cfg(not(target_os = "cuda"))]
+use bytemuck::{Pod, Zeroable};
+
+/// `Hit::sphere` of a ray that hit nothing (or was already dead).
+pub const NO_HIT: u32 = u32::MAX;
+
+/// One ray per pixel of the tile. A ray dies when it misses; dead rays are skipped by
+/// every stage and write an all-zero layer.
+#[repr(C, align(16))]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(not(target_os = "cuda"), derive(Pod, Zeroable))]
+pub struct Ray {
+    pub origin: [f32; 3],
+    /// 1 while the ray is traced, 0 once it has missed.
+    pub alive: u32,
+    /// Unit length.
+    pub dir: [f32; 3],
+    pub _pad: u32,
+}
+
+/// The closest intersection of a pixel's ray (intersect writes it; shadows, lighting and
+/// reflect read it).
+#[repr(C, align(16))]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(not(target_os = "cuda"), derive(Pod, Zeroable))]
+pub struct Hit {
+    pub point: [f32; 3],
+    pub t: f32,
+    /// Facing normal: flipped towards the ray when it leaves a sphere from inside.
+    pub normal: [f32; 3],
+    /// Index of the sphere hit, or [`NO_HIT`].
+    pub sphere: u32,
+}
+
+#[repr(C, align(16))]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(not(target_os = "cuda"), derive(Pod, Zeroable))]
+pub struct Sphere {
+    pub center: [f32; 3],
+    pub radius: f32,
+    pub color: [f32; 3],
+    /// Reflectivity in [0, 1]: the weight of the reflected colour.
+    pub alpha: f32,
+    pub specular: f32,
+    pub shininess: f32,
+    pub _pad: [f32; 2],
+}
+
+#[repr(C, align(16))]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(not(target_os = "cuda"), derive(Pod, Zeroable))]
+pub struct Light {
+    pub position: [f32; 3],
+    pub _pad0: f32,
+    pub color: [f32; 3],
+    pub _pad1: f32,
+}
+
+/// One layer texel (and the final image's): rgb = local colour, a = alpha.
+pub type Texel = [f32; 4];
+
+/// Everything a launch needs besides the buffers: the camera basis (computed on the host
+/// in f64, SPEC "Camera"), the shading constants, the counts, and the tile of the image
+/// this launch covers (one thread per tile pixel; large images are rendered tile by tile).
+#[repr(C, align(16))]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(not(target_os = "cuda"), derive(Pod, Zeroable))]
+pub struct Params {
+    pub cam_origin: [f32; 3],
+    /// tan(fov_y / 2)
+    pub tan_half_fov: f32,
+    pub cam_forward: [f32; 3],
+    /// width / height
+    pub aspect: f32,
+    pub cam_right: [f32; 3],
+    pub width: u32,
+    pub cam_up: [f32; 3],
+    pub height: u32,
+    pub ambient: [f32; 3],
+    pub num_spheres: u32,
+    pub background: [f32; 3],
+    pub num_lights: u32,
+    /// Top-left pixel of the tile.
+    pub tile_x: u32,
+    pub tile_y: u32,
+    pub tile_width: u32,
+    pub tile_height: u32,
+    /// u32 words of shadow mask per pixel: ceil(num_lights / 32).
+    pub mask_words: u32,
+    /// Spheres staged in shared memory: the batch size of the incremental layout, the
+    /// prefix held by the hybrid layout; unused by the naive layout and the CPU.
+    pub shared_spheres: u32,
+    pub _pad: [u32; 2],
+}
+
+impl Params {
+    /// Pixels (threads, rays) in the tile.
+    #[inline(always)]
+    pub fn tile_pixels(&self) -> u32 {
+        self.tile_width * self.tile_height
+    }
+}
+
+/// Words of shadow mask needed for `lights` lights.
+pub const fn mask_words(lights: u32) -> u32 {
+    lights.div_ceil(32)
+}
+
+// The sizes the WGSL declarations and the CUDA launches rely on.
+const _: () = {
+    assert!(core::mem::size_of::<Ray>() == 32);
+    assert!(core::mem::size_of::<Hit>() == 32);
+    assert!(core::mem::size_of::<Sphere>() == 48);
+    assert!(core::mem::size_of::<Light>() == 32);
+    assert!(core::mem::size_of::<Params>() == 128);
+    assert!(core::mem::align_of::<Params>() == 16);
+};
