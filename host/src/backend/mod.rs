@@ -68,6 +68,12 @@ impl AnyBackend {
         }
     }
 
+    pub fn device_time(&self) -> Option<std::time::Duration> {
+        match self {
+            AnyBackend::Cpu(b) => b.device_time(),
+        }
+    }
+
     /// Renders with Algorithm 3 on this backend.
     pub fn render(&mut self, scene: &GpuScene) -> Result<Image, BackendError> {
         match self {
