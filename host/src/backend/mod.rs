@@ -137,4 +137,10 @@ pub trait Backend {
         frame: &mut Self::Frame,
         image: &Self::Layer,
     ) -> Result<Vec<Texel>, Self::Error>;
+
+    /// Device time of the stages of the last render (GPU events), where the backend can
+    /// measure it; `strata bench` reports it beside the wall time.
+    fn device_time(&self) -> Option<std::time::Duration> {
+        None
+    }
 }
