@@ -25,6 +25,13 @@ enum Command {
     Compare(cli::compare::CompareArgs),
     /// Describe a scene: counts, bounds and the features it uses.
     Info(cli::info::InfoArgs),
+    /// Render with every available backend and layout; print each one's error against the
+    /// recursive f64 reference.
+    Check(cli::check::CheckArgs),
+    /// Time repeated renders (median, min, max of wall and device time).
+    Bench(cli::bench::BenchArgs),
+    /// List the compute devices strata can use (CUDA GPUs, wgpu adapters, the CPU).
+    Devices(cli::devices::DevicesArgs),
 }
 
 fn main() -> ExitCode {
@@ -33,6 +40,9 @@ fn main() -> ExitCode {
         Command::Render(a) => cli::render::run(a),
         Command::Compare(a) => cli::compare::run(a),
         Command::Info(a) => cli::info::run(a),
+        Command::Check(a) => cli::check::run(a),
+        Command::Bench(a) => cli::bench::run(a),
+        Command::Devices(a) => cli::devices::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
