@@ -1,0 +1,84 @@
+// The buffer layouts of kernels-ptx/src/types.rs, member for member. Prepended to every
+// stage's module. Each struct is built of 16-byte groups (a vec3 then a scalar), so WGSL's
+// storage layout gives the offsets #[repr(C)] gives; tests/layout.rs checks every offset
+// and size against the Rust structs.
+
+struct Ray {
+    origin: vec3<f32>,
+    // 1 while traced, 0 once the ray has missed.
+    alive: u32,
+    dir: vec3<f32>,
+    _pad: u32,
+}
+
+struct Hit {
+    point: vec3<f32>,
+    t: f32,
+    // Facing normal.
+    normal: vec3<f32>,
+    // Index of the sphere hit, or NO_HIT.
+    sphere: u32,
+}
+
+struct Sphere {
+    center: vec3<f32>,
+    radius: f32,
+    color: vec3<f32>,
+    alpha: f32,
+    specular: f32,
+    shininess: f32,
+    _pad: vec2<f32>,
+}
+
+struct Light {
+    position: vec3<f32>,
+    _pad0: f32,
+    color: vec3<f32>,
+    _pad1: f32,
+}
+
+// Bound as a uniform: every member is a 16-aligned vec3 + scalar group or a scalar, and
+// the trailing pad a vec2 (a uniform array would need a 16-byte stride).
+struct Params {
+    cam_origin: vec3<f32>,
+    tan_half_fov: f32,
+    cam_forward: vec3<f32>,
+    aspect: f32,
+    cam_right: vec3<f32>,
+    width: u32,
+    cam_up: vec3<f32>,
+    height: u32,
+    ambient: vec3<f32>,
+    num_spheres: u32,
+    background: vec3<f32>,
+    num_lights: u32,
+    tile_x: u32,
+    tile_y: u32,
+    tile_width: u32,
+    tile_height: u32,
+    mask_words: u32,
+    shared_spheres: u32,
+    _pad: vec2<u32>,
+}
+
+const NO_HIT: u32 = 0xffffffffu;
+
+// The largest finite f32 stands for kernels-ptx's +inf ("no root"): WGSL has no infinity
+// literal, and every real root compares below it as every real root compares below inf.
+const T_NONE: f32 = 3.40282347e38;
+
+// Threads per workgroup of every stage (the host dispatches ceil(pixels / WG_SIZE)
+// workgroups, spread over x and y when x alone would pass the adapter's per-dimension
+// limit).
+const WG_SIZE: u32 = 64u;
+
+// The tile pixel of a thread, from a 2-D grid of 1-D workgroups.
+fn thread_index(wg: vec3<u32>, groups: vec3<u32>, lid: u32) -> u32 {
+    return (wg.y * groups.x + wg.x) * WG_SIZE + lid;
+}
+
+// kernels-ptx's math::Vec3::normalize, v * (1 / |v|), rather than WGSL's normalize, whose
+// rounding is the driver's.
+fn unit(v: vec3<f32>) -> vec3<f32> {
+    return v * (1.0 / sqrt(dot(v, v)));
+}
