@@ -38,7 +38,7 @@ pub fn tiles(width: u32, height: u32, max_pixels: u64) -> Vec<(u32, u32, u32, u3
 /// Renders `scene` with Algorithm 3 on `backend`.
 pub fn render<B: Backend>(backend: &mut B, scene: &GpuScene) -> Result<Image, B::Error> {
     let p = scene.params;
-    let layers = scene.layers();
+    let layers = scene.traced_layers();
     let total = p.width as u64 * p.height as u64;
     let tile_pixels = backend.max_tile_pixels(scene, layers)?.min(total);
 

@@ -78,4 +78,14 @@ impl GpuScene {
     pub fn layers(&self) -> u32 {
         self.bounces + 1
     }
+
+    /// Layers worth tracing: when no sphere reflects (every alpha 0) the unwind gives
+    /// layer 0's colour exactly, whatever the later layers hold, so they are left out.
+    pub fn traced_layers(&self) -> u32 {
+        if self.spheres.iter().all(|s| s.alpha == 0.0) {
+            1
+        } else {
+            self.layers()
+        }
+    }
 }

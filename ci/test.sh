@@ -1,0 +1,20 @@
+#!/usr/bin/env bash
+# The test command of the README, and what .ci/run calls: formatting, lints, the shipped
+# PTX against its sources, and every test of the workspace (CPU, and wgpu on whatever
+# adapter the machine has: Mesa's lavapipe where nothing better exists).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+# wgpu needs a Vulkan driver; on a machine without a GPU that is Mesa's lavapipe.
+if ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1 && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    echo "== installing mesa-vulkan-drivers (lavapipe) for the wgpu tests"
+    (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq mesa-vulkan-drivers >/dev/null) ||
+        echo "warning: could not install mesa-vulkan-drivers; the wgpu tests will fail without an adapter"
+fi
+
+echo "== cargo fmt --check"
+cargo fmt --all -- --check
+echo "== cargo clippy"
+cargo clippy --workspace --all-targets --release -- -D warnings
+echo "== cargo test"
+cargo test --workspace --release
