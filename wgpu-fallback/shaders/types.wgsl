@@ -67,18 +67,5 @@ const NO_HIT: u32 = 0xffffffffu;
 // literal, and every real root compares below it as every real root compares below inf.
 const T_NONE: f32 = 3.40282347e38;
 
-// Threads per workgroup of every stage (the host dispatches ceil(pixels / WG_SIZE)
-// workgroups, spread over x and y when x alone would pass the adapter's per-dimension
-// limit).
+// Threads per workgroup of every stage.
 const WG_SIZE: u32 = 64u;
-
-// The tile pixel of a thread, from a 2-D grid of 1-D workgroups.
-fn thread_index(wg: vec3<u32>, groups: vec3<u32>, lid: u32) -> u32 {
-    return (wg.y * groups.x + wg.x) * WG_SIZE + lid;
-}
-
-// kernels-ptx's math::Vec3::normalize, v * (1 / |v|), rather than WGSL's normalize, whose
-// rounding is the driver's.
-fn unit(v: vec3<f32>) -> vec3<f32> {
-    return v * (1.0 / sqrt(dot(v, v)));
-}

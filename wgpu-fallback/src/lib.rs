@@ -1,0 +1,22 @@
+//! strata's layered raytracing stages in WGSL, run through wgpu: the fallback for machines
+//! without CUDA (Vulkan on any GPU, Mesa's lavapipe on a CPU-only machine).
+//!
+//! The shaders (shaders/*.wgsl, one per stage, named as in kernels-ptx/src/stages) use the
+//! buffer layouts of kernels-ptx's Pod structs, declared in shaders/types.wgsl and checked
+//! against the Rust structs by tests/layout.rs. [`Engine`] is the device side (adapter,
+//! pipelines, buffers, one compute pass per stage launch); the host crate drives it
+//! through its layered driver, so the loop and the layer stack stay written once.
+
+mod device;
+mod engine;
+mod error;
+pub mod shaders;
+mod timing;
+
+pub use device::{list_adapters, AdapterChoice, AdapterSummary};
+pub use engine::{
+    Engine, Frame, Layer, Layout, Options, DEFAULT_MEMORY_BUDGET, MAX_SHARED_SPHERES,
+    WORKGROUP_SIZE,
+};
+pub use error::WgpuError;
+pub use wgpu::{Backend as WgpuApi, DeviceType};

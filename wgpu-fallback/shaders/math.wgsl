@@ -1,0 +1,67 @@
+// The helpers more than one stage needs, each a transcription of the kernels-ptx function
+// named beside it. WGSL has no imports, so the host prepends this file (after types.wgsl)
+// to every stage's module, as kernels-ptx's stages share math.rs and one another's
+// functions.
+
+// The tile pixel of a thread. The host dispatches ceil(pixels / WG_SIZE) workgroups as a
+// 2-D grid (x at most the adapter's per-dimension limit), read here row by row.
+fn thread_index(wg: vec3<u32>, groups: vec3<u32>, lid: u32) -> u32 {
+    return (wg.y * groups.x + wg.x) * WG_SIZE + lid;
+}
+
+// math::Vec3::normalize: v * (1 / |v|), rather than WGSL's normalize, whose rounding is
+// the driver's.
+fn unit(v: vec3<f32>) -> vec3<f32> {
+    return v * (1.0 / sqrt(dot(v, v)));
+}
+
+// math::pow_nonneg: x <= 0 gives 0, where WGSL leaves pow(0, y) undefined.
+fn pow_nonneg(x: f32, y: f32) -> f32 {
+    if x <= 0.0 {
+        return 0.0;
+    }
+    return pow(x, y);
+}
+
+// intersect::sphere_t: the smallest root t > 0, or T_NONE. Ray Tracing Gems ch. 7: the
+// discriminant as r^2 - |f - (f.d) d|^2 and the roots c / q and q.
+fn sphere_t(o: vec3<f32>, d: vec3<f32>, s: Sphere) -> f32 {
+    let f = o - s.center;
+    let b = dot(f, d);
+    let r2 = s.radius * s.radius;
+    let g = f - d * b;
+    let disc = r2 - dot(g, g);
+    if !(disc >= 0.0) {
+        return T_NONE;
+    }
+    let root = sqrt(disc);
+    var q: f32;
+    if b >= 0.0 {
+        q = -(b + root);
+    } else {
+        q = -(b - root);
+    }
+    let t0 = (dot(f, f) - r2) / q;
+    let t1 = q;
+    // Ordered by comparison, not min/max, so a NaN t0 (q = 0) falls out as in Rust.
+    var lo = t1;
+    var hi = t0;
+    if t0 < t1 {
+        lo = t0;
+        hi = t1;
+    }
+    if lo > 0.0 {
+        return lo;
+    }
+    if hi > 0.0 {
+        return hi;
+    }
+    return T_NONE;
+}
+
+// shadows::offset_origin: p + n eps, eps = 1e-4 max(1, max |p_i|) (SPEC).
+fn offset_origin(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
+    let m = max(max(abs(p.x), abs(p.y)), abs(p.z));
+    let eps = 1e-4 * max(1.0, m);
+    return p + n * eps;
+}

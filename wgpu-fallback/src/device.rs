@@ -1,0 +1,245 @@
+//! Adapter choice, the device, and how its asynchronous failures reach the caller: a
+//! device-lost callback and an uncaptured-error handler record what happened (wgpu's
+//! default handler panics), and every submission checks both.
+
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use crate::error::WgpuError;
+
+/// What `strata devices` shows of an adapter.
+#[derive(Clone, Debug)]
+pub struct AdapterSummary {
+    pub name: String,
+    pub device_type: wgpu::DeviceType,
+    pub backend: wgpu::Backend,
+    pub driver: String,
+}
+
+impl AdapterSummary {
+    fn of(info: &wgpu::AdapterInfo) -> Self {
+        AdapterSummary {
+            name: info.name.clone(),
+            device_type: info.device_type,
+            backend: info.backend,
+            driver: format!("{} {}", info.driver, info.driver_info)
+                .trim()
+                .to_string(),
+        }
+    }
+
+    /// A real GPU (what `--backend auto` prefers over the CPU backend).
+    pub fn is_gpu(&self) -> bool {
+        matches!(
+            self.device_type,
+            wgpu::DeviceType::DiscreteGpu | wgpu::DeviceType::IntegratedGpu
+        )
+    }
+}
+
+impl std::fmt::Display for AdapterSummary {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{} ({:?}, {:?}, {})",
+            self.name, self.device_type, self.backend, self.driver
+        )
+    }
+}
+
+/// Which adapter to open.
+#[derive(Clone, Debug, Default)]
+pub struct AdapterChoice {
+    /// Only discrete or integrated GPUs (`--backend auto`: a CPU adapter such as lavapipe is
+    /// no better than the CPU backend).
+    pub gpu_only: bool,
+    /// Only adapters whose name contains this (case-insensitive); the STRATA_WGPU_ADAPTER
+    /// environment variable sets it when this is None.
+    pub name_contains: Option<String>,
+}
+
+fn instance() -> wgpu::Instance {
+    // from_env: WGPU_BACKEND and friends still work for whoever needs to force a backend.
+    wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
+}
+
+/// Preference order: discrete, integrated, virtual, CPU, other.
+fn rank(t: wgpu::DeviceType) -> u8 {
+    match t {
+        wgpu::DeviceType::DiscreteGpu => 0,
+        wgpu::DeviceType::IntegratedGpu => 1,
+        wgpu::DeviceType::VirtualGpu => 2,
+        wgpu::DeviceType::Cpu => 3,
+        wgpu::DeviceType::Other => 4,
+    }
+}
+
+/// Every adapter wgpu finds, best first.
+pub fn list_adapters() -> Vec<AdapterSummary> {
+    let mut all: Vec<_> = pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all()))
+        .iter()
+        .map(|a| AdapterSummary::of(&a.get_info()))
+        .collect();
+    all.sort_by_key(|a| rank(a.device_type));
+    all
+}
+
+/// State the device's callbacks write and each submission reads.
+#[derive(Default)]
+struct Faults {
+    lost: Option<(String, String)>,
+    error: Option<String>,
+}
+
+/// An open device and the record of its faults.
+pub struct Gpu {
+    pub info: AdapterSummary,
+    pub device: wgpu::Device,
+    pub queue: wgpu::Queue,
+    pub limits: wgpu::Limits,
+    /// Timestamp queries on compute passes, when the adapter has them.
+    pub timestamps: bool,
+    faults: Arc<Mutex<Faults>>,
+}
+
+impl Gpu {
+    pub fn open(choice: &AdapterChoice, want_timestamps: bool) -> Result<Gpu, WgpuError> {
+        let name = choice
+            .name_contains
+            .clone()
+            .or_else(|| std::env::var("STRATA_WGPU_ADAPTER").ok())
+            .map(|s| s.to_lowercase());
+        let mut adapters: Vec<wgpu::Adapter> =
+            pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all()))
+                .into_iter()
+                .filter(|a| {
+                    let info = AdapterSummary::of(&a.get_info());
+                    (!choice.gpu_only || info.is_gpu())
+                        && name
+                            .as_ref()
+                            .is_none_or(|n| info.name.to_lowercase().contains(n))
+                })
+                .collect();
+        adapters.sort_by_key(|a| rank(a.get_info().device_type));
+        let Some(adapter) = adapters.into_iter().next() else {
+            let mut why = String::new();
+            if choice.gpu_only {
+                why.push_str(" of type discrete or integrated GPU");
+            }
+            if let Some(n) = &name {
+                why.push_str(&format!(" named like {n:?}"));
+            }
+            return Err(WgpuError::NoAdapter(why));
+        };
+        let info = AdapterSummary::of(&adapter.get_info());
+        let timestamps =
+            want_timestamps && adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
+        // Ask for everything the adapter offers: tiles and the workgroup cache are sized
+        // from these limits, so the defaults would waste a large GPU.
+        let limits = adapter.limits();
+        let features = if timestamps {
+            wgpu::Features::TIMESTAMP_QUERY
+        } else {
+            wgpu::Features::empty()
+        };
+        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
+            label: Some("strata"),
+            required_features: features,
+            required_limits: limits.clone(),
+            ..Default::default()
+        }))
+        .map_err(|source| WgpuError::RequestDevice {
+            adapter: info.to_string(),
+            source,
+        })?;
+
+        let faults = Arc::new(Mutex::new(Faults::default()));
+        let f = faults.clone();
+        device.set_device_lost_callback(move |reason, message| {
+            if let Ok(mut f) = f.lock() {
+                f.lost.get_or_insert((format!("{reason:?}"), message));
+            }
+        });
+        let f = faults.clone();
+        device.on_uncaptured_error(Arc::new(move |e: wgpu::Error| {
+            if let Ok(mut f) = f.lock() {
+                f.error.get_or_insert(e.to_string());
+            }
+        }));
+        Ok(Gpu {
+            info,
+            device,
+            queue,
+            limits,
+            timestamps,
+            faults,
+        })
+    }
+
+    /// The first fault recorded since the last check, as an error.
+    pub fn check(&self, during: &'static str) -> Result<(), WgpuError> {
+        let mut f = self.faults.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some((reason, message)) = f.lost.clone() {
+            return Err(WgpuError::DeviceLost { reason, message });
+        }
+        if let Some(message) = f.error.take() {
+            return Err(WgpuError::Device { during, message });
+        }
+        Ok(())
+    }
+
+    /// Blocks until the queue is idle, then checks for faults.
+    pub fn wait(&self, during: &'static str) -> Result<(), WgpuError> {
+        self.device
+            .poll(wgpu::PollType::Wait {
+                submission_index: None,
+                // A generous bound, so a hung driver gives an error rather than a hang.
+                timeout: Some(Duration::from_secs(600)),
+            })
+            .map_err(|source| WgpuError::Poll { during, source })?;
+        self.check(during)
+    }
+
+    /// A buffer of `bytes` bytes, refused with a clear error when it exceeds the adapter's
+    /// limits (max_buffer_size; max_storage_buffer_binding_size for a storage buffer), and
+    /// created inside an out-of-memory error scope.
+    pub fn buffer(
+        &self,
+        name: &'static str,
+        bytes: u64,
+        usage: wgpu::BufferUsages,
+    ) -> Result<wgpu::Buffer, WgpuError> {
+        let too_large = |limit_name, limit| WgpuError::BufferTooLarge {
+            buffer: name,
+            bytes,
+            limit_name,
+            limit,
+        };
+        if bytes > self.limits.max_buffer_size {
+            return Err(too_large("max_buffer_size", self.limits.max_buffer_size));
+        }
+        if usage.contains(wgpu::BufferUsages::STORAGE)
+            && bytes > self.limits.max_storage_buffer_binding_size
+        {
+            return Err(too_large(
+                "max_storage_buffer_binding_size",
+                self.limits.max_storage_buffer_binding_size,
+            ));
+        }
+        let scope = self.device.push_error_scope(wgpu::ErrorFilter::OutOfMemory);
+        let buffer = self.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some(name),
+            size: bytes,
+            usage,
+            mapped_at_creation: false,
+        });
+        if let Some(e) = pollster::block_on(scope.pop()) {
+            return Err(WgpuError::Allocation {
+                buffer: name,
+                bytes,
+                message: e.to_string(),
+            });
+        }
+        Ok(buffer)
+    }
+}

@@ -1,0 +1,545 @@
+//! The device side of Algorithm 3 on wgpu: the pipelines of the six stages, the buffers
+//! of a frame (one tile's rays, hits, shadow masks, the scene), the layers, and one
+//! compute pass per stage launch. The host loop and the layer stack are the layered
+//! driver's (crate strata); this is what its `Backend` impl forwards to.
+//!
+//! Commands of a tile are recorded into one encoder and submitted when the tile is read
+//! back (or when the timestamp query set fills), so a tile costs one round trip, not one
+//! per launch; the per-tile Params are written with `Queue::write_buffer`, which lands
+//! before the tile's submission.
+
+use std::time::{Duration, Instant};
+
+use strata_kernels::{Hit, Light, Params, Ray, Sphere, Texel};
+
+use crate::device::{AdapterChoice, Gpu};
+use crate::error::WgpuError;
+use crate::shaders::{module_source, Stage};
+use crate::timing::Timer;
+
+/// How intersect holds the sphere list (the paper's three layouts).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Layout {
+    #[default]
+    Naive,
+    Incremental,
+    Hybrid,
+}
+
+impl Layout {
+    fn entry_point(self) -> &'static str {
+        match self {
+            Layout::Naive => "intersect_naive",
+            Layout::Incremental => "intersect_incremental",
+            Layout::Hybrid => "intersect_hybrid",
+        }
+    }
+}
+
+/// Threads per workgroup: WG_SIZE in types.wgsl.
+pub const WORKGROUP_SIZE: u32 = 64;
+
+/// Largest workgroup sphere cache, whatever the adapter allows (256 spheres = 12 KiB):
+/// more would cut the workgroups a GPU core can hold for little gain.
+pub const MAX_SHARED_SPHERES: u32 = 256;
+
+/// Default bound on the bytes of one frame's tile buffers (rays, hits, masks, layers,
+/// readback): images needing more are split into tiles.
+pub const DEFAULT_MEMORY_BUDGET: u64 = 1 << 30;
+
+#[derive(Clone, Debug)]
+pub struct Options {
+    pub layout: Layout,
+    pub adapter: AdapterChoice,
+    /// Use timestamp queries where the adapter has them (else wall time).
+    pub timestamps: bool,
+    /// Caps the tile size (tests of the tile split); when None, the environment variable
+    /// STRATA_WGPU_MAX_TILE_PIXELS does.
+    pub max_tile_pixels: Option<u64>,
+    pub memory_budget: u64,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            layout: Layout::Naive,
+            adapter: AdapterChoice::default(),
+            timestamps: true,
+            max_tile_pixels: None,
+            memory_budget: DEFAULT_MEMORY_BUDGET,
+        }
+    }
+}
+
+struct Pipelines {
+    camera: wgpu::ComputePipeline,
+    intersect: wgpu::ComputePipeline,
+    shadows: wgpu::ComputePipeline,
+    lighting: wgpu::ComputePipeline,
+    reflect: wgpu::ComputePipeline,
+    lerp: wgpu::ComputePipeline,
+}
+
+pub struct Engine {
+    gpu: Gpu,
+    layout: Layout,
+    /// Spheres the workgroup cache holds (SHARED_CAPACITY of intersect.wgsl).
+    shared_capacity: u32,
+    pipelines: Pipelines,
+    timer: Timer,
+    max_tile_override: Option<u64>,
+    memory_budget: u64,
+    encoder: Option<wgpu::CommandEncoder>,
+    rendered: bool,
+}
+
+/// One tile's buffers and the scene, with the bind groups of the stages that use only
+/// these.
+pub struct Frame {
+    params: Params,
+    capacity: u64,
+    params_buf: wgpu::Buffer,
+    spheres: wgpu::Buffer,
+    lights: wgpu::Buffer,
+    rays: wgpu::Buffer,
+    hits: wgpu::Buffer,
+    mask: wgpu::Buffer,
+    staging: wgpu::Buffer,
+    camera: wgpu::BindGroup,
+    intersect: wgpu::BindGroup,
+    shadows: wgpu::BindGroup,
+    reflect: wgpu::BindGroup,
+}
+
+/// One layer of the stack (or the image being unwound): a texel per tile pixel.
+pub struct Layer {
+    texels: wgpu::Buffer,
+    /// lighting's bind group writing this layer.
+    lighting: wgpu::BindGroup,
+}
+
+/// Bytes per pixel of each tile buffer.
+struct PixelBytes {
+    ray: u64,
+    hit: u64,
+    mask: u64,
+    texel: u64,
+}
+
+impl PixelBytes {
+    fn new(mask_words: u32) -> Self {
+        PixelBytes {
+            ray: size_of::<Ray>() as u64,
+            hit: size_of::<Hit>() as u64,
+            // At least a word: wgpu refuses zero-sized bindings (a scene without lights).
+            mask: 4 * mask_words.max(1) as u64,
+            texel: size_of::<Texel>() as u64,
+        }
+    }
+    /// All of a frame's per-pixel bytes with `layers` layers, the image and the readback.
+    fn total(&self, layers: u32) -> u64 {
+        self.ray + self.hit + self.mask + self.texel * (layers as u64 + 2)
+    }
+}
+
+impl Engine {
+    pub fn open(options: &Options) -> Result<Engine, WgpuError> {
+        let gpu = Gpu::open(&options.adapter, options.timestamps)?;
+        let sphere_bytes = size_of::<Sphere>() as u32;
+        let shared_capacity = (gpu.limits.max_compute_workgroup_storage_size / sphere_bytes)
+            .clamp(1, MAX_SHARED_SPHERES);
+        let pipelines = Pipelines::new(&gpu, options.layout, shared_capacity)?;
+        let timer = Timer::new(&gpu)?;
+        let max_tile_override = options.max_tile_pixels.or_else(|| {
+            std::env::var("STRATA_WGPU_MAX_TILE_PIXELS")
+                .ok()
+                .and_then(|v| v.parse().ok())
+        });
+        Ok(Engine {
+            gpu,
+            layout: options.layout,
+            shared_capacity,
+            pipelines,
+            timer,
+            max_tile_override,
+            memory_budget: options.memory_budget,
+            encoder: None,
+            rendered: false,
+        })
+    }
+
+    pub fn adapter(&self) -> &crate::AdapterSummary {
+        &self.gpu.info
+    }
+
+    pub fn describe(&self) -> String {
+        let layout = match self.layout {
+            Layout::Naive => "naive".to_string(),
+            Layout::Incremental => format!("incremental, batches of {}", self.shared_capacity),
+            Layout::Hybrid => format!("hybrid, prefix of {}", self.shared_capacity),
+        };
+        format!(
+            "wgpu {} [{layout}; device time: {}]",
+            self.gpu.info,
+            self.timer.source()
+        )
+    }
+
+    /// Device time of the stages of the last render.
+    pub fn device_time(&self) -> Option<Duration> {
+        self.rendered.then(|| self.timer.total())
+    }
+
+    /// The largest tile whose buffers fit the adapter's limits and the memory budget.
+    pub fn max_tile_pixels(
+        &self,
+        num_spheres: usize,
+        num_lights: usize,
+        mask_words: u32,
+        layers: u32,
+    ) -> Result<u64, WgpuError> {
+        let l = &self.gpu.limits;
+        let storage = l.max_storage_buffer_binding_size.min(l.max_buffer_size);
+        // Scene buffers cannot be split: they must fit as they are.
+        for (name, bytes) in [
+            ("spheres", num_spheres.max(1) as u64 * size_of::<Sphere>() as u64),
+            ("lights", num_lights.max(1) as u64 * size_of::<Light>() as u64),
+        ] {
+            if bytes > storage {
+                return Err(WgpuError::BufferTooLarge {
+                    buffer: name,
+                    bytes,
+                    limit_name: "max_storage_buffer_binding_size",
+                    limit: storage,
+                });
+            }
+        }
+        let px = PixelBytes::new(mask_words);
+        let per_buffer = storage / px.ray.max(px.hit).max(px.mask).max(px.texel);
+        let total = px.total(layers);
+        let budget = self.memory_budget / total;
+        let dispatch =
+            WORKGROUP_SIZE as u64 * (l.max_compute_workgroups_per_dimension as u64).pow(2);
+        let mut tile = per_buffer.min(budget).min(dispatch);
+        if let Some(cap) = self.max_tile_override {
+            tile = tile.min(cap);
+        }
+        if tile == 0 {
+            let (available, limit_name) = if per_buffer == 0 {
+                (storage, "max_storage_buffer_binding_size")
+            } else {
+                (self.memory_budget, "memory budget")
+            };
+            return Err(WgpuError::TileTooSmall {
+                bytes_per_pixel: total,
+                available,
+                limit_name,
+            });
+        }
+        Ok(tile)
+    }
+
+    /// Uploads the scene and allocates a frame for tiles of up to `tile_pixels` pixels.
+    pub fn begin(
+        &mut self,
+        spheres: &[Sphere],
+        lights: &[Light],
+        params: &Params,
+        tile_pixels: u64,
+    ) -> Result<Frame, WgpuError> {
+        use wgpu::BufferUsages as U;
+        let g = &self.gpu;
+        let n = tile_pixels.max(1);
+        let px = PixelBytes::new(params.mask_words);
+        let storage = U::STORAGE | U::COPY_DST;
+        let params_buf = g.buffer("params", size_of::<Params>() as u64, U::UNIFORM | U::COPY_DST)?;
+        let sphere_buf = g.buffer(
+            "spheres",
+            (spheres.len().max(1) * size_of::<Sphere>()) as u64,
+            storage,
+        )?;
+        let light_buf = g.buffer(
+            "lights",
+            (lights.len().max(1) * size_of::<Light>()) as u64,
+            storage,
+        )?;
+        let rays = g.buffer("rays", n * px.ray, storage)?;
+        let hits = g.buffer("hits", n * px.hit, storage)?;
+        let mask = g.buffer("shadow mask", n * px.mask, storage)?;
+        let staging = g.buffer("image readback", n * px.texel, U::MAP_READ | U::COPY_DST)?;
+        g.queue
+            .write_buffer(&sphere_buf, 0, bytemuck::cast_slice(spheres));
+        g.queue.write_buffer(&light_buf, 0, bytemuck::cast_slice(lights));
+
+        let p = &self.pipelines;
+        let camera = bind(g, &p.camera, "camera", &[&params_buf, &rays]);
+        let intersect = bind(g, &p.intersect, "intersect", &[&params_buf, &sphere_buf, &rays, &hits]);
+        let shadows = bind(
+            g,
+            &p.shadows,
+            "shadows",
+            &[&params_buf, &sphere_buf, &light_buf, &hits, &mask],
+        );
+        let reflect = bind(g, &p.reflect, "reflect", &[&params_buf, &hits, &rays]);
+        g.check("allocating the frame")?;
+        self.timer.reset();
+        self.rendered = true;
+        Ok(Frame {
+            params: *params,
+            capacity: n,
+            params_buf,
+            spheres: sphere_buf,
+            lights: light_buf,
+            rays,
+            hits,
+            mask,
+            staging,
+            camera,
+            intersect,
+            shadows,
+            reflect,
+        })
+    }
+
+    pub fn new_layer(&mut self, frame: &Frame) -> Result<Layer, WgpuError> {
+        use wgpu::BufferUsages as U;
+        let g = &self.gpu;
+        let texels = g.buffer(
+            "layer",
+            frame.capacity * size_of::<Texel>() as u64,
+            U::STORAGE | U::COPY_SRC | U::COPY_DST,
+        )?;
+        let lighting = bind(
+            g,
+            &self.pipelines.lighting,
+            "lighting",
+            &[
+                &frame.params_buf,
+                &frame.spheres,
+                &frame.lights,
+                &frame.rays,
+                &frame.hits,
+                &frame.mask,
+                &texels,
+            ],
+        );
+        Ok(Layer { texels, lighting })
+    }
+
+    /// Points the frame at a tile: the Params every stage of the tile reads.
+    pub fn set_tile(&mut self, frame: &mut Frame, params: &Params) -> Result<(), WgpuError> {
+        // The previous tile's commands must run with the previous Params.
+        self.submit("finishing the previous tile")?;
+        let mut p = *params;
+        p.shared_spheres = match self.layout {
+            Layout::Naive => 0,
+            Layout::Incremental | Layout::Hybrid => self.shared_capacity.min(p.num_spheres).max(1),
+        };
+        assert!(p.tile_pixels() as u64 <= frame.capacity, "tile larger than the frame");
+        frame.params = p;
+        self.gpu
+            .queue
+            .write_buffer(&frame.params_buf, 0, bytemuck::bytes_of(&p));
+        Ok(())
+    }
+
+    pub fn camera(&mut self, f: &Frame) -> Result<(), WgpuError> {
+        self.dispatch("camera", Stage::Camera, &f.camera, f.params.tile_pixels())
+    }
+    pub fn intersect(&mut self, f: &Frame) -> Result<(), WgpuError> {
+        self.dispatch("intersect", Stage::Intersect, &f.intersect, f.params.tile_pixels())
+    }
+    pub fn shadows(&mut self, f: &Frame) -> Result<(), WgpuError> {
+        self.dispatch("shadows", Stage::Shadows, &f.shadows, f.params.tile_pixels())
+    }
+    pub fn lighting(&mut self, f: &Frame, layer: &Layer) -> Result<(), WgpuError> {
+        self.dispatch("lighting", Stage::Lighting, &layer.lighting, f.params.tile_pixels())
+    }
+    pub fn reflect(&mut self, f: &Frame) -> Result<(), WgpuError> {
+        self.dispatch("reflect", Stage::Reflect, &f.reflect, f.params.tile_pixels())
+    }
+
+    pub fn lerp(&mut self, f: &Frame, image: &Layer, layer: &Layer) -> Result<(), WgpuError> {
+        let group = bind(
+            &self.gpu,
+            &self.pipelines.lerp,
+            "lerp",
+            &[&f.params_buf, &layer.texels, &image.texels],
+        );
+        self.dispatch("lerp", Stage::Lerp, &group, f.params.tile_pixels())
+    }
+
+    pub fn clear(&mut self, _f: &Frame, image: &Layer) -> Result<(), WgpuError> {
+        self.encoder().clear_buffer(&image.texels, 0, None);
+        Ok(())
+    }
+
+    /// Runs the tile's commands and returns its texels, row-major over the tile.
+    pub fn read(&mut self, f: &Frame, image: &Layer) -> Result<Vec<Texel>, WgpuError> {
+        let bytes = f.params.tile_pixels() as u64 * size_of::<Texel>() as u64;
+        self.encoder()
+            .copy_buffer_to_buffer(&image.texels, 0, &f.staging, 0, bytes);
+        self.submit("rendering a tile")?;
+        read_mapped(&self.gpu, &f.staging, bytes, "image readback")
+    }
+
+    fn encoder(&mut self) -> &mut wgpu::CommandEncoder {
+        let device = &self.gpu.device;
+        self.encoder.get_or_insert_with(|| {
+            device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("strata tile"),
+            })
+        })
+    }
+
+    /// Records one launch of `stage`: ceil(pixels / WORKGROUP_SIZE) workgroups.
+    fn dispatch(
+        &mut self,
+        label: &'static str,
+        stage: Stage,
+        group: &wgpu::BindGroup,
+        pixels: u32,
+    ) -> Result<(), WgpuError> {
+        if self.timer.full() {
+            self.submit(label)?;
+        }
+        let (x, y) = grid(pixels, self.gpu.limits.max_compute_workgroups_per_dimension);
+        self.encoder();
+        let (Some(encoder), timer, p) = (self.encoder.as_mut(), &mut self.timer, &self.pipelines)
+        else {
+            unreachable!("encoder() just made one");
+        };
+        let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
+            label: Some(label),
+            timestamp_writes: timer.next_pass(),
+        });
+        pass.set_pipeline(p.get(stage));
+        pass.set_bind_group(0, group, &[]);
+        pass.dispatch_workgroups(x, y, 1);
+        Ok(())
+    }
+
+    /// Submits what was recorded, waits for it, and checks for device faults.
+    fn submit(&mut self, during: &'static str) -> Result<(), WgpuError> {
+        let Some(mut encoder) = self.encoder.take() else {
+            return Ok(());
+        };
+        self.timer.before_submit(&mut encoder);
+        let start = Instant::now();
+        self.gpu.queue.submit([encoder.finish()]);
+        self.gpu.wait(during)?;
+        let wall = start.elapsed();
+        self.timer.after_submit(&self.gpu, wall)
+    }
+}
+
+/// The workgroup grid of `pixels` threads: x up to the per-dimension limit, then rows.
+fn grid(pixels: u32, max_per_dim: u32) -> (u32, u32) {
+    let groups = pixels.div_ceil(WORKGROUP_SIZE).max(1);
+    let x = groups.min(max_per_dim.max(1));
+    (x, groups.div_ceil(x))
+}
+
+/// A bind group of `buffers` at bindings 0, 1, ... of the pipeline's (derived) layout.
+fn bind(
+    gpu: &Gpu,
+    pipeline: &wgpu::ComputePipeline,
+    label: &'static str,
+    buffers: &[&wgpu::Buffer],
+) -> wgpu::BindGroup {
+    let entries: Vec<_> = buffers
+        .iter()
+        .enumerate()
+        .map(|(i, b)| wgpu::BindGroupEntry {
+            binding: i as u32,
+            resource: b.as_entire_binding(),
+        })
+        .collect();
+    gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &entries,
+    })
+}
+
+/// Maps the first `bytes` of a MAP_READ buffer and copies them out.
+pub(crate) fn read_mapped<T: bytemuck::Pod>(
+    gpu: &Gpu,
+    buffer: &wgpu::Buffer,
+    bytes: u64,
+    name: &'static str,
+) -> Result<Vec<T>, WgpuError> {
+    let slice = buffer.slice(0..bytes);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    gpu.wait("mapping a readback buffer")?;
+    let readback = |message: String| WgpuError::Readback {
+        buffer: name,
+        message,
+    };
+    rx.recv()
+        .map_err(|_| readback("the map callback never ran".into()))?
+        .map_err(|e| readback(e.to_string()))?;
+    let out = {
+        let view = slice
+            .get_mapped_range()
+            .map_err(|e| readback(e.to_string()))?;
+        bytemuck::pod_collect_to_vec(&view)
+    };
+    buffer.unmap();
+    Ok(out)
+}
+
+impl Pipelines {
+    fn new(gpu: &Gpu, layout: Layout, shared_capacity: u32) -> Result<Self, WgpuError> {
+        let make = |stage: Stage, entry: &str| -> Result<wgpu::ComputePipeline, WgpuError> {
+            let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
+            let module = gpu
+                .device
+                .create_shader_module(wgpu::ShaderModuleDescriptor {
+                    label: Some(stage.name()),
+                    source: wgpu::ShaderSource::Wgsl(
+                        module_source(stage, shared_capacity).into(),
+                    ),
+                });
+            let pipeline = gpu
+                .device
+                .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                    label: Some(stage.name()),
+                    layout: None,
+                    module: &module,
+                    entry_point: Some(entry),
+                    compilation_options: Default::default(),
+                    cache: None,
+                });
+            match pollster::block_on(scope.pop()) {
+                Some(e) => Err(WgpuError::Pipeline {
+                    stage: stage.name(),
+                    message: e.to_string(),
+                }),
+                None => Ok(pipeline),
+            }
+        };
+        Ok(Pipelines {
+            camera: make(Stage::Camera, "camera")?,
+            intersect: make(Stage::Intersect, layout.entry_point())?,
+            shadows: make(Stage::Shadows, "shadows")?,
+            lighting: make(Stage::Lighting, "lighting")?,
+            reflect: make(Stage::Reflect, "reflect")?,
+            lerp: make(Stage::Lerp, "lerp")?,
+        })
+    }
+
+    fn get(&self, stage: Stage) -> &wgpu::ComputePipeline {
+        match stage {
+            Stage::Camera => &self.camera,
+            Stage::Intersect => &self.intersect,
+            Stage::Shadows => &self.shadows,
+            Stage::Lighting => &self.lighting,
+            Stage::Reflect => &self.reflect,
+            Stage::Lerp => &self.lerp,
+        }
+    }
+}

@@ -1,0 +1,66 @@
+//! One error enum for the wgpu backend, each variant naming what failed and with what
+//! (which stage, which buffer, how many bytes against which limit).
+
+/// The wgpu backend failed to open or to render.
+#[derive(Debug, thiserror::Error)]
+pub enum WgpuError {
+    #[error(
+        "no wgpu adapter found{0} (on a machine without a GPU, install Mesa's Vulkan CPU \
+         driver: apt-get install mesa-vulkan-drivers)"
+    )]
+    NoAdapter(String),
+
+    #[error("could not open a device on adapter {adapter}: {source}")]
+    RequestDevice {
+        adapter: String,
+        source: wgpu::RequestDeviceError,
+    },
+
+    #[error("building the {stage} pipeline failed: {message}")]
+    Pipeline { stage: &'static str, message: String },
+
+    #[error(
+        "buffer {buffer} needs {bytes} bytes, over the adapter's {limit_name} of {limit} bytes"
+    )]
+    BufferTooLarge {
+        buffer: &'static str,
+        bytes: u64,
+        limit_name: &'static str,
+        limit: u64,
+    },
+
+    #[error(
+        "not even one pixel fits the adapter: {bytes_per_pixel} bytes of buffers per pixel, \
+         {available} bytes available ({limit_name})"
+    )]
+    TileTooSmall {
+        bytes_per_pixel: u64,
+        available: u64,
+        limit_name: &'static str,
+    },
+
+    #[error("creating buffer {buffer} ({bytes} bytes) failed: {message}")]
+    Allocation {
+        buffer: &'static str,
+        bytes: u64,
+        message: String,
+    },
+
+    #[error("the device was lost ({reason}): {message}")]
+    DeviceLost { reason: String, message: String },
+
+    #[error("the device reported an error during {during}: {message}")]
+    Device { during: &'static str, message: String },
+
+    #[error("waiting for the device failed during {during}: {source}")]
+    Poll {
+        during: &'static str,
+        source: wgpu::PollError,
+    },
+
+    #[error("reading buffer {buffer} back failed: {message}")]
+    Readback {
+        buffer: &'static str,
+        message: String,
+    },
+}

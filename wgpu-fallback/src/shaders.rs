@@ -1,0 +1,61 @@
+//! The WGSL sources, one file per stage (named as in kernels-ptx/src/stages), each built
+//! into its own module behind the shared declarations.
+
+/// The struct declarations every stage shares (checked against kernels-ptx by a test).
+pub const TYPES: &str = include_str!("../shaders/types.wgsl");
+/// Helpers more than one stage needs (kernels-ptx's math.rs and cross-stage functions).
+pub const MATH: &str = include_str!("../shaders/math.wgsl");
+
+/// A compute stage: its file and its entry points.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Stage {
+    Camera,
+    Intersect,
+    Shadows,
+    Lighting,
+    Reflect,
+    Lerp,
+}
+
+impl Stage {
+    pub const ALL: [Stage; 6] = [
+        Stage::Camera,
+        Stage::Intersect,
+        Stage::Shadows,
+        Stage::Lighting,
+        Stage::Reflect,
+        Stage::Lerp,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Stage::Camera => "camera",
+            Stage::Intersect => "intersect",
+            Stage::Shadows => "shadows",
+            Stage::Lighting => "lighting",
+            Stage::Reflect => "reflect",
+            Stage::Lerp => "lerp",
+        }
+    }
+
+    /// The stage's own file.
+    pub fn source(self) -> &'static str {
+        match self {
+            Stage::Camera => include_str!("../shaders/camera.wgsl"),
+            Stage::Intersect => include_str!("../shaders/intersect.wgsl"),
+            Stage::Shadows => include_str!("../shaders/shadows.wgsl"),
+            Stage::Lighting => include_str!("../shaders/lighting.wgsl"),
+            Stage::Reflect => include_str!("../shaders/reflect.wgsl"),
+            Stage::Lerp => include_str!("../shaders/lerp.wgsl"),
+        }
+    }
+}
+
+/// The complete module of `stage`: the workgroup array's capacity (a const, since WGSL
+/// sizes workgroup arrays at shader creation), types.wgsl, math.wgsl, the stage.
+pub fn module_source(stage: Stage, shared_capacity: u32) -> String {
+    format!(
+        "const SHARED_CAPACITY: u32 = {shared_capacity}u;\n{TYPES}\n{MATH}\n{}",
+        stage.source()
+    )
+}

@@ -1,0 +1,122 @@
+//! Device time of a render: timestamp queries around every compute pass where the adapter
+//! has TIMESTAMP_QUERY, else wall time around each submit + wait (which also counts the
+//! submission and the driver's overhead, so it is an upper bound).
+
+use std::time::Duration;
+
+use crate::device::Gpu;
+use crate::error::WgpuError;
+
+/// Pairs of queries (begin, end of one pass) per query set; a full set is resolved and
+/// read at the next submission, so any number of passes can be timed.
+const PAIRS: u32 = 512;
+
+pub struct Timer {
+    queries: Option<Queries>,
+    total: Duration,
+}
+
+struct Queries {
+    set: wgpu::QuerySet,
+    resolve: wgpu::Buffer,
+    read: wgpu::Buffer,
+    used: u32,
+    period_ns: f64,
+}
+
+impl Timer {
+    pub fn new(gpu: &Gpu) -> Result<Timer, WgpuError> {
+        let queries = if gpu.timestamps {
+            let bytes = PAIRS as u64 * 2 * 8;
+            Some(Queries {
+                set: gpu.device.create_query_set(&wgpu::QuerySetDescriptor {
+                    label: Some("stage timestamps"),
+                    ty: wgpu::QueryType::Timestamp,
+                    count: PAIRS * 2,
+                }),
+                resolve: gpu.buffer(
+                    "timestamp resolve",
+                    bytes,
+                    wgpu::BufferUsages::QUERY_RESOLVE | wgpu::BufferUsages::COPY_SRC,
+                )?,
+                read: gpu.buffer(
+                    "timestamp readback",
+                    bytes,
+                    wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
+                )?,
+                used: 0,
+                period_ns: gpu.queue.get_timestamp_period() as f64,
+            })
+        } else {
+            None
+        };
+        Ok(Timer {
+            queries,
+            total: Duration::ZERO,
+        })
+    }
+
+    /// What the figures measure.
+    pub fn source(&self) -> &'static str {
+        if self.queries.is_some() {
+            "timestamp queries"
+        } else {
+            "wall time around submit + wait"
+        }
+    }
+
+    pub fn reset(&mut self) {
+        self.total = Duration::ZERO;
+    }
+
+    pub fn total(&self) -> Duration {
+        self.total
+    }
+
+    /// Whether the query set is full (the caller submits before the next pass).
+    pub fn full(&self) -> bool {
+        self.queries.as_ref().is_some_and(|q| q.used == PAIRS)
+    }
+
+    /// The timestamp writes of the next pass (None without timestamps).
+    pub fn next_pass(&mut self) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
+        let q = self.queries.as_mut()?;
+        let i = q.used;
+        q.used += 1;
+        Some(wgpu::ComputePassTimestampWrites {
+            query_set: &q.set,
+            beginning_of_pass_write_index: Some(2 * i),
+            end_of_pass_write_index: Some(2 * i + 1),
+        })
+    }
+
+    /// Adds the resolve of this submission's queries to `encoder`.
+    pub fn before_submit(&self, encoder: &mut wgpu::CommandEncoder) {
+        if let Some(q) = &self.queries {
+            if q.used > 0 {
+                encoder.resolve_query_set(&q.set, 0..2 * q.used, &q.resolve, 0);
+                encoder.copy_buffer_to_buffer(&q.resolve, 0, &q.read, 0, 2 * 8 * q.used as u64);
+            }
+        }
+    }
+
+    /// After the submission finished: adds its pass times (or `wall`) to the total.
+    pub fn after_submit(&mut self, gpu: &Gpu, wall: Duration) -> Result<(), WgpuError> {
+        let Some(q) = &mut self.queries else {
+            self.total += wall;
+            return Ok(());
+        };
+        if q.used == 0 {
+            return Ok(());
+        }
+        let bytes = 2 * 8 * q.used as u64;
+        let ticks: Vec<u64> = crate::engine::read_mapped(gpu, &q.read, bytes, "timestamp readback")?;
+        let sum: u64 = ticks
+            .chunks_exact(2)
+            .map(|p| p[1].saturating_sub(p[0]))
+            .sum();
+        self.total += Duration::from_nanos((sum as f64 * q.period_ns) as u64);
+        q.used = 0;
+        Ok(())
+    }
+}

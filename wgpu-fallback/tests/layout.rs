@@ -1,0 +1,85 @@
+//! The WGSL declarations (shaders/types.wgsl) against the Rust structs of kernels-ptx:
+//! every member's offset and every struct's size, as naga lays them out. A shader that
+//! disagreed would read every buffer at the wrong offsets, so this fails first. Also
+//! checks that every stage's module parses and validates (no device needed).
+
+use std::mem::{offset_of, size_of};
+
+use strata_kernels::{Hit, Light, Params, Ray, Sphere};
+use strata_wgpu::shaders::{module_source, Stage, TYPES};
+
+/// (member, offset) of a Rust struct, in declaration order.
+macro_rules! members {
+    ($t:ty: $($f:ident),* $(,)?) => {
+        (stringify!($t), size_of::<$t>(), vec![$((stringify!($f), offset_of!($t, $f))),*])
+    };
+}
+
+fn rust_structs() -> Vec<(&'static str, usize, Vec<(&'static str, usize)>)> {
+    vec![
+        members!(Ray: origin, alive, dir, _pad),
+        members!(Hit: point, t, normal, sphere),
+        members!(Sphere: center, radius, color, alpha, specular, shininess, _pad),
+        members!(Light: position, _pad0, color, _pad1),
+        members!(Params: cam_origin, tan_half_fov, cam_forward, aspect, cam_right, width,
+            cam_up, height, ambient, num_spheres, background, num_lights, tile_x, tile_y,
+            tile_width, tile_height, mask_words, shared_spheres, _pad),
+    ]
+}
+
+#[test]
+fn wgsl_structs_match_rust_layouts() {
+    let module = naga::front::wgsl::parse_str(TYPES).expect("types.wgsl parses");
+    let mut layouter = naga::proc::Layouter::default();
+    layouter
+        .update(module.to_ctx())
+        .expect("types.wgsl lays out");
+    for (name, size, fields) in rust_structs() {
+        let (handle, ty) = module
+            .types
+            .iter()
+            .find(|(_, t)| t.name.as_deref() == Some(name))
+            .unwrap_or_else(|| panic!("types.wgsl declares no struct {name}"));
+        let naga::TypeInner::Struct { members, span } = &ty.inner else {
+            panic!("{name} in types.wgsl is not a struct");
+        };
+        let wgsl: Vec<(&str, usize)> = members
+            .iter()
+            .map(|m| (m.name.as_deref().unwrap_or("?"), m.offset as usize))
+            .collect();
+        assert_eq!(
+            wgsl, fields,
+            "{name}: WGSL members (name, offset) differ from the Rust struct's"
+        );
+        assert_eq!(*span as usize, size, "{name}: WGSL size {span} != Rust size {size}");
+        assert_eq!(
+            layouter[handle].size as usize, size,
+            "{name}: naga's layout size differs from Rust's"
+        );
+        // Arrays of the struct (the storage buffers) step by the Rust size too.
+        assert_eq!(
+            layouter[handle].to_stride() as usize,
+            size,
+            "{name}: array stride differs"
+        );
+    }
+}
+
+#[test]
+fn every_stage_module_validates() {
+    for stage in Stage::ALL {
+        // The smallest and the largest workgroup cache the engine may choose.
+        for capacity in [1, strata_wgpu::MAX_SHARED_SPHERES] {
+            let src = module_source(stage, capacity);
+            let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| {
+                panic!("{}.wgsl: {}", stage.name(), e.emit_to_string(&src))
+            });
+            naga::valid::Validator::new(
+                naga::valid::ValidationFlags::all(),
+                naga::valid::Capabilities::empty(),
+            )
+            .validate(&module)
+            .unwrap_or_else(|e| panic!("{}.wgsl: {}", stage.name(), e.emit_to_string(&src)));
+        }
+    }
+}
