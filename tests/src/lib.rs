@@ -20,8 +20,10 @@ pub fn open(kind: BackendKind, layout: Layout) -> AnyBackend {
 }
 
 /// `backend_test!(name, |backend| { ... });` defines `name::cpu`, `name::cuda_naive`,
-/// `name::cuda_incremental`, `name::cuda_hybrid` (ignored without a GPU), each running the
-/// body with that backend as `&mut AnyBackend`.
+/// `name::cuda_incremental`, `name::cuda_hybrid` (ignored without a GPU), and
+/// `name::wgpu_naive`, `name::wgpu_incremental`, `name::wgpu_hybrid`, each running the
+/// body with that backend as `&mut AnyBackend`. The wgpu arms are not ignored: CI runs them
+/// on Mesa's lavapipe, and without any adapter they fail, naming the package to install.
 #[macro_export]
 macro_rules! backend_test {
     ($name:ident, |$b:ident| $body:block) => {
@@ -50,6 +52,18 @@ macro_rules! backend_test {
             #[ignore = "needs a CUDA GPU: ci/gpu-check.sh runs it with --include-ignored"]
             fn cuda_hybrid() {
                 body(&mut $crate::open(BackendKind::Cuda, Layout::Hybrid));
+            }
+            #[test]
+            fn wgpu_naive() {
+                body(&mut $crate::open(BackendKind::Wgpu, Layout::Naive));
+            }
+            #[test]
+            fn wgpu_incremental() {
+                body(&mut $crate::open(BackendKind::Wgpu, Layout::Incremental));
+            }
+            #[test]
+            fn wgpu_hybrid() {
+                body(&mut $crate::open(BackendKind::Wgpu, Layout::Hybrid));
             }
         }
     };

@@ -3,6 +3,8 @@
 //! in [`crate::layered`]. [`AnyBackend`] picks one at run time (`--backend`).
 
 pub mod cpu;
+#[cfg(feature = "wgpu")]
+pub mod wgpu;
 
 use strata_kernels::{Params, Texel};
 
@@ -12,10 +14,12 @@ use crate::scene::gpu::GpuScene;
 /// `--backend`: where the layered algorithm runs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum BackendKind {
-    /// CUDA when a GPU is present, else the CPU.
+    /// CUDA when a GPU is present, else a wgpu discrete or integrated GPU, else the CPU.
     Auto,
     Cpu,
     Cuda,
+    /// WGSL on wgpu (Vulkan): any GPU, or Mesa's lavapipe on a CPU-only machine.
+    Wgpu,
 }
 
 /// `--layout`: how the GPU intersect kernel holds the sphere list (the paper's three).
@@ -46,31 +50,67 @@ impl Layout {
 pub enum BackendError {
     #[error("backend {0} is not available: {1}")]
     Unavailable(&'static str, String),
+    #[cfg(feature = "wgpu")]
+    #[error(transparent)]
+    Wgpu(#[from] strata_wgpu::WgpuError),
 }
 
 /// A backend chosen at run time.
 pub enum AnyBackend {
     Cpu(cpu::CpuBackend),
+    #[cfg(feature = "wgpu")]
+    Wgpu(wgpu::WgpuBackend),
 }
 
 impl AnyBackend {
     /// Opens the backend `kind` asks for; `auto` falls back along CUDA, then the CPU.
-    pub fn open(kind: BackendKind, _layout: Layout) -> Result<AnyBackend, BackendError> {
+    pub fn open(kind: BackendKind, layout: Layout) -> Result<AnyBackend, BackendError> {
         match kind {
-            BackendKind::Auto | BackendKind::Cpu => Ok(AnyBackend::Cpu(cpu::CpuBackend)),
+            BackendKind::Cpu => Ok(AnyBackend::Cpu(cpu::CpuBackend)),
             BackendKind::Cuda => Err(BackendError::Unavailable("cuda", "not built yet".into())),
+            BackendKind::Wgpu => Self::open_wgpu(layout, false),
+            // CUDA first (the cuda branch adds its attempt here), then a real GPU through
+            // wgpu: a CPU adapter such as lavapipe is no faster than the CPU backend.
+            BackendKind::Auto => match Self::open_wgpu(layout, true) {
+                Ok(b) => Ok(b),
+                Err(e) => {
+                    eprintln!("strata: no wgpu GPU ({e}); rendering on the CPU");
+                    Ok(AnyBackend::Cpu(cpu::CpuBackend))
+                }
+            },
         }
+    }
+
+    /// The wgpu backend on the best adapter (`gpu_only`: discrete or integrated GPUs only),
+    /// STRATA_WGPU_ADAPTER and STRATA_WGPU_MAX_TILE_PIXELS read from the environment.
+    #[cfg(feature = "wgpu")]
+    pub fn open_wgpu(layout: Layout, gpu_only: bool) -> Result<AnyBackend, BackendError> {
+        let mut options = wgpu::WgpuBackend::options(layout);
+        options.adapter.gpu_only = gpu_only;
+        Ok(AnyBackend::Wgpu(wgpu::WgpuBackend::open(&options)?))
+    }
+
+    #[cfg(not(feature = "wgpu"))]
+    pub fn open_wgpu(_layout: Layout, _gpu_only: bool) -> Result<AnyBackend, BackendError> {
+        Err(BackendError::Unavailable(
+            "wgpu",
+            "strata was built without the `wgpu` feature".into(),
+        ))
     }
 
     pub fn describe(&self) -> String {
         match self {
             AnyBackend::Cpu(b) => b.describe(),
+            #[cfg(feature = "wgpu")]
+            AnyBackend::Wgpu(b) => b.describe(),
         }
     }
 
     pub fn device_time(&self) -> Option<std::time::Duration> {
         match self {
             AnyBackend::Cpu(b) => b.device_time(),
+            #[cfg(feature = "wgpu")]
+            AnyBackend::Wgpu(b) => b.device_time(),
         }
     }
 
@@ -81,6 +121,8 @@ impl AnyBackend {
                 Ok(img) => Ok(img),
                 Err(never) => match never {},
             },
+            #[cfg(feature = "wgpu")]
+            AnyBackend::Wgpu(b) => Ok(crate::layered::render(b, scene)?),
         }
     }
 }

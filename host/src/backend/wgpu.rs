@@ -1,0 +1,97 @@
+//! The wgpu backend: a thin [`Backend`] impl over strata-wgpu's engine (the device side
+//! lives there because strata-wgpu cannot depend on this crate), driven by the same
+//! layered loop as every backend.
+
+use std::time::Duration;
+
+use strata_kernels::{Params, Texel};
+use strata_wgpu::{Engine, Frame, Layer, Options, WgpuError};
+
+use super::{Backend, Layout};
+use crate::scene::gpu::GpuScene;
+
+pub struct WgpuBackend {
+    engine: Engine,
+}
+
+impl WgpuBackend {
+    pub fn open(options: &Options) -> Result<Self, WgpuError> {
+        Ok(WgpuBackend {
+            engine: Engine::open(options)?,
+        })
+    }
+
+    /// The default options for `layout`.
+    pub fn options(layout: Layout) -> Options {
+        Options {
+            layout: match layout {
+                Layout::Naive => strata_wgpu::Layout::Naive,
+                Layout::Incremental => strata_wgpu::Layout::Incremental,
+                Layout::Hybrid => strata_wgpu::Layout::Hybrid,
+            },
+            ..Options::default()
+        }
+    }
+
+    pub fn adapter(&self) -> &strata_wgpu::AdapterSummary {
+        self.engine.adapter()
+    }
+}
+
+impl Backend for WgpuBackend {
+    type Frame = Frame;
+    type Layer = Layer;
+    type Error = WgpuError;
+
+    fn describe(&self) -> String {
+        self.engine.describe()
+    }
+
+    fn max_tile_pixels(&self, scene: &GpuScene, layers: u32) -> Result<u64, WgpuError> {
+        self.engine.max_tile_pixels(
+            scene.spheres.len(),
+            scene.lights.len(),
+            scene.params.mask_words,
+            layers,
+        )
+    }
+
+    fn begin(&mut self, scene: &GpuScene, tile_pixels: u64) -> Result<Frame, WgpuError> {
+        self.engine
+            .begin(&scene.spheres, &scene.lights, &scene.params, tile_pixels)
+    }
+    fn new_layer(&mut self, frame: &Frame) -> Result<Layer, WgpuError> {
+        self.engine.new_layer(frame)
+    }
+    fn set_tile(&mut self, frame: &mut Frame, params: &Params) -> Result<(), WgpuError> {
+        self.engine.set_tile(frame, params)
+    }
+    fn camera(&mut self, frame: &mut Frame) -> Result<(), WgpuError> {
+        self.engine.camera(frame)
+    }
+    fn intersect(&mut self, frame: &mut Frame) -> Result<(), WgpuError> {
+        self.engine.intersect(frame)
+    }
+    fn shadows(&mut self, frame: &mut Frame) -> Result<(), WgpuError> {
+        self.engine.shadows(frame)
+    }
+    fn lighting(&mut self, frame: &mut Frame, layer: &mut Layer) -> Result<(), WgpuError> {
+        self.engine.lighting(frame, layer)
+    }
+    fn reflect(&mut self, frame: &mut Frame) -> Result<(), WgpuError> {
+        self.engine.reflect(frame)
+    }
+    fn lerp(&mut self, frame: &mut Frame, image: &mut Layer, layer: &Layer) -> Result<(), WgpuError> {
+        self.engine.lerp(frame, image, layer)
+    }
+    fn clear(&mut self, frame: &mut Frame, image: &mut Layer) -> Result<(), WgpuError> {
+        self.engine.clear(frame, image)
+    }
+    fn read(&mut self, frame: &mut Frame, image: &Layer) -> Result<Vec<Texel>, WgpuError> {
+        self.engine.read(frame, image)
+    }
+
+    fn device_time(&self) -> Option<Duration> {
+        self.engine.device_time()
+    }
+}
