@@ -57,6 +57,9 @@ pub struct Options {
     /// STRATA_WGPU_MAX_TILE_PIXELS does.
     pub max_tile_pixels: Option<u64>,
     pub memory_budget: u64,
+    /// Caps the workgroup sphere cache below what the adapter allows (tests of the
+    /// incremental layout's batch loop on small scenes).
+    pub max_shared_spheres: Option<u32>,
 }
 
 impl Default for Options {
@@ -67,6 +70,7 @@ impl Default for Options {
             timestamps: true,
             max_tile_pixels: None,
             memory_budget: DEFAULT_MEMORY_BUDGET,
+            max_shared_spheres: None,
         }
     }
 }
@@ -147,7 +151,8 @@ impl Engine {
         let gpu = Gpu::open(&options.adapter, options.timestamps)?;
         let sphere_bytes = size_of::<Sphere>() as u32;
         let shared_capacity = (gpu.limits.max_compute_workgroup_storage_size / sphere_bytes)
-            .clamp(1, MAX_SHARED_SPHERES);
+            .clamp(1, MAX_SHARED_SPHERES)
+            .min(options.max_shared_spheres.unwrap_or(u32::MAX).max(1));
         let pipelines = Pipelines::new(&gpu, options.layout, shared_capacity)?;
         let timer = Timer::new(&gpu)?;
         let max_tile_override = options.max_tile_pixels.or_else(|| {
@@ -170,6 +175,10 @@ impl Engine {
 
     pub fn adapter(&self) -> &crate::AdapterSummary {
         &self.gpu.info
+    }
+
+    pub fn limits(&self) -> &wgpu::Limits {
+        &self.gpu.limits
     }
 
     pub fn describe(&self) -> String {
@@ -202,8 +211,14 @@ impl Engine {
         let storage = l.max_storage_buffer_binding_size.min(l.max_buffer_size);
         // Scene buffers cannot be split: they must fit as they are.
         for (name, bytes) in [
-            ("spheres", num_spheres.max(1) as u64 * size_of::<Sphere>() as u64),
-            ("lights", num_lights.max(1) as u64 * size_of::<Light>() as u64),
+            (
+                "spheres",
+                num_spheres.max(1) as u64 * size_of::<Sphere>() as u64,
+            ),
+            (
+                "lights",
+                num_lights.max(1) as u64 * size_of::<Light>() as u64,
+            ),
         ] {
             if bytes > storage {
                 return Err(WgpuError::BufferTooLarge {
@@ -252,7 +267,11 @@ impl Engine {
         let n = tile_pixels.max(1);
         let px = PixelBytes::new(params.mask_words);
         let storage = U::STORAGE | U::COPY_DST;
-        let params_buf = g.buffer("params", size_of::<Params>() as u64, U::UNIFORM | U::COPY_DST)?;
+        let params_buf = g.buffer(
+            "params",
+            size_of::<Params>() as u64,
+            U::UNIFORM | U::COPY_DST,
+        )?;
         let sphere_buf = g.buffer(
             "spheres",
             (spheres.len().max(1) * size_of::<Sphere>()) as u64,
@@ -269,11 +288,17 @@ impl Engine {
         let staging = g.buffer("image readback", n * px.texel, U::MAP_READ | U::COPY_DST)?;
         g.queue
             .write_buffer(&sphere_buf, 0, bytemuck::cast_slice(spheres));
-        g.queue.write_buffer(&light_buf, 0, bytemuck::cast_slice(lights));
+        g.queue
+            .write_buffer(&light_buf, 0, bytemuck::cast_slice(lights));
 
         let p = &self.pipelines;
         let camera = bind(g, &p.camera, "camera", &[&params_buf, &rays]);
-        let intersect = bind(g, &p.intersect, "intersect", &[&params_buf, &sphere_buf, &rays, &hits]);
+        let intersect = bind(
+            g,
+            &p.intersect,
+            "intersect",
+            &[&params_buf, &sphere_buf, &rays, &hits],
+        );
         let shadows = bind(
             g,
             &p.shadows,
@@ -335,7 +360,10 @@ impl Engine {
             Layout::Naive => 0,
             Layout::Incremental | Layout::Hybrid => self.shared_capacity.min(p.num_spheres).max(1),
         };
-        assert!(p.tile_pixels() as u64 <= frame.capacity, "tile larger than the frame");
+        assert!(
+            p.tile_pixels() as u64 <= frame.capacity,
+            "tile larger than the frame"
+        );
         frame.params = p;
         self.gpu
             .queue
@@ -347,16 +375,36 @@ impl Engine {
         self.dispatch("camera", Stage::Camera, &f.camera, f.params.tile_pixels())
     }
     pub fn intersect(&mut self, f: &Frame) -> Result<(), WgpuError> {
-        self.dispatch("intersect", Stage::Intersect, &f.intersect, f.params.tile_pixels())
+        self.dispatch(
+            "intersect",
+            Stage::Intersect,
+            &f.intersect,
+            f.params.tile_pixels(),
+        )
     }
     pub fn shadows(&mut self, f: &Frame) -> Result<(), WgpuError> {
-        self.dispatch("shadows", Stage::Shadows, &f.shadows, f.params.tile_pixels())
+        self.dispatch(
+            "shadows",
+            Stage::Shadows,
+            &f.shadows,
+            f.params.tile_pixels(),
+        )
     }
     pub fn lighting(&mut self, f: &Frame, layer: &Layer) -> Result<(), WgpuError> {
-        self.dispatch("lighting", Stage::Lighting, &layer.lighting, f.params.tile_pixels())
+        self.dispatch(
+            "lighting",
+            Stage::Lighting,
+            &layer.lighting,
+            f.params.tile_pixels(),
+        )
     }
     pub fn reflect(&mut self, f: &Frame) -> Result<(), WgpuError> {
-        self.dispatch("reflect", Stage::Reflect, &f.reflect, f.params.tile_pixels())
+        self.dispatch(
+            "reflect",
+            Stage::Reflect,
+            &f.reflect,
+            f.params.tile_pixels(),
+        )
     }
 
     pub fn lerp(&mut self, f: &Frame, image: &Layer, layer: &Layer) -> Result<(), WgpuError> {
@@ -500,9 +548,7 @@ impl Pipelines {
                 .device
                 .create_shader_module(wgpu::ShaderModuleDescriptor {
                     label: Some(stage.name()),
-                    source: wgpu::ShaderSource::Wgsl(
-                        module_source(stage, shared_capacity).into(),
-                    ),
+                    source: wgpu::ShaderSource::Wgsl(module_source(stage, shared_capacity).into()),
                 });
             let pipeline = gpu
                 .device

@@ -17,7 +17,10 @@ pub enum WgpuError {
     },
 
     #[error("building the {stage} pipeline failed: {message}")]
-    Pipeline { stage: &'static str, message: String },
+    Pipeline {
+        stage: &'static str,
+        message: String,
+    },
 
     #[error(
         "buffer {buffer} needs {bytes} bytes, over the adapter's {limit_name} of {limit} bytes"
@@ -50,7 +53,10 @@ pub enum WgpuError {
     DeviceLost { reason: String, message: String },
 
     #[error("the device reported an error during {during}: {message}")]
-    Device { during: &'static str, message: String },
+    Device {
+        during: &'static str,
+        message: String,
+    },
 
     #[error("waiting for the device failed during {during}: {source}")]
     Poll {

@@ -110,7 +110,8 @@ impl Timer {
             return Ok(());
         }
         let bytes = 2 * 8 * q.used as u64;
-        let ticks: Vec<u64> = crate::engine::read_mapped(gpu, &q.read, bytes, "timestamp readback")?;
+        let ticks: Vec<u64> =
+            crate::engine::read_mapped(gpu, &q.read, bytes, "timestamp readback")?;
         let sum: u64 = ticks
             .chunks_exact(2)
             .map(|p| p[1].saturating_sub(p[0]))

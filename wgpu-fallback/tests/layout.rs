@@ -51,7 +51,10 @@ fn wgsl_structs_match_rust_layouts() {
             wgsl, fields,
             "{name}: WGSL members (name, offset) differ from the Rust struct's"
         );
-        assert_eq!(*span as usize, size, "{name}: WGSL size {span} != Rust size {size}");
+        assert_eq!(
+            *span as usize, size,
+            "{name}: WGSL size {span} != Rust size {size}"
+        );
         assert_eq!(
             layouter[handle].size as usize, size,
             "{name}: naga's layout size differs from Rust's"
@@ -71,9 +74,8 @@ fn every_stage_module_validates() {
         // The smallest and the largest workgroup cache the engine may choose.
         for capacity in [1, strata_wgpu::MAX_SHARED_SPHERES] {
             let src = module_source(stage, capacity);
-            let module = naga::front::wgsl::parse_str(&src).unwrap_or_else(|e| {
-                panic!("{}.wgsl: {}", stage.name(), e.emit_to_string(&src))
-            });
+            let module = naga::front::wgsl::parse_str(&src)
+                .unwrap_or_else(|e| panic!("{}.wgsl: {}", stage.name(), e.emit_to_string(&src)));
             naga::valid::Validator::new(
                 naga::valid::ValidationFlags::all(),
                 naga::valid::Capabilities::empty(),

@@ -36,6 +36,10 @@ impl WgpuBackend {
     pub fn adapter(&self) -> &strata_wgpu::AdapterSummary {
         self.engine.adapter()
     }
+
+    pub fn engine(&self) -> &Engine {
+        &self.engine
+    }
 }
 
 impl Backend for WgpuBackend {
@@ -81,7 +85,12 @@ impl Backend for WgpuBackend {
     fn reflect(&mut self, frame: &mut Frame) -> Result<(), WgpuError> {
         self.engine.reflect(frame)
     }
-    fn lerp(&mut self, frame: &mut Frame, image: &mut Layer, layer: &Layer) -> Result<(), WgpuError> {
+    fn lerp(
+        &mut self,
+        frame: &mut Frame,
+        image: &mut Layer,
+        layer: &Layer,
+    ) -> Result<(), WgpuError> {
         self.engine.lerp(frame, image, layer)
     }
     fn clear(&mut self, frame: &mut Frame, image: &mut Layer) -> Result<(), WgpuError> {

@@ -26,7 +26,11 @@ fn wgpu_adapters() {
         );
     }
     for (i, a) in adapters.iter().enumerate() {
-        let auto = if a.is_gpu() { "" } else { ", not taken by --backend auto" };
+        let auto = if a.is_gpu() {
+            ""
+        } else {
+            ", not taken by --backend auto"
+        };
         println!(
             "wgpu[{i}]: {} ({:?}, {:?}, driver {}{auto})",
             a.name, a.device_type, a.backend, a.driver

@@ -1,0 +1,150 @@
+//! wgpu-specific checks (the shared ones run on wgpu through backend_test!): the tile split,
+//! the incremental layout's batch loop, and clear errors where the adapter's limits are
+//! passed. On a CPU-only machine these run on Mesa's lavapipe; without any adapter they
+//! fail, naming the package to install.
+
+use glam::DVec3;
+use strata::backend::wgpu::WgpuBackend;
+use strata::backend::Layout;
+use strata::image_io::Image;
+use strata::scene::gpu::GpuScene;
+use strata::scene::{Camera, Light, Scene, Sphere};
+use strata_wgpu::{Options, WgpuError};
+
+/// A small scene that uses every feature: reflections over several bounces, specular
+/// lobes, shadows, 35 lights (two words of shadow mask), a sphere seen from inside.
+fn busy_scene() -> Scene {
+    let mut spheres = vec![Sphere {
+        center: DVec3::new(0.0, -1001.0, 0.0),
+        radius: 1000.0,
+        color: DVec3::new(0.6, 0.6, 0.6),
+        alpha: 0.3,
+        specular: 0.0,
+        shininess: 32.0,
+    }];
+    for i in 0..5 {
+        for j in 0..4 {
+            let k = (i * 4 + j) as f64;
+            spheres.push(Sphere {
+                center: DVec3::new(i as f64 * 1.1 - 2.2, (j as f64 * 0.7).sin(), j as f64 * 1.3),
+                radius: 0.3 + 0.05 * (k % 3.0),
+                color: DVec3::new(0.2 + 0.04 * k, 0.9 - 0.03 * k, 0.5),
+                alpha: [0.0, 0.5, 0.9, 0.2][j],
+                specular: [0.0, 0.8, 0.3, 1.5][i % 4],
+                shininess: [32.0, 8.0, 100.0, 2.5][j],
+            });
+        }
+    }
+    let lights = (0..35)
+        .map(|k| Light {
+            position: DVec3::new(
+                (k as f64 * 0.9).cos() * 8.0,
+                4.0 + (k % 5) as f64,
+                -6.0 + k as f64 * 0.2,
+            ),
+            color: DVec3::splat(0.04),
+        })
+        .collect();
+    Scene {
+        width: 61,
+        height: 37,
+        camera: Camera {
+            position: DVec3::new(0.5, 1.5, -6.0),
+            look_at: DVec3::new(0.0, 0.0, 1.5),
+            up: DVec3::Y,
+            fov_y_deg: 55.0,
+        },
+        max_bounces: 4,
+        background: DVec3::new(0.1, 0.2, 0.3),
+        ambient: DVec3::splat(0.1),
+        lights,
+        spheres,
+    }
+}
+
+fn open(layout: Layout, tweak: impl FnOnce(&mut Options)) -> WgpuBackend {
+    let mut options = WgpuBackend::options(layout);
+    tweak(&mut options);
+    WgpuBackend::open(&options)
+        .unwrap_or_else(|e| panic!("wgpu backend requested by this test but not available: {e}"))
+}
+
+fn render(b: &mut WgpuBackend, scene: &Scene) -> Result<Image, WgpuError> {
+    strata::layered::render(b, &GpuScene::new(scene, scene.max_bounces))
+}
+
+/// A tile split (tiles of 37 pixels: pieces of rows; and of 3 rows) renders the very same
+/// image as one tile: every stage is per pixel, so only the Params offsets change.
+#[test]
+fn tile_split_equals_unsplit() {
+    let scene = busy_scene();
+    for layout in Layout::ALL {
+        let whole = render(&mut open(layout, |_| {}), &scene).unwrap();
+        for tile in [37, 3 * 61] {
+            let split = render(
+                &mut open(layout, |o| o.max_tile_pixels = Some(tile)),
+                &scene,
+            )
+            .unwrap();
+            assert!(
+                whole == split,
+                "{}: tiles of {tile} pixels differ from the unsplit render",
+                layout.name()
+            );
+        }
+    }
+}
+
+/// The incremental and hybrid layouts with a cache of 1 and 7 spheres (21 in the scene:
+/// many batches, a partial last one; a prefix and a rest) equal the naive layout exactly:
+/// the same spheres are folded in the same order.
+#[test]
+fn small_workgroup_caches_equal_naive() {
+    let scene = busy_scene();
+    let naive = render(&mut open(Layout::Naive, |_| {}), &scene).unwrap();
+    for layout in [Layout::Incremental, Layout::Hybrid] {
+        for cache in [1, 7] {
+            let mut b = open(layout, |o| o.max_shared_spheres = Some(cache));
+            let image = render(&mut b, &scene).unwrap();
+            assert!(
+                image == naive,
+                "{} with a cache of {cache} differs from naive",
+                layout.name()
+            );
+        }
+    }
+}
+
+/// A memory budget smaller than one pixel's buffers: a clear error, not a panic.
+#[test]
+fn budget_below_one_pixel_is_a_clear_error() {
+    let scene = busy_scene();
+    let err = render(&mut open(Layout::Naive, |o| o.memory_budget = 100), &scene).unwrap_err();
+    assert!(
+        matches!(err, WgpuError::TileTooSmall { .. }),
+        "expected TileTooSmall, got {err}"
+    );
+    eprintln!("as expected: {err}");
+}
+
+/// A scene whose sphere buffer passes the adapter's storage binding limit is refused with
+/// the buffer, its size and the limit named, before any buffer is created.
+#[test]
+fn sphere_buffer_over_the_limit_is_a_clear_error() {
+    let b = open(Layout::Naive, |_| {});
+    let limit = b.engine().limits().max_storage_buffer_binding_size;
+    // Only the count is looked at, so no such list is allocated.
+    let spheres = (limit / 48 + 1) as usize;
+    let e = b.engine().max_tile_pixels(spheres, 1, 1, 2).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            WgpuError::BufferTooLarge {
+                buffer: "spheres",
+                ..
+            }
+        ),
+        "expected BufferTooLarge for spheres, got {e}"
+    );
+    eprintln!("as expected: {e}");
+}
