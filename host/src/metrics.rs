@@ -1,1 +1,118 @@
-//! Image comparison: max abs diff, RMSE, PSNR, fractions within 1/255 and 2/255. (Filled in.)
+//! Image comparison: max abs diff, RMSE, PSNR and the fractions of pixels within 1/255 and
+//! 2/255, as `strata compare` and `strata check` print them.
+//!
+//! Every figure is computed on the values as given, unclamped: the error of a renderer is
+//! measured in linear radiance, where a highlight of 3.0 against 2.0 is a real difference.
+//! A caller that wants the error a viewer would see (display space) clamps both images
+//! with [`clamp01`] first. A NaN in either image makes max abs diff and RMSE NaN, and its
+//! pixel counts as outside every tolerance, so a NaN can never pass as agreement.
+
+use std::fmt;
+
+use crate::image_io::Image;
+
+#[derive(Debug, thiserror::Error, PartialEq, Eq)]
+pub enum MetricsError {
+    #[error("image sizes differ: {}x{} against {}x{}", .a.0, .a.1, .b.0, .b.1)]
+    SizeMismatch { a: (u32, u32), b: (u32, u32) },
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Comparison {
+    pub pixels: usize,
+    /// Largest |a - b| over every channel of every pixel.
+    pub max_abs: f64,
+    /// Root mean square of a - b over every channel.
+    pub rmse: f64,
+    /// 10 log10(1 / MSE) dB (peak 1.0); +inf for identical images.
+    pub psnr: f64,
+    /// Fraction of pixels whose largest channel difference is <= 1/255.
+    pub within_1: f64,
+    /// Fraction of pixels whose largest channel difference is <= 2/255.
+    pub within_2: f64,
+}
+
+impl Comparison {
+    pub fn new(a: &Image, b: &Image) -> Result<Comparison, MetricsError> {
+        if (a.width, a.height) != (b.width, b.height) || a.pixels.len() != b.pixels.len() {
+            return Err(MetricsError::SizeMismatch {
+                a: (a.width, a.height),
+                b: (b.width, b.height),
+            });
+        }
+        let (one, two) = (1.0 / 255.0, 2.0 / 255.0);
+        let (mut max_abs, mut sum_sq) = (0.0f64, 0.0f64);
+        let (mut within_1, mut within_2) = (0usize, 0usize);
+        for (pa, pb) in a.pixels.iter().zip(&b.pixels) {
+            // f32 - f32 in f64 is exact, so tiny differences are not rounded away.
+            let mut worst = 0.0f64;
+            for c in 0..3 {
+                let d = (pa[c] as f64 - pb[c] as f64).abs();
+                // NaN.max(x) would drop the NaN; keep it visible instead.
+                worst = if d.is_nan() || worst.is_nan() {
+                    f64::NAN
+                } else {
+                    worst.max(d)
+                };
+                sum_sq += d * d;
+            }
+            max_abs = if worst.is_nan() || max_abs.is_nan() {
+                f64::NAN
+            } else {
+                max_abs.max(worst)
+            };
+            within_1 += (worst <= one) as usize;
+            within_2 += (worst <= two) as usize;
+        }
+        let n = a.pixels.len();
+        // Two empty images agree perfectly rather than dividing by zero.
+        let mse = if n == 0 { 0.0 } else { sum_sq / (3 * n) as f64 };
+        let fraction = |k: usize| if n == 0 { 1.0 } else { k as f64 / n as f64 };
+        Ok(Comparison {
+            pixels: n,
+            max_abs,
+            rmse: mse.sqrt(),
+            psnr: if mse == 0.0 {
+                f64::INFINITY
+            } else {
+                -10.0 * mse.log10()
+            },
+            within_1: fraction(within_1),
+            within_2: fraction(within_2),
+        })
+    }
+}
+
+impl fmt::Display for Comparison {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let psnr = if self.psnr.is_infinite() && self.psnr > 0.0 {
+            "inf".to_string()
+        } else {
+            format!("{:.2}", self.psnr)
+        };
+        write!(
+            f,
+            "max abs {:.3e}  rmse {:.3e}  psnr {} dB  within 1/255 {:.4}%  within 2/255 {:.4}%  ({} px)",
+            self.max_abs,
+            self.rmse,
+            psnr,
+            self.within_1 * 100.0,
+            self.within_2 * 100.0,
+            self.pixels
+        )
+    }
+}
+
+/// `image` in display space: every channel clamped to [0, 1], as an 8-bit file stores it
+/// before rounding. A NaN stays NaN (so a comparison still sees it).
+pub fn clamp01(image: &Image) -> Image {
+    Image {
+        width: image.width,
+        height: image.height,
+        pixels: image
+            .pixels
+            .iter()
+            .map(|p| p.map(|c| c.clamp(0.0, 1.0)))
+            .collect(),
+    }
+}

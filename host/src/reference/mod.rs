@@ -1,2 +1,5 @@
-//! The CPU reference renderers: Algorithm 1 (recursive, f64: the oracle) and Algorithm 2
-//! (naive iteration, f32). (Filled in by the reference work.)
+//! The CPU reference renderers: Algorithm 1 ([`recursive`], f64: the oracle) and
+//! Algorithm 2 ([`naive`], f32: the iteration the paper shows to be wrong).
+
+pub mod naive;
+pub mod recursive;
