@@ -219,9 +219,9 @@ fn far_small_sphere_is_robust() {
     // discriminant r^2 - h^2 is far below the rounding of D^2 (f64: D = 1e8, ulp(D^2) = 2;
     // f32: D = 1e3, ulp(D^2) = 0.0625), so b^2 - c says "tangent" to every ray, hit or
     // miss; r^2 - |f - (f.d) d|^2 does not.
-    let r = 0.1;
+    let r: f64 = 0.1;
     for h in [0.0, 0.03, 0.05, 0.09, 0.11, 0.15, 0.2, 0.5] {
-        let truth = (h < r).then(|| ((r * r - h * h) as f64).sqrt());
+        let truth = (h < r).then(|| (r * r - h * h).sqrt());
         // f64 reference
         let (d64, o64) = (1e8, v(h, 0.0, 0.0));
         let s = grey(v(0.0, 0.0, d64), r);
