@@ -1,10 +1,117 @@
+//! `strata bench`: whole renders timed repeatedly; medians, not means, because the
+//! machines are noisy. Device time comes from the backend's own events where it has them.
+
 use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+use strata::backend::{AnyBackend, BackendKind, Layout};
+use strata::scene::gpu::GpuScene;
+
+use super::render::{load_scene, Algorithm};
 
 #[derive(clap::Args)]
 pub struct BenchArgs {
     pub scene: PathBuf,
+    #[arg(long, value_enum, default_value_t = BackendKind::Auto)]
+    pub backend: BackendKind,
+    #[arg(long, value_enum, default_value_t = Algorithm::Layered)]
+    pub algorithm: Algorithm,
+    /// Layouts to time (repeatable); default: the naive layout.
+    #[arg(long, value_enum)]
+    pub layout: Vec<Layout>,
+    /// Timed renders (the paper times 30).
+    #[arg(long, default_value_t = 30)]
+    pub renders: usize,
+    /// Untimed renders first (module load, allocation, caches).
+    #[arg(long, default_value_t = 1)]
+    pub warmup: usize,
+    #[arg(long)]
+    pub bounces: Option<u32>,
 }
 
-pub fn run(_a: BenchArgs) -> anyhow::Result<()> {
-    anyhow::bail!("bench: not written yet")
+/// median, min, max
+fn summary(mut xs: Vec<Duration>) -> Option<(f64, f64, f64)> {
+    if xs.is_empty() {
+        return None;
+    }
+    xs.sort();
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    let n = xs.len();
+    let median = if n % 2 == 1 {
+        ms(xs[n / 2])
+    } else {
+        (ms(xs[n / 2 - 1]) + ms(xs[n / 2])) / 2.0
+    };
+    Some((median, ms(xs[0]), ms(xs[n - 1])))
+}
+
+fn fmt(s: Option<(f64, f64, f64)>) -> String {
+    match s {
+        Some((med, min, max)) => format!("{med:10.3} {min:10.3} {max:10.3}"),
+        None => format!("{:>10} {:>10} {:>10}", "-", "-", "-"),
+    }
+}
+
+pub fn run(a: BenchArgs) -> anyhow::Result<()> {
+    anyhow::ensure!(a.renders > 0, "--renders must be at least 1");
+    let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
+    let layouts = if a.layout.is_empty() {
+        vec![Layout::Naive]
+    } else {
+        a.layout.clone()
+    };
+    println!(
+        "# {}: {}x{}, {} spheres, {} lights, {} bounces, {} renders after {} warm-up",
+        a.scene.display(),
+        scene.width,
+        scene.height,
+        scene.spheres.len(),
+        scene.lights.len(),
+        bounces,
+        a.renders,
+        a.warmup
+    );
+    println!(
+        "{:<44} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10}",
+        "backend / layout", "wall med", "wall min", "wall max", "dev med", "dev min", "dev max"
+    );
+    let gpu = GpuScene::new(&scene, bounces);
+    for layout in layouts {
+        let mut wall = Vec::with_capacity(a.renders);
+        let mut device = Vec::with_capacity(a.renders);
+        let label;
+        if a.algorithm == Algorithm::Layered {
+            let mut b = AnyBackend::open(a.backend, layout)?;
+            label = format!("{} / {}", b.describe(), layout.name());
+            for i in 0..a.warmup + a.renders {
+                let t = Instant::now();
+                b.render(&gpu)?;
+                if i >= a.warmup {
+                    wall.push(t.elapsed());
+                    device.extend(b.device_time());
+                }
+            }
+        } else {
+            label = format!("cpu / {:?}", a.algorithm);
+            for i in 0..a.warmup + a.renders {
+                let t = Instant::now();
+                super::render::render(&scene, bounces, a.algorithm, BackendKind::Cpu, layout)?;
+                if i >= a.warmup {
+                    wall.push(t.elapsed());
+                }
+            }
+        }
+        println!(
+            "{label:<44} {} {}",
+            fmt(summary(wall)),
+            fmt(summary(device))
+        );
+        if a.algorithm != Algorithm::Layered {
+            break; // layouts mean nothing to the CPU-only algorithms
+        }
+    }
+    println!(
+        "(milliseconds; dev = the backend's own device timing of the stages, where it has one)"
+    );
+    Ok(())
 }

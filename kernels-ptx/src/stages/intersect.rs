@@ -31,7 +31,8 @@ pub fn sphere_t(o: Vec3, d: Vec3, s: &Sphere) -> f32 {
     let b = f.dot(d);
     let r2 = s.radius * s.radius;
     let disc = r2 - (f - d * b).length_squared();
-    if !(disc >= 0.0) {
+    // Written so that a NaN discriminant also misses.
+    if disc.is_nan() || disc < 0.0 {
         return f32::INFINITY;
     }
     let root = sqrt(disc);
@@ -54,14 +55,12 @@ pub fn sphere_t(o: Vec3, d: Vec3, s: &Sphere) -> f32 {
 pub fn nearest_in(ray: &Ray, spheres: &[Sphere], first: u32, best: &mut Nearest) {
     let o = Vec3::from_array(ray.origin);
     let d = Vec3::from_array(ray.dir);
-    let mut index = first;
-    for s in spheres {
+    for (index, s) in (first..).zip(spheres) {
         let t = sphere_t(o, d, s);
         if t < best.t {
             best.t = t;
             best.sphere = index;
         }
-        index += 1;
     }
 }
 
