@@ -1,10 +1,110 @@
+//! `strata info SCENE`: what a scene holds and which pipeline stages it needs.
+
 use std::path::PathBuf;
+
+use glam::DVec3;
+use strata::scene::stats::{light_bounds, primary_hits, sphere_bounds, spheres_containing, Aabb};
+use strata::scene::{self, Scene};
 
 #[derive(clap::Args)]
 pub struct InfoArgs {
     pub scene: PathBuf,
 }
 
-pub fn run(_a: InfoArgs) -> anyhow::Result<()> {
-    anyhow::bail!("info: not written yet")
+pub fn run(a: InfoArgs) -> anyhow::Result<()> {
+    let scene = scene::load(&a.scene)?;
+    print!("{}", describe(&a.scene.display().to_string(), &scene));
+    Ok(())
+}
+
+fn v(p: DVec3) -> String {
+    format!("[{:.3}, {:.3}, {:.3}]", p.x, p.y, p.z)
+}
+
+fn aabb(b: Aabb) -> String {
+    format!("{} .. {}", v(b.min), v(b.max))
+}
+
+fn yes(b: bool) -> &'static str {
+    if b {
+        "yes"
+    } else {
+        "no"
+    }
+}
+
+fn describe(name: &str, s: &Scene) -> String {
+    let alphas = s.spheres.iter().map(|s| s.alpha);
+    let alpha_min = alphas.clone().fold(f64::INFINITY, f64::min);
+    let alpha_max = alphas.fold(f64::NEG_INFINITY, f64::max);
+    let reflective = s.spheres.iter().filter(|s| s.alpha > 0.0).count();
+    let specular = s.spheres.iter().filter(|s| s.specular > 0.0).count();
+    let inside = spheres_containing(s, s.camera.position);
+    let hits = primary_hits(s);
+    // A stage is needed only when it can change a pixel: shadow rays only test lights,
+    // and reflections only add weight when some sphere reflects and a bounce is traced.
+    let shadows = !s.lights.is_empty();
+    let reflections = reflective > 0 && s.max_bounces > 0;
+    let highlights = specular > 0 && shadows;
+
+    let mut out = String::new();
+    let mut line = |k: &str, val: String| out.push_str(&format!("{k:<20}{val}\n"));
+    line("scene", name.to_string());
+    line("image", format!("{} x {}", s.width, s.height));
+    line("spheres", s.spheres.len().to_string());
+    line("lights", s.lights.len().to_string());
+    line("max bounces", s.max_bounces.to_string());
+    line("sphere bounds", aabb(sphere_bounds(s)));
+    line(
+        "light bounds",
+        light_bounds(s).map_or("none (no lights)".into(), aabb),
+    );
+    line("alpha", format!("min {alpha_min}, max {alpha_max}"));
+    line(
+        "reflective",
+        format!("{reflective} of {} spheres (alpha > 0)", s.spheres.len()),
+    );
+    line(
+        "specular",
+        format!("{} ({specular} spheres with specular > 0)", yes(specular > 0)),
+    );
+    line(
+        "camera inside",
+        if inside.is_empty() {
+            "no".into()
+        } else {
+            let list: Vec<String> = inside.iter().map(|i| format!("sphere[{i}]")).collect();
+            format!("yes: {}", list.join(", "))
+        },
+    );
+    line(
+        "primary hits",
+        format!(
+            "{:.2}% ({} of {} rays, f32 kernel intersection)",
+            100.0 * hits.hit_fraction(),
+            hits.rays() - hits.misses,
+            hits.rays()
+        ),
+    );
+    // One sphere taking most rays (a backdrop, a room) hides how dense the rest is.
+    if let Some((i, &n)) = hits.per_sphere.iter().enumerate().max_by_key(|&(_, n)| n) {
+        line(
+            "most hit",
+            format!(
+                "sphere[{i}]: {:.2}% of rays",
+                100.0 * n as f64 / hits.rays() as f64
+            ),
+        );
+    }
+    line("needs shadows", format!("{} (lights: {})", yes(shadows), s.lights.len()));
+    line(
+        "needs reflections",
+        format!(
+            "{} (reflective spheres: {reflective}, max bounces: {})",
+            yes(reflections),
+            s.max_bounces
+        ),
+    );
+    line("needs highlights", yes(highlights).to_string());
+    out
 }

@@ -1,19 +1,167 @@
-//! TOML scene files (SPEC "Scene file"): parsing and validation. (Filled in by the scene work.)
+//! TOML scene files (SPEC "Scene file"): read, parse into [`raw`](super::raw) shapes,
+//! then [`validate`](super::validate) every rule into a [`Scene`].
+//!
+//! Every error names the file, the key (with the sphere or light index, 0-based, as in
+//! `Scene::spheres`) and the rule broken:
+//! `scenes/x.toml: sphere[3].radius = -1: must be > 0`.
 
-use std::path::Path;
+use std::fmt;
+use std::path::{Path, PathBuf};
 
+use super::locate::{key_at, line_col};
+use super::raw::RawScene;
+use super::validate::validate;
 use super::Scene;
 
 #[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct SceneError(pub String);
-
-pub fn parse(_text: &str, _name: &str) -> Result<Scene, SceneError> {
-    Err(SceneError("scene loading not written yet".into()))
+pub enum SceneError {
+    /// The file could not be read.
+    #[error("{}: {source}", .path.display())]
+    Read {
+        path: PathBuf,
+        source: std::io::Error,
+    },
+    /// A key is missing, unknown, of the wrong type or breaks a rule of SPEC.md. `line`
+    /// is known for errors found while parsing (the validated values carry no spans).
+    #[error("{file}: {key}{}: {rule}{}", Value(.value), Line(.line))]
+    Invalid {
+        file: String,
+        key: String,
+        /// The offending value as written or as read, when there is one.
+        value: Option<String>,
+        rule: String,
+        line: Option<usize>,
+    },
+    /// Not TOML at all (or a duplicate key): only the place can be named.
+    #[error("{file}: line {line}, column {column}: {message}")]
+    Syntax {
+        file: String,
+        line: usize,
+        column: usize,
+        message: String,
+    },
 }
 
+struct Value<'a>(&'a Option<String>);
+
+impl fmt::Display for Value<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.0 {
+            Some(v) => write!(f, " = {v}"),
+            None => Ok(()),
+        }
+    }
+}
+
+struct Line<'a>(&'a Option<usize>);
+
+impl fmt::Display for Line<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.0 {
+            Some(l) => write!(f, " (line {l})"),
+            None => Ok(()),
+        }
+    }
+}
+
+/// Reads and validates the scene at `path`; messages name the path as given.
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
-    let text = std::fs::read_to_string(path)
-        .map_err(|e| SceneError(format!("{}: {e}", path.display())))?;
+    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
+        path: path.to_path_buf(),
+        source,
+    })?;
     parse(&text, &path.display().to_string())
+}
+
+/// Parses and validates scene text; `name` is the file name used in messages.
+pub fn parse(text: &str, name: &str) -> Result<Scene, SceneError> {
+    let raw: RawScene = toml::from_str(text).map_err(|e| toml_error(text, name, &e))?;
+    validate(&raw, name)
+}
+
+/// Turns toml's error (a message and a span) into one that names the key.
+fn toml_error(text: &str, file: &str, e: &toml::de::Error) -> SceneError {
+    let pos = e.span().map_or(0, |s| s.start);
+    let (line, column) = line_col(text, pos);
+    let Some(mut key) = key_at(text, pos) else {
+        return SceneError::Syntax {
+            file: file.to_string(),
+            line,
+            column,
+            message: e.message().trim().to_string(),
+        };
+    };
+    let message = e.message().trim();
+    let (rule, value) = if let Some(field) = quoted_after(message, "missing field ") {
+        key = format!("{key}.{field}");
+        ("missing required key".to_string(), None)
+    } else if let Some(field) = quoted_after(message, "unknown field ") {
+        // toml points at the unknown key itself, so `key` already ends with it.
+        if !key.ends_with(&field) {
+            key = format!("{key}.{field}");
+        }
+        let expected = message
+            .split_once(", expected ")
+            .map(|(_, rest)| format!(" (expected {})", rest.replace('`', "")))
+            .unwrap_or_default();
+        (format!("unknown key{expected}"), None)
+    } else if let Some(rest) = message.strip_prefix("invalid type: ") {
+        let (found, expected) = rest.split_once(", expected ").unwrap_or((rest, "?"));
+        let value = e.span().map(|s| snippet(&text[s]));
+        (
+            format!("must be {}, not {}", plain_type(expected), found_type(found)),
+            value,
+        )
+    } else {
+        (message.to_string(), e.span().map(|s| snippet(&text[s])))
+    };
+    SceneError::Invalid {
+        file: file.to_string(),
+        key,
+        value,
+        rule,
+        line: Some(line),
+    }
+}
+
+/// `name` in "prefix`name`...".
+fn quoted_after(message: &str, prefix: &str) -> Option<String> {
+    let rest = message.strip_prefix(prefix)?.strip_prefix('`')?;
+    Some(rest.split('`').next()?.to_string())
+}
+
+/// serde's names for our raw types, in the words of the scene format.
+fn plain_type(expected: &str) -> &str {
+    match expected {
+        "f64" => "a number",
+        "i64" => "an integer",
+        "a sequence" => "an array of 3 numbers",
+        e if e.starts_with("struct ") => "a table",
+        e => e,
+    }
+}
+
+/// serde's "string \"x\"" / "floating point `1.5`" without the value (shown separately).
+fn found_type(found: &str) -> &str {
+    let kind = found.split([' ', '`', '"']).next().unwrap_or(found);
+    match kind {
+        "floating" => "a float",
+        "integer" => "an integer",
+        "string" => "a string",
+        "boolean" => "a boolean",
+        "sequence" => "an array",
+        "map" => "a table",
+        _ => found,
+    }
+}
+
+/// The offending text, on one line and short enough for a message.
+fn snippet(s: &str) -> String {
+    let s = s.trim();
+    let first = s.lines().next().unwrap_or("");
+    if first.chars().count() > 40 || first.len() < s.len() {
+        format!("{}...", first.chars().take(40).collect::<String>())
+    } else {
+        first.to_string()
+    }
 }

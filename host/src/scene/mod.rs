@@ -4,7 +4,12 @@
 pub mod camera;
 pub mod gpu;
 pub mod load;
+mod locate;
+pub mod paper51;
+mod raw;
+pub mod stats;
 mod types;
+mod validate;
 
 pub use camera::CameraBasis;
 pub use load::{load, parse, SceneError};

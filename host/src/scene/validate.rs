@@ -1,0 +1,229 @@
+//! The rules of SPEC "Scene file", checked in file order so the first error reported is
+//! the first one a reader meets.
+//!
+//! Beyond SPEC's words (its "choose what a careful renderer would"): every number must
+//! also be finite in f32, because the GPU backends render the same scene rounded to f32
+//! and a value that overflows there would make the backends disagree; and a radius or
+//! shininess must stay > 0 after that rounding.
+
+use glam::DVec3;
+
+use super::raw::{RawLight, RawScene, RawSphere};
+use super::{
+    Camera, Light, Scene, SceneError, Sphere, DEFAULT_AMBIENT, DEFAULT_SHININESS, MAX_BOUNCES,
+    MAX_IMAGE_SIDE,
+};
+
+/// Smallest sine of the angle between `up` and the view direction: below it the camera's
+/// right vector, cross(f, up) normalised, is dominated by rounding.
+const MIN_UP_SINE: f64 = 1e-6;
+
+type Result<T> = std::result::Result<T, SceneError>;
+
+pub fn validate(raw: &RawScene, file: &str) -> Result<Scene> {
+    let v = Validator { file };
+    let width = v.side("image.width", raw.image.width)?;
+    let height = v.side("image.height", raw.image.height)?;
+    let camera = v.camera(raw)?;
+    let r = &raw.render;
+    let max_bounces = v.int_in("render.max_bounces", r.max_bounces, 0, MAX_BOUNCES)?;
+    let background = match &r.background {
+        Some(c) => v.colour("render.background", c)?,
+        None => DVec3::ZERO,
+    };
+    let ambient = match &r.ambient {
+        Some(c) => v.colour("render.ambient", c)?,
+        None => DVec3::from_array(DEFAULT_AMBIENT),
+    };
+    let lights = raw
+        .light
+        .iter()
+        .enumerate()
+        .map(|(i, l)| v.light(i, l))
+        .collect::<Result<Vec<_>>>()?;
+    if raw.sphere.is_empty() {
+        return Err(v.err("sphere", None, "at least one [[sphere]] is required"));
+    }
+    let spheres = raw
+        .sphere
+        .iter()
+        .enumerate()
+        .map(|(i, s)| v.sphere(i, s))
+        .collect::<Result<Vec<_>>>()?;
+    Ok(Scene {
+        width,
+        height,
+        camera,
+        max_bounces,
+        background,
+        ambient,
+        lights,
+        spheres,
+    })
+}
+
+struct Validator<'a> {
+    file: &'a str,
+}
+
+fn show_vec(v: &[f64]) -> String {
+    let parts: Vec<String> = v.iter().map(|x| x.to_string()).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+fn show3(v: DVec3) -> String {
+    show_vec(&v.to_array())
+}
+
+impl Validator<'_> {
+    fn err(&self, key: &str, value: Option<String>, rule: &str) -> SceneError {
+        SceneError::Invalid {
+            file: self.file.to_string(),
+            key: key.to_string(),
+            value,
+            rule: rule.to_string(),
+            line: None,
+        }
+    }
+
+    fn int_in(&self, key: &str, x: i64, lo: u32, hi: u32) -> Result<u32> {
+        if x < lo as i64 || x > hi as i64 {
+            return Err(self.err(key, Some(x.to_string()), &format!("must be in {lo}..={hi}")));
+        }
+        Ok(x as u32)
+    }
+
+    fn side(&self, key: &str, x: i64) -> Result<u32> {
+        self.int_in(key, x, 1, MAX_IMAGE_SIDE)
+    }
+
+    /// Finite in f64 and in f32 (see the module comment).
+    fn number(&self, key: &str, x: f64, shown: &dyn Fn() -> String) -> Result<f64> {
+        if !x.is_finite() {
+            return Err(self.err(key, Some(shown()), "must be finite (no nan or inf)"));
+        }
+        if x.abs() > f32::MAX as f64 {
+            return Err(self.err(
+                key,
+                Some(shown()),
+                "must be finite in f32 (|x| <= 3.4e38): the GPU backends render in f32",
+            ));
+        }
+        Ok(x)
+    }
+
+    fn scalar(&self, key: &str, x: f64) -> Result<f64> {
+        self.number(key, x, &|| x.to_string())
+    }
+
+    fn vec3(&self, key: &str, v: &[f64]) -> Result<DVec3> {
+        if v.len() != 3 {
+            return Err(self.err(
+                key,
+                Some(show_vec(v)),
+                &format!("must be exactly 3 numbers, not {}", v.len()),
+            ));
+        }
+        for &x in v {
+            self.number(key, x, &|| show_vec(v))?;
+        }
+        Ok(DVec3::new(v[0], v[1], v[2]))
+    }
+
+    /// A colour: three finite numbers, each >= 0 (linear and unclamped, so > 1 is fine).
+    fn colour(&self, key: &str, v: &[f64]) -> Result<DVec3> {
+        let c = self.vec3(key, v)?;
+        if c.min_element() < 0.0 {
+            return Err(self.err(key, Some(show3(c)), "every component must be >= 0"));
+        }
+        Ok(c)
+    }
+
+    fn camera(&self, raw: &RawScene) -> Result<Camera> {
+        let c = &raw.camera;
+        let position = self.vec3("camera.position", &c.position)?;
+        let look_at = self.vec3("camera.look_at", &c.look_at)?;
+        let up = self.vec3("camera.up", &c.up)?;
+        let fov = self.scalar("camera.fov_y_deg", c.fov_y_deg)?;
+        if position == look_at {
+            return Err(self.err(
+                "camera.look_at",
+                Some(show3(look_at)),
+                "must differ from camera.position (no view direction)",
+            ));
+        }
+        let f = (look_at - position).normalize();
+        if up == DVec3::ZERO || f.cross(up.normalize()).length() < MIN_UP_SINE {
+            return Err(self.err(
+                "camera.up",
+                Some(show3(up)),
+                &format!(
+                    "must not be parallel to look_at - position ({})",
+                    show3(look_at - position)
+                ),
+            ));
+        }
+        if !(fov > 0.0 && fov < 180.0) {
+            return Err(self.err(
+                "camera.fov_y_deg",
+                Some(fov.to_string()),
+                "must be in 0 < fov < 180",
+            ));
+        }
+        Ok(Camera {
+            position,
+            look_at,
+            up,
+            fov_y_deg: fov,
+        })
+    }
+
+    fn light(&self, i: usize, l: &RawLight) -> Result<Light> {
+        Ok(Light {
+            position: self.vec3(&format!("light[{i}].position"), &l.position)?,
+            color: self.colour(&format!("light[{i}].color"), &l.color)?,
+        })
+    }
+
+    fn sphere(&self, i: usize, s: &RawSphere) -> Result<Sphere> {
+        let key = |k: &str| format!("sphere[{i}].{k}");
+        let center = self.vec3(&key("center"), &s.center)?;
+        let radius = self.scalar(&key("radius"), s.radius)?;
+        if !(radius > 0.0 && radius as f32 > 0.0) {
+            return Err(self.err(&key("radius"), Some(radius.to_string()), "must be > 0"));
+        }
+        let color = self.colour(&key("color"), &s.color)?;
+        let alpha = self.scalar(&key("alpha"), s.alpha)?;
+        if !(0.0..=1.0).contains(&alpha) {
+            return Err(self.err(
+                &key("alpha"),
+                Some(alpha.to_string()),
+                "must be in [0, 1]",
+            ));
+        }
+        let specular = self.scalar(&key("specular"), s.specular.unwrap_or(0.0))?;
+        if specular < 0.0 {
+            return Err(self.err(
+                &key("specular"),
+                Some(specular.to_string()),
+                "must be >= 0",
+            ));
+        }
+        let shininess = self.scalar(&key("shininess"), s.shininess.unwrap_or(DEFAULT_SHININESS))?;
+        if !(shininess > 0.0 && shininess as f32 > 0.0) {
+            return Err(self.err(
+                &key("shininess"),
+                Some(shininess.to_string()),
+                "must be > 0",
+            ));
+        }
+        Ok(Sphere {
+            center,
+            radius,
+            color,
+            alpha,
+            specular,
+            shininess,
+        })
+    }
+}
