@@ -15,11 +15,12 @@ use super::Scene;
 
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
-    /// The file could not be read.
-    #[error("{}: {source}", .path.display())]
+    /// The file could not be read. The OS error is part of the message rather than a
+    /// `source`, so that printing the error chain does not say it twice.
+    #[error("{}: {error}", .path.display())]
     Read {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
     /// A key is missing, unknown, of the wrong type or breaks a rule of SPEC.md. `line`
     /// is known for errors found while parsing (the validated values carry no spans).
@@ -66,9 +67,9 @@ impl fmt::Display for Line<'_> {
 
 /// Reads and validates the scene at `path`; messages name the path as given.
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|source| SceneError::Read {
+    let text = std::fs::read_to_string(path).map_err(|error| SceneError::Read {
         path: path.to_path_buf(),
-        source,
+        error,
     })?;
     parse(&text, &path.display().to_string())
 }
@@ -83,44 +84,64 @@ pub fn parse(text: &str, name: &str) -> Result<Scene, SceneError> {
 fn toml_error(text: &str, file: &str, e: &toml::de::Error) -> SceneError {
     let pos = e.span().map_or(0, |s| s.start);
     let (line, column) = line_col(text, pos);
-    let Some(mut key) = key_at(text, pos) else {
-        return SceneError::Syntax {
-            file: file.to_string(),
-            line,
-            column,
-            message: e.message().trim().to_string(),
-        };
+    let located = if e.span().is_some() {
+        key_at(text, pos)
+    } else {
+        None
+    };
+    let syntax = || SceneError::Syntax {
+        file: file.to_string(),
+        line,
+        column,
+        message: match e.span() {
+            // toml points at the repeated key but does not name it.
+            Some(s) if e.message().trim() == "duplicate key" => {
+                format!("duplicate key `{}`", snippet(&text[s]))
+            }
+            _ => e.message().trim().to_string(),
+        },
+    };
+    let join = |field: &str| match &located {
+        Some(k) if k == field || k.ends_with(&format!(".{field}")) => k.clone(),
+        Some(k) => format!("{k}.{field}"),
+        None => field.to_string(),
     };
     let message = e.message().trim();
-    let (rule, value) = if let Some(field) = quoted_after(message, "missing field ") {
-        key = format!("{key}.{field}");
-        ("missing required key".to_string(), None)
+    // A missing field is reported at its table's header, an unknown one at the key itself
+    // (which `join` then does not repeat); at the top level there may be no span at all.
+    let (key, rule, value) = if let Some(field) = quoted_after(message, "missing field ") {
+        (join(&field), "missing required key".to_string(), None)
     } else if let Some(field) = quoted_after(message, "unknown field ") {
-        // toml points at the unknown key itself, so `key` already ends with it.
-        if !key.ends_with(&field) {
-            key = format!("{key}.{field}");
-        }
         let expected = message
             .split_once(", expected ")
-            .map(|(_, rest)| format!(" (expected {})", rest.replace('`', "")))
+            .map(|(_, rest)| rest.strip_prefix("one of ").unwrap_or(rest).replace('`', ""))
+            .map(|list| format!(" (expected {list})"))
             .unwrap_or_default();
-        (format!("unknown key{expected}"), None)
-    } else if let Some(rest) = message.strip_prefix("invalid type: ") {
+        (join(&field), format!("unknown key{expected}"), None)
+    } else if let (Some(key), Some(rest)) = (&located, message.strip_prefix("invalid type: ")) {
         let (found, expected) = rest.split_once(", expected ").unwrap_or((rest, "?"));
         let value = e.span().map(|s| snippet(&text[s]));
         (
+            key.clone(),
             format!("must be {}, not {}", plain_type(expected), found_type(found)),
             value,
         )
+    } else if let Some(key) = &located {
+        (
+            key.clone(),
+            message.to_string(),
+            e.span().map(|s| snippet(&text[s])),
+        )
     } else {
-        (message.to_string(), e.span().map(|s| snippet(&text[s])))
+        return syntax();
     };
     SceneError::Invalid {
         file: file.to_string(),
         key,
         value,
         rule,
-        line: Some(line),
+        // Without a span toml points nowhere, and "line 1" would mislead.
+        line: e.span().filter(|s| !s.is_empty()).map(|_| line),
     }
 }
 

@@ -10,41 +10,37 @@ use toml::de::{DeTable, DeValue};
 /// element containing byte `pos`, or None when the text does not parse or nothing does.
 pub fn key_at(text: &str, pos: usize) -> Option<String> {
     let root = DeTable::parse(text).ok()?;
-    let mut path = String::new();
-    walk_table(root.get_ref(), pos, &mut path);
-    (!path.is_empty()).then_some(path)
+    find_in_table(root.get_ref(), pos)
 }
 
 fn contains(span: Range<usize>, pos: usize) -> bool {
     span.contains(&pos) || (span.is_empty() && span.start == pos)
 }
 
-fn walk_table(table: &DeTable<'_>, pos: usize, path: &mut String) {
-    for (key, value) in table {
-        if contains(key.span(), pos) || contains(value.span(), pos) {
-            if !path.is_empty() {
-                path.push('.');
-            }
-            path.push_str(key.get_ref());
-            walk_value(value.get_ref(), pos, path);
-            return;
+// A table's own span is only its `[header]` (its keys lie elsewhere in the file), so we
+// search every child before testing the spans of the key itself.
+fn find_in_table(table: &DeTable<'_>, pos: usize) -> Option<String> {
+    table.iter().find_map(|(key, value)| {
+        let name = key.get_ref();
+        if let Some(inner) = find_in_value(value.get_ref(), pos) {
+            let sep = if inner.starts_with('[') { "" } else { "." };
+            return Some(format!("{name}{sep}{inner}"));
         }
-    }
+        (contains(key.span(), pos) || contains(value.span(), pos)).then(|| name.to_string())
+    })
 }
 
-fn walk_value(value: &DeValue<'_>, pos: usize, path: &mut String) {
+fn find_in_value(value: &DeValue<'_>, pos: usize) -> Option<String> {
     match value {
-        DeValue::Table(t) => walk_table(t, pos, path),
-        DeValue::Array(items) => {
-            for (i, item) in items.iter().enumerate() {
-                if contains(item.span(), pos) {
-                    path.push_str(&format!("[{i}]"));
-                    walk_value(item.get_ref(), pos, path);
-                    return;
-                }
+        DeValue::Table(t) => find_in_table(t, pos),
+        DeValue::Array(items) => items.iter().enumerate().find_map(|(i, item)| {
+            match find_in_value(item.get_ref(), pos) {
+                Some(inner) if inner.starts_with('[') => Some(format!("[{i}]{inner}")),
+                Some(inner) => Some(format!("[{i}].{inner}")),
+                None => contains(item.span(), pos).then(|| format!("[{i}]")),
             }
-        }
-        _ => {}
+        }),
+        _ => None,
     }
 }
 

@@ -66,8 +66,18 @@ struct Validator<'a> {
     file: &'a str,
 }
 
+/// A number as a reader would write it: Display's shortest round-trip form, in exponent
+/// form when that would be a long run of zeros (f64's Display never uses an exponent).
+fn show(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-6..1e16).contains(&x.abs()) {
+        format!("{x:e}")
+    } else {
+        x.to_string()
+    }
+}
+
 fn show_vec(v: &[f64]) -> String {
-    let parts: Vec<String> = v.iter().map(|x| x.to_string()).collect();
+    let parts: Vec<String> = v.iter().map(|&x| show(x)).collect();
     format!("[{}]", parts.join(", "))
 }
 
@@ -113,7 +123,22 @@ impl Validator<'_> {
     }
 
     fn scalar(&self, key: &str, x: f64) -> Result<f64> {
-        self.number(key, x, &|| x.to_string())
+        self.number(key, x, &|| show(x))
+    }
+
+    /// > 0, also once rounded to f32 (a radius of 1e-50 is no sphere on the GPU).
+    fn positive(&self, key: &str, x: f64) -> Result<()> {
+        if !(x > 0.0) {
+            return Err(self.err(key, Some(show(x)), "must be > 0"));
+        }
+        if x as f32 <= 0.0 {
+            return Err(self.err(
+                key,
+                Some(show(x)),
+                "must be > 0 in f32 too (>= 1.4e-45): the GPU backends render in f32",
+            ));
+        }
+        Ok(())
     }
 
     fn vec3(&self, key: &str, v: &[f64]) -> Result<DVec3> {
@@ -166,7 +191,7 @@ impl Validator<'_> {
         if !(fov > 0.0 && fov < 180.0) {
             return Err(self.err(
                 "camera.fov_y_deg",
-                Some(fov.to_string()),
+                Some(show(fov)),
                 "must be in 0 < fov < 180",
             ));
         }
@@ -189,15 +214,13 @@ impl Validator<'_> {
         let key = |k: &str| format!("sphere[{i}].{k}");
         let center = self.vec3(&key("center"), &s.center)?;
         let radius = self.scalar(&key("radius"), s.radius)?;
-        if !(radius > 0.0 && radius as f32 > 0.0) {
-            return Err(self.err(&key("radius"), Some(radius.to_string()), "must be > 0"));
-        }
+        self.positive(&key("radius"), radius)?;
         let color = self.colour(&key("color"), &s.color)?;
         let alpha = self.scalar(&key("alpha"), s.alpha)?;
         if !(0.0..=1.0).contains(&alpha) {
             return Err(self.err(
                 &key("alpha"),
-                Some(alpha.to_string()),
+                Some(show(alpha)),
                 "must be in [0, 1]",
             ));
         }
@@ -205,18 +228,12 @@ impl Validator<'_> {
         if specular < 0.0 {
             return Err(self.err(
                 &key("specular"),
-                Some(specular.to_string()),
+                Some(show(specular)),
                 "must be >= 0",
             ));
         }
         let shininess = self.scalar(&key("shininess"), s.shininess.unwrap_or(DEFAULT_SHININESS))?;
-        if !(shininess > 0.0 && shininess as f32 > 0.0) {
-            return Err(self.err(
-                &key("shininess"),
-                Some(shininess.to_string()),
-                "must be > 0",
-            ));
-        }
+        self.positive(&key("shininess"), shininess)?;
         Ok(Sphere {
             center,
             radius,
