@@ -92,7 +92,11 @@ fn good_scene_parses_with_defaults() {
     assert_eq!(s.camera.look_at, DVec3::ZERO);
     assert_eq!(s.camera.up, DVec3::Y);
     assert_eq!(s.camera.fov_y_deg, 50.0);
-    assert_eq!(s.background, DVec3::ZERO, "SPEC: background defaults to black");
+    assert_eq!(
+        s.background,
+        DVec3::ZERO,
+        "SPEC: background defaults to black"
+    );
     assert_eq!(s.ambient, DVec3::from_array(DEFAULT_AMBIENT));
     assert_eq!(DEFAULT_AMBIENT, [0.1, 0.1, 0.1], "SPEC's default ambient");
     assert_eq!(s.lights.len(), 2);
@@ -172,13 +176,34 @@ fn unknown_keys() {
 fn missing_required_keys() {
     // toml reports a missing key at its table's header, hence the header's line.
     for (removed, expected) in [
-        ("width = 320\n", "image.width: missing required key (line 2)"),
-        ("up = [0.0, 1.0, 0.0]\n", "camera.up: missing required key (line 6)"),
-        ("fov_y_deg = 50.0\n", "camera.fov_y_deg: missing required key (line 6)"),
-        ("max_bounces = 3\n", "render.max_bounces: missing required key (line 12)"),
-        ("radius = 0.5\n", "sphere[1].radius: missing required key (line 29)"),
-        ("alpha = 0.3\n", "sphere[0].alpha: missing required key (line 23)"),
-        ("color = [0.5, 0.25, 0.0]\n", "light[1].color: missing required key (line 19)"),
+        (
+            "width = 320\n",
+            "image.width: missing required key (line 2)",
+        ),
+        (
+            "up = [0.0, 1.0, 0.0]\n",
+            "camera.up: missing required key (line 6)",
+        ),
+        (
+            "fov_y_deg = 50.0\n",
+            "camera.fov_y_deg: missing required key (line 6)",
+        ),
+        (
+            "max_bounces = 3\n",
+            "render.max_bounces: missing required key (line 12)",
+        ),
+        (
+            "radius = 0.5\n",
+            "sphere[1].radius: missing required key (line 29)",
+        ),
+        (
+            "alpha = 0.3\n",
+            "sphere[0].alpha: missing required key (line 23)",
+        ),
+        (
+            "color = [0.5, 0.25, 0.0]\n",
+            "light[1].color: missing required key (line 19)",
+        ),
     ] {
         assert_error(&edit(removed, ""), &format!("{FILE}: {expected}"));
     }
@@ -256,7 +281,10 @@ fn unreadable_file_names_path_and_os_error() {
     assert!(msg.contains("No such file"), "{msg}");
     // A directory is unreadable as a file too.
     let msg = strata::scene::load(dir.path()).unwrap_err().to_string();
-    assert!(msg.starts_with(&format!("{}: ", dir.path().display())), "{msg}");
+    assert!(
+        msg.starts_with(&format!("{}: ", dir.path().display())),
+        "{msg}"
+    );
 }
 
 #[test]
@@ -292,7 +320,10 @@ fn nan_and_infinity_are_rejected() {
         "scenes/x.toml: light[1].color = [0.5, -inf, 0]: must be finite (no nan or inf)",
     );
     assert_error(
-        &edit("position = [5.0, 10.0, -5.0]", "position = [5.0, +inf, -5.0]"),
+        &edit(
+            "position = [5.0, 10.0, -5.0]",
+            "position = [5.0, +inf, -5.0]",
+        ),
         "scenes/x.toml: light[0].position = [5, inf, -5]: must be finite (no nan or inf)",
     );
     assert_error(
@@ -312,7 +343,10 @@ fn nan_and_infinity_are_rejected() {
         "scenes/x.toml: render.ambient = [NaN, 0, 0]: must be finite (no nan or inf)",
     );
     assert_error(
-        &edit("position = [0.0, 2.0, -12.0]", "position = [0.0, 2.0, -inf]"),
+        &edit(
+            "position = [0.0, 2.0, -12.0]",
+            "position = [0.0, 2.0, -inf]",
+        ),
         "scenes/x.toml: camera.position = [0, 2, -inf]: must be finite (no nan or inf)",
     );
 }
@@ -340,15 +374,23 @@ fn image_sides_are_1_to_16384() {
         ("width = 320", "width = 16385", "image.width", "16385"),
         ("width = 320", "width = -1", "image.width", "-1"),
         ("height = 200", "height = 0", "image.height", "0"),
-        ("height = 200", "height = 99999999999", "image.height", "99999999999"),
+        (
+            "height = 200",
+            "height = 99999999999",
+            "image.height",
+            "99999999999",
+        ),
     ] {
         assert_error(
             &edit(from, to),
             &format!("scenes/x.toml: {key} = {shown}: must be in 1..=16384"),
         );
     }
-    let s = parse(&edit("width = 320", "width = 16384").replace("height = 200", "height = 1"), FILE)
-        .unwrap();
+    let s = parse(
+        &edit("width = 320", "width = 16384").replace("height = 200", "height = 1"),
+        FILE,
+    )
+    .unwrap();
     assert_eq!((s.width, s.height), (16384, 1));
 }
 
@@ -365,7 +407,11 @@ fn fov_is_strictly_between_0_and_180() {
         );
     }
     for fov in ["0.001", "179.9"] {
-        parse(&edit("fov_y_deg = 50.0", &format!("fov_y_deg = {fov}")), FILE).unwrap();
+        parse(
+            &edit("fov_y_deg = 50.0", &format!("fov_y_deg = {fov}")),
+            FILE,
+        )
+        .unwrap();
     }
 }
 
@@ -411,7 +457,11 @@ fn max_bounces_is_0_to_1024() {
         );
     }
     for b in [0, 1024] {
-        let s = parse(&edit("max_bounces = 3", &format!("max_bounces = {b}")), FILE).unwrap();
+        let s = parse(
+            &edit("max_bounces = 3", &format!("max_bounces = {b}")),
+            FILE,
+        )
+        .unwrap();
         assert_eq!(s.max_bounces, b);
     }
 }
@@ -419,7 +469,10 @@ fn max_bounces_is_0_to_1024() {
 #[test]
 fn background_and_ambient_are_non_negative() {
     assert_error(
-        &edit("max_bounces = 3", "max_bounces = 3\nbackground = [0.1, -0.5, 0]"),
+        &edit(
+            "max_bounces = 3",
+            "max_bounces = 3\nbackground = [0.1, -0.5, 0]",
+        ),
         "scenes/x.toml: render.background = [0.1, -0.5, 0]: every component must be >= 0",
     );
     assert_error(

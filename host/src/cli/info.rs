@@ -66,7 +66,10 @@ fn describe(name: &str, s: &Scene) -> String {
     );
     line(
         "specular",
-        format!("{} ({specular} spheres with specular > 0)", yes(specular > 0)),
+        format!(
+            "{} ({specular} spheres with specular > 0)",
+            yes(specular > 0)
+        ),
     );
     line(
         "camera inside",
@@ -96,7 +99,10 @@ fn describe(name: &str, s: &Scene) -> String {
             ),
         );
     }
-    line("needs shadows", format!("{} (lights: {})", yes(shadows), s.lights.len()));
+    line(
+        "needs shadows",
+        format!("{} (lights: {})", yes(shadows), s.lights.len()),
+    );
     line(
         "needs reflections",
         format!(

@@ -114,7 +114,11 @@ fn toml_error(text: &str, file: &str, e: &toml::de::Error) -> SceneError {
     } else if let Some(field) = quoted_after(message, "unknown field ") {
         let expected = message
             .split_once(", expected ")
-            .map(|(_, rest)| rest.strip_prefix("one of ").unwrap_or(rest).replace('`', ""))
+            .map(|(_, rest)| {
+                rest.strip_prefix("one of ")
+                    .unwrap_or(rest)
+                    .replace('`', "")
+            })
             .map(|list| format!(" (expected {list})"))
             .unwrap_or_default();
         (join(&field), format!("unknown key{expected}"), None)
@@ -123,7 +127,11 @@ fn toml_error(text: &str, file: &str, e: &toml::de::Error) -> SceneError {
         let value = e.span().map(|s| snippet(&text[s]));
         (
             key.clone(),
-            format!("must be {}, not {}", plain_type(expected), found_type(found)),
+            format!(
+                "must be {}, not {}",
+                plain_type(expected),
+                found_type(found)
+            ),
             value,
         )
     } else if let Some(key) = &located {

@@ -33,13 +33,15 @@ fn find_in_table(table: &DeTable<'_>, pos: usize) -> Option<String> {
 fn find_in_value(value: &DeValue<'_>, pos: usize) -> Option<String> {
     match value {
         DeValue::Table(t) => find_in_table(t, pos),
-        DeValue::Array(items) => items.iter().enumerate().find_map(|(i, item)| {
-            match find_in_value(item.get_ref(), pos) {
-                Some(inner) if inner.starts_with('[') => Some(format!("[{i}]{inner}")),
-                Some(inner) => Some(format!("[{i}].{inner}")),
-                None => contains(item.span(), pos).then(|| format!("[{i}]")),
-            }
-        }),
+        DeValue::Array(items) => {
+            items.iter().enumerate().find_map(|(i, item)| {
+                match find_in_value(item.get_ref(), pos) {
+                    Some(inner) if inner.starts_with('[') => Some(format!("[{i}]{inner}")),
+                    Some(inner) => Some(format!("[{i}].{inner}")),
+                    None => contains(item.span(), pos).then(|| format!("[{i}]")),
+                }
+            })
+        }
         _ => None,
     }
 }

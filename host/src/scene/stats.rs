@@ -78,21 +78,22 @@ pub fn primary_hits(scene: &Scene) -> PrimaryHits {
         let mut counts = vec![0u64; n + 1];
         for px in 0..scene.width {
             let hit = closest_hit(&primary_ray(&gpu.params, px, py), &gpu.spheres);
-            let slot = if hit.sphere == NO_HIT { n } else { hit.sphere as usize };
+            let slot = if hit.sphere == NO_HIT {
+                n
+            } else {
+                hit.sphere as usize
+            };
             counts[slot] += 1;
         }
         counts
     };
-    let counts = (0..scene.height)
-        .into_par_iter()
-        .map(count_row)
-        .reduce(
-            || vec![0u64; n + 1],
-            |mut a, b| {
-                a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
-                a
-            },
-        );
+    let counts = (0..scene.height).into_par_iter().map(count_row).reduce(
+        || vec![0u64; n + 1],
+        |mut a, b| {
+            a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
+            a
+        },
+    );
     PrimaryHits {
         per_sphere: counts[..n].to_vec(),
         misses: counts[n],

@@ -128,7 +128,8 @@ impl Validator<'_> {
 
     /// > 0, also once rounded to f32 (a radius of 1e-50 is no sphere on the GPU).
     fn positive(&self, key: &str, x: f64) -> Result<()> {
-        if !(x > 0.0) {
+        // `number` has already refused NaN, so the plain comparison is the whole rule.
+        if x <= 0.0 {
             return Err(self.err(key, Some(show(x)), "must be > 0"));
         }
         if x as f32 <= 0.0 {
@@ -188,7 +189,7 @@ impl Validator<'_> {
                 ),
             ));
         }
-        if !(fov > 0.0 && fov < 180.0) {
+        if fov <= 0.0 || fov >= 180.0 {
             return Err(self.err(
                 "camera.fov_y_deg",
                 Some(show(fov)),
@@ -218,19 +219,11 @@ impl Validator<'_> {
         let color = self.colour(&key("color"), &s.color)?;
         let alpha = self.scalar(&key("alpha"), s.alpha)?;
         if !(0.0..=1.0).contains(&alpha) {
-            return Err(self.err(
-                &key("alpha"),
-                Some(show(alpha)),
-                "must be in [0, 1]",
-            ));
+            return Err(self.err(&key("alpha"), Some(show(alpha)), "must be in [0, 1]"));
         }
         let specular = self.scalar(&key("specular"), s.specular.unwrap_or(0.0))?;
         if specular < 0.0 {
-            return Err(self.err(
-                &key("specular"),
-                Some(show(specular)),
-                "must be >= 0",
-            ));
+            return Err(self.err(&key("specular"), Some(show(specular)), "must be >= 0"));
         }
         let shininess = self.scalar(&key("shininess"), s.shininess.unwrap_or(DEFAULT_SHININESS))?;
         self.positive(&key("shininess"), shininess)?;

@@ -1,0 +1,79 @@
+//! `strata info` end to end: what it prints for a scene, and how it fails.
+
+use std::process::Command;
+
+fn info(path: &str) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_strata"))
+        .arg("info")
+        .arg(path)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .output()
+        .unwrap()
+}
+
+#[test]
+fn describes_paper51() {
+    let out = info("scenes/paper51.toml");
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    for line in [
+        "image               512 x 512",
+        "spheres             51",
+        "lights              3",
+        "max bounces         3",
+        "camera inside       no",
+        "primary hits        100.00% (262144 of 262144 rays",
+        "needs shadows       yes",
+        "needs reflections   yes",
+    ] {
+        assert!(text.contains(line), "missing {line:?} in\n{text}");
+    }
+}
+
+#[test]
+fn features_follow_the_scene() {
+    let text = String::from_utf8(info("scenes/no_lights.toml").stdout).unwrap();
+    assert!(text.contains("needs shadows       no"), "{text}");
+    assert!(text.contains("light bounds        none"), "{text}");
+    let text = String::from_utf8(info("scenes/single.toml").stdout).unwrap();
+    assert!(text.contains("needs reflections   no"), "{text}");
+    assert!(
+        text.contains("reflective          0 of 1 spheres"),
+        "{text}"
+    );
+    let text = String::from_utf8(info("scenes/inside.toml").stdout).unwrap();
+    assert!(
+        text.contains("camera inside       yes: sphere[0]"),
+        "{text}"
+    );
+}
+
+#[test]
+fn bad_input_fails_with_a_message() {
+    let out = info("scenes/does_not_exist.toml");
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        err.starts_with("strata: error: scenes/does_not_exist.toml: No such file"),
+        "{err}"
+    );
+
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("bad.toml");
+    let good = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenes/single.toml"
+    ))
+    .unwrap();
+    std::fs::write(&bad, good.replace("radius = 1.0", "radius = -1")).unwrap();
+    let out = info(bad.to_str().unwrap());
+    assert_eq!(out.status.code(), Some(1));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(
+        err.trim_end(),
+        format!(
+            "strata: error: {}: sphere[0].radius = -1: must be > 0",
+            bad.display()
+        )
+    );
+}
