@@ -148,3 +148,19 @@ fn sphere_buffer_over_the_limit_is_a_clear_error() {
     );
     eprintln!("as expected: {e}");
 }
+
+/// A device lost mid-session (here destroyed, as a driver reset would) gives an error
+/// naming the loss at the next render, not a panic.
+#[test]
+fn lost_device_is_a_clear_error() {
+    let scene = busy_scene();
+    let mut b = open(Layout::Naive, |_| {});
+    render(&mut b, &scene).unwrap();
+    b.engine().destroy_device_for_test();
+    let err = render(&mut b, &scene).unwrap_err();
+    assert!(
+        matches!(err, WgpuError::DeviceLost { .. }),
+        "expected DeviceLost, got {err}"
+    );
+    eprintln!("as expected: {err}");
+}

@@ -157,6 +157,11 @@ impl Gpu {
         let f = faults.clone();
         device.set_device_lost_callback(move |reason, message| {
             if let Ok(mut f) = f.lock() {
+                let message = if message.is_empty() {
+                    "the driver gave no message".to_string()
+                } else {
+                    message
+                };
                 f.lost.get_or_insert((format!("{reason:?}"), message));
             }
         });
@@ -178,6 +183,9 @@ impl Gpu {
 
     /// The first fault recorded since the last check, as an error.
     pub fn check(&self, during: &'static str) -> Result<(), WgpuError> {
+        // A lost device's callback runs when the device is polled: poll, so a loss is
+        // reported as the loss rather than as the invalid objects it leaves behind.
+        let _ = self.device.poll(wgpu::PollType::Poll);
         let mut f = self.faults.lock().unwrap_or_else(|p| p.into_inner());
         if let Some((reason, message)) = f.lost.clone() {
             return Err(WgpuError::DeviceLost { reason, message });

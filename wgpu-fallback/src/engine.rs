@@ -177,6 +177,13 @@ impl Engine {
         &self.gpu.info
     }
 
+    /// Destroys the device, as a driver reset would lose it (tests of the lost-device
+    /// error path; nothing else should call this).
+    #[doc(hidden)]
+    pub fn destroy_device_for_test(&self) {
+        self.gpu.device.destroy();
+    }
+
     pub fn limits(&self) -> &wgpu::Limits {
         &self.gpu.limits
     }
