@@ -164,3 +164,26 @@ fn lost_device_is_a_clear_error() {
     );
     eprintln!("as expected: {err}");
 }
+
+/// Backend::device_time after a render, from timestamp queries (where the adapter has
+/// them) and from the wall-time fallback; the description says which was used.
+#[test]
+fn device_time_is_reported() {
+    use strata::backend::Backend;
+    let scene = busy_scene();
+    for timestamps in [true, false] {
+        let mut b = open(Layout::Naive, |o| o.timestamps = timestamps);
+        assert!(b.device_time().is_none(), "device time before any render");
+        render(&mut b, &scene).unwrap();
+        let t = b.device_time().expect("device time after a render");
+        eprintln!("{} -> {t:?}", b.describe());
+        assert!(
+            t > std::time::Duration::ZERO,
+            "{}: zero device time",
+            b.describe()
+        );
+        if !timestamps {
+            assert!(b.describe().contains("wall time"), "{}", b.describe());
+        }
+    }
+}

@@ -15,7 +15,10 @@ macro_rules! members {
     };
 }
 
-fn rust_structs() -> Vec<(&'static str, usize, Vec<(&'static str, usize)>)> {
+/// A Rust struct's name, size and (member, offset) list.
+type RustStruct = (&'static str, usize, Vec<(&'static str, usize)>);
+
+fn rust_structs() -> Vec<RustStruct> {
     vec![
         members!(Ray: origin, alive, dir, _pad),
         members!(Hit: point, t, normal, sphere),

@@ -11,13 +11,15 @@ use super::{Backend, Layout};
 use crate::scene::gpu::GpuScene;
 
 pub struct WgpuBackend {
-    engine: Engine,
+    // Boxed: the engine is large (device, pipelines, limits) and AnyBackend's other
+    // variants are small.
+    engine: Box<Engine>,
 }
 
 impl WgpuBackend {
     pub fn open(options: &Options) -> Result<Self, WgpuError> {
         Ok(WgpuBackend {
-            engine: Engine::open(options)?,
+            engine: Box::new(Engine::open(options)?),
         })
     }
 
