@@ -182,8 +182,25 @@ fn device_time_is_reported() {
             "{}: zero device time",
             b.describe()
         );
+        let stages = b.stage_times();
+        eprintln!("per stage: {stages:?}");
+        if timestamps && !b.describe().contains("wall time") {
+            let sum: std::time::Duration = stages.iter().map(|(_, d)| *d).sum();
+            assert_eq!(sum, t, "the stages' times add up to the device time");
+            for stage in [
+                "camera",
+                "intersect",
+                "shadows",
+                "lighting",
+                "reflect",
+                "lerp",
+            ] {
+                assert!(stages.iter().any(|(l, _)| *l == stage), "{stage} not timed");
+            }
+        }
         if !timestamps {
             assert!(b.describe().contains("wall time"), "{}", b.describe());
+            assert!(stages.is_empty(), "per-stage times without timestamps");
         }
     }
 }

@@ -129,6 +129,12 @@ impl Gpu {
             if let Some(n) = &name {
                 why.push_str(&format!(" named like {n:?}"));
             }
+            if !choice.gpu_only {
+                why.push_str(
+                    " (on a machine without a GPU, install Mesa's Vulkan CPU driver: \
+                     apt-get install mesa-vulkan-drivers)",
+                );
+            }
             return Err(WgpuError::NoAdapter(why));
         };
         let info = AdapterSummary::of(&adapter.get_info());

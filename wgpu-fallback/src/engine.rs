@@ -206,6 +206,12 @@ impl Engine {
         self.rendered.then(|| self.timer.total())
     }
 
+    /// Device time per stage of the last render, from timestamp queries (empty where the
+    /// adapter has none).
+    pub fn stage_times(&self) -> Vec<(&'static str, Duration)> {
+        self.timer.stages().to_vec()
+    }
+
     /// The largest tile whose buffers fit the adapter's limits and the memory budget.
     pub fn max_tile_pixels(
         &self,
@@ -466,7 +472,7 @@ impl Engine {
         };
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some(label),
-            timestamp_writes: timer.next_pass(),
+            timestamp_writes: timer.next_pass(label),
         });
         pass.set_pipeline(p.get(stage));
         pass.set_bind_group(0, group, &[]);

@@ -4,10 +4,8 @@
 /// The wgpu backend failed to open or to render.
 #[derive(Debug, thiserror::Error)]
 pub enum WgpuError {
-    #[error(
-        "no wgpu adapter found{0} (on a machine without a GPU, install Mesa's Vulkan CPU \
-         driver: apt-get install mesa-vulkan-drivers)"
-    )]
+    /// The text says which adapters were looked for, and what to install when none was.
+    #[error("no wgpu adapter found{0}")]
     NoAdapter(String),
 
     #[error("could not open a device on adapter {adapter}: {source}")]

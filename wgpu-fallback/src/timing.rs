@@ -14,6 +14,8 @@ const PAIRS: u32 = 512;
 pub struct Timer {
     queries: Option<Queries>,
     total: Duration,
+    /// Per stage (pass label), in first-seen order: timestamps only.
+    stages: Vec<(&'static str, Duration)>,
 }
 
 struct Queries {
@@ -21,6 +23,8 @@ struct Queries {
     resolve: wgpu::Buffer,
     read: wgpu::Buffer,
     used: u32,
+    /// The label of each pair's pass.
+    labels: Vec<&'static str>,
     period_ns: f64,
 }
 
@@ -45,6 +49,7 @@ impl Timer {
                     wgpu::BufferUsages::MAP_READ | wgpu::BufferUsages::COPY_DST,
                 )?,
                 used: 0,
+                labels: Vec::with_capacity(PAIRS as usize),
                 period_ns: gpu.queue.get_timestamp_period() as f64,
             })
         } else {
@@ -53,6 +58,7 @@ impl Timer {
         Ok(Timer {
             queries,
             total: Duration::ZERO,
+            stages: Vec::new(),
         })
     }
 
@@ -67,6 +73,12 @@ impl Timer {
 
     pub fn reset(&mut self) {
         self.total = Duration::ZERO;
+        self.stages.clear();
+    }
+
+    /// Device time per stage since the last reset (empty without timestamp queries).
+    pub fn stages(&self) -> &[(&'static str, Duration)] {
+        &self.stages
     }
 
     pub fn total(&self) -> Duration {
@@ -79,10 +91,14 @@ impl Timer {
     }
 
     /// The timestamp writes of the next pass (None without timestamps).
-    pub fn next_pass(&mut self) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
+    pub fn next_pass(
+        &mut self,
+        label: &'static str,
+    ) -> Option<wgpu::ComputePassTimestampWrites<'_>> {
         let q = self.queries.as_mut()?;
         let i = q.used;
         q.used += 1;
+        q.labels.push(label);
         Some(wgpu::ComputePassTimestampWrites {
             query_set: &q.set,
             beginning_of_pass_write_index: Some(2 * i),
@@ -112,12 +128,17 @@ impl Timer {
         let bytes = 2 * 8 * q.used as u64;
         let ticks: Vec<u64> =
             crate::engine::read_mapped(gpu, &q.read, bytes, "timestamp readback")?;
-        let sum: u64 = ticks
-            .chunks_exact(2)
-            .map(|p| p[1].saturating_sub(p[0]))
-            .sum();
-        self.total += Duration::from_nanos((sum as f64 * q.period_ns) as u64);
+        for (pair, label) in ticks.chunks_exact(2).zip(&q.labels) {
+            let d =
+                Duration::from_nanos((pair[1].saturating_sub(pair[0]) as f64 * q.period_ns) as u64);
+            self.total += d;
+            match self.stages.iter_mut().find(|(l, _)| l == label) {
+                Some((_, t)) => *t += d,
+                None => self.stages.push((label, d)),
+            }
+        }
         q.used = 0;
+        q.labels.clear();
         Ok(())
     }
 }

@@ -39,6 +39,11 @@ impl WgpuBackend {
         self.engine.adapter()
     }
 
+    /// Device time per stage of the last render (timestamp queries; empty without them).
+    pub fn stage_times(&self) -> Vec<(&'static str, Duration)> {
+        self.engine.stage_times()
+    }
+
     pub fn engine(&self) -> &Engine {
         &self.engine
     }
