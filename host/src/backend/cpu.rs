@@ -115,10 +115,11 @@ impl Backend for CpuBackend {
 
     fn reflect(&mut self, f: &mut CpuFrame) -> Result<(), Infallible> {
         let n = f.pixels();
+        let spheres = &f.spheres;
         f.rays[..n]
             .par_iter_mut()
             .zip(&f.hits[..n])
-            .for_each(|(ray, hit)| *ray = reflect::reflect(ray, hit));
+            .for_each(|(ray, hit)| *ray = reflect::bounce(ray, hit, spheres));
         Ok(())
     }
 
