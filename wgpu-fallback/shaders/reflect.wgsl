@@ -1,10 +1,13 @@
 // The next bounce's rays (SPEC "Algorithm 1": reflect), as kernels-ptx/src/stages/
-// reflect.rs: the mirror ray from the offset hit point; a missed or dead ray dies.
+// reflect.rs `bounce`: the mirror ray from the offset hit point; a missed or dead ray
+// dies, and so does a ray at a matte sphere (alpha 0: its layer weighs the later ones by
+// 0, so the image is the same and the later bounces skip the pixel).
 // Thread mapping: one thread per tile pixel.
 
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> hits: array<Hit>;
-@group(0) @binding(2) var<storage, read_write> rays: array<Ray>;
+@group(0) @binding(1) var<storage, read> spheres: array<Sphere>;
+@group(0) @binding(2) var<storage, read> hits: array<Hit>;
+@group(0) @binding(3) var<storage, read_write> rays: array<Ray>;
 
 @compute @workgroup_size(WG_SIZE)
 fn reflect(
@@ -18,7 +21,11 @@ fn reflect(
     }
     let ray = rays[i];
     let hit = hits[i];
-    if ray.alive == 0u || hit.sphere == NO_HIT {
+    if ray.alive == 0u || hit.sphere >= params.num_spheres {
+        rays[i].alive = 0u;
+        return;
+    }
+    if !(spheres[hit.sphere].alpha > 0.0) {
         rays[i].alive = 0u;
         return;
     }

@@ -318,7 +318,12 @@ impl Engine {
             "shadows",
             &[&params_buf, &sphere_buf, &light_buf, &hits, &mask],
         );
-        let reflect = bind(g, &p.reflect, "reflect", &[&params_buf, &hits, &rays]);
+        let reflect = bind(
+            g,
+            &p.reflect,
+            "reflect",
+            &[&params_buf, &sphere_buf, &hits, &rays],
+        );
         g.check("allocating the frame")?;
         self.timer.reset();
         self.rendered = true;
