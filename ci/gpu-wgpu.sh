@@ -7,6 +7,7 @@
 # The machine has no cargo: build here (cargo build --release), carry the binary and .gl/.
 # Usage, from the repository root:
 #   ci/gpu-wgpu.sh [strata binary=target/release/strata] [scenes folder=scenes]
+# (ALLOW_CPU_ADAPTER=1 runs it on lavapipe, to try the script on a machine without a GPU.)
 # Writes $OUT/gpu-wgpu.txt (everything printed) and $OUT/paper51-wgpu-*.png; the other
 # images stay in $WORK (default /tmp/strata-gpu-wgpu). Exits non-zero if a render fails or
 # a comparison misses the tolerance (>= 99.9% of pixels within 1/255 of the reference).
@@ -32,7 +33,10 @@ run() { say "\$ $*"; "$@" 2>&1 | tee -a "$log"; return "${PIPESTATUS[0]}"; }
 say "# ci/gpu-wgpu.sh on $(hostname), $(date -u +%Y-%m-%dT%H:%MZ)"
 command -v nvidia-smi >/dev/null && nvidia-smi --query-gpu=name,driver_version --format=csv,noheader | tee -a "$log"
 run "$bin" devices
-if ! "$bin" devices 2>/dev/null | grep -qE 'DiscreteGpu|IntegratedGpu'; then
+if [ "${ALLOW_CPU_ADAPTER:-0}" = 1 ]; then
+    # A dry run of this script on a CPU-only machine (lavapipe): no GPU required.
+    say "ALLOW_CPU_ADAPTER=1: not requiring a GPU adapter"
+elif ! "$bin" devices 2>/dev/null | grep -qE 'DiscreteGpu|IntegratedGpu'; then
     say "no GPU adapter: pointing the Vulkan loader at NVIDIA's ICD"
     export VK_DRIVER_FILES=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
     run "$bin" devices
@@ -41,8 +45,7 @@ if ! "$bin" devices 2>/dev/null | grep -qE 'DiscreteGpu|IntegratedGpu'; then
         exit 1
     fi
 fi
-# The GPU, not a CPU adapter that may also be installed.
-export STRATA_WGPU_ADAPTER=${STRATA_WGPU_ADAPTER:-nvidia}
+# wgpu ranks discrete GPUs first, so a CPU adapter that may also be installed is not taken.
 
 fail=0
 for scene in "$scenes"/*.toml; do
@@ -58,6 +61,7 @@ for scene in "$scenes"/*.toml; do
             continue
         fi
         line=$(run "$bin" compare "$img.pfm" "$work/$name-ref.pfm" | tail -1)
+        echo "$name, wgpu $layout vs recursive f64: $line"
         # "within 1/255 99.9876%": the tolerance of the wgpu tests.
         pct=$(echo "$line" | sed -n 's/.*within 1\/255 \([0-9.]*\)%.*/\1/p')
         if [ -z "$pct" ] || ! awk -v p="$pct" 'BEGIN { exit !(p >= 99.9) }'; then
