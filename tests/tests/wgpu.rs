@@ -92,6 +92,27 @@ fn tile_split_equals_unsplit() {
                 layout.name()
             );
         }
+        // The split the adapter's limits would force, by way of the memory budget: room
+        // for about 500 pixels' buffers (partial rows of this 61-pixel-wide image).
+        let mut b = open(layout, |o| o.memory_budget = 500 * 200);
+        let scene_gpu = GpuScene::new(&scene, scene.max_bounces);
+        let tile = b.engine().max_tile_pixels(
+            scene_gpu.spheres.len(),
+            scene_gpu.lights.len(),
+            scene_gpu.params.mask_words,
+            scene_gpu.traced_layers(),
+        );
+        let tile = tile.unwrap();
+        assert!(
+            tile < 61 * 37,
+            "the budget did not split the image (tile {tile})"
+        );
+        let split = render(&mut b, &scene).unwrap();
+        assert!(
+            whole == split,
+            "{}: budget-split render differs",
+            layout.name()
+        );
     }
 }
 
