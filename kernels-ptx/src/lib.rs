@@ -8,13 +8,22 @@
 #![no_std]
 #![cfg_attr(
     target_os = "cuda",
-    feature(abi_ptx, stdarch_nvptx, core_intrinsics, link_llvm_intrinsics)
+    feature(
+        abi_ptx,
+        stdarch_nvptx,
+        core_intrinsics,
+        link_llvm_intrinsics,
+        gpu_intrinsics,
+        gpu_launch_sized_workgroup_mem
+    )
 )]
 #![cfg_attr(target_os = "cuda", allow(internal_features))]
 
 #[cfg(not(target_os = "cuda"))]
 extern crate std;
 
+#[cfg(target_os = "cuda")]
+pub mod entry;
 pub mod math;
 pub mod stages;
 pub mod types;

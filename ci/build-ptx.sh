@@ -1,0 +1,91 @@
+#!/usr/bin/env bash
+# Builds the CUDA kernels (kernels-ptx, feature-gated entry points in src/entry.rs) to PTX
+# with rustc's own nvptx64 target on nightly, checks the PTX, and writes the shipped file
+# kernels-ptx/ptx/strata_kernels.ptx that the host embeds with include_str! (so a stable
+# build without nightly still has the CUDA backend).
+#
+#   ci/build-ptx.sh           rebuild and overwrite the shipped PTX
+#   ci/build-ptx.sh --check   rebuild into a temporary directory; fail if the shipped
+#                             PTX differs from what the sources give
+#
+# Exit codes: 0 ok; 1 a check failed (or the shipped file is stale); 2 usage;
+# 3 SKIPPED: the nightly toolchain, rust-src or the nvptx target is missing here, so
+# nothing was checked (CI must report this as skipped, never as passed).
+set -euo pipefail
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+shipped="$root/kernels-ptx/ptx/strata_kernels.ptx"
+# sm_70 PTX: the driver JIT-compiles it for every GPU from Volta to Hopper (and later).
+arch="sm_70"
+kernels=(camera intersect_naive intersect_incremental intersect_hybrid shadows lighting reflect lerp)
+
+mode=build
+case "${1:-}" in
+  "") ;;
+  --check) mode=check ;;
+  *) echo "usage: $0 [--check]" >&2; exit 2 ;;
+esac
+
+skip() {
+  echo "build-ptx: SKIPPED: $*" >&2
+  echo "build-ptx: install with: rustup toolchain install nightly && rustup component add rust-src llvm-tools --toolchain nightly" >&2
+  exit 3
+}
+command -v rustup >/dev/null 2>&1 || skip "rustup is not installed"
+rustup run nightly rustc --version >/dev/null 2>&1 || skip "the nightly toolchain is not installed"
+sysroot="$(rustup run nightly rustc --print sysroot)"
+[ -d "$sysroot/lib/rustlib/src/rust/library/core" ] || skip "rust-src is not installed for nightly"
+
+if [ "$mode" = check ]; then
+  target_dir="$(mktemp -d)"
+  trap 'rm -rf "$target_dir"' EXIT
+else
+  target_dir="$root/target/ptx"
+fi
+
+# panic=immediate-abort (also applied to build-std's core) turns every panic, bounds
+# checks included, into an inline `trap`: no extern panic function is left to link, which
+# matters because there is no linker step (llvm-bitcode-linker is not available).
+out_dir="$target_dir/nvptx64-nvidia-cuda/release/deps"
+(
+  cd "$root/kernels-ptx"
+  RUSTFLAGS="-Zunstable-options -Cpanic=immediate-abort" CARGO_TARGET_DIR="$target_dir" \
+    cargo +nightly rustc --release --quiet -Zbuild-std=core \
+      --target nvptx64-nvidia-cuda -- -C target-cpu="$arch" --emit=asm
+)
+# The newest: cargo leaves an up-to-date .s in place when nothing changed.
+built="$(ls -t "$out_dir"/strata_kernels-*.s 2>/dev/null | head -n1)"
+[ -n "$built" ] || { echo "build-ptx: FAILED: no PTX was written under $out_dir" >&2; exit 1; }
+
+fail=0
+bad() { echo "build-ptx: FAILED: $*" >&2; fail=1; }
+grep -q "^\.target $arch" "$built" || bad "PTX does not target $arch"
+for k in "${kernels[@]}"; do
+  grep -Eq "^\.visible \.entry $k\(" "$built" || bad "kernel '$k' is missing from the PTX"
+done
+# Stack frames (spilled arrays, by-value copies): slow local memory, and a sign of code
+# that did not get optimised as expected.
+if grep -nE '\.local\b|ld\.local|st\.local|__local_depot' "$built"; then bad "PTX uses local memory (stack)"; fi
+# No linker runs after this: any call to or declaration of an outside function fails to
+# load. (`.extern .shared` is the dynamic shared memory of the incremental and hybrid
+# intersect kernels, sized at launch: that one is expected.)
+if grep -nE '^\s*\.extern' "$built" | grep -v '\.extern \.shared '; then bad "PTX declares extern symbols"; fi
+if grep -nE '\bcall(\.uni)?\b' "$built"; then bad "PTX has calls"; fi
+# Software math: libdevice functions, or approximate division / square root where the
+# stages ask for IEEE f32 (sqrt.rn, div.rn).
+if grep -nE '__nv_|div\.(approx|full)\.f32|sqrt\.approx\.f32|rcp\.approx\.f32' "$built"; then
+  bad "PTX has software or approximate sqrt/div"
+fi
+[ "$fail" = 0 ] || exit 1
+
+if [ "$mode" = check ]; then
+  if ! cmp -s "$built" "$shipped"; then
+    echo "build-ptx: FAILED: $shipped is stale: the sources give a different PTX; run ci/build-ptx.sh and commit it" >&2
+    diff -u "$shipped" "$built" | head -n 40 >&2 || true
+    exit 1
+  fi
+  echo "build-ptx: ok: the shipped PTX matches the sources ($(wc -l <"$shipped") lines)"
+else
+  cp "$built" "$shipped"
+  echo "build-ptx: wrote $shipped ($(wc -l <"$shipped") lines)"
+fi
