@@ -3,6 +3,8 @@
 //! in [`crate::layered`]. [`AnyBackend`] picks one at run time (`--backend`).
 
 pub mod cpu;
+#[cfg(feature = "cuda")]
+pub mod cuda;
 
 use strata_kernels::{Params, Texel};
 
@@ -46,31 +48,81 @@ impl Layout {
 pub enum BackendError {
     #[error("backend {0} is not available: {1}")]
     Unavailable(&'static str, String),
+    #[cfg(feature = "cuda")]
+    #[error(transparent)]
+    Cuda(#[from] cuda::CudaError),
 }
 
 /// A backend chosen at run time.
 pub enum AnyBackend {
     Cpu(cpu::CpuBackend),
+    #[cfg(feature = "cuda")]
+    Cuda(cuda::CudaBackend),
 }
 
 impl AnyBackend {
     /// Opens the backend `kind` asks for; `auto` falls back along CUDA, then the CPU.
-    pub fn open(kind: BackendKind, _layout: Layout) -> Result<AnyBackend, BackendError> {
+    /// `auto` says on stderr why it did not take CUDA (no driver, no GPU, ...).
+    pub fn open(kind: BackendKind, layout: Layout) -> Result<AnyBackend, BackendError> {
         match kind {
-            BackendKind::Auto | BackendKind::Cpu => Ok(AnyBackend::Cpu(cpu::CpuBackend)),
-            BackendKind::Cuda => Err(BackendError::Unavailable("cuda", "not built yet".into())),
+            BackendKind::Cpu => Ok(AnyBackend::Cpu(cpu::CpuBackend)),
+            BackendKind::Cuda => Self::open_cuda(layout),
+            BackendKind::Auto => match Self::open_cuda(layout) {
+                Ok(b) => Ok(b),
+                Err(e) => {
+                    eprintln!("strata: CUDA is off ({e}); rendering on the CPU");
+                    Ok(AnyBackend::Cpu(cpu::CpuBackend))
+                }
+            },
         }
+    }
+
+    /// The CUDA backend with the options of the environment (STRATA_CUDA_SYNC=1, ...).
+    #[cfg(feature = "cuda")]
+    pub fn open_cuda(layout: Layout) -> Result<AnyBackend, BackendError> {
+        let opts = cuda::CudaOptions::from_env();
+        Ok(AnyBackend::Cuda(cuda::CudaBackend::open(layout, opts)?))
+    }
+
+    #[cfg(not(feature = "cuda"))]
+    pub fn open_cuda(_layout: Layout) -> Result<AnyBackend, BackendError> {
+        Err(BackendError::Unavailable(
+            "cuda",
+            "strata was built without the `cuda` feature".into(),
+        ))
     }
 
     pub fn describe(&self) -> String {
         match self {
             AnyBackend::Cpu(b) => b.describe(),
+            #[cfg(feature = "cuda")]
+            AnyBackend::Cuda(b) => b.describe(),
+        }
+    }
+
+    /// Whether this is a GPU backend (for `strata check`'s labels).
+    pub fn kind(&self) -> BackendKind {
+        match self {
+            AnyBackend::Cpu(_) => BackendKind::Cpu,
+            #[cfg(feature = "cuda")]
+            AnyBackend::Cuda(_) => BackendKind::Cuda,
         }
     }
 
     pub fn device_time(&self) -> Option<std::time::Duration> {
         match self {
             AnyBackend::Cpu(b) => b.device_time(),
+            #[cfg(feature = "cuda")]
+            AnyBackend::Cuda(b) => b.device_time(),
+        }
+    }
+
+    /// Device time per stage of the last render, where the backend measures it.
+    pub fn stage_times(&self) -> Vec<(&'static str, std::time::Duration)> {
+        match self {
+            AnyBackend::Cpu(_) => Vec::new(),
+            #[cfg(feature = "cuda")]
+            AnyBackend::Cuda(b) => b.stage_times(),
         }
     }
 
@@ -81,6 +133,8 @@ impl AnyBackend {
                 Ok(img) => Ok(img),
                 Err(never) => match never {},
             },
+            #[cfg(feature = "cuda")]
+            AnyBackend::Cuda(b) => Ok(crate::layered::render(b, scene)?),
         }
     }
 }

@@ -1,0 +1,92 @@
+//! The kernel registry: the shipped PTX is loaded once per backend and every kernel is
+//! looked up at start into [`Kernels`], so a missing or renamed entry point fails when
+//! the backend opens, not in the middle of a render (candle's cuda_backend habit).
+
+use std::sync::Arc;
+
+use cudarc::driver::sys::CUresult;
+use cudarc::driver::{CudaContext, CudaFunction, CudaModule};
+use cudarc::nvrtc::Ptx;
+
+use super::error::CudaError;
+
+/// kernels-ptx/src/entry.rs compiled by ci/build-ptx.sh (which checks it is current).
+pub const PTX: &str = include_str!("../../../../kernels-ptx/ptx/strata_kernels.ptx");
+
+/// The `.version` line of the shipped PTX, e.g. "7.0".
+pub fn ptx_isa() -> &'static str {
+    PTX.lines()
+        .find_map(|l| l.strip_prefix(".version "))
+        .map(str::trim)
+        .unwrap_or("?")
+}
+
+/// The oldest CUDA driver that reads a PTX ISA version (PTX ISA x.y ships with CUDA
+/// 10.x/11.x/12.x as tabled in the PTX ISA release notes).
+fn driver_for_isa(isa: &str) -> &'static str {
+    match isa {
+        "6.0" => "9.0",
+        "6.3" => "10.0",
+        "6.4" => "10.1",
+        "6.5" => "10.2",
+        "7.0" => "11.0",
+        "7.1" => "11.1",
+        "7.2" => "11.2",
+        "7.3" => "11.3",
+        "7.4" => "11.4",
+        "7.5" => "11.5",
+        "7.6" => "11.6",
+        "7.7" => "11.7",
+        "7.8" => "11.8",
+        "8.0" => "12.0",
+        _ => "newer",
+    }
+}
+
+/// Every entry point of kernels-ptx/src/entry.rs.
+pub struct Kernels {
+    pub camera: CudaFunction,
+    pub intersect_naive: CudaFunction,
+    pub intersect_incremental: CudaFunction,
+    pub intersect_hybrid: CudaFunction,
+    pub shadows: CudaFunction,
+    pub lighting: CudaFunction,
+    pub reflect: CudaFunction,
+    pub lerp: CudaFunction,
+    /// Kept so the functions stay valid (cudarc also holds it through each function).
+    _module: Arc<CudaModule>,
+}
+
+impl Kernels {
+    /// Loads the PTX (the driver JIT-compiles it for this GPU) and looks up every kernel.
+    pub fn load(ctx: &Arc<CudaContext>, driver_version: &str) -> Result<Kernels, CudaError> {
+        let module = ctx.load_module(Ptx::from_src(PTX)).map_err(|source| {
+            if source.0 == CUresult::CUDA_ERROR_UNSUPPORTED_PTX_VERSION {
+                CudaError::DriverTooOld {
+                    driver: driver_version.to_string(),
+                    ptx_isa: ptx_isa().to_string(),
+                    needs: driver_for_isa(ptx_isa()).to_string(),
+                    source,
+                }
+            } else {
+                CudaError::PtxLoad { source }
+            }
+        })?;
+        let f = |kernel: &'static str| {
+            module
+                .load_function(kernel)
+                .map_err(|source| CudaError::MissingKernel { kernel, source })
+        };
+        Ok(Kernels {
+            camera: f("camera")?,
+            intersect_naive: f("intersect_naive")?,
+            intersect_incremental: f("intersect_incremental")?,
+            intersect_hybrid: f("intersect_hybrid")?,
+            shadows: f("shadows")?,
+            lighting: f("lighting")?,
+            reflect: f("reflect")?,
+            lerp: f("lerp")?,
+            _module: module,
+        })
+    }
+}

@@ -1,0 +1,435 @@
+//! The CUDA backend: the stages of kernels-ptx (src/entry.rs, shipped as PTX) launched
+//! through the driver API with cudarc, which loads libcuda at run time, so one binary
+//! runs with or without a GPU.
+//!
+//! Per render the device holds the scene, one tile's rays, hits and shadow masks, and the
+//! whole layer stack (one buffer per bounce plus the image being unwound); the host holds
+//! the stack as a `Vec` of those buffers ([`crate::layered`]), unwinds it with the `lerp`
+//! kernel on the device, and copies each tile's final image back once.
+
+mod error;
+mod kernels;
+mod launch;
+mod memory;
+
+use std::sync::Arc;
+use std::time::Duration;
+
+use cudarc::driver::sys::{self, CUfunction_attribute};
+use cudarc::driver::{CudaContext, CudaFunction, CudaSlice, CudaStream, PushKernelArg};
+use strata_kernels::{Hit, Light, Params, Ray, Sphere, Texel};
+
+use error::Context;
+pub use error::CudaError;
+use kernels::Kernels;
+pub use kernels::{ptx_isa, PTX};
+use launch::{DeviceLimits, StageTimer};
+use memory::DeviceBuffer;
+pub use memory::MemoryPlan;
+
+use super::{Backend, Layout};
+use crate::scene::gpu::GpuScene;
+
+/// How a [`CudaBackend`] is opened. [`CudaOptions::from_env`] reads the debug switches.
+#[derive(Clone, Debug, Default)]
+pub struct CudaOptions {
+    /// Device ordinal.
+    pub device: usize,
+    /// Synchronise after every launch so a fault names its kernel (STRATA_CUDA_SYNC=1).
+    pub sync: bool,
+    /// Plan with at most this many bytes of device memory (tests of the out-of-memory
+    /// error; STRATA_CUDA_MEMORY_LIMIT).
+    pub memory_limit: Option<u64>,
+    /// Force the incremental batch / hybrid prefix (tests, STRATA_CUDA_SHARED_SPHERES).
+    pub shared_spheres: Option<u32>,
+}
+
+impl CudaOptions {
+    pub fn from_env() -> Self {
+        let num = |k: &str| {
+            std::env::var(k)
+                .ok()
+                .and_then(|v| v.trim().parse::<u64>().ok())
+        };
+        CudaOptions {
+            device: num("STRATA_CUDA_DEVICE").unwrap_or(0) as usize,
+            sync: std::env::var("STRATA_CUDA_SYNC").is_ok_and(|v| v == "1"),
+            memory_limit: num("STRATA_CUDA_MEMORY_LIMIT"),
+            shared_spheres: num("STRATA_CUDA_SHARED_SPHERES").map(|n| n as u32),
+        }
+    }
+}
+
+/// Memory left to the driver, the module and the events: out of the free memory, never
+/// planned for layers.
+fn headroom(total: u64) -> u64 {
+    (total / 20).clamp(64 << 20, 512 << 20)
+}
+
+/// Tiles larger than this are split: Params counts tile pixels in u32, and a tile of 2^30
+/// pixels already fills the GPU many times over.
+const MAX_TILE_PIXELS: u64 = 1 << 30;
+
+pub struct CudaBackend {
+    ctx: Arc<CudaContext>,
+    stream: Arc<CudaStream>,
+    kernels: Kernels,
+    limits: DeviceLimits,
+    layout: Layout,
+    opts: CudaOptions,
+    name: String,
+    compute: (i32, i32),
+    driver: String,
+    timer: StageTimer,
+}
+
+pub struct CudaFrame {
+    params_host: Params,
+    params: DeviceBuffer<Params>,
+    spheres: DeviceBuffer<Sphere>,
+    lights: DeviceBuffer<Light>,
+    rays: DeviceBuffer<Ray>,
+    hits: DeviceBuffer<Hit>,
+    mask: DeviceBuffer<u32>,
+    /// Pixels the per-pixel buffers hold.
+    capacity: u64,
+    /// `Params::shared_spheres` for this scene and layout.
+    shared_spheres: u32,
+}
+
+/// One layer of the stack (or the image being unwound), in device memory.
+pub struct CudaLayer {
+    texels: DeviceBuffer<Texel>,
+}
+
+/// The CUDA version number of the driver as "major.minor".
+fn driver_version() -> Result<String, CudaError> {
+    let mut v = 0;
+    // SAFETY: cuDriverGetVersion writes one int; libcuda was found before this is called.
+    unsafe { sys::cuDriverGetVersion(&mut v) }
+        .result()
+        .ctx("cuDriverGetVersion")?;
+    Ok(format!("{}.{}", v / 1000, (v % 1000) / 10))
+}
+
+impl CudaBackend {
+    /// Opens GPU `opts.device`: finds libcuda, loads the PTX module and every kernel.
+    /// Fails with a clear [`CudaError`] (never a panic) when there is no driver, no GPU, a
+    /// GPU older than Volta, or a driver too old for the PTX.
+    pub fn open(layout: Layout, opts: CudaOptions) -> Result<CudaBackend, CudaError> {
+        // cudarc panics on the first driver call when libcuda is missing: look first.
+        // SAFETY: only tries to dlopen the library (and closes it again).
+        if !unsafe { sys::is_culib_present() } {
+            return Err(CudaError::NoDriver);
+        }
+        cudarc::driver::result::init().map_err(|e| CudaError::NoDevice(format!("cuInit: {e}")))?;
+        let count = cudarc::driver::result::device::get_count().ctx("cuDeviceGetCount")?;
+        if count <= opts.device as i32 {
+            return Err(CudaError::NoDevice(format!(
+                "{count} CUDA devices, device {} asked for",
+                opts.device
+            )));
+        }
+        let driver = driver_version()?;
+        let ctx = CudaContext::new(opts.device)
+            .ctx(format!("creating a context on GPU {}", opts.device))?;
+        // SAFETY: the backend uses one stream for everything, so cudarc's per-buffer
+        // events (for ordering across streams) would only add work.
+        unsafe { ctx.disable_event_tracking() };
+        let name = ctx.name().ctx("cuDeviceGetName")?;
+        let compute = ctx
+            .compute_capability()
+            .ctx("reading the compute capability")?;
+        if compute.0 < 7 {
+            return Err(CudaError::DeviceTooOld {
+                name,
+                major: compute.0,
+                minor: compute.1,
+            });
+        }
+        let kernels = Kernels::load(&ctx, &driver)?;
+        let limits = DeviceLimits::query(&ctx)?;
+        let stream = ctx.new_stream().ctx("creating a stream")?;
+        let timer = StageTimer::new(&ctx);
+        Ok(CudaBackend {
+            ctx,
+            stream,
+            kernels,
+            limits,
+            layout,
+            opts,
+            name,
+            compute,
+            driver,
+            timer,
+        })
+    }
+
+    pub fn layout(&self) -> Layout {
+        self.layout
+    }
+
+    /// Device time per stage of the last render (sums over its launches).
+    pub fn stage_times(&self) -> Vec<(&'static str, Duration)> {
+        self.timer.per_stage().unwrap_or_default()
+    }
+
+    /// Launches `f` over `pixels` threads with `args` (device pointers, in the order of
+    /// the kernel's parameters), timed as `stage`; syncs after it in debug mode.
+    fn launch(
+        &mut self,
+        stage: &'static str,
+        kernel: &'static str,
+        f: &CudaFunction,
+        pixels: u64,
+        shared: u32,
+        args: &[&CudaSlice<u8>],
+    ) -> Result<(), CudaError> {
+        let cfg = launch::config(pixels, shared);
+        let slot = self.timer.start(stage, &self.stream)?;
+        let mut b = self.stream.launch_builder(f);
+        for a in args {
+            b.arg(*a);
+        }
+        // SAFETY: each caller passes the buffers in the order and of the element types
+        // that the kernel's `# Safety` section in kernels-ptx/src/entry.rs asks for, sized
+        // for `frame.capacity >= pixels` and the scene counts in the frame's Params; the
+        // dynamic shared memory is what that kernel's Params ask for.
+        unsafe { b.launch(cfg) }.map_err(|source| CudaError::Launch {
+            kernel,
+            blocks: cfg.grid_dim.0,
+            threads: cfg.block_dim.0,
+            shared,
+            source,
+        })?;
+        self.timer.end(slot, &self.stream)?;
+        if self.opts.sync {
+            self.stream
+                .synchronize()
+                .map_err(|source| CudaError::Kernel { kernel, source })?;
+        }
+        Ok(())
+    }
+}
+
+impl Backend for CudaBackend {
+    type Frame = CudaFrame;
+    type Layer = CudaLayer;
+    type Error = CudaError;
+
+    fn describe(&self) -> String {
+        format!(
+            "cuda {} layout on {} (sm_{}{}, driver CUDA {}, PTX ISA {}, {} KB shared per block, {} KB opt-in){}",
+            self.layout.name(),
+            self.name,
+            self.compute.0,
+            self.compute.1,
+            self.driver,
+            ptx_isa(),
+            self.limits.shared_per_block / 1024,
+            self.limits.shared_per_block_optin / 1024,
+            if self.opts.sync { ", synced after every launch" } else { "" }
+        )
+    }
+
+    fn max_tile_pixels(&self, scene: &GpuScene, layers: u32) -> Result<u64, CudaError> {
+        let plan = MemoryPlan::new(scene, layers);
+        let (free, total) = self.ctx.mem_get_info().ctx("cuMemGetInfo")?;
+        let (free, total) = (free as u64, total as u64);
+        let mut available = free.saturating_sub(headroom(total));
+        let mut limit = format!(", less {} bytes of headroom", headroom(total));
+        if let Some(cap) = self.opts.memory_limit.filter(|&cap| cap < available) {
+            available = cap;
+            limit = format!(", capped at {cap} bytes by the memory limit");
+        }
+        let (w, h) = (scene.params.width as u64, scene.params.height as u64);
+        let whole = w * h;
+        // The layered driver tiles by whole rows: one row is the least that must fit.
+        let row = w.min(whole).max(1);
+        let grid = self.limits.max_grid_x as u64 * launch::BLOCK_THREADS as u64;
+        let fits = plan
+            .pixels_in(available)
+            .min(whole)
+            .min(MAX_TILE_PIXELS)
+            .min(grid);
+        if fits < row {
+            return Err(CudaError::OutOfMemory {
+                layers,
+                width: scene.params.width,
+                height: scene.params.height,
+                tile_pixels: row,
+                needed: plan.bytes(row),
+                per_pixel: plan.per_pixel,
+                fixed: plan.fixed,
+                available,
+                free,
+                total,
+                limit,
+                whole: plan.bytes(whole),
+            });
+        }
+        Ok(fits)
+    }
+
+    fn begin(&mut self, scene: &GpuScene, tile_pixels: u64) -> Result<CudaFrame, CudaError> {
+        self.timer.reset();
+        let s = &self.stream;
+        let n = scene.spheres.len() as u32;
+        let shared_spheres = self
+            .limits
+            .shared_spheres(self.layout, n, self.opts.shared_spheres);
+        if self.layout == Layout::Hybrid {
+            // Above 48 KB a kernel must opt in to its dynamic shared memory.
+            let bytes = shared_spheres.min(n) * size_of::<Sphere>() as u32;
+            if bytes > self.limits.shared_per_block {
+                self.kernels
+                    .intersect_hybrid
+                    .set_attribute(
+                        CUfunction_attribute::CU_FUNC_ATTRIBUTE_MAX_DYNAMIC_SHARED_SIZE_BYTES,
+                        bytes as i32,
+                    )
+                    .ctx(format!(
+                        "raising intersect_hybrid's dynamic shared memory to {bytes} bytes"
+                    ))?;
+            }
+        }
+        let pixels = tile_pixels as usize;
+        let words = scene.params.mask_words as usize;
+        let params_host = Params {
+            shared_spheres,
+            ..scene.params
+        };
+        Ok(CudaFrame {
+            params: DeviceBuffer::from_slice(s, "params", &[params_host])?,
+            spheres: DeviceBuffer::from_slice(s, "spheres", &scene.spheres)?,
+            lights: DeviceBuffer::from_slice(s, "lights", &scene.lights)?,
+            rays: DeviceBuffer::zeroed(s, "rays", pixels)?,
+            hits: DeviceBuffer::zeroed(s, "hits", pixels)?,
+            mask: DeviceBuffer::zeroed(s, "shadow masks", pixels * words)?,
+            params_host,
+            capacity: tile_pixels,
+            shared_spheres,
+        })
+    }
+
+    fn new_layer(&mut self, frame: &CudaFrame) -> Result<CudaLayer, CudaError> {
+        Ok(CudaLayer {
+            texels: DeviceBuffer::zeroed(&self.stream, "layer", frame.capacity as usize)?,
+        })
+    }
+
+    fn set_tile(&mut self, frame: &mut CudaFrame, params: &Params) -> Result<(), CudaError> {
+        let pixels = params.tile_pixels() as u64;
+        if pixels > frame.capacity {
+            return Err(CudaError::TileTooLarge(pixels, frame.capacity));
+        }
+        frame.params_host = Params {
+            shared_spheres: frame.shared_spheres,
+            ..*params
+        };
+        frame.params.upload(&self.stream, &[frame.params_host])
+    }
+
+    fn camera(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
+        let k = self.kernels.camera.clone();
+        let px = f.params_host.tile_pixels() as u64;
+        self.launch(
+            "camera",
+            "camera",
+            &k,
+            px,
+            0,
+            &[&f.params.bytes, &f.rays.bytes],
+        )
+    }
+
+    fn intersect(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
+        let sphere = size_of::<Sphere>() as u32;
+        let n = f.params_host.num_spheres;
+        let (name, k, shared) = match self.layout {
+            Layout::Naive => ("intersect_naive", &self.kernels.intersect_naive, 0),
+            Layout::Incremental => (
+                "intersect_incremental",
+                &self.kernels.intersect_incremental,
+                f.shared_spheres * sphere,
+            ),
+            Layout::Hybrid => (
+                "intersect_hybrid",
+                &self.kernels.intersect_hybrid,
+                f.shared_spheres.min(n) * sphere,
+            ),
+        };
+        let k = k.clone();
+        let px = f.params_host.tile_pixels() as u64;
+        let args = [
+            &f.params.bytes,
+            &f.rays.bytes,
+            &f.spheres.bytes,
+            &f.hits.bytes,
+        ];
+        self.launch("intersect", name, &k, px, shared, &args)
+    }
+
+    fn shadows(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
+        let k = self.kernels.shadows.clone();
+        let px = f.params_host.tile_pixels() as u64;
+        let args = [
+            &f.params.bytes,
+            &f.hits.bytes,
+            &f.spheres.bytes,
+            &f.lights.bytes,
+            &f.mask.bytes,
+        ];
+        self.launch("shadows", "shadows", &k, px, 0, &args)
+    }
+
+    fn lighting(&mut self, f: &mut CudaFrame, layer: &mut CudaLayer) -> Result<(), CudaError> {
+        let k = self.kernels.lighting.clone();
+        let px = f.params_host.tile_pixels() as u64;
+        let args = [
+            &f.params.bytes,
+            &f.rays.bytes,
+            &f.hits.bytes,
+            &f.spheres.bytes,
+            &f.lights.bytes,
+            &f.mask.bytes,
+            &layer.texels.bytes,
+        ];
+        self.launch("lighting", "lighting", &k, px, 0, &args)
+    }
+
+    fn reflect(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
+        let k = self.kernels.reflect.clone();
+        let px = f.params_host.tile_pixels() as u64;
+        let args = [&f.params.bytes, &f.rays.bytes, &f.hits.bytes];
+        self.launch("reflect", "reflect", &k, px, 0, &args)
+    }
+
+    fn lerp(
+        &mut self,
+        f: &mut CudaFrame,
+        image: &mut CudaLayer,
+        layer: &CudaLayer,
+    ) -> Result<(), CudaError> {
+        let k = self.kernels.lerp.clone();
+        let px = f.params_host.tile_pixels() as u64;
+        let args = [&f.params.bytes, &image.texels.bytes, &layer.texels.bytes];
+        self.launch("lerp", "lerp", &k, px, 0, &args)
+    }
+
+    fn clear(&mut self, _f: &mut CudaFrame, image: &mut CudaLayer) -> Result<(), CudaError> {
+        let slot = self.timer.start("clear", &self.stream)?;
+        image.texels.clear(&self.stream)?;
+        self.timer.end(slot, &self.stream)
+    }
+
+    fn read(&mut self, f: &mut CudaFrame, image: &CudaLayer) -> Result<Vec<Texel>, CudaError> {
+        let px = f.params_host.tile_pixels() as usize;
+        debug_assert!(px <= image.texels.len());
+        image.texels.download(&self.stream, px)
+    }
+
+    fn device_time(&self) -> Option<Duration> {
+        self.timer.total()
+    }
+}
