@@ -54,3 +54,93 @@ macro_rules! backend_test {
         }
     };
 }
+
+pub mod scenes {
+    //! Scenes built in code for the cross-backend tests.
+    use glam::DVec3;
+    use strata::scene::{Camera, Light, Scene, Sphere};
+
+    /// A small deterministic pseudo-random sequence in [0, 1) (no dependency needed).
+    fn lcg(state: &mut u64) -> f64 {
+        *state = state
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (*state >> 11) as f64 / (1u64 << 53) as f64
+    }
+
+    /// `n` spheres (reflective, some specular, some overlapping) over a huge mirror floor
+    /// sphere, `lights` point lights, a coloured background: silhouettes, shadow edges,
+    /// mirror chains, misses and rays leaving spheres from inside all in one image.
+    pub fn field(width: u32, height: u32, bounces: u32, n: usize, lights: usize) -> Scene {
+        let mut seed = 0x5eed_u64 + n as u64 * 31 + lights as u64;
+        let mut spheres = vec![Sphere {
+            center: DVec3::new(0.0, -1001.0, 0.0),
+            radius: 1000.0,
+            color: DVec3::new(0.6, 0.6, 0.6),
+            alpha: 0.4,
+            specular: 0.0,
+            shininess: 32.0,
+        }];
+        for k in 0..n {
+            let mut r = || lcg(&mut seed);
+            spheres.push(Sphere {
+                center: DVec3::new(r() * 10.0 - 5.0, r() * 3.0 - 0.5, r() * 10.0 - 5.0),
+                radius: 0.2 + r() * 0.8,
+                color: DVec3::new(r(), r(), r()),
+                alpha: if k % 3 == 0 { 0.0 } else { r() * 0.9 },
+                specular: if k % 2 == 0 { r() } else { 0.0 },
+                shininess: 4.0 + r() * 60.0,
+            });
+        }
+        let lights = (0..lights)
+            .map(|k| {
+                let a = k as f64 * 2.399;
+                Light {
+                    position: DVec3::new(8.0 * a.cos(), 6.0 + (k % 3) as f64, 8.0 * a.sin() - 4.0),
+                    color: DVec3::splat(0.9 / lights.max(1) as f64 + 0.1),
+                }
+            })
+            .collect();
+        Scene {
+            width,
+            height,
+            camera: Camera {
+                position: DVec3::new(0.0, 3.0, -13.0),
+                look_at: DVec3::new(0.0, 0.0, 0.0),
+                up: DVec3::Y,
+                fov_y_deg: 55.0,
+            },
+            max_bounces: bounces,
+            background: DVec3::new(0.2, 0.3, 0.5),
+            ambient: DVec3::splat(0.1),
+            lights,
+            spheres,
+        }
+    }
+}
+
+/// Renders `scene` (at its max_bounces) on the CPU layered backend.
+pub fn cpu_render(scene: &strata::scene::Scene) -> strata::image_io::Image {
+    let gpu = strata::scene::gpu::GpuScene::new(scene, scene.max_bounces);
+    open(BackendKind::Cpu, Layout::Naive).render(&gpu).unwrap()
+}
+
+/// Asserts at least `min_within_1` of the pixels within 1/255 of `reference`, printing
+/// the figures either way.
+pub fn assert_close(
+    what: &str,
+    image: &strata::image_io::Image,
+    reference: &strata::image_io::Image,
+    min_within_1: f64,
+    max_abs: f64,
+) {
+    let c = strata::metrics::Comparison::new(image, reference).unwrap();
+    eprintln!("{what}: {c:?}");
+    assert!(
+        c.within_1 >= min_within_1 && c.max_abs <= max_abs,
+        "{what}: {:.4}% of pixels within 1/255 (need {:.4}%), max diff {} (allowed {max_abs})",
+        c.within_1 * 100.0,
+        min_within_1 * 100.0,
+        c.max_abs
+    );
+}
