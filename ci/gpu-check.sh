@@ -1,0 +1,114 @@
+#!/usr/bin/env bash
+# The whole GPU check in one command, for a machine with an NVIDIA GPU and prebuilt
+# binaries (no cargo needed there):
+#
+#   ci/gpu-check.sh LOGDIR
+#
+# Binaries: a folder made by ci/package-gpu-check.sh (this script beside `strata`,
+# `tests/`, `scenes/`), or a checkout after `cargo build --release` and
+# `cargo test --release --no-run` (target/release/strata, target/release/deps/*).
+# Override with STRATA_BIN=path and TEST_BINS="path ...".
+#
+# Steps, each logged to LOGDIR/<step>.log and summed up in LOGDIR/summary.txt:
+#   1. device: nvidia-smi, compute-sanitizer --version
+#   2. tests: every test binary with --include-ignored (the GPU tests are #[ignore]d so
+#      that CI, which has no GPU, counts them as skipped)
+#   3. check: `strata check --require-cuda` on every scene in scenes/
+#   4. bench: `strata bench` of paper51, 30 renders per CUDA layout
+#   5. sanitizer: compute-sanitizer memcheck (and racecheck of the shared-memory
+#      layouts) on one render per layout
+# Exit status: 0 when every step passed, 1 when any failed; a step that could not run
+# is reported SKIPPED in the summary and also makes the status 1 (nothing passes by
+# being skipped).
+set -uo pipefail
+
+[ $# -ge 1 ] || { echo "usage: $0 LOGDIR" >&2; exit 2; }
+logs="$1"
+mkdir -p "$logs"
+logs="$(cd "$logs" && pwd)"
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+
+if [ -x "$here/strata" ]; then            # a packaged folder
+  root="$here"
+  strata="${STRATA_BIN:-$here/strata}"
+  tests="${TEST_BINS:-$(ls "$here"/tests/* 2>/dev/null)}"
+else                                      # ci/ of a checkout
+  root="$(cd "$here/.." && pwd)"
+  strata="${STRATA_BIN:-$root/target/release/strata}"
+  tests="${TEST_BINS:-$(find "$root/target/release/deps" -maxdepth 1 -type f -executable \
+    \( -name 'strata_tests-*' -o -name 'layouts-*' -o -name 'cuda-*' -o -name 'analytic-*' \) 2>/dev/null)}"
+fi
+scenes_dir="$root/scenes"
+summary="$logs/summary.txt"
+: >"$summary"
+status=0
+note() { echo "$*" | tee -a "$summary"; }
+# step NAME CMD...: runs CMD with its output in LOGDIR/NAME.log, notes PASS or FAIL.
+step() {
+  local name="$1"; shift
+  echo "== $name: $*" | tee -a "$logs/$name.log"
+  local t0=$SECONDS
+  "$@" >>"$logs/$name.log" 2>&1
+  local rc=$?
+  if [ $rc -eq 0 ]; then note "PASS    $name ($((SECONDS - t0)) s)"; else note "FAIL    $name (exit $rc, $((SECONDS - t0)) s): see $name.log"; status=1; fi
+  return $rc
+}
+skipped() { note "SKIPPED $1: $2"; status=1; }
+
+# 1. device
+{ nvidia-smi; nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.max.sm --format=csv; } >"$logs/device.log" 2>&1 \
+  || skipped device "nvidia-smi failed (see device.log)"
+sanitizer="$(command -v compute-sanitizer || ls /usr/local/cuda/bin/compute-sanitizer 2>/dev/null || true)"
+[ -n "$sanitizer" ] && "$sanitizer" --version >>"$logs/device.log" 2>&1
+[ -x "$strata" ] || { skipped all "no strata binary at $strata"; exit 1; }
+"$strata" --version >>"$logs/device.log" 2>&1
+
+# 2. tests
+if [ -z "$tests" ]; then
+  skipped tests "no test binaries found"
+else
+  for t in $tests; do
+    step "test-$(basename "$t" | sed 's/-[0-9a-f]\{16\}$//')" "$t" --include-ignored --test-threads=1
+  done
+fi
+
+# 3. check every scene
+shopt -s nullglob
+scenes=("$scenes_dir"/*.toml)
+if [ ${#scenes[@]} -eq 0 ]; then
+  skipped check "no scenes in $scenes_dir"
+else
+  for s in "${scenes[@]}"; do
+    step "check-$(basename "$s" .toml)" "$strata" check --require-cuda "$s"
+  done
+fi
+
+# 4. bench: 30 renders per layout of the paper's benchmark scene
+paper="$scenes_dir/paper51.toml"
+if [ -f "$paper" ]; then
+  for layout in naive incremental hybrid; do
+    step "bench-$layout" "$strata" bench "$paper" --backend cuda --layout "$layout" --renders 30
+  done
+else
+  skipped bench "no $paper"
+fi
+
+# 5. sanitizer: one render per layout under memcheck; racecheck for the shared layouts
+if [ -z "$sanitizer" ]; then
+  skipped sanitizer "compute-sanitizer not found"
+elif [ ! -f "$paper" ]; then
+  skipped sanitizer "no $paper"
+else
+  for layout in naive incremental hybrid; do
+    step "memcheck-$layout" "$sanitizer" --tool memcheck --error-exitcode 9 --leak-check full \
+      "$strata" render "$paper" --backend cuda --layout "$layout" -o "$logs/memcheck-$layout.png"
+  done
+  for layout in incremental hybrid; do
+    step "racecheck-$layout" "$sanitizer" --tool racecheck --error-exitcode 9 \
+      "$strata" render "$paper" --backend cuda --layout "$layout" -o "$logs/racecheck-$layout.png"
+  done
+fi
+
+echo "gpu-check: summary in $summary"
+cat "$summary"
+exit $status

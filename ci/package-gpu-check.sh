@@ -1,0 +1,21 @@
+#!/usr/bin/env bash
+# Builds the release binary and test binaries and puts what ci/gpu-check.sh needs into
+# one folder, for a GPU machine without cargo:  ci/package-gpu-check.sh DIR
+#   DIR/strata  DIR/tests/<test binaries>  DIR/scenes/*.toml  DIR/gpu-check.sh
+# then, there:  bash DIR/gpu-check.sh LOGDIR
+set -euo pipefail
+[ $# -eq 1 ] || { echo "usage: $0 DIR" >&2; exit 2; }
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+out="$1"
+cd "$root"
+cargo build --release --quiet
+# The test binaries the build just made, as cargo names them (JSON: one per target).
+bins="$(cargo test --release --no-run --message-format=json --quiet -p strata-tests 2>/dev/null \
+  | grep -o '"executable":"[^"]*"' | cut -d'"' -f4)"
+rm -rf "$out"
+mkdir -p "$out/tests"
+cp target/release/strata "$out/"
+for b in $bins; do cp "$b" "$out/tests/$(basename "$b" | sed 's/-[0-9a-f]\{16\}$//')"; done
+cp -r scenes "$out/" 2>/dev/null || mkdir -p "$out/scenes"
+cp ci/gpu-check.sh "$out/"
+echo "package-gpu-check: $out: strata, $(ls "$out/tests" | wc -l) test binaries, $(ls "$out/scenes" | wc -l) scenes"
