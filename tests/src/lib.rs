@@ -135,7 +135,7 @@ pub fn assert_close(
     max_abs: f64,
 ) {
     let c = strata::metrics::Comparison::new(image, reference).unwrap();
-    eprintln!("{what}: {c:?}");
+    eprintln!("{what}: {c}");
     assert!(
         c.within_1 >= min_within_1 && c.max_abs <= max_abs,
         "{what}: {:.4}% of pixels within 1/255 (need {:.4}%), max diff {} (allowed {max_abs})",

@@ -48,8 +48,8 @@ mod gpu {
         // across batch boundaries resolved in index order.
         let scene = field(96, 64, 3, 24, 2);
         let g = GpuScene::new(&scene, scene.max_bounces);
-        let naive = strata::layered::render(&mut cuda(Layout::Naive, CudaOptions::default()), &g)
-            .unwrap();
+        let naive =
+            strata::layered::render(&mut cuda(Layout::Naive, CudaOptions::default()), &g).unwrap();
         for layout in [Layout::Incremental, Layout::Hybrid] {
             for forced in [1, 3, 7, 24, 25, 1000] {
                 let opts = CudaOptions {
@@ -88,7 +88,9 @@ mod gpu {
                 ..CudaOptions::default()
             },
         );
-        let err = strata::layered::render(&mut capped, &g).unwrap_err().to_string();
+        let err = strata::layered::render(&mut capped, &g)
+            .unwrap_err()
+            .to_string();
         eprintln!("{err}");
         assert!(err.contains("not enough device memory"), "{err}");
         assert!(err.contains("1025 layers of a 16384x16384 image"), "{err}");

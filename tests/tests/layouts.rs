@@ -21,7 +21,13 @@ fn check(backend: &mut strata::backend::AnyBackend, name: &str, scene: &Scene) {
         f64::MAX,
     );
     let reference = recursive::render(scene, scene.max_bounces);
-    assert_close(&format!("{what} vs recursive"), &image, &reference, 0.999, f64::MAX);
+    assert_close(
+        &format!("{what} vs recursive"),
+        &image,
+        &reference,
+        0.999,
+        f64::MAX,
+    );
 }
 
 backend_test!(field_four_bounces, |backend| {
