@@ -270,22 +270,29 @@ pub unsafe extern "ptx-kernel" fn lighting(
     *layer.add(i as usize) = lighting::shade(p, ray, hit, spheres, lights, m);
 }
 
-/// The next bounce's rays, in place.
+/// The next bounce's rays, in place: the mirror ray, or a dead ray after a miss or a
+/// matte sphere (alpha 0: the unwind weighs every later layer by 0).
 ///
 /// # Safety
-/// See the module docs; reads hits, rewrites `rays[0..tile_pixels]`.
+/// See the module docs; reads hits and spheres, rewrites `rays[0..tile_pixels]`.
 ///
 /// # Thread Mapping
 /// One thread per tile pixel; each thread reads and writes only its own ray.
 #[no_mangle]
-pub unsafe extern "ptx-kernel" fn reflect(params: *const Params, rays: *mut Ray, hits: *const Hit) {
+pub unsafe extern "ptx-kernel" fn reflect(
+    params: *const Params,
+    rays: *mut Ray,
+    hits: *const Hit,
+    spheres: *const Sphere,
+) {
     let p = &*params;
     let i = pixel_index();
     if i >= p.tile_pixels() {
         return;
     }
+    let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
     let ray = rays.add(i as usize);
-    *ray = reflect::reflect(&*ray, &*hits.add(i as usize));
+    *ray = reflect::bounce(&*ray, &*hits.add(i as usize), spheres);
 }
 
 /// One step of the unwind: `image[i] = lerp(image[i], layer[i])`.

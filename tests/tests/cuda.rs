@@ -79,7 +79,7 @@ mod gpu {
         let b = cuda(Layout::Naive, CudaOptions::default());
         let tile = b.max_tile_pixels(&g, g.traced_layers()).unwrap();
         eprintln!("uncapped: tiles of {tile} pixels");
-        assert!(tile >= 16384 && tile < 16384 * 16384);
+        assert!((16384..16384 * 16384).contains(&tile), "{tile}");
 
         let mut capped = cuda(
             Layout::Naive,

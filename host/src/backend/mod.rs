@@ -56,8 +56,9 @@ pub enum BackendError {
 /// A backend chosen at run time.
 pub enum AnyBackend {
     Cpu(cpu::CpuBackend),
+    /// Boxed: the CUDA backend holds its kernel registry and events inline.
     #[cfg(feature = "cuda")]
-    Cuda(cuda::CudaBackend),
+    Cuda(Box<cuda::CudaBackend>),
 }
 
 impl AnyBackend {
@@ -81,7 +82,9 @@ impl AnyBackend {
     #[cfg(feature = "cuda")]
     pub fn open_cuda(layout: Layout) -> Result<AnyBackend, BackendError> {
         let opts = cuda::CudaOptions::from_env();
-        Ok(AnyBackend::Cuda(cuda::CudaBackend::open(layout, opts)?))
+        Ok(AnyBackend::Cuda(Box::new(cuda::CudaBackend::open(
+            layout, opts,
+        )?)))
     }
 
     #[cfg(not(feature = "cuda"))]
@@ -134,7 +137,7 @@ impl AnyBackend {
                 Err(never) => match never {},
             },
             #[cfg(feature = "cuda")]
-            AnyBackend::Cuda(b) => Ok(crate::layered::render(b, scene)?),
+            AnyBackend::Cuda(b) => Ok(crate::layered::render(b.as_mut(), scene)?),
         }
     }
 }

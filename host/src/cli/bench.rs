@@ -79,6 +79,8 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     for layout in layouts {
         let mut wall = Vec::with_capacity(a.renders);
         let mut device = Vec::with_capacity(a.renders);
+        // Per-stage device time of each timed render, where the backend has events.
+        let mut stages: Vec<(&'static str, Vec<Duration>)> = Vec::new();
         let label;
         if a.algorithm == Algorithm::Layered {
             let mut b = AnyBackend::open(a.backend, layout)?;
@@ -89,6 +91,12 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
                 if i >= a.warmup {
                     wall.push(t.elapsed());
                     device.extend(b.device_time());
+                    for (stage, d) in b.stage_times() {
+                        match stages.iter_mut().find(|(s, _)| *s == stage) {
+                            Some((_, v)) => v.push(d),
+                            None => stages.push((stage, vec![d])),
+                        }
+                    }
                 }
             }
         } else {
@@ -106,6 +114,14 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
             fmt(summary(wall)),
             fmt(summary(device))
         );
+        for (stage, times) in stages {
+            println!(
+                "  {:<42} {:>32} {}",
+                format!("stage {stage}"),
+                "",
+                fmt(summary(times))
+            );
+        }
         if a.algorithm != Algorithm::Layered {
             break; // layouts mean nothing to the CPU-only algorithms
         }

@@ -109,6 +109,12 @@ pub enum CudaError {
         #[source]
         source: DriverError,
     },
+    #[error("cuda: kernel `{kernel}` takes {expected:?} parameters in the PTX, the host passed {passed}")]
+    Arity {
+        kernel: &'static str,
+        passed: usize,
+        expected: Option<usize>,
+    },
     #[error("cuda: tile of {0} pixels is larger than the frame allocated for {1}")]
     TileTooLarge(u64, u64),
 }

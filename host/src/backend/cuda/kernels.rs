@@ -43,6 +43,33 @@ fn driver_for_isa(isa: &str) -> &'static str {
     }
 }
 
+/// Parameters of `kernel`'s `.entry` in the shipped PTX (None when it is not there): the
+/// launches check it against the buffers they pass, since the driver cannot.
+pub fn ptx_arity(kernel: &str) -> Option<usize> {
+    let head = format!(".entry {kernel}(");
+    let start = PTX.find(&head)? + head.len();
+    let sig = &PTX[start..start + PTX[start..].find(')')?];
+    Some(sig.matches(".param").count())
+}
+
+/// The buffers the host passes to each kernel (mod.rs), checked against the PTX's own
+/// parameter lists when the module loads and by a test without a GPU.
+pub const ARITY: [(&str, usize); 8] = [
+    ("camera", 2),
+    ("intersect_naive", 4),
+    ("intersect_incremental", 4),
+    ("intersect_hybrid", 4),
+    ("shadows", 5),
+    ("lighting", 7),
+    ("reflect", 4),
+    ("lerp", 3),
+];
+
+/// The host's parameter count of `kernel`.
+pub fn host_arity(kernel: &str) -> Option<usize> {
+    ARITY.iter().find(|(k, _)| *k == kernel).map(|(_, n)| *n)
+}
+
 /// Every entry point of kernels-ptx/src/entry.rs.
 pub struct Kernels {
     pub camera: CudaFunction,
@@ -72,6 +99,15 @@ impl Kernels {
                 CudaError::PtxLoad { source }
             }
         })?;
+        for (kernel, n) in ARITY {
+            if ptx_arity(kernel) != Some(n) {
+                return Err(CudaError::Arity {
+                    kernel,
+                    passed: n,
+                    expected: ptx_arity(kernel),
+                });
+            }
+        }
         let f = |kernel: &'static str| {
             module
                 .load_function(kernel)
@@ -88,5 +124,21 @@ impl Kernels {
             lerp: f("lerp")?,
             _module: module,
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The host's launches (mod.rs) pass these many buffers; a kernel whose signature
+    /// changed in kernels-ptx without the host following fails here, without a GPU.
+    #[test]
+    fn shipped_ptx_has_every_kernel_with_the_host_arity() {
+        for (k, n) in ARITY {
+            assert_eq!(ptx_arity(k), Some(n), "kernel {k}");
+        }
+        assert_eq!(ptx_arity("nonexistent"), None);
+        assert!(PTX.contains(".target sm_70"));
     }
 }

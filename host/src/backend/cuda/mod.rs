@@ -185,6 +185,16 @@ impl CudaBackend {
         shared: u32,
         args: &[&CudaSlice<u8>],
     ) -> Result<(), CudaError> {
+        // The driver cannot see a kernel's parameter list: a host that passes too few
+        // buffers would let the kernel read garbage pointers.
+        // (The PTX was checked against the same table when the module loaded.)
+        if kernels::host_arity(kernel) != Some(args.len()) {
+            return Err(CudaError::Arity {
+                kernel,
+                passed: args.len(),
+                expected: kernels::host_arity(kernel),
+            });
+        }
         let cfg = launch::config(pixels, shared);
         let slot = self.timer.start(stage, &self.stream)?;
         let mut b = self.stream.launch_builder(f);
@@ -401,7 +411,12 @@ impl Backend for CudaBackend {
     fn reflect(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
         let k = self.kernels.reflect.clone();
         let px = f.params_host.tile_pixels() as u64;
-        let args = [&f.params.bytes, &f.rays.bytes, &f.hits.bytes];
+        let args = [
+            &f.params.bytes,
+            &f.rays.bytes,
+            &f.hits.bytes,
+            &f.spheres.bytes,
+        ];
         self.launch("reflect", "reflect", &k, px, 0, &args)
     }
 
