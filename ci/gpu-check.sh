@@ -39,6 +39,7 @@ else                                      # ci/ of a checkout
     \( -name 'strata_tests-*' -o -name 'layouts-*' -o -name 'cuda-*' -o -name 'analytic-*' \) 2>/dev/null)}"
 fi
 scenes_dir="$root/scenes"
+export STRATA_SCENES="$scenes_dir"   # for the test binaries built elsewhere
 summary="$logs/summary.txt"
 : >"$summary"
 status=0
@@ -91,6 +92,15 @@ if [ -f "$paper" ]; then
   done
 else
   skipped bench "no $paper"
+fi
+
+# 4b. the debug mode (sync after every launch) and --backend auto on a GPU machine
+if [ -f "$paper" ]; then
+  STRATA_CUDA_SYNC=1 step sync-mode "$strata" render "$paper" --backend cuda --layout hybrid -o "$logs/sync-hybrid.png"
+  if step auto "$strata" render "$paper" --backend auto -o "$logs/auto.png"; then
+    grep -q " on cuda " "$logs/auto.log" \
+      || { note "FAIL    auto-picks-cuda: --backend auto did not pick CUDA (see auto.log)"; status=1; }
+  fi
 fi
 
 # 5. sanitizer: one render per layout under memcheck; racecheck for the shared layouts

@@ -18,7 +18,11 @@ use strata::scene::{self, gpu::GpuScene};
 use strata_tests::backend_test;
 
 fn scene_files() -> Vec<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes");
+    // STRATA_SCENES: where ci/gpu-check.sh runs prebuilt test binaries away from the
+    // checkout they were built in.
+    let dir = std::env::var_os("STRATA_SCENES")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes"));
     let mut files: Vec<_> = std::fs::read_dir(&dir)
         .unwrap()
         .map(|e| e.unwrap().path())

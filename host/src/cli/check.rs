@@ -67,6 +67,7 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     row("cpu layered", &image, &reference, "reference")?;
 
     let mut cuda_images: Vec<(Layout, Image)> = Vec::new();
+    let mut skipped = Vec::new();
     for layout in Layout::ALL {
         match AnyBackend::open(BackendKind::Cuda, layout) {
             Ok(mut b) => {
@@ -77,6 +78,7 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
             }
             Err(e) if !a.require_cuda => {
                 println!("  cuda {:<13} SKIPPED: {e}", layout.name());
+                skipped.push(format!("cuda {}", layout.name()));
             }
             Err(e) => return Err(e).context("--require-cuda: the CUDA backend must open"),
         }
@@ -91,8 +93,15 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
             )?;
         }
     }
-    if failed.is_empty() {
+    if failed.is_empty() && skipped.is_empty() {
         println!("check {}: all passed", a.scene.display());
+        Ok(())
+    } else if failed.is_empty() {
+        println!(
+            "check {}: passed what ran; SKIPPED (not checked): {}",
+            a.scene.display(),
+            skipped.join(", ")
+        );
         Ok(())
     } else {
         anyhow::bail!("check {}: failed: {}", a.scene.display(), failed.join(", "))
