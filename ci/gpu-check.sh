@@ -69,7 +69,7 @@ if [ -z "$tests" ]; then
   skipped tests "no test binaries found"
 else
   for t in $tests; do
-    step "test-$(basename "$t" | sed 's/-[0-9a-f]\{16\}$//')" "$t" --include-ignored --test-threads=1
+    step "test-$(basename "$t" | sed 's/-[0-9a-f]\{16\}$//')" "$t" --include-ignored --test-threads=1 --nocapture
   done
 fi
 

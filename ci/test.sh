@@ -16,5 +16,13 @@ echo "== cargo fmt --check"
 cargo fmt --all -- --check
 echo "== cargo clippy"
 cargo clippy --workspace --all-targets --release -- -D warnings
+echo "== ci/build-ptx.sh --check (the shipped PTX is what kernels-ptx gives)"
+ptx_rc=0
+bash ci/build-ptx.sh --check || ptx_rc=$?
+case "$ptx_rc" in
+    0) ;;
+    3) echo "SKIPPED: shipped PTX not verified: no nightly toolchain / rust-src here (not a pass)" ;;
+    *) exit "$ptx_rc" ;;
+esac
 echo "== cargo test"
 cargo test --workspace --release
