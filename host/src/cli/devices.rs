@@ -1,6 +1,48 @@
+//! `strata devices`: what each backend can run on.
+
 #[derive(clap::Args)]
 pub struct DevicesArgs {}
 
 pub fn run(_a: DevicesArgs) -> anyhow::Result<()> {
-    anyhow::bail!("devices: not written yet")
+    cuda_devices();
+    println!(
+        "cpu: {} threads (the layered CPU backend and the f64 reference)",
+        rayon::current_num_threads()
+    );
+    Ok(())
+}
+
+/// The CUDA GPUs (name, compute capability, memory), or why there are none.
+#[cfg(feature = "cuda")]
+fn cuda_devices() {
+    use strata::backend::cuda;
+    match cuda::list_devices() {
+        Ok((driver, gpus)) if gpus.is_empty() => {
+            println!("cuda: driver CUDA {driver}, no GPU")
+        }
+        Ok((driver, gpus)) => {
+            for g in gpus {
+                println!(
+                    "cuda[{}]: {} (sm_{}{}, {:.1} GiB, driver CUDA {driver}, PTX ISA {}){}",
+                    g.ordinal,
+                    g.name,
+                    g.compute.0,
+                    g.compute.1,
+                    g.memory as f64 / (1u64 << 30) as f64,
+                    cuda::ptx_isa(),
+                    if g.supported {
+                        ""
+                    } else {
+                        ", too old for the strata kernels (need 7.0)"
+                    }
+                );
+            }
+        }
+        Err(e) => println!("cuda: none ({e})"),
+    }
+}
+
+#[cfg(not(feature = "cuda"))]
+fn cuda_devices() {
+    println!("cuda: not built into this binary (feature `cuda` off)");
 }
