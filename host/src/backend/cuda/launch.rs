@@ -77,6 +77,10 @@ pub fn config(pixels: u64, shared: u32) -> LaunchConfig {
     }
 }
 
+/// The stage name of the image's copy to the host: listed per stage, left out of the
+/// kernel time.
+pub const READ_BACK: &str = "read-back";
+
 /// Start and end events of every launch of a render, reused across renders. Elapsed
 /// times are read only after the render's read-back synchronised the stream.
 pub struct StageTimer {
@@ -140,11 +144,19 @@ impl StageTimer {
         Some(out)
     }
 
-    /// Total kernel time of the last render.
+    /// Total device time of the last render's kernels (and the image clear), without
+    /// the copy back to the host.
     pub fn total(&self) -> Option<Duration> {
         if self.used == 0 {
             return None;
         }
-        Some(self.per_stage()?.iter().map(|(_, d)| *d).sum())
+        let stages = self.per_stage()?;
+        Some(
+            stages
+                .iter()
+                .filter(|(s, _)| *s != READ_BACK)
+                .map(|(_, d)| *d)
+                .sum(),
+        )
     }
 }

@@ -75,9 +75,9 @@ impl<T: Pod> DeviceBuffer<T> {
             })
     }
 
-    /// The first `n` elements, copied back (the stream is synchronised first, so a
-    /// fault of any earlier launch shows here).
-    pub fn download(&self, stream: &Arc<CudaStream>, n: usize) -> Result<Vec<T>, CudaError> {
+    /// Queues the copy of the first `n` elements to the host; [`Self::finish_download`]
+    /// waits for it (so a fault of any earlier launch shows there).
+    pub fn download_async(&self, stream: &Arc<CudaStream>, n: usize) -> Result<Vec<T>, CudaError> {
         let mut out = vec![T::zeroed(); n];
         let dst: &mut [u8] = bytemuck::cast_slice_mut(&mut out);
         let bytes = dst.len() as u64;
@@ -88,11 +88,19 @@ impl<T: Pod> DeviceBuffer<T> {
                 bytes,
                 source,
             })?;
+        Ok(out)
+    }
+
+    /// Waits for a [`Self::download_async`]: the data is in `_out` afterwards.
+    pub fn finish_download(
+        &self,
+        stream: &Arc<CudaStream>,
+        _out: &mut Vec<T>,
+    ) -> Result<(), CudaError> {
         stream.synchronize().map_err(|source| CudaError::Async {
             at: "the image read-back",
             source,
-        })?;
-        Ok(out)
+        })
     }
 
     /// Zeroes the buffer on the device.

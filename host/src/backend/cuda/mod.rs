@@ -441,7 +441,12 @@ impl Backend for CudaBackend {
     fn read(&mut self, f: &mut CudaFrame, image: &CudaLayer) -> Result<Vec<Texel>, CudaError> {
         let px = f.params_host.tile_pixels() as usize;
         debug_assert!(px <= image.texels.len());
-        image.texels.download(&self.stream, px)
+        // Timed as its own stage, outside the kernel time (`device_time`).
+        let slot = self.timer.start(launch::READ_BACK, &self.stream)?;
+        let mut texels = image.texels.download_async(&self.stream, px)?;
+        self.timer.end(slot, &self.stream)?;
+        image.texels.finish_download(&self.stream, &mut texels)?;
+        Ok(texels)
     }
 
     fn device_time(&self) -> Option<Duration> {
