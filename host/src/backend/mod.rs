@@ -3,6 +3,8 @@
 //! in [`crate::layered`]. [`AnyBackend`] picks one at run time (`--backend`).
 
 pub mod cpu;
+#[cfg(feature = "cuda")]
+pub mod cuda;
 #[cfg(feature = "wgpu")]
 pub mod wgpu;
 
@@ -50,6 +52,9 @@ impl Layout {
 pub enum BackendError {
     #[error("backend {0} is not available: {1}")]
     Unavailable(&'static str, String),
+    #[cfg(feature = "cuda")]
+    #[error(transparent)]
+    Cuda(#[from] cuda::CudaError),
     #[cfg(feature = "wgpu")]
     #[error(transparent)]
     Wgpu(#[from] strata_wgpu::WgpuError),
@@ -58,27 +63,47 @@ pub enum BackendError {
 /// A backend chosen at run time.
 pub enum AnyBackend {
     Cpu(cpu::CpuBackend),
+    /// Boxed: the CUDA backend holds its kernel registry and events inline.
+    #[cfg(feature = "cuda")]
+    Cuda(Box<cuda::CudaBackend>),
     #[cfg(feature = "wgpu")]
     Wgpu(wgpu::WgpuBackend),
 }
 
 impl AnyBackend {
-    /// Opens the backend `kind` asks for; `auto` falls back along CUDA, then the CPU.
+    /// Opens the backend `kind` asks for. `auto` takes CUDA, then a wgpu discrete or integrated GPU (a CPU adapter such as
+    /// lavapipe is no faster than the CPU backend), then the CPU, saying on stderr why it
+    /// passed over each.
     pub fn open(kind: BackendKind, layout: Layout) -> Result<AnyBackend, BackendError> {
         match kind {
             BackendKind::Cpu => Ok(AnyBackend::Cpu(cpu::CpuBackend)),
-            BackendKind::Cuda => Err(BackendError::Unavailable("cuda", "not built yet".into())),
+            BackendKind::Cuda => Self::open_cuda(layout),
             BackendKind::Wgpu => Self::open_wgpu(layout, false),
-            // CUDA first (the cuda branch adds its attempt here), then a real GPU through
-            // wgpu: a CPU adapter such as lavapipe is no faster than the CPU backend.
-            BackendKind::Auto => match Self::open_wgpu(layout, true) {
-                Ok(b) => Ok(b),
-                Err(e) => {
+            BackendKind::Auto => Self::open_cuda(layout)
+                .inspect_err(|e| eprintln!("strata: CUDA is off ({e})"))
+                .or_else(|_| Self::open_wgpu(layout, true))
+                .or_else(|e| {
                     eprintln!("strata: no wgpu GPU ({e}); rendering on the CPU");
                     Ok(AnyBackend::Cpu(cpu::CpuBackend))
-                }
-            },
+                }),
         }
+    }
+
+    /// The CUDA backend with the options of the environment (STRATA_CUDA_SYNC=1, ...).
+    #[cfg(feature = "cuda")]
+    pub fn open_cuda(layout: Layout) -> Result<AnyBackend, BackendError> {
+        let opts = cuda::CudaOptions::from_env();
+        Ok(AnyBackend::Cuda(Box::new(cuda::CudaBackend::open(
+            layout, opts,
+        )?)))
+    }
+
+    #[cfg(not(feature = "cuda"))]
+    pub fn open_cuda(_layout: Layout) -> Result<AnyBackend, BackendError> {
+        Err(BackendError::Unavailable(
+            "cuda",
+            "strata was built without the `cuda` feature".into(),
+        ))
     }
 
     /// The wgpu backend on the best adapter (`gpu_only`: discrete or integrated GPUs only),
@@ -101,16 +126,42 @@ impl AnyBackend {
     pub fn describe(&self) -> String {
         match self {
             AnyBackend::Cpu(b) => b.describe(),
+            #[cfg(feature = "cuda")]
+            AnyBackend::Cuda(b) => b.describe(),
             #[cfg(feature = "wgpu")]
             AnyBackend::Wgpu(b) => b.describe(),
+        }
+    }
+
+    /// Which backend this is (for `strata check`'s labels).
+    pub fn kind(&self) -> BackendKind {
+        match self {
+            AnyBackend::Cpu(_) => BackendKind::Cpu,
+            #[cfg(feature = "cuda")]
+            AnyBackend::Cuda(_) => BackendKind::Cuda,
+            #[cfg(feature = "wgpu")]
+            AnyBackend::Wgpu(_) => BackendKind::Wgpu,
         }
     }
 
     pub fn device_time(&self) -> Option<std::time::Duration> {
         match self {
             AnyBackend::Cpu(b) => b.device_time(),
+            #[cfg(feature = "cuda")]
+            AnyBackend::Cuda(b) => b.device_time(),
             #[cfg(feature = "wgpu")]
             AnyBackend::Wgpu(b) => b.device_time(),
+        }
+    }
+
+    /// Device time per stage of the last render, where the backend measures it.
+    pub fn stage_times(&self) -> Vec<(&'static str, std::time::Duration)> {
+        match self {
+            AnyBackend::Cpu(_) => Vec::new(),
+            #[cfg(feature = "cuda")]
+            AnyBackend::Cuda(b) => b.stage_times(),
+            #[cfg(feature = "wgpu")]
+            AnyBackend::Wgpu(b) => b.stage_times(),
         }
     }
 
@@ -121,11 +172,14 @@ impl AnyBackend {
                 Ok(img) => Ok(img),
                 Err(never) => match never {},
             },
+            #[cfg(feature = "cuda")]
+            AnyBackend::Cuda(b) => Ok(crate::layered::render(b.as_mut(), scene)?),
             #[cfg(feature = "wgpu")]
             AnyBackend::Wgpu(b) => Ok(crate::layered::render(b, scene)?),
         }
     }
 }
+
 /// The device side of Algorithm 3. A frame holds one tile's rays, hits and shadow masks
 /// and the scene's spheres and lights; a layer is one tile of texels. The driver calls
 /// `begin` once per render, then per tile `set_tile` and the stages in SPEC order.

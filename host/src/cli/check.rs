@@ -1,10 +1,141 @@
+//! `strata check SCENE`: render with every available backend and layout and print each
+//! one's error against the recursive f64 reference (Algorithm 1), each GPU backend's
+//! layouts against each other, and wgpu against CUDA. Fails when any falls below the
+//! tolerance, or when `--require-cuda` / `--require-wgpu` is given and that backend cannot
+//! be opened (so a GPU check never passes by skipping).
+
 use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::Context;
+use strata::backend::{AnyBackend, BackendKind, Layout};
+use strata::image_io::Image;
+use strata::metrics::Comparison;
+use strata::reference::recursive;
+use strata::scene::{self, gpu::GpuScene};
 
 #[derive(clap::Args)]
 pub struct CheckArgs {
     pub scene: PathBuf,
+    /// Override the scene's max_bounces.
+    #[arg(long)]
+    pub bounces: Option<u32>,
+    /// Least fraction of pixels within 1/255 of the reference that passes.
+    #[arg(long, default_value_t = 0.999)]
+    pub min_within: f64,
+    /// Fail when the CUDA backend cannot be opened instead of reporting it skipped.
+    #[arg(long)]
+    pub require_cuda: bool,
+    /// Fail when the wgpu backend cannot be opened instead of reporting it skipped.
+    #[arg(long)]
+    pub require_wgpu: bool,
 }
 
-pub fn run(_a: CheckArgs) -> anyhow::Result<()> {
-    anyhow::bail!("check: not written yet")
+pub fn run(a: CheckArgs) -> anyhow::Result<()> {
+    let scene = scene::load(&a.scene)?;
+    let bounces = a.bounces.unwrap_or(scene.max_bounces);
+    let gpu = GpuScene::new(&scene, bounces);
+    println!(
+        "check {}: {}x{}, {} spheres, {} lights, {} bounces; pass: >= {:.2}% of pixels within 1/255 of the reference",
+        a.scene.display(),
+        scene.width,
+        scene.height,
+        scene.spheres.len(),
+        scene.lights.len(),
+        bounces,
+        a.min_within * 100.0
+    );
+    let t = Instant::now();
+    let reference = recursive::render(&scene, bounces);
+    println!(
+        "  reference: recursive f64 ({:.2} s)",
+        t.elapsed().as_secs_f64()
+    );
+
+    let mut failed = Vec::new();
+    let mut row = |label: &str, image: &Image, against: &Image, what: &str| -> anyhow::Result<()> {
+        let c = Comparison::new(image, against).context("comparing images")?;
+        let ok = c.within_1 >= a.min_within && !c.max_abs.is_nan();
+        println!(
+            "  {label:<18} vs {what:<10} {}  {c}",
+            if ok { "PASS" } else { "FAIL" }
+        );
+        if !ok {
+            failed.push(format!("{label} vs {what}"));
+        }
+        Ok(())
+    };
+
+    let mut cpu = AnyBackend::open(BackendKind::Cpu, Layout::Naive)?;
+    let image = timed(&mut cpu, &gpu, "cpu")?;
+    row("cpu layered", &image, &reference, "reference")?;
+
+    let mut skipped = Vec::new();
+    // The naive-layout image of each GPU backend that ran, for the cross-backend row.
+    let mut firsts: Vec<(String, Image)> = Vec::new();
+    for (kind, required) in [
+        (BackendKind::Cuda, a.require_cuda),
+        (BackendKind::Wgpu, a.require_wgpu),
+    ] {
+        let name = format!("{kind:?}").to_lowercase();
+        let mut images: Vec<(String, Image)> = Vec::new();
+        for layout in Layout::ALL {
+            let label = format!("{name} {}", layout.name());
+            match AnyBackend::open(kind, layout) {
+                Ok(mut b) => {
+                    let image = timed(&mut b, &gpu, &label)?;
+                    row(&label, &image, &reference, "reference")?;
+                    images.push((label, image));
+                }
+                Err(e) if !required => {
+                    println!("  {label:<18} SKIPPED: {e}");
+                    skipped.push(label);
+                }
+                Err(e) => {
+                    return Err(e)
+                        .with_context(|| format!("--require-{name}: the {name} backend must open"))
+                }
+            }
+        }
+        if let Some(((first_label, first), rest)) = images.split_first() {
+            for (label, image) in rest {
+                row(label, image, first, first_label)?;
+            }
+            firsts.push((first_label.clone(), first.clone()));
+        }
+    }
+    if let [(la, a), (lb, b)] = firsts.as_slice() {
+        row(lb, b, a, la)?;
+    }
+    if failed.is_empty() && skipped.is_empty() {
+        println!("check {}: all passed", a.scene.display());
+        Ok(())
+    } else if failed.is_empty() {
+        println!(
+            "check {}: passed what ran; SKIPPED (not checked): {}",
+            a.scene.display(),
+            skipped.join(", ")
+        );
+        Ok(())
+    } else {
+        anyhow::bail!("check {}: failed: {}", a.scene.display(), failed.join(", "))
+    }
+}
+
+/// One render, with its wall (and device, where measured) time printed.
+fn timed(b: &mut AnyBackend, gpu: &GpuScene, label: &str) -> anyhow::Result<Image> {
+    let t = Instant::now();
+    let image = b
+        .render(gpu)
+        .with_context(|| format!("rendering with {label}"))?;
+    let device = b
+        .device_time()
+        .map(|d| format!(", device {:.3} ms", d.as_secs_f64() * 1e3))
+        .unwrap_or_default();
+    println!(
+        "  {label:<18} {} (wall {:.3} ms{device})",
+        b.describe(),
+        t.elapsed().as_secs_f64() * 1e3
+    );
+    Ok(image)
 }

@@ -4,9 +4,7 @@
 pub struct DevicesArgs {}
 
 pub fn run(_a: DevicesArgs) -> anyhow::Result<()> {
-    // CUDA: the cuda branch lists its GPUs here (name, compute capability, memory), or why
-    // there are none (no libcuda, no device).
-    println!("cuda: not built into this binary yet");
+    cuda_devices();
 
     wgpu_adapters();
 
@@ -41,4 +39,39 @@ fn wgpu_adapters() {
 #[cfg(not(feature = "wgpu"))]
 fn wgpu_adapters() {
     println!("wgpu: strata was built without the `wgpu` feature");
+}
+
+/// The CUDA GPUs (name, compute capability, memory), or why there are none.
+#[cfg(feature = "cuda")]
+fn cuda_devices() {
+    use strata::backend::cuda;
+    match cuda::list_devices() {
+        Ok((driver, gpus)) if gpus.is_empty() => {
+            println!("cuda: driver CUDA {driver}, no GPU")
+        }
+        Ok((driver, gpus)) => {
+            for g in gpus {
+                println!(
+                    "cuda[{}]: {} (sm_{}{}, {:.1} GiB, driver CUDA {driver}, PTX ISA {}){}",
+                    g.ordinal,
+                    g.name,
+                    g.compute.0,
+                    g.compute.1,
+                    g.memory as f64 / (1u64 << 30) as f64,
+                    cuda::ptx_isa(),
+                    if g.supported {
+                        ""
+                    } else {
+                        ", too old for the strata kernels (need 7.0)"
+                    }
+                );
+            }
+        }
+        Err(e) => println!("cuda: none ({e})"),
+    }
+}
+
+#[cfg(not(feature = "cuda"))]
+fn cuda_devices() {
+    println!("cuda: not built into this binary (feature `cuda` off)");
 }
