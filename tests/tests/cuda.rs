@@ -69,6 +69,32 @@ mod gpu {
 
     #[test]
     #[ignore = "needs a CUDA GPU: ci/gpu-check.sh runs it with --include-ignored"]
+    fn tiles_match_one_tile() {
+        // A memory cap of ~10 rows: 4 tiles of whole rows, the last one partial, each with
+        // its own launches and read-back, against the same image in one tile.
+        let scene = field(100, 37, 3, 12, 2);
+        let g = GpuScene::new(&scene, scene.max_bounces);
+        for layout in Layout::ALL {
+            let one =
+                strata::layered::render(&mut cuda(layout, CudaOptions::default()), &g).unwrap();
+            let mut capped = cuda(
+                layout,
+                CudaOptions {
+                    memory_limit: Some(150_000),
+                    ..CudaOptions::default()
+                },
+            );
+            let tile = capped.max_tile_pixels(&g, g.traced_layers()).unwrap();
+            assert!((100..37 * 100 / 3).contains(&tile), "tile of {tile} pixels");
+            let tiled = strata::layered::render(&mut capped, &g).unwrap();
+            let c = Comparison::new(&tiled, &one).unwrap();
+            eprintln!("{}: tiles of {tile} pixels vs one tile: {c}", layout.name());
+            assert_eq!(c.max_abs, 0.0, "{}: {c}", layout.name());
+        }
+    }
+
+    #[test]
+    #[ignore = "needs a CUDA GPU: ci/gpu-check.sh runs it with --include-ignored"]
     fn out_of_memory_is_a_clear_error_before_any_launch() {
         // 16384 x 16384 at 1024 bounces: 16 KB of layers per pixel, 4.4 TB in all. With
         // the device's real memory it is rendered in tiles of whole rows; with a 64 MiB

@@ -16,7 +16,9 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use cudarc::driver::sys::{self, CUfunction_attribute};
-use cudarc::driver::{CudaContext, CudaFunction, CudaSlice, CudaStream, PushKernelArg};
+use cudarc::driver::{
+    CudaContext, CudaFunction, CudaSlice, CudaStream, PinnedHostSlice, PushKernelArg,
+};
 use strata_kernels::{Hit, Light, Params, Ray, Sphere, Texel};
 
 use error::Context;
@@ -81,7 +83,14 @@ pub struct CudaBackend {
     compute: (i32, i32),
     driver: String,
     timer: StageTimer,
+    /// Page-locked host buffer the image is copied into: a DMA straight from the GPU,
+    /// several times faster than a copy into fresh pageable memory (measured on the H100:
+    /// 64 MB took 47 ms pageable). Kept between renders of the same tile size.
+    staging: Option<PinnedHostSlice<u8>>,
 }
+
+/// Larger tiles are read back through pageable memory rather than pinning this much.
+const MAX_STAGING_BYTES: usize = 512 << 20;
 
 pub struct CudaFrame {
     params_host: Params,
@@ -162,6 +171,7 @@ impl CudaBackend {
             compute,
             driver,
             timer,
+            staging: None,
         })
     }
 
@@ -441,12 +451,51 @@ impl Backend for CudaBackend {
     fn read(&mut self, f: &mut CudaFrame, image: &CudaLayer) -> Result<Vec<Texel>, CudaError> {
         let px = f.params_host.tile_pixels() as usize;
         debug_assert!(px <= image.texels.len());
-        // Timed as its own stage, outside the kernel time (`device_time`).
+        let all = image.texels.bytes.len();
+        if all > MAX_STAGING_BYTES {
+            // Timed as its own stage, outside the kernel time (`device_time`).
+            let slot = self.timer.start(launch::READ_BACK, &self.stream)?;
+            let mut texels = image.texels.download_async(&self.stream, px)?;
+            self.timer.end(slot, &self.stream)?;
+            image.texels.finish_download(&self.stream, &mut texels)?;
+            return Ok(texels);
+        }
+        if self.staging.as_ref().map(|s| s.len()) != Some(all) {
+            self.staging = None;
+            // SAFETY: the buffer is only read after the copy below has filled it; flags 0
+            // (not write-combined) because the host reads it.
+            let buf = unsafe { self.ctx.alloc_pinned_with_flags::<u8>(all, 0) };
+            self.staging = Some(buf.map_err(|source| CudaError::Alloc {
+                buffer: "pinned read-back staging",
+                bytes: all as u64,
+                source,
+            })?);
+        }
+        let staging = self.staging.as_mut().expect("allocated above");
         let slot = self.timer.start(launch::READ_BACK, &self.stream)?;
-        let mut texels = image.texels.download_async(&self.stream, px)?;
+        // The whole layer buffer (cudarc copies the destination's length): a partial last
+        // tile copies a few unused texels too.
+        self.stream
+            .memcpy_dtoh(&image.texels.bytes, staging)
+            .map_err(|source| CudaError::Copy {
+                buffer: "image",
+                bytes: all as u64,
+                source,
+            })?;
         self.timer.end(slot, &self.stream)?;
-        image.texels.finish_download(&self.stream, &mut texels)?;
-        Ok(texels)
+        self.stream
+            .synchronize()
+            .map_err(|source| CudaError::Async {
+                at: "the image read-back",
+                source,
+            })?;
+        let bytes = staging.as_slice().map_err(|source| CudaError::Async {
+            at: "the image read-back",
+            source,
+        })?;
+        Ok(bytemuck::pod_collect_to_vec(
+            &bytes[..px * size_of::<Texel>()],
+        ))
     }
 
     fn device_time(&self) -> Option<Duration> {
