@@ -11,7 +11,7 @@ bin=${2:-target/release/strata}
 scene=scenes/paper51.toml
 rec=$("$bin" bench $scene --algorithm recursive --renders "$n")
 lay=$("$bin" bench $scene --backend cpu --renders "$n")
-med() { awk '/^cpu/ { print $(NF-5); exit }'; }
+med() { awk '/^(layered|recursive) / { print $(NF-5); exit }'; }
 r=$(echo "$rec" | med)
 l=$(echo "$lay" | med)
 cat <<MD

@@ -13,10 +13,15 @@
 #   1. device: nvidia-smi, compute-sanitizer --version
 #   2. tests: every test binary with --include-ignored (the GPU tests are #[ignore]d so
 #      that CI, which has no GPU, counts them as skipped)
-#   3. check: `strata check --require-cuda` on every scene in scenes/
-#   4. bench: `strata bench` of paper51, 30 renders per CUDA layout
+#   3. check: `strata check --require-cuda --require-wgpu` on every scene in scenes/
+#      (CUDA and wgpu, every layout, against the f64 reference and each other)
+#   4. bench: `strata bench` of paper51, 30 renders per layout on CUDA and on wgpu, and
+#      the CPU baselines (recursive f64, layered CPU) on the same machine
 #   5. sanitizer: compute-sanitizer memcheck (and racecheck of the shared-memory
 #      layouts) on one render per layout
+# wgpu needs a Vulkan loader: where the machine has none, put Debian's libvulkan1, libegl1
+# and libglvnd0 .debs in a `.gl/` folder beside this script or at the checkout's root (the
+# device README's recipe) and they are unpacked into / first. NO_WGPU=1 leaves wgpu out.
 # Exit status: 0 when every step passed, 1 when any failed; a step that could not run
 # is reported SKIPPED in the summary and also makes the status 1 (nothing passes by
 # being skipped).
@@ -56,6 +61,21 @@ step() {
 }
 skipped() { note "SKIPPED $1: $2"; status=1; }
 
+# 0. Vulkan for wgpu
+wgpu_flag=--require-wgpu
+if [ "${NO_WGPU:-0}" = 1 ]; then
+  wgpu_flag=""
+else
+  for gl in "$here/.gl" "$root/.gl"; do
+    [ -d "$gl" ] && for f in "$gl"/*.deb; do dpkg -x "$f" /; done
+  done
+  ldconfig 2>/dev/null || true
+  if ! "$strata" devices 2>/dev/null | grep -qE 'DiscreteGpu|IntegratedGpu'; then
+    # The NVIDIA driver's ICD where the loader does not find it by itself.
+    export VK_DRIVER_FILES=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
+  fi
+fi
+
 # 1. device
 { nvidia-smi; nvidia-smi --query-gpu=name,driver_version,memory.total,clocks.max.sm --format=csv; } >"$logs/device.log" 2>&1 \
   || skipped device "nvidia-smi failed (see device.log)"
@@ -63,6 +83,7 @@ sanitizer="$(command -v compute-sanitizer || ls /usr/local/cuda/bin/compute-sani
 [ -n "$sanitizer" ] && "$sanitizer" --version >>"$logs/device.log" 2>&1
 [ -x "$strata" ] || { skipped all "no strata binary at $strata"; exit 1; }
 "$strata" --version >>"$logs/device.log" 2>&1
+"$strata" devices >>"$logs/device.log" 2>&1
 
 # 2. tests
 if [ -z "$tests" ]; then
@@ -80,16 +101,19 @@ if [ ${#scenes[@]} -eq 0 ]; then
   skipped check "no scenes in $scenes_dir"
 else
   for s in "${scenes[@]}"; do
-    step "check-$(basename "$s" .toml)" "$strata" check --require-cuda "$s"
+    step "check-$(basename "$s" .toml)" "$strata" check --require-cuda $wgpu_flag "$s"
   done
 fi
 
 # 4. bench: 30 renders per layout of the paper's benchmark scene
 paper="$scenes_dir/paper51.toml"
 if [ -f "$paper" ]; then
-  for layout in naive incremental hybrid; do
-    step "bench-$layout" "$strata" bench "$paper" --backend cuda --layout "$layout" --renders 30
-  done
+  all_layouts=(--layout naive --layout incremental --layout hybrid)
+  step bench-cuda "$strata" bench "$paper" --backend cuda "${all_layouts[@]}" --renders 30
+  [ -n "$wgpu_flag" ] && step bench-wgpu "$strata" bench "$paper" --backend wgpu "${all_layouts[@]}" --renders 30
+  # The paper's baseline: the sequential CPU reference, on this machine's CPU.
+  step bench-cpu-recursive "$strata" bench "$paper" --algorithm recursive --renders 5
+  step bench-cpu-layered "$strata" bench "$paper" --backend cpu --renders 5
 else
   skipped bench "no $paper"
 fi

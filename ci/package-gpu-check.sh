@@ -18,4 +18,6 @@ cp target/release/strata "$out/"
 for b in $bins; do cp "$b" "$out/tests/$(basename "$b" | sed 's/-[0-9a-f]\{16\}$//')"; done
 cp -r scenes "$out/" 2>/dev/null || mkdir -p "$out/scenes"
 cp ci/gpu-check.sh "$out/"
+# The Vulkan loader packages for wgpu, where they were fetched (see gpu-check.sh).
+[ -d .gl ] && cp -r .gl "$out/"
 echo "package-gpu-check: $out: strata, $(ls "$out/tests" | wc -l) test binaries, $(ls "$out/scenes" | wc -l) scenes"

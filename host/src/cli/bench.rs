@@ -72,8 +72,8 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         a.warmup
     );
     println!(
-        "{:<44} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10}",
-        "backend / layout", "wall med", "wall min", "wall max", "dev med", "dev min", "dev max"
+        "{:<20} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10}",
+        "layout / algorithm", "wall med", "wall min", "wall max", "dev med", "dev min", "dev max"
     );
     let gpu = GpuScene::new(&scene, bounces);
     for layout in layouts {
@@ -84,7 +84,11 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         let label;
         if a.algorithm == Algorithm::Layered {
             let mut b = AnyBackend::open(a.backend, layout)?;
-            label = format!("{} / {}", b.describe(), layout.name());
+            println!("{}", b.describe());
+            label = match b.kind() {
+                BackendKind::Cpu => "layered".to_string(),
+                _ => layout.name().to_string(),
+            };
             for i in 0..a.warmup + a.renders {
                 let t = Instant::now();
                 b.render(&gpu)?;
@@ -100,7 +104,8 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
                 }
             }
         } else {
-            label = format!("cpu / {:?}", a.algorithm);
+            println!("cpu, 1 thread for recursive");
+            label = format!("{:?}", a.algorithm).to_lowercase();
             for i in 0..a.warmup + a.renders {
                 let t = Instant::now();
                 super::render::render(&scene, bounces, a.algorithm, BackendKind::Cpu, layout)?;
@@ -110,13 +115,13 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
             }
         }
         println!(
-            "{label:<44} {} {}",
+            "{label:<20} {} {}",
             fmt(summary(wall)),
             fmt(summary(device))
         );
         for (stage, times) in stages {
             println!(
-                "  {:<42} {:>32} {}",
+                "  {:<18} {:>32} {}",
                 format!("stage {stage}"),
                 "",
                 fmt(summary(times))
