@@ -12,6 +12,9 @@ if ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1 && [ "$(id -u)" = 
         echo "warning: could not install mesa-vulkan-drivers; the wgpu tests will fail without an adapter"
 fi
 
+# Mesa's Vulkan drivers complain on every adapter query when this is unset (as under CI).
+export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
+
 echo "== cargo fmt --check"
 cargo fmt --all -- --check
 echo "== cargo clippy"

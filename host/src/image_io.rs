@@ -70,11 +70,15 @@ where
         _ => Path::new("."),
     };
     let err = io_err(path);
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".strata-")
-        .suffix(".tmp")
-        .tempfile_in(dir)
-        .map_err(io_err(path))?;
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".strata-").suffix(".tmp");
+    // tempfile creates 0600 files; an image is an ordinary file (0666 less the umask).
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        builder.permissions(std::fs::Permissions::from_mode(0o666));
+    }
+    let mut tmp = builder.tempfile_in(dir).map_err(io_err(path))?;
     {
         let mut w = BufWriter::new(tmp.as_file_mut());
         fill(&mut w).map_err(io_err(path))?;

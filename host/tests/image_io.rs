@@ -164,3 +164,25 @@ fn unwritable_directory_keeps_the_old_file() {
     assert!(result.is_err());
     assert_eq!(std::fs::read(&path).unwrap(), before);
 }
+
+#[cfg(target_os = "linux")]
+#[test]
+fn written_files_get_ordinary_permissions() {
+    use std::os::unix::fs::PermissionsExt;
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("p.png");
+    strata::image_io::write_png(&path, &strata::image_io::Image::new(2, 2)).unwrap();
+    let mode = std::fs::metadata(&path).unwrap().permissions().mode() & 0o777;
+    // Whatever the umask, the owner can read and write, and it is not the 0600 of a
+    // temporary file unless the umask itself says so.
+    let umask = process_umask();
+    assert_eq!(mode, 0o666 & !umask, "mode {mode:o}, umask {umask:o}");
+}
+
+/// The process umask, read from /proc (no libc call needed).
+#[cfg(target_os = "linux")]
+fn process_umask() -> u32 {
+    let status = std::fs::read_to_string("/proc/self/status").unwrap();
+    let line = status.lines().find(|l| l.starts_with("Umask:")).unwrap();
+    u32::from_str_radix(line.split_whitespace().nth(1).unwrap(), 8).unwrap()
+}

@@ -133,6 +133,25 @@ pub mod scenes {
     }
 }
 
+/// Every scene file of scenes/ (paper51 among them), sorted. STRATA_SCENES overrides the
+/// folder: ci/gpu-check.sh runs prebuilt test binaries away from their checkout.
+pub fn scene_files() -> Vec<std::path::PathBuf> {
+    let dir = std::env::var_os("STRATA_SCENES")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes"));
+    let mut files: Vec<_> = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    assert!(
+        files.iter().any(|p| p.ends_with("paper51.toml")),
+        "paper51.toml missing from {dir:?}"
+    );
+    files
+}
+
 /// Renders `scene` (at its max_bounces) on the CPU layered backend.
 pub fn cpu_render(scene: &strata::scene::Scene) -> strata::image_io::Image {
     let gpu = strata::scene::gpu::GpuScene::new(scene, scene.max_bounces);

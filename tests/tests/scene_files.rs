@@ -15,26 +15,7 @@ use strata::image_io::Image;
 use strata::metrics::Comparison;
 use strata::reference::recursive;
 use strata::scene::{self, gpu::GpuScene};
-use strata_tests::backend_test;
-
-fn scene_files() -> Vec<PathBuf> {
-    // STRATA_SCENES: where ci/gpu-check.sh runs prebuilt test binaries away from the
-    // checkout they were built in.
-    let dir = std::env::var_os("STRATA_SCENES")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes"));
-    let mut files: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
-    assert!(
-        files.iter().any(|p| p.ends_with("paper51.toml")),
-        "paper51.toml missing from {dir:?}"
-    );
-    files
-}
+use strata_tests::{backend_test, scene_files};
 
 /// The reference of each scene, rendered once per test binary (the backends' arms share it).
 fn reference(path: &Path) -> Image {

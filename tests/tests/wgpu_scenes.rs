@@ -8,28 +8,12 @@
 //! finite (a grazing ray could still flip a pixel to another sphere). Measured on
 //! lavapipe: 100% within 1/255 on every scene, max 6.3e-6 on paper51, 1.3e-5 on specular.
 
-use std::path::{Path, PathBuf};
-
 use strata::backend::cpu::CpuBackend;
 use strata::backend::wgpu::WgpuBackend;
 use strata::backend::Layout;
 use strata::metrics::Comparison;
 use strata::scene::gpu::GpuScene;
-
-fn scene_files() -> Vec<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes");
-    let mut files: Vec<_> = std::fs::read_dir(&dir)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    files.sort();
-    assert!(
-        files.iter().any(|p| p.ends_with("paper51.toml")),
-        "paper51.toml missing"
-    );
-    files
-}
+use strata_tests::scene_files;
 
 #[test]
 fn every_layout_matches_the_cpu_on_every_scene() {

@@ -12,7 +12,7 @@ use strata::backend::{AnyBackend, BackendKind, Layout};
 use strata::image_io::Image;
 use strata::metrics::Comparison;
 use strata::reference::recursive;
-use strata::scene::{self, gpu::GpuScene};
+use strata::scene::gpu::GpuScene;
 
 #[derive(clap::Args)]
 pub struct CheckArgs {
@@ -32,8 +32,7 @@ pub struct CheckArgs {
 }
 
 pub fn run(a: CheckArgs) -> anyhow::Result<()> {
-    let scene = scene::load(&a.scene)?;
-    let bounces = a.bounces.unwrap_or(scene.max_bounces);
+    let (scene, bounces) = super::render::load_scene(&a.scene, a.bounces)?;
     let gpu = GpuScene::new(&scene, bounces);
     println!(
         "check {}: {}x{}, {} spheres, {} lights, {} bounces; pass: >= {:.2}% of pixels within 1/255 of the reference",
