@@ -12,6 +12,13 @@ fn strata(args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// `strata render SCENE -o OUT EXTRA...`
+fn render(scene: &str, out: &Path, extra: &[&str]) -> Output {
+    let mut args = vec!["render", scene, "-o", out.to_str().unwrap()];
+    args.extend_from_slice(extra);
+    strata(&args)
+}
+
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
@@ -37,27 +44,22 @@ fn renders_png_and_pfm_that_agree_with_the_reference() {
         dir.path().join("a.pfm"),
         dir.path().join("r.pfm"),
     );
-    let o = strata(&[
-        "render",
+    let o = render(
         "scenes/single.toml",
-        "-o",
-        png.to_str().unwrap(),
-        "--float-out",
-        pfm.to_str().unwrap(),
-        "--backend",
-        "cpu",
-    ]);
+        &png,
+        &["--float-out", pfm.to_str().unwrap(), "--backend", "cpu"],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
-    let r = strata(&[
-        "render",
+    let r = render(
         "scenes/single.toml",
-        "-o",
-        dir.path().join("r.png").to_str().unwrap(),
-        "--float-out",
-        refpfm.to_str().unwrap(),
-        "--algorithm",
-        "recursive",
-    ]);
+        &dir.path().join("r.png"),
+        &[
+            "--float-out",
+            refpfm.to_str().unwrap(),
+            "--algorithm",
+            "recursive",
+        ],
+    );
     assert!(r.status.success(), "{}", stderr(&r));
     let a = strata::image_io::read(&pfm).unwrap();
     let b = strata::image_io::read(&refpfm).unwrap();
@@ -71,12 +73,7 @@ fn renders_png_and_pfm_that_agree_with_the_reference() {
 fn missing_scene_file() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("x.png");
-    let o = strata(&[
-        "render",
-        "scenes/does-not-exist.toml",
-        "-o",
-        out.to_str().unwrap(),
-    ]);
+    let o = render("scenes/does-not-exist.toml", &out, &[]);
     assert_fails(&o, "scenes/does-not-exist.toml", &out);
 }
 
@@ -93,12 +90,7 @@ fn invalid_scene_names_key_and_rule() {
     assert_ne!(bad, text);
     std::fs::write(&scene, bad).unwrap();
     let out = dir.path().join("x.png");
-    let o = strata(&[
-        "render",
-        scene.to_str().unwrap(),
-        "-o",
-        out.to_str().unwrap(),
-    ]);
+    let o = render(scene.to_str().unwrap(), &out, &[]);
     assert_fails(&o, "sphere[0].radius", &out);
 }
 
@@ -106,14 +98,7 @@ fn invalid_scene_names_key_and_rule() {
 fn bounces_out_of_range() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("x.png");
-    let o = strata(&[
-        "render",
-        "scenes/single.toml",
-        "-o",
-        out.to_str().unwrap(),
-        "--bounces",
-        "1025",
-    ]);
+    let o = render("scenes/single.toml", &out, &["--bounces", "1025"]);
     assert_fails(&o, "--bounces 1025: must be in 0..=1024", &out);
 }
 
@@ -121,16 +106,11 @@ fn bounces_out_of_range() {
 fn cpu_only_algorithm_refuses_a_gpu_backend() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("x.png");
-    let o = strata(&[
-        "render",
+    let o = render(
         "scenes/single.toml",
-        "-o",
-        out.to_str().unwrap(),
-        "--algorithm",
-        "recursive",
-        "--backend",
-        "cuda",
-    ]);
+        &out,
+        &["--algorithm", "recursive", "--backend", "cuda"],
+    );
     assert_fails(&o, "runs on the CPU only", &out);
 }
 
@@ -138,14 +118,7 @@ fn cpu_only_algorithm_refuses_a_gpu_backend() {
 fn unwritable_output_leaves_no_file() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("no-such-dir").join("x.png");
-    let o = strata(&[
-        "render",
-        "scenes/single.toml",
-        "-o",
-        out.to_str().unwrap(),
-        "--backend",
-        "cpu",
-    ]);
+    let o = render("scenes/single.toml", &out, &["--backend", "cpu"]);
     assert_fails(&o, "no-such-dir", &out);
 }
 
@@ -154,14 +127,7 @@ fn failed_render_keeps_the_previous_good_file() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("x.png");
     std::fs::write(&out, b"previous good file").unwrap();
-    let o = strata(&[
-        "render",
-        "scenes/single.toml",
-        "-o",
-        out.to_str().unwrap(),
-        "--bounces",
-        "5000",
-    ]);
+    let o = render("scenes/single.toml", &out, &["--bounces", "5000"]);
     assert_eq!(o.status.code(), Some(1));
     assert_eq!(std::fs::read(&out).unwrap(), b"previous good file");
 }
