@@ -441,12 +441,20 @@ impl Engine {
     }
 
     /// Runs the tile's commands and returns its texels, row-major over the tile.
-    pub fn read(&mut self, f: &Frame, image: &Layer) -> Result<Vec<Texel>, WgpuError> {
+    /// Submits the tile and hands its texels, while mapped, to `use_texels`.
+    pub fn read_with<R>(
+        &mut self,
+        f: &Frame,
+        image: &Layer,
+        use_texels: impl FnOnce(&[Texel]) -> R,
+    ) -> Result<R, WgpuError> {
         let bytes = f.params.tile_pixels() as u64 * size_of::<Texel>() as u64;
         self.encoder()
             .copy_buffer_to_buffer(&image.texels, 0, &f.staging, 0, bytes);
         self.submit("rendering a tile")?;
-        read_mapped(&self.gpu, &f.staging, bytes, "image readback")
+        map_read(&self.gpu, &f.staging, bytes, "image readback", |view| {
+            use_texels(bytemuck::cast_slice(view))
+        })
     }
 
     fn encoder(&mut self) -> &mut wgpu::CommandEncoder {
@@ -535,6 +543,17 @@ pub(crate) fn read_mapped<T: bytemuck::Pod>(
     bytes: u64,
     name: &'static str,
 ) -> Result<Vec<T>, WgpuError> {
+    map_read(gpu, buffer, bytes, name, bytemuck::pod_collect_to_vec)
+}
+
+/// Maps the first `bytes` of `buffer` for reading, hands the view to `use_view`, unmaps.
+pub(crate) fn map_read<R>(
+    gpu: &Gpu,
+    buffer: &wgpu::Buffer,
+    bytes: u64,
+    name: &'static str,
+    use_view: impl FnOnce(&[u8]) -> R,
+) -> Result<R, WgpuError> {
     let slice = buffer.slice(0..bytes);
     let (tx, rx) = std::sync::mpsc::channel();
     slice.map_async(wgpu::MapMode::Read, move |r| {
@@ -552,7 +571,7 @@ pub(crate) fn read_mapped<T: bytemuck::Pod>(
         let view = slice
             .get_mapped_range()
             .map_err(|e| readback(e.to_string()))?;
-        bytemuck::pod_collect_to_vec(&view)
+        use_view(&view)
     };
     buffer.unmap();
     Ok(out)

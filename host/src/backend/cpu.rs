@@ -142,7 +142,13 @@ impl Backend for CpuBackend {
         Ok(())
     }
 
-    fn read(&mut self, f: &mut CpuFrame, image: &Vec<Texel>) -> Result<Vec<Texel>, Infallible> {
-        Ok(image[..f.pixels()].to_vec())
+    fn read(
+        &mut self,
+        f: &mut CpuFrame,
+        image: &Vec<Texel>,
+        out: &mut [[f32; 3]],
+    ) -> Result<(), Infallible> {
+        super::copy_rgb(&image[..f.pixels()], out);
+        Ok(())
     }
 }

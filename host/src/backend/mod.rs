@@ -11,6 +11,7 @@ pub mod wgpu;
 use strata_kernels::{Params, Texel};
 
 use crate::image_io::Image;
+use crate::layered::HostTimes;
 use crate::scene::gpu::GpuScene;
 
 /// `--backend`: where the layered algorithm runs.
@@ -167,17 +168,38 @@ impl AnyBackend {
 
     /// Renders with Algorithm 3 on this backend.
     pub fn render(&mut self, scene: &GpuScene) -> Result<Image, BackendError> {
+        self.render_timed(scene).map(|(image, _)| image)
+    }
+
+    /// [`Self::render`], with the host time of each phase of the driver.
+    pub fn render_timed(&mut self, scene: &GpuScene) -> Result<(Image, HostTimes), BackendError> {
+        use crate::layered::render_timed;
         match self {
-            AnyBackend::Cpu(b) => match crate::layered::render(b, scene) {
-                Ok(img) => Ok(img),
+            AnyBackend::Cpu(b) => match render_timed(b, scene) {
+                Ok(out) => Ok(out),
                 Err(never) => match never {},
             },
             #[cfg(feature = "cuda")]
-            AnyBackend::Cuda(b) => Ok(crate::layered::render(b.as_mut(), scene)?),
+            AnyBackend::Cuda(b) => Ok(render_timed(b.as_mut(), scene)?),
             #[cfg(feature = "wgpu")]
-            AnyBackend::Wgpu(b) => Ok(crate::layered::render(b, scene)?),
+            AnyBackend::Wgpu(b) => Ok(render_timed(b, scene)?),
         }
     }
+}
+
+/// The rgb of `texels` into `out` (the alpha of the unwound image carries nothing). On
+/// all cores: `out` is usually fresh memory, and first touching its pages costs more
+/// than the copy itself.
+pub fn copy_rgb(texels: &[Texel], out: &mut [[f32; 3]]) {
+    use rayon::prelude::*;
+    const CHUNK: usize = 1 << 15;
+    out.par_chunks_mut(CHUNK)
+        .zip(texels.par_chunks(CHUNK))
+        .for_each(|(out, texels)| {
+            for (px, t) in out.iter_mut().zip(texels) {
+                *px = [t[0], t[1], t[2]];
+            }
+        });
 }
 
 /// The device side of Algorithm 3. A frame holds one tile's rays, hits and shadow masks
@@ -227,12 +249,15 @@ pub trait Backend {
         frame: &mut Self::Frame,
         image: &mut Self::Layer,
     ) -> Result<(), Self::Error>;
-    /// The tile's texels, row-major over the tile.
+    /// Writes the rgb of the tile's texels (row-major over the tile) into `out`, which is
+    /// `tile_pixels` long: straight from the backend's read-back memory, so the host makes
+    /// no intermediate copy of the image (fresh host memory is slow to touch).
     fn read(
         &mut self,
         frame: &mut Self::Frame,
         image: &Self::Layer,
-    ) -> Result<Vec<Texel>, Self::Error>;
+        out: &mut [[f32; 3]],
+    ) -> Result<(), Self::Error>;
 
     /// Device time of the stages of the last render (GPU events), where the backend can
     /// measure it; `strata bench` reports it beside the wall time.

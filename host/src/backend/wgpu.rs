@@ -4,7 +4,7 @@
 
 use std::time::Duration;
 
-use strata_kernels::{Params, Texel};
+use strata_kernels::Params;
 use strata_wgpu::{Engine, Frame, Layer, Options, WgpuError};
 
 use super::{Backend, Layout};
@@ -103,8 +103,14 @@ impl Backend for WgpuBackend {
     fn clear(&mut self, frame: &mut Frame, image: &mut Layer) -> Result<(), WgpuError> {
         self.engine.clear(frame, image)
     }
-    fn read(&mut self, frame: &mut Frame, image: &Layer) -> Result<Vec<Texel>, WgpuError> {
-        self.engine.read(frame, image)
+    fn read(
+        &mut self,
+        frame: &mut Frame,
+        image: &Layer,
+        out: &mut [[f32; 3]],
+    ) -> Result<(), WgpuError> {
+        self.engine
+            .read_with(frame, image, |texels| super::copy_rgb(texels, out))
     }
 
     fn device_time(&self) -> Option<Duration> {

@@ -29,6 +29,14 @@ pub struct BenchArgs {
     pub bounces: Option<u32>,
 }
 
+/// Appends `d` to the series named `name`, in first-seen order.
+fn push(series: &mut Vec<(&'static str, Vec<Duration>)>, name: &'static str, d: Duration) {
+    match series.iter_mut().find(|(s, _)| *s == name) {
+        Some((_, v)) => v.push(d),
+        None => series.push((name, vec![d])),
+    }
+}
+
 /// median, min, max
 fn summary(mut xs: Vec<Duration>) -> Option<(f64, f64, f64)> {
     if xs.is_empty() {
@@ -81,6 +89,8 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         let mut device = Vec::with_capacity(a.renders);
         // Per-stage device time of each timed render, where the backend has events.
         let mut stages: Vec<(&'static str, Vec<Duration>)> = Vec::new();
+        // Host time per phase of the driver, each timed render.
+        let mut host: Vec<(&'static str, Vec<Duration>)> = Vec::new();
         let label;
         if a.algorithm == Algorithm::Layered {
             let mut b = AnyBackend::open(a.backend, layout)?;
@@ -91,15 +101,15 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
             };
             for i in 0..a.warmup + a.renders {
                 let t = Instant::now();
-                b.render(&gpu)?;
+                let (_, times) = b.render_timed(&gpu)?;
                 if i >= a.warmup {
                     wall.push(t.elapsed());
+                    for (phase, d) in times.phases() {
+                        push(&mut host, phase, d);
+                    }
                     device.extend(b.device_time());
                     for (stage, d) in b.stage_times() {
-                        match stages.iter_mut().find(|(s, _)| *s == stage) {
-                            Some((_, v)) => v.push(d),
-                            None => stages.push((stage, vec![d])),
-                        }
+                        push(&mut stages, stage, d);
                     }
                 }
             }
@@ -119,6 +129,9 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
             fmt(summary(wall)),
             fmt(summary(device))
         );
+        for (phase, times) in host {
+            println!("  {:<18} {}", format!("host {phase}"), fmt(summary(times)));
+        }
         for (stage, times) in stages {
             println!(
                 "  {:<18} {:>32} {}",
@@ -132,7 +145,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         }
     }
     println!(
-        "(milliseconds; dev = the backend's own device timing of the stages, where it has one)"
+        "(milliseconds; dev = the backend's own device timing of the stages, where it has one;\n host = wall time of the driver's phases; stage = device time per stage)"
     );
     Ok(())
 }

@@ -2,6 +2,8 @@
 //! the host-side stack) and reflect; then the stack unwound with lerp, last bounce first.
 //! Images larger than the device allows are rendered tile by tile.
 
+use std::time::{Duration, Instant};
+
 use strata_kernels::Params;
 
 use crate::backend::Backend;
@@ -35,8 +37,48 @@ pub fn tiles(width: u32, height: u32, max_pixels: u64) -> Vec<(u32, u32, u32, u3
     out
 }
 
+/// Host wall-clock time of a render's phases: where the time between the backend's own
+/// device figure and the whole call goes (`strata bench` prints it).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct HostTimes {
+    /// Planning, the scene upload and allocating the frame and the layer stack.
+    pub setup: Duration,
+    /// Issuing every stage of every tile (all the work, on the CPU backend).
+    pub launch: Duration,
+    /// Reading each tile's image back into the output image, waiting for the device.
+    pub read: Duration,
+    /// Freeing the frame and the stack.
+    pub teardown: Duration,
+}
+
+impl HostTimes {
+    pub fn phases(&self) -> [(&'static str, Duration); 4] {
+        [
+            ("setup", self.setup),
+            ("launch", self.launch),
+            ("read", self.read),
+            ("teardown", self.teardown),
+        ]
+    }
+}
+
 /// Renders `scene` with Algorithm 3 on `backend`.
 pub fn render<B: Backend>(backend: &mut B, scene: &GpuScene) -> Result<Image, B::Error> {
+    render_timed(backend, scene).map(|(image, _)| image)
+}
+
+/// [`render`], with the host time of each phase.
+pub fn render_timed<B: Backend>(
+    backend: &mut B,
+    scene: &GpuScene,
+) -> Result<(Image, HostTimes), B::Error> {
+    let mut times = HostTimes::default();
+    let mut clock = Instant::now();
+    let mut lap = |slot: &mut Duration| {
+        let now = Instant::now();
+        *slot += now - clock;
+        clock = now;
+    };
     let p = scene.params;
     let layers = scene.traced_layers();
     let total = p.width as u64 * p.height as u64;
@@ -50,6 +92,7 @@ pub fn render<B: Backend>(backend: &mut B, scene: &GpuScene) -> Result<Image, B:
     }
     let mut image = backend.new_layer(&frame)?;
     let mut out = Image::new(p.width, p.height);
+    lap(&mut times.setup);
 
     for (x, y, w, h) in tiles(p.width, p.height, tile_pixels) {
         let params = Params {
@@ -76,11 +119,14 @@ pub fn render<B: Backend>(backend: &mut B, scene: &GpuScene) -> Result<Image, B:
         for layer in stack.iter().rev() {
             backend.lerp(&mut frame, &mut image, layer)?;
         }
-        let texels = backend.read(&mut frame, &image)?;
-        for (i, t) in texels.iter().take((w * h) as usize).enumerate() {
-            let (px, py) = (x + i as u32 % w, y + i as u32 / w);
-            out.set(px, py, [t[0], t[1], t[2]]);
-        }
+        lap(&mut times.launch);
+        // A tile is whole rows or a piece of one row, so it is one run of the image.
+        let start = (y * p.width + x) as usize;
+        let n = (w * h) as usize;
+        backend.read(&mut frame, &image, &mut out.pixels[start..start + n])?;
+        lap(&mut times.read);
     }
-    Ok(out)
+    drop((stack, image, frame));
+    lap(&mut times.teardown);
+    Ok((out, times))
 }

@@ -2,4 +2,4 @@
 
 mod driver;
 
-pub use driver::{render, tiles};
+pub use driver::{render, render_timed, tiles, HostTimes};

@@ -448,7 +448,12 @@ impl Backend for CudaBackend {
         self.timer.end(slot, &self.stream)
     }
 
-    fn read(&mut self, f: &mut CudaFrame, image: &CudaLayer) -> Result<Vec<Texel>, CudaError> {
+    fn read(
+        &mut self,
+        f: &mut CudaFrame,
+        image: &CudaLayer,
+        out: &mut [[f32; 3]],
+    ) -> Result<(), CudaError> {
         let px = f.params_host.tile_pixels() as usize;
         debug_assert!(px <= image.texels.len());
         let all = image.texels.bytes.len();
@@ -458,7 +463,8 @@ impl Backend for CudaBackend {
             let mut texels = image.texels.download_async(&self.stream, px)?;
             self.timer.end(slot, &self.stream)?;
             image.texels.finish_download(&self.stream, &mut texels)?;
-            return Ok(texels);
+            super::copy_rgb(&texels, out);
+            return Ok(());
         }
         if self.staging.as_ref().map(|s| s.len()) != Some(all) {
             self.staging = None;
@@ -493,9 +499,9 @@ impl Backend for CudaBackend {
             at: "the image read-back",
             source,
         })?;
-        Ok(bytemuck::pod_collect_to_vec(
-            &bytes[..px * size_of::<Texel>()],
-        ))
+        // Straight from the pinned buffer into the image: no intermediate copy.
+        super::copy_rgb(bytemuck::cast_slice(&bytes[..px * size_of::<Texel>()]), out);
+        Ok(())
     }
 
     fn device_time(&self) -> Option<Duration> {
