@@ -35,6 +35,13 @@ enum Command {
 }
 
 fn main() -> ExitCode {
+    // A closed pipe (`strata devices | grep -q ...`) should end strata quietly, as it does
+    // any Unix tool; Rust ignores SIGPIPE, so println! would panic instead.
+    #[cfg(unix)]
+    // SAFETY: restores the default action of one signal, before any other thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let args = Args::parse();
     let result = match args.command {
         Command::Render(a) => cli::render::run(a),
