@@ -130,3 +130,44 @@ pub fn render_timed<B: Backend>(
     lap(&mut times.teardown);
     Ok((out, times))
 }
+
+#[cfg(test)]
+mod tests {
+    use super::tiles;
+
+    /// Every pixel in exactly one tile, tiles in image order (each one run of the image,
+    /// which the read-back relies on), none over the limit.
+    fn check(width: u32, height: u32, max: u64) {
+        let mut next = 0u64;
+        for (x, y, w, h) in tiles(width, height, max) {
+            assert!(w as u64 * h as u64 <= max.max(1), "{w}x{h} over {max}");
+            assert!(
+                (x == 0 && w == width) || h == 1,
+                "tile ({x},{y},{w},{h}) is not one run"
+            );
+            assert_eq!(
+                y as u64 * width as u64 + x as u64,
+                next,
+                "gap or overlap at ({x},{y})"
+            );
+            next += w as u64 * h as u64;
+        }
+        assert_eq!(next, width as u64 * height as u64);
+    }
+
+    #[test]
+    fn tiles_cover_the_image_once() {
+        for (w, h, max) in [
+            (512, 512, 512 * 512),
+            (512, 512, 1000),
+            (37, 23, 37),
+            (37, 23, 36),
+            (37, 23, 5),
+            (1, 1, 1),
+            (100, 3, 0),
+            (7, 5, 1 << 40),
+        ] {
+            check(w, h, max);
+        }
+    }
+}
