@@ -7,7 +7,7 @@ use std::time::{Duration, Instant};
 use strata::backend::{AnyBackend, BackendKind, Layout};
 use strata::scene::gpu::GpuScene;
 
-use super::render::{load_scene, Algorithm};
+use super::render::{load_scene, scene_summary, Algorithm};
 
 #[derive(clap::Args)]
 pub struct BenchArgs {
@@ -69,13 +69,9 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         a.layout.clone()
     };
     println!(
-        "# {}: {}x{}, {} spheres, {} lights, {} bounces, {} renders after {} warm-up",
+        "# {}: {}, {} renders after {} warm-up",
         a.scene.display(),
-        scene.width,
-        scene.height,
-        scene.spheres.len(),
-        scene.lights.len(),
-        bounces,
+        scene_summary(&scene, bounces),
         a.renders,
         a.warmup
     );

@@ -35,13 +35,9 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     let (scene, bounces) = super::render::load_scene(&a.scene, a.bounces)?;
     let gpu = GpuScene::new(&scene, bounces);
     println!(
-        "check {}: {}x{}, {} spheres, {} lights, {} bounces; pass: >= {:.2}% of pixels within 1/255 of the reference",
+        "check {}: {}; pass: >= {:.2}% of pixels within 1/255 of the reference",
         a.scene.display(),
-        scene.width,
-        scene.height,
-        scene.spheres.len(),
-        scene.lights.len(),
-        bounces,
+        super::render::scene_summary(&scene, bounces),
         a.min_within * 100.0
     );
     let t = Instant::now();

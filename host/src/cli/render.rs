@@ -47,6 +47,18 @@ pub fn load_scene(path: &std::path::Path, bounces: Option<u32>) -> anyhow::Resul
     Ok((scene, bounces))
 }
 
+/// "WxH, N spheres, M lights, B bounces": the scene line `check` and `bench` print.
+pub fn scene_summary(scene: &Scene, bounces: u32) -> String {
+    format!(
+        "{}x{}, {} spheres, {} lights, {} bounces",
+        scene.width,
+        scene.height,
+        scene.spheres.len(),
+        scene.lights.len(),
+        bounces
+    )
+}
+
 /// Renders `scene` with `algorithm`; the CPU-only algorithms refuse a GPU backend rather
 /// than silently ignoring it.
 pub fn render(
