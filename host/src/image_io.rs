@@ -7,6 +7,9 @@
 
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
+use std::sync::{Mutex, MutexGuard};
+
+use crate::scene::MAX_IMAGE_SIDE;
 
 /// A linear, unclamped RGB image, row 0 at the top.
 #[derive(Clone, Debug, PartialEq)]
@@ -38,57 +41,401 @@ impl Image {
 
 #[derive(Debug, thiserror::Error)]
 pub enum ImageError {
-    #[error("{}: {source}", .path.display())]
-    Io { path: PathBuf, source: io::Error },
-    #[error("{}: PNG: {source}", .path.display())]
+    // The cause is part of the message, not a `source`: `{:#}` of an error chain would
+    // print it twice.
+    #[error("{}: {cause}", .path.display())]
+    Io { path: PathBuf, cause: io::Error },
+    #[error("{}: PNG: {cause}", .path.display())]
     Png {
         path: PathBuf,
-        source: image::ImageError,
+        cause: image::ImageError,
     },
     #[error("{}: PFM: {reason}", .path.display())]
     Pfm { path: PathBuf, reason: String },
     #[error("{}: not a PNG or PFM file (unrecognised first bytes)", .path.display())]
     UnknownFormat { path: PathBuf },
+    /// An output path strata will not write (a directory, a special file, the input...).
+    #[error("{}: {reason}", .path.display())]
+    Refused { path: PathBuf, reason: String },
 }
 
 fn io_err(path: &Path) -> impl FnOnce(io::Error) -> ImageError + '_ {
-    move |source| ImageError::Io {
+    move |cause| ImageError::Io {
         path: path.to_path_buf(),
-        source,
+        cause: plain(cause),
+    }
+}
+
+/// `e` without the path tempfile adds to its messages: that path is the hidden temporary
+/// file, which means nothing to the user, whose own path the message already names.
+fn plain(e: io::Error) -> io::Error {
+    match e.raw_os_error() {
+        Some(code) => io::Error::from_raw_os_error(code),
+        None => e,
+    }
+}
+
+fn refused(path: &Path, reason: impl Into<String>) -> ImageError {
+    ImageError::Refused {
+        path: path.to_path_buf(),
+        reason: reason.into(),
+    }
+}
+
+/// The file formats strata writes, named by the output's extension.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Format {
+    /// 8-bit RGB, clamped to [0, 1], no gamma.
+    Png,
+    /// 32-bit float RGB, unclamped linear values.
+    Pfm,
+}
+
+impl Format {
+    /// The format `path`'s extension names (`.png` or `.pfm`, any case); any other (or
+    /// none) is refused rather than written as PNG bytes under a misleading name.
+    pub fn from_extension(path: &Path) -> Result<Format, ImageError> {
+        let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
+        match ext.to_ascii_lowercase().as_str() {
+            "png" => Ok(Format::Png),
+            "pfm" => Ok(Format::Pfm),
+            "" => Err(refused(
+                path,
+                "no file extension: name the format with .png (8-bit) or .pfm (float)",
+            )),
+            _ => Err(refused(
+                path,
+                format!("strata writes .png (8-bit) and .pfm (float) files, not .{ext}"),
+            )),
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Png => "PNG",
+            Format::Pfm => "PFM",
+        }
+    }
+
+    fn encode(self, img: &Image, w: &mut dyn Write) -> Result<(), EncodeError> {
+        match self {
+            Format::Png => encode_png(img, w),
+            Format::Pfm => encode_pfm(img, w).map_err(EncodeError::Io),
+        }
+    }
+}
+
+enum EncodeError {
+    Io(io::Error),
+    Png(image::ImageError),
+}
+
+/// The temporary files now on disk, so that a signal handler can remove them before the
+/// process exits (destructors do not run then). Creation and renaming hold the lock, so a
+/// handler never sees a file that is half registered or half renamed.
+static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
+
+fn live() -> MutexGuard<'static, Vec<PathBuf>> {
+    LIVE.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// Removes every temporary output file strata has open; for a SIGINT/SIGTERM handler
+/// that exits right after. Later commits of those outputs fail rather than rename.
+pub fn remove_temporaries() {
+    for path in live().drain(..) {
+        let _ = std::fs::remove_file(path);
+    }
+}
+
+/// Where an output's bytes go, and how it is recognised when it names the same file as
+/// another path.
+struct Target {
+    /// The path as the user gave it (every message names this one).
+    path: PathBuf,
+    /// The file replaced: `path`, or the file a symbolic link at `path` points to.
+    file: PathBuf,
+    /// The canonical directory of `file` joined with its name.
+    key: PathBuf,
+    /// Device and inode of the existing file, if there is one.
+    id: Option<(u64, u64)>,
+}
+
+#[cfg(unix)]
+fn file_id(m: &std::fs::Metadata) -> Option<(u64, u64)> {
+    use std::os::unix::fs::MetadataExt;
+    Some((m.dev(), m.ino()))
+}
+
+#[cfg(not(unix))]
+fn file_id(_: &std::fs::Metadata) -> Option<(u64, u64)> {
+    None
+}
+
+fn special_kind(t: std::fs::FileType) -> &'static str {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::FileTypeExt;
+        if t.is_fifo() {
+            return "a FIFO";
+        }
+        if t.is_char_device() {
+            return "a character device";
+        }
+        if t.is_block_device() {
+            return "a block device";
+        }
+        if t.is_socket() {
+            return "a socket";
+        }
+    }
+    let _ = t;
+    "not a regular file"
+}
+
+/// Checks that `path` can take an output: a regular file (replaced), a symbolic link to
+/// one (its target is replaced, the link kept, as `cp` does), or a new name in an existing
+/// directory. Directories and special files (FIFOs, devices, sockets) are refused: an
+/// output is written beside its target and renamed over it, which would replace the
+/// special file itself with a regular one.
+fn resolve(path: &Path) -> Result<Target, ImageError> {
+    if path.as_os_str().is_empty() {
+        return Err(refused(path, "empty output path"));
+    }
+    let mut file = path.to_path_buf();
+    let meta = match std::fs::symlink_metadata(path) {
+        Ok(m) if m.file_type().is_symlink() => {
+            file = std::fs::canonicalize(path).map_err(|e| {
+                refused(
+                    path,
+                    format!(
+                        "a symbolic link whose target cannot be followed ({}); strata writes \
+                         through a link only to an existing file",
+                        plain(e)
+                    ),
+                )
+            })?;
+            Some(std::fs::metadata(&file).map_err(io_err(path))?)
+        }
+        Ok(m) => Some(m),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => None,
+        Err(e) => return Err(io_err(path)(e)),
+    };
+    if let Some(m) = &meta {
+        if m.is_dir() {
+            return Err(refused(
+                path,
+                "is a directory; give a file name, e.g. DIR/out.png",
+            ));
+        }
+        if !m.is_file() {
+            return Err(refused(
+                path,
+                format!(
+                    "is {}; strata writes outputs only as regular files (it would replace \
+                     the special file with one)",
+                    special_kind(m.file_type())
+                ),
+            ));
+        }
+    }
+    let name = file
+        .file_name()
+        .ok_or_else(|| refused(path, "names no file"))?
+        .to_owned();
+    let dir = match file.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    let dir_meta = std::fs::metadata(&dir).map_err(|e| {
+        refused(
+            path,
+            format!("cannot write into directory {}: {}", dir.display(), plain(e)),
+        )
+    })?;
+    if !dir_meta.is_dir() {
+        return Err(refused(
+            path,
+            format!("{} is not a directory", dir.display()),
+        ));
+    }
+    let key = std::fs::canonicalize(&dir).map_err(io_err(path))?.join(name);
+    Ok(Target {
+        path: path.to_path_buf(),
+        file,
+        key,
+        id: meta.as_ref().and_then(file_id),
+    })
+}
+
+impl Target {
+    fn same_file(&self, other: &Target) -> bool {
+        self.key == other.key || (self.id.is_some() && self.id == other.id)
+    }
+}
+
+/// An output's temporary file, beside its target, registered for signal cleanup.
+struct Temp {
+    file: Option<tempfile::NamedTempFile>,
+}
+
+impl Temp {
+    fn create(target: &Target) -> Result<Temp, ImageError> {
+        let dir = match target.file.parent() {
+            Some(d) if !d.as_os_str().is_empty() => d,
+            _ => Path::new("."),
+        };
+        let mut builder = tempfile::Builder::new();
+        builder.prefix(".strata-").suffix(".tmp");
+        // tempfile creates 0600 files; an image is an ordinary file (0666 less the umask).
+        #[cfg(unix)]
+        {
+            use std::os::unix::fs::PermissionsExt;
+            builder.permissions(std::fs::Permissions::from_mode(0o666));
+        }
+        let mut live = live();
+        let file = builder.tempfile_in(dir).map_err(|e| {
+            refused(
+                &target.path,
+                format!("cannot create a file in {}: {}", dir.display(), plain(e)),
+            )
+        })?;
+        live.push(file.path().to_path_buf());
+        Ok(Temp { file: Some(file) })
+    }
+
+    fn file(&mut self) -> &mut std::fs::File {
+        self.file.as_mut().expect("live temporary").as_file_mut()
+    }
+}
+
+impl Drop for Temp {
+    fn drop(&mut self) {
+        if let Some(file) = self.file.take() {
+            let mut live = live();
+            live.retain(|p| p != file.path());
+            drop(file); // removes it
+        }
+    }
+}
+
+/// Output files written as one transaction. [`Outputs::prepare`] checks every path and
+/// creates each one's temporary file before the work that produces the image, so a path
+/// that cannot be written fails at once; [`Outputs::commit`] fills and flushes every
+/// temporary and only then renames them over their targets. On any error every
+/// temporary is removed and every target is as it was; a SIGINT/SIGTERM handler calling
+/// [`remove_temporaries`] does the same.
+pub struct Outputs {
+    items: Vec<(Target, Format, Temp)>,
+}
+
+impl Outputs {
+    /// `outputs`: each path with the format to write there (None: the one its extension
+    /// names, see [`Format::from_extension`]). `inputs`: files the work reads, which no
+    /// output may replace. Two outputs naming one file are refused too.
+    pub fn prepare(
+        outputs: &[(&Path, Option<Format>)],
+        inputs: &[&Path],
+    ) -> Result<Outputs, ImageError> {
+        let mut targets: Vec<(Target, Format)> = Vec::new();
+        for &(path, format) in outputs {
+            let t = resolve(path)?;
+            for input in inputs {
+                let same = std::fs::metadata(input)
+                    .ok()
+                    .and_then(|m| file_id(&m))
+                    .is_some_and(|id| t.id == Some(id));
+                if same {
+                    return Err(refused(
+                        path,
+                        format!(
+                            "is the input {}; writing there would destroy it",
+                            input.display()
+                        ),
+                    ));
+                }
+            }
+            if let Some((other, _)) = targets.iter().find(|(o, _)| o.same_file(&t)) {
+                return Err(refused(
+                    path,
+                    format!(
+                        "names the same file as the output {}; give each output its own file",
+                        other.path.display()
+                    ),
+                ));
+            }
+            let format = match format {
+                Some(f) => f,
+                None => Format::from_extension(path)?,
+            };
+            targets.push((t, format));
+        }
+        let mut items = Vec::with_capacity(targets.len());
+        for (t, format) in targets {
+            let temp = Temp::create(&t)?;
+            items.push((t, format, temp));
+        }
+        Ok(Outputs { items })
+    }
+
+    /// Writes `img` to every output, each in its format.
+    pub fn commit(self, img: &Image) -> Result<(), ImageError> {
+        self.commit_with(|format, w| format.encode(img, w))
+    }
+
+    fn commit_with<F>(mut self, mut fill: F) -> Result<(), ImageError>
+    where
+        F: FnMut(Format, &mut dyn Write) -> Result<(), EncodeError>,
+    {
+        for (target, format, temp) in &mut self.items {
+            let path = target.path.as_path();
+            let file = temp.file();
+            let mut w = BufWriter::new(&mut *file);
+            match fill(*format, &mut w) {
+                Ok(()) => {}
+                Err(EncodeError::Io(e)) => return Err(io_err(path)(e)),
+                Err(EncodeError::Png(cause)) => {
+                    return Err(ImageError::Png {
+                        path: path.to_path_buf(),
+                        cause,
+                    })
+                }
+            }
+            w.flush().map_err(io_err(path))?;
+            drop(w);
+            // Durable before it becomes visible: a crash after the rename must not expose
+            // a file whose data never reached the disk.
+            file.sync_all().map_err(io_err(path))?;
+        }
+        let mut live = live();
+        for (target, _, temp) in &mut self.items {
+            let file = temp.file.take().expect("live temporary");
+            let tmp_path = file.path().to_path_buf();
+            if !live.contains(&tmp_path) {
+                // A signal handler removed it; the process is on its way out.
+                return Err(io_err(&target.path)(io::Error::from(
+                    io::ErrorKind::Interrupted,
+                )));
+            }
+            let result = file.persist(&target.file);
+            live.retain(|p| p != &tmp_path);
+            result.map_err(|e| io_err(&target.path)(e.error))?;
+        }
+        Ok(())
     }
 }
 
 /// Writes `path` atomically: `fill` writes the whole content to a temporary file beside
 /// it, which replaces `path` only when `fill` and the flush succeeded. On any error the
-/// temporary file is removed and `path` is as it was.
+/// temporary file is removed and `path` is as it was. `path` is checked as
+/// [`Outputs::prepare`] checks it.
 pub fn write_atomic<F>(path: &Path, fill: F) -> Result<(), ImageError>
 where
     F: FnOnce(&mut dyn Write) -> io::Result<()>,
 {
-    let dir = match path.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d,
-        _ => Path::new("."),
-    };
-    let err = io_err(path);
-    let mut builder = tempfile::Builder::new();
-    builder.prefix(".strata-").suffix(".tmp");
-    // tempfile creates 0600 files; an image is an ordinary file (0666 less the umask).
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::PermissionsExt;
-        builder.permissions(std::fs::Permissions::from_mode(0o666));
-    }
-    let mut tmp = builder.tempfile_in(dir).map_err(io_err(path))?;
-    {
-        let mut w = BufWriter::new(tmp.as_file_mut());
-        fill(&mut w).map_err(io_err(path))?;
-        w.flush().map_err(io_err(path))?;
-    }
-    // Durable before it becomes visible: a crash after the rename must not expose a file
-    // whose data never reached the disk.
-    tmp.as_file().sync_all().map_err(io_err(path))?;
-    tmp.persist(path).map_err(|e| err(e.error))?;
-    Ok(())
+    let mut fill = Some(fill);
+    Outputs::prepare(&[(path, Some(Format::Pfm))], &[])?.commit_with(|_, w| {
+        (fill.take().expect("one output"))(w).map_err(EncodeError::Io)
+    })
 }
 
 /// The 8-bit value SPEC "Output" stores: round(clamp(c, 0, 1) * 255), no gamma (NaN -> 0).
@@ -98,29 +445,23 @@ pub fn to_u8(c: f32) -> u8 {
 
 /// 8-bit RGB PNG of the clamped image.
 pub fn write_png(path: &Path, img: &Image) -> Result<(), ImageError> {
+    Outputs::prepare(&[(path, Some(Format::Png))], &[])?.commit(img)
+}
+
+fn encode_png(img: &Image, w: &mut dyn Write) -> Result<(), EncodeError> {
     use image::ImageEncoder;
     let bytes: Vec<u8> = img.pixels.iter().flatten().map(|&c| to_u8(c)).collect();
-    let mut encode_error = None;
-    let result = write_atomic(path, |w| {
-        image::codecs::png::PngEncoder::new(w)
-            .write_image(
-                &bytes,
-                img.width,
-                img.height,
-                image::ExtendedColorType::Rgb8,
-            )
-            .map_err(|e| {
-                encode_error = Some(e);
-                io::Error::other("PNG encoding failed")
-            })
-    });
-    match (result, encode_error) {
-        (Err(_), Some(source)) => Err(ImageError::Png {
-            path: path.to_path_buf(),
-            source,
-        }),
-        (r, _) => r,
-    }
+    image::codecs::png::PngEncoder::new(w)
+        .write_image(
+            &bytes,
+            img.width,
+            img.height,
+            image::ExtendedColorType::Rgb8,
+        )
+        .map_err(|e| match e {
+            image::ImageError::IoError(e) => EncodeError::Io(e),
+            e => EncodeError::Png(e),
+        })
 }
 
 /// The PFM bytes of `img`: "PF\n<w> <h>\n-1.0\n" (negative scale: little-endian), then the
@@ -137,20 +478,26 @@ pub fn encode_pfm(img: &Image, w: &mut dyn Write) -> io::Result<()> {
 
 /// Float RGB PFM of the unclamped linear image.
 pub fn write_pfm(path: &Path, img: &Image) -> Result<(), ImageError> {
-    write_atomic(path, |w| encode_pfm(img, w))
+    Outputs::prepare(&[(path, Some(Format::Pfm))], &[])?.commit(img)
 }
 
 /// Reads a PNG (values / 255, or / 65535 for 16-bit; alpha dropped) or a PFM (RGB or
 /// greyscale, either byte order), told apart by their first bytes.
 pub fn read(path: &Path) -> Result<Image, ImageError> {
+    read_with_format(path).map(|(image, _)| image)
+}
+
+/// [`read`], with the format the file turned out to be.
+pub fn read_with_format(path: &Path) -> Result<(Image, Format), ImageError> {
     let bytes = std::fs::read(path).map_err(io_err(path))?;
     if bytes.starts_with(b"\x89PNG") {
-        decode_png(path, &bytes)
+        Ok((decode_png(path, &bytes)?, Format::Png))
     } else if bytes.starts_with(b"PF") || bytes.starts_with(b"Pf") {
-        decode_pfm(&bytes).map_err(|reason| ImageError::Pfm {
+        let image = decode_pfm(&bytes).map_err(|reason| ImageError::Pfm {
             path: path.to_path_buf(),
             reason,
-        })
+        })?;
+        Ok((image, Format::Pfm))
     } else {
         Err(ImageError::UnknownFormat {
             path: path.to_path_buf(),
@@ -158,23 +505,44 @@ pub fn read(path: &Path) -> Result<Image, ImageError> {
     }
 }
 
+/// The PNG decoder's limits: room for the largest image strata renders (a side of
+/// [`MAX_IMAGE_SIDE`]) in any PNG colour type, up to 16-bit RGBA, and no more, so an
+/// absurd header is refused before its buffer is allocated. (The image crate's default
+/// of 512 MiB is below what strata's own largest PNG needs.)
+pub fn png_limits() -> image::Limits {
+    let side = MAX_IMAGE_SIDE as u64;
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_IMAGE_SIDE);
+    limits.max_image_height = Some(MAX_IMAGE_SIDE);
+    limits.max_alloc = Some(side * side * 8);
+    limits
+}
+
 fn decode_png(path: &Path, bytes: &[u8]) -> Result<Image, ImageError> {
-    let png =
-        image::load_from_memory_with_format(bytes, image::ImageFormat::Png).map_err(|source| {
-            ImageError::Png {
-                path: path.to_path_buf(),
-                source,
-            }
-        })?;
+    let png_err = |cause| ImageError::Png {
+        path: path.to_path_buf(),
+        cause,
+    };
+    let mut reader = image::ImageReader::with_format(io::Cursor::new(bytes), image::ImageFormat::Png);
+    reader.limits(png_limits());
+    let png = reader.decode().map_err(|cause| match cause {
+        image::ImageError::Limits(_) => refused(
+            path,
+            format!(
+                "PNG: larger than strata reads (at most {MAX_IMAGE_SIDE}x{MAX_IMAGE_SIDE} pixels)"
+            ),
+        ),
+        cause => png_err(cause),
+    })?;
     let (width, height) = (png.width(), png.height());
     let pixels = match png.color().bytes_per_pixel() / png.color().channel_count() {
         1 => png
-            .to_rgb8()
+            .into_rgb8()
             .pixels()
             .map(|p| p.0.map(|c| c as f32 / 255.0))
             .collect(),
         _ => png
-            .to_rgb16()
+            .into_rgb16()
             .pixels()
             .map(|p| p.0.map(|c| c as f32 / 65535.0))
             .collect(),
@@ -216,13 +584,25 @@ pub fn decode_pfm(bytes: &[u8]) -> Result<Image, String> {
     }
     // The one whitespace byte that ends the header.
     let data = &bytes[(pos + 1).min(bytes.len())..];
-    let samples = width as usize * height as usize * channels;
-    if data.len() < samples * 4 {
-        return Err(format!(
-            "{width}x{height} needs {} bytes of samples, found {}",
-            samples * 4,
-            data.len()
-        ));
+    // Sizes checked against the file before anything is allocated: a header may claim
+    // any width and height.
+    let needed = (width as u64)
+        .checked_mul(height as u64)
+        .and_then(|n| n.checked_mul(channels as u64 * 4));
+    match needed {
+        Some(n) if n <= data.len() as u64 => {}
+        Some(n) => {
+            return Err(format!(
+                "{width}x{height} needs {n} bytes of samples, found {}",
+                data.len()
+            ))
+        }
+        None => {
+            return Err(format!(
+                "{width}x{height}: too large a size (the file has {} bytes of samples)",
+                data.len()
+            ))
+        }
     }
     let little = scale < 0.0;
     let value = |i: usize| {

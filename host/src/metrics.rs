@@ -5,7 +5,9 @@
 //! measured in linear radiance, where a highlight of 3.0 against 2.0 is a real difference.
 //! A caller that wants the error a viewer would see (display space) clamps both images
 //! with [`clamp01`] first. A NaN in either image makes max abs diff and RMSE NaN, and its
-//! pixel counts as outside every tolerance, so a NaN can never pass as agreement.
+//! pixel counts as outside every tolerance; every pixel with a NaN or infinite channel in
+//! either image is counted ([`Comparison::non_finite`]) and fails [`Tolerance`], so a
+//! non-finite value can never pass as agreement.
 
 use std::fmt;
 
@@ -15,6 +17,8 @@ use crate::image_io::Image;
 pub enum MetricsError {
     #[error("image sizes differ: {}x{} against {}x{}", .a.0, .a.1, .b.0, .b.1)]
     SizeMismatch { a: (u32, u32), b: (u32, u32) },
+    #[error("the images are empty (0 pixels): nothing to compare")]
+    Empty,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -30,6 +34,8 @@ pub struct Comparison {
     pub within_1: f64,
     /// Fraction of pixels whose largest channel difference is <= 2/255.
     pub within_2: f64,
+    /// Pixels with a NaN or infinite channel in either image.
+    pub non_finite: usize,
 }
 
 impl Comparison {
@@ -42,8 +48,12 @@ impl Comparison {
         }
         let (one, two) = (1.0 / 255.0, 2.0 / 255.0);
         let (mut max_abs, mut sum_sq) = (0.0f64, 0.0f64);
-        let (mut within_1, mut within_2) = (0usize, 0usize);
+        if a.pixels.is_empty() {
+            return Err(MetricsError::Empty);
+        }
+        let (mut within_1, mut within_2, mut non_finite) = (0usize, 0usize, 0usize);
         for (pa, pb) in a.pixels.iter().zip(&b.pixels) {
+            non_finite += pa.iter().chain(pb).any(|c| !c.is_finite()) as usize;
             // f32 - f32 in f64 is exact, so tiny differences are not rounded away.
             let mut worst = 0.0f64;
             for c in 0..3 {
@@ -65,9 +75,8 @@ impl Comparison {
             within_2 += (worst <= two) as usize;
         }
         let n = a.pixels.len();
-        // Two empty images agree perfectly rather than dividing by zero.
-        let mse = if n == 0 { 0.0 } else { sum_sq / (3 * n) as f64 };
-        let fraction = |k: usize| if n == 0 { 1.0 } else { k as f64 / n as f64 };
+        let mse = sum_sq / (3 * n) as f64;
+        let fraction = |k: usize| k as f64 / n as f64;
         Ok(Comparison {
             pixels: n,
             max_abs,
@@ -79,6 +88,7 @@ impl Comparison {
             },
             within_1: fraction(within_1),
             within_2: fraction(within_2),
+            non_finite,
         })
     }
 }
@@ -99,7 +109,51 @@ impl fmt::Display for Comparison {
             self.within_1 * 100.0,
             self.within_2 * 100.0,
             self.pixels
-        )
+        )?;
+        if self.non_finite > 0 {
+            write!(f, "  NON-FINITE {} px", self.non_finite)?;
+        }
+        Ok(())
+    }
+}
+
+/// What a comparison must meet to pass: no non-finite pixel ever, and the thresholds set.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Tolerance {
+    /// Least fraction of pixels within 1/255.
+    pub min_within: Option<f64>,
+    /// Largest max abs diff allowed.
+    pub max_abs: Option<f64>,
+}
+
+impl Tolerance {
+    /// Why `c` fails, one reason a line; empty when it passes.
+    pub fn failures(&self, c: &Comparison) -> Vec<String> {
+        let mut out = Vec::new();
+        if c.non_finite > 0 {
+            out.push(format!(
+                "{} of {} pixels are not finite (NaN or infinite) in one image or both",
+                c.non_finite, c.pixels
+            ));
+        }
+        if let Some(min) = self.min_within {
+            if c.within_1 < min {
+                out.push(format!(
+                    "{:.4}% of pixels within 1/255, below the {:.4}% required",
+                    c.within_1 * 100.0,
+                    min * 100.0
+                ));
+            }
+        }
+        if let Some(max) = self.max_abs {
+            if c.max_abs.is_nan() || c.max_abs > max {
+                out.push(format!(
+                    "max abs {:.3e} is above the {max:.3e} allowed",
+                    c.max_abs
+                ));
+            }
+        }
+        out
     }
 }
 

@@ -173,16 +173,25 @@ impl AnyBackend {
 
     /// [`Self::render`], with the host time of each phase of the driver.
     pub fn render_timed(&mut self, scene: &GpuScene) -> Result<(Image, HostTimes), BackendError> {
-        use crate::layered::render_timed;
+        self.render_progress(scene, &|_, _| {})
+    }
+
+    /// [`Self::render_timed`], reporting progress as [`crate::layered::render_progress`].
+    pub fn render_progress(
+        &mut self,
+        scene: &GpuScene,
+        progress: &dyn Fn(u64, u64),
+    ) -> Result<(Image, HostTimes), BackendError> {
+        use crate::layered::render_progress;
         match self {
-            AnyBackend::Cpu(b) => match render_timed(b, scene) {
+            AnyBackend::Cpu(b) => match render_progress(b, scene, progress) {
                 Ok(out) => Ok(out),
                 Err(never) => match never {},
             },
             #[cfg(feature = "cuda")]
-            AnyBackend::Cuda(b) => Ok(render_timed(b.as_mut(), scene)?),
+            AnyBackend::Cuda(b) => Ok(render_progress(b.as_mut(), scene, progress)?),
             #[cfg(feature = "wgpu")]
-            AnyBackend::Wgpu(b) => Ok(render_timed(b, scene)?),
+            AnyBackend::Wgpu(b) => Ok(render_progress(b, scene, progress)?),
         }
     }
 }

@@ -10,18 +10,20 @@ use std::time::Instant;
 use anyhow::Context;
 use strata::backend::{AnyBackend, BackendKind, Layout};
 use strata::image_io::Image;
-use strata::metrics::Comparison;
+use strata::metrics::{Comparison, Tolerance};
 use strata::reference::recursive;
 use strata::scene::gpu::GpuScene;
 
 #[derive(clap::Args)]
 pub struct CheckArgs {
+    /// The scene file (TOML; the format is in docs/spec.md).
     pub scene: PathBuf,
     /// Override the scene's max_bounces.
-    #[arg(long)]
+    #[arg(long, value_parser = super::render::bounces_parser())]
     pub bounces: Option<u32>,
-    /// Least fraction of pixels within 1/255 of the reference that passes.
-    #[arg(long, default_value_t = 0.999)]
+    /// Least fraction of pixels within 1/255 of the reference that passes (in [0, 1]).
+    /// A pixel that is NaN or infinite always fails.
+    #[arg(long, default_value_t = 0.999, value_parser = super::fraction)]
     pub min_within: f64,
     /// Fail when the CUDA backend cannot be opened instead of reporting it skipped.
     #[arg(long)]
@@ -48,9 +50,13 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     );
 
     let mut failed = Vec::new();
+    let tolerance = Tolerance {
+        min_within: Some(a.min_within),
+        max_abs: None,
+    };
     let mut row = |label: &str, image: &Image, against: &Image, what: &str| -> anyhow::Result<()> {
         let c = Comparison::new(image, against).context("comparing images")?;
-        let ok = c.within_1 >= a.min_within && !c.max_abs.is_nan();
+        let ok = tolerance.failures(&c).is_empty();
         println!(
             "  {label:<18} vs {what:<10} {}  {c}",
             if ok { "PASS" } else { "FAIL" }

@@ -6,8 +6,11 @@ use glam::DVec3;
 use strata::scene::stats::{light_bounds, primary_hits, sphere_bounds, spheres_containing, Aabb};
 use strata::scene::{self, Scene};
 
+use super::plural;
+
 #[derive(clap::Args)]
 pub struct InfoArgs {
+    /// The scene file (TOML; the format is in docs/spec.md).
     pub scene: PathBuf,
 }
 
@@ -18,7 +21,17 @@ pub fn run(a: InfoArgs) -> anyhow::Result<()> {
 }
 
 fn v(p: DVec3) -> String {
-    format!("[{:.3}, {:.3}, {:.3}]", p.x, p.y, p.z)
+    format!("[{}, {}, {}]", num(p.x), num(p.y), num(p.z))
+}
+
+/// Three decimals for everyday magnitudes; scientific notation for very large or very
+/// small ones, which would otherwise print as dozens of digits (or as 0.000).
+fn num(x: f64) -> String {
+    if x != 0.0 && x.is_finite() && !(1e-3..1e6).contains(&x.abs()) {
+        format!("{x:.3e}")
+    } else {
+        format!("{x:.3}")
+    }
 }
 
 fn aabb(b: Aabb) -> String {
@@ -62,13 +75,17 @@ fn describe(name: &str, s: &Scene) -> String {
     line("alpha", format!("min {alpha_min}, max {alpha_max}"));
     line(
         "reflective",
-        format!("{reflective} of {} spheres (alpha > 0)", s.spheres.len()),
+        format!(
+            "{reflective} of {} (alpha > 0)",
+            plural(s.spheres.len(), "sphere")
+        ),
     );
     line(
         "specular",
         format!(
-            "{} ({specular} spheres with specular > 0)",
-            yes(specular > 0)
+            "{} ({} with specular > 0)",
+            yes(specular > 0),
+            plural(specular, "sphere")
         ),
     );
     line(

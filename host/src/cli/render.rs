@@ -2,8 +2,10 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use strata::backend::{AnyBackend, BackendKind, Layout};
-use strata::image_io::{self, Image};
+use strata::image_io::{Format, Image, Outputs};
 use strata::scene::{self, gpu::GpuScene, Scene, MAX_BOUNCES};
+
+use super::plural;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
 pub enum Algorithm {
@@ -17,8 +19,10 @@ pub enum Algorithm {
 
 #[derive(clap::Args)]
 pub struct RenderArgs {
+    /// The scene file (TOML; the format is in docs/spec.md).
     pub scene: PathBuf,
-    /// Output PNG (8-bit, clamped, no gamma).
+    /// Output image: .png (8-bit, clamped, no gamma) or .pfm (float, unclamped). An
+    /// existing file is replaced only once the render and every output are complete.
     #[arg(short, long)]
     pub output: PathBuf,
     /// Where the layered algorithm runs (auto: CUDA, then a wgpu GPU, then the CPU).
@@ -29,12 +33,17 @@ pub struct RenderArgs {
     /// How the GPU intersect stage holds the sphere list.
     #[arg(long, value_enum, default_value_t = Layout::Naive)]
     pub layout: Layout,
-    /// Override the scene's max_bounces (0 ..= 1024).
-    #[arg(long)]
+    /// Override the scene's max_bounces.
+    #[arg(long, value_parser = bounces_parser())]
     pub bounces: Option<u32>,
-    /// Also write the unclamped linear image as PFM (for error measurement).
+    /// Also write the unclamped linear image to this .pfm file (for error measurement).
     #[arg(long)]
     pub float_out: Option<PathBuf>,
+}
+
+/// `--bounces`: a count in SPEC's range, so clap's message states that range.
+pub fn bounces_parser() -> clap::builder::RangedI64ValueParser<u32> {
+    clap::value_parser!(u32).range(0..=MAX_BOUNCES as i64)
 }
 
 /// The scene and the bounce count to render it with (`--bounces` checked as SPEC's rule).
@@ -50,12 +59,12 @@ pub fn load_scene(path: &std::path::Path, bounces: Option<u32>) -> anyhow::Resul
 /// "WxH, N spheres, M lights, B bounces": the scene line `check` and `bench` print.
 pub fn scene_summary(scene: &Scene, bounces: u32) -> String {
     format!(
-        "{}x{}, {} spheres, {} lights, {} bounces",
+        "{}x{}, {}, {}, {}",
         scene.width,
         scene.height,
-        scene.spheres.len(),
-        scene.lights.len(),
-        bounces
+        plural(scene.spheres.len(), "sphere"),
+        plural(scene.lights.len(), "light"),
+        plural(bounces as usize, "bounce")
     )
 }
 
@@ -67,6 +76,19 @@ pub fn render(
     algorithm: Algorithm,
     backend: BackendKind,
     layout: Layout,
+) -> anyhow::Result<(Image, String)> {
+    render_progress(scene, bounces, algorithm, backend, layout, &|_, _| {})
+}
+
+/// [`render`], reporting the layered driver's progress as
+/// [`strata::layered::render_progress`] does (the CPU-only algorithms report none).
+pub fn render_progress(
+    scene: &Scene,
+    bounces: u32,
+    algorithm: Algorithm,
+    backend: BackendKind,
+    layout: Layout,
+    progress: &dyn Fn(u64, u64),
 ) -> anyhow::Result<(Image, String)> {
     if algorithm != Algorithm::Layered && !matches!(backend, BackendKind::Auto | BackendKind::Cpu) {
         anyhow::bail!("--algorithm {algorithm:?} runs on the CPU only; --backend {backend:?} applies to --algorithm layered");
@@ -82,7 +104,7 @@ pub fn render(
         ),
         Algorithm::Layered => {
             let mut b = AnyBackend::open(backend, layout)?;
-            let image = b.render(&GpuScene::new(scene, bounces))?;
+            let (image, _) = b.render_progress(&GpuScene::new(scene, bounces), progress)?;
             (image, b.describe())
         }
     })
@@ -90,22 +112,60 @@ pub fn render(
 
 pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
-    let start = Instant::now();
-    let (image, device) = render(&scene, bounces, a.algorithm, a.backend, a.layout)?;
-    let elapsed = start.elapsed();
-    image_io::write_png(&a.output, &image)?;
+    // Every output is checked and its temporary file created before the render, so a
+    // path that cannot be written fails now, not after a long render.
+    let mut outputs = vec![(a.output.as_path(), None)];
     if let Some(pfm) = &a.float_out {
-        image_io::write_pfm(pfm, &image)?;
+        outputs.push((pfm.as_path(), None));
+    }
+    let pending = Outputs::prepare(&outputs, &[a.scene.as_path()])?;
+    if let Some(pfm) = &a.float_out {
+        if Format::from_extension(pfm)? != Format::Pfm {
+            anyhow::bail!(
+                "--float-out {}: the float image is written as PFM; name a .pfm file",
+                pfm.display()
+            );
+        }
+    }
+
+    let layered = a.algorithm == Algorithm::Layered;
+    let bar = super::progress::start(
+        &format!("rendering {}", a.scene.display()),
+        layered.then_some(0),
+    );
+    let progress = |done: u64, total: u64| {
+        if let Some(bar) = &bar {
+            bar.set_length(total);
+            bar.set_position(done);
+        }
+    };
+    let start = Instant::now();
+    let rendered = render_progress(
+        &scene,
+        bounces,
+        a.algorithm,
+        a.backend,
+        a.layout,
+        &progress,
+    );
+    let elapsed = start.elapsed();
+    if let Some(bar) = &bar {
+        bar.finish_and_clear();
+    }
+    let (image, device) = rendered?;
+    pending.commit(&image)?;
+    let mut written = a.output.display().to_string();
+    if let Some(pfm) = &a.float_out {
+        written += &format!(", {}", pfm.display());
     }
     eprintln!(
-        "{}: {}x{}, {} bounces, {:?} on {device}: {:.1} ms -> {}",
+        "{}: {}x{}, {}, {:?} on {device}: {:.1} ms -> {written}",
         a.scene.display(),
         scene.width,
         scene.height,
-        bounces,
+        plural(bounces as usize, "bounce"),
         a.algorithm,
         elapsed.as_secs_f64() * 1e3,
-        a.output.display()
     );
     Ok(())
 }

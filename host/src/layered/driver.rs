@@ -72,6 +72,17 @@ pub fn render_timed<B: Backend>(
     backend: &mut B,
     scene: &GpuScene,
 ) -> Result<(Image, HostTimes), B::Error> {
+    render_progress(backend, scene, &|_, _| {})
+}
+
+/// [`render_timed`], calling `progress(done, total)` after each bounce of each tile and
+/// after each tile's unwind and read-back (`total` steps in all). A GPU backend's bounces
+/// are counted when issued; its read-back waits for them.
+pub fn render_progress<B: Backend>(
+    backend: &mut B,
+    scene: &GpuScene,
+    progress: &dyn Fn(u64, u64),
+) -> Result<(Image, HostTimes), B::Error> {
     let mut times = HostTimes::default();
     let mut clock = Instant::now();
     let mut lap = |slot: &mut Duration| {
@@ -94,7 +105,10 @@ pub fn render_timed<B: Backend>(
     let mut out = Image::new(p.width, p.height);
     lap(&mut times.setup);
 
-    for (x, y, w, h) in tiles(p.width, p.height, tile_pixels) {
+    let plan = tiles(p.width, p.height, tile_pixels);
+    let steps = plan.len() as u64 * (layers as u64 + 1);
+    let mut done = 0;
+    for (x, y, w, h) in plan {
         let params = Params {
             tile_x: x,
             tile_y: y,
@@ -114,6 +128,8 @@ pub fn render_timed<B: Backend>(
             if bounce + 1 < layers as usize {
                 backend.reflect(&mut frame)?;
             }
+            done += 1;
+            progress(done, steps);
         }
         backend.clear(&mut frame, &mut image)?;
         for layer in stack.iter().rev() {
@@ -125,6 +141,8 @@ pub fn render_timed<B: Backend>(
         let n = (w * h) as usize;
         backend.read(&mut frame, &image, &mut out.pixels[start..start + n])?;
         lap(&mut times.read);
+        done += 1;
+        progress(done, steps);
     }
     drop((stack, image, frame));
     lap(&mut times.teardown);
