@@ -407,15 +407,25 @@ impl Outputs {
             file.sync_all().map_err(io_err(path))?;
         }
         let mut live = live();
+        // Every temporary still in place before the first rename, so that (short of a
+        // crash or a race with another process) either all outputs change or none do.
+        for (target, _, temp) in &mut self.items {
+            let file = temp.file.as_ref().expect("live temporary");
+            let open = file.as_file().metadata().map_err(io_err(&target.path))?;
+            let named = std::fs::symlink_metadata(file.path()).ok();
+            let intact = live.iter().any(|p| p == file.path())
+                && named.is_some_and(|m| file_id(&m) == file_id(&open));
+            if !intact {
+                return Err(refused(
+                    &target.path,
+                    "its temporary file disappeared before the outputs were renamed; no \
+                     output was changed",
+                ));
+            }
+        }
         for (target, _, temp) in &mut self.items {
             let file = temp.file.take().expect("live temporary");
             let tmp_path = file.path().to_path_buf();
-            if !live.contains(&tmp_path) {
-                // A signal handler removed it; the process is on its way out.
-                return Err(io_err(&target.path)(io::Error::from(
-                    io::ErrorKind::Interrupted,
-                )));
-            }
             let result = file.persist(&target.file);
             live.retain(|p| p != &tmp_path);
             result.map_err(|e| io_err(&target.path)(e.error))?;

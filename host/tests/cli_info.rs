@@ -38,7 +38,7 @@ fn features_follow_the_scene() {
     let text = String::from_utf8(info("scenes/single.toml").stdout).unwrap();
     assert!(text.contains("needs reflections   no"), "{text}");
     assert!(
-        text.contains("reflective          0 of 1 spheres"),
+        text.contains("reflective          0 of 1 sphere (alpha > 0)"),
         "{text}"
     );
     let text = String::from_utf8(info("scenes/inside.toml").stdout).unwrap();
@@ -94,4 +94,26 @@ fn closed_stdout_is_not_a_panic() {
     let out = child.wait_with_output().unwrap();
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!err.contains("panicked"), "stderr: {err}");
+}
+
+/// Very large coordinates print in scientific notation, not as dozens of digits.
+#[test]
+fn large_numbers_are_readable() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("far.toml");
+    let good = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenes/single.toml"
+    ))
+    .unwrap();
+    let far = good.replace("position = [4.0, 5.0, -6.0]", "position = [4.0e7, 5.0, -6.0]");
+    assert_ne!(far, good);
+    std::fs::write(&path, far).unwrap();
+    let out = info(path.to_str().unwrap());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(
+        text.contains("light bounds        [4.000e7, 5.000, -6.000] .. [4.000e7, 5.000, -6.000]"),
+        "{text}"
+    );
+    assert!(text.contains("specular            no (0 spheres with"), "{text}");
 }

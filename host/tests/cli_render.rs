@@ -98,8 +98,15 @@ fn invalid_scene_names_key_and_rule() {
 fn bounces_out_of_range() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("x.png");
-    let o = render("scenes/single.toml", &out, &["--bounces", "1025"]);
-    assert_fails(&o, "--bounces 1025: must be in 0..=1024", &out);
+    // clap refuses it (exit 2) with the real range, not u32's.
+    for bad in ["--bounces=1025", "--bounces=-1"] {
+        let o = render("scenes/single.toml", &out, &[bad]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{err}");
+        assert!(err.contains("is not in 0..=1024"), "{bad}: {err}");
+        assert!(!err.contains("4294967295"), "{err}");
+        assert!(!out.exists());
+    }
 }
 
 #[test]
@@ -127,7 +134,308 @@ fn failed_render_keeps_the_previous_good_file() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("x.png");
     std::fs::write(&out, b"previous good file").unwrap();
-    let o = render("scenes/single.toml", &out, &["--bounces", "5000"]);
-    assert_eq!(o.status.code(), Some(1));
+    // Refused after the outputs are prepared: their temporaries must go too.
+    let o = render(
+        "scenes/single.toml",
+        &out,
+        &["--algorithm", "recursive", "--backend", "cuda"],
+    );
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     assert_eq!(std::fs::read(&out).unwrap(), b"previous good file");
+    assert_eq!(listing(dir.path()), ["x.png"]);
+}
+
+/// The names in `dir`, sorted.
+fn listing(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    names
+}
+
+fn temporaries(dir: &Path) -> Vec<String> {
+    listing(dir)
+        .into_iter()
+        .filter(|n| n.starts_with(".strata-") && n.ends_with(".tmp"))
+        .collect()
+}
+
+fn copy_scene(dir: &Path, name: &str) -> std::path::PathBuf {
+    let path = dir.join(name);
+    std::fs::copy(
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/single.toml"),
+        &path,
+    )
+    .unwrap();
+    path
+}
+
+/// Exit 1 with `cause` in the message, no panic, and nothing written.
+fn assert_refused(o: &Output, cause: &str) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(1), "stderr: {err}");
+    assert!(err.contains("strata: error:") && err.contains(cause), "expected {cause:?} in: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert!(!err.contains(".strata-"), "names a temporary file: {err}");
+}
+
+#[test]
+fn output_that_is_the_scene_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = copy_scene(dir.path(), "scene.toml");
+    let before = std::fs::read(&scene).unwrap();
+    let link = dir.path().join("link.png");
+    std::os::unix::fs::symlink(&scene, &link).unwrap();
+    let hard = dir.path().join("hard.pfm");
+    std::fs::hard_link(&scene, &hard).unwrap();
+    let s = scene.to_str().unwrap();
+    for out in [&scene, &link, &hard] {
+        let o = render(s, out, &["--backend", "cpu"]);
+        assert_refused(&o, "is the input");
+        let o = render(
+            s,
+            &dir.path().join("ok.png"),
+            &["--backend", "cpu", "--float-out", out.to_str().unwrap()],
+        );
+        assert_refused(&o, "is the input");
+    }
+    assert_eq!(std::fs::read(&scene).unwrap(), before);
+    assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+    assert_eq!(listing(dir.path()), ["hard.pfm", "link.png", "scene.toml"]);
+}
+
+#[test]
+fn float_out_that_is_the_output_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("a.pfm");
+    std::fs::write(&out, b"previous").unwrap();
+    let link = dir.path().join("b.pfm");
+    std::os::unix::fs::symlink("a.pfm", &link).unwrap();
+    let dotted = dir.path().join(".").join("a.pfm");
+    for other in [&out, &dotted, &link] {
+        let o = render(
+            "scenes/single.toml",
+            &out,
+            &["--backend", "cpu", "--float-out", other.to_str().unwrap()],
+        );
+        assert_refused(&o, "names the same file as the output");
+    }
+    assert_eq!(std::fs::read(&out).unwrap(), b"previous");
+    assert_eq!(listing(dir.path()), ["a.pfm", "b.pfm"]);
+}
+
+#[test]
+fn symlink_output_writes_its_target_and_keeps_the_link() {
+    let dir = tempfile::tempdir().unwrap();
+    let real = dir.path().join("real.png");
+    std::fs::write(&real, b"previous").unwrap();
+    let link = dir.path().join("link.png");
+    std::os::unix::fs::symlink("real.png", &link).unwrap();
+    let o = render("scenes/single.toml", &link, &["--backend", "cpu"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+    assert_eq!(std::fs::read_link(&link).unwrap(), Path::new("real.png"));
+    let img = strata::image_io::read(&real).unwrap();
+    assert_eq!((img.width, img.height), (128, 128));
+    assert_eq!(listing(dir.path()), ["link.png", "real.png"]);
+
+    // A link to nothing is refused, as cp refuses to write through a dangling link.
+    let dangling = dir.path().join("dangling.png");
+    std::os::unix::fs::symlink("missing.png", &dangling).unwrap();
+    let o = render("scenes/single.toml", &dangling, &["--backend", "cpu"]);
+    assert_refused(&o, "symbolic link");
+    assert!(!dir.path().join("missing.png").exists());
+}
+
+#[test]
+fn special_files_are_refused_and_left_as_they_are() {
+    use std::os::unix::fs::FileTypeExt;
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("fifo.png");
+    let c = std::ffi::CString::new(fifo.to_str().unwrap()).unwrap();
+    // SAFETY: a valid NUL-terminated path.
+    assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o644) }, 0);
+    let o = render("scenes/single.toml", &fifo, &["--backend", "cpu"]);
+    assert_refused(&o, "is a FIFO");
+    assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
+
+    let null = Path::new("/dev/null");
+    let o = render("scenes/single.toml", null, &["--backend", "cpu"]);
+    assert_refused(&o, "is a character device");
+    let o = render(
+        "scenes/single.toml",
+        &dir.path().join("x.png"),
+        &["--backend", "cpu", "--float-out", "/dev/null"],
+    );
+    assert_refused(&o, "is a character device");
+    assert!(std::fs::metadata(null).unwrap().file_type().is_char_device());
+    assert_eq!(listing(dir.path()), ["fifo.png"]);
+}
+
+#[test]
+fn directory_output_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    for out in [dir.path().to_path_buf(), dir.path().join(".")] {
+        let o = render("scenes/single.toml", &out, &["--backend", "cpu"]);
+        assert_refused(&o, "is a directory");
+    }
+    assert!(listing(dir.path()).is_empty());
+}
+
+#[test]
+fn the_extension_names_the_format() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, cause) in [
+        ("x.jpg", "not .jpg"),
+        ("x", "no file extension"),
+        ("x.PNG.tmp", "not .tmp"),
+    ] {
+        let o = render("scenes/single.toml", &dir.path().join(name), &["--backend", "cpu"]);
+        assert_refused(&o, cause);
+    }
+    let png = dir.path().join("x.png");
+    let o = render(
+        "scenes/single.toml",
+        &png,
+        &["--backend", "cpu", "--float-out", dir.path().join("f.png").to_str().unwrap()],
+    );
+    assert_refused(&o, "name a .pfm file");
+    assert!(listing(dir.path()).is_empty());
+
+    // -o x.pfm writes a PFM, not PNG bytes under a .pfm name.
+    let pfm = dir.path().join("x.pfm");
+    let o = render("scenes/single.toml", &pfm, &["--backend", "cpu"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(std::fs::read(&pfm).unwrap().starts_with(b"PF\n128 128\n"));
+}
+
+#[test]
+fn unwritable_float_out_fails_first_and_keeps_the_old_png() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("a.png");
+    std::fs::write(&png, b"previous").unwrap();
+    let bad = dir.path().join("missing").join("a.pfm");
+    let o = render(
+        "scenes/single.toml",
+        &png,
+        &["--backend", "cpu", "--float-out", bad.to_str().unwrap()],
+    );
+    assert_refused(&o, "missing");
+    // One clean message, naming the user's path once, and no render line.
+    let err = stderr(&o);
+    assert_eq!(err.matches("os error").count(), 1, "{err}");
+    assert!(!err.contains(" ms -> "), "rendered before failing: {err}");
+    assert_eq!(std::fs::read(&png).unwrap(), b"previous");
+    assert_eq!(listing(dir.path()), ["a.png"]);
+}
+
+#[test]
+fn success_line_names_every_output() {
+    let dir = tempfile::tempdir().unwrap();
+    let (png, pfm) = (dir.path().join("a.png"), dir.path().join("a.pfm"));
+    let o = render(
+        "scenes/single.toml",
+        &png,
+        &["--backend", "cpu", "--float-out", pfm.to_str().unwrap()],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    let line = err.lines().last().unwrap();
+    assert!(line.ends_with(&format!("-> {}, {}", png.display(), pfm.display())), "{err}");
+    assert!(line.contains("1 bounce,"), "{line}");
+    // Not a terminal: no progress bar, only the result line.
+    assert_eq!(err.lines().count(), 1, "{err}");
+}
+
+/// A scene that renders for many seconds with the single-threaded recursive reference.
+fn slow_scene(dir: &Path) -> std::path::PathBuf {
+    let text = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenes/paper51.toml"
+    ))
+    .unwrap();
+    let slow = text
+        .replacen("width = 512", "width = 2048", 1)
+        .replacen("height = 512", "height = 2048", 1);
+    assert_ne!(slow, text);
+    let path = dir.join("slow.toml");
+    std::fs::write(&path, slow).unwrap();
+    path
+}
+
+#[test]
+fn a_signal_during_the_render_leaves_the_old_outputs_and_no_temporaries() {
+    use std::time::{Duration, Instant};
+    let dir = tempfile::tempdir().unwrap();
+    let scene = slow_scene(dir.path());
+    let (png, pfm) = (dir.path().join("a.png"), dir.path().join("a.pfm"));
+    for (signal, code) in [(libc::SIGINT, 130), (libc::SIGTERM, 143)] {
+        std::fs::write(&png, b"old png").unwrap();
+        std::fs::write(&pfm, b"old pfm").unwrap();
+        let mut child = Command::new(env!("CARGO_BIN_EXE_strata"))
+            .args(["render", scene.to_str().unwrap(), "-o", png.to_str().unwrap()])
+            .args(["--float-out", pfm.to_str().unwrap(), "--algorithm", "recursive"])
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        // The temporaries exist from before the render starts until the renames.
+        let start = Instant::now();
+        while temporaries(dir.path()).len() < 2 {
+            assert!(start.elapsed() < Duration::from_secs(60), "no temporaries appeared");
+            assert!(child.try_wait().unwrap().is_none(), "strata ended early");
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        // SAFETY: signalling the child this test started.
+        assert_eq!(unsafe { libc::kill(child.id() as i32, signal) }, 0);
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(out.status.code(), Some(code), "{}", stderr(&out));
+        assert!(temporaries(dir.path()).is_empty(), "{:?}", listing(dir.path()));
+        assert_eq!(std::fs::read(&png).unwrap(), b"old png");
+        assert_eq!(std::fs::read(&pfm).unwrap(), b"old pfm");
+    }
+}
+
+/// On a terminal, a long render draws a progress bar on stderr.
+#[test]
+fn progress_bar_on_a_terminal() {
+    use std::io::Read;
+    use std::os::fd::FromRawFd;
+    let dir = tempfile::tempdir().unwrap();
+    let (mut master, mut slave) = (0, 0);
+    // SAFETY: out-pointers to two ints; no name, termios or window size.
+    let rc = unsafe {
+        libc::openpty(
+            &mut master,
+            &mut slave,
+            std::ptr::null_mut(),
+            std::ptr::null(),
+            std::ptr::null(),
+        )
+    };
+    assert_eq!(rc, 0, "openpty");
+    // SAFETY: two fresh descriptors, each owned once from here on.
+    let (mut master, slave) =
+        unsafe { (std::fs::File::from_raw_fd(master), std::fs::File::from_raw_fd(slave)) };
+    let mut child = Command::new(env!("CARGO_BIN_EXE_strata"))
+        .args(["render", "scenes/paper51.toml", "--backend", "cpu", "--bounces", "40"])
+        .arg("-o")
+        .arg(dir.path().join("p.png"))
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .env("TERM", "xterm")
+        .stderr(slave)
+        .spawn()
+        .unwrap();
+    let reader = std::thread::spawn(move || {
+        let mut seen = Vec::new();
+        // Ends with EIO once strata, the last holder of the terminal, has exited.
+        let _ = master.read_to_end(&mut seen);
+        String::from_utf8_lossy(&seen).into_owned()
+    });
+    assert!(child.wait().unwrap().success());
+    drop(child);
+    let seen = reader.join().unwrap();
+    assert!(seen.contains("rendering scenes/paper51.toml"), "{seen:?}");
+    assert!(seen.contains('%'), "{seen:?}");
 }

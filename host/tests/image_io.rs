@@ -140,8 +140,10 @@ fn write_into_a_missing_directory_fails_cleanly() {
     let dir = tempfile::tempdir().unwrap();
     let path = dir.path().join("no/such/dir/out.png");
     let err = image_io::write_png(&path, &gradient(2, 2)).unwrap_err();
-    assert!(matches!(err, ImageError::Io { .. }), "{err}");
+    assert!(matches!(err, ImageError::Refused { .. }), "{err}");
     assert!(err.to_string().contains("out.png"), "{err}");
+    assert!(err.to_string().contains("No such file"), "{err}");
+    assert!(!dir.path().join("no").exists());
 }
 
 #[cfg(unix)]
@@ -185,4 +187,56 @@ fn process_umask() -> u32 {
     let status = std::fs::read_to_string("/proc/self/status").unwrap();
     let line = status.lines().find(|l| l.starts_with("Umask:")).unwrap();
     u32::from_str_radix(line.split_whitespace().nth(1).unwrap(), 8).unwrap()
+}
+
+#[test]
+fn pfm_sizes_are_checked_before_allocating() {
+    // 2^31 x 2^31 x 12 bytes overflows 64 bits; must be an error, not a panic or a
+    // wrapped byte count.
+    let err = image_io::decode_pfm(b"PF\n2147483648 2147483648\n-1.0\n\0\0\0\0").unwrap_err();
+    assert!(err.contains("too large"), "{err}");
+    let err = image_io::decode_pfm(b"Pf\n100000 100000\n-1.0\n").unwrap_err();
+    assert_eq!(err, "100000x100000 needs 40000000000 bytes of samples, found 0");
+}
+
+#[test]
+fn png_limits_admit_strata_s_largest_image_and_no_more() {
+    let limits = image_io::png_limits();
+    assert_eq!(limits.max_image_width, Some(16384));
+    assert_eq!(limits.max_image_height, Some(16384));
+    // 16-bit RGBA at the largest side fits; the default 512 MiB does not hold 8-bit RGB.
+    assert!(limits.max_alloc.unwrap() >= 16384 * 16384 * 8);
+}
+
+#[test]
+fn io_errors_name_the_path_once_and_no_temporary() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("gone").join("out.png");
+    let err = image_io::write_png(&path, &gradient(2, 2)).unwrap_err();
+    let text = format!("{:#}", anyhow::Error::new(err));
+    assert_eq!(text.matches("os error").count(), 1, "{text}");
+    assert_eq!(text.matches("out.png").count(), 1, "{text}");
+    assert!(!text.contains(".strata-"), "{text}");
+}
+
+#[test]
+fn outputs_are_renamed_only_when_all_are_written() {
+    use image_io::{Format, Outputs};
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("a.png");
+    std::fs::write(&png, b"old").unwrap();
+    // Both prepared, then the PFM's directory goes away: the commit must fail as a whole.
+    let sub = dir.path().join("sub");
+    std::fs::create_dir(&sub).unwrap();
+    let sub_pfm = sub.join("a.pfm");
+    let pending = Outputs::prepare(
+        &[(png.as_path(), None), (sub_pfm.as_path(), Some(Format::Pfm))],
+        &[],
+    )
+    .unwrap();
+    assert_eq!(only_file(dir.path()).len(), 3, "a temporary beside a.png, a.png, sub");
+    std::fs::remove_dir_all(&sub).unwrap();
+    assert!(pending.commit(&gradient(3, 3)).is_err());
+    assert_eq!(std::fs::read(&png).unwrap(), b"old");
+    assert_eq!(only_file(dir.path()), vec!["a.png".to_string()]);
 }

@@ -69,3 +69,26 @@ fn tiles_do_not_change_the_image() {
     // only if both map (px, py) the same way.
     assert_close("mirrors 37x23", &mirrors(37, 23, 3), 1e-5);
 }
+
+/// The progress callback counts every bounce of every tile and each tile's read-back,
+/// in order, ending at the total, and the image is the one `render` gives.
+#[test]
+fn progress_reaches_the_total() {
+    let scene = strata::scene::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../scenes/mirrors.toml"
+    )))
+    .unwrap();
+    let gpu = GpuScene::new(&scene, scene.max_bounces);
+    let seen = std::cell::RefCell::new(Vec::new());
+    let (image, _) = strata::layered::render_progress(&mut CpuBackend, &gpu, &|done, total| {
+        seen.borrow_mut().push((done, total))
+    })
+    .unwrap();
+    let seen = seen.into_inner();
+    // One tile on the CPU: one step per traced layer, then the read-back.
+    let total = gpu.traced_layers() as u64 + 1;
+    let want: Vec<(u64, u64)> = (1..=total).map(|d| (d, total)).collect();
+    assert_eq!(seen, want);
+    assert_eq!(image, strata::layered::render(&mut CpuBackend, &gpu).unwrap());
+}

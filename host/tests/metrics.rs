@@ -2,7 +2,7 @@
 use std::process::Command;
 
 use strata::image_io::{self, Image};
-use strata::metrics::{clamp01, Comparison, MetricsError};
+use strata::metrics::{clamp01, Comparison, MetricsError, Tolerance};
 
 fn flat(w: u32, h: u32, c: f32) -> Image {
     Image {
@@ -109,4 +109,49 @@ fn compare_command() {
     let missing = strata(&[&a, &dir.path().join("nope.png")]);
     assert!(!missing.status.success());
     assert!(String::from_utf8_lossy(&missing.stderr).contains("nope.png"));
+}
+
+#[test]
+fn non_finite_pixels_are_counted_and_never_pass() {
+    // One infinite pixel in 1000: 99.9% within 1/255, which the fraction alone passes.
+    let a = flat(100, 10, 0.5);
+    let mut b = a.clone();
+    b.pixels[42][0] = f32::INFINITY;
+    let cmp = Comparison::new(&a, &b).unwrap();
+    assert_eq!(cmp.non_finite, 1);
+    assert_eq!(cmp.within_1, 0.999);
+    let tol = Tolerance {
+        min_within: Some(0.999),
+        max_abs: None,
+    };
+    let why = tol.failures(&cmp);
+    assert_eq!(why.len(), 1, "{why:?}");
+    assert!(why[0].contains("1 of 1000 pixels are not finite"), "{why:?}");
+    // Infinite in both: the difference is NaN, and the pixel still counts once.
+    let cmp = Comparison::new(&b, &b).unwrap();
+    assert_eq!(cmp.non_finite, 1);
+    assert!(!Tolerance::default().failures(&cmp).is_empty());
+    assert!(Tolerance::default()
+        .failures(&Comparison::new(&a, &a).unwrap())
+        .is_empty());
+}
+
+#[test]
+fn max_abs_threshold() {
+    let a = flat(2, 1, 0.5);
+    let mut b = a.clone();
+    b.pixels[1][2] = 0.75;
+    let cmp = Comparison::new(&a, &b).unwrap();
+    let tol = |max| Tolerance {
+        min_within: None,
+        max_abs: Some(max),
+    };
+    assert!(tol(0.25).failures(&cmp).is_empty());
+    assert_eq!(tol(0.2).failures(&cmp).len(), 1);
+}
+
+#[test]
+fn empty_images_do_not_agree() {
+    let e = flat(0, 0, 0.0);
+    assert_eq!(Comparison::new(&e, &e).unwrap_err(), MetricsError::Empty);
 }
