@@ -249,7 +249,11 @@ fn resolve(path: &Path) -> Result<Target, ImageError> {
     let dir_meta = std::fs::metadata(&dir).map_err(|e| {
         refused(
             path,
-            format!("cannot write into directory {}: {}", dir.display(), plain(e)),
+            format!(
+                "cannot write into directory {}: {}",
+                dir.display(),
+                plain(e)
+            ),
         )
     })?;
     if !dir_meta.is_dir() {
@@ -258,7 +262,9 @@ fn resolve(path: &Path) -> Result<Target, ImageError> {
             format!("{} is not a directory", dir.display()),
         ));
     }
-    let key = std::fs::canonicalize(&dir).map_err(io_err(path))?.join(name);
+    let key = std::fs::canonicalize(&dir)
+        .map_err(io_err(path))?
+        .join(name);
     Ok(Target {
         path: path.to_path_buf(),
         file,
@@ -443,9 +449,8 @@ where
     F: FnOnce(&mut dyn Write) -> io::Result<()>,
 {
     let mut fill = Some(fill);
-    Outputs::prepare(&[(path, Some(Format::Pfm))], &[])?.commit_with(|_, w| {
-        (fill.take().expect("one output"))(w).map_err(EncodeError::Io)
-    })
+    Outputs::prepare(&[(path, Some(Format::Pfm))], &[])?
+        .commit_with(|_, w| (fill.take().expect("one output"))(w).map_err(EncodeError::Io))
 }
 
 /// The 8-bit value SPEC "Output" stores: round(clamp(c, 0, 1) * 255), no gamma (NaN -> 0).
@@ -533,7 +538,8 @@ fn decode_png(path: &Path, bytes: &[u8]) -> Result<Image, ImageError> {
         path: path.to_path_buf(),
         cause,
     };
-    let mut reader = image::ImageReader::with_format(io::Cursor::new(bytes), image::ImageFormat::Png);
+    let mut reader =
+        image::ImageReader::with_format(io::Cursor::new(bytes), image::ImageFormat::Png);
     reader.limits(png_limits());
     let png = reader.decode().map_err(|cause| match cause {
         image::ImageError::Limits(_) => refused(

@@ -132,8 +132,10 @@ impl Tolerance {
         let mut out = Vec::new();
         if c.non_finite > 0 {
             out.push(format!(
-                "{} of {} pixels are not finite (NaN or infinite) in one image or both",
-                c.non_finite, c.pixels
+                "{} of {} pixels {} not finite (NaN or infinite) in one image or both",
+                c.non_finite,
+                c.pixels,
+                if c.non_finite == 1 { "is" } else { "are" }
             ));
         }
         if let Some(min) = self.min_within {

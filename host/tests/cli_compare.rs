@@ -28,7 +28,10 @@ fn stdout(o: &Output) -> String {
 fn assert_fails(o: &Output, cause: &str) {
     let err = stderr(o);
     assert_eq!(o.status.code(), Some(1), "stderr: {err}");
-    assert!(err.contains("strata: error:") && err.contains(cause), "expected {cause:?} in: {err}");
+    assert!(
+        err.contains("strata: error:") && err.contains(cause),
+        "expected {cause:?} in: {err}"
+    );
     assert!(!err.contains("panicked"), "{err}");
 }
 
@@ -101,9 +104,14 @@ fn thresholds_pass_and_fail() {
         let o = compare(&a, &b, &pass);
         assert!(o.status.success(), "{pass:?}: {}", stderr(&o));
     }
-    assert_fails(&compare(&a, &b, &["--min-within", "0.995"]), "99.0000% of pixels within 1/255");
+    assert_fails(
+        &compare(&a, &b, &["--min-within", "0.995"]),
+        "99.0000% of pixels within 1/255",
+    );
     assert_fails(&compare(&a, &b, &["--max-abs", "0.05"]), "above the");
-    assert!(compare(&a, &a, &["--min-within", "1", "--max-abs", "0"]).status.success());
+    assert!(compare(&a, &a, &["--min-within", "1", "--max-abs", "0"])
+        .status
+        .success());
 }
 
 #[test]
@@ -130,7 +138,11 @@ fn thresholds_are_validated() {
         .output()
         .unwrap();
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("not a fraction in [0, 1]"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("not a fraction in [0, 1]"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
@@ -143,12 +155,20 @@ fn png_against_pfm_says_what_clamp_does() {
     image_io::write_pfm(&pfm, &img).unwrap();
     let o = compare(&png, &pfm, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stderr(&o).contains("8-bit PNG") && stderr(&o).contains("--clamp"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("8-bit PNG") && stderr(&o).contains("--clamp"),
+        "{}",
+        stderr(&o)
+    );
     assert!(stdout(&o).contains("max abs 2.000e0"), "{}", stdout(&o));
     let o = compare(&png, &pfm, &["--clamp"]);
     assert!(o.status.success());
     assert!(!stderr(&o).contains("note"), "{}", stderr(&o));
-    assert!(stdout(&o).contains("within 1/255 100.0000%"), "{}", stdout(&o));
+    assert!(
+        stdout(&o).contains("within 1/255 100.0000%"),
+        "{}",
+        stdout(&o)
+    );
 }
 
 /// Bitwise CRC-32 (PNG's), enough to forge a chunk.
@@ -157,7 +177,11 @@ fn crc32(bytes: &[u8]) -> u32 {
     for &b in bytes {
         crc ^= b as u32;
         for _ in 0..8 {
-            crc = if crc & 1 != 0 { (crc >> 1) ^ 0xEDB8_8320 } else { crc >> 1 };
+            crc = if crc & 1 != 0 {
+                (crc >> 1) ^ 0xEDB8_8320
+            } else {
+                crc >> 1
+            };
         }
     }
     !crc
@@ -195,11 +219,17 @@ fn png_sizes_up_to_strata_s_limit_are_read() {
     let o = compare(&path, &good, &[]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let err = stderr(&o);
-    assert!(!err.to_lowercase().contains("limit") && !err.contains("larger than"), "{err}");
+    assert!(
+        !err.to_lowercase().contains("limit") && !err.contains("larger than"),
+        "{err}"
+    );
     assert!(!err.contains("panicked"), "{err}");
     // Past strata's side, and absurd sizes, are refused before any allocation.
     for (w, h) in [(16385, 16), (16, 16385), (0x7fff_ffff, 0x7fff_ffff)] {
         std::fs::write(&path, png_header_only(w, h)).unwrap();
-        assert_fails(&compare(&path, &good, &[]), "larger than strata reads (at most 16384x16384");
+        assert_fails(
+            &compare(&path, &good, &[]),
+            "larger than strata reads (at most 16384x16384",
+        );
     }
 }

@@ -106,7 +106,10 @@ fn large_numbers_are_readable() {
         "/../scenes/single.toml"
     ))
     .unwrap();
-    let far = good.replace("position = [4.0, 5.0, -6.0]", "position = [4.0e7, 5.0, -6.0]");
+    let far = good.replace(
+        "position = [4.0, 5.0, -6.0]",
+        "position = [4.0e7, 5.0, -6.0]",
+    );
     assert_ne!(far, good);
     std::fs::write(&path, far).unwrap();
     let out = info(path.to_str().unwrap());
@@ -115,5 +118,8 @@ fn large_numbers_are_readable() {
         text.contains("light bounds        [4.000e7, 5.000, -6.000] .. [4.000e7, 5.000, -6.000]"),
         "{text}"
     );
-    assert!(text.contains("specular            no (0 spheres with"), "{text}");
+    assert!(
+        text.contains("specular            no (0 spheres with"),
+        "{text}"
+    );
 }

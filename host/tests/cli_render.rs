@@ -176,7 +176,10 @@ fn copy_scene(dir: &Path, name: &str) -> std::path::PathBuf {
 fn assert_refused(o: &Output, cause: &str) {
     let err = stderr(o);
     assert_eq!(o.status.code(), Some(1), "stderr: {err}");
-    assert!(err.contains("strata: error:") && err.contains(cause), "expected {cause:?} in: {err}");
+    assert!(
+        err.contains("strata: error:") && err.contains(cause),
+        "expected {cause:?} in: {err}"
+    );
     assert!(!err.contains("panicked"), "{err}");
     assert!(!err.contains(".strata-"), "names a temporary file: {err}");
 }
@@ -202,7 +205,10 @@ fn output_that_is_the_scene_is_refused() {
         assert_refused(&o, "is the input");
     }
     assert_eq!(std::fs::read(&scene).unwrap(), before);
-    assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
     assert_eq!(listing(dir.path()), ["hard.pfm", "link.png", "scene.toml"]);
 }
 
@@ -235,7 +241,10 @@ fn symlink_output_writes_its_target_and_keeps_the_link() {
     std::os::unix::fs::symlink("real.png", &link).unwrap();
     let o = render("scenes/single.toml", &link, &["--backend", "cpu"]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(std::fs::symlink_metadata(&link).unwrap().file_type().is_symlink());
+    assert!(std::fs::symlink_metadata(&link)
+        .unwrap()
+        .file_type()
+        .is_symlink());
     assert_eq!(std::fs::read_link(&link).unwrap(), Path::new("real.png"));
     let img = strata::image_io::read(&real).unwrap();
     assert_eq!((img.width, img.height), (128, 128));
@@ -259,7 +268,10 @@ fn special_files_are_refused_and_left_as_they_are() {
     assert_eq!(unsafe { libc::mkfifo(c.as_ptr(), 0o644) }, 0);
     let o = render("scenes/single.toml", &fifo, &["--backend", "cpu"]);
     assert_refused(&o, "is a FIFO");
-    assert!(std::fs::symlink_metadata(&fifo).unwrap().file_type().is_fifo());
+    assert!(std::fs::symlink_metadata(&fifo)
+        .unwrap()
+        .file_type()
+        .is_fifo());
 
     let null = Path::new("/dev/null");
     let o = render("scenes/single.toml", null, &["--backend", "cpu"]);
@@ -270,7 +282,10 @@ fn special_files_are_refused_and_left_as_they_are() {
         &["--backend", "cpu", "--float-out", "/dev/null"],
     );
     assert_refused(&o, "is a character device");
-    assert!(std::fs::metadata(null).unwrap().file_type().is_char_device());
+    assert!(std::fs::metadata(null)
+        .unwrap()
+        .file_type()
+        .is_char_device());
     assert_eq!(listing(dir.path()), ["fifo.png"]);
 }
 
@@ -292,14 +307,23 @@ fn the_extension_names_the_format() {
         ("x", "no file extension"),
         ("x.PNG.tmp", "not .tmp"),
     ] {
-        let o = render("scenes/single.toml", &dir.path().join(name), &["--backend", "cpu"]);
+        let o = render(
+            "scenes/single.toml",
+            &dir.path().join(name),
+            &["--backend", "cpu"],
+        );
         assert_refused(&o, cause);
     }
     let png = dir.path().join("x.png");
     let o = render(
         "scenes/single.toml",
         &png,
-        &["--backend", "cpu", "--float-out", dir.path().join("f.png").to_str().unwrap()],
+        &[
+            "--backend",
+            "cpu",
+            "--float-out",
+            dir.path().join("f.png").to_str().unwrap(),
+        ],
     );
     assert_refused(&o, "name a .pfm file");
     assert!(listing(dir.path()).is_empty());
@@ -343,7 +367,10 @@ fn success_line_names_every_output() {
     assert!(o.status.success(), "{}", stderr(&o));
     let err = stderr(&o);
     let line = err.lines().last().unwrap();
-    assert!(line.ends_with(&format!("-> {}, {}", png.display(), pfm.display())), "{err}");
+    assert!(
+        line.ends_with(&format!("-> {}, {}", png.display(), pfm.display())),
+        "{err}"
+    );
     assert!(line.contains("1 bounce,"), "{line}");
     // Not a terminal: no progress bar, only the result line.
     assert_eq!(err.lines().count(), 1, "{err}");
@@ -356,9 +383,11 @@ fn slow_scene(dir: &Path) -> std::path::PathBuf {
         "/../scenes/paper51.toml"
     ))
     .unwrap();
-    let slow = text
-        .replacen("width = 512", "width = 2048", 1)
-        .replacen("height = 512", "height = 2048", 1);
+    let slow = text.replacen("width = 512", "width = 2048", 1).replacen(
+        "height = 512",
+        "height = 2048",
+        1,
+    );
     assert_ne!(slow, text);
     let path = dir.join("slow.toml");
     std::fs::write(&path, slow).unwrap();
@@ -375,15 +404,28 @@ fn a_signal_during_the_render_leaves_the_old_outputs_and_no_temporaries() {
         std::fs::write(&png, b"old png").unwrap();
         std::fs::write(&pfm, b"old pfm").unwrap();
         let mut child = Command::new(env!("CARGO_BIN_EXE_strata"))
-            .args(["render", scene.to_str().unwrap(), "-o", png.to_str().unwrap()])
-            .args(["--float-out", pfm.to_str().unwrap(), "--algorithm", "recursive"])
+            .args([
+                "render",
+                scene.to_str().unwrap(),
+                "-o",
+                png.to_str().unwrap(),
+            ])
+            .args([
+                "--float-out",
+                pfm.to_str().unwrap(),
+                "--algorithm",
+                "recursive",
+            ])
             .stderr(std::process::Stdio::piped())
             .spawn()
             .unwrap();
         // The temporaries exist from before the render starts until the renames.
         let start = Instant::now();
         while temporaries(dir.path()).len() < 2 {
-            assert!(start.elapsed() < Duration::from_secs(60), "no temporaries appeared");
+            assert!(
+                start.elapsed() < Duration::from_secs(60),
+                "no temporaries appeared"
+            );
             assert!(child.try_wait().unwrap().is_none(), "strata ended early");
             std::thread::sleep(Duration::from_millis(20));
         }
@@ -391,7 +433,11 @@ fn a_signal_during_the_render_leaves_the_old_outputs_and_no_temporaries() {
         assert_eq!(unsafe { libc::kill(child.id() as i32, signal) }, 0);
         let out = child.wait_with_output().unwrap();
         assert_eq!(out.status.code(), Some(code), "{}", stderr(&out));
-        assert!(temporaries(dir.path()).is_empty(), "{:?}", listing(dir.path()));
+        assert!(
+            temporaries(dir.path()).is_empty(),
+            "{:?}",
+            listing(dir.path())
+        );
         assert_eq!(std::fs::read(&png).unwrap(), b"old png");
         assert_eq!(std::fs::read(&pfm).unwrap(), b"old pfm");
     }
@@ -416,10 +462,21 @@ fn progress_bar_on_a_terminal() {
     };
     assert_eq!(rc, 0, "openpty");
     // SAFETY: two fresh descriptors, each owned once from here on.
-    let (mut master, slave) =
-        unsafe { (std::fs::File::from_raw_fd(master), std::fs::File::from_raw_fd(slave)) };
+    let (mut master, slave) = unsafe {
+        (
+            std::fs::File::from_raw_fd(master),
+            std::fs::File::from_raw_fd(slave),
+        )
+    };
     let mut child = Command::new(env!("CARGO_BIN_EXE_strata"))
-        .args(["render", "scenes/paper51.toml", "--backend", "cpu", "--bounces", "40"])
+        .args([
+            "render",
+            "scenes/paper51.toml",
+            "--backend",
+            "cpu",
+            "--bounces",
+            "40",
+        ])
         .arg("-o")
         .arg(dir.path().join("p.png"))
         .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))

@@ -196,7 +196,10 @@ fn pfm_sizes_are_checked_before_allocating() {
     let err = image_io::decode_pfm(b"PF\n2147483648 2147483648\n-1.0\n\0\0\0\0").unwrap_err();
     assert!(err.contains("too large"), "{err}");
     let err = image_io::decode_pfm(b"Pf\n100000 100000\n-1.0\n").unwrap_err();
-    assert_eq!(err, "100000x100000 needs 40000000000 bytes of samples, found 0");
+    assert_eq!(
+        err,
+        "100000x100000 needs 40000000000 bytes of samples, found 0"
+    );
 }
 
 #[test]
@@ -230,11 +233,18 @@ fn outputs_are_renamed_only_when_all_are_written() {
     std::fs::create_dir(&sub).unwrap();
     let sub_pfm = sub.join("a.pfm");
     let pending = Outputs::prepare(
-        &[(png.as_path(), None), (sub_pfm.as_path(), Some(Format::Pfm))],
+        &[
+            (png.as_path(), None),
+            (sub_pfm.as_path(), Some(Format::Pfm)),
+        ],
         &[],
     )
     .unwrap();
-    assert_eq!(only_file(dir.path()).len(), 3, "a temporary beside a.png, a.png, sub");
+    assert_eq!(
+        only_file(dir.path()).len(),
+        3,
+        "a temporary beside a.png, a.png, sub"
+    );
     std::fs::remove_dir_all(&sub).unwrap();
     assert!(pending.commit(&gradient(3, 3)).is_err());
     assert_eq!(std::fs::read(&png).unwrap(), b"old");

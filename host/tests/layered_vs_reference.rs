@@ -90,5 +90,8 @@ fn progress_reaches_the_total() {
     let total = gpu.traced_layers() as u64 + 1;
     let want: Vec<(u64, u64)> = (1..=total).map(|d| (d, total)).collect();
     assert_eq!(seen, want);
-    assert_eq!(image, strata::layered::render(&mut CpuBackend, &gpu).unwrap());
+    assert_eq!(
+        image,
+        strata::layered::render(&mut CpuBackend, &gpu).unwrap()
+    );
 }

@@ -126,7 +126,7 @@ fn non_finite_pixels_are_counted_and_never_pass() {
     };
     let why = tol.failures(&cmp);
     assert_eq!(why.len(), 1, "{why:?}");
-    assert!(why[0].contains("1 of 1000 pixels are not finite"), "{why:?}");
+    assert!(why[0].contains("1 of 1000 pixels is not finite"), "{why:?}");
     // Infinite in both: the difference is NaN, and the pixel still counts once.
     let cmp = Comparison::new(&b, &b).unwrap();
     assert_eq!(cmp.non_finite, 1);

@@ -140,14 +140,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
         }
     };
     let start = Instant::now();
-    let rendered = render_progress(
-        &scene,
-        bounces,
-        a.algorithm,
-        a.backend,
-        a.layout,
-        &progress,
-    );
+    let rendered = render_progress(&scene, bounces, a.algorithm, a.backend, a.layout, &progress);
     let elapsed = start.elapsed();
     if let Some(bar) = &bar {
         bar.finish_and_clear();
