@@ -4,6 +4,8 @@
 //! Every write goes to a temporary file in the target's directory and is renamed over the
 //! target only once complete, so a failed write never leaves a partial file and never
 //! destroys a good one that was there before (rename within a directory is atomic).
+//! [`Outputs`] does this for several files at once, checking every path before the work
+//! that produces the image, and renaming only when all are written.
 
 use std::io::{self, BufWriter, Write};
 use std::path::{Path, PathBuf};
