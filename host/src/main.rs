@@ -21,7 +21,8 @@ struct Args {
 enum Command {
     /// Render a scene to an 8-bit PNG (and optionally a float PFM).
     Render(cli::render::RenderArgs),
-    /// Compare two images (PNG or PFM): max abs diff, RMSE, PSNR, fractions within 1/255, 2/255.
+    /// Compare two images (PNG or PFM): max abs diff, RMSE, PSNR, fractions within 1/255, 2/255;
+    /// exit 1 on NaN/infinite pixels or below --min-within / above --max-abs.
     Compare(cli::compare::CompareArgs),
     /// Describe a scene: counts, bounds and the features it uses.
     Info(cli::info::InfoArgs),

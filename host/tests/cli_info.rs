@@ -123,3 +123,25 @@ fn large_numbers_are_readable() {
         "{text}"
     );
 }
+
+/// Every command that takes a scene says what SCENE is.
+#[test]
+fn scene_argument_has_help() {
+    for command in ["render", "check", "info"] {
+        let out = Command::new(env!("CARGO_BIN_EXE_strata"))
+            .args([command, "--help"])
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        let text = String::from_utf8(out.stdout).unwrap();
+        let after = text
+            .split_once("<SCENE>")
+            .and_then(|(_, rest)| rest.split_once("<SCENE>"))
+            .map(|(_, rest)| rest)
+            .unwrap_or_else(|| panic!("{command}: no SCENE argument in\n{text}"));
+        assert!(
+            after.trim_start().starts_with("The scene file"),
+            "{command}:\n{text}"
+        );
+    }
+}

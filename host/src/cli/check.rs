@@ -37,7 +37,7 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     let (scene, bounces) = super::render::load_scene(&a.scene, a.bounces)?;
     let gpu = GpuScene::new(&scene, bounces);
     println!(
-        "check {}: {}; pass: >= {:.2}% of pixels within 1/255 of the reference",
+        "check {}: {}; pass: >= {:.2}% of pixels within 1/255 of the reference, none NaN or infinite",
         a.scene.display(),
         super::render::scene_summary(&scene, bounces),
         a.min_within * 100.0
