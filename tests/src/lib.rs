@@ -131,6 +131,49 @@ pub mod scenes {
             spheres,
         }
     }
+    /// `n` small random spheres filling the view (uniform in a box before the camera, so
+    /// the nearest sphere of a pixel is as likely a late index as an early one), `lights`
+    /// lights, some spheres reflective: where a backend stops folding the sphere list
+    /// early, many pixels show it.
+    pub fn random_spheres(width: u32, height: u32, bounces: u32, n: usize, lights: usize) -> Scene {
+        let mut seed = 0x0b5e_55ed_u64 ^ n as u64;
+        // Radius so that about 2 spheres cover a point of the view per unit of depth.
+        let radius = (20.0 * 20.0 * 2.0 / (std::f64::consts::PI * n as f64)).sqrt();
+        let spheres = (0..n)
+            .map(|k| {
+                let mut r = || lcg(&mut seed);
+                Sphere {
+                    center: DVec3::new(r() * 20.0 - 10.0, r() * 20.0 - 10.0, r() * 20.0),
+                    radius: radius * (0.5 + r()),
+                    color: DVec3::new(r(), r(), r()),
+                    alpha: if k % 4 == 0 { 0.5 } else { 0.0 },
+                    specular: if k % 2 == 0 { r() } else { 0.0 },
+                    shininess: 4.0 + r() * 60.0,
+                }
+            })
+            .collect();
+        let lights = (0..lights)
+            .map(|k| Light {
+                position: DVec3::new(-8.0 + 4.0 * k as f64, 12.0, -20.0),
+                color: DVec3::splat(0.5),
+            })
+            .collect();
+        Scene {
+            width,
+            height,
+            camera: Camera {
+                position: DVec3::new(0.0, 0.0, -25.0),
+                look_at: DVec3::new(0.0, 0.0, 0.0),
+                up: DVec3::Y,
+                fov_y_deg: 40.0,
+            },
+            max_bounces: bounces,
+            background: DVec3::new(0.2, 0.3, 0.5),
+            ambient: DVec3::splat(0.3),
+            lights,
+            spheres,
+        }
+    }
 }
 
 /// Every scene file of scenes/ (paper51 among them), sorted. STRATA_SCENES overrides the

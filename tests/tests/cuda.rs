@@ -41,6 +41,30 @@ mod gpu {
         }
     }
 
+    /// Past 65,535 spheres (where lavapipe's loop limit cut the wgpu shaders short):
+    /// CUDA's launches are 1-D over pixels and its sphere loops u32-indexed, so every
+    /// layout should equal the CPU backend here too.
+    #[test]
+    #[ignore = "needs a CUDA GPU: ci/gpu-check.sh runs it with --include-ignored"]
+    fn scenes_past_65535_spheres_equal_the_cpu() {
+        for n in [70_000, 200_000] {
+            let scene = strata_tests::scenes::random_spheres(12, 10, 1, n, 2);
+            let reference = strata_tests::cpu_render(&scene);
+            let g = GpuScene::new(&scene, scene.max_bounces);
+            for layout in Layout::ALL {
+                let img =
+                    strata::layered::render(&mut cuda(layout, CudaOptions::default()), &g).unwrap();
+                strata_tests::assert_close(
+                    &format!("{n} spheres, {}", layout.name()),
+                    &img,
+                    &reference,
+                    1.0,
+                    1e-5,
+                );
+            }
+        }
+    }
+
     #[test]
     #[ignore = "needs a CUDA GPU: ci/gpu-check.sh runs it with --include-ignored"]
     fn small_batches_match_naive() {

@@ -225,3 +225,70 @@ fn device_time_is_reported() {
         }
     }
 }
+
+/// Past 65,535 spheres (llvmpipe's loop limit per shader invocation, which split every
+/// scene of 65,536 or more spheres short, silently): wgpu equals the CPU backend to f32
+/// rounding (the drivers' pow and sqrt), in every layout, with lights (the shadows split)
+/// and a bounce.
+#[test]
+fn scenes_past_65535_spheres_equal_the_cpu() {
+    for n in [70_000, 200_000] {
+        let scene = strata_tests::scenes::random_spheres(12, 10, 1, n, 2);
+        let cpu = strata_tests::cpu_render(&scene);
+        for layout in Layout::ALL {
+            let image = render(&mut open(layout, |_| {}), &scene).unwrap();
+            strata_tests::assert_close(
+                &format!("{n} spheres, {}", layout.name()),
+                &image,
+                &cpu,
+                1.0,
+                1e-5,
+            );
+        }
+    }
+}
+
+/// The sphere split forced small on any adapter (ranges of a few hundred spheres; a
+/// cache of 7 for many batches and a prefix per range): the image is the unsplit one.
+#[test]
+fn forced_sphere_split_equals_unsplit() {
+    let scene = strata_tests::scenes::random_spheres(16, 12, 2, 3_000, 3);
+    for layout in Layout::ALL {
+        let whole = render(&mut open(layout, |_| {}), &scene).unwrap();
+        for cache in [None, Some(7)] {
+            let mut b = open(layout, |o| {
+                o.max_loop_iterations = Some(1_000);
+                o.max_shared_spheres = cache;
+            });
+            assert!(b.engine().describe().contains("loops bounded at 1000"));
+            let split = render(&mut b, &scene).unwrap();
+            assert!(
+                whole == split,
+                "{} (cache {cache:?}): the split render differs",
+                layout.name()
+            );
+        }
+    }
+}
+
+/// More lights than a bounded loop can light: refused before any work, naming the bound.
+#[test]
+fn lights_past_the_loop_budget_are_a_clear_error() {
+    let mut scene = strata_tests::scenes::random_spheres(4, 4, 0, 10, 0);
+    scene.lights = (0..400)
+        .map(|k| Light {
+            position: DVec3::new(k as f64, 10.0, -10.0),
+            color: DVec3::splat(0.001),
+        })
+        .collect();
+    let err = render(
+        &mut open(Layout::Naive, |o| o.max_loop_iterations = Some(1_000)),
+        &scene,
+    )
+    .unwrap_err();
+    assert!(
+        matches!(err, WgpuError::LoopBudget { lights: 400, .. }),
+        "expected LoopBudget, got {err}"
+    );
+    eprintln!("as expected: {err}");
+}

@@ -4,8 +4,8 @@
 // - intersect_naive: every thread reads the sphere list from global (storage) memory.
 // - intersect_incremental: the workgroup stages the list through workgroup memory in
 //   batches of params.shared_spheres; each thread folds a batch, then the next is loaded.
-// - intersect_hybrid: the first params.shared_spheres spheres are loaded into workgroup
-//   memory once, the rest are read from storage.
+// - intersect_hybrid: the first params.shared_spheres spheres (of the dispatch's range)
+//   are loaded into workgroup memory once, the rest are read from storage.
 //
 // Batches are folded in index order and only a strictly closer root wins, so ties go to
 // the lower sphere index in every layout, as in kernels-ptx.
@@ -13,6 +13,11 @@
 // Thread mapping: one thread per tile pixel. In the workgroup layouts threads past the
 // tile still help load and reach every barrier (the loop bounds are uniform: they come
 // from the uniform params), and only skip the folding and the store.
+//
+// Sphere ranges: each dispatch folds the spheres [range.begin, range.end) (the whole list
+// unless the engine split it, see types.wgsl's SphereRange), starting from the best of the
+// previous ranges, read back from hits. Ranges run in index order and only a strictly
+// closer root wins, so the split gives the very hit the whole list gives.
 //
 // SHARED_CAPACITY (spheres that fit the workgroup array) is a const the host prepends,
 // chosen from the adapter's max_compute_workgroup_storage_size; the host keeps
@@ -22,6 +27,7 @@
 @group(0) @binding(1) var<storage, read> spheres: array<Sphere>;
 @group(0) @binding(2) var<storage, read> rays: array<Ray>;
 @group(0) @binding(3) var<storage, read_write> hits: array<Hit>;
+@group(0) @binding(4) var<uniform> range: SphereRange;
 
 var<workgroup> cache: array<Sphere, SHARED_CAPACITY>;
 
@@ -53,6 +59,15 @@ fn finish(ray: Ray, best: Nearest) -> Hit {
     return Hit(point, best.t, normal, best.sphere);
 }
 
+// The best hit of the earlier ranges (none before the first) for tile pixel i.
+fn best_so_far(i: u32) -> Nearest {
+    if range.begin == 0u || i >= params.tile_width * params.tile_height {
+        return Nearest(T_NONE, NO_HIT);
+    }
+    let h = hits[i];
+    return Nearest(h.t, h.sphere);
+}
+
 // The ray of thread i, or a dead one for threads past the tile.
 fn ray_of(i: u32) -> Ray {
     if i < params.tile_width * params.tile_height {
@@ -72,9 +87,9 @@ fn intersect_naive(
         return;
     }
     let ray = rays[i];
-    var best = Nearest(T_NONE, NO_HIT);
+    var best = best_so_far(i);
     if ray.alive != 0u {
-        for (var k = 0u; k < params.num_spheres; k++) {
+        for (var k = range.begin; k < range.end; k++) {
             consider(&best, ray.origin, ray.dir, spheres[k], k);
         }
     }
@@ -89,10 +104,10 @@ fn intersect_incremental(
 ) {
     let i = thread_index(wg, groups, lid);
     let ray = ray_of(i);
-    var best = Nearest(T_NONE, NO_HIT);
+    var best = best_so_far(i);
     let batch = params.shared_spheres;
-    for (var start = 0u; start < params.num_spheres; start += batch) {
-        let count = min(batch, params.num_spheres - start);
+    for (var start = range.begin; start < range.end; start += batch) {
+        let count = min(batch, range.end - start);
         for (var k = lid; k < count; k += WG_SIZE) {
             cache[k] = spheres[start + k];
         }
@@ -118,20 +133,21 @@ fn intersect_hybrid(
 ) {
     let i = thread_index(wg, groups, lid);
     let ray = ray_of(i);
-    let prefix = min(params.shared_spheres, params.num_spheres);
+    // The prefix is the first spheres of this dispatch's range.
+    let prefix = min(params.shared_spheres, range.end - range.begin);
     for (var k = lid; k < prefix; k += WG_SIZE) {
-        cache[k] = spheres[k];
+        cache[k] = spheres[range.begin + k];
     }
     workgroupBarrier();
     if i >= params.tile_width * params.tile_height {
         return;
     }
-    var best = Nearest(T_NONE, NO_HIT);
+    var best = best_so_far(i);
     if ray.alive != 0u {
         for (var k = 0u; k < prefix; k++) {
-            consider(&best, ray.origin, ray.dir, cache[k], k);
+            consider(&best, ray.origin, ray.dir, cache[k], range.begin + k);
         }
-        for (var k = prefix; k < params.num_spheres; k++) {
+        for (var k = range.begin + prefix; k < range.end; k++) {
             consider(&best, ray.origin, ray.dir, spheres[k], k);
         }
     }

@@ -1,19 +1,25 @@
 // Shadow rays (SPEC "Lighting": visibility), as kernels-ptx/src/stages/shadows.rs: one
 // bit per light, params.mask_words words per pixel (word w holds lights 32w .. 32w + 31).
 // Thread mapping: one thread per tile pixel, all of its words.
+//
+// Sphere ranges (types.wgsl's SphereRange): the first dispatch (range.begin = 0) starts
+// from every light visible and clears the bits of the lights a sphere of its range blocks;
+// later dispatches start from the mask and test only the lights still visible. A light is
+// visible at the end when no sphere of any range blocks it, as with the whole list.
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> spheres: array<Sphere>;
 @group(0) @binding(2) var<storage, read> lights: array<Light>;
 @group(0) @binding(3) var<storage, read> hits: array<Hit>;
 @group(0) @binding(4) var<storage, read_write> mask: array<u32>;
+@group(0) @binding(5) var<uniform> range: SphereRange;
 
-// shadows::occluded: whether a sphere blocks the segment from o to target.
+// shadows::occluded: whether a sphere of the range blocks the segment from o to target.
 fn occluded(o: vec3<f32>, target_point: vec3<f32>) -> bool {
     let to = target_point - o;
     let dist = sqrt(dot(to, to));
     let d = to * (1.0 / dist);
-    for (var k = 0u; k < params.num_spheres; k++) {
+    for (var k = range.begin; k < range.end; k++) {
         if sphere_t(o, d, spheres[k]) < dist {
             return true;
         }
@@ -35,14 +41,19 @@ fn shadows(
     let origin = offset_origin(hit.point, hit.normal);
     for (var w = 0u; w < params.mask_words; w++) {
         // shadows::visibility_word: a missed or dead ray sees no light.
+        let first = w * 32u;
+        let end = min(first + 32u, params.num_lights);
         var word = 0u;
-        if hit.sphere != NO_HIT {
-            let first = w * 32u;
-            let end = min(first + 32u, params.num_lights);
-            for (var k = first; k < end; k++) {
-                if !occluded(origin, lights[k].position) {
-                    word |= 1u << (k - first);
-                }
+        if range.begin != 0u {
+            word = mask[i * params.mask_words + w];
+        } else if hit.sphere != NO_HIT {
+            // Bits 0 .. end - first (end - first is 1 ..= 32).
+            word = 0xffffffffu >> (32u - (end - first));
+        }
+        for (var k = first; k < end; k++) {
+            let bit = 1u << (k - first);
+            if (word & bit) != 0u && occluded(origin, lights[k].position) {
+                word &= ~bit;
             }
         }
         mask[i * params.mask_words + w] = word;

@@ -61,6 +61,16 @@ struct Params {
     _pad: vec2<u32>,
 }
 
+// The spheres [begin, end) one intersect or shadows dispatch folds: the engine splits the
+// sphere list over several dispatches where the adapter bounds the loop iterations of an
+// invocation (engine.rs, LoopBudget). Bound as its own small uniform, one slot per
+// dispatch, so Params stays the layout every backend shares.
+struct SphereRange {
+    begin: u32,
+    end: u32,
+    _pad: vec2<u32>,
+}
+
 const NO_HIT: u32 = 0xffffffffu;
 
 // The largest finite f32 stands for kernels-ptx's +inf ("no root"): WGSL has no infinity

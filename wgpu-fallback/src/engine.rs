@@ -14,6 +14,7 @@ use strata_kernels::{Hit, Light, Params, Ray, Sphere, Texel};
 
 use crate::device::{AdapterChoice, Gpu};
 use crate::error::WgpuError;
+use crate::loops;
 use crate::shaders::{module_source, Stage};
 use crate::timing::Timer;
 
@@ -60,6 +61,10 @@ pub struct Options {
     /// Caps the workgroup sphere cache below what the adapter allows (tests of the
     /// incremental layout's batch loop on small scenes).
     pub max_shared_spheres: Option<u32>,
+    /// Bounds the loop iterations of a shader invocation, as llvmpipe does (tests of the
+    /// sphere split on adapters without such a bound); the adapter's own bound, if any,
+    /// still applies (loops.rs).
+    pub max_loop_iterations: Option<u32>,
 }
 
 impl Default for Options {
@@ -71,6 +76,7 @@ impl Default for Options {
             max_tile_pixels: None,
             memory_budget: DEFAULT_MEMORY_BUDGET,
             max_shared_spheres: None,
+            max_loop_iterations: None,
         }
     }
 }
@@ -93,6 +99,8 @@ pub struct Engine {
     timer: Timer,
     max_tile_override: Option<u64>,
     memory_budget: u64,
+    /// Loop iterations an invocation may run (None: unbounded); see loops.rs.
+    loop_budget: Option<u32>,
     encoder: Option<wgpu::CommandEncoder>,
     rendered: bool,
 }
@@ -110,8 +118,9 @@ pub struct Frame {
     mask: wgpu::Buffer,
     staging: wgpu::Buffer,
     camera: wgpu::BindGroup,
-    intersect: wgpu::BindGroup,
-    shadows: wgpu::BindGroup,
+    /// One bind group per sphere range (loops.rs), dispatched in order.
+    intersect: Vec<wgpu::BindGroup>,
+    shadows: Vec<wgpu::BindGroup>,
     reflect: wgpu::BindGroup,
 }
 
@@ -160,6 +169,10 @@ impl Engine {
                 .ok()
                 .and_then(|v| v.parse().ok())
         });
+        let loop_budget = match (options.max_loop_iterations, loops::budget_of(&gpu.info)) {
+            (Some(a), Some(b)) => Some(a.min(b)),
+            (a, b) => a.or(b),
+        };
         Ok(Engine {
             gpu,
             layout: options.layout,
@@ -168,6 +181,7 @@ impl Engine {
             timer,
             max_tile_override,
             memory_budget: options.memory_budget,
+            loop_budget,
             encoder: None,
             rendered: false,
         })
@@ -194,8 +208,12 @@ impl Engine {
             Layout::Incremental => format!("incremental, batches of {}", self.shared_capacity),
             Layout::Hybrid => format!("hybrid, prefix of {}", self.shared_capacity),
         };
+        let loops = match self.loop_budget {
+            Some(n) => format!("; loops bounded at {n} per invocation"),
+            None => String::new(),
+        };
         format!(
-            "wgpu {} [{layout}; device time: {}]",
+            "wgpu {} [{layout}{loops}; device time: {}]",
             self.gpu.info,
             self.timer.source()
         )
@@ -242,6 +260,8 @@ impl Engine {
                 });
             }
         }
+        // A scene the loop budget cannot light is refused here, before any work.
+        self.split(num_spheres as u32, num_lights as u32, mask_words)?;
         let px = PixelBytes::new(mask_words);
         let per_buffer = storage / px.ray.max(px.hit).max(px.mask).max(px.texel);
         let total = px.total(layers);
@@ -265,6 +285,22 @@ impl Engine {
             });
         }
         Ok(tile)
+    }
+
+    /// The sphere ranges of the intersect and shadows dispatches (loops.rs).
+    fn split(&self, spheres: u32, lights: u32, mask_words: u32) -> Result<loops::Split, WgpuError> {
+        let batch = match self.layout {
+            Layout::Naive => 1,
+            Layout::Incremental | Layout::Hybrid => self.shared_capacity,
+        };
+        loops::split(
+            self.layout,
+            batch,
+            spheres,
+            lights,
+            mask_words,
+            self.loop_budget,
+        )
     }
 
     /// Uploads the scene and allocates a frame for tiles of up to `tile_pixels` pixels.
@@ -304,20 +340,57 @@ impl Engine {
         g.queue
             .write_buffer(&light_buf, 0, bytemuck::cast_slice(lights));
 
+        let split = self.split(params.num_spheres, params.num_lights, params.mask_words)?;
+        // Every range in one uniform buffer, a slot each at the adapter's offset alignment:
+        // the intersect ranges, then the shadows ranges.
+        let slot = (self.gpu.limits.min_uniform_buffer_offset_alignment as u64).max(16);
+        let all: Vec<(u32, u32)> = split
+            .intersect
+            .iter()
+            .chain(&split.shadows)
+            .copied()
+            .collect();
+        let range_buf = g.buffer(
+            "sphere ranges",
+            all.len() as u64 * slot,
+            U::UNIFORM | U::COPY_DST,
+        )?;
+        for (k, &(begin, end)) in all.iter().enumerate() {
+            g.queue.write_buffer(
+                &range_buf,
+                k as u64 * slot,
+                bytemuck::cast_slice(&[begin, end, 0, 0]),
+            );
+        }
+        let range = |k: usize| wgpu::BufferBinding {
+            buffer: &range_buf,
+            offset: k as u64 * slot,
+            size: wgpu::BufferSize::new(16),
+        };
         let p = &self.pipelines;
         let camera = bind(g, &p.camera, "camera", &[&params_buf, &rays]);
-        let intersect = bind(
-            g,
-            &p.intersect,
-            "intersect",
-            &[&params_buf, &sphere_buf, &rays, &hits],
-        );
-        let shadows = bind(
-            g,
-            &p.shadows,
-            "shadows",
-            &[&params_buf, &sphere_buf, &light_buf, &hits, &mask],
-        );
+        let intersect = (0..split.intersect.len())
+            .map(|k| {
+                bind_with_range(
+                    g,
+                    &p.intersect,
+                    "intersect",
+                    &[&params_buf, &sphere_buf, &rays, &hits],
+                    range(k),
+                )
+            })
+            .collect();
+        let shadows = (0..split.shadows.len())
+            .map(|k| {
+                bind_with_range(
+                    g,
+                    &p.shadows,
+                    "shadows",
+                    &[&params_buf, &sphere_buf, &light_buf, &hits, &mask],
+                    range(split.intersect.len() + k),
+                )
+            })
+            .collect();
         let reflect = bind(
             g,
             &p.reflect,
@@ -393,20 +466,16 @@ impl Engine {
         self.dispatch("camera", Stage::Camera, &f.camera, f.params.tile_pixels())
     }
     pub fn intersect(&mut self, f: &Frame) -> Result<(), WgpuError> {
-        self.dispatch(
-            "intersect",
-            Stage::Intersect,
-            &f.intersect,
-            f.params.tile_pixels(),
-        )
+        for group in &f.intersect {
+            self.dispatch("intersect", Stage::Intersect, group, f.params.tile_pixels())?;
+        }
+        Ok(())
     }
     pub fn shadows(&mut self, f: &Frame) -> Result<(), WgpuError> {
-        self.dispatch(
-            "shadows",
-            Stage::Shadows,
-            &f.shadows,
-            f.params.tile_pixels(),
-        )
+        for group in &f.shadows {
+            self.dispatch("shadows", Stage::Shadows, group, f.params.tile_pixels())?;
+        }
+        Ok(())
     }
     pub fn lighting(&mut self, f: &Frame, layer: &Layer) -> Result<(), WgpuError> {
         self.dispatch(
@@ -529,6 +598,33 @@ fn bind(
             resource: b.as_entire_binding(),
         })
         .collect();
+    gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout: &pipeline.get_bind_group_layout(0),
+        entries: &entries,
+    })
+}
+
+/// As [`bind`], with a sphere range at the binding after the buffers.
+fn bind_with_range(
+    gpu: &Gpu,
+    pipeline: &wgpu::ComputePipeline,
+    label: &'static str,
+    buffers: &[&wgpu::Buffer],
+    range: wgpu::BufferBinding,
+) -> wgpu::BindGroup {
+    let mut entries: Vec<_> = buffers
+        .iter()
+        .enumerate()
+        .map(|(i, b)| wgpu::BindGroupEntry {
+            binding: i as u32,
+            resource: b.as_entire_binding(),
+        })
+        .collect();
+    entries.push(wgpu::BindGroupEntry {
+        binding: buffers.len() as u32,
+        resource: wgpu::BindingResource::Buffer(range),
+    });
     gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some(label),
         layout: &pipeline.get_bind_group_layout(0),

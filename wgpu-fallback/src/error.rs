@@ -40,6 +40,13 @@ pub enum WgpuError {
         limit_name: &'static str,
     },
 
+    #[error(
+        "{lights} lights are more than this adapter can light: its driver stops every shader \
+         loop after {budget} iterations per invocation (llvmpipe's limit), which allows at \
+         most {most} lights"
+    )]
+    LoopBudget { lights: u32, budget: u32, most: u32 },
+
     #[error("creating buffer {buffer} ({bytes} bytes) failed: {message}")]
     Allocation {
         buffer: &'static str,

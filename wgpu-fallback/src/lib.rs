@@ -10,6 +10,7 @@
 mod device;
 mod engine;
 mod error;
+mod loops;
 pub mod shaders;
 mod timing;
 
@@ -19,4 +20,5 @@ pub use engine::{
     WORKGROUP_SIZE,
 };
 pub use error::WgpuError;
+pub use loops::LLVMPIPE_LOOP_LIMIT;
 pub use wgpu::{Backend as WgpuApi, DeviceType};
