@@ -1,17 +1,101 @@
 //! The layered CPU backend: each stage of kernels-ptx over all live pixels with rayon.
+//!
+//! Memory is planned as on the GPUs: the tile is the most pixels whose buffers (ray, hit,
+//! shadow mask, the stack of layers and the image being unwound) fit a budget taken from
+//! what the process may still allocate (memory.rs), after the output image, which cannot
+//! be split. What cannot fit at all is refused before any work, naming the bytes; the
+//! buffers are allocated fallibly, so a failure that the plan did not foresee (another
+//! process taking the memory meanwhile) is an error too, never an abort.
 
-use std::convert::Infallible;
+use std::mem::size_of;
 
 use rayon::prelude::*;
 use strata_kernels::{
     camera, intersect, lerp, lighting, reflect, shadows, Hit, Light, Params, Ray, Sphere, Texel,
 };
 
+use super::memory::{self, Available};
 use super::Backend;
 use crate::scene::gpu::GpuScene;
 
 #[derive(Debug, Default)]
 pub struct CpuBackend;
+
+/// The most bytes of tile buffers a frame takes, however much memory is free: larger
+/// tiles buy the CPU nothing (a tile of a million pixels keeps every core busy).
+pub const MAX_TILE_BYTES: u64 = 1 << 30;
+
+/// Bytes per image pixel outside the tiles: the f32 output image and the 8-bit copy the
+/// PNG writer makes of it.
+pub const IMAGE_BYTES_PER_PIXEL: u64 = 12 + 3;
+
+#[derive(Debug, thiserror::Error)]
+pub enum CpuError {
+    #[error(
+        "a {width}x{height} render needs at least {needed} bytes ({image} for the image, \
+         {per_pixel} per pixel of tile buffers), and {available}"
+    )]
+    TooLarge {
+        width: u32,
+        height: u32,
+        needed: u64,
+        image: u64,
+        per_pixel: u64,
+        available: Available,
+    },
+    #[error("allocating the {what} ({bytes} bytes) failed: out of memory")]
+    Allocation { what: &'static str, bytes: u64 },
+}
+
+/// Bytes per pixel of a frame with `layers` layers: ray, hit, mask, the layers and the
+/// image being unwound.
+pub fn tile_bytes_per_pixel(scene: &GpuScene, layers: u32) -> u64 {
+    (size_of::<Ray>() + size_of::<Hit>() + 4 * scene.params.mask_words as usize) as u64
+        + size_of::<Texel>() as u64 * (layers as u64 + 1)
+}
+
+/// The most pixels per tile with `available` memory (None: unbounded but for
+/// MAX_TILE_BYTES); half of what is left after the image goes to the tiles, the rest is
+/// headroom for everything else the process holds.
+pub fn plan_tile(
+    scene: &GpuScene,
+    layers: u32,
+    available: Option<Available>,
+) -> Result<u64, CpuError> {
+    let (w, h) = (scene.params.width, scene.params.height);
+    let pixels = w as u64 * h as u64;
+    let per_pixel = tile_bytes_per_pixel(scene, layers);
+    let image = pixels * IMAGE_BYTES_PER_PIXEL;
+    let budget = match available {
+        Some(a) => a.bytes.saturating_sub(image) / 2,
+        None => u64::MAX,
+    }
+    .min(MAX_TILE_BYTES);
+    let tile = budget / per_pixel;
+    match available {
+        Some(available) if tile == 0 => Err(CpuError::TooLarge {
+            width: w,
+            height: h,
+            needed: image + 2 * per_pixel,
+            image,
+            per_pixel,
+            available,
+        }),
+        // At least a pixel: MAX_TILE_BYTES alone never refuses a scene.
+        _ => Ok(tile.clamp(1, pixels.max(1))),
+    }
+}
+
+/// `n` copies of `value`, or an error naming `what` where the memory is not there.
+fn try_vec<T: Clone>(what: &'static str, n: usize, value: T) -> Result<Vec<T>, CpuError> {
+    let mut v = Vec::new();
+    v.try_reserve_exact(n).map_err(|_| CpuError::Allocation {
+        what,
+        bytes: (n as u64).saturating_mul(size_of::<T>() as u64),
+    })?;
+    v.resize(n, value);
+    Ok(v)
+}
 
 pub struct CpuFrame {
     params: Params,
@@ -32,7 +116,7 @@ impl CpuFrame {
 impl Backend for CpuBackend {
     type Frame = CpuFrame;
     type Layer = Vec<Texel>;
-    type Error = Infallible;
+    type Error = CpuError;
 
     fn describe(&self) -> String {
         format!(
@@ -41,32 +125,32 @@ impl Backend for CpuBackend {
         )
     }
 
-    fn max_tile_pixels(&self, scene: &GpuScene, _layers: u32) -> Result<u64, Infallible> {
-        Ok(scene.params.width as u64 * scene.params.height as u64)
+    fn max_tile_pixels(&self, scene: &GpuScene, layers: u32) -> Result<u64, CpuError> {
+        plan_tile(scene, layers, memory::available())
     }
 
-    fn begin(&mut self, scene: &GpuScene, tile_pixels: u64) -> Result<CpuFrame, Infallible> {
+    fn begin(&mut self, scene: &GpuScene, tile_pixels: u64) -> Result<CpuFrame, CpuError> {
         let n = tile_pixels as usize;
         Ok(CpuFrame {
             params: scene.params,
             spheres: scene.spheres.clone(),
             lights: scene.lights.clone(),
-            rays: vec![Ray::default(); n],
-            hits: vec![Hit::default(); n],
-            mask: vec![0; n * scene.params.mask_words as usize],
+            rays: try_vec("rays", n, Ray::default())?,
+            hits: try_vec("hits", n, Hit::default())?,
+            mask: try_vec("shadow mask", n * scene.params.mask_words as usize, 0)?,
         })
     }
 
-    fn new_layer(&mut self, frame: &CpuFrame) -> Result<Vec<Texel>, Infallible> {
-        Ok(vec![[0.0; 4]; frame.rays.len()])
+    fn new_layer(&mut self, frame: &CpuFrame) -> Result<Vec<Texel>, CpuError> {
+        try_vec("layer", frame.rays.len(), [0.0; 4])
     }
 
-    fn set_tile(&mut self, frame: &mut CpuFrame, params: &Params) -> Result<(), Infallible> {
+    fn set_tile(&mut self, frame: &mut CpuFrame, params: &Params) -> Result<(), CpuError> {
         frame.params = *params;
         Ok(())
     }
 
-    fn camera(&mut self, f: &mut CpuFrame) -> Result<(), Infallible> {
+    fn camera(&mut self, f: &mut CpuFrame) -> Result<(), CpuError> {
         let (p, n) = (f.params, f.pixels());
         f.rays[..n].par_iter_mut().enumerate().for_each(|(i, ray)| {
             let (px, py) = camera::tile_pixel(&p, i as u32);
@@ -75,7 +159,7 @@ impl Backend for CpuBackend {
         Ok(())
     }
 
-    fn intersect(&mut self, f: &mut CpuFrame) -> Result<(), Infallible> {
+    fn intersect(&mut self, f: &mut CpuFrame) -> Result<(), CpuError> {
         let n = f.pixels();
         let spheres = &f.spheres;
         f.hits[..n]
@@ -85,7 +169,7 @@ impl Backend for CpuBackend {
         Ok(())
     }
 
-    fn shadows(&mut self, f: &mut CpuFrame) -> Result<(), Infallible> {
+    fn shadows(&mut self, f: &mut CpuFrame) -> Result<(), CpuError> {
         let (n, words) = (f.pixels(), f.params.mask_words as usize);
         let (spheres, lights) = (&f.spheres, &f.lights);
         f.mask[..n * words]
@@ -99,7 +183,7 @@ impl Backend for CpuBackend {
         Ok(())
     }
 
-    fn lighting(&mut self, f: &mut CpuFrame, layer: &mut Vec<Texel>) -> Result<(), Infallible> {
+    fn lighting(&mut self, f: &mut CpuFrame, layer: &mut Vec<Texel>) -> Result<(), CpuError> {
         let (n, words, p) = (f.pixels(), f.params.mask_words as usize, f.params);
         let (spheres, lights, rays, hits, mask) =
             (&f.spheres, &f.lights, &f.rays, &f.hits, &f.mask);
@@ -113,7 +197,7 @@ impl Backend for CpuBackend {
         Ok(())
     }
 
-    fn reflect(&mut self, f: &mut CpuFrame) -> Result<(), Infallible> {
+    fn reflect(&mut self, f: &mut CpuFrame) -> Result<(), CpuError> {
         let n = f.pixels();
         let spheres = &f.spheres;
         f.rays[..n]
@@ -128,7 +212,7 @@ impl Backend for CpuBackend {
         f: &mut CpuFrame,
         image: &mut Vec<Texel>,
         layer: &Vec<Texel>,
-    ) -> Result<(), Infallible> {
+    ) -> Result<(), CpuError> {
         let n = f.pixels();
         image[..n]
             .par_iter_mut()
@@ -137,7 +221,7 @@ impl Backend for CpuBackend {
         Ok(())
     }
 
-    fn clear(&mut self, _f: &mut CpuFrame, image: &mut Vec<Texel>) -> Result<(), Infallible> {
+    fn clear(&mut self, _f: &mut CpuFrame, image: &mut Vec<Texel>) -> Result<(), CpuError> {
         image.fill([0.0; 4]);
         Ok(())
     }
@@ -147,7 +231,7 @@ impl Backend for CpuBackend {
         f: &mut CpuFrame,
         image: &Vec<Texel>,
         out: &mut [[f32; 3]],
-    ) -> Result<(), Infallible> {
+    ) -> Result<(), CpuError> {
         super::copy_rgb(&image[..f.pixels()], out);
         Ok(())
     }

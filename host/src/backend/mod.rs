@@ -5,6 +5,7 @@
 pub mod cpu;
 #[cfg(feature = "cuda")]
 pub mod cuda;
+pub mod memory;
 #[cfg(feature = "wgpu")]
 pub mod wgpu;
 
@@ -53,6 +54,8 @@ impl Layout {
 pub enum BackendError {
     #[error("backend {0} is not available: {1}")]
     Unavailable(&'static str, String),
+    #[error(transparent)]
+    Cpu(#[from] cpu::CpuError),
     #[cfg(feature = "cuda")]
     #[error(transparent)]
     Cuda(#[from] cuda::CudaError),
@@ -175,10 +178,7 @@ impl AnyBackend {
     pub fn render_timed(&mut self, scene: &GpuScene) -> Result<(Image, HostTimes), BackendError> {
         use crate::layered::render_timed;
         match self {
-            AnyBackend::Cpu(b) => match render_timed(b, scene) {
-                Ok(out) => Ok(out),
-                Err(never) => match never {},
-            },
+            AnyBackend::Cpu(b) => Ok(render_timed(b, scene)?),
             #[cfg(feature = "cuda")]
             AnyBackend::Cuda(b) => Ok(render_timed(b.as_mut(), scene)?),
             #[cfg(feature = "wgpu")]
