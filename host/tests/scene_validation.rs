@@ -578,3 +578,45 @@ fn vectors_have_exactly_3_numbers() {
         "scenes/x.toml: camera.look_at = []: must be exactly 3 numbers, not 0",
     );
 }
+
+// --- the representable range of the f32 backends (docs/spec.md) ---
+
+/// Positions and radii up to 1e18 are accepted; past it each key is refused, naming the
+/// key and the limit.
+#[test]
+fn positions_and_radii_past_the_f32_range_are_rejected() {
+    let rule = "must be within 1e18 in absolute value: past it the f32 backends' \
+                intersection overflows (docs/spec.md, \"Representable range\")";
+    assert!(parse(&edit("radius = 100", "radius = 1e18"), FILE).is_ok());
+    assert!(parse(
+        &edit("center = [0, -101, 0]", "center = [0, -1e18, 1e18]"),
+        FILE
+    )
+    .is_ok());
+    assert_error(
+        &edit("radius = 100", "radius = 1.0000001e18"),
+        &format!("scenes/x.toml: sphere[3].radius = 1.0000001e18: {rule}"),
+    );
+    assert_error(
+        &edit("radius = 100", "radius = 1e30"),
+        &format!("scenes/x.toml: sphere[3].radius = 1e30: {rule}"),
+    );
+    assert_error(
+        &edit("center = [0, -101, 0]", "center = [0, -101, 3e38]"),
+        &format!("scenes/x.toml: sphere[3].center = [0, -101, 3e38]: {rule}"),
+    );
+    assert_error(
+        &edit(
+            "position = [0.0, 2.0, -12.0]",
+            "position = [0.0, 2.0, -2e18]",
+        ),
+        &format!("scenes/x.toml: camera.position = [0, 2, -2e18]: {rule}"),
+    );
+    assert_error(
+        &edit(
+            "position = [-5.0, 3.0, -2.0]",
+            "position = [1e30, 3.0, -2.0]",
+        ),
+        &format!("scenes/x.toml: light[1].position = [1e30, 3, -2]: {rule}"),
+    );
+}

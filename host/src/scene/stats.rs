@@ -4,6 +4,7 @@
 
 use glam::DVec3;
 use rayon::prelude::*;
+use strata_kernels::math::Vec3;
 use strata_kernels::{camera::primary_ray, intersect::closest_hit, NO_HIT};
 
 use super::gpu::GpuScene;
@@ -41,13 +42,16 @@ pub fn light_bounds(scene: &Scene) -> Option<Aabb> {
     Aabb::around(scene.lights.iter().map(|l| (l.position, 0.0)))
 }
 
-/// Indices of the spheres that strictly contain `p`.
+/// Indices of the spheres that strictly contain `p`, decided as the f32 backends decide
+/// it: |p - c|^2 < r^2 on the values rounded to f32, the sign of the numerator of
+/// intersect's near root, so a sphere listed here is one a ray from `p` leaves.
 pub fn spheres_containing(scene: &Scene, p: DVec3) -> Vec<usize> {
-    scene
-        .spheres
+    let gpu = GpuScene::new(scene, 0);
+    let p = Vec3::new(p.x as f32, p.y as f32, p.z as f32);
+    gpu.spheres
         .iter()
         .enumerate()
-        .filter(|(_, s)| (p - s.center).length() < s.radius)
+        .filter(|(_, s)| (p - Vec3::from_array(s.center)).length_squared() < s.radius * s.radius)
         .map(|(i, _)| i)
         .collect()
 }

@@ -40,6 +40,11 @@ pub struct Sphere {
 
 /// Limits of SPEC.md, shared by validation and the CLI's overrides.
 pub const MAX_IMAGE_SIDE: u32 = 16384;
+
+/// The largest |coordinate| of a position (camera, light, sphere centre) and the largest
+/// radius: where the f32 backends' intersection and shading stay finite (docs/spec.md,
+/// "Representable range").
+pub const MAX_EXTENT: f64 = 1e18;
 pub const MAX_BOUNCES: u32 = 1024;
 pub const DEFAULT_AMBIENT: [f64; 3] = [0.1, 0.1, 0.1];
 pub const DEFAULT_SHININESS: f64 = 32.0;

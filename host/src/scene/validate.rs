@@ -4,15 +4,21 @@
 //! Beyond SPEC's words (its "choose what a careful renderer would"): every number must
 //! also be finite in f32, because the GPU backends render the same scene rounded to f32
 //! and a value that overflows there would make the backends disagree; and a radius or
-//! shininess must stay > 0 after that rounding.
+//! shininess must stay > 0 after that rounding. Positions (camera, lights, sphere
+//! centres) and radii are held to MAX_EXTENT, inside which the squares and sums of the
+//! f32 intersection and shading stay finite (docs/spec.md, "Representable range").
 
 use glam::DVec3;
 
 use super::raw::{RawLight, RawScene, RawSphere};
 use super::{
     Camera, Light, Scene, SceneError, Sphere, DEFAULT_AMBIENT, DEFAULT_SHININESS, MAX_BOUNCES,
-    MAX_IMAGE_SIDE,
+    MAX_EXTENT, MAX_IMAGE_SIDE,
 };
+
+/// The rule broken by a position or radius past MAX_EXTENT.
+const EXTENT_RULE: &str = "must be within 1e18 in absolute value: past it the f32 backends' \
+                           intersection overflows (docs/spec.md, \"Representable range\")";
 
 /// Smallest sine of the angle between `up` and the view direction: below it the camera's
 /// right vector, cross(f, up) normalised, is dominated by rounding.
@@ -142,6 +148,15 @@ impl Validator<'_> {
         Ok(())
     }
 
+    /// A position: a vec3 with every |coordinate| <= MAX_EXTENT.
+    fn position(&self, key: &str, v: &[f64]) -> Result<DVec3> {
+        let p = self.vec3(key, v)?;
+        if p.abs().max_element() > MAX_EXTENT {
+            return Err(self.err(key, Some(show3(p)), EXTENT_RULE));
+        }
+        Ok(p)
+    }
+
     fn vec3(&self, key: &str, v: &[f64]) -> Result<DVec3> {
         if v.len() != 3 {
             return Err(self.err(
@@ -167,7 +182,7 @@ impl Validator<'_> {
 
     fn camera(&self, raw: &RawScene) -> Result<Camera> {
         let c = &raw.camera;
-        let position = self.vec3("camera.position", &c.position)?;
+        let position = self.position("camera.position", &c.position)?;
         let look_at = self.vec3("camera.look_at", &c.look_at)?;
         let up = self.vec3("camera.up", &c.up)?;
         let fov = self.scalar("camera.fov_y_deg", c.fov_y_deg)?;
@@ -206,16 +221,19 @@ impl Validator<'_> {
 
     fn light(&self, i: usize, l: &RawLight) -> Result<Light> {
         Ok(Light {
-            position: self.vec3(&format!("light[{i}].position"), &l.position)?,
+            position: self.position(&format!("light[{i}].position"), &l.position)?,
             color: self.colour(&format!("light[{i}].color"), &l.color)?,
         })
     }
 
     fn sphere(&self, i: usize, s: &RawSphere) -> Result<Sphere> {
         let key = |k: &str| format!("sphere[{i}].{k}");
-        let center = self.vec3(&key("center"), &s.center)?;
+        let center = self.position(&key("center"), &s.center)?;
         let radius = self.scalar(&key("radius"), s.radius)?;
         self.positive(&key("radius"), radius)?;
+        if radius > MAX_EXTENT {
+            return Err(self.err(&key("radius"), Some(show(radius)), EXTENT_RULE));
+        }
         let color = self.colour(&key("color"), &s.color)?;
         let alpha = self.scalar(&key("alpha"), s.alpha)?;
         if !(0.0..=1.0).contains(&alpha) {
