@@ -34,6 +34,34 @@ enum Command {
     Devices(cli::devices::DevicesArgs),
 }
 
+/// Mesa's Vulkan drivers (lavapipe among them) look for a Wayland display through
+/// libwayland on every adapter opened, and libwayland prints "error: XDG_RUNTIME_DIR is
+/// invalid or not set in the environment." (twice per adapter) when the variable is unset
+/// or not an absolute path, as under cron, CI or `env -i`: noise on runs that succeed.
+/// strata draws nothing on a display, so where the variable is unusable it is pointed at a
+/// private directory of this user's (created 0700, or left alone if anything but ours is
+/// there). Done first in main, while the process has one thread: setting a variable
+/// races with any other thread reading the environment.
+#[cfg(unix)]
+fn private_runtime_dir() {
+    use std::os::unix::fs::{DirBuilderExt, MetadataExt};
+    let usable =
+        std::env::var_os("XDG_RUNTIME_DIR").is_some_and(|d| std::path::Path::new(&d).is_absolute());
+    if usable {
+        return;
+    }
+    // SAFETY: getuid has no preconditions and cannot fail.
+    let uid = unsafe { libc::getuid() };
+    let dir = std::env::temp_dir().join(format!("strata-runtime-{uid}"));
+    let _ = std::fs::DirBuilder::new().mode(0o700).create(&dir);
+    // Ours only if it is a real directory (not a link) owned by this user, private.
+    let ours = std::fs::symlink_metadata(&dir)
+        .is_ok_and(|m| m.is_dir() && m.uid() == uid && m.mode() & 0o077 == 0);
+    if ours {
+        std::env::set_var("XDG_RUNTIME_DIR", &dir);
+    }
+}
+
 fn main() -> ExitCode {
     // A closed pipe (`strata devices | grep -q ...`) should end strata quietly, as it does
     // any Unix tool; Rust ignores SIGPIPE, so println! would panic instead.
@@ -42,6 +70,8 @@ fn main() -> ExitCode {
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
+    #[cfg(unix)]
+    private_runtime_dir();
     let args = Args::parse();
     let result = match args.command {
         Command::Render(a) => cli::render::run(a),

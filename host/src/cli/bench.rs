@@ -62,6 +62,7 @@ fn fmt(s: Option<(f64, f64, f64)>) -> String {
 
 pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     anyhow::ensure!(a.renders > 0, "--renders must be at least 1");
+    super::options::check(a.algorithm, a.backend, &a.layout)?;
     let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
     let layouts = if a.layout.is_empty() {
         vec![Layout::Naive]

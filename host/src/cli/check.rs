@@ -72,7 +72,7 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
         (BackendKind::Cuda, a.require_cuda),
         (BackendKind::Wgpu, a.require_wgpu),
     ] {
-        let name = format!("{kind:?}").to_lowercase();
+        let name = super::options::name(kind);
         let mut images: Vec<(String, Image)> = Vec::new();
         for layout in Layout::ALL {
             let label = format!("{name} {}", layout.name());

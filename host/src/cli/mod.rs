@@ -3,4 +3,5 @@ pub mod check;
 pub mod compare;
 pub mod devices;
 pub mod info;
+pub mod options;
 pub mod render;

@@ -26,9 +26,10 @@ pub struct RenderArgs {
     pub backend: BackendKind,
     #[arg(long, value_enum, default_value_t = Algorithm::Layered)]
     pub algorithm: Algorithm,
-    /// How the GPU intersect stage holds the sphere list.
-    #[arg(long, value_enum, default_value_t = Layout::Naive)]
-    pub layout: Layout,
+    /// How the GPU intersect stage holds the sphere list (default naive; refused with
+    /// --backend cpu and the CPU-only algorithms, which have no layouts).
+    #[arg(long, value_enum)]
+    pub layout: Option<Layout>,
     /// Override the scene's max_bounces (0 ..= 1024).
     #[arg(long)]
     pub bounces: Option<u32>,
@@ -68,9 +69,7 @@ pub fn render(
     backend: BackendKind,
     layout: Layout,
 ) -> anyhow::Result<(Image, String)> {
-    if algorithm != Algorithm::Layered && !matches!(backend, BackendKind::Auto | BackendKind::Cpu) {
-        anyhow::bail!("--algorithm {algorithm:?} runs on the CPU only; --backend {backend:?} applies to --algorithm layered");
-    }
+    super::options::check(algorithm, backend, &[])?;
     Ok(match algorithm {
         Algorithm::Recursive => (
             strata::reference::recursive::render(scene, bounces),
@@ -89,21 +88,23 @@ pub fn render(
 }
 
 pub fn run(a: RenderArgs) -> anyhow::Result<()> {
+    super::options::check(a.algorithm, a.backend, a.layout.as_slice())?;
     let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
     let start = Instant::now();
-    let (image, device) = render(&scene, bounces, a.algorithm, a.backend, a.layout)?;
+    let layout = a.layout.unwrap_or_default();
+    let (image, device) = render(&scene, bounces, a.algorithm, a.backend, layout)?;
     let elapsed = start.elapsed();
     image_io::write_png(&a.output, &image)?;
     if let Some(pfm) = &a.float_out {
         image_io::write_pfm(pfm, &image)?;
     }
     eprintln!(
-        "{}: {}x{}, {} bounces, {:?} on {device}: {:.1} ms -> {}",
+        "{}: {}x{}, {} bounces, {} on {device}: {:.1} ms -> {}",
         a.scene.display(),
         scene.width,
         scene.height,
         bounces,
-        a.algorithm,
+        super::options::name(a.algorithm),
         elapsed.as_secs_f64() * 1e3,
         a.output.display()
     );

@@ -7,7 +7,7 @@ use cudarc::driver::DriverError;
 pub enum CudaError {
     #[error(
         "cuda: the CUDA driver library (libcuda.so) was not found: no NVIDIA driver is \
-         installed or it is not on the loader path; use --backend cpu"
+         installed or it is not on the loader path"
     )]
     NoDriver,
     #[error("cuda: the driver found no CUDA GPU ({0})")]

@@ -1,0 +1,158 @@
+//! Options that would not apply are refused alike by `render` and `bench`, in the
+//! command-line spellings; `check`'s lines suggest no option it lacks; a run without
+//! XDG_RUNTIME_DIR prints no Mesa noise.
+
+use std::process::{Command, Output};
+
+fn strata(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_strata"))
+        .args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
+        .output()
+        .unwrap()
+}
+
+#[track_caller]
+fn assert_refused(o: &Output, expected: &str) {
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "stderr: {err}");
+    assert!(
+        err.contains(&format!("strata: error: {expected}")),
+        "stderr: {err}"
+    );
+}
+
+const SCENE: &str = "scenes/single.toml";
+
+#[test]
+fn layout_with_the_cpu_backend_is_refused_by_render_and_bench() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.png");
+    let out = out.to_str().unwrap();
+    let expected = "--layout hybrid applies to the GPU backends (cuda, wgpu); the cpu backend \
+                    has no sphere layouts";
+    let o = strata(&[
+        "render",
+        SCENE,
+        "-o",
+        out,
+        "--backend",
+        "cpu",
+        "--layout",
+        "hybrid",
+    ]);
+    assert_refused(&o, expected);
+    assert!(!std::path::Path::new(out).exists());
+    let o = strata(&[
+        "bench",
+        SCENE,
+        "--backend",
+        "cpu",
+        "--layout",
+        "hybrid",
+        "--renders",
+        "1",
+    ]);
+    assert_refused(&o, expected);
+}
+
+#[test]
+fn gpu_backend_with_a_cpu_only_algorithm_is_refused_by_render_and_bench() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.png");
+    let expected = "--algorithm recursive runs on the CPU only; --backend wgpu applies to \
+                    --algorithm layered";
+    let o = strata(&[
+        "render",
+        SCENE,
+        "-o",
+        out.to_str().unwrap(),
+        "--algorithm",
+        "recursive",
+        "--backend",
+        "wgpu",
+    ]);
+    assert_refused(&o, expected);
+    let o = strata(&[
+        "bench",
+        SCENE,
+        "--algorithm",
+        "recursive",
+        "--backend",
+        "wgpu",
+        "--renders",
+        "1",
+    ]);
+    assert_refused(&o, expected);
+    // A layout means nothing to the CPU-only algorithms either.
+    let o = strata(&[
+        "bench",
+        SCENE,
+        "--algorithm",
+        "naive",
+        "--layout",
+        "incremental",
+    ]);
+    assert_refused(
+        &o,
+        "--layout incremental applies to --algorithm layered on a GPU backend, not to \
+         --algorithm naive",
+    );
+}
+
+/// The success line names the algorithm as the command line spells it.
+#[test]
+fn messages_use_command_line_spellings() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.png");
+    let o = strata(&[
+        "render",
+        SCENE,
+        "-o",
+        out.to_str().unwrap(),
+        "--algorithm",
+        "recursive",
+        "--backend",
+        "cpu",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(err.contains(" recursive on cpu"), "{err}");
+    assert!(!err.contains("Recursive"), "{err}");
+}
+
+/// `check` has no --backend, so its lines (a backend skipped, say) must not suggest one.
+#[test]
+fn check_suggests_no_option_it_lacks() {
+    let o = strata(&["check", SCENE]);
+    let text = format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(o.status.success(), "{text}");
+    assert!(!text.contains("--backend"), "{text}");
+    assert!(!text.contains("Cuda") && !text.contains("Wgpu"), "{text}");
+}
+
+/// Mesa's "XDG_RUNTIME_DIR is invalid or not set" (printed per wgpu adapter opened) does
+/// not reach the user when the variable is unset or relative: `devices` opens every
+/// adapter.
+#[test]
+fn no_xdg_runtime_dir_noise() {
+    for value in [None, Some("relative/dir")] {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_strata"));
+        c.arg("devices");
+        match value {
+            None => c.env_remove("XDG_RUNTIME_DIR"),
+            Some(v) => c.env("XDG_RUNTIME_DIR", v),
+        };
+        let o = c.output().unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(o.status.success(), "{err}");
+        assert!(
+            !err.contains("XDG_RUNTIME_DIR"),
+            "XDG_RUNTIME_DIR={value:?}: {err}"
+        );
+    }
+}
