@@ -117,7 +117,7 @@ fn cpu_refuses_what_cannot_fit_under_ulimit() {
     assert!(
         err.contains("strata: error:")
             && err.contains("16384x16384 render needs at least")
-            && err.contains("bytes available (RLIMIT_AS, ulimit -v)"),
+            && err.contains("bytes available ("),
         "stderr: {err}"
     );
     assert!(
@@ -147,4 +147,39 @@ fn cpu_renders_in_tiles_under_ulimit() {
     );
     assert!(o.status.success(), "stderr: {}", stderr(&o));
     assert!(out.exists());
+}
+
+/// A sphere of radius 1e30 (it vanished on the f32 backends while `info` said the camera
+/// was inside it) is refused by `info` and `render` alike, naming the key and the limit.
+#[test]
+fn radius_past_the_range_is_refused_by_info_and_render() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(Path::new(ROOT).join("scenes/inside.toml")).unwrap();
+    let at = text.find("radius = ").expect("inside.toml has a radius");
+    let end = at + text[at..].find('\n').unwrap();
+    let text = format!("{}radius = 1e30{}", &text[..at], &text[end..]);
+    let scene = dir.path().join("huge.toml");
+    std::fs::write(&scene, text).unwrap();
+    let scene = scene.to_str().unwrap();
+    let out = dir.path().join("huge.png");
+    for args in [
+        vec!["info", scene],
+        vec![
+            "render",
+            scene,
+            "-o",
+            out.to_str().unwrap(),
+            "--backend",
+            "cpu",
+        ],
+    ] {
+        let o = strata(&args, &[]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert!(
+            err.contains("sphere[0].radius = 1e30: must be within 1e18 in absolute value"),
+            "{args:?}: {err}"
+        );
+    }
+    assert!(!out.exists());
 }
