@@ -152,10 +152,14 @@ pub mod scenes {
                 }
             })
             .collect();
+        let count = lights;
         let lights = (0..lights)
-            .map(|k| Light {
-                position: DVec3::new(-8.0 + 4.0 * k as f64, 12.0, -20.0),
-                color: DVec3::splat(0.5),
+            .map(|k| {
+                let a = k as f64 * 2.399;
+                Light {
+                    position: DVec3::new(15.0 * a.cos(), 15.0 * a.sin(), -20.0),
+                    color: DVec3::splat(1.0 / count as f64),
+                }
             })
             .collect();
         Scene {

@@ -227,13 +227,13 @@ fn device_time_is_reported() {
 }
 
 /// Past 65,535 spheres (llvmpipe's loop limit per shader invocation, which split every
-/// scene of 65,536 or more spheres short, silently): wgpu equals the CPU backend to f32
-/// rounding (the drivers' pow and sqrt), in every layout, with lights (the shadows split)
-/// and a bounce.
+/// scene of 65,536 or more spheres short, silently), and past 65,535 lights x spheres in
+/// shadows (3,000 spheres, 30 lights): wgpu equals the CPU backend to f32 rounding (the
+/// drivers' pow and sqrt), in every layout, with lights and a bounce.
 #[test]
 fn scenes_past_65535_spheres_equal_the_cpu() {
-    for n in [70_000, 200_000] {
-        let scene = strata_tests::scenes::random_spheres(12, 10, 1, n, 2);
+    for (n, lights) in [(70_000, 2), (200_000, 2), (3_000, 30)] {
+        let scene = strata_tests::scenes::random_spheres(12, 10, 1, n, lights);
         let cpu = strata_tests::cpu_render(&scene);
         for layout in Layout::ALL {
             let image = render(&mut open(layout, |_| {}), &scene).unwrap();
