@@ -590,19 +590,7 @@ fn bind(
     label: &'static str,
     buffers: &[&wgpu::Buffer],
 ) -> wgpu::BindGroup {
-    let entries: Vec<_> = buffers
-        .iter()
-        .enumerate()
-        .map(|(i, b)| wgpu::BindGroupEntry {
-            binding: i as u32,
-            resource: b.as_entire_binding(),
-        })
-        .collect();
-    gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some(label),
-        layout: &pipeline.get_bind_group_layout(0),
-        entries: &entries,
-    })
+    bind_entries(gpu, pipeline, label, buffers, None)
 }
 
 /// As [`bind`], with a sphere range at the binding after the buffers.
@@ -613,6 +601,16 @@ fn bind_with_range(
     buffers: &[&wgpu::Buffer],
     range: wgpu::BufferBinding,
 ) -> wgpu::BindGroup {
+    bind_entries(gpu, pipeline, label, buffers, Some(range))
+}
+
+fn bind_entries(
+    gpu: &Gpu,
+    pipeline: &wgpu::ComputePipeline,
+    label: &'static str,
+    buffers: &[&wgpu::Buffer],
+    range: Option<wgpu::BufferBinding>,
+) -> wgpu::BindGroup {
     let mut entries: Vec<_> = buffers
         .iter()
         .enumerate()
@@ -621,10 +619,12 @@ fn bind_with_range(
             resource: b.as_entire_binding(),
         })
         .collect();
-    entries.push(wgpu::BindGroupEntry {
-        binding: buffers.len() as u32,
-        resource: wgpu::BindingResource::Buffer(range),
-    });
+    if let Some(range) = range {
+        entries.push(wgpu::BindGroupEntry {
+            binding: buffers.len() as u32,
+            resource: wgpu::BindingResource::Buffer(range),
+        });
+    }
     gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some(label),
         layout: &pipeline.get_bind_group_layout(0),
