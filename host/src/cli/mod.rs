@@ -3,6 +3,7 @@ pub mod check;
 pub mod compare;
 pub mod devices;
 pub mod info;
+pub mod options;
 pub mod progress;
 pub mod render;
 

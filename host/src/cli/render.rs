@@ -30,9 +30,10 @@ pub struct RenderArgs {
     pub backend: BackendKind,
     #[arg(long, value_enum, default_value_t = Algorithm::Layered)]
     pub algorithm: Algorithm,
-    /// How the GPU intersect stage holds the sphere list.
-    #[arg(long, value_enum, default_value_t = Layout::Naive)]
-    pub layout: Layout,
+    /// How the GPU intersect stage holds the sphere list (default naive; refused with
+    /// --backend cpu and the CPU-only algorithms, which have no layouts).
+    #[arg(long, value_enum)]
+    pub layout: Option<Layout>,
     /// Override the scene's max_bounces.
     #[arg(long, value_parser = bounces_parser())]
     pub bounces: Option<u32>,
@@ -90,9 +91,7 @@ pub fn render_progress(
     layout: Layout,
     progress: &dyn Fn(u64, u64),
 ) -> anyhow::Result<(Image, String)> {
-    if algorithm != Algorithm::Layered && !matches!(backend, BackendKind::Auto | BackendKind::Cpu) {
-        anyhow::bail!("--algorithm {algorithm:?} runs on the CPU only; --backend {backend:?} applies to --algorithm layered");
-    }
+    super::options::check(algorithm, backend, &[])?;
     Ok(match algorithm {
         Algorithm::Recursive => (
             strata::reference::recursive::render(scene, bounces),
@@ -111,6 +110,7 @@ pub fn render_progress(
 }
 
 pub fn run(a: RenderArgs) -> anyhow::Result<()> {
+    super::options::check(a.algorithm, a.backend, a.layout.as_slice())?;
     let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
     // Every output is checked and its temporary file created before the render, so a
     // path that cannot be written fails now, not after a long render.
@@ -140,7 +140,14 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
         }
     };
     let start = Instant::now();
-    let rendered = render_progress(&scene, bounces, a.algorithm, a.backend, a.layout, &progress);
+    let rendered = render_progress(
+        &scene,
+        bounces,
+        a.algorithm,
+        a.backend,
+        a.layout.unwrap_or_default(),
+        &progress,
+    );
     let elapsed = start.elapsed();
     if let Some(bar) = &bar {
         bar.finish_and_clear();
@@ -152,12 +159,12 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
         written += &format!(", {}", pfm.display());
     }
     eprintln!(
-        "{}: {}x{}, {}, {:?} on {device}: {:.1} ms -> {written}",
+        "{}: {}x{}, {}, {} on {device}: {:.1} ms -> {written}",
         a.scene.display(),
         scene.width,
         scene.height,
         plural(bounces as usize, "bounce"),
-        a.algorithm,
+        super::options::name(a.algorithm),
         elapsed.as_secs_f64() * 1e3,
     );
     Ok(())
