@@ -16,7 +16,35 @@ pub struct Image {
     pub pixels: Vec<[f32; 3]>,
 }
 
+/// An 8-bit RGB image (SPEC "Output"), row 0 at the top: what a PNG holds, and what a
+/// GPU backend quantises on the device when no float output is asked for.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Image8 {
+    pub width: u32,
+    pub height: u32,
+    pub pixels: Vec<[u8; 3]>,
+}
+
+impl Image8 {
+    pub fn new(width: u32, height: u32) -> Self {
+        Image8 {
+            width,
+            height,
+            pixels: vec![[0; 3]; width as usize * height as usize],
+        }
+    }
+}
+
 impl Image {
+    /// The 8-bit image SPEC "Output" stores.
+    pub fn to_rgb8(&self) -> Image8 {
+        Image8 {
+            width: self.width,
+            height: self.height,
+            pixels: self.pixels.iter().map(|c| c.map(to_u8)).collect(),
+        }
+    }
+
     pub fn new(width: u32, height: u32) -> Self {
         Image {
             width,
@@ -91,24 +119,23 @@ where
     Ok(())
 }
 
-/// The 8-bit value SPEC "Output" stores: round(clamp(c, 0, 1) * 255), no gamma (NaN -> 0).
-pub fn to_u8(c: f32) -> u8 {
-    (c.clamp(0.0, 1.0) * 255.0).round() as u8
-}
+/// The 8-bit value SPEC "Output" stores: round(clamp(c, 0, 1) * 255), no gamma (NaN -> 0);
+/// the kernels' own function, so a GPU-quantised image is byte for byte this one.
+pub use strata_kernels::quantize::to_u8;
 
 /// 8-bit RGB PNG of the clamped image.
 pub fn write_png(path: &Path, img: &Image) -> Result<(), ImageError> {
+    write_png8(path, &img.to_rgb8())
+}
+
+/// 8-bit RGB PNG of an 8-bit image.
+pub fn write_png8(path: &Path, img: &Image8) -> Result<(), ImageError> {
     use image::ImageEncoder;
-    let bytes: Vec<u8> = img.pixels.iter().flatten().map(|&c| to_u8(c)).collect();
+    let bytes: &[u8] = bytemuck::cast_slice(&img.pixels);
     let mut encode_error = None;
     let result = write_atomic(path, |w| {
         image::codecs::png::PngEncoder::new(w)
-            .write_image(
-                &bytes,
-                img.width,
-                img.height,
-                image::ExtendedColorType::Rgb8,
-            )
+            .write_image(bytes, img.width, img.height, image::ExtendedColorType::Rgb8)
             .map_err(|e| {
                 encode_error = Some(e);
                 io::Error::other("PNG encoding failed")

@@ -28,7 +28,7 @@ use core::slice;
 
 use crate::intersect::{finish, nearest_in, Nearest, NO_HIT_RECORD};
 use crate::types::{Hit, Light, Params, Ray, Sphere, Texel};
-use crate::{camera, intersect, lerp, lighting, reflect, shadows};
+use crate::{camera, intersect, lerp, lighting, quantize, reflect, shadows};
 
 /// The tile pixel of this thread.
 #[inline(always)]
@@ -315,4 +315,25 @@ pub unsafe extern "ptx-kernel" fn lerp(
     }
     let px = image.add(i as usize);
     *px = lerp::lerp(*px, *layer.add(i as usize));
+}
+
+/// The unwound image as 8-bit rgba words, for a read-back of a quarter of the bytes.
+///
+/// # Safety
+/// See the module docs; reads `image`, writes `out[0..tile_pixels]`.
+///
+/// # Thread Mapping
+/// One thread per tile pixel.
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn quantize(
+    params: *const Params,
+    image: *const Texel,
+    out: *mut u32,
+) {
+    let p = &*params;
+    let i = pixel_index();
+    if i >= p.tile_pixels() {
+        return;
+    }
+    *out.add(i as usize) = quantize::rgba8(*image.add(i as usize));
 }

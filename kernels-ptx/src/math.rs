@@ -26,9 +26,19 @@ impl Vec3 {
     pub fn to_array(self) -> [f32; 3] {
         [self.x, self.y, self.z]
     }
+    /// Fused on the GPU (see [`mul_add`]).
     #[inline(always)]
     pub fn dot(self, o: Vec3) -> f32 {
-        self.x * o.x + self.y * o.y + self.z * o.z
+        mul_add(self.x, o.x, mul_add(self.y, o.y, self.z * o.z))
+    }
+    /// self + o * s, fused on the GPU.
+    #[inline(always)]
+    pub fn mul_add(self, o: Vec3, s: f32) -> Vec3 {
+        Vec3::new(
+            mul_add(o.x, s, self.x),
+            mul_add(o.y, s, self.y),
+            mul_add(o.z, s, self.z),
+        )
     }
     #[inline(always)]
     pub fn cross(self, o: Vec3) -> Vec3 {
@@ -114,6 +124,24 @@ pub fn fmin(a: f32, b: f32) -> f32 {
         b
     } else {
         a
+    }
+}
+
+/// a * b + c. On the GPU one fused multiply-add (fma.rn: one rounding instead of two, so
+/// never less accurate, and half the instructions; rustc emits mul.rn + add.rn otherwise,
+/// which ptxas may not fuse). On the host two roundings: x86-64's baseline has no FMA
+/// instruction and `f32::mul_add` would call a software fmaf. So the CPU and CUDA
+/// backends differ in the last bits of a dot product, well inside the tolerance both are
+/// held to against the f64 reference.
+#[inline(always)]
+pub fn mul_add(a: f32, b: f32, c: f32) -> f32 {
+    #[cfg(target_os = "cuda")]
+    {
+        core::intrinsics::fmaf32(a, b, c)
+    }
+    #[cfg(not(target_os = "cuda"))]
+    {
+        a * b + c
     }
 }
 

@@ -23,25 +23,45 @@ fn pow_nonneg(x: f32, y: f32) -> f32 {
     return pow(x, y);
 }
 
-// intersect::sphere_t: the smallest root t > 0, or T_NONE. Ray Tracing Gems ch. 7: the
-// discriminant as r^2 - |f - (f.d) d|^2 and the roots c / q and q.
-fn sphere_t(o: vec3<f32>, d: vec3<f32>, s: Sphere) -> f32 {
+// intersect::Setup: f = o - c, b = f.d, c = |f|^2 - r^2, r^2 (before any sqrt or division).
+struct Setup {
+    f: vec3<f32>,
+    b: f32,
+    c: f32,
+    r2: f32,
+}
+
+fn setup(o: vec3<f32>, d: vec3<f32>, s: Sphere) -> Setup {
     let f = o - s.center;
-    let b = dot(f, d);
     let r2 = s.radius * s.radius;
-    let g = f - d * b;
-    let disc = r2 - dot(g, g);
+    return Setup(f, dot(f, d), dot(f, f) - r2, r2);
+}
+
+// intersect::behind: outside and not moving towards the centre, so no root t > 0.
+fn behind(k: Setup) -> bool {
+    return k.c > 0.0 && k.b >= 0.0;
+}
+
+// intersect::root: Ray Tracing Gems ch. 7's discriminant r^2 - |f - (f.d) d|^2; a
+// negative (or NaN) discriminant misses, returned as -1.
+fn disc_root(d: vec3<f32>, k: Setup) -> f32 {
+    let g = k.f - d * k.b;
+    let disc = k.r2 - dot(g, g);
     if !(disc >= 0.0) {
-        return T_NONE;
+        return -1.0;
     }
-    let root = sqrt(disc);
+    return sqrt(disc);
+}
+
+// intersect::smallest_positive: the roots c / q and q, the smallest positive, or T_NONE.
+fn smallest_positive(k: Setup, root: f32) -> f32 {
     var q: f32;
-    if b >= 0.0 {
-        q = -(b + root);
+    if k.b >= 0.0 {
+        q = -(k.b + root);
     } else {
-        q = -(b - root);
+        q = -(k.b - root);
     }
-    let t0 = (dot(f, f) - r2) / q;
+    let t0 = k.c / q;
     let t1 = q;
     // Ordered by comparison, not min/max, so a NaN t0 (q = 0) falls out as in Rust.
     var lo = t1;
@@ -57,6 +77,49 @@ fn sphere_t(o: vec3<f32>, d: vec3<f32>, s: Sphere) -> f32 {
         return hi;
     }
     return T_NONE;
+}
+
+// intersect::sphere_t: the smallest root t > 0, or T_NONE.
+fn sphere_t(o: vec3<f32>, d: vec3<f32>, s: Sphere) -> f32 {
+    let k = setup(o, d, s);
+    if behind(k) {
+        return T_NONE;
+    }
+    let root = disc_root(d, k);
+    if root < 0.0 {
+        return T_NONE;
+    }
+    return smallest_positive(k, root);
+}
+
+// intersect::sphere_t_below: a sphere whose nearest possible root (-b - r, outside) is no
+// closer than t_max cannot win; sphere_t otherwise.
+fn sphere_t_below(o: vec3<f32>, d: vec3<f32>, s: Sphere, t_max: f32) -> f32 {
+    let k = setup(o, d, s);
+    if behind(k) || (k.c > 0.0 && -k.b - s.radius >= t_max) {
+        return T_NONE;
+    }
+    let root = disc_root(d, k);
+    if root < 0.0 {
+        return T_NONE;
+    }
+    return smallest_positive(k, root);
+}
+
+// intersect::blocks: a root in 0 < t < dist, the near root compared without dividing.
+fn blocks(o: vec3<f32>, d: vec3<f32>, s: Sphere, dist: f32) -> bool {
+    let k = setup(o, d, s);
+    if behind(k) || (k.c > 0.0 && -k.b - s.radius >= dist) {
+        return false;
+    }
+    let root = disc_root(d, k);
+    if root < 0.0 {
+        return false;
+    }
+    if k.c > 0.0 {
+        return k.c < dist * (root - k.b);
+    }
+    return smallest_positive(k, root) < dist;
 }
 
 // shadows::offset_origin: p + n eps, eps = 1e-4 max(1, max |p_i|) (SPEC).

@@ -325,8 +325,6 @@ impl Engine {
             &[&params_buf, &sphere_buf, &hits, &rays],
         );
         g.check("allocating the frame")?;
-        self.timer.reset();
-        self.rendered = true;
         Ok(Frame {
             params: *params,
             capacity: n,
@@ -342,6 +340,25 @@ impl Engine {
             shadows,
             reflect,
         })
+    }
+
+    /// Uploads new spheres and lights (the counts `begin` was given) into the frame.
+    pub fn update(
+        &mut self,
+        frame: &mut Frame,
+        spheres: &[Sphere],
+        lights: &[Light],
+    ) -> Result<(), WgpuError> {
+        let q = &self.gpu.queue;
+        q.write_buffer(&frame.spheres, 0, bytemuck::cast_slice(spheres));
+        q.write_buffer(&frame.lights, 0, bytemuck::cast_slice(lights));
+        self.gpu.check("uploading the scene")
+    }
+
+    /// Forgets the last frame's timings: a new frame of a session begins.
+    pub fn start_frame(&mut self) {
+        self.timer.reset();
+        self.rendered = true;
     }
 
     pub fn new_layer(&mut self, frame: &Frame) -> Result<Layer, WgpuError> {

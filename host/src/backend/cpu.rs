@@ -4,7 +4,8 @@ use std::convert::Infallible;
 
 use rayon::prelude::*;
 use strata_kernels::{
-    camera, intersect, lerp, lighting, reflect, shadows, Hit, Light, Params, Ray, Sphere, Texel,
+    camera, intersect, lerp, lighting, quantize, reflect, shadows, Hit, Light, Params, Ray, Sphere,
+    Texel,
 };
 
 use super::Backend;
@@ -55,6 +56,13 @@ impl Backend for CpuBackend {
             hits: vec![Hit::default(); n],
             mask: vec![0; n * scene.params.mask_words as usize],
         })
+    }
+
+    fn update(&mut self, frame: &mut CpuFrame, scene: &GpuScene) -> Result<(), Infallible> {
+        frame.params = scene.params;
+        frame.spheres.copy_from_slice(&scene.spheres);
+        frame.lights.copy_from_slice(&scene.lights);
+        Ok(())
     }
 
     fn new_layer(&mut self, frame: &CpuFrame) -> Result<Vec<Texel>, Infallible> {
@@ -149,6 +157,18 @@ impl Backend for CpuBackend {
         out: &mut [[f32; 3]],
     ) -> Result<(), Infallible> {
         super::copy_rgb(&image[..f.pixels()], out);
+        Ok(())
+    }
+
+    fn read_rgb8(
+        &mut self,
+        f: &mut CpuFrame,
+        image: &Vec<Texel>,
+        out: &mut [[u8; 3]],
+    ) -> Result<(), Infallible> {
+        out.par_iter_mut()
+            .zip(&image[..f.pixels()])
+            .for_each(|(o, t)| *o = [t[0], t[1], t[2]].map(quantize::to_u8));
         Ok(())
     }
 }

@@ -10,8 +10,8 @@ pub mod wgpu;
 
 use strata_kernels::{Params, Texel};
 
-use crate::image_io::Image;
-use crate::layered::HostTimes;
+use crate::image_io::{Image, Image8};
+use crate::layered::{HostTimes, Pixels, Session};
 use crate::scene::gpu::GpuScene;
 
 /// `--backend`: where the layered algorithm runs.
@@ -61,14 +61,61 @@ pub enum BackendError {
     Wgpu(#[from] strata_wgpu::WgpuError),
 }
 
+/// A backend with the render session of the last scene it rendered, reused by the next
+/// render of a scene of the same shape (steady-state frames: no allocation, no plan).
+pub struct Served<B: Backend> {
+    pub backend: B,
+    session: Option<Session<B>>,
+}
+
+impl<B: Backend> Served<B> {
+    fn new(backend: B) -> Self {
+        Served {
+            backend,
+            session: None,
+        }
+    }
+
+    /// Renders `scene` into `out` in the kept session, or in a new one (which is then
+    /// kept) when the scene's shape changed.
+    fn render_into(&mut self, scene: &GpuScene, out: Pixels<'_>) -> Result<HostTimes, B::Error> {
+        let start = std::time::Instant::now();
+        let session = match &mut self.session {
+            Some(s) if s.fits(scene) => s,
+            slot => {
+                // The old session's buffers go before the new ones are allocated.
+                *slot = None;
+                slot.insert(Session::open(&mut self.backend, scene)?)
+            }
+        };
+        let opened = start.elapsed();
+        let mut times = session.render(&mut self.backend, scene, out)?;
+        times.setup += opened;
+        Ok(times)
+    }
+}
+
+impl<B: Backend> std::ops::Deref for Served<B> {
+    type Target = B;
+    fn deref(&self) -> &B {
+        &self.backend
+    }
+}
+
+impl<B: Backend> std::ops::DerefMut for Served<B> {
+    fn deref_mut(&mut self) -> &mut B {
+        &mut self.backend
+    }
+}
+
 /// A backend chosen at run time.
 pub enum AnyBackend {
-    Cpu(cpu::CpuBackend),
+    Cpu(Served<cpu::CpuBackend>),
     /// Boxed: the CUDA backend holds its kernel registry and events inline.
     #[cfg(feature = "cuda")]
-    Cuda(Box<cuda::CudaBackend>),
+    Cuda(Box<Served<cuda::CudaBackend>>),
     #[cfg(feature = "wgpu")]
-    Wgpu(wgpu::WgpuBackend),
+    Wgpu(Served<wgpu::WgpuBackend>),
 }
 
 impl AnyBackend {
@@ -77,7 +124,7 @@ impl AnyBackend {
     /// passed over each.
     pub fn open(kind: BackendKind, layout: Layout) -> Result<AnyBackend, BackendError> {
         match kind {
-            BackendKind::Cpu => Ok(AnyBackend::Cpu(cpu::CpuBackend)),
+            BackendKind::Cpu => Ok(AnyBackend::Cpu(Served::new(cpu::CpuBackend))),
             BackendKind::Cuda => Self::open_cuda(layout),
             BackendKind::Wgpu => Self::open_wgpu(layout, false),
             BackendKind::Auto => Self::open_cuda(layout)
@@ -85,7 +132,7 @@ impl AnyBackend {
                 .or_else(|_| Self::open_wgpu(layout, true))
                 .or_else(|e| {
                     eprintln!("strata: no wgpu GPU ({e}); rendering on the CPU");
-                    Ok(AnyBackend::Cpu(cpu::CpuBackend))
+                    Ok(AnyBackend::Cpu(Served::new(cpu::CpuBackend)))
                 }),
         }
     }
@@ -94,9 +141,8 @@ impl AnyBackend {
     #[cfg(feature = "cuda")]
     pub fn open_cuda(layout: Layout) -> Result<AnyBackend, BackendError> {
         let opts = cuda::CudaOptions::from_env();
-        Ok(AnyBackend::Cuda(Box::new(cuda::CudaBackend::open(
-            layout, opts,
-        )?)))
+        let backend = cuda::CudaBackend::open(layout, opts)?;
+        Ok(AnyBackend::Cuda(Box::new(Served::new(backend))))
     }
 
     #[cfg(not(feature = "cuda"))]
@@ -113,7 +159,9 @@ impl AnyBackend {
     pub fn open_wgpu(layout: Layout, gpu_only: bool) -> Result<AnyBackend, BackendError> {
         let mut options = wgpu::WgpuBackend::options(layout);
         options.adapter.gpu_only = gpu_only;
-        Ok(AnyBackend::Wgpu(wgpu::WgpuBackend::open(&options)?))
+        Ok(AnyBackend::Wgpu(Served::new(wgpu::WgpuBackend::open(
+            &options,
+        )?)))
     }
 
     #[cfg(not(feature = "wgpu"))]
@@ -166,23 +214,44 @@ impl AnyBackend {
         }
     }
 
-    /// Renders with Algorithm 3 on this backend.
+    /// Renders with Algorithm 3 on this backend, reusing the session of the previous
+    /// render when the scene has the same shape.
     pub fn render(&mut self, scene: &GpuScene) -> Result<Image, BackendError> {
         self.render_timed(scene).map(|(image, _)| image)
     }
 
     /// [`Self::render`], with the host time of each phase of the driver.
     pub fn render_timed(&mut self, scene: &GpuScene) -> Result<(Image, HostTimes), BackendError> {
-        use crate::layered::render_timed;
+        let mut out = Image::new(scene.params.width, scene.params.height);
+        let times = self.render_into(scene, Pixels::Float(&mut out.pixels))?;
+        Ok((out, times))
+    }
+
+    /// The 8-bit image of `scene` (what a PNG holds), quantised on the device by the GPU
+    /// backends, with the host time of each phase.
+    pub fn render_rgb8_timed(
+        &mut self,
+        scene: &GpuScene,
+    ) -> Result<(Image8, HostTimes), BackendError> {
+        let mut out = Image8::new(scene.params.width, scene.params.height);
+        let times = self.render_into(scene, Pixels::Rgb8(&mut out.pixels))?;
+        Ok((out, times))
+    }
+
+    fn render_into(
+        &mut self,
+        scene: &GpuScene,
+        out: Pixels<'_>,
+    ) -> Result<HostTimes, BackendError> {
         match self {
-            AnyBackend::Cpu(b) => match render_timed(b, scene) {
-                Ok(out) => Ok(out),
+            AnyBackend::Cpu(b) => match b.render_into(scene, out) {
+                Ok(times) => Ok(times),
                 Err(never) => match never {},
             },
             #[cfg(feature = "cuda")]
-            AnyBackend::Cuda(b) => Ok(render_timed(b.as_mut(), scene)?),
+            AnyBackend::Cuda(b) => Ok(b.render_into(scene, out)?),
             #[cfg(feature = "wgpu")]
-            AnyBackend::Wgpu(b) => Ok(render_timed(b, scene)?),
+            AnyBackend::Wgpu(b) => Ok(b.render_into(scene, out)?),
         }
     }
 }
@@ -220,6 +289,14 @@ pub trait Backend {
 
     /// Uploads the scene and allocates a frame for tiles of up to `tile_pixels` pixels.
     fn begin(&mut self, scene: &GpuScene, tile_pixels: u64) -> Result<Self::Frame, Self::Error>;
+    /// Uploads `scene` (of the shape the frame was begun with: the same counts and size)
+    /// into the frame's buffers in place: a session's next frame after the camera or the
+    /// materials moved.
+    fn update(&mut self, frame: &mut Self::Frame, scene: &GpuScene) -> Result<(), Self::Error>;
+    /// Called before each frame of a session (timers are per frame).
+    fn start_frame(&mut self, _frame: &mut Self::Frame) -> Result<(), Self::Error> {
+        Ok(())
+    }
     /// Allocates one layer (or the image being unwound) for the frame's tile size.
     fn new_layer(&mut self, frame: &Self::Frame) -> Result<Self::Layer, Self::Error>;
     /// Points the frame at the tile described by `params` (tile fields set).
@@ -258,6 +335,23 @@ pub trait Backend {
         image: &Self::Layer,
         out: &mut [[f32; 3]],
     ) -> Result<(), Self::Error>;
+
+    /// [`Backend::read`] as the 8-bit image (SPEC "Output"). By default the floats are
+    /// read and quantised on the host; a GPU backend quantises on the device and reads
+    /// back a quarter of the bytes.
+    fn read_rgb8(
+        &mut self,
+        frame: &mut Self::Frame,
+        image: &Self::Layer,
+        out: &mut [[u8; 3]],
+    ) -> Result<(), Self::Error> {
+        let mut floats = vec![[0.0f32; 3]; out.len()];
+        self.read(frame, image, &mut floats)?;
+        for (o, f) in out.iter_mut().zip(&floats) {
+            *o = f.map(crate::image_io::to_u8);
+        }
+        Ok(())
+    }
 
     /// Device time of the stages of the last render (GPU events), where the backend can
     /// measure it; `strata bench` reports it beside the wall time.

@@ -71,6 +71,13 @@ impl Backend for WgpuBackend {
         self.engine
             .begin(&scene.spheres, &scene.lights, &scene.params, tile_pixels)
     }
+    fn update(&mut self, frame: &mut Frame, scene: &GpuScene) -> Result<(), WgpuError> {
+        self.engine.update(frame, &scene.spheres, &scene.lights)
+    }
+    fn start_frame(&mut self, _frame: &mut Frame) -> Result<(), WgpuError> {
+        self.engine.start_frame();
+        Ok(())
+    }
     fn new_layer(&mut self, frame: &Frame) -> Result<Layer, WgpuError> {
         self.engine.new_layer(frame)
     }

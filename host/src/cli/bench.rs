@@ -27,6 +27,10 @@ pub struct BenchArgs {
     pub warmup: usize,
     #[arg(long)]
     pub bounces: Option<u32>,
+    /// Time renders that read back the 8-bit image (quantised on the device), as `render`
+    /// does when only a PNG is asked for.
+    #[arg(long)]
+    pub rgb8: bool,
 }
 
 /// Appends `d` to the series named `name`, in first-seen order.
@@ -97,7 +101,11 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
             };
             for i in 0..a.warmup + a.renders {
                 let t = Instant::now();
-                let (_, times) = b.render_timed(&gpu)?;
+                let times = if a.rgb8 {
+                    b.render_rgb8_timed(&gpu)?.1
+                } else {
+                    b.render_timed(&gpu)?.1
+                };
                 if i >= a.warmup {
                     wall.push(t.elapsed());
                     for (phase, d) in times.phases() {

@@ -91,12 +91,21 @@ pub fn render(
 pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
     let start = Instant::now();
-    let (image, device) = render(&scene, bounces, a.algorithm, a.backend, a.layout)?;
+    let device = if a.float_out.is_none() && a.algorithm == Algorithm::Layered {
+        // Only the PNG is asked for: the GPU backends quantise on the device.
+        let mut b = AnyBackend::open(a.backend, a.layout)?;
+        let (image, _) = b.render_rgb8_timed(&GpuScene::new(&scene, bounces))?;
+        image_io::write_png8(&a.output, &image)?;
+        b.describe()
+    } else {
+        let (image, device) = render(&scene, bounces, a.algorithm, a.backend, a.layout)?;
+        image_io::write_png(&a.output, &image)?;
+        if let Some(pfm) = &a.float_out {
+            image_io::write_pfm(pfm, &image)?;
+        }
+        device
+    };
     let elapsed = start.elapsed();
-    image_io::write_png(&a.output, &image)?;
-    if let Some(pfm) = &a.float_out {
-        image_io::write_pfm(pfm, &image)?;
-    }
     eprintln!(
         "{}: {}x{}, {} bounces, {:?} on {device}: {:.1} ms -> {}",
         a.scene.display(),

@@ -62,72 +62,174 @@ impl HostTimes {
     }
 }
 
-/// Renders `scene` with Algorithm 3 on `backend`.
+/// Where a frame's pixels go: linear floats (for float output and error measurement), or
+/// the 8-bit image, which the GPU backends quantise on the device so that a quarter of the
+/// bytes come back.
+pub enum Pixels<'a> {
+    Float(&'a mut [[f32; 3]]),
+    Rgb8(&'a mut [[u8; 3]]),
+}
+
+/// What a session's buffers are sized for: a scene of another shape needs a new session,
+/// one of the same shape (a moved camera, other colours) only a new upload.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Shape {
+    width: u32,
+    height: u32,
+    layers: u32,
+    spheres: usize,
+    lights: usize,
+}
+
+impl Shape {
+    fn of(scene: &GpuScene) -> Shape {
+        Shape {
+            width: scene.params.width,
+            height: scene.params.height,
+            layers: scene.traced_layers(),
+            spheres: scene.spheres.len(),
+            lights: scene.lights.len(),
+        }
+    }
+}
+
+/// A render session (pbrt-v4's habit of buffers owned by a long-lived object): the tile
+/// plan, the scene upload, the per-pixel buffers and the layer stack are made once, and
+/// every [`Session::render`] reuses them. A scene of the same shape is re-uploaded in
+/// place when it changed; only a new shape needs a new session.
+pub struct Session<B: Backend> {
+    shape: Shape,
+    tile_pixels: u64,
+    /// The scene on the device now, to skip uploading it again.
+    uploaded: GpuScene,
+    frame: B::Frame,
+    /// One layer per bounce.
+    stack: Vec<B::Layer>,
+    /// The image being unwound.
+    image: B::Layer,
+}
+
+impl<B: Backend> Session<B> {
+    /// Plans the tiles, uploads `scene` and allocates the frame and the layer stack.
+    pub fn open(backend: &mut B, scene: &GpuScene) -> Result<Self, B::Error> {
+        let shape = Shape::of(scene);
+        let total = shape.width as u64 * shape.height as u64;
+        let tile_pixels = backend.max_tile_pixels(scene, shape.layers)?.min(total);
+        let frame = backend.begin(scene, tile_pixels)?;
+        let mut stack = Vec::with_capacity(shape.layers as usize);
+        for _ in 0..shape.layers {
+            stack.push(backend.new_layer(&frame)?);
+        }
+        let image = backend.new_layer(&frame)?;
+        Ok(Session {
+            shape,
+            tile_pixels,
+            uploaded: scene.clone(),
+            frame,
+            stack,
+            image,
+        })
+    }
+
+    /// Whether this session's buffers serve `scene`.
+    pub fn fits(&self, scene: &GpuScene) -> bool {
+        self.shape == Shape::of(scene)
+    }
+
+    /// Renders `scene` (of the session's shape, see [`Session::fits`]) into `out`,
+    /// width x height pixels; returns the host time of the launch and read phases.
+    pub fn render(
+        &mut self,
+        backend: &mut B,
+        scene: &GpuScene,
+        mut out: Pixels<'_>,
+    ) -> Result<HostTimes, B::Error> {
+        let mut times = HostTimes::default();
+        let mut clock = Instant::now();
+        let mut lap = |slot: &mut Duration| {
+            let now = Instant::now();
+            *slot += now - clock;
+            clock = now;
+        };
+        assert!(
+            self.fits(scene),
+            "a session renders scenes of its own shape"
+        );
+        if !same_scene(&self.uploaded, scene) {
+            backend.update(&mut self.frame, scene)?;
+            self.uploaded = scene.clone();
+        }
+        backend.start_frame(&mut self.frame)?;
+        lap(&mut times.setup);
+        let p = scene.params;
+        let layers = self.shape.layers as usize;
+        for (x, y, w, h) in tiles(p.width, p.height, self.tile_pixels) {
+            let params = Params {
+                tile_x: x,
+                tile_y: y,
+                tile_width: w,
+                tile_height: h,
+                ..p
+            };
+            let frame = &mut self.frame;
+            backend.set_tile(frame, &params)?;
+            backend.camera(frame)?;
+            for (bounce, layer) in self.stack.iter_mut().enumerate() {
+                backend.intersect(frame)?;
+                // A scene without lights has nothing to shadow: lighting then sees no lights.
+                if p.num_lights > 0 {
+                    backend.shadows(frame)?;
+                }
+                backend.lighting(frame, layer)?;
+                if bounce + 1 < layers {
+                    backend.reflect(frame)?;
+                }
+            }
+            backend.clear(frame, &mut self.image)?;
+            for layer in self.stack.iter().rev() {
+                backend.lerp(frame, &mut self.image, layer)?;
+            }
+            lap(&mut times.launch);
+            // A tile is whole rows or a piece of one row, so it is one run of the image.
+            let start = (y * p.width + x) as usize;
+            let n = (w * h) as usize;
+            let run = start..start + n;
+            match &mut out {
+                Pixels::Float(out) => backend.read(frame, &self.image, &mut out[run])?,
+                Pixels::Rgb8(out) => backend.read_rgb8(frame, &self.image, &mut out[run])?,
+            }
+            lap(&mut times.read);
+        }
+        Ok(times)
+    }
+}
+
+/// Whether two scenes upload the same bytes.
+fn same_scene(a: &GpuScene, b: &GpuScene) -> bool {
+    bytemuck::bytes_of(&a.params) == bytemuck::bytes_of(&b.params)
+        && bytemuck::cast_slice::<_, u8>(&a.spheres) == bytemuck::cast_slice::<_, u8>(&b.spheres)
+        && bytemuck::cast_slice::<_, u8>(&a.lights) == bytemuck::cast_slice::<_, u8>(&b.lights)
+}
+
+/// Renders `scene` with Algorithm 3 on `backend`, in a session of its own.
 pub fn render<B: Backend>(backend: &mut B, scene: &GpuScene) -> Result<Image, B::Error> {
     render_timed(backend, scene).map(|(image, _)| image)
 }
 
-/// [`render`], with the host time of each phase.
+/// [`render`], with the host time of each phase: a fresh session, one frame, torn down.
 pub fn render_timed<B: Backend>(
     backend: &mut B,
     scene: &GpuScene,
 ) -> Result<(Image, HostTimes), B::Error> {
-    let mut times = HostTimes::default();
-    let mut clock = Instant::now();
-    let mut lap = |slot: &mut Duration| {
-        let now = Instant::now();
-        *slot += now - clock;
-        clock = now;
-    };
-    let p = scene.params;
-    let layers = scene.traced_layers();
-    let total = p.width as u64 * p.height as u64;
-    let tile_pixels = backend.max_tile_pixels(scene, layers)?.min(total);
-
-    let mut frame = backend.begin(scene, tile_pixels)?;
-    // The stack: one layer per bounce, allocated once and reused by every tile.
-    let mut stack = Vec::with_capacity(layers as usize);
-    for _ in 0..layers {
-        stack.push(backend.new_layer(&frame)?);
-    }
-    let mut image = backend.new_layer(&frame)?;
-    let mut out = Image::new(p.width, p.height);
-    lap(&mut times.setup);
-
-    for (x, y, w, h) in tiles(p.width, p.height, tile_pixels) {
-        let params = Params {
-            tile_x: x,
-            tile_y: y,
-            tile_width: w,
-            tile_height: h,
-            ..p
-        };
-        backend.set_tile(&mut frame, &params)?;
-        backend.camera(&mut frame)?;
-        for (bounce, layer) in stack.iter_mut().enumerate() {
-            backend.intersect(&mut frame)?;
-            // A scene without lights has nothing to shadow: lighting then sees no lights.
-            if p.num_lights > 0 {
-                backend.shadows(&mut frame)?;
-            }
-            backend.lighting(&mut frame, layer)?;
-            if bounce + 1 < layers as usize {
-                backend.reflect(&mut frame)?;
-            }
-        }
-        backend.clear(&mut frame, &mut image)?;
-        for layer in stack.iter().rev() {
-            backend.lerp(&mut frame, &mut image, layer)?;
-        }
-        lap(&mut times.launch);
-        // A tile is whole rows or a piece of one row, so it is one run of the image.
-        let start = (y * p.width + x) as usize;
-        let n = (w * h) as usize;
-        backend.read(&mut frame, &image, &mut out.pixels[start..start + n])?;
-        lap(&mut times.read);
-    }
-    drop((stack, image, frame));
-    lap(&mut times.teardown);
+    let start = Instant::now();
+    let mut session = Session::open(backend, scene)?;
+    let opened = start.elapsed();
+    let mut out = Image::new(scene.params.width, scene.params.height);
+    let mut times = session.render(backend, scene, Pixels::Float(&mut out.pixels))?;
+    times.setup += opened;
+    let t = Instant::now();
+    drop(session);
+    times.teardown = t.elapsed();
     Ok((out, times))
 }
 

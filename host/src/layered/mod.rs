@@ -2,4 +2,4 @@
 
 mod driver;
 
-pub use driver::{render, render_timed, tiles, HostTimes};
+pub use driver::{render, render_timed, tiles, HostTimes, Pixels, Session};

@@ -20,24 +20,58 @@ impl Nearest {
     };
 }
 
-/// Smallest root t > 0 of |o + t d - c|^2 = r^2 (|d| = 1), or +inf when there is none.
-///
-/// Ray Tracing Gems ch. 7 (Haines et al.): the discriminant as r^2 - |f - (f.d) d|^2
-/// avoids the cancellation of b^2 - c for distant or small spheres, and the roots as
-/// c / q and q with q = -(b + sign(b) sqrt(disc)) avoid it between -b and sqrt(disc).
+/// The quantities every sphere test starts from, before any square root or division:
+/// f = o - c, b = f.d, c = |f|^2 - r^2 (the sign says outside or inside), r^2.
+#[derive(Clone, Copy)]
+struct Setup {
+    f: Vec3,
+    b: f32,
+    c: f32,
+    r2: f32,
+}
+
 #[inline(always)]
-pub fn sphere_t(o: Vec3, d: Vec3, s: &Sphere) -> f32 {
+fn setup(o: Vec3, d: Vec3, s: &Sphere) -> Setup {
     let f = o - Vec3::from_array(s.center);
-    let b = f.dot(d);
     let r2 = s.radius * s.radius;
-    let disc = r2 - (f - d * b).length_squared();
-    // Written so that a NaN discriminant also misses.
-    if disc.is_nan() || disc < 0.0 {
-        return f32::INFINITY;
+    Setup {
+        f,
+        b: f.dot(d),
+        c: f.length_squared() - r2,
+        r2,
     }
-    let root = sqrt(disc);
-    let q = if b >= 0.0 { -(b + root) } else { -(b - root) };
-    let t0 = (f.length_squared() - r2) / q;
+}
+
+/// Outside the sphere and not moving towards its centre: no root t > 0. Decided before
+/// the discriminant, so most spheres of a scene cost a dozen instructions.
+#[inline(always)]
+fn behind(k: &Setup) -> bool {
+    k.c > 0.0 && k.b >= 0.0
+}
+
+/// Ray Tracing Gems ch. 7 (Haines et al.): the discriminant as r^2 - |f - (f.d) d|^2
+/// avoids the cancellation of b^2 - c for distant or small spheres. None when the ray
+/// misses (a NaN discriminant misses too); else sqrt(disc).
+#[inline(always)]
+fn root(d: Vec3, k: &Setup) -> Option<f32> {
+    let disc = k.r2 - k.f.mul_add(d, -k.b).length_squared();
+    if disc >= 0.0 {
+        Some(sqrt(disc))
+    } else {
+        None
+    }
+}
+
+/// The roots as c / q and q with q = -(b + sign(b) sqrt(disc)), which avoids the
+/// cancellation between -b and sqrt(disc); the smallest positive one, or +inf.
+#[inline(always)]
+fn smallest_positive(k: &Setup, root: f32) -> f32 {
+    let q = if k.b >= 0.0 {
+        -(k.b + root)
+    } else {
+        -(k.b - root)
+    };
+    let t0 = k.c / q;
     let t1 = q;
     let (lo, hi) = if t0 < t1 { (t0, t1) } else { (t1, t0) };
     if lo > 0.0 {
@@ -49,6 +83,52 @@ pub fn sphere_t(o: Vec3, d: Vec3, s: &Sphere) -> f32 {
     }
 }
 
+/// Smallest root t > 0 of |o + t d - c|^2 = r^2 (|d| = 1), or +inf when there is none.
+#[inline(always)]
+pub fn sphere_t(o: Vec3, d: Vec3, s: &Sphere) -> f32 {
+    let k = setup(o, d, s);
+    if behind(&k) {
+        return f32::INFINITY;
+    }
+    match root(d, &k) {
+        Some(root) => smallest_positive(&k, root),
+        None => f32::INFINITY,
+    }
+}
+
+/// [`sphere_t`], or +inf early for a sphere that cannot come closer than `t_max`: one
+/// whose nearest possible root, -b - r from outside, is no closer.
+#[inline(always)]
+pub fn sphere_t_below(o: Vec3, d: Vec3, s: &Sphere, t_max: f32) -> f32 {
+    let k = setup(o, d, s);
+    if behind(&k) || (k.c > 0.0 && -k.b - s.radius >= t_max) {
+        return f32::INFINITY;
+    }
+    match root(d, &k) {
+        Some(root) => smallest_positive(&k, root),
+        None => f32::INFINITY,
+    }
+}
+
+/// Whether the sphere has a root in 0 < t < `dist` (a shadow ray's occluder test).
+/// Outside the sphere the near root c / q (q = sqrt(disc) - b > 0) is compared as
+/// c < dist q, so an occluder test never divides; inside, the far root is the one.
+#[inline(always)]
+pub fn blocks(o: Vec3, d: Vec3, s: &Sphere, dist: f32) -> bool {
+    let k = setup(o, d, s);
+    // The near root is at least -b - r: a sphere wholly beyond the light cannot block.
+    if behind(&k) || (k.c > 0.0 && -k.b - s.radius >= dist) {
+        return false;
+    }
+    let Some(root) = root(d, &k) else {
+        return false;
+    };
+    if k.c > 0.0 {
+        return k.c < dist * (root - k.b);
+    }
+    smallest_positive(&k, root) < dist
+}
+
 /// Folds `spheres` (whose first element has index `first`) into `best`. Strictly closer
 /// wins, so visiting batches in index order resolves ties to the lower index.
 #[inline(always)]
@@ -56,7 +136,7 @@ pub fn nearest_in(ray: &Ray, spheres: &[Sphere], first: u32, best: &mut Nearest)
     let o = Vec3::from_array(ray.origin);
     let d = Vec3::from_array(ray.dir);
     for (index, s) in (first..).zip(spheres) {
-        let t = sphere_t(o, d, s);
+        let t = sphere_t_below(o, d, s, best.t);
         if t < best.t {
             best.t = t;
             best.sphere = index;

@@ -6,5 +6,6 @@ pub mod camera;
 pub mod intersect;
 pub mod lerp;
 pub mod lighting;
+pub mod quantize;
 pub mod reflect;
 pub mod shadows;

@@ -1,6 +1,6 @@
 //! Shadow rays (SPEC "Lighting": visibility), one bit per light.
 
-use crate::intersect::sphere_t;
+use crate::intersect::blocks;
 use crate::math::{fmax, Vec3};
 use crate::types::{Hit, Light, Sphere, NO_HIT};
 
@@ -18,7 +18,7 @@ pub fn occluded(o: Vec3, target: Vec3, spheres: &[Sphere]) -> bool {
     let to = target - o;
     let dist = to.length();
     let d = to * (1.0 / dist);
-    spheres.iter().any(|s| sphere_t(o, d, s) < dist)
+    spheres.iter().any(|s| blocks(o, d, s, dist))
 }
 
 /// Bit k set when light k of `lights` (at most 32: one word of the mask) is visible from

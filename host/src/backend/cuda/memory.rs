@@ -75,34 +75,6 @@ impl<T: Pod> DeviceBuffer<T> {
             })
     }
 
-    /// Queues the copy of the first `n` elements to the host; [`Self::finish_download`]
-    /// waits for it (so a fault of any earlier launch shows there).
-    pub fn download_async(&self, stream: &Arc<CudaStream>, n: usize) -> Result<Vec<T>, CudaError> {
-        let mut out = vec![T::zeroed(); n];
-        let dst: &mut [u8] = bytemuck::cast_slice_mut(&mut out);
-        let bytes = dst.len() as u64;
-        stream
-            .memcpy_dtoh(&self.bytes.slice(..dst.len()), dst)
-            .map_err(|source| CudaError::Copy {
-                buffer: self.name,
-                bytes,
-                source,
-            })?;
-        Ok(out)
-    }
-
-    /// Waits for a [`Self::download_async`]: the data is in `_out` afterwards.
-    pub fn finish_download(
-        &self,
-        stream: &Arc<CudaStream>,
-        _out: &mut Vec<T>,
-    ) -> Result<(), CudaError> {
-        stream.synchronize().map_err(|source| CudaError::Async {
-            at: "the image read-back",
-            source,
-        })
-    }
-
     /// Zeroes the buffer on the device.
     pub fn clear(&mut self, stream: &Arc<CudaStream>) -> Result<(), CudaError> {
         let bytes = self.bytes.len() as u64;
@@ -130,7 +102,8 @@ impl MemoryPlan {
         let per_pixel = size_of::<Ray>() as u64
             + size_of::<Hit>() as u64
             + 4 * scene.params.mask_words.max(1) as u64
-            + texel * (layers as u64 + 1);
+            + texel * (layers as u64 + 1)
+            + 4; // the 8-bit image
         let fixed = size_of::<Params>() as u64
             + (size_of::<Sphere>() * scene.spheres.len().max(1)) as u64
             + (size_of::<Light>() * scene.lights.len().max(1)) as u64;

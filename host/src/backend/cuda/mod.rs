@@ -100,6 +100,8 @@ pub struct CudaFrame {
     rays: DeviceBuffer<Ray>,
     hits: DeviceBuffer<Hit>,
     mask: DeviceBuffer<u32>,
+    /// The 8-bit image of the tile, made on the first 8-bit read-back.
+    rgba8: Option<DeviceBuffer<u32>>,
     /// Pixels the per-pixel buffers hold.
     capacity: u64,
     /// `Params::shared_spheres` for this scene and layout.
@@ -182,6 +184,59 @@ impl CudaBackend {
     /// Device time per stage of the last render (sums over its launches).
     pub fn stage_times(&self) -> Vec<(&'static str, Duration)> {
         self.timer.per_stage().unwrap_or_default()
+    }
+
+    /// Copies the first `bytes` of `src` to the host, waits for it and hands them to
+    /// `use_bytes`: through the pinned staging buffer (grown when too small, kept between
+    /// renders: a DMA straight from the GPU), or pageable memory above MAX_STAGING_BYTES.
+    /// Timed as its own stage, outside the kernel time (`device_time`).
+    fn read_back(
+        &mut self,
+        src: &CudaSlice<u8>,
+        bytes: usize,
+        buffer: &'static str,
+        use_bytes: impl FnOnce(&[u8]),
+    ) -> Result<(), CudaError> {
+        let copy_error = |source| CudaError::Copy {
+            buffer,
+            bytes: bytes as u64,
+            source,
+        };
+        let sync_error = |source| CudaError::Async {
+            at: "the image read-back",
+            source,
+        };
+        if bytes > MAX_STAGING_BYTES {
+            let mut host = vec![0u8; bytes];
+            let slot = self.timer.start(launch::READ_BACK, &self.stream)?;
+            self.stream
+                .memcpy_dtoh(&src.slice(..bytes), &mut host)
+                .map_err(copy_error)?;
+            self.timer.end(slot, &self.stream)?;
+            self.stream.synchronize().map_err(sync_error)?;
+            use_bytes(&host);
+            return Ok(());
+        }
+        if self.staging.as_ref().is_none_or(|s| s.len() < bytes) {
+            self.staging = None;
+            // SAFETY: the buffer is only read after a copy below has filled it; flags 0
+            // (not write-combined) because the host reads it.
+            let buf = unsafe { self.ctx.alloc_pinned_with_flags::<u8>(bytes, 0) };
+            self.staging = Some(buf.map_err(|source| CudaError::Alloc {
+                buffer: "pinned read-back staging",
+                bytes: bytes as u64,
+                source,
+            })?);
+        }
+        let staging = self.staging.as_mut().expect("allocated above");
+        let slot = self.timer.start(launch::READ_BACK, &self.stream)?;
+        self.stream
+            .memcpy_dtoh(&src.slice(..bytes), staging)
+            .map_err(copy_error)?;
+        self.timer.end(slot, &self.stream)?;
+        self.stream.synchronize().map_err(sync_error)?;
+        use_bytes(&staging.as_slice().map_err(sync_error)?[..bytes]);
+        Ok(())
     }
 
     /// Launches `f` over `pixels` threads with `args` (device pointers, in the order of
@@ -292,7 +347,6 @@ impl Backend for CudaBackend {
     }
 
     fn begin(&mut self, scene: &GpuScene, tile_pixels: u64) -> Result<CudaFrame, CudaError> {
-        self.timer.reset();
         let s = &self.stream;
         let n = scene.spheres.len() as u32;
         let shared_spheres = self
@@ -326,10 +380,22 @@ impl Backend for CudaBackend {
             rays: DeviceBuffer::zeroed(s, "rays", pixels)?,
             hits: DeviceBuffer::zeroed(s, "hits", pixels)?,
             mask: DeviceBuffer::zeroed(s, "shadow masks", pixels * words)?,
+            rgba8: None,
             params_host,
             capacity: tile_pixels,
             shared_spheres,
         })
+    }
+
+    fn update(&mut self, frame: &mut CudaFrame, scene: &GpuScene) -> Result<(), CudaError> {
+        // Params are uploaded per tile (set_tile); the counts are the frame's own.
+        frame.spheres.upload(&self.stream, &scene.spheres)?;
+        frame.lights.upload(&self.stream, &scene.lights)
+    }
+
+    fn start_frame(&mut self, _frame: &mut CudaFrame) -> Result<(), CudaError> {
+        self.timer.reset();
+        Ok(())
     }
 
     fn new_layer(&mut self, frame: &CudaFrame) -> Result<CudaLayer, CudaError> {
@@ -456,52 +522,42 @@ impl Backend for CudaBackend {
     ) -> Result<(), CudaError> {
         let px = f.params_host.tile_pixels() as usize;
         debug_assert!(px <= image.texels.len());
-        let all = image.texels.bytes.len();
-        if all > MAX_STAGING_BYTES {
-            // Timed as its own stage, outside the kernel time (`device_time`).
-            let slot = self.timer.start(launch::READ_BACK, &self.stream)?;
-            let mut texels = image.texels.download_async(&self.stream, px)?;
-            self.timer.end(slot, &self.stream)?;
-            image.texels.finish_download(&self.stream, &mut texels)?;
-            super::copy_rgb(&texels, out);
-            return Ok(());
+        // Straight from the read-back memory into the image: no intermediate copy.
+        self.read_back(
+            &image.texels.bytes,
+            px * size_of::<Texel>(),
+            "image",
+            |bytes| super::copy_rgb(bytemuck::cast_slice(bytes), out),
+        )
+    }
+
+    fn read_rgb8(
+        &mut self,
+        f: &mut CudaFrame,
+        image: &CudaLayer,
+        out: &mut [[u8; 3]],
+    ) -> Result<(), CudaError> {
+        let px = f.params_host.tile_pixels() as usize;
+        if f.rgba8.is_none() {
+            f.rgba8 = Some(DeviceBuffer::zeroed(
+                &self.stream,
+                "8-bit image",
+                f.capacity as usize,
+            )?);
         }
-        if self.staging.as_ref().map(|s| s.len()) != Some(all) {
-            self.staging = None;
-            // SAFETY: the buffer is only read after the copy below has filled it; flags 0
-            // (not write-combined) because the host reads it.
-            let buf = unsafe { self.ctx.alloc_pinned_with_flags::<u8>(all, 0) };
-            self.staging = Some(buf.map_err(|source| CudaError::Alloc {
-                buffer: "pinned read-back staging",
-                bytes: all as u64,
-                source,
-            })?);
-        }
-        let staging = self.staging.as_mut().expect("allocated above");
-        let slot = self.timer.start(launch::READ_BACK, &self.stream)?;
-        // The whole layer buffer (cudarc copies the destination's length): a partial last
-        // tile copies a few unused texels too.
-        self.stream
-            .memcpy_dtoh(&image.texels.bytes, staging)
-            .map_err(|source| CudaError::Copy {
-                buffer: "image",
-                bytes: all as u64,
-                source,
-            })?;
-        self.timer.end(slot, &self.stream)?;
-        self.stream
-            .synchronize()
-            .map_err(|source| CudaError::Async {
-                at: "the image read-back",
-                source,
-            })?;
-        let bytes = staging.as_slice().map_err(|source| CudaError::Async {
-            at: "the image read-back",
-            source,
-        })?;
-        // Straight from the pinned buffer into the image: no intermediate copy.
-        super::copy_rgb(bytemuck::cast_slice(&bytes[..px * size_of::<Texel>()]), out);
-        Ok(())
+        let rgba8 = f.rgba8.take().expect("allocated above");
+        let k = self.kernels.quantize.clone();
+        let args = [&f.params.bytes, &image.texels.bytes, &rgba8.bytes];
+        let launched = self.launch("quantize", "quantize", &k, px as u64, 0, &args);
+        let result = launched.and_then(|()| {
+            self.read_back(&rgba8.bytes, px * 4, "8-bit image", |bytes| {
+                for (o, p) in out.iter_mut().zip(bytes.chunks_exact(4)) {
+                    *o = [p[0], p[1], p[2]];
+                }
+            })
+        });
+        f.rgba8 = Some(rgba8);
+        result
     }
 
     fn device_time(&self) -> Option<Duration> {
