@@ -297,6 +297,20 @@ pub trait Backend {
     fn start_frame(&mut self, _frame: &mut Self::Frame) -> Result<(), Self::Error> {
         Ok(())
     }
+    /// Starts recording the stages issued next on `frame` for replay (a CUDA graph), and
+    /// returns whether this backend records at all; [`Backend::end_recording`] ends it.
+    /// The stages of a recording are not run until [`Backend::replay`].
+    fn start_recording(&mut self, _frame: &mut Self::Frame) -> Result<bool, Self::Error> {
+        Ok(false)
+    }
+    fn end_recording(&mut self, _frame: &mut Self::Frame) -> Result<(), Self::Error> {
+        Ok(())
+    }
+    /// Runs the frame's recording, if it has one: the stages of a whole tile in one
+    /// launch from the host. Returns whether it did.
+    fn replay(&mut self, _frame: &mut Self::Frame) -> Result<bool, Self::Error> {
+        Ok(false)
+    }
     /// Allocates one layer (or the image being unwound) for the frame's tile size.
     fn new_layer(&mut self, frame: &Self::Frame) -> Result<Self::Layer, Self::Error>;
     /// Points the frame at the tile described by `params` (tile fields set).

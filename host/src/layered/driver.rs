@@ -162,8 +162,11 @@ impl<B: Backend> Session<B> {
         backend.start_frame(&mut self.frame)?;
         lap(&mut times.setup);
         let p = scene.params;
-        let layers = self.shape.layers as usize;
-        for (x, y, w, h) in tiles(p.width, p.height, self.tile_pixels) {
+        let tiles = tiles(p.width, p.height, self.tile_pixels);
+        // One tile: the same stages on the same buffers every frame, so the backend may
+        // record them once and replay them as one launch (the params are set outside).
+        let replayable = tiles.len() == 1;
+        for (x, y, w, h) in tiles {
             let params = Params {
                 tile_x: x,
                 tile_y: y,
@@ -171,36 +174,56 @@ impl<B: Backend> Session<B> {
                 tile_height: h,
                 ..p
             };
-            let frame = &mut self.frame;
-            backend.set_tile(frame, &params)?;
-            backend.camera(frame)?;
-            for (bounce, layer) in self.stack.iter_mut().enumerate() {
-                backend.intersect(frame)?;
-                // A scene without lights has nothing to shadow: lighting then sees no lights.
-                if p.num_lights > 0 {
-                    backend.shadows(frame)?;
+            backend.set_tile(&mut self.frame, &params)?;
+            if !(replayable && backend.replay(&mut self.frame)?) {
+                let recording = replayable && backend.start_recording(&mut self.frame)?;
+                let issued = self.issue_tile(backend, p.num_lights > 0);
+                // A recording is ended even when a stage failed, so the backend is usable.
+                if recording {
+                    backend.end_recording(&mut self.frame)?;
                 }
-                backend.lighting(frame, layer)?;
-                if bounce + 1 < layers {
-                    backend.reflect(frame)?;
+                issued?;
+                if recording {
+                    backend.replay(&mut self.frame)?;
                 }
-            }
-            backend.clear(frame, &mut self.image)?;
-            for layer in self.stack.iter().rev() {
-                backend.lerp(frame, &mut self.image, layer)?;
             }
             lap(&mut times.launch);
             // A tile is whole rows or a piece of one row, so it is one run of the image.
             let start = (y * p.width + x) as usize;
             let n = (w * h) as usize;
             let run = start..start + n;
+            let (frame, image) = (&mut self.frame, &self.image);
             match &mut out {
-                Pixels::Float(out) => backend.read(frame, &self.image, &mut out[run])?,
-                Pixels::Rgb8(out) => backend.read_rgb8(frame, &self.image, &mut out[run])?,
+                Pixels::Float(out) => backend.read(frame, image, &mut out[run])?,
+                Pixels::Rgb8(out) => backend.read_rgb8(frame, image, &mut out[run])?,
             }
             lap(&mut times.read);
         }
         Ok(times)
+    }
+
+    /// Every stage of one tile in SPEC order: per bounce intersect, shadows, lighting (the
+    /// bounce's layer) and reflect, then the unwind.
+    fn issue_tile(&mut self, backend: &mut B, lights: bool) -> Result<(), B::Error> {
+        let frame = &mut self.frame;
+        let layers = self.stack.len();
+        backend.camera(frame)?;
+        for (bounce, layer) in self.stack.iter_mut().enumerate() {
+            backend.intersect(frame)?;
+            // A scene without lights has nothing to shadow: lighting then sees no lights.
+            if lights {
+                backend.shadows(frame)?;
+            }
+            backend.lighting(frame, layer)?;
+            if bounce + 1 < layers {
+                backend.reflect(frame)?;
+            }
+        }
+        backend.clear(frame, &mut self.image)?;
+        for layer in self.stack.iter().rev() {
+            backend.lerp(frame, &mut self.image, layer)?;
+        }
+        Ok(())
     }
 }
 

@@ -81,6 +81,9 @@ pub fn config(pixels: u64, shared: u32) -> LaunchConfig {
 /// kernel time.
 pub const READ_BACK: &str = "read-back";
 
+/// The stage name of a replayed frame graph: every stage of a tile in one launch.
+pub const GRAPH: &str = "frame graph";
+
 /// Start and end events of every launch of a render, reused across renders. Elapsed
 /// times are read only after the render's read-back synchronised the stream.
 pub struct StageTimer {

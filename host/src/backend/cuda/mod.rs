@@ -17,7 +17,7 @@ use std::time::Duration;
 
 use cudarc::driver::sys::{self, CUfunction_attribute};
 use cudarc::driver::{
-    CudaContext, CudaFunction, CudaSlice, CudaStream, PinnedHostSlice, PushKernelArg,
+    CudaContext, CudaFunction, CudaGraph, CudaSlice, CudaStream, PinnedHostSlice, PushKernelArg,
 };
 use strata_kernels::{Hit, Light, Params, Ray, Sphere, Texel};
 
@@ -33,7 +33,7 @@ use super::{Backend, Layout};
 use crate::scene::gpu::GpuScene;
 
 /// How a [`CudaBackend`] is opened. [`CudaOptions::from_env`] reads the debug switches.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct CudaOptions {
     /// Device ordinal.
     pub device: usize,
@@ -44,6 +44,21 @@ pub struct CudaOptions {
     pub memory_limit: Option<u64>,
     /// Force the incremental batch / hybrid prefix (tests, STRATA_CUDA_SHARED_SPHERES).
     pub shared_spheres: Option<u32>,
+    /// Record a one-tile frame's launches once as a CUDA graph and replay it (default);
+    /// STRATA_CUDA_GRAPH=0 launches every stage from the host, timed per stage.
+    pub graph: bool,
+}
+
+impl Default for CudaOptions {
+    fn default() -> Self {
+        CudaOptions {
+            device: 0,
+            sync: false,
+            memory_limit: None,
+            shared_spheres: None,
+            graph: true,
+        }
+    }
 }
 
 impl CudaOptions {
@@ -58,6 +73,7 @@ impl CudaOptions {
             sync: std::env::var("STRATA_CUDA_SYNC").is_ok_and(|v| v == "1"),
             memory_limit: num("STRATA_CUDA_MEMORY_LIMIT"),
             shared_spheres: num("STRATA_CUDA_SHARED_SPHERES").map(|n| n as u32),
+            graph: std::env::var("STRATA_CUDA_GRAPH").map_or(true, |v| v != "0"),
         }
     }
 }
@@ -87,6 +103,8 @@ pub struct CudaBackend {
     /// several times faster than a copy into fresh pageable memory (measured on the H100:
     /// 64 MB took 47 ms pageable). Kept between renders of the same tile size.
     staging: Option<PinnedHostSlice<u8>>,
+    /// Between start_recording and end_recording: launches go into a graph, untimed.
+    recording: bool,
 }
 
 /// Larger tiles are read back through pageable memory rather than pinning this much.
@@ -106,6 +124,8 @@ pub struct CudaFrame {
     capacity: u64,
     /// `Params::shared_spheres` for this scene and layout.
     shared_spheres: u32,
+    /// The tile's stages recorded once (one-tile frames), replayed every frame.
+    graph: Option<CudaGraph>,
 }
 
 /// One layer of the stack (or the image being unwound), in device memory.
@@ -174,6 +194,7 @@ impl CudaBackend {
             driver,
             timer,
             staging: None,
+            recording: false,
         })
     }
 
@@ -261,7 +282,11 @@ impl CudaBackend {
             });
         }
         let cfg = launch::config(pixels, shared);
-        let slot = self.timer.start(stage, &self.stream)?;
+        // A recorded launch is timed as part of its replay.
+        let slot = match self.recording {
+            false => Some(self.timer.start(stage, &self.stream)?),
+            true => None,
+        };
         let mut b = self.stream.launch_builder(f);
         for a in args {
             b.arg(*a);
@@ -277,7 +302,9 @@ impl CudaBackend {
             shared,
             source,
         })?;
-        self.timer.end(slot, &self.stream)?;
+        if let Some(slot) = slot {
+            self.timer.end(slot, &self.stream)?;
+        }
         if self.opts.sync {
             self.stream
                 .synchronize()
@@ -384,6 +411,7 @@ impl Backend for CudaBackend {
             params_host,
             capacity: tile_pixels,
             shared_spheres,
+            graph: None,
         })
     }
 
@@ -409,11 +437,16 @@ impl Backend for CudaBackend {
         if pixels > frame.capacity {
             return Err(CudaError::TileTooLarge(pixels, frame.capacity));
         }
-        frame.params_host = Params {
+        let params = Params {
             shared_spheres: frame.shared_spheres,
             ..*params
         };
-        frame.params.upload(&self.stream, &[frame.params_host])
+        // A session's next frame mostly has the same params: no copy then.
+        if params == frame.params_host {
+            return Ok(());
+        }
+        frame.params_host = params;
+        frame.params.upload(&self.stream, &[params])
     }
 
     fn camera(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
@@ -509,9 +542,44 @@ impl Backend for CudaBackend {
     }
 
     fn clear(&mut self, _f: &mut CudaFrame, image: &mut CudaLayer) -> Result<(), CudaError> {
+        if self.recording {
+            return image.texels.clear(&self.stream);
+        }
         let slot = self.timer.start("clear", &self.stream)?;
         image.texels.clear(&self.stream)?;
         self.timer.end(slot, &self.stream)
+    }
+
+    fn start_recording(&mut self, f: &mut CudaFrame) -> Result<bool, CudaError> {
+        // Sync mode waits after every launch, which a capture cannot.
+        if !self.opts.graph || self.opts.sync {
+            return Ok(false);
+        }
+        f.graph = None;
+        self.stream
+            .begin_capture(sys::CUstreamCaptureMode::CU_STREAM_CAPTURE_MODE_THREAD_LOCAL)
+            .ctx("starting the capture of a frame's CUDA graph")?;
+        self.recording = true;
+        Ok(true)
+    }
+
+    fn end_recording(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
+        self.recording = false;
+        f.graph = self
+            .stream
+            .end_capture(sys::CUgraphInstantiate_flags(0))
+            .ctx("instantiating a frame's CUDA graph")?;
+        Ok(())
+    }
+
+    fn replay(&mut self, f: &mut CudaFrame) -> Result<bool, CudaError> {
+        let Some(graph) = &f.graph else {
+            return Ok(false);
+        };
+        let slot = self.timer.start(launch::GRAPH, &self.stream)?;
+        graph.launch().ctx("launching a frame's CUDA graph")?;
+        self.timer.end(slot, &self.stream)?;
+        Ok(true)
     }
 
     fn read(
