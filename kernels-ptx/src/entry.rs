@@ -28,7 +28,7 @@ use core::slice;
 
 use crate::intersect::{finish, nearest_in, Nearest, NO_HIT_RECORD};
 use crate::types::{Hit, Light, Params, Ray, Sphere, Texel};
-use crate::{camera, intersect, lerp, lighting, quantize, reflect, shadows};
+use crate::{camera, fused, intersect, lerp, lighting, quantize, reflect, shadows};
 
 /// The tile pixel of this thread.
 #[inline(always)]
@@ -336,4 +336,32 @@ pub unsafe extern "ptx-kernel" fn quantize(
         return;
     }
     *out.add(i as usize) = quantize::rgba8(*image.add(i as usize));
+}
+
+/// One bounce of the fused pipeline: closest hit, shadow rays, the layer texel and the
+/// next ray, with the spheres read from global memory.
+///
+/// # Safety
+/// See the module docs; reads and rewrites `rays[0..tile_pixels]`, writes
+/// `layer[0..tile_pixels]`.
+///
+/// # Thread Mapping
+/// One thread per tile pixel.
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn bounce_fused(
+    params: *const Params,
+    rays: *mut Ray,
+    spheres: *const Sphere,
+    lights: *const Light,
+    layer: *mut Texel,
+) {
+    let p = &*params;
+    let i = pixel_index();
+    if i >= p.tile_pixels() {
+        return;
+    }
+    let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
+    let lights = slice::from_raw_parts(lights, p.num_lights as usize);
+    let ray = &mut *rays.add(i as usize);
+    *layer.add(i as usize) = fused::bounce(p, ray, spheres, lights);
 }

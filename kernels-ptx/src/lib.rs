@@ -28,6 +28,6 @@ pub mod math;
 pub mod stages;
 pub mod types;
 
-pub use stages::{camera, intersect, lerp, lighting, quantize, reflect, shadows};
+pub use stages::{camera, fused, intersect, lerp, lighting, quantize, reflect, shadows};
 
 pub use types::*;

@@ -8,6 +8,9 @@ pub enum WgpuError {
     #[error("no wgpu adapter found{0}")]
     NoAdapter(String),
 
+    #[error("{0} is not implemented on wgpu")]
+    Unsupported(&'static str),
+
     #[error("could not open a device on adapter {adapter}: {source}")]
     RequestDevice {
         adapter: String,

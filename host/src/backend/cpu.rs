@@ -4,8 +4,8 @@ use std::convert::Infallible;
 
 use rayon::prelude::*;
 use strata_kernels::{
-    camera, intersect, lerp, lighting, quantize, reflect, shadows, Hit, Light, Params, Ray, Sphere,
-    Texel,
+    camera, fused, intersect, lerp, lighting, quantize, reflect, shadows, Hit, Light, Params, Ray,
+    Sphere, Texel,
 };
 
 use super::Backend;
@@ -128,6 +128,16 @@ impl Backend for CpuBackend {
             .par_iter_mut()
             .zip(&f.hits[..n])
             .for_each(|(ray, hit)| *ray = reflect::bounce(ray, hit, spheres));
+        Ok(())
+    }
+
+    fn fused_bounce(&mut self, f: &mut CpuFrame, layer: &mut Vec<Texel>) -> Result<(), Infallible> {
+        let (p, n) = (f.params, f.pixels());
+        let (spheres, lights) = (&f.spheres, &f.lights);
+        f.rays[..n]
+            .par_iter_mut()
+            .zip(&mut layer[..n])
+            .for_each(|(ray, t)| *t = fused::bounce(&p, ray, spheres, lights));
         Ok(())
     }
 

@@ -48,11 +48,39 @@ impl Layout {
     }
 }
 
+/// `--pipeline`: how the stages of a bounce are launched.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Pipeline {
+    /// The paper's kernels: intersect, shadows, lighting and reflect, one launch each.
+    #[default]
+    Split,
+    /// One kernel per bounce doing all four (the hit and the shadow mask stay in
+    /// registers); still one layer per bounce, unwound by lerp. CPU and CUDA.
+    Fused,
+}
+
+impl Pipeline {
+    pub const ALL: [Pipeline; 2] = [Pipeline::Split, Pipeline::Fused];
+    pub fn name(self) -> &'static str {
+        match self {
+            Pipeline::Split => "split",
+            Pipeline::Fused => "fused",
+        }
+    }
+}
+
 /// A backend failed to open or to render.
 #[derive(Debug, thiserror::Error)]
 pub enum BackendError {
     #[error("backend {0} is not available: {1}")]
     Unavailable(&'static str, String),
+    #[error(
+        "--pipeline {pipeline} is not implemented on the {backend} backend (use --pipeline split)"
+    )]
+    NoPipeline {
+        pipeline: &'static str,
+        backend: &'static str,
+    },
     #[cfg(feature = "cuda")]
     #[error(transparent)]
     Cuda(#[from] cuda::CudaError),
@@ -65,6 +93,7 @@ pub enum BackendError {
 /// render of a scene of the same shape (steady-state frames: no allocation, no plan).
 pub struct Served<B: Backend> {
     pub backend: B,
+    pipeline: Pipeline,
     session: Option<Session<B>>,
 }
 
@@ -72,6 +101,7 @@ impl<B: Backend> Served<B> {
     fn new(backend: B) -> Self {
         Served {
             backend,
+            pipeline: Pipeline::Split,
             session: None,
         }
     }
@@ -81,11 +111,11 @@ impl<B: Backend> Served<B> {
     fn render_into(&mut self, scene: &GpuScene, out: Pixels<'_>) -> Result<HostTimes, B::Error> {
         let start = std::time::Instant::now();
         let session = match &mut self.session {
-            Some(s) if s.fits(scene) => s,
+            Some(s) if s.fits(scene, self.pipeline) => s,
             slot => {
                 // The old session's buffers go before the new ones are allocated.
                 *slot = None;
-                slot.insert(Session::open(&mut self.backend, scene)?)
+                slot.insert(Session::open(&mut self.backend, scene, self.pipeline)?)
             }
         };
         let opened = start.elapsed();
@@ -170,6 +200,27 @@ impl AnyBackend {
             "wgpu",
             "strata was built without the `wgpu` feature".into(),
         ))
+    }
+
+    /// Launches the bounces with `pipeline` from the next render on; a clear error where
+    /// this backend does not have it.
+    pub fn set_pipeline(&mut self, pipeline: Pipeline) -> Result<(), BackendError> {
+        match self {
+            AnyBackend::Cpu(b) => b.pipeline = pipeline,
+            #[cfg(feature = "cuda")]
+            AnyBackend::Cuda(b) => b.pipeline = pipeline,
+            #[cfg(feature = "wgpu")]
+            AnyBackend::Wgpu(b) => {
+                if pipeline != Pipeline::Split {
+                    return Err(BackendError::NoPipeline {
+                        pipeline: pipeline.name(),
+                        backend: "wgpu",
+                    });
+                }
+                b.pipeline = pipeline
+            }
+        }
+        Ok(())
     }
 
     pub fn describe(&self) -> String {
@@ -327,6 +378,13 @@ pub trait Backend {
         layer: &mut Self::Layer,
     ) -> Result<(), Self::Error>;
     fn reflect(&mut self, frame: &mut Self::Frame) -> Result<(), Self::Error>;
+    /// The fused pipeline's bounce: intersect, shadows, lighting (writing `layer`) and
+    /// reflect in one launch.
+    fn fused_bounce(
+        &mut self,
+        frame: &mut Self::Frame,
+        layer: &mut Self::Layer,
+    ) -> Result<(), Self::Error>;
     /// image = lerp(image, layer), every texel of the tile.
     fn lerp(
         &mut self,

@@ -99,6 +99,9 @@ impl Backend for WgpuBackend {
     fn reflect(&mut self, frame: &mut Frame) -> Result<(), WgpuError> {
         self.engine.reflect(frame)
     }
+    fn fused_bounce(&mut self, _frame: &mut Frame, _layer: &mut Layer) -> Result<(), WgpuError> {
+        Err(WgpuError::Unsupported("the fused pipeline"))
+    }
     fn lerp(
         &mut self,
         frame: &mut Frame,

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
-use strata::backend::{AnyBackend, BackendKind, Layout};
+use strata::backend::{AnyBackend, BackendKind, Layout, Pipeline};
 use strata::scene::gpu::GpuScene;
 
 use super::render::{load_scene, scene_summary, Algorithm};
@@ -27,6 +27,9 @@ pub struct BenchArgs {
     pub warmup: usize,
     #[arg(long)]
     pub bounces: Option<u32>,
+    /// How the stages of a bounce are launched.
+    #[arg(long, value_enum, default_value_t = Pipeline::Split)]
+    pub pipeline: Pipeline,
     /// Time renders that read back the 8-bit image (quantised on the device), as `render`
     /// does when only a PNG is asked for.
     #[arg(long)]
@@ -94,7 +97,8 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         let label;
         if a.algorithm == Algorithm::Layered {
             let mut b = AnyBackend::open(a.backend, layout)?;
-            println!("{}", b.describe());
+            b.set_pipeline(a.pipeline)?;
+            println!("{} [{} pipeline]", b.describe(), a.pipeline.name());
             label = match b.kind() {
                 BackendKind::Cpu => "layered".to_string(),
                 _ => layout.name().to_string(),
@@ -122,7 +126,14 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
             label = format!("{:?}", a.algorithm).to_lowercase();
             for i in 0..a.warmup + a.renders {
                 let t = Instant::now();
-                super::render::render(&scene, bounces, a.algorithm, BackendKind::Cpu, layout)?;
+                super::render::render(
+                    &scene,
+                    bounces,
+                    a.algorithm,
+                    BackendKind::Cpu,
+                    layout,
+                    Pipeline::Split,
+                )?;
                 if i >= a.warmup {
                     wall.push(t.elapsed());
                 }

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context;
-use strata::backend::{AnyBackend, BackendKind, Layout};
+use strata::backend::{AnyBackend, BackendKind, Layout, Pipeline};
 use strata::image_io::Image;
 use strata::metrics::Comparison;
 use strata::reference::recursive;
@@ -64,6 +64,8 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     let mut cpu = AnyBackend::open(BackendKind::Cpu, Layout::Naive)?;
     let image = timed(&mut cpu, &gpu, "cpu")?;
     row("cpu layered", &image, &reference, "reference")?;
+    let fused = other_pipelines(&mut cpu, &gpu, "cpu", &image, &mut row)?;
+    row("cpu fused", &fused, &reference, "reference")?;
 
     let mut skipped = Vec::new();
     // The naive-layout image of each GPU backend that ran, for the cross-backend row.
@@ -80,6 +82,11 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
                 Ok(mut b) => {
                     let image = timed(&mut b, &gpu, &label)?;
                     row(&label, &image, &reference, "reference")?;
+                    // The fused pipeline reads the spheres as the naive layout does.
+                    if layout == Layout::Naive && kind == BackendKind::Cuda {
+                        let fused = other_pipelines(&mut b, &gpu, &name, &image, &mut row)?;
+                        row(&format!("{name} fused"), &fused, &reference, "reference")?;
+                    }
                     images.push((label, image));
                 }
                 Err(e) if !required => {
@@ -115,6 +122,44 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     } else {
         anyhow::bail!("check {}: failed: {}", a.scene.display(), failed.join(", "))
     }
+}
+
+/// The checks of one backend beyond its split-pipeline image `split`: the 8-bit image
+/// read back (quantised on the device by the GPU backends) must be the quantised floats
+/// byte for byte, and the fused pipeline's image is returned for its rows.
+fn other_pipelines(
+    b: &mut AnyBackend,
+    gpu: &GpuScene,
+    name: &str,
+    split: &Image,
+    row: &mut impl FnMut(&str, &Image, &Image, &str) -> anyhow::Result<()>,
+) -> anyhow::Result<Image> {
+    let (rgb8, _) = b
+        .render_rgb8_timed(gpu)
+        .with_context(|| format!("rendering the 8-bit image with {name}"))?;
+    let quantised = split.to_rgb8();
+    let pairs = rgb8.pixels.iter().zip(&quantised.pixels);
+    let differ = pairs.filter(|(a, b)| a != b).count();
+    println!(
+        "  {:<18} vs its floats  {}  {differ} of {} pixels differ",
+        format!("{name} 8-bit"),
+        if differ == 0 { "PASS" } else { "FAIL" },
+        rgb8.pixels.len()
+    );
+    anyhow::ensure!(
+        differ == 0,
+        "{name}: the 8-bit read-back differs from the quantised floats"
+    );
+    b.set_pipeline(Pipeline::Fused)?;
+    let fused = timed(b, gpu, &format!("{name} fused"))?;
+    b.set_pipeline(Pipeline::Split)?;
+    row(
+        &format!("{name} fused"),
+        &fused,
+        split,
+        &format!("{name} split"),
+    )?;
+    Ok(fused)
 }
 
 /// One render, with its wall (and device, where measured) time printed.

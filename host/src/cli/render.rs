@@ -1,7 +1,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use strata::backend::{AnyBackend, BackendKind, Layout};
+use strata::backend::{AnyBackend, BackendKind, Layout, Pipeline};
 use strata::image_io::{self, Image};
 use strata::scene::{self, gpu::GpuScene, Scene, MAX_BOUNCES};
 
@@ -29,6 +29,10 @@ pub struct RenderArgs {
     /// How the GPU intersect stage holds the sphere list.
     #[arg(long, value_enum, default_value_t = Layout::Naive)]
     pub layout: Layout,
+    /// How the stages of a bounce are launched (split: the paper's kernels; fused: one
+    /// kernel per bounce, CPU and CUDA).
+    #[arg(long, value_enum, default_value_t = Pipeline::Split)]
+    pub pipeline: Pipeline,
     /// Override the scene's max_bounces (0 ..= 1024).
     #[arg(long)]
     pub bounces: Option<u32>,
@@ -67,6 +71,7 @@ pub fn render(
     algorithm: Algorithm,
     backend: BackendKind,
     layout: Layout,
+    pipeline: Pipeline,
 ) -> anyhow::Result<(Image, String)> {
     if algorithm != Algorithm::Layered && !matches!(backend, BackendKind::Auto | BackendKind::Cpu) {
         anyhow::bail!("--algorithm {algorithm:?} runs on the CPU only; --backend {backend:?} applies to --algorithm layered");
@@ -82,6 +87,7 @@ pub fn render(
         ),
         Algorithm::Layered => {
             let mut b = AnyBackend::open(backend, layout)?;
+            b.set_pipeline(pipeline)?;
             let image = b.render(&GpuScene::new(scene, bounces))?;
             (image, b.describe())
         }
@@ -94,11 +100,19 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     let device = if a.float_out.is_none() && a.algorithm == Algorithm::Layered {
         // Only the PNG is asked for: the GPU backends quantise on the device.
         let mut b = AnyBackend::open(a.backend, a.layout)?;
+        b.set_pipeline(a.pipeline)?;
         let (image, _) = b.render_rgb8_timed(&GpuScene::new(&scene, bounces))?;
         image_io::write_png8(&a.output, &image)?;
         b.describe()
     } else {
-        let (image, device) = render(&scene, bounces, a.algorithm, a.backend, a.layout)?;
+        let (image, device) = render(
+            &scene,
+            bounces,
+            a.algorithm,
+            a.backend,
+            a.layout,
+            a.pipeline,
+        )?;
         image_io::write_png(&a.output, &image)?;
         if let Some(pfm) = &a.float_out {
             image_io::write_pfm(pfm, &image)?;

@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use strata_kernels::Params;
 
-use crate::backend::Backend;
+use crate::backend::{Backend, Pipeline};
 use crate::image_io::Image;
 use crate::scene::gpu::GpuScene;
 
@@ -79,16 +79,18 @@ struct Shape {
     layers: u32,
     spheres: usize,
     lights: usize,
+    pipeline: Pipeline,
 }
 
 impl Shape {
-    fn of(scene: &GpuScene) -> Shape {
+    fn of(scene: &GpuScene, pipeline: Pipeline) -> Shape {
         Shape {
             width: scene.params.width,
             height: scene.params.height,
             layers: scene.traced_layers(),
             spheres: scene.spheres.len(),
             lights: scene.lights.len(),
+            pipeline,
         }
     }
 }
@@ -110,9 +112,10 @@ pub struct Session<B: Backend> {
 }
 
 impl<B: Backend> Session<B> {
-    /// Plans the tiles, uploads `scene` and allocates the frame and the layer stack.
-    pub fn open(backend: &mut B, scene: &GpuScene) -> Result<Self, B::Error> {
-        let shape = Shape::of(scene);
+    /// Plans the tiles, uploads `scene` and allocates the frame and the layer stack, for
+    /// bounces launched as `pipeline`.
+    pub fn open(backend: &mut B, scene: &GpuScene, pipeline: Pipeline) -> Result<Self, B::Error> {
+        let shape = Shape::of(scene, pipeline);
         let total = shape.width as u64 * shape.height as u64;
         let tile_pixels = backend.max_tile_pixels(scene, shape.layers)?.min(total);
         let frame = backend.begin(scene, tile_pixels)?;
@@ -131,9 +134,9 @@ impl<B: Backend> Session<B> {
         })
     }
 
-    /// Whether this session's buffers serve `scene`.
-    pub fn fits(&self, scene: &GpuScene) -> bool {
-        self.shape == Shape::of(scene)
+    /// Whether this session's buffers serve `scene` launched as `pipeline`.
+    pub fn fits(&self, scene: &GpuScene, pipeline: Pipeline) -> bool {
+        self.shape == Shape::of(scene, pipeline)
     }
 
     /// Renders `scene` (of the session's shape, see [`Session::fits`]) into `out`,
@@ -152,7 +155,7 @@ impl<B: Backend> Session<B> {
             clock = now;
         };
         assert!(
-            self.fits(scene),
+            self.fits(scene, self.shape.pipeline),
             "a session renders scenes of its own shape"
         );
         if !same_scene(&self.uploaded, scene) {
@@ -203,20 +206,29 @@ impl<B: Backend> Session<B> {
     }
 
     /// Every stage of one tile in SPEC order: per bounce intersect, shadows, lighting (the
-    /// bounce's layer) and reflect, then the unwind.
+    /// bounce's layer) and reflect (or the fused bounce doing all four), then the unwind.
     fn issue_tile(&mut self, backend: &mut B, lights: bool) -> Result<(), B::Error> {
         let frame = &mut self.frame;
         let layers = self.stack.len();
         backend.camera(frame)?;
-        for (bounce, layer) in self.stack.iter_mut().enumerate() {
-            backend.intersect(frame)?;
-            // A scene without lights has nothing to shadow: lighting then sees no lights.
-            if lights {
-                backend.shadows(frame)?;
+        match self.shape.pipeline {
+            Pipeline::Split => {
+                for (bounce, layer) in self.stack.iter_mut().enumerate() {
+                    backend.intersect(frame)?;
+                    // Without lights there is nothing to shadow: lighting sees no lights.
+                    if lights {
+                        backend.shadows(frame)?;
+                    }
+                    backend.lighting(frame, layer)?;
+                    if bounce + 1 < layers {
+                        backend.reflect(frame)?;
+                    }
+                }
             }
-            backend.lighting(frame, layer)?;
-            if bounce + 1 < layers {
-                backend.reflect(frame)?;
+            Pipeline::Fused => {
+                for layer in self.stack.iter_mut() {
+                    backend.fused_bounce(frame, layer)?;
+                }
             }
         }
         backend.clear(frame, &mut self.image)?;
@@ -245,7 +257,7 @@ pub fn render_timed<B: Backend>(
     scene: &GpuScene,
 ) -> Result<(Image, HostTimes), B::Error> {
     let start = Instant::now();
-    let mut session = Session::open(backend, scene)?;
+    let mut session = Session::open(backend, scene, Pipeline::Split)?;
     let opened = start.elapsed();
     let mut out = Image::new(scene.params.width, scene.params.height);
     let mut times = session.render(backend, scene, Pixels::Float(&mut out.pixels))?;

@@ -16,6 +16,20 @@ pub fn shade(
     lights: &[Light],
     mask: &[u32],
 ) -> Texel {
+    shade_with(p, ray, hit, spheres, lights, |k| is_visible(mask, k))
+}
+
+/// [`shade`] with light k's visibility from `visible(k)`: the shadow stage's mask, or a
+/// shadow ray traced on the spot (the fused pipeline), asked only for lights that count.
+#[inline(always)]
+pub fn shade_with(
+    p: &Params,
+    ray: &Ray,
+    hit: &Hit,
+    spheres: &[Sphere],
+    lights: &[Light],
+    visible: impl Fn(usize) -> bool,
+) -> Texel {
     if ray.alive == 0 {
         return [0.0; 4];
     }
@@ -32,7 +46,7 @@ pub fn shade(
     let v = -Vec3::from_array(ray.dir);
     let mut local = color.mul_elem(Vec3::from_array(p.ambient));
     for (k, light) in lights.iter().enumerate() {
-        if !is_visible(mask, k) {
+        if !visible(k) {
             continue;
         }
         let lc = Vec3::from_array(light.color);

@@ -3,6 +3,7 @@
 //! data and returns that pixel's result; looping over pixels is the caller's business.
 
 pub mod camera;
+pub mod fused;
 pub mod intersect;
 pub mod lerp;
 pub mod lighting;

@@ -54,7 +54,7 @@ pub fn ptx_arity(kernel: &str) -> Option<usize> {
 
 /// The buffers the host passes to each kernel (mod.rs), checked against the PTX's own
 /// parameter lists when the module loads and by a test without a GPU.
-pub const ARITY: [(&str, usize); 9] = [
+pub const ARITY: [(&str, usize); 10] = [
     ("camera", 2),
     ("intersect_naive", 4),
     ("intersect_incremental", 4),
@@ -64,6 +64,7 @@ pub const ARITY: [(&str, usize); 9] = [
     ("reflect", 4),
     ("lerp", 3),
     ("quantize", 3),
+    ("bounce_fused", 5),
 ];
 
 /// The host's parameter count of `kernel`.
@@ -82,6 +83,7 @@ pub struct Kernels {
     pub reflect: CudaFunction,
     pub lerp: CudaFunction,
     pub quantize: CudaFunction,
+    pub bounce_fused: CudaFunction,
     /// Kept so the functions stay valid (cudarc also holds it through each function).
     _module: Arc<CudaModule>,
 }
@@ -125,6 +127,7 @@ impl Kernels {
             reflect: f("reflect")?,
             lerp: f("lerp")?,
             quantize: f("quantize")?,
+            bounce_fused: f("bounce_fused")?,
             _module: module,
         })
     }

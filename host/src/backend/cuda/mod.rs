@@ -250,13 +250,23 @@ impl CudaBackend {
             })?);
         }
         let staging = self.staging.as_mut().expect("allocated above");
+        // cudarc copies the destination's whole length: hand it exactly `bytes` of the
+        // (pinned, so still DMA'd) staging memory.
+        let dst = &mut staging.as_mut_slice().map_err(sync_error)?[..bytes];
         let slot = self.timer.start(launch::READ_BACK, &self.stream)?;
         self.stream
-            .memcpy_dtoh(&src.slice(..bytes), staging)
+            .memcpy_dtoh(&src.slice(..bytes), dst)
             .map_err(copy_error)?;
         self.timer.end(slot, &self.stream)?;
         self.stream.synchronize().map_err(sync_error)?;
-        use_bytes(&staging.as_slice().map_err(sync_error)?[..bytes]);
+        use_bytes(
+            &self
+                .staging
+                .as_ref()
+                .expect("allocated above")
+                .as_slice()
+                .map_err(sync_error)?[..bytes],
+        );
         Ok(())
     }
 
@@ -527,6 +537,19 @@ impl Backend for CudaBackend {
             &f.spheres.bytes,
         ];
         self.launch("reflect", "reflect", &k, px, 0, &args)
+    }
+
+    fn fused_bounce(&mut self, f: &mut CudaFrame, layer: &mut CudaLayer) -> Result<(), CudaError> {
+        let k = self.kernels.bounce_fused.clone();
+        let px = f.params_host.tile_pixels() as u64;
+        let args = [
+            &f.params.bytes,
+            &f.rays.bytes,
+            &f.spheres.bytes,
+            &f.lights.bytes,
+            &layer.texels.bytes,
+        ];
+        self.launch("fused bounce", "bounce_fused", &k, px, 0, &args)
     }
 
     fn lerp(

@@ -1,0 +1,23 @@
+//! The fused pipeline's one stage: intersect, shadows, lighting and reflect of one bounce
+//! of one pixel in a single pass (`--pipeline fused`). It still writes one layer per
+//! bounce, unwound by lerp as in the split pipeline; only the hit record and the shadow
+//! mask stay in registers instead of going through memory between four launches.
+
+use crate::intersect::closest_hit;
+use crate::lighting::shade_with;
+use crate::math::Vec3;
+use crate::reflect;
+use crate::shadows::{occluded, offset_origin};
+use crate::types::{Light, Params, Ray, Sphere, Texel};
+
+/// The bounce's layer texel of `ray`, which becomes the next bounce's ray.
+#[inline(always)]
+pub fn bounce(p: &Params, ray: &mut Ray, spheres: &[Sphere], lights: &[Light]) -> Texel {
+    let hit = closest_hit(ray, spheres);
+    let origin = offset_origin(Vec3::from_array(hit.point), Vec3::from_array(hit.normal));
+    let texel = shade_with(p, ray, &hit, spheres, lights, |k| {
+        !occluded(origin, Vec3::from_array(lights[k].position), spheres)
+    });
+    *ray = reflect::bounce(ray, &hit, spheres);
+    texel
+}
