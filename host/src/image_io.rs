@@ -21,7 +21,35 @@ pub struct Image {
     pub pixels: Vec<[f32; 3]>,
 }
 
+/// An 8-bit RGB image (SPEC "Output"), row 0 at the top: what a PNG holds, and what a
+/// GPU backend quantises on the device when no float output is asked for.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Image8 {
+    pub width: u32,
+    pub height: u32,
+    pub pixels: Vec<[u8; 3]>,
+}
+
+impl Image8 {
+    pub fn new(width: u32, height: u32) -> Self {
+        Image8 {
+            width,
+            height,
+            pixels: vec![[0; 3]; width as usize * height as usize],
+        }
+    }
+}
+
 impl Image {
+    /// The 8-bit image SPEC "Output" stores.
+    pub fn to_rgb8(&self) -> Image8 {
+        Image8 {
+            width: self.width,
+            height: self.height,
+            pixels: self.pixels.iter().map(|c| c.map(to_u8)).collect(),
+        }
+    }
+
     pub fn new(width: u32, height: u32) -> Self {
         Image {
             width,
@@ -121,7 +149,7 @@ impl Format {
 
     fn encode(self, img: &Image, w: &mut dyn Write) -> Result<(), EncodeError> {
         match self {
-            Format::Png => encode_png(img, w),
+            Format::Png => encode_png(&img.to_rgb8(), w),
             Format::Pfm => encode_pfm(img, w).map_err(EncodeError::Io),
         }
     }
@@ -390,6 +418,17 @@ impl Outputs {
         self.commit_with(|format, w| format.encode(img, w))
     }
 
+    /// [`Outputs::commit`] of an 8-bit image (read back quantised from a GPU): PNG
+    /// outputs only, since the floats a PFM holds are gone.
+    pub fn commit_rgb8(self, img: &Image8) -> Result<(), ImageError> {
+        self.commit_with(|format, w| match format {
+            Format::Png => encode_png(img, w),
+            Format::Pfm => Err(EncodeError::Io(io::Error::other(
+                "an 8-bit image has no floats to write as PFM",
+            ))),
+        })
+    }
+
     fn commit_with<F>(mut self, mut fill: F) -> Result<(), ImageError>
     where
         F: FnMut(Format, &mut dyn Write) -> Result<(), EncodeError>,
@@ -455,22 +494,25 @@ where
         .commit_with(|_, w| (fill.take().expect("one output"))(w).map_err(EncodeError::Io))
 }
 
-/// The 8-bit value SPEC "Output" stores: round(clamp(c, 0, 1) * 255), no gamma (NaN -> 0).
-pub fn to_u8(c: f32) -> u8 {
-    (c.clamp(0.0, 1.0) * 255.0).round() as u8
-}
+/// The 8-bit value SPEC "Output" stores: round(clamp(c, 0, 1) * 255), no gamma (NaN -> 0);
+/// the kernels' own function, so a GPU-quantised image is byte for byte this one.
+pub use strata_kernels::quantize::to_u8;
 
 /// 8-bit RGB PNG of the clamped image.
 pub fn write_png(path: &Path, img: &Image) -> Result<(), ImageError> {
     Outputs::prepare(&[(path, Some(Format::Png))], &[])?.commit(img)
 }
 
-fn encode_png(img: &Image, w: &mut dyn Write) -> Result<(), EncodeError> {
+/// 8-bit RGB PNG of an 8-bit image.
+pub fn write_png8(path: &Path, img: &Image8) -> Result<(), ImageError> {
+    Outputs::prepare(&[(path, Some(Format::Png))], &[])?.commit_rgb8(img)
+}
+
+fn encode_png(img: &Image8, w: &mut dyn Write) -> Result<(), EncodeError> {
     use image::ImageEncoder;
-    let bytes: Vec<u8> = img.pixels.iter().flatten().map(|&c| to_u8(c)).collect();
     image::codecs::png::PngEncoder::new(w)
         .write_image(
-            &bytes,
+            bytemuck::cast_slice(&img.pixels),
             img.width,
             img.height,
             image::ExtendedColorType::Rgb8,

@@ -11,7 +11,8 @@ use std::mem::size_of;
 
 use rayon::prelude::*;
 use strata_kernels::{
-    camera, intersect, lerp, lighting, reflect, shadows, Hit, Light, Params, Ray, Sphere, Texel,
+    camera, fused, intersect, lerp, lighting, quantize, reflect, shadows, Hit, Light, Params, Ray,
+    Sphere, Texel,
 };
 
 use super::memory::{self, Available};
@@ -141,6 +142,13 @@ impl Backend for CpuBackend {
         })
     }
 
+    fn update(&mut self, frame: &mut CpuFrame, scene: &GpuScene) -> Result<(), CpuError> {
+        frame.params = scene.params;
+        frame.spheres.copy_from_slice(&scene.spheres);
+        frame.lights.copy_from_slice(&scene.lights);
+        Ok(())
+    }
+
     fn new_layer(&mut self, frame: &CpuFrame) -> Result<Vec<Texel>, CpuError> {
         try_vec("layer", frame.rays.len(), [0.0; 4])
     }
@@ -207,6 +215,16 @@ impl Backend for CpuBackend {
         Ok(())
     }
 
+    fn fused_bounce(&mut self, f: &mut CpuFrame, layer: &mut Vec<Texel>) -> Result<(), CpuError> {
+        let (p, n) = (f.params, f.pixels());
+        let (spheres, lights) = (&f.spheres, &f.lights);
+        f.rays[..n]
+            .par_iter_mut()
+            .zip(&mut layer[..n])
+            .for_each(|(ray, t)| *t = fused::bounce(&p, ray, spheres, lights));
+        Ok(())
+    }
+
     fn lerp(
         &mut self,
         f: &mut CpuFrame,
@@ -233,6 +251,18 @@ impl Backend for CpuBackend {
         out: &mut [[f32; 3]],
     ) -> Result<(), CpuError> {
         super::copy_rgb(&image[..f.pixels()], out);
+        Ok(())
+    }
+
+    fn read_rgb8(
+        &mut self,
+        f: &mut CpuFrame,
+        image: &Vec<Texel>,
+        out: &mut [[u8; 3]],
+    ) -> Result<(), CpuError> {
+        out.par_iter_mut()
+            .zip(&image[..f.pixels()])
+            .for_each(|(o, t)| *o = [t[0], t[1], t[2]].map(quantize::to_u8));
         Ok(())
     }
 }

@@ -1,8 +1,8 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use strata::backend::{AnyBackend, BackendKind, Layout};
-use strata::image_io::{Format, Image, Outputs};
+use strata::backend::{AnyBackend, BackendKind, Layout, Pipeline};
+use strata::image_io::{Format, Image, Image8, Outputs};
 use strata::scene::{self, gpu::GpuScene, Scene, MAX_BOUNCES};
 
 use super::plural;
@@ -34,6 +34,10 @@ pub struct RenderArgs {
     /// --backend cpu and the CPU-only algorithms, which have no layouts).
     #[arg(long, value_enum)]
     pub layout: Option<Layout>,
+    /// How the stages of a bounce are launched (split: the paper's kernels; fused: one
+    /// kernel per bounce, CPU and CUDA).
+    #[arg(long, value_enum, default_value_t = Pipeline::Split)]
+    pub pipeline: Pipeline,
     /// Override the scene's max_bounces.
     #[arg(long, value_parser = bounces_parser())]
     pub bounces: Option<u32>,
@@ -77,33 +81,71 @@ pub fn render(
     algorithm: Algorithm,
     backend: BackendKind,
     layout: Layout,
+    pipeline: Pipeline,
 ) -> anyhow::Result<(Image, String)> {
-    render_progress(scene, bounces, algorithm, backend, layout, &|_, _| {})
+    let (image, device) = render_progress(
+        scene,
+        bounces,
+        algorithm,
+        backend,
+        layout,
+        pipeline,
+        false,
+        &|_, _| {},
+    )?;
+    Ok((image.into_float().expect("floats were asked for"), device))
+}
+
+/// A rendered image: linear floats, or the 8-bit image a GPU backend quantised.
+pub enum Rendered {
+    Float(Image),
+    Rgb8(Image8),
+}
+
+impl Rendered {
+    pub fn into_float(self) -> Option<Image> {
+        match self {
+            Rendered::Float(image) => Some(image),
+            Rendered::Rgb8(_) => None,
+        }
+    }
 }
 
 /// [`render`], reporting the layered driver's progress as
-/// [`strata::layered::render_progress`] does (the CPU-only algorithms report none).
+/// [`strata::layered::render_progress`] does (the CPU-only algorithms report none); with
+/// `rgb8` the layered algorithm reads back the 8-bit image (the CPU-only ones give floats).
+#[allow(clippy::too_many_arguments)]
 pub fn render_progress(
     scene: &Scene,
     bounces: u32,
     algorithm: Algorithm,
     backend: BackendKind,
     layout: Layout,
+    pipeline: Pipeline,
+    rgb8: bool,
     progress: &dyn Fn(u64, u64),
-) -> anyhow::Result<(Image, String)> {
+) -> anyhow::Result<(Rendered, String)> {
     super::options::check(algorithm, backend, &[])?;
     Ok(match algorithm {
         Algorithm::Recursive => (
-            strata::reference::recursive::render(scene, bounces),
+            Rendered::Float(strata::reference::recursive::render(scene, bounces)),
             "cpu (recursive, f64, 1 thread)".into(),
         ),
         Algorithm::Naive => (
-            strata::reference::naive::render(&GpuScene::new(scene, bounces)),
+            Rendered::Float(strata::reference::naive::render(&GpuScene::new(
+                scene, bounces,
+            ))),
             "cpu (naive, f32)".into(),
         ),
         Algorithm::Layered => {
             let mut b = AnyBackend::open(backend, layout)?;
-            let (image, _) = b.render_progress(&GpuScene::new(scene, bounces), progress)?;
+            b.set_pipeline(pipeline)?;
+            let gpu = GpuScene::new(scene, bounces);
+            let image = if rgb8 {
+                Rendered::Rgb8(b.render_rgb8_progress(&gpu, progress)?.0)
+            } else {
+                Rendered::Float(b.render_progress(&gpu, progress)?.0)
+            };
             (image, b.describe())
         }
     })
@@ -146,6 +188,9 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
         a.algorithm,
         a.backend,
         a.layout.unwrap_or_default(),
+        a.pipeline,
+        // Only the PNG is asked for: the GPU backends quantise on the device.
+        a.float_out.is_none(),
         &progress,
     );
     let elapsed = start.elapsed();
@@ -153,7 +198,10 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
         bar.finish_and_clear();
     }
     let (image, device) = rendered?;
-    pending.commit(&image)?;
+    match &image {
+        Rendered::Float(image) => pending.commit(image)?,
+        Rendered::Rgb8(image) => pending.commit_rgb8(image)?,
+    }
     let mut written = a.output.display().to_string();
     if let Some(pfm) = &a.float_out {
         written += &format!(", {}", pfm.display());

@@ -3,8 +3,10 @@
 //! data and returns that pixel's result; looping over pixels is the caller's business.
 
 pub mod camera;
+pub mod fused;
 pub mod intersect;
 pub mod lerp;
 pub mod lighting;
+pub mod quantize;
 pub mod reflect;
 pub mod shadows;

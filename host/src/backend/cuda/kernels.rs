@@ -54,7 +54,7 @@ pub fn ptx_arity(kernel: &str) -> Option<usize> {
 
 /// The buffers the host passes to each kernel (mod.rs), checked against the PTX's own
 /// parameter lists when the module loads and by a test without a GPU.
-pub const ARITY: [(&str, usize); 8] = [
+pub const ARITY: [(&str, usize); 10] = [
     ("camera", 2),
     ("intersect_naive", 4),
     ("intersect_incremental", 4),
@@ -63,6 +63,8 @@ pub const ARITY: [(&str, usize); 8] = [
     ("lighting", 7),
     ("reflect", 4),
     ("lerp", 3),
+    ("quantize", 3),
+    ("bounce_fused", 5),
 ];
 
 /// The host's parameter count of `kernel`.
@@ -80,6 +82,8 @@ pub struct Kernels {
     pub lighting: CudaFunction,
     pub reflect: CudaFunction,
     pub lerp: CudaFunction,
+    pub quantize: CudaFunction,
+    pub bounce_fused: CudaFunction,
     /// Kept so the functions stay valid (cudarc also holds it through each function).
     _module: Arc<CudaModule>,
 }
@@ -122,6 +126,8 @@ impl Kernels {
             lighting: f("lighting")?,
             reflect: f("reflect")?,
             lerp: f("lerp")?,
+            quantize: f("quantize")?,
+            bounce_fused: f("bounce_fused")?,
             _module: module,
         })
     }

@@ -17,7 +17,7 @@ use std::time::Duration;
 
 use cudarc::driver::sys::{self, CUfunction_attribute};
 use cudarc::driver::{
-    CudaContext, CudaFunction, CudaSlice, CudaStream, PinnedHostSlice, PushKernelArg,
+    CudaContext, CudaFunction, CudaGraph, CudaSlice, CudaStream, PinnedHostSlice, PushKernelArg,
 };
 use strata_kernels::{Hit, Light, Params, Ray, Sphere, Texel};
 
@@ -33,7 +33,7 @@ use super::{Backend, Layout};
 use crate::scene::gpu::GpuScene;
 
 /// How a [`CudaBackend`] is opened. [`CudaOptions::from_env`] reads the debug switches.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct CudaOptions {
     /// Device ordinal.
     pub device: usize,
@@ -44,6 +44,21 @@ pub struct CudaOptions {
     pub memory_limit: Option<u64>,
     /// Force the incremental batch / hybrid prefix (tests, STRATA_CUDA_SHARED_SPHERES).
     pub shared_spheres: Option<u32>,
+    /// Record a one-tile frame's launches once as a CUDA graph and replay it (default);
+    /// STRATA_CUDA_GRAPH=0 launches every stage from the host, timed per stage.
+    pub graph: bool,
+}
+
+impl Default for CudaOptions {
+    fn default() -> Self {
+        CudaOptions {
+            device: 0,
+            sync: false,
+            memory_limit: None,
+            shared_spheres: None,
+            graph: true,
+        }
+    }
 }
 
 impl CudaOptions {
@@ -58,6 +73,7 @@ impl CudaOptions {
             sync: std::env::var("STRATA_CUDA_SYNC").is_ok_and(|v| v == "1"),
             memory_limit: num("STRATA_CUDA_MEMORY_LIMIT"),
             shared_spheres: num("STRATA_CUDA_SHARED_SPHERES").map(|n| n as u32),
+            graph: std::env::var("STRATA_CUDA_GRAPH").map_or(true, |v| v != "0"),
         }
     }
 }
@@ -87,6 +103,8 @@ pub struct CudaBackend {
     /// several times faster than a copy into fresh pageable memory (measured on the H100:
     /// 64 MB took 47 ms pageable). Kept between renders of the same tile size.
     staging: Option<PinnedHostSlice<u8>>,
+    /// Between start_recording and end_recording: launches go into a graph, untimed.
+    recording: bool,
 }
 
 /// Larger tiles are read back through pageable memory rather than pinning this much.
@@ -100,10 +118,14 @@ pub struct CudaFrame {
     rays: DeviceBuffer<Ray>,
     hits: DeviceBuffer<Hit>,
     mask: DeviceBuffer<u32>,
+    /// The 8-bit image of the tile, made on the first 8-bit read-back.
+    rgba8: Option<DeviceBuffer<u32>>,
     /// Pixels the per-pixel buffers hold.
     capacity: u64,
     /// `Params::shared_spheres` for this scene and layout.
     shared_spheres: u32,
+    /// The tile's stages recorded once (one-tile frames), replayed every frame.
+    graph: Option<CudaGraph>,
 }
 
 /// One layer of the stack (or the image being unwound), in device memory.
@@ -172,6 +194,7 @@ impl CudaBackend {
             driver,
             timer,
             staging: None,
+            recording: false,
         })
     }
 
@@ -182,6 +205,69 @@ impl CudaBackend {
     /// Device time per stage of the last render (sums over its launches).
     pub fn stage_times(&self) -> Vec<(&'static str, Duration)> {
         self.timer.per_stage().unwrap_or_default()
+    }
+
+    /// Copies the first `bytes` of `src` to the host, waits for it and hands them to
+    /// `use_bytes`: through the pinned staging buffer (grown when too small, kept between
+    /// renders: a DMA straight from the GPU), or pageable memory above MAX_STAGING_BYTES.
+    /// Timed as its own stage, outside the kernel time (`device_time`).
+    fn read_back(
+        &mut self,
+        src: &CudaSlice<u8>,
+        bytes: usize,
+        buffer: &'static str,
+        use_bytes: impl FnOnce(&[u8]),
+    ) -> Result<(), CudaError> {
+        let copy_error = |source| CudaError::Copy {
+            buffer,
+            bytes: bytes as u64,
+            source,
+        };
+        let sync_error = |source| CudaError::Async {
+            at: "the image read-back",
+            source,
+        };
+        if bytes > MAX_STAGING_BYTES {
+            let mut host = vec![0u8; bytes];
+            let slot = self.timer.start(launch::READ_BACK, &self.stream)?;
+            self.stream
+                .memcpy_dtoh(&src.slice(..bytes), &mut host)
+                .map_err(copy_error)?;
+            self.timer.end(slot, &self.stream)?;
+            self.stream.synchronize().map_err(sync_error)?;
+            use_bytes(&host);
+            return Ok(());
+        }
+        if self.staging.as_ref().is_none_or(|s| s.len() < bytes) {
+            self.staging = None;
+            // SAFETY: the buffer is only read after a copy below has filled it; flags 0
+            // (not write-combined) because the host reads it.
+            let buf = unsafe { self.ctx.alloc_pinned_with_flags::<u8>(bytes, 0) };
+            self.staging = Some(buf.map_err(|source| CudaError::Alloc {
+                buffer: "pinned read-back staging",
+                bytes: bytes as u64,
+                source,
+            })?);
+        }
+        let staging = self.staging.as_mut().expect("allocated above");
+        // cudarc copies the destination's whole length: hand it exactly `bytes` of the
+        // (pinned, so still DMA'd) staging memory.
+        let dst = &mut staging.as_mut_slice().map_err(sync_error)?[..bytes];
+        let slot = self.timer.start(launch::READ_BACK, &self.stream)?;
+        self.stream
+            .memcpy_dtoh(&src.slice(..bytes), dst)
+            .map_err(copy_error)?;
+        self.timer.end(slot, &self.stream)?;
+        self.stream.synchronize().map_err(sync_error)?;
+        use_bytes(
+            &self
+                .staging
+                .as_ref()
+                .expect("allocated above")
+                .as_slice()
+                .map_err(sync_error)?[..bytes],
+        );
+        Ok(())
     }
 
     /// Launches `f` over `pixels` threads with `args` (device pointers, in the order of
@@ -206,7 +292,11 @@ impl CudaBackend {
             });
         }
         let cfg = launch::config(pixels, shared);
-        let slot = self.timer.start(stage, &self.stream)?;
+        // A recorded launch is timed as part of its replay.
+        let slot = match self.recording {
+            false => Some(self.timer.start(stage, &self.stream)?),
+            true => None,
+        };
         let mut b = self.stream.launch_builder(f);
         for a in args {
             b.arg(*a);
@@ -222,7 +312,9 @@ impl CudaBackend {
             shared,
             source,
         })?;
-        self.timer.end(slot, &self.stream)?;
+        if let Some(slot) = slot {
+            self.timer.end(slot, &self.stream)?;
+        }
         if self.opts.sync {
             self.stream
                 .synchronize()
@@ -292,7 +384,6 @@ impl Backend for CudaBackend {
     }
 
     fn begin(&mut self, scene: &GpuScene, tile_pixels: u64) -> Result<CudaFrame, CudaError> {
-        self.timer.reset();
         let s = &self.stream;
         let n = scene.spheres.len() as u32;
         let shared_spheres = self
@@ -326,10 +417,23 @@ impl Backend for CudaBackend {
             rays: DeviceBuffer::zeroed(s, "rays", pixels)?,
             hits: DeviceBuffer::zeroed(s, "hits", pixels)?,
             mask: DeviceBuffer::zeroed(s, "shadow masks", pixels * words)?,
+            rgba8: None,
             params_host,
             capacity: tile_pixels,
             shared_spheres,
+            graph: None,
         })
+    }
+
+    fn update(&mut self, frame: &mut CudaFrame, scene: &GpuScene) -> Result<(), CudaError> {
+        // Params are uploaded per tile (set_tile); the counts are the frame's own.
+        frame.spheres.upload(&self.stream, &scene.spheres)?;
+        frame.lights.upload(&self.stream, &scene.lights)
+    }
+
+    fn start_frame(&mut self, _frame: &mut CudaFrame) -> Result<(), CudaError> {
+        self.timer.reset();
+        Ok(())
     }
 
     fn new_layer(&mut self, frame: &CudaFrame) -> Result<CudaLayer, CudaError> {
@@ -343,11 +447,16 @@ impl Backend for CudaBackend {
         if pixels > frame.capacity {
             return Err(CudaError::TileTooLarge(pixels, frame.capacity));
         }
-        frame.params_host = Params {
+        let params = Params {
             shared_spheres: frame.shared_spheres,
             ..*params
         };
-        frame.params.upload(&self.stream, &[frame.params_host])
+        // A session's next frame mostly has the same params: no copy then.
+        if params == frame.params_host {
+            return Ok(());
+        }
+        frame.params_host = params;
+        frame.params.upload(&self.stream, &[params])
     }
 
     fn camera(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
@@ -430,6 +539,19 @@ impl Backend for CudaBackend {
         self.launch("reflect", "reflect", &k, px, 0, &args)
     }
 
+    fn fused_bounce(&mut self, f: &mut CudaFrame, layer: &mut CudaLayer) -> Result<(), CudaError> {
+        let k = self.kernels.bounce_fused.clone();
+        let px = f.params_host.tile_pixels() as u64;
+        let args = [
+            &f.params.bytes,
+            &f.rays.bytes,
+            &f.spheres.bytes,
+            &f.lights.bytes,
+            &layer.texels.bytes,
+        ];
+        self.launch("fused bounce", "bounce_fused", &k, px, 0, &args)
+    }
+
     fn lerp(
         &mut self,
         f: &mut CudaFrame,
@@ -443,9 +565,44 @@ impl Backend for CudaBackend {
     }
 
     fn clear(&mut self, _f: &mut CudaFrame, image: &mut CudaLayer) -> Result<(), CudaError> {
+        if self.recording {
+            return image.texels.clear(&self.stream);
+        }
         let slot = self.timer.start("clear", &self.stream)?;
         image.texels.clear(&self.stream)?;
         self.timer.end(slot, &self.stream)
+    }
+
+    fn start_recording(&mut self, f: &mut CudaFrame) -> Result<bool, CudaError> {
+        // Sync mode waits after every launch, which a capture cannot.
+        if !self.opts.graph || self.opts.sync {
+            return Ok(false);
+        }
+        f.graph = None;
+        self.stream
+            .begin_capture(sys::CUstreamCaptureMode::CU_STREAM_CAPTURE_MODE_THREAD_LOCAL)
+            .ctx("starting the capture of a frame's CUDA graph")?;
+        self.recording = true;
+        Ok(true)
+    }
+
+    fn end_recording(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
+        self.recording = false;
+        f.graph = self
+            .stream
+            .end_capture(sys::CUgraphInstantiate_flags(0))
+            .ctx("instantiating a frame's CUDA graph")?;
+        Ok(())
+    }
+
+    fn replay(&mut self, f: &mut CudaFrame) -> Result<bool, CudaError> {
+        let Some(graph) = &f.graph else {
+            return Ok(false);
+        };
+        let slot = self.timer.start(launch::GRAPH, &self.stream)?;
+        graph.launch().ctx("launching a frame's CUDA graph")?;
+        self.timer.end(slot, &self.stream)?;
+        Ok(true)
     }
 
     fn read(
@@ -456,52 +613,42 @@ impl Backend for CudaBackend {
     ) -> Result<(), CudaError> {
         let px = f.params_host.tile_pixels() as usize;
         debug_assert!(px <= image.texels.len());
-        let all = image.texels.bytes.len();
-        if all > MAX_STAGING_BYTES {
-            // Timed as its own stage, outside the kernel time (`device_time`).
-            let slot = self.timer.start(launch::READ_BACK, &self.stream)?;
-            let mut texels = image.texels.download_async(&self.stream, px)?;
-            self.timer.end(slot, &self.stream)?;
-            image.texels.finish_download(&self.stream, &mut texels)?;
-            super::copy_rgb(&texels, out);
-            return Ok(());
+        // Straight from the read-back memory into the image: no intermediate copy.
+        self.read_back(
+            &image.texels.bytes,
+            px * size_of::<Texel>(),
+            "image",
+            |bytes| super::copy_rgb(bytemuck::cast_slice(bytes), out),
+        )
+    }
+
+    fn read_rgb8(
+        &mut self,
+        f: &mut CudaFrame,
+        image: &CudaLayer,
+        out: &mut [[u8; 3]],
+    ) -> Result<(), CudaError> {
+        let px = f.params_host.tile_pixels() as usize;
+        if f.rgba8.is_none() {
+            f.rgba8 = Some(DeviceBuffer::zeroed(
+                &self.stream,
+                "8-bit image",
+                f.capacity as usize,
+            )?);
         }
-        if self.staging.as_ref().map(|s| s.len()) != Some(all) {
-            self.staging = None;
-            // SAFETY: the buffer is only read after the copy below has filled it; flags 0
-            // (not write-combined) because the host reads it.
-            let buf = unsafe { self.ctx.alloc_pinned_with_flags::<u8>(all, 0) };
-            self.staging = Some(buf.map_err(|source| CudaError::Alloc {
-                buffer: "pinned read-back staging",
-                bytes: all as u64,
-                source,
-            })?);
-        }
-        let staging = self.staging.as_mut().expect("allocated above");
-        let slot = self.timer.start(launch::READ_BACK, &self.stream)?;
-        // The whole layer buffer (cudarc copies the destination's length): a partial last
-        // tile copies a few unused texels too.
-        self.stream
-            .memcpy_dtoh(&image.texels.bytes, staging)
-            .map_err(|source| CudaError::Copy {
-                buffer: "image",
-                bytes: all as u64,
-                source,
-            })?;
-        self.timer.end(slot, &self.stream)?;
-        self.stream
-            .synchronize()
-            .map_err(|source| CudaError::Async {
-                at: "the image read-back",
-                source,
-            })?;
-        let bytes = staging.as_slice().map_err(|source| CudaError::Async {
-            at: "the image read-back",
-            source,
-        })?;
-        // Straight from the pinned buffer into the image: no intermediate copy.
-        super::copy_rgb(bytemuck::cast_slice(&bytes[..px * size_of::<Texel>()]), out);
-        Ok(())
+        let rgba8 = f.rgba8.take().expect("allocated above");
+        let k = self.kernels.quantize.clone();
+        let args = [&f.params.bytes, &image.texels.bytes, &rgba8.bytes];
+        let launched = self.launch("quantize", "quantize", &k, px as u64, 0, &args);
+        let result = launched.and_then(|()| {
+            self.read_back(&rgba8.bytes, px * 4, "8-bit image", |bytes| {
+                for (o, p) in out.iter_mut().zip(bytes.chunks_exact(4)) {
+                    *o = [p[0], p[1], p[2]];
+                }
+            })
+        });
+        f.rgba8 = Some(rgba8);
+        result
     }
 
     fn device_time(&self) -> Option<Duration> {
