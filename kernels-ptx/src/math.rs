@@ -26,10 +26,11 @@ impl Vec3 {
     pub fn to_array(self) -> [f32; 3] {
         [self.x, self.y, self.z]
     }
-    /// Fused on the GPU (see [`mul_add`]).
+    /// Fused on the GPU (see [`mul_add`]); summed x, y, z in that order, as WGSL's dot
+    /// and the host's unfused form are, so the backends round alike.
     #[inline(always)]
     pub fn dot(self, o: Vec3) -> f32 {
-        mul_add(self.x, o.x, mul_add(self.y, o.y, self.z * o.z))
+        mul_add(self.z, o.z, mul_add(self.y, o.y, self.x * o.x))
     }
     /// self + o * s, fused on the GPU.
     #[inline(always)]

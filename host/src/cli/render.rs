@@ -189,8 +189,8 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
         a.backend,
         a.layout.unwrap_or_default(),
         a.pipeline,
-        // Only the PNG is asked for: the GPU backends quantise on the device.
-        a.float_out.is_none(),
+        // Only a PNG is asked for: the GPU backends quantise on the device.
+        a.float_out.is_none() && Format::from_extension(&a.output)? == Format::Png,
         &progress,
     );
     let elapsed = start.elapsed();

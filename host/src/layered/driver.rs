@@ -185,9 +185,15 @@ impl<B: Backend> Session<B> {
                 ..p
             };
             backend.set_tile(&mut self.frame, &params)?;
-            if !(replayable && backend.replay(&mut self.frame)?) {
+            let mut step = || {
+                done += 1;
+                progress(done, steps);
+            };
+            if replayable && backend.replay(&mut self.frame)? {
+                (0..layers).for_each(|_| step());
+            } else {
                 let recording = replayable && backend.start_recording(&mut self.frame)?;
-                let issued = self.issue_tile(backend, p.num_lights > 0);
+                let issued = self.issue_tile(backend, p.num_lights > 0, &mut step);
                 // A recording is ended even when a stage failed, so the backend is usable.
                 if recording {
                     backend.end_recording(&mut self.frame)?;
@@ -198,8 +204,6 @@ impl<B: Backend> Session<B> {
                 }
             }
             lap(&mut times.launch);
-            done += layers;
-            progress(done, steps);
             // A tile is whole rows or a piece of one row, so it is one run of the image.
             let start = (y * p.width + x) as usize;
             let n = (w * h) as usize;
@@ -218,7 +222,13 @@ impl<B: Backend> Session<B> {
 
     /// Every stage of one tile in SPEC order: per bounce intersect, shadows, lighting (the
     /// bounce's layer) and reflect (or the fused bounce doing all four), then the unwind.
-    fn issue_tile(&mut self, backend: &mut B, lights: bool) -> Result<(), B::Error> {
+    /// `bounced()` after each bounce.
+    fn issue_tile(
+        &mut self,
+        backend: &mut B,
+        lights: bool,
+        bounced: &mut dyn FnMut(),
+    ) -> Result<(), B::Error> {
         let frame = &mut self.frame;
         let layers = self.stack.len();
         backend.camera(frame)?;
@@ -234,11 +244,13 @@ impl<B: Backend> Session<B> {
                     if bounce + 1 < layers {
                         backend.reflect(frame)?;
                     }
+                    bounced();
                 }
             }
             Pipeline::Fused => {
                 for layer in self.stack.iter_mut() {
                     backend.fused_bounce(frame, layer)?;
+                    bounced();
                 }
             }
         }
