@@ -26,7 +26,7 @@ use core::arch::nvptx::{_block_dim_x, _block_idx_x, _syncthreads, _thread_idx_x}
 use core::intrinsics::gpu::gpu_launch_sized_workgroup_mem;
 use core::slice;
 
-use crate::intersect::{finish, nearest_in, Nearest, NO_HIT_RECORD};
+use crate::intersect::{finish, nearest_in_by, Nearest, NO_HIT_RECORD};
 use crate::types::{Hit, Light, Params, Ray, Sphere, Texel};
 use crate::{camera, intersect, lerp, lighting, reflect, shadows};
 
@@ -83,7 +83,7 @@ pub unsafe extern "ptx-kernel" fn intersect_naive(
         return;
     }
     let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
-    *hits.add(i as usize) = intersect::closest_hit(&*rays.add(i as usize), spheres);
+    *hits.add(i as usize) = intersect::closest_hit_by(p.intersect, &*rays.add(i as usize), spheres);
 }
 
 /// The block's threads copy `count` spheres from `src` into shared memory `dst`, strided
@@ -140,7 +140,8 @@ pub unsafe extern "ptx-kernel" fn intersect_incremental(
         load_block(shared, spheres.add(base as usize), count);
         _syncthreads();
         if ray.alive != 0 {
-            nearest_in(
+            nearest_in_by(
+                p.intersect,
                 &ray,
                 slice::from_raw_parts(shared, count as usize),
                 base,
@@ -197,13 +198,20 @@ pub unsafe extern "ptx-kernel" fn intersect_hybrid(
     let all = slice::from_raw_parts(spheres, n as usize);
     *hits.add(i as usize) = if ray.alive != 0 {
         let mut best = Nearest::NONE;
-        nearest_in(
+        nearest_in_by(
+            p.intersect,
             &ray,
             slice::from_raw_parts(shared, prefix as usize),
             0,
             &mut best,
         );
-        nearest_in(&ray, &all[prefix as usize..], prefix, &mut best);
+        nearest_in_by(
+            p.intersect,
+            &ray,
+            &all[prefix as usize..],
+            prefix,
+            &mut best,
+        );
         finish(&ray, best, all)
     } else {
         NO_HIT_RECORD
@@ -236,7 +244,7 @@ pub unsafe extern "ptx-kernel" fn shadows(
     let words = p.mask_words as usize;
     let out = mask.add(i as usize * words);
     for (w, chunk) in lights.chunks(32).enumerate().take(words) {
-        *out.add(w) = shadows::visibility_word(hit, spheres, chunk);
+        *out.add(w) = shadows::visibility_word_by(p.intersect, hit, spheres, chunk);
     }
 }
 

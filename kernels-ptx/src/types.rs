@@ -98,7 +98,10 @@ pub struct Params {
     /// Spheres staged in shared memory: the batch size of the incremental layout, the
     /// prefix held by the hybrid layout; unused by the naive layout and the CPU.
     pub shared_spheres: u32,
-    pub _pad: [u32; 2],
+    /// Which sphere-root formulation the closest-hit and shadow tests use:
+    /// [`INTERSECT_ROBUST`] (0, the default) or [`INTERSECT_TEXTBOOK`].
+    pub intersect: u32,
+    pub _pad: u32,
 }
 
 impl Params {
@@ -108,6 +111,12 @@ impl Params {
         self.tile_width * self.tile_height
     }
 }
+
+/// `Params::intersect`: Ray Tracing Gems ch. 7 roots (`intersect::sphere_t`).
+pub const INTERSECT_ROBUST: u32 = 0;
+/// `Params::intersect`: the textbook quadratic, b^2 - 4ac and (-b +- sqrt) / 2a
+/// (`intersect::sphere_t_textbook`), kept to show what the robust form buys.
+pub const INTERSECT_TEXTBOOK: u32 = 1;
 
 /// Words of shadow mask needed for `lights` lights.
 pub const fn mask_words(lights: u32) -> u32 {

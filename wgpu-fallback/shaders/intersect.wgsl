@@ -32,7 +32,7 @@ struct Nearest {
 }
 
 fn consider(best: ptr<function, Nearest>, o: vec3<f32>, d: vec3<f32>, s: Sphere, index: u32) {
-    let t = sphere_t(o, d, s);
+    let t = sphere_t_by(params.intersect, o, d, s);
     if t < (*best).t {
         (*best).t = t;
         (*best).sphere = index;

@@ -65,3 +65,35 @@ fn offset_origin(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     let eps = 1e-4 * max(1.0, m);
     return p + n * eps;
 }
+
+// intersect::sphere_t_textbook: the textbook quadratic, b^2 - 4ac and (-b -+ sqrt) / 2a,
+// kept (--intersect textbook) to show what the robust form buys.
+fn sphere_t_textbook(o: vec3<f32>, d: vec3<f32>, s: Sphere) -> f32 {
+    let f = o - s.center;
+    let a = dot(d, d);
+    let b = 2.0 * dot(f, d);
+    let c = dot(f, f) - s.radius * s.radius;
+    let disc = b * b - 4.0 * a * c;
+    if !(disc >= 0.0) {
+        return T_NONE;
+    }
+    let root = sqrt(disc);
+    let t0 = (-b - root) / (2.0 * a);
+    let t1 = (-b + root) / (2.0 * a);
+    if t0 > 0.0 {
+        return t0;
+    }
+    if t1 > 0.0 {
+        return t1;
+    }
+    return T_NONE;
+}
+
+// intersect::sphere_t_by: the formulation params.intersect selects (uniform, so the
+// branch does not diverge).
+fn sphere_t_by(intersect: u32, o: vec3<f32>, d: vec3<f32>, s: Sphere) -> f32 {
+    if intersect == INTERSECT_TEXTBOOK {
+        return sphere_t_textbook(o, d, s);
+    }
+    return sphere_t(o, d, s);
+}

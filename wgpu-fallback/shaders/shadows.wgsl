@@ -14,7 +14,7 @@ fn occluded(o: vec3<f32>, target_point: vec3<f32>) -> bool {
     let dist = sqrt(dot(to, to));
     let d = to * (1.0 / dist);
     for (var k = 0u; k < params.num_spheres; k++) {
-        if sphere_t(o, d, spheres[k]) < dist {
+        if sphere_t_by(params.intersect, o, d, spheres[k]) < dist {
             return true;
         }
     }

@@ -38,7 +38,7 @@ struct Light {
 }
 
 // Bound as a uniform: every member is a 16-aligned vec3 + scalar group or a scalar, and
-// the trailing pad a vec2 (a uniform array would need a 16-byte stride).
+// the trailing pad a scalar (a uniform array would need a 16-byte stride).
 struct Params {
     cam_origin: vec3<f32>,
     tan_half_fov: f32,
@@ -58,8 +58,13 @@ struct Params {
     tile_height: u32,
     mask_words: u32,
     shared_spheres: u32,
-    _pad: vec2<u32>,
+    // INTERSECT_ROBUST or INTERSECT_TEXTBOOK: the root formulation of sphere_t_by.
+    intersect: u32,
+    _pad: u32,
 }
+
+const INTERSECT_ROBUST: u32 = 0u;
+const INTERSECT_TEXTBOOK: u32 = 1u;
 
 const NO_HIT: u32 = 0xffffffffu;
 

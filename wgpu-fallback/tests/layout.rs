@@ -26,7 +26,7 @@ fn rust_structs() -> Vec<RustStruct> {
         members!(Light: position, _pad0, color, _pad1),
         members!(Params: cam_origin, tan_half_fov, cam_forward, aspect, cam_right, width,
             cam_up, height, ambient, num_spheres, background, num_lights, tile_x, tile_y,
-            tile_width, tile_height, mask_words, shared_spheres, _pad),
+            tile_width, tile_height, mask_words, shared_spheres, intersect, _pad),
     ]
 }
 

@@ -77,23 +77,23 @@ impl Backend for CpuBackend {
 
     fn intersect(&mut self, f: &mut CpuFrame) -> Result<(), Infallible> {
         let n = f.pixels();
-        let spheres = &f.spheres;
+        let (spheres, mode) = (&f.spheres, f.params.intersect);
         f.hits[..n]
             .par_iter_mut()
             .zip(&f.rays[..n])
-            .for_each(|(hit, ray)| *hit = intersect::closest_hit(ray, spheres));
+            .for_each(|(hit, ray)| *hit = intersect::closest_hit_by(mode, ray, spheres));
         Ok(())
     }
 
     fn shadows(&mut self, f: &mut CpuFrame) -> Result<(), Infallible> {
         let (n, words) = (f.pixels(), f.params.mask_words as usize);
-        let (spheres, lights) = (&f.spheres, &f.lights);
+        let (spheres, lights, mode) = (&f.spheres, &f.lights, f.params.intersect);
         f.mask[..n * words]
             .par_chunks_mut(words)
             .zip(&f.hits[..n])
             .for_each(|(mask, hit)| {
                 for (word, chunk) in mask.iter_mut().zip(lights.chunks(32)) {
-                    *word = shadows::visibility_word(hit, spheres, chunk);
+                    *word = shadows::visibility_word_by(mode, hit, spheres, chunk);
                 }
             });
         Ok(())

@@ -64,7 +64,8 @@ impl GpuScene {
             tile_height: scene.height,
             mask_words: mask_words(lights.len() as u32),
             shared_spheres: 0,
-            _pad: [0; 2],
+            intersect: strata_kernels::INTERSECT_ROBUST,
+            _pad: 0,
         };
         GpuScene {
             spheres,

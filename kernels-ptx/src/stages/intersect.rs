@@ -109,3 +109,73 @@ pub fn closest_hit(ray: &Ray, spheres: &[Sphere]) -> Hit {
     nearest_in(ray, spheres, 0, &mut best);
     finish(ray, best, spheres)
 }
+
+/// [`sphere_t`] by the textbook quadratic: disc = b^2 - 4ac, t = (-b -+ sqrt(disc)) / 2a.
+/// Kept (`--intersect textbook`) so that the stress suite shows what the robust form
+/// buys: here b^2 - 4c cancels for a sphere small against its distance, and -b + sqrt
+/// cancels for the far root.
+#[inline(always)]
+pub fn sphere_t_textbook(o: Vec3, d: Vec3, s: &Sphere) -> f32 {
+    let f = o - Vec3::from_array(s.center);
+    let a = d.dot(d);
+    let b = 2.0 * f.dot(d);
+    let c = f.length_squared() - s.radius * s.radius;
+    let disc = b * b - 4.0 * a * c;
+    if disc.is_nan() || disc < 0.0 {
+        return f32::INFINITY;
+    }
+    let root = sqrt(disc);
+    let t0 = (-b - root) / (2.0 * a);
+    let t1 = (-b + root) / (2.0 * a);
+    if t0 > 0.0 {
+        t0
+    } else if t1 > 0.0 {
+        t1
+    } else {
+        f32::INFINITY
+    }
+}
+
+/// [`sphere_t`] or [`sphere_t_textbook`], as `Params::intersect` says.
+#[inline(always)]
+pub fn sphere_t_by(intersect: u32, o: Vec3, d: Vec3, s: &Sphere) -> f32 {
+    if intersect == crate::types::INTERSECT_TEXTBOOK {
+        sphere_t_textbook(o, d, s)
+    } else {
+        sphere_t(o, d, s)
+    }
+}
+
+/// [`nearest_in`] with the root formulation `intersect` (`Params::intersect`).
+#[inline(always)]
+pub fn nearest_in_by(
+    intersect: u32,
+    ray: &Ray,
+    spheres: &[Sphere],
+    first: u32,
+    best: &mut Nearest,
+) {
+    if intersect != crate::types::INTERSECT_TEXTBOOK {
+        return nearest_in(ray, spheres, first, best);
+    }
+    let o = Vec3::from_array(ray.origin);
+    let d = Vec3::from_array(ray.dir);
+    for (index, s) in (first..).zip(spheres) {
+        let t = sphere_t_textbook(o, d, s);
+        if t < best.t {
+            best.t = t;
+            best.sphere = index;
+        }
+    }
+}
+
+/// [`closest_hit`] with the root formulation `intersect` (`Params::intersect`).
+#[inline(always)]
+pub fn closest_hit_by(intersect: u32, ray: &Ray, spheres: &[Sphere]) -> Hit {
+    if ray.alive == 0 {
+        return NO_HIT_RECORD;
+    }
+    let mut best = Nearest::NONE;
+    nearest_in_by(intersect, ray, spheres, 0, &mut best);
+    finish(ray, best, spheres)
+}

@@ -1,6 +1,6 @@
 //! Shadow rays (SPEC "Lighting": visibility), one bit per light.
 
-use crate::intersect::sphere_t;
+use crate::intersect::{sphere_t, sphere_t_by};
 use crate::math::{fmax, Vec3};
 use crate::types::{Hit, Light, Sphere, NO_HIT};
 
@@ -45,4 +45,34 @@ pub fn is_visible(mask: &[u32], k: usize) -> bool {
         Some(w) => (w >> (k % 32)) & 1 != 0,
         None => false,
     }
+}
+
+/// [`occluded`] with the root formulation `intersect` (`Params::intersect`).
+#[inline(always)]
+pub fn occluded_by(intersect: u32, o: Vec3, target: Vec3, spheres: &[Sphere]) -> bool {
+    let to = target - o;
+    let dist = to.length();
+    let d = to * (1.0 / dist);
+    spheres
+        .iter()
+        .any(|s| sphere_t_by(intersect, o, d, s) < dist)
+}
+
+/// [`visibility_word`] with the root formulation `intersect` (`Params::intersect`).
+#[inline(always)]
+pub fn visibility_word_by(intersect: u32, hit: &Hit, spheres: &[Sphere], lights: &[Light]) -> u32 {
+    if intersect != crate::types::INTERSECT_TEXTBOOK {
+        return visibility_word(hit, spheres, lights);
+    }
+    if hit.sphere == NO_HIT {
+        return 0;
+    }
+    let origin = offset_origin(Vec3::from_array(hit.point), Vec3::from_array(hit.normal));
+    let mut word = 0u32;
+    for (k, light) in lights.iter().take(32).enumerate() {
+        if !occluded_by(intersect, origin, Vec3::from_array(light.position), spheres) {
+            word |= 1 << k;
+        }
+    }
+    word
 }
