@@ -12,3 +12,4 @@ pub mod layered;
 pub mod metrics;
 pub mod reference;
 pub mod scene;
+pub mod stress;

@@ -48,6 +48,40 @@ impl Layout {
     }
 }
 
+/// `--intersect`: how the closest-hit and shadow tests find a sphere's roots
+/// (`Params::intersect`), on every backend.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Intersect {
+    /// Ray Tracing Gems ch. 7: discriminant r^2 - |f - (f.d) d|^2, roots c/q and q.
+    #[default]
+    Robust,
+    /// The textbook quadratic, b^2 - 4ac and (-b +- sqrt) / 2a: kept to show what the
+    /// robust form buys (`strata stress`).
+    Textbook,
+}
+
+impl Intersect {
+    pub const ALL: [Intersect; 2] = [Intersect::Robust, Intersect::Textbook];
+    pub fn name(self) -> &'static str {
+        match self {
+            Intersect::Robust => "robust",
+            Intersect::Textbook => "textbook",
+        }
+    }
+    /// The `Params::intersect` value.
+    pub fn code(self) -> u32 {
+        match self {
+            Intersect::Robust => strata_kernels::INTERSECT_ROBUST,
+            Intersect::Textbook => strata_kernels::INTERSECT_TEXTBOOK,
+        }
+    }
+    /// `scene` with this formulation selected for every stage that tests spheres.
+    pub fn apply(self, mut scene: GpuScene) -> GpuScene {
+        scene.params.intersect = self.code();
+        scene
+    }
+}
+
 /// A backend failed to open or to render.
 #[derive(Debug, thiserror::Error)]
 pub enum BackendError {

@@ -114,7 +114,14 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
             label = format!("{:?}", a.algorithm).to_lowercase();
             for i in 0..a.warmup + a.renders {
                 let t = Instant::now();
-                super::render::render(&scene, bounces, a.algorithm, BackendKind::Cpu, layout)?;
+                super::render::render(
+                    &scene,
+                    bounces,
+                    a.algorithm,
+                    BackendKind::Cpu,
+                    layout,
+                    strata::backend::Intersect::Robust,
+                )?;
                 if i >= a.warmup {
                     wall.push(t.elapsed());
                 }

@@ -1,7 +1,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use strata::backend::{AnyBackend, BackendKind, Layout};
+use strata::backend::{AnyBackend, BackendKind, Intersect, Layout};
 use strata::image_io::{self, Image};
 use strata::scene::{self, gpu::GpuScene, Scene, MAX_BOUNCES};
 
@@ -29,6 +29,9 @@ pub struct RenderArgs {
     /// How the GPU intersect stage holds the sphere list.
     #[arg(long, value_enum, default_value_t = Layout::Naive)]
     pub layout: Layout,
+    /// How the layered stages find sphere roots (textbook: the naive quadratic, to compare).
+    #[arg(long, value_enum, default_value_t = Intersect::Robust)]
+    pub intersect: Intersect,
     /// Override the scene's max_bounces (0 ..= 1024).
     #[arg(long)]
     pub bounces: Option<u32>,
@@ -67,9 +70,16 @@ pub fn render(
     algorithm: Algorithm,
     backend: BackendKind,
     layout: Layout,
+    intersect: Intersect,
 ) -> anyhow::Result<(Image, String)> {
     if algorithm != Algorithm::Layered && !matches!(backend, BackendKind::Auto | BackendKind::Cpu) {
         anyhow::bail!("--algorithm {algorithm:?} runs on the CPU only; --backend {backend:?} applies to --algorithm layered");
+    }
+    if algorithm != Algorithm::Layered && intersect != Intersect::Robust {
+        anyhow::bail!(
+            "--intersect {} applies to --algorithm layered only",
+            intersect.name()
+        );
     }
     Ok(match algorithm {
         Algorithm::Recursive => (
@@ -82,7 +92,7 @@ pub fn render(
         ),
         Algorithm::Layered => {
             let mut b = AnyBackend::open(backend, layout)?;
-            let image = b.render(&GpuScene::new(scene, bounces))?;
+            let image = b.render(&intersect.apply(GpuScene::new(scene, bounces)))?;
             (image, b.describe())
         }
     })
@@ -91,7 +101,14 @@ pub fn render(
 pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
     let start = Instant::now();
-    let (image, device) = render(&scene, bounces, a.algorithm, a.backend, a.layout)?;
+    let (image, device) = render(
+        &scene,
+        bounces,
+        a.algorithm,
+        a.backend,
+        a.layout,
+        a.intersect,
+    )?;
     let elapsed = start.elapsed();
     image_io::write_png(&a.output, &image)?;
     if let Some(pfm) = &a.float_out {

@@ -1,0 +1,172 @@
+//! `strata stress`: the stress suite on every available backend, a table of criteria,
+//! non-zero exit on a failure that no documented limit covers.
+
+use std::path::PathBuf;
+
+use strata::backend::{AnyBackend, Intersect, Layout};
+use strata::image_io;
+use strata::stress::run::{self, Reference, Row, Runner, Status};
+use strata::stress::suite;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum StressBackend {
+    Cpu,
+    Wgpu,
+    Cuda,
+}
+
+impl StressBackend {
+    fn name(self) -> &'static str {
+        match self {
+            StressBackend::Cpu => "cpu",
+            StressBackend::Wgpu => "wgpu",
+            StressBackend::Cuda => "cuda",
+        }
+    }
+}
+
+#[derive(clap::Args)]
+pub struct StressArgs {
+    /// The suite's directory (every *.toml in it).
+    #[arg(default_value = "scenes/stress")]
+    pub dir: PathBuf,
+    /// Backends to run (comma-separated; default every one available: the CPU, wgpu on
+    /// any adapter, CUDA). A backend named here that cannot be opened is an error.
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub backend: Vec<StressBackend>,
+    /// Root formulations to run (default both).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub intersect: Vec<Intersect>,
+    /// Only the scenes whose name contains this.
+    #[arg(long)]
+    pub only: Option<String>,
+    /// Also write the rows as JSON.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Write the suite's scene files into this directory instead of running it.
+    #[arg(long)]
+    pub generate: Option<PathBuf>,
+}
+
+fn open(kind: StressBackend) -> Result<AnyBackend, strata::backend::BackendError> {
+    match kind {
+        StressBackend::Cpu => Ok(AnyBackend::Cpu(strata::backend::cpu::CpuBackend)),
+        StressBackend::Wgpu => AnyBackend::open_wgpu(Layout::Naive, false),
+        StressBackend::Cuda => AnyBackend::open_cuda(Layout::Naive),
+    }
+}
+
+fn generate(dir: &std::path::Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| anyhow::anyhow!("{}: {e}", dir.display()))?;
+    let cases = suite::cases();
+    for case in &cases {
+        let path = dir.join(format!("{}.toml", case.name));
+        let text = suite::file_text(case);
+        image_io::write_atomic(&path, |w| w.write_all(text.as_bytes()))?;
+    }
+    eprintln!("wrote {} stress scenes to {}", cases.len(), dir.display());
+    Ok(())
+}
+
+fn fmt_figure(v: Option<f64>) -> String {
+    match v {
+        None => "-".into(),
+        Some(v) if v.fract() == 0.0 && v.abs() < 1e9 => format!("{v}"),
+        Some(v) => format!("{v:.5}"),
+    }
+}
+
+pub fn run(a: StressArgs) -> anyhow::Result<()> {
+    if let Some(dir) = &a.generate {
+        return generate(dir);
+    }
+    let files: Vec<_> = run::load_dir(&a.dir)?
+        .into_iter()
+        .filter(|f| a.only.as_ref().is_none_or(|o| f.name.contains(o.as_str())))
+        .collect();
+    if files.is_empty() {
+        anyhow::bail!("no stress scene matches --only {:?}", a.only);
+    }
+    let explicit = !a.backend.is_empty();
+    let kinds = if explicit {
+        a.backend.clone()
+    } else {
+        vec![StressBackend::Cpu, StressBackend::Wgpu, StressBackend::Cuda]
+    };
+    let mut runners = Vec::new();
+    for kind in kinds {
+        match open(kind) {
+            Ok(backend) => {
+                eprintln!("{}: {}", kind.name(), backend.describe());
+                runners.push(Runner {
+                    name: kind.name(),
+                    backend,
+                });
+            }
+            Err(e) if explicit => anyhow::bail!("--backend {}: {e}", kind.name()),
+            Err(e) => eprintln!("{}: not run ({e})", kind.name()),
+        }
+    }
+    let intersects = if a.intersect.is_empty() {
+        Intersect::ALL.to_vec()
+    } else {
+        a.intersect.clone()
+    };
+
+    println!(
+        "{:<24} {:<5} {:<4} {:<8} {:<8} {:>10} {:>10} {:<6} {:>9}  note",
+        "scene",
+        "back",
+        "prec",
+        "intersect",
+        "criterion",
+        "measured",
+        "threshold",
+        "status",
+        "time_ms"
+    );
+    let mut rows: Vec<Row> = Vec::new();
+    for file in &files {
+        let reference = Reference::new(file);
+        for runner in &mut runners {
+            for &intersect in &intersects {
+                for r in run::run(file, &reference, runner, intersect) {
+                    println!(
+                        "{:<24} {:<5} {:<4} {:<9} {:<8} {:>10} {:>10} {:<6} {:>9.1}  {}",
+                        r.scene,
+                        r.backend,
+                        r.precision,
+                        r.intersect,
+                        r.criterion,
+                        fmt_figure(r.measured),
+                        fmt_figure(r.threshold),
+                        r.status.name(),
+                        r.time_ms,
+                        r.note
+                    );
+                    rows.push(r);
+                }
+            }
+        }
+    }
+    if let Some(path) = &a.json {
+        let text = serde_json::to_string_pretty(&rows)?;
+        image_io::write_atomic(path, |w| w.write_all(text.as_bytes()))?;
+    }
+    let count = |s: Status| rows.iter().filter(|r| r.status == s).count();
+    eprintln!(
+        "{} rows: {} pass, {} limit, {} n/a, {} FAIL",
+        rows.len(),
+        count(Status::Pass),
+        count(Status::Limit),
+        count(Status::NotApplicable),
+        count(Status::Fail)
+    );
+    if count(Status::Fail) > 0 {
+        anyhow::bail!(
+            "{} stress criteria failed that no documented limit covers",
+            count(Status::Fail)
+        );
+    }
+    Ok(())
+}
