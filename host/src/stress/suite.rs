@@ -400,7 +400,68 @@ pub fn cases() -> Vec<Case> {
             vec![],
         );
     }
-    let _ = limit;
+    for c in &mut out {
+        c.limits = known_limits(&c.name);
+    }
+    out
+}
+
+/// The criteria f32 does not meet today, measured on the CPU and lavapipe (both give the
+/// same figures; CUDA's are the coordinator's run), with the cause. docs/stability.md
+/// lists them; f64 stage kernels (issue 9, item 2) are the fix for the robust rows.
+fn known_limits(name: &str) -> Vec<Limit> {
+    use Measure::{Acne, HitMask, Within1};
+    let textbook_far = "textbook b^2 - 4ac: both terms are about 4 d^2, so in f32 no digit of r^2 survives the subtraction";
+    let wall = "f32: c = |f|^2 - r^2 of a radius-1e4 wall rounds by about 1e8 * 2^-24 = 6, so each hit on it is off by about 3e-4 in t, and the mirror bounces carry it on (needs f64 stage kernels)";
+    let ratio = "f32: a radius-R sphere's surface is known to about R * 2^-23, which is the small sphere's own size (needs f64 or sphere-relative coordinates)";
+    let far = "f32: positions near 1e5 (1e6) keep only 0.008 (0.06) absolute, which moves the shading of a unit sphere visibly";
+    let mut out = Vec::new();
+    let mut add = |b: &str, i: &str, m: Measure, why: &str| out.push(limit(b, i, m, why));
+    match name {
+        "far_small_2e3" | "far_small_4.1e3" => {
+            for m in [HitMask, Acne, Within1] {
+                add("*", "textbook", m, textbook_far);
+            }
+        }
+        // Too few textbook hits agree with the reference's to show acne.
+        "far_small_1e5" => {
+            add("*", "textbook", HitMask, textbook_far);
+            add("*", "textbook", Within1, textbook_far);
+        }
+        "horizon_r6.4e6" => {
+            let why = "f32: the radius-6.4e6 sphere's surface is known to about 0.5 (r * 2^-24), so the surface under the camera and the shadows on it move";
+            add("*", "*", Acne, why);
+            add("*", "*", Within1, why);
+        }
+        "walls_b16" | "walls_b64" | "walls_b256" => {
+            add("*", "*", Acne, wall);
+            add("*", "*", Within1, wall);
+        }
+        "ratio_1e-3_on_1e4" => {
+            add("*", "textbook", Acne, ratio);
+            add("*", "*", Within1, ratio);
+        }
+        "ratio_1e-6_on_1e6" => {
+            add("*", "*", Acne, ratio);
+            add("*", "*", Within1, ratio);
+        }
+        "translated_1e5" => add("*", "*", Within1, far),
+        "translated_1e6" => {
+            add("*", "*", HitMask, far);
+            add("*", "*", Acne, far);
+            add("*", "*", Within1, far);
+        }
+        "limb_k1" => {
+            let why = "f32: primary ray directions are rounded to about 2^-24, so rays within 2^-20 r of the limb fall either side (2 of 64 columns)";
+            add("*", "*", HitMask, why);
+            add("*", "*", Within1, why);
+        }
+        "grazing_89.9" => {
+            let why = "SPEC's offset 1e-4 max(1, |p|) along n: at 0.1 degree above the tangent a few f32 shadow rays by the terminator still hit the sphere they leave";
+            add("*", "*", Acne, why);
+        }
+        _ => {}
+    }
     out
 }
 
