@@ -145,3 +145,36 @@ fn small_scenes_are_what_the_readme_says() {
         "at least one non-square scene"
     );
 }
+
+/// scenes/stress is what the generator writes (`strata stress --generate scenes/stress`),
+/// so the committed files and host/src/stress/suite.rs cannot drift apart.
+#[test]
+fn stress_scenes_are_the_generators_output() {
+    let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/stress");
+    let cases = strata::stress::suite::cases();
+    let mut names = std::collections::BTreeSet::new();
+    for case in &cases {
+        let path = dir.join(format!("{}.toml", case.name));
+        let text = std::fs::read_to_string(&path)
+            .unwrap_or_else(|e| panic!("{}: {e} (run strata stress --generate)", path.display()));
+        assert_eq!(
+            text,
+            strata::stress::suite::file_text(case),
+            "{}: differs from the generator: run `strata stress --generate scenes/stress`",
+            path.display()
+        );
+        let file = strata::stress::run::load_file(&path).unwrap();
+        assert_eq!(file.criteria, case.criteria, "{}", case.name);
+        assert_eq!(file.limits, case.limits, "{}", case.name);
+        names.insert(format!("{}.toml", case.name));
+    }
+    let on_disk: std::collections::BTreeSet<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".toml"))
+        .collect();
+    assert_eq!(
+        on_disk, names,
+        "scenes/stress holds files the generator does not make"
+    );
+}

@@ -1,0 +1,88 @@
+//! `strata stress` through the real binary: a criterion that fails with no documented
+//! limit makes the exit non-zero and shows FAIL; the same scene where it holds passes;
+//! a documented limit turns the failure into `limit`; --json writes the rows.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+use strata::stress::suite;
+
+fn strata(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_strata"))
+        .args(args)
+        .output()
+        .expect("runs strata")
+}
+
+/// `far_small_4.1e3` written into `dir`, with its limit lines kept or dropped.
+fn write_far_small(dir: &Path, keep_limits: bool) {
+    let mut case = suite::cases()
+        .into_iter()
+        .find(|c| c.name == "far_small_4.1e3")
+        .unwrap();
+    if !keep_limits {
+        case.limits.clear();
+    }
+    std::fs::write(dir.join("far.toml"), suite::file_text(&case)).unwrap();
+}
+
+#[test]
+fn undocumented_failure_exits_non_zero() {
+    let dir = tempfile::tempdir().unwrap();
+    write_far_small(dir.path(), false);
+    let d = dir.path().to_str().unwrap();
+    let out = strata(&["stress", d, "--backend", "cpu", "--intersect", "textbook"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(
+        !out.status.success(),
+        "textbook on a far sphere must fail:\n{stdout}"
+    );
+    assert!(stdout.contains("FAIL"), "{stdout}");
+    assert!(String::from_utf8_lossy(&out.stderr).contains("failed"));
+
+    let out = strata(&["stress", d, "--backend", "cpu", "--intersect", "robust"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "robust passes:\n{stdout}");
+    assert!(!stdout.contains("FAIL"), "{stdout}");
+}
+
+#[test]
+fn documented_limit_is_marked_and_json_written() {
+    let dir = tempfile::tempdir().unwrap();
+    write_far_small(dir.path(), true);
+    let json = dir.path().join("rows.json");
+    let out = strata(&[
+        "stress",
+        dir.path().to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--intersect",
+        "textbook",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}");
+    assert!(stdout.contains("limit"), "{stdout}");
+    let rows: Vec<serde_json::Value> =
+        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(rows.len(), 4, "one row per criterion");
+    assert!(rows.iter().any(|r| r["status"] == "limit"));
+    assert!(rows
+        .iter()
+        .all(|r| r["backend"] == "cpu" && r["intersect"] == "textbook"));
+}
+
+#[test]
+fn unknown_criterion_is_a_clear_error() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(
+        dir.path().join("bad.toml"),
+        "# criterion: sharpness >= 1\n[image]\nwidth = 4\nheight = 4\n",
+    )
+    .unwrap();
+    let out = strata(&["stress", dir.path().to_str().unwrap(), "--backend", "cpu"]);
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("unknown measure"), "{err}");
+}
