@@ -20,7 +20,7 @@ fn case_scene(name: &str) -> scene::Scene {
 backend_test!(textbook_against_robust, |b| {
     let far = case_scene("far_small_4.1e3");
     let reference = recursive::render(&far, far.max_bounces);
-    let within = |mode: Intersect| {
+    let mut within = |mode: Intersect| {
         let g = mode.apply(GpuScene::new(&far, far.max_bounces));
         let image = b.render(&g).unwrap();
         criteria::within_1(&image, &reference)
@@ -34,7 +34,7 @@ backend_test!(textbook_against_robust, |b| {
     );
 
     let near = case_scene("scaled_1e0");
-    let render = |mode: Intersect| {
+    let mut render = |mode: Intersect| {
         b.render(&mode.apply(GpuScene::new(&near, near.max_bounces)))
             .unwrap()
     };
