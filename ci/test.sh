@@ -32,4 +32,3 @@ cargo test --workspace --release
 echo "== strata stress (the stress suite on the CPU and wgpu: lavapipe here; docs/stability.md)"
 cargo run --release --quiet -- stress scenes/stress --backend cpu,wgpu --json target/stress.json >target/stress.txt ||
     { cat target/stress.txt; exit 1; }
-grep -cE ' (pass|limit|n/a) ' target/stress.txt | sed 's/^/stress rows that pass or are documented limits: /'

@@ -159,15 +159,24 @@ fn base_scene() -> Build {
         .sphere(sphere([0.0, -51.0, 0.0], 50.0, GREY, 0.2))
 }
 
-/// Four mirrors touching in a square, seen down the gap between them.
+/// Four mirrors touching as a tetrahedron (edge 2, radius 1), seen through the opening
+/// between three of them: rays that enter bounce among all four.
 fn four_mirrors() -> Build {
-    let mut b = Build::new([0.3, 0.2, -6.0], [0.0, 0.0, 0.0], 30.0, 32).light([0.0, 0.0, -3.0]);
-    for (i, (x, y)) in [(1.0, 1.0), (-1.0, 1.0), (-1.0, -1.0), (1.0, -1.0)]
-        .into_iter()
-        .enumerate()
-    {
-        let c = [RED, GREEN, BLUE, GOLD][i];
-        b = b.sphere(sphere([x, y, 0.0], 1.0, c, 0.9));
+    let k = std::f64::consts::FRAC_1_SQRT_2;
+    let eye = -4.0 / 3f64.sqrt();
+    let mut b = Build::new([eye + 0.02, eye + 0.01, eye], [0.0, 0.0, 0.0], 20.0, 32).light([
+        eye * 0.6,
+        eye * 0.4,
+        eye * 0.5,
+    ]);
+    let corners = [
+        [1.0, 1.0, 1.0],
+        [1.0, -1.0, -1.0],
+        [-1.0, 1.0, -1.0],
+        [-1.0, -1.0, 1.0],
+    ];
+    for (i, c) in corners.into_iter().enumerate() {
+        b = b.sphere(sphere(scale(c, k), 1.0, [RED, GREEN, BLUE, GOLD][i], 0.9));
     }
     b
 }
