@@ -86,3 +86,44 @@ fn unknown_criterion_is_a_clear_error() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(err.contains("unknown measure"), "{err}");
 }
+
+/// `strata render --intersect`: textbook renders a different image of a far sphere than
+/// robust does, and the CPU-only algorithms refuse the option rather than ignore it.
+#[test]
+fn render_intersect_option() {
+    let dir = tempfile::tempdir().unwrap();
+    write_far_small(dir.path(), true);
+    let scene = dir.path().join("far.toml");
+    let png = |mode: &str| {
+        let out = dir.path().join(format!("{mode}.png"));
+        let o = strata(&[
+            "render",
+            scene.to_str().unwrap(),
+            "-o",
+            out.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--intersect",
+            mode,
+        ]);
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        std::fs::read(out).unwrap()
+    };
+    assert_ne!(png("robust"), png("textbook"));
+
+    let out = dir.path().join("rec.png");
+    let o = strata(&[
+        "render",
+        scene.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+        "--algorithm",
+        "recursive",
+        "--intersect",
+        "textbook",
+    ]);
+    assert!(!o.status.success());
+    assert!(String::from_utf8_lossy(&o.stderr)
+        .contains("--intersect textbook applies to --algorithm layered"));
+    assert!(!out.exists());
+}
