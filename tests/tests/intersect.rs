@@ -42,3 +42,34 @@ backend_test!(textbook_against_robust, |b| {
     eprintln!("scaled_1e0 textbook vs robust: {c}");
     assert!(c.within_1 >= 0.99, "an ordinary scene: {c}");
 });
+
+/// The two formulations as functions: the same roots for an ordinary ray, and for a
+/// unit sphere 4.1e3 away the textbook discriminant cancels to nothing where the robust
+/// one still sees the sphere.
+#[test]
+fn textbook_roots_cancel_far_away() {
+    use strata_kernels::intersect::{sphere_t, sphere_t_by, sphere_t_textbook};
+    use strata_kernels::math::Vec3;
+    use strata_kernels::{Sphere, INTERSECT_ROBUST, INTERSECT_TEXTBOOK};
+    let sphere = |z: f32| Sphere {
+        center: [0.0, 0.0, z],
+        radius: 1.0,
+        ..Sphere::default()
+    };
+    let o = Vec3::from_array([0.0; 3]);
+    let d = Vec3::from_array([0.0, 0.0, 1.0]);
+    let near = sphere(5.0);
+    assert_eq!(sphere_t(o, d, &near), 4.0);
+    assert_eq!(sphere_t_textbook(o, d, &near), 4.0);
+    // A ray 0.5 off the axis of a sphere 4.1e3 away: hit at t = 4100 - sqrt(0.75).
+    let far = sphere(4100.0);
+    let off = Vec3::from_array([0.5, 0.0, 0.0]);
+    let robust = sphere_t_by(INTERSECT_ROBUST, off, d, &far);
+    let textbook = sphere_t_by(INTERSECT_TEXTBOOK, off, d, &far);
+    let exact = 4100.0 - 0.75f64.sqrt();
+    assert!((robust as f64 - exact).abs() < 1e-2, "robust {robust}");
+    assert!(
+        (textbook as f64 - exact).abs() > 1e-2,
+        "textbook {textbook} should have lost the root"
+    );
+}

@@ -297,3 +297,85 @@ pub fn camera_moved_one_ulp(scene: &Scene) -> Scene {
     moved.camera.position = p + DVec3::new(ulp(p.x), ulp(p.y), ulp(p.z));
     moved
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn hits(sphere: &[u32], visible: &[bool]) -> PrimaryHits {
+        PrimaryHits {
+            sphere: sphere.to_vec(),
+            visible: visible.to_vec(),
+            lights: 1,
+        }
+    }
+
+    #[test]
+    fn hit_mask_and_acne_count_what_they_say() {
+        let reference = hits(&[0, 0, 1, NO_HIT], &[true, true, false, false]);
+        // Pixel 1 shadowed where the reference is lit (acne), pixel 2 hits another sphere.
+        let mine = hits(&[0, 0, 0, NO_HIT], &[true, false, true, false]);
+        assert_eq!(hit_mask_agreement(&mine, &reference), 0.75);
+        // Two pixels hit the same sphere, one of them is acne; lit where the reference is
+        // shadowed (pixel 2) is not acne, and it hits another sphere anyway.
+        assert_eq!(acne(&mine, &reference), 0.5);
+        assert_eq!(acne(&reference, &reference), 0.0);
+    }
+
+    #[test]
+    fn within_1_clamps_and_rejects_non_finite() {
+        let mut a = Image::new(4, 1);
+        let mut b = Image::new(4, 1);
+        a.pixels = vec![
+            [0.0; 3],
+            [2.0, 0.0, 0.0],
+            [f32::NAN, 0.0, 0.0],
+            [0.5, 0.0, 0.0],
+        ];
+        b.pixels = vec![
+            [0.5 / 255.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.0; 3],
+            [0.5 + 2.0 / 255.0, 0.0, 0.0],
+        ];
+        assert_eq!(within_1(&a, &b), 0.5);
+        assert_eq!(non_finite(&a), 1);
+    }
+
+    #[test]
+    fn header_round_trips_and_rejects_mistakes() {
+        let c = vec![
+            Criterion::new(Measure::Within1, 0.99),
+            Criterion::new(Measure::Acne, 0.001),
+        ];
+        let l = vec![Limit {
+            backend: "*".into(),
+            intersect: "textbook".into(),
+            measure: Measure::Within1,
+            reason: "why: with a colon".into(),
+        }];
+        let text: String = c
+            .iter()
+            .map(|c| format!("# criterion: {c}\n"))
+            .chain(l.iter().map(|l| format!("# limit: {l}\n")))
+            .collect();
+        assert_eq!(parse_header(&text).unwrap(), (c, l));
+        assert!(parse_header("# criterion: within1 <= 0.99").is_err());
+        assert!(parse_header("# criterion: within1 >= x").is_err());
+        assert!(parse_header("# limit: cpu robust within1").is_err());
+    }
+
+    #[test]
+    fn limit_applies_to_its_backend_formulation_and_measure() {
+        let l = Limit {
+            backend: "wgpu".into(),
+            intersect: "*".into(),
+            measure: Measure::Acne,
+            reason: String::new(),
+        };
+        assert!(l.applies("wgpu", "robust", Measure::Acne));
+        assert!(l.applies("wgpu", "textbook", Measure::Acne));
+        assert!(!l.applies("cpu", "robust", Measure::Acne));
+        assert!(!l.applies("wgpu", "robust", Measure::Within1));
+    }
+}
