@@ -261,7 +261,7 @@ pub fn cases() -> Vec<Case> {
     }
 
     // A scene scaled by 10^k, then translated far from the origin.
-    for k in -3..=4 {
+    for k in [-15, -9, -6, -3, -2, -1, 0, 1, 2, 3, 4, 6, 9, 15] {
         let s = 10f64.powi(k);
         case(
             format!("scaled_1e{k}"),
@@ -271,7 +271,7 @@ pub fn cases() -> Vec<Case> {
             vec![],
         );
     }
-    for t in [1e3, 1e4, 1e5, 1e6] {
+    for t in [1e3, 1e4, 2e4, 5e4, 1e5, 1e6] {
         case(
             format!("translated_{t:e}"),
             format!("the base scene moved by ({t:e}, {t:e}, {t:e})"),
@@ -423,7 +423,7 @@ fn known_limits(name: &str) -> Vec<Limit> {
     let textbook_far = "textbook b^2 - 4ac: both terms are about 4 d^2, so in f32 no digit of r^2 survives the subtraction";
     let wall = "f32: c = |f|^2 - r^2 of a radius-1e4 wall rounds by about 1e8 * 2^-24 = 6, so each hit on it is off by about 3e-4 in t, and the mirror bounces carry it on (needs f64 stage kernels)";
     let ratio = "f32: a radius-R sphere's surface is known to about R * 2^-23, which is the small sphere's own size (needs f64 or sphere-relative coordinates)";
-    let far = "f32: positions near 1e5 (1e6) keep only 0.008 (0.06) absolute, which moves the shading of a unit sphere visibly";
+    let far = "f32: positions near 5e4 (1e6) keep only 0.004 (0.06) absolute, which moves the shading of a unit sphere visibly";
     let mut out = Vec::new();
     let mut add = |b: &str, i: &str, m: Measure, why: &str| out.push(limit(b, i, m, why));
     match name {
@@ -454,7 +454,17 @@ fn known_limits(name: &str) -> Vec<Limit> {
             add("*", "*", Acne, ratio);
             add("*", "*", Within1, ratio);
         }
-        "translated_1e5" => add("*", "*", Within1, far),
+        "translated_5e4" | "translated_1e5" => add("*", "*", Within1, far),
+        "scaled_1e-9" => {
+            let why = "textbook: SPEC's offset floor of 1e-4 is 1e5 radii at this scale, so every secondary ray is a small sphere far away, where b^2 - 4ac cancels";
+            add("*", "textbook", Acne, why);
+            add("*", "textbook", Within1, why);
+        }
+        "scaled_1e-15" => {
+            let why = "SPEC's offset floor of 1e-4 puts secondary rays 1e11 radii away: their f32 directions (rounded to 2^-24) miss by more than a sphere's size (needs an offset relative to the scene's scale, or f64)";
+            add("*", "*", Acne, why);
+            add("*", "*", Within1, why);
+        }
         "translated_1e6" => {
             add("*", "*", HitMask, far);
             add("*", "*", Acne, far);
