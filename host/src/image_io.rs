@@ -216,11 +216,14 @@ pub fn decode_pfm(bytes: &[u8]) -> Result<Image, String> {
     }
     // The one whitespace byte that ends the header.
     let data = &bytes[(pos + 1).min(bytes.len())..];
-    let samples = width as usize * height as usize * channels;
-    if data.len() < samples * 4 {
+    // Checked: 2^31 x 2^31 x 12 bytes wraps to 0 in u64 and would pass the length test.
+    let bytes_needed = (width as u64)
+        .checked_mul(height as u64)
+        .and_then(|n| n.checked_mul(channels as u64 * 4));
+    if bytes_needed.is_none_or(|n| (data.len() as u64) < n) {
         return Err(format!(
             "{width}x{height} needs {} bytes of samples, found {}",
-            samples * 4,
+            bytes_needed.map_or("more than 2^64".to_string(), |n| n.to_string()),
             data.len()
         ));
     }

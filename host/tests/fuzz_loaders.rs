@@ -1,6 +1,7 @@
 //! Property tests: the scene loader and the PNG/PFM readers return an error or a value
 //! for any input, never a panic. Inputs are arbitrary bytes and mutations of valid files
-//! (so the parsers get past their first check); case counts are kept small for CI.
+//! (so the parsers get past their first check). Case counts: proptest's default (256),
+//! or PROPTEST_CASES.
 
 use proptest::prelude::*;
 
@@ -44,6 +45,11 @@ fn png() -> Vec<u8> {
     std::fs::read(path).unwrap()
 }
 
+/// Small sizes, and powers of two up to 2^31 (whose products overflow).
+fn dimension() -> impl Strategy<Value = u32> {
+    prop_oneof![0u32..20, (0u32..32).prop_map(|k| 1u32 << k), any::<u32>()]
+}
+
 /// Reads `bytes` as an image file (the format is chosen by its first bytes).
 fn read_image(bytes: &[u8]) {
     let dir = tempfile::tempdir().unwrap();
@@ -52,8 +58,25 @@ fn read_image(bytes: &[u8]) {
     let _ = strata::image_io::read(&path);
 }
 
+/// Sizes whose byte count overflows u64 (2^31 x 2^31 x 12 wraps to exactly 0) are an
+/// error, not a huge allocation (this panicked with "capacity overflow").
+#[test]
+fn pfm_sizes_that_overflow_are_errors() {
+    for (magic, w, h) in [
+        ("PF", 1u32 << 31, 1u32 << 31),
+        ("Pf", 1 << 31, 1 << 31),
+        ("PF", u32::MAX, u32::MAX),
+        ("Pf", 1 << 16, 1 << 16),
+    ] {
+        let bytes = format!("{magic}\n{w} {h}\n-1\n").into_bytes();
+        let err = strata::image_io::decode_pfm(&bytes).unwrap_err();
+        assert!(err.contains("bytes of samples"), "{magic} {w}x{h}: {err}");
+    }
+}
+
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
+    // proptest's default 256 cases in CI; PROPTEST_CASES=N for a longer search.
+    #![proptest_config(ProptestConfig { failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn scene_loader_never_panics_on_mutations(bytes in mutated(SCENE.as_bytes().to_vec())) {
@@ -73,7 +96,7 @@ proptest! {
     }
 
     #[test]
-    fn pfm_header_never_panics(w in 0u32..20, h in 0u32..20, scale in "-?[0-9.e]{1,6}", extra in 0usize..40) {
+    fn pfm_header_never_panics(w in dimension(), h in dimension(), scale in "-?[0-9.e]{1,6}", extra in 0usize..40) {
         let mut bytes = format!("PF\n{w} {h}\n{scale}\n").into_bytes();
         bytes.extend(std::iter::repeat_n(0x3fu8, extra));
         let _ = strata::image_io::decode_pfm(&bytes);
