@@ -114,10 +114,10 @@ pub fn run(a: StressArgs) -> anyhow::Result<()> {
     };
 
     println!(
-        "{:<24} {:<5} {:<4} {:<8} {:<8} {:>10} {:>10} {:<6} {:>9}  note",
+        "{:<24} {:<7} {:<9} {:<9} {:<9} {:>10} {:>10} {:<6} {:>9}  note",
         "scene",
-        "back",
-        "prec",
+        "backend",
+        "precision",
         "intersect",
         "criterion",
         "measured",
@@ -132,7 +132,7 @@ pub fn run(a: StressArgs) -> anyhow::Result<()> {
             for &intersect in &intersects {
                 for r in run::run(file, &reference, runner, intersect) {
                     println!(
-                        "{:<24} {:<5} {:<4} {:<9} {:<8} {:>10} {:>10} {:<6} {:>9.1}  {}",
+                        "{:<24} {:<7} {:<9} {:<9} {:<9} {:>10} {:>10} {:<6} {:>9.1}  {}",
                         r.scene,
                         r.backend,
                         r.precision,
