@@ -20,7 +20,7 @@ fn occluded(o: vec3<f32>, target_point: vec3<f32>) -> bool {
     let dist = sqrt(dot(to, to));
     let d = to * (1.0 / dist);
     for (var k = range.begin; k < range.end; k++) {
-        if blocks(o, d, spheres[k], dist) {
+        if blocks_by(params.intersect, o, d, spheres[k], dist) {
             return true;
         }
     }

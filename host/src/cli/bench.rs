@@ -132,8 +132,10 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
                     bounces,
                     a.algorithm,
                     BackendKind::Cpu,
-                    layout,
-                    Pipeline::Split,
+                    super::render::Layered {
+                        layout,
+                        ..Default::default()
+                    },
                 )?;
                 if i >= a.warmup {
                     wall.push(t.elapsed());

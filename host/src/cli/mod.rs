@@ -6,6 +6,7 @@ pub mod info;
 pub mod options;
 pub mod progress;
 pub mod render;
+pub mod stress;
 
 /// "1 sphere", "2 spheres".
 pub fn plural(n: usize, noun: &str) -> String {

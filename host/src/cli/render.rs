@@ -1,7 +1,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use strata::backend::{AnyBackend, BackendKind, Layout, Pipeline};
+use strata::backend::{AnyBackend, BackendKind, Intersect, Layout, Pipeline};
 use strata::image_io::{Format, Image, Image8, Outputs};
 use strata::scene::{self, gpu::GpuScene, Scene, MAX_BOUNCES};
 
@@ -38,6 +38,9 @@ pub struct RenderArgs {
     /// kernel per bounce, CPU and CUDA).
     #[arg(long, value_enum, default_value_t = Pipeline::Split)]
     pub pipeline: Pipeline,
+    /// How the layered stages find sphere roots (textbook: the naive quadratic, to compare).
+    #[arg(long, value_enum, default_value_t = Intersect::Robust)]
+    pub intersect: Intersect,
     /// Override the scene's max_bounces.
     #[arg(long, value_parser = bounces_parser())]
     pub bounces: Option<u32>,
@@ -73,6 +76,14 @@ pub fn scene_summary(scene: &Scene, bounces: u32) -> String {
     )
 }
 
+/// How the layered algorithm runs: its sphere layout, pipeline and root formulation.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct Layered {
+    pub layout: Layout,
+    pub pipeline: Pipeline,
+    pub intersect: Intersect,
+}
+
 /// Renders `scene` with `algorithm`; the CPU-only algorithms refuse a GPU backend rather
 /// than silently ignoring it.
 pub fn render(
@@ -80,19 +91,10 @@ pub fn render(
     bounces: u32,
     algorithm: Algorithm,
     backend: BackendKind,
-    layout: Layout,
-    pipeline: Pipeline,
+    how: Layered,
 ) -> anyhow::Result<(Image, String)> {
-    let (image, device) = render_progress(
-        scene,
-        bounces,
-        algorithm,
-        backend,
-        layout,
-        pipeline,
-        false,
-        &|_, _| {},
-    )?;
+    let (image, device) =
+        render_progress(scene, bounces, algorithm, backend, how, false, &|_, _| {})?;
     Ok((image.into_float().expect("floats were asked for"), device))
 }
 
@@ -114,17 +116,21 @@ impl Rendered {
 /// [`render`], reporting the layered driver's progress as
 /// [`strata::layered::render_progress`] does (the CPU-only algorithms report none); with
 /// `rgb8` the layered algorithm reads back the 8-bit image (the CPU-only ones give floats).
-#[allow(clippy::too_many_arguments)]
 pub fn render_progress(
     scene: &Scene,
     bounces: u32,
     algorithm: Algorithm,
     backend: BackendKind,
-    layout: Layout,
-    pipeline: Pipeline,
+    how: Layered,
     rgb8: bool,
     progress: &dyn Fn(u64, u64),
 ) -> anyhow::Result<(Rendered, String)> {
+    if algorithm != Algorithm::Layered && how.intersect != Intersect::Robust {
+        anyhow::bail!(
+            "--intersect {} applies to --algorithm layered only",
+            how.intersect.name()
+        );
+    }
     super::options::check(algorithm, backend, &[])?;
     Ok(match algorithm {
         Algorithm::Recursive => (
@@ -138,9 +144,9 @@ pub fn render_progress(
             "cpu (naive, f32)".into(),
         ),
         Algorithm::Layered => {
-            let mut b = AnyBackend::open(backend, layout)?;
-            b.set_pipeline(pipeline)?;
-            let gpu = GpuScene::new(scene, bounces);
+            let mut b = AnyBackend::open(backend, how.layout)?;
+            b.set_pipeline(how.pipeline)?;
+            let gpu = how.intersect.apply(GpuScene::new(scene, bounces));
             let image = if rgb8 {
                 Rendered::Rgb8(b.render_rgb8_progress(&gpu, progress)?.0)
             } else {
@@ -187,8 +193,11 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
         bounces,
         a.algorithm,
         a.backend,
-        a.layout.unwrap_or_default(),
-        a.pipeline,
+        Layered {
+            layout: a.layout.unwrap_or_default(),
+            pipeline: a.pipeline,
+            intersect: a.intersect,
+        },
         // Only a PNG is asked for: the GPU backends quantise on the device.
         a.float_out.is_none() && Format::from_extension(&a.output)? == Format::Png,
         &progress,

@@ -4,7 +4,7 @@
 //! order, then [`hit_from`] once.
 
 use crate::math::{sqrt, Vec3};
-use crate::types::{Hit, Ray, Sphere, NO_HIT};
+use crate::types::{Hit, Ray, Sphere, INTERSECT_ROBUST, INTERSECT_TEXTBOOK, NO_HIT};
 
 /// The best hit so far: ray parameter and sphere index (`NO_HIT`, t = +inf before any).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -129,14 +129,32 @@ pub fn blocks(o: Vec3, d: Vec3, s: &Sphere, dist: f32) -> bool {
     smallest_positive(&k, root) < dist
 }
 
-/// Folds `spheres` (whose first element has index `first`) into `best`. Strictly closer
-/// wins, so visiting batches in index order resolves ties to the lower index.
+/// [`nearest_in_by`] with the robust roots.
 #[inline(always)]
 pub fn nearest_in(ray: &Ray, spheres: &[Sphere], first: u32, best: &mut Nearest) {
+    nearest_in_by(INTERSECT_ROBUST, ray, spheres, first, best)
+}
+
+/// Folds `spheres` (whose first element has index `first`) into `best`, with the root
+/// formulation `intersect` (`Params::intersect`). Strictly closer wins, so visiting
+/// batches in index order resolves ties to the lower index.
+#[inline(always)]
+pub fn nearest_in_by(
+    intersect: u32,
+    ray: &Ray,
+    spheres: &[Sphere],
+    first: u32,
+    best: &mut Nearest,
+) {
     let o = Vec3::from_array(ray.origin);
     let d = Vec3::from_array(ray.dir);
     for (index, s) in (first..).zip(spheres) {
-        let t = sphere_t_below(o, d, s, best.t);
+        // `intersect` is uniform across a launch: the branch does not diverge.
+        let t = if intersect == INTERSECT_TEXTBOOK {
+            sphere_t_textbook(o, d, s)
+        } else {
+            sphere_t_below(o, d, s, best.t)
+        };
         if t < best.t {
             best.t = t;
             best.sphere = index;
@@ -179,13 +197,66 @@ pub fn finish(ray: &Ray, best: Nearest, spheres: &[Sphere]) -> Hit {
     }
 }
 
-/// Closest hit over the whole sphere list (the naive layout, and the CPU backend).
+/// [`closest_hit_by`] with the robust roots.
 #[inline(always)]
 pub fn closest_hit(ray: &Ray, spheres: &[Sphere]) -> Hit {
+    closest_hit_by(INTERSECT_ROBUST, ray, spheres)
+}
+
+/// Closest hit over the whole sphere list (the naive layout, and the CPU backend), with
+/// the root formulation `intersect` (`Params::intersect`).
+#[inline(always)]
+pub fn closest_hit_by(intersect: u32, ray: &Ray, spheres: &[Sphere]) -> Hit {
     if ray.alive == 0 {
         return NO_HIT_RECORD;
     }
     let mut best = Nearest::NONE;
-    nearest_in(ray, spheres, 0, &mut best);
+    nearest_in_by(intersect, ray, spheres, 0, &mut best);
     finish(ray, best, spheres)
+}
+
+/// [`sphere_t`] by the textbook quadratic: disc = b^2 - 4ac, t = (-b -+ sqrt(disc)) / 2a.
+/// Kept (`--intersect textbook`) so that the stress suite shows what the robust form
+/// buys: here b^2 - 4c cancels for a sphere small against its distance, and -b + sqrt
+/// cancels for the far root.
+#[inline(always)]
+pub fn sphere_t_textbook(o: Vec3, d: Vec3, s: &Sphere) -> f32 {
+    let f = o - Vec3::from_array(s.center);
+    let a = d.dot(d);
+    let b = 2.0 * f.dot(d);
+    let c = f.length_squared() - s.radius * s.radius;
+    let disc = b * b - 4.0 * a * c;
+    if disc.is_nan() || disc < 0.0 {
+        return f32::INFINITY;
+    }
+    let root = sqrt(disc);
+    let t0 = (-b - root) / (2.0 * a);
+    let t1 = (-b + root) / (2.0 * a);
+    if t0 > 0.0 {
+        t0
+    } else if t1 > 0.0 {
+        t1
+    } else {
+        f32::INFINITY
+    }
+}
+
+/// [`sphere_t`] or [`sphere_t_textbook`], as `Params::intersect` says.
+#[inline(always)]
+pub fn sphere_t_by(intersect: u32, o: Vec3, d: Vec3, s: &Sphere) -> f32 {
+    if intersect == INTERSECT_TEXTBOOK {
+        sphere_t_textbook(o, d, s)
+    } else {
+        sphere_t(o, d, s)
+    }
+}
+
+/// [`blocks`] or its textbook counterpart, as `Params::intersect` says.
+#[inline(always)]
+pub fn blocks_by(intersect: u32, o: Vec3, d: Vec3, s: &Sphere, dist: f32) -> bool {
+    if intersect == INTERSECT_TEXTBOOK {
+        sphere_t_textbook(o, d, s) < dist
+    } else {
+        blocks(o, d, s, dist)
+    }
 }
