@@ -28,8 +28,11 @@ enum Command {
     /// Render with every available backend and layout; print each one's error against the
     /// recursive f64 reference.
     Check(cli::check::CheckArgs),
-    /// Time repeated renders (median, min, max of wall and device time).
+    /// The paper's table: every configuration timed over repeated renders, its speedup over
+    /// the sequential reference and its error against the f64 reference (and sweeps).
     Bench(cli::bench::BenchArgs),
+    /// Markdown tables and plots (SVG, PNG) from `strata bench --json` files.
+    Report(cli::report::ReportArgs),
     /// List the compute devices strata can use (CUDA GPUs, wgpu adapters, the CPU).
     Devices(cli::devices::DevicesArgs),
 }
@@ -49,6 +52,7 @@ fn main() -> ExitCode {
         Command::Info(a) => cli::info::run(a),
         Command::Check(a) => cli::check::run(a),
         Command::Bench(a) => cli::bench::run(a),
+        Command::Report(a) => cli::report::run(a),
         Command::Devices(a) => cli::devices::run(a),
     };
     match result {

@@ -1,147 +1,336 @@
-//! `strata bench`: whole renders timed repeatedly; medians, not means, because the
-//! machines are noisy. Device time comes from the backend's own events where it has them.
+//! `strata bench`: the paper's table. Every configuration (the sequential reference,
+//! Algorithm 2, the layered CPU backend, each GPU backend in each layout) is rendered
+//! repeatedly after a warm-up; each row gives its times, its speedup over the reference
+//! measured in the same run, and its error against the f64 reference. `--json` keeps the
+//! rows, `--report` turns them into markdown and plots, `--sweep` adds the scaling sweeps.
 
-use std::path::PathBuf;
-use std::time::{Duration, Instant};
+use std::path::{Path, PathBuf};
 
-use strata::backend::{AnyBackend, BackendKind, Layout};
+use anyhow::Context;
+use strata::backend::{BackendKind, Layout};
+use strata::bench::config::{self, Algo, Config};
+use strata::bench::run::{self, Counts, Job, Plan, Progress};
+use strata::bench::{record, sweep, Row, Summary, Sweep};
+use strata::reference::recursive;
 use strata::scene::gpu::GpuScene;
+use strata::scene::Scene;
 
 use super::render::{load_scene, scene_summary, Algorithm};
 
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum SweepKind {
+    /// 0..=16, 24, 32, 64 bounces; error against the converged 256-bounce f64 image.
+    Bounces,
+    /// Image widths 256 .. 8192 (the scene's aspect ratio kept).
+    Resolution,
+    /// 8 .. 4096 random spheres at the scene's size and bounces.
+    Spheres,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum ConfigSet {
+    /// Every configuration; GPU backends that cannot be opened are skipped with a note.
+    All,
+}
+
 #[derive(clap::Args)]
 pub struct BenchArgs {
-    pub scene: PathBuf,
-    #[arg(long, value_enum, default_value_t = BackendKind::Auto)]
-    pub backend: BackendKind,
-    #[arg(long, value_enum, default_value_t = Algorithm::Layered)]
-    pub algorithm: Algorithm,
-    /// Layouts to time (repeatable); default: the naive layout.
+    /// Scene files (TOML, SPEC.md); each gets its own table.
+    #[arg(required = true)]
+    pub scene: Vec<PathBuf>,
+    /// Backends of the layered rows (repeatable). Without --backend, --layout and
+    /// --algorithm every configuration runs.
+    #[arg(long, value_enum)]
+    pub backend: Vec<BackendKind>,
+    /// Algorithms (repeatable); the recursive reference always runs as the baseline.
+    #[arg(long, value_enum)]
+    pub algorithm: Vec<Algorithm>,
+    /// Sphere layouts of the GPU rows (repeatable); default: all three.
     #[arg(long, value_enum)]
     pub layout: Vec<Layout>,
-    /// Timed renders (the paper times 30).
+    /// A named set of configurations instead of --backend/--layout/--algorithm.
+    #[arg(long, value_enum)]
+    pub configs: Option<ConfigSet>,
+    /// Timed renders per configuration (the paper times 30).
     #[arg(long, default_value_t = 30)]
     pub renders: usize,
-    /// Untimed renders first (module load, allocation, caches).
+    /// Untimed renders before them (module load, allocation, caches).
     #[arg(long, default_value_t = 1)]
     pub warmup: usize,
+    /// Timed renders of the recursive reference (slow: one thread, f64).
+    #[arg(long, default_value_t = 5)]
+    pub reference_renders: usize,
+    /// Skip the recursive reference (and the errors against it) where pixels x spheres x
+    /// (bounces + 1) exceeds this.
+    #[arg(long, default_value_t = 2.5e8)]
+    pub reference_max_work: f64,
+    /// Reflections after the primary hit, instead of the scene's max_bounces (0 ..= 1024).
     #[arg(long)]
     pub bounces: Option<u32>,
+    /// Scaling sweeps to run as well (repeatable).
+    #[arg(long, value_enum)]
+    pub sweep: Vec<SweepKind>,
+    /// The points of the sweeps instead of their defaults (comma-separated).
+    #[arg(long, value_delimiter = ',')]
+    pub sweep_values: Vec<u64>,
+    /// Count the sphere and shadow tests of a frame (the floor) for each scene.
+    #[arg(long)]
+    pub count: bool,
+    /// Write every row as JSON (one object per configuration and sweep point).
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+    /// Also write the markdown tables and plots of this run into DIR (as `strata report`).
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<PathBuf>,
 }
 
-/// Appends `d` to the series named `name`, in first-seen order.
-fn push(series: &mut Vec<(&'static str, Vec<Duration>)>, name: &'static str, d: Duration) {
-    match series.iter_mut().find(|(s, _)| *s == name) {
-        Some((_, v)) => v.push(d),
-        None => series.push((name, vec![d])),
+/// The configurations the options select, at `bounces`.
+pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
+    if a.configs == Some(ConfigSet::All)
+        || (a.backend.is_empty() && a.layout.is_empty() && a.algorithm.is_empty())
+    {
+        return Ok(config::all(bounces));
     }
-}
-
-/// median, min, max
-fn summary(mut xs: Vec<Duration>) -> Option<(f64, f64, f64)> {
-    if xs.is_empty() {
-        return None;
+    if a.backend.contains(&BackendKind::Auto) {
+        anyhow::bail!("--backend auto means nothing to bench: name cpu, cuda or wgpu");
     }
-    xs.sort();
-    let ms = |d: Duration| d.as_secs_f64() * 1e3;
-    let n = xs.len();
-    let median = if n % 2 == 1 {
-        ms(xs[n / 2])
+    let algorithms = if a.algorithm.is_empty() {
+        vec![Algorithm::Layered]
     } else {
-        (ms(xs[n / 2 - 1]) + ms(xs[n / 2])) / 2.0
+        a.algorithm.clone()
     };
-    Some((median, ms(xs[0]), ms(xs[n - 1])))
+    let mut out = vec![Config::recursive(bounces)];
+    for algo in algorithms {
+        match algo {
+            Algorithm::Recursive => {}
+            Algorithm::Naive => out.push(Config::naive(bounces)),
+            Algorithm::Layered => {
+                let backends = if a.backend.is_empty() {
+                    vec![BackendKind::Cpu, BackendKind::Cuda, BackendKind::Wgpu]
+                } else {
+                    a.backend.clone()
+                };
+                let layouts = if a.layout.is_empty() {
+                    Layout::ALL.to_vec()
+                } else {
+                    a.layout.clone()
+                };
+                for kind in backends {
+                    if kind == BackendKind::Cpu {
+                        out.push(Config::layered(kind, Layout::Naive, bounces));
+                    } else {
+                        for &l in &layouts {
+                            out.push(Config::layered(kind, l, bounces));
+                        }
+                    }
+                }
+            }
+        }
+    }
+    out.dedup();
+    Ok(out)
 }
 
-fn fmt(s: Option<(f64, f64, f64)>) -> String {
+fn ms(s: Option<Summary>) -> String {
     match s {
-        Some((med, min, max)) => format!("{med:10.3} {min:10.3} {max:10.3}"),
-        None => format!("{:>10} {:>10} {:>10}", "-", "-", "-"),
+        Some(s) => format!("{:9.3} {:9.3} {:9.3} {:9.3}", s.median, s.mean, s.min, s.max),
+        None => format!("{:>9} {:>9} {:>9} {:>9}", "-", "-", "-", "-"),
+    }
+}
+
+fn opt(x: Option<f64>, w: usize, p: usize) -> String {
+    x.map_or(format!("{:>w$}", "-"), |v| format!("{v:w$.p$}"))
+}
+
+fn sci(x: Option<f64>) -> String {
+    x.map_or(format!("{:>9}", "-"), |v| format!("{v:9.2e}"))
+}
+
+/// The table of `rows` on stdout.
+fn print_rows(rows: &[Row]) {
+    let mut floor_printed = false;
+    println!(
+        "{:<32} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>7} {:>7} {:>9} {:>9} {:>7} {:>9} {:>9}",
+        "configuration", "wall med", "mean", "min", "max", "dev med", "mean", "min", "max",
+        "x wall", "x dev", "rmse", "max abs", "psnr", "<=1/255", "flip"
+    );
+    for r in rows {
+        let e = r.error;
+        println!(
+            "{:<32} {} {} {} {} {} {} {} {} {}",
+            r.config,
+            ms(r.wall_ms),
+            ms(r.device_ms),
+            opt(r.speedup.wall, 7, 1),
+            opt(r.speedup.device, 7, 1),
+            sci(e.and_then(|e| e.rmse)),
+            sci(e.and_then(|e| e.max_abs)),
+            opt(e.and_then(|e| e.psnr), 7, 1),
+            e.map_or(format!("{:>9}", "-"), |e| format!("{:8.4}%", e.within_1_255 * 100.0)),
+            sci(e.and_then(|e| e.flip_mean)),
+        );
+        if let Some(n) = &r.note {
+            println!("  ({n})");
+        }
+        if let Some(c) = r.counts.filter(|_| !floor_printed) {
+            floor_printed = true;
+            println!(
+                "  floor (every layered row): {} rays, {} sphere tests, {} shadow rays, {} shadow tests per frame",
+                c.rays, c.sphere_tests, c.shadow_rays, c.shadow_tests
+            );
+        }
+    }
+}
+
+fn stem(path: &Path) -> String {
+    path.file_stem()
+        .map_or_else(|| path.display().to_string(), |s| s.to_string_lossy().into_owned())
+}
+
+/// The jobs of one scene: the scene itself, and each sweep's points.
+fn jobs_of(
+    a: &BenchArgs,
+    name: &str,
+    scene: &Scene,
+    bounces: u32,
+    progress_total: &mut Vec<(String, Scene, u32, Option<Sweep>, bool)>,
+) {
+    let values = |default: &[u64]| -> Vec<u64> {
+        if a.sweep_values.is_empty() {
+            default.to_vec()
+        } else {
+            a.sweep_values.clone()
+        }
+    };
+    if a.sweep.is_empty() {
+        progress_total.push((name.to_string(), scene.clone(), bounces, None, false));
+    }
+    for kind in &a.sweep {
+        match kind {
+            SweepKind::Bounces => {
+                for b in values(&sweep::BOUNCES.map(u64::from)) {
+                    let sweep = Sweep { kind: "bounces".into(), value: b };
+                    progress_total.push((name.to_string(), scene.clone(), b as u32, Some(sweep), true));
+                }
+            }
+            SweepKind::Resolution => {
+                for w in values(&sweep::RESOLUTIONS.map(u64::from)) {
+                    let sweep = Sweep { kind: "resolution".into(), value: w };
+                    progress_total.push((
+                        name.to_string(),
+                        sweep::at_width(scene, w as u32),
+                        bounces,
+                        Some(sweep),
+                        false,
+                    ));
+                }
+            }
+            SweepKind::Spheres => {
+                for n in values(&sweep::SPHERES.map(|n| n as u64)) {
+                    let sweep = Sweep { kind: "spheres".into(), value: n };
+                    let s = sweep::spheres(n as usize, scene.width, scene.height, bounces, 51);
+                    progress_total.push(("random-spheres".into(), s, bounces, Some(sweep), false));
+                }
+            }
+        }
     }
 }
 
 pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     anyhow::ensure!(a.renders > 0, "--renders must be at least 1");
-    let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
-    let layouts = if a.layout.is_empty() {
-        vec![Layout::Naive]
-    } else {
-        a.layout.clone()
-    };
-    println!(
-        "# {}: {}, {} renders after {} warm-up",
-        a.scene.display(),
-        scene_summary(&scene, bounces),
-        a.renders,
-        a.warmup
-    );
-    println!(
-        "{:<20} {:>10} {:>10} {:>10} {:>10} {:>10} {:>10}",
-        "layout / algorithm", "wall med", "wall min", "wall max", "dev med", "dev min", "dev max"
-    );
-    let gpu = GpuScene::new(&scene, bounces);
-    for layout in layouts {
-        let mut wall = Vec::with_capacity(a.renders);
-        let mut device = Vec::with_capacity(a.renders);
-        // Per-stage device time of each timed render, where the backend has events.
-        let mut stages: Vec<(&'static str, Vec<Duration>)> = Vec::new();
-        // Host time per phase of the driver, each timed render.
-        let mut host: Vec<(&'static str, Vec<Duration>)> = Vec::new();
-        let label;
-        if a.algorithm == Algorithm::Layered {
-            let mut b = AnyBackend::open(a.backend, layout)?;
-            println!("{}", b.describe());
-            label = match b.kind() {
-                BackendKind::Cpu => "layered".to_string(),
-                _ => layout.name().to_string(),
-            };
-            for i in 0..a.warmup + a.renders {
-                let t = Instant::now();
-                let (_, times) = b.render_timed(&gpu)?;
-                if i >= a.warmup {
-                    wall.push(t.elapsed());
-                    for (phase, d) in times.phases() {
-                        push(&mut host, phase, d);
-                    }
-                    device.extend(b.device_time());
-                    for (stage, d) in b.stage_times() {
-                        push(&mut stages, stage, d);
-                    }
-                }
-            }
-        } else {
-            println!("cpu, 1 thread for recursive");
-            label = format!("{:?}", a.algorithm).to_lowercase();
-            for i in 0..a.warmup + a.renders {
-                let t = Instant::now();
-                super::render::render(&scene, bounces, a.algorithm, BackendKind::Cpu, layout)?;
-                if i >= a.warmup {
-                    wall.push(t.elapsed());
-                }
-            }
-        }
-        println!(
-            "{label:<20} {} {}",
-            fmt(summary(wall)),
-            fmt(summary(device))
-        );
-        for (phase, times) in host {
-            println!("  {:<18} {}", format!("host {phase}"), fmt(summary(times)));
-        }
-        for (stage, times) in stages {
-            println!(
-                "  {:<18} {:>32} {}",
-                format!("stage {stage}"),
-                "",
-                fmt(summary(times))
-            );
-        }
-        if a.algorithm != Algorithm::Layered {
-            break; // layouts mean nothing to the CPU-only algorithms
-        }
+    anyhow::ensure!(a.reference_renders > 0, "--reference-renders must be at least 1");
+    for &v in &a.sweep_values {
+        anyhow::ensure!(v <= 16384, "--sweep-values {v}: at most 16384");
     }
+    // Load every scene before any work, so a bad file fails at once.
+    let mut loaded = Vec::new();
+    for path in &a.scene {
+        let (scene, bounces) = load_scene(path, a.bounces)?;
+        loaded.push((stem(path), scene, bounces));
+    }
+    let plan = Plan {
+        renders: a.renders,
+        warmup: a.warmup,
+        reference_renders: a.reference_renders,
+        reference_max_work: a.reference_max_work,
+    };
+    let mut jobs = Vec::new();
+    for (name, scene, bounces) in &loaded {
+        jobs_of(&a, name, scene, *bounces, &mut jobs);
+    }
+    let total: u64 = jobs
+        .iter()
+        .map(|(_, _, b, _, _)| Ok(run::planned_renders(&select(&a, *b)?, &plan)))
+        .sum::<anyhow::Result<u64>>()?;
+    let mut progress = Progress::new(total);
+    let mut all_rows = Vec::new();
+    // The converged image of the bounce sweep, per scene.
+    let mut converged: Vec<(String, strata::image_io::Image)> = Vec::new();
+    let mut last_header = String::new();
+    for (name, scene, bounces, sweep, against_converged) in &jobs {
+        let header = match sweep {
+            None => format!(
+                "# {name}: {}; {} renders after {} warm-up (reference: {})",
+                scene_summary(scene, *bounces),
+                a.renders,
+                a.warmup,
+                a.reference_renders
+            ),
+            Some(s) => format!("# {name}: sweep over {} ({})", s.kind, scene_summary(scene, *bounces)),
+        };
+        if *against_converged && !converged.iter().any(|(n, _)| n == name) {
+            progress.println(&format!(
+                "strata bench: {name}: rendering the converged image ({} bounces, f64)",
+                sweep::CONVERGED_BOUNCES
+            ));
+            converged.push((name.clone(), recursive::render(scene, sweep::CONVERGED_BOUNCES)));
+        }
+        let against = against_converged
+            .then(|| converged.iter().find(|(n, _)| n == name))
+            .flatten()
+            .map(|(_, im)| {
+                (im, format!("recursive f64, {} bounces (converged)", sweep::CONVERGED_BOUNCES))
+            });
+        let job = Job {
+            name,
+            scene,
+            bounces: *bounces,
+            sweep: sweep.clone(),
+            against,
+        };
+        let configs = select(&a, *bounces)?;
+        let mut rows = run::run_job(&job, &configs, &plan, &mut progress)?;
+        if a.count && sweep.is_none() {
+            let counts = Counts::of(&GpuScene::new(scene, *bounces));
+            for r in rows.iter_mut().filter(|r| {
+                r.config_detail.as_ref().is_some_and(|c| c.algo == Algo::Layered)
+            }) {
+                r.counts = Some(counts);
+            }
+        }
+        progress.bar_suspend(|| {
+            if header != last_header {
+                println!("{header}");
+            }
+            if let Some(s) = sweep {
+                println!("## {} = {}", s.kind, s.value);
+            }
+            print_rows(&rows);
+        });
+        last_header = header;
+        all_rows.extend(rows);
+    }
+    progress.finish();
     println!(
-        "(milliseconds; dev = the backend's own device timing of the stages, where it has one;\n host = wall time of the driver's phases; stage = device time per stage)"
+        "(milliseconds; dev = the backend's own device timing, where it has one; x = speedup over the\n recursive reference's median wall time; errors against the f64 reference unless a sweep says otherwise)"
     );
+    if let Some(path) = &a.json {
+        record::write(path, &all_rows)?;
+        eprintln!("strata bench: {} rows -> {}", all_rows.len(), path.display());
+    }
+    if let Some(dir) = &a.report {
+        super::report::write_report(&all_rows, dir, "benchmarks.md", "plots")
+            .context("writing the report")?;
+    }
     Ok(())
 }

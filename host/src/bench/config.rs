@@ -1,0 +1,149 @@
+//! What one row of the benchmark measures: an algorithm, where it runs, and the options
+//! that change its output or its speed. New options (pipelines, precisions) become new
+//! fields here and new parts of [`Config::name`], so old JSON stays readable.
+
+use serde::{Deserialize, Serialize};
+
+use crate::backend::{BackendKind, Layout};
+
+/// The algorithm of a row.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Algo {
+    /// Algorithm 1, recursive, f64, one thread: the sequential reference.
+    Recursive,
+    /// Algorithm 2, the naive loop (f32 stage functions, CPU).
+    Naive,
+    /// Algorithm 3 on a backend.
+    Layered,
+}
+
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Config {
+    pub algo: Algo,
+    /// "cpu", "cuda" or "wgpu" (for the CPU-only algorithms: "cpu").
+    pub backend: String,
+    /// The sphere layout of the GPU intersect stage; None where it means nothing.
+    pub layout: Option<String>,
+    /// How the stages are launched: "split" (one launch per stage) today.
+    pub pipeline: String,
+    /// Arithmetic of the stages: "f32", or "f64" for the reference.
+    pub precision: String,
+    pub bounces: u32,
+}
+
+impl Config {
+    pub fn recursive(bounces: u32) -> Config {
+        Config {
+            algo: Algo::Recursive,
+            backend: "cpu".into(),
+            layout: None,
+            pipeline: "recursive".into(),
+            precision: "f64".into(),
+            bounces,
+        }
+    }
+
+    pub fn naive(bounces: u32) -> Config {
+        Config {
+            algo: Algo::Naive,
+            backend: "cpu".into(),
+            layout: None,
+            pipeline: "naive".into(),
+            precision: "f32".into(),
+            bounces,
+        }
+    }
+
+    /// Algorithm 3 on `backend` (not `Auto`); the CPU has no layouts.
+    pub fn layered(backend: BackendKind, layout: Layout, bounces: u32) -> Config {
+        let name = backend_name(backend);
+        Config {
+            algo: Algo::Layered,
+            backend: name.into(),
+            layout: (backend != BackendKind::Cpu).then(|| layout.name().to_string()),
+            pipeline: "split".into(),
+            precision: "f32".into(),
+            bounces,
+        }
+    }
+
+    /// The row's label: "cuda/hybrid/split/f32/b3", "recursive/f64/b3".
+    pub fn name(&self) -> String {
+        let mut parts: Vec<&str> = Vec::new();
+        match self.algo {
+            Algo::Recursive => parts.push("recursive"),
+            Algo::Naive => parts.push("naive-alg2"),
+            Algo::Layered => {
+                parts.push(&self.backend);
+                parts.extend(self.layout.as_deref());
+                parts.push(&self.pipeline);
+            }
+        }
+        parts.push(&self.precision);
+        format!("{}/b{}", parts.join("/"), self.bounces)
+    }
+
+    /// The backend and layout to open, for a layered row.
+    pub fn backend_kind(&self) -> Option<(BackendKind, Layout)> {
+        if self.algo != Algo::Layered {
+            return None;
+        }
+        let kind = match self.backend.as_str() {
+            "cpu" => BackendKind::Cpu,
+            "cuda" => BackendKind::Cuda,
+            "wgpu" => BackendKind::Wgpu,
+            _ => return None,
+        };
+        let layout = match self.layout.as_deref() {
+            Some("incremental") => Layout::Incremental,
+            Some("hybrid") => Layout::Hybrid,
+            _ => Layout::Naive,
+        };
+        Some((kind, layout))
+    }
+}
+
+pub fn backend_name(kind: BackendKind) -> &'static str {
+    match kind {
+        BackendKind::Auto => "auto",
+        BackendKind::Cpu => "cpu",
+        BackendKind::Cuda => "cuda",
+        BackendKind::Wgpu => "wgpu",
+    }
+}
+
+/// Every configuration of a full run, in table order: the reference, Algorithm 2, the
+/// layered CPU backend, then each GPU backend in each layout.
+pub fn all(bounces: u32) -> Vec<Config> {
+    let mut v = vec![
+        Config::recursive(bounces),
+        Config::naive(bounces),
+        Config::layered(BackendKind::Cpu, Layout::Naive, bounces),
+    ];
+    for kind in [BackendKind::Cuda, BackendKind::Wgpu] {
+        for layout in Layout::ALL {
+            v.push(Config::layered(kind, layout, bounces));
+        }
+    }
+    v
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn names_are_distinct_and_round_trip_to_backends() {
+        let configs = all(3);
+        let mut names: Vec<String> = configs.iter().map(Config::name).collect();
+        assert_eq!(names[0], "recursive/f64/b3");
+        assert_eq!(names[3], "cuda/naive/split/f32/b3");
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), configs.len());
+        let c = Config::layered(BackendKind::Wgpu, Layout::Hybrid, 2);
+        assert_eq!(c.backend_kind(), Some((BackendKind::Wgpu, Layout::Hybrid)));
+        assert_eq!(Config::naive(1).backend_kind(), None);
+    }
+}

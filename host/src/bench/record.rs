@@ -1,0 +1,117 @@
+//! The rows `strata bench --json` writes and `strata report` reads: one JSON object per
+//! configuration (and per point of a sweep), the file a JSON array of them.
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use anyhow::Context;
+use serde::{Deserialize, Serialize};
+
+use super::{Config, ErrorStats, Summary};
+
+/// The machine a row was measured on.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Machine {
+    /// The GPU (or wgpu adapter) of the row's backend, as it describes itself; None for
+    /// CPU rows.
+    pub card: Option<String>,
+    /// The GPU driver, where the backend reports one.
+    pub driver: Option<String>,
+    /// Logical CPU cores strata may use.
+    pub cores: usize,
+    /// The CPU model (Linux: /proc/cpuinfo).
+    pub cpu: Option<String>,
+}
+
+impl Machine {
+    /// The host's CPU, without a card.
+    pub fn host() -> Machine {
+        let cpu = std::fs::read_to_string("/proc/cpuinfo").ok().and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("model name"))
+                .and_then(|l| l.split_once(':'))
+                .map(|(_, v)| v.trim().to_string())
+        });
+        Machine {
+            card: None,
+            driver: None,
+            cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
+            cpu,
+        }
+    }
+}
+
+/// Which sweep a row belongs to, and its point on it.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Sweep {
+    /// "bounces", "resolution" (value: the width) or "spheres".
+    pub kind: String,
+    pub value: u64,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct SceneInfo {
+    pub width: u32,
+    pub height: u32,
+    pub spheres: usize,
+    pub lights: usize,
+}
+
+/// Speedup over the sequential reference of the same run: its median wall time over this
+/// row's median wall (or device) time.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Speedup {
+    pub wall: Option<f64>,
+    pub device: Option<f64>,
+}
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Row {
+    /// The scene's name (its file stem, or the sweep's generated scene).
+    pub scene: String,
+    pub scene_info: SceneInfo,
+    /// [`Config::name`] (a peer: its own name).
+    pub config: String,
+    /// The configuration's parts; None for a peer.
+    pub config_detail: Option<Config>,
+    /// A program other than strata (bench/peers/).
+    pub peer: bool,
+    /// Timed renders, after `warmup` untimed ones.
+    pub renders: usize,
+    pub warmup: usize,
+    pub device_ms: Option<Summary>,
+    pub wall_ms: Option<Summary>,
+    /// Device time per stage, where the backend measures it.
+    #[serde(default)]
+    pub stages_ms: BTreeMap<String, Summary>,
+    pub speedup: Speedup,
+    /// None where there was no reference to compare with (see `note`).
+    pub error: Option<ErrorStats>,
+    /// What `error` is measured against.
+    pub error_against: Option<String>,
+    pub machine: Machine,
+    pub sweep: Option<Sweep>,
+    /// Sphere tests and shadow tests of one frame (the floor), where counted.
+    #[serde(default)]
+    pub counts: Option<super::run::Counts>,
+    /// Anything the figures need to be read with (a skipped reference, fewer renders).
+    pub note: Option<String>,
+}
+
+/// Writes `rows` to `path` as a JSON array, atomically (temp file + rename).
+pub fn write(path: &Path, rows: &[Row]) -> anyhow::Result<()> {
+    let text = serde_json::to_string_pretty(rows)?;
+    crate::image_io::write_atomic(path, |w| {
+        w.write_all(text.as_bytes())?;
+        w.write_all(b"\n")
+    })
+    .with_context(|| format!("writing {}", path.display()))
+}
+
+/// The rows of one file written by [`write`].
+pub fn read(path: &Path) -> anyhow::Result<Vec<Row>> {
+    let text =
+        std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
+    serde_json::from_str(&text)
+        .with_context(|| format!("{}: not a strata bench JSON file", path.display()))
+}

@@ -1,0 +1,292 @@
+//! The markdown of `strata report`: the method, the machines, the paper's table per
+//! scene (every configuration, its times, speedup and error in one row), the Pareto front
+//! of error against time, and the sweeps.
+
+use std::collections::BTreeSet;
+use std::fmt::Write;
+
+use super::{Row, Summary};
+
+/// The time a row is placed at on error-against-time plots and fronts: the median wall
+/// time (what a caller of render waits), else the median device time (a peer that
+/// reports only events).
+pub fn time_ms(r: &Row) -> Option<f64> {
+    r.wall_ms.or(r.device_ms).map(|s| s.median)
+}
+
+/// The error a row is placed at: its RMSE against its reference.
+pub fn error_of(r: &Row) -> Option<f64> {
+    r.error.and_then(|e| e.rmse)
+}
+
+/// For each point (time, error), whether no other point is at least as good in both and
+/// better in one (the Pareto front of the fastest for each error).
+pub fn pareto(points: &[(f64, f64)]) -> Vec<bool> {
+    points
+        .iter()
+        .map(|&(t, e)| {
+            !points
+                .iter()
+                .any(|&(t2, e2)| t2 <= t && e2 <= e && (t2 < t || e2 < e))
+        })
+        .collect()
+}
+
+fn f(x: Option<f64>, prec: usize) -> String {
+    x.map_or("–".into(), |v| format!("{v:.prec$}"))
+}
+
+fn e(x: Option<f64>) -> String {
+    x.map_or("–".into(), |v| format!("{v:.2e}"))
+}
+
+fn ms(s: Option<Summary>) -> [String; 4] {
+    match s {
+        Some(s) => [s.median, s.mean, s.min, s.max].map(|v| format!("{v:.3}")),
+        None => std::array::from_fn(|_| "–".into()),
+    }
+}
+
+/// The distinct machines of `rows`, one line each.
+fn machines(rows: &[Row]) -> Vec<String> {
+    let set: BTreeSet<String> = rows
+        .iter()
+        .map(|r| {
+            let m = &r.machine;
+            format!(
+                "{}{}; CPU: {} ({} cores)",
+                m.card.as_deref().unwrap_or("no GPU"),
+                m.driver.as_deref().map(|d| format!(", driver {d}")).unwrap_or_default(),
+                m.cpu.as_deref().unwrap_or("unknown"),
+                m.cores
+            )
+        })
+        .collect();
+    set.into_iter().collect()
+}
+
+fn scenes(rows: &[Row]) -> Vec<String> {
+    let mut v: Vec<String> = Vec::new();
+    for r in rows {
+        if !v.contains(&r.scene) {
+            v.push(r.scene.clone());
+        }
+    }
+    v
+}
+
+/// The paper's table of the rows of one scene (no sweep rows).
+pub fn table(rows: &[&Row]) -> String {
+    let mut out = String::new();
+    let points: Vec<Option<(f64, f64)>> =
+        rows.iter().map(|r| Some((time_ms(r)?, error_of(r)?))).collect();
+    let known: Vec<(f64, f64)> = points.iter().flatten().copied().collect();
+    let front = pareto(&known);
+    let on_front = |p: Option<(f64, f64)>| {
+        p.and_then(|p| known.iter().position(|&k| k == p))
+            .is_some_and(|i| front[i])
+    };
+    let _ = writeln!(
+        out,
+        "| configuration | renders | wall median | mean | min | max | device median | mean | min | max | speedup (wall) | speedup (device) | RMSE | max abs | PSNR dB | within 1/255 | ꟻLIP mean | front |"
+    );
+    let _ = writeln!(out, "|{}", "---|".repeat(18));
+    for (r, p) in rows.iter().zip(&points) {
+        let [wm, wa, wn, wx] = ms(r.wall_ms);
+        let [dm, da, dn, dx] = ms(r.device_ms);
+        let err = r.error;
+        let name = if r.peer {
+            format!("{} (peer)", r.config)
+        } else {
+            r.config.clone()
+        };
+        let _ = writeln!(
+            out,
+            "| {name} | {} | {wm} | {wa} | {wn} | {wx} | {dm} | {da} | {dn} | {dx} | {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.renders,
+            f(r.speedup.wall, 1),
+            f(r.speedup.device, 1),
+            e(err.and_then(|x| x.rmse)),
+            e(err.and_then(|x| x.max_abs)),
+            f(err.and_then(|x| x.psnr), 1),
+            err.map_or("–".into(), |x| format!("{:.4}%", x.within_1_255 * 100.0)),
+            e(err.and_then(|x| x.flip_mean)),
+            if on_front(*p) { "●" } else { "" },
+        );
+    }
+    let notes: Vec<String> = rows
+        .iter()
+        .filter_map(|r| Some(format!("{}: {}", r.config, r.note.as_ref()?)))
+        .collect();
+    if !notes.is_empty() {
+        let _ = writeln!(out, "\nNotes: {}.", notes.join("; "));
+    }
+    out
+}
+
+/// A sweep's table: one line per point and configuration.
+pub fn sweep_table(rows: &[&Row]) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "| point | configuration | size | spheres | wall median ms | device median ms | RMSE | ꟻLIP mean | against |"
+    );
+    let _ = writeln!(out, "|{}", "---|".repeat(9));
+    for r in rows {
+        let s = r.sweep.as_ref().map_or(0, |s| s.value);
+        let _ = writeln!(
+            out,
+            "| {s} | {} | {}x{} | {} | {} | {} | {} | {} | {} |",
+            r.config,
+            r.scene_info.width,
+            r.scene_info.height,
+            r.scene_info.spheres,
+            f(r.wall_ms.map(|s| s.median), 3),
+            f(r.device_ms.map(|s| s.median), 3),
+            e(error_of(r)),
+            e(r.error.and_then(|x| x.flip_mean)),
+            r.error_against.as_deref().unwrap_or("–"),
+        );
+    }
+    out
+}
+
+/// The floor of each row that has counts: sphere and shadow tests per frame, and the
+/// tests per second the row's median time comes to.
+fn floor_table(rows: &[&Row]) -> String {
+    let mut out = String::new();
+    let counted: Vec<&&Row> = rows.iter().filter(|r| r.counts.is_some()).collect();
+    if counted.is_empty() {
+        return out;
+    }
+    let _ = writeln!(
+        out,
+        "| configuration | rays | sphere tests | shadow rays | shadow tests | tests per second (median time) |"
+    );
+    let _ = writeln!(out, "|{}", "---|".repeat(6));
+    for r in counted {
+        let c = r.counts.unwrap_or_default();
+        let t = r.device_ms.or(r.wall_ms).map(|s| s.median);
+        let rate = t.map(|t| (c.sphere_tests + c.shadow_tests) as f64 / (t * 1e-3));
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {} | {} |",
+            r.config,
+            c.rays,
+            c.sphere_tests,
+            c.shadow_rays,
+            c.shadow_tests,
+            e(rate)
+        );
+    }
+    out
+}
+
+/// Plot file stems for a scene and a kind ("error-time", "sweep-bounces", ...).
+pub fn plot_stem(scene: &str, kind: &str) -> String {
+    let clean: String = scene
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' })
+        .collect();
+    format!("{clean}-{kind}")
+}
+
+pub const METHOD: &str = "\
+## Method
+
+Every figure here was measured by `strata bench` and turned into this page by
+`strata report` from the JSON files it names; nothing is typed in by hand.
+
+- **Configurations**: the sequential recursive reference (Algorithm 1, f64, one thread:
+  the paper's CPU baseline), the naive Algorithm 2 (f32, CPU), the layered Algorithm 3 on
+  the CPU backend (rayon, every core), and every GPU backend that opened (CUDA, wgpu) in
+  each sphere layout (naive, incremental, hybrid). A configuration is named
+  `backend/layout/pipeline/precision/bBOUNCES`. Peers (bench/peers/) are other programs
+  run on the same inputs.
+- **Times**: each configuration renders `--warmup` times untimed, then `--renders` times
+  timed (the reference fewer: `--reference-renders`, said in the notes). Wall time is the
+  whole render as a caller sees it (upload, every launch, the read-back); device time is
+  the GPU's own events over the stages, where the backend has them. Median, mean, min and
+  max in milliseconds.
+- **Speedup**: the reference's median wall time over the configuration's median wall (or
+  device) time, both measured in the same run on the same machine.
+- **Error**: of the last timed image against the recursive f64 reference at the same
+  bounces (the bounce sweep: against the converged 256-bounce f64 image): RMSE, max abs,
+  PSNR on linear radiance, the fraction of pixels within 1/255, and the mean ꟻLIP
+  (nv-flip, LDR: both images clamped and stored as 8 bits, as the PNGs are). Where the
+  reference would take too long (`--reference-max-work`), no error is given.
+- **Plots**: error (RMSE, log) against time (median wall time, else device time; log) for
+  every configuration; the Pareto front (no configuration both faster and more accurate)
+  is drawn as a line and marked ● in the tables. The reference itself has no error and is
+  not plotted.
+";
+
+/// The whole markdown page of `rows`; `plots` is the folder of the plots relative to the
+/// page, or None where none were drawn.
+pub fn markdown(rows: &[Row], plots: Option<&str>) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "# Benchmarks\n\n<!-- Generated by `strata report`; edit the JSON's run or bench/report.rs, not this file. -->\n"
+    );
+    let _ = writeln!(out, "Measured on:\n");
+    for m in machines(rows) {
+        let _ = writeln!(out, "- {m}");
+    }
+    let _ = writeln!(out);
+    let img = |stem: &str| -> String {
+        match plots {
+            Some(dir) => format!("![{stem}]({dir}/{stem}.svg)\n\n"),
+            None => String::new(),
+        }
+    };
+    for scene in scenes(rows) {
+        let main: Vec<&Row> = rows
+            .iter()
+            .filter(|r| r.scene == scene && r.sweep.is_none())
+            .collect();
+        if !main.is_empty() {
+            let i = &main[0].scene_info;
+            let _ = writeln!(
+                out,
+                "## {scene}: {}x{}, {} spheres, {} lights\n",
+                i.width, i.height, i.spheres, i.lights
+            );
+            out.push_str(&table(&main));
+            out.push('\n');
+            out.push_str(&img(&plot_stem(&scene, "error-time")));
+            let floor = floor_table(&main);
+            if !floor.is_empty() {
+                let _ = writeln!(out, "### {scene}: the work of one frame\n");
+                out.push_str(&floor);
+                out.push('\n');
+            }
+        }
+        for kind in ["bounces", "resolution", "spheres"] {
+            let sweep: Vec<&Row> = rows
+                .iter()
+                .filter(|r| r.scene == scene && r.sweep.as_ref().is_some_and(|s| s.kind == kind))
+                .collect();
+            if sweep.is_empty() {
+                continue;
+            }
+            let _ = writeln!(out, "## {scene}: sweep over {kind}\n");
+            out.push_str(&img(&plot_stem(&scene, &format!("sweep-{kind}"))));
+            out.push_str(&sweep_table(&sweep));
+            out.push('\n');
+        }
+    }
+    out.push_str(METHOD);
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_front_keeps_the_points_nothing_beats() {
+        let pts = [(1.0, 5.0), (2.0, 1.0), (3.0, 3.0), (1.0, 5.0), (0.5, 9.0)];
+        assert_eq!(pareto(&pts), [true, true, false, true, true]);
+    }
+}

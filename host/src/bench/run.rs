@@ -1,0 +1,384 @@
+//! Running the configurations of one scene: warm-up and timed renders, the error of the
+//! last image against the reference, and a row per configuration.
+
+use std::time::{Duration, Instant};
+
+use anyhow::Context;
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use strata_kernels::math::Vec3;
+use strata_kernels::{camera, intersect, reflect, shadows, NO_HIT};
+
+use super::record::{Machine, Row, SceneInfo, Speedup, Sweep};
+use super::{Algo, Config, ErrorStats, Summary};
+use crate::backend::AnyBackend;
+use crate::image_io::Image;
+use crate::reference::{naive, recursive};
+use crate::scene::gpu::GpuScene;
+use crate::scene::Scene;
+
+/// How many renders, and when the sequential reference is too slow to run.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    pub renders: usize,
+    pub warmup: usize,
+    /// Timed renders of the recursive reference (it is slow; no warm-up: it allocates
+    /// nothing worth warming).
+    pub reference_renders: usize,
+    /// The reference is skipped where pixels x spheres x (bounces + 1) exceeds this.
+    pub reference_max_work: f64,
+}
+
+impl Plan {
+    /// Whether the recursive reference runs on `scene` at `bounces`.
+    pub fn reference_runs(&self, scene: &Scene, bounces: u32) -> bool {
+        work(scene, bounces) <= self.reference_max_work
+    }
+}
+
+/// A frame's worst-case ray-sphere work: pixels x spheres x layers.
+pub fn work(scene: &Scene, bounces: u32) -> f64 {
+    scene.pixels() as f64 * scene.spheres.len().max(1) as f64 * (bounces as f64 + 1.0)
+}
+
+/// A progress bar on stderr that appears once the run has taken a second (and only on a
+/// terminal: indicatif draws nothing elsewhere).
+pub struct Progress {
+    bar: ProgressBar,
+    start: Instant,
+    shown: bool,
+}
+
+impl Progress {
+    pub fn new(total: u64) -> Progress {
+        let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::hidden());
+        bar.set_style(
+            ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} {msg}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar())
+                .progress_chars("=> "),
+        );
+        Progress {
+            bar,
+            start: Instant::now(),
+            shown: false,
+        }
+    }
+
+    pub fn inc(&mut self, msg: &str) {
+        if !self.shown && self.start.elapsed() > Duration::from_secs(1) {
+            self.bar.set_draw_target(ProgressDrawTarget::stderr());
+            self.shown = true;
+        }
+        self.bar.set_message(msg.to_string());
+        self.bar.inc(1);
+    }
+
+    /// Prints `line` above the bar (straight to stderr while it is hidden).
+    pub fn println(&self, line: &str) {
+        if self.shown {
+            self.bar.println(line);
+        } else {
+            eprintln!("{line}");
+        }
+    }
+
+    /// Runs `f` (which prints to stdout) with the bar out of the way.
+    pub fn bar_suspend<R>(&self, f: impl FnOnce() -> R) -> R {
+        self.bar.suspend(f)
+    }
+
+    pub fn finish(&self) {
+        self.bar.finish_and_clear();
+    }
+}
+
+/// Renders counted by [`Progress`] for `configs` under `plan`.
+pub fn planned_renders(configs: &[Config], plan: &Plan) -> u64 {
+    configs
+        .iter()
+        .map(|c| match c.algo {
+            Algo::Recursive => plan.reference_renders,
+            _ => plan.warmup + plan.renders,
+        } as u64)
+        .sum()
+}
+
+/// The work of one frame of the layered pipeline, counted by a pass that runs the very
+/// stage functions the backends run, pixel by pixel: every alive ray of every traced
+/// layer tests every sphere, and each shadow ray tests spheres until the first that
+/// blocks it (`shadows::occluded` stops there).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Counts {
+    pub rays: u64,
+    pub sphere_tests: u64,
+    pub shadow_rays: u64,
+    pub shadow_tests: u64,
+}
+
+impl Counts {
+    pub fn of(scene: &GpuScene) -> Counts {
+        let p = scene.params;
+        let layers = scene.traced_layers();
+        (0..p.height)
+            .into_par_iter()
+            .map(|py| {
+                let mut c = Counts::default();
+                for px in 0..p.width {
+                    let mut ray = camera::primary_ray(&p, px, py);
+                    for _ in 0..layers {
+                        if ray.alive == 0 {
+                            break;
+                        }
+                        c.rays += 1;
+                        c.sphere_tests += scene.spheres.len() as u64;
+                        let hit = intersect::closest_hit(&ray, &scene.spheres);
+                        if hit.sphere == NO_HIT {
+                            break;
+                        }
+                        let o = shadows::offset_origin(
+                            Vec3::from_array(hit.point),
+                            Vec3::from_array(hit.normal),
+                        );
+                        for l in &scene.lights {
+                            c.shadow_rays += 1;
+                            let to = Vec3::from_array(l.position) - o;
+                            let dist = to.length();
+                            let d = to * (1.0 / dist);
+                            let tested = scene
+                                .spheres
+                                .iter()
+                                .position(|s| intersect::sphere_t(o, d, s) < dist)
+                                .map_or(scene.spheres.len(), |i| i + 1);
+                            c.shadow_tests += tested as u64;
+                        }
+                        ray = reflect::bounce(&ray, &hit, &scene.spheres);
+                    }
+                }
+                c
+            })
+            .reduce(Counts::default, |a, b| Counts {
+                rays: a.rays + b.rays,
+                sphere_tests: a.sphere_tests + b.sphere_tests,
+                shadow_rays: a.shadow_rays + b.shadow_rays,
+                shadow_tests: a.shadow_tests + b.shadow_tests,
+            })
+    }
+}
+
+/// One scene (or one point of a sweep) to run.
+pub struct Job<'a> {
+    pub name: &'a str,
+    pub scene: &'a Scene,
+    pub bounces: u32,
+    pub sweep: Option<Sweep>,
+    /// The image errors are measured against, and what it is; None: the recursive f64
+    /// reference at `bounces`, where the plan lets it run.
+    pub against: Option<(&'a Image, String)>,
+}
+
+/// The CUDA driver version out of a backend's description ("driver CUDA 12.8").
+fn driver_of(describe: &str) -> Option<String> {
+    let at = describe.find("driver ")?;
+    let rest = &describe[at + "driver ".len()..];
+    Some(rest.split([',', ')']).next()?.trim().to_string())
+}
+
+/// The card out of a backend's description: "cuda naive layout on NVIDIA H100 (sm_90, ...)"
+/// gives "NVIDIA H100 (sm_90, ...)"; the layout's own bracketed notes are dropped.
+fn card_of(describe: &str) -> String {
+    let s = describe.split_once(" layout on ").map_or(describe, |(_, rest)| rest);
+    let s = s.strip_prefix("wgpu ").unwrap_or(s);
+    let s = s.rsplit_once(" [").map_or(s, |(head, _)| head);
+    s.to_string()
+}
+
+/// Runs `configs` (the recursive one, if present, first) on `job`; configurations whose
+/// backend cannot be opened are skipped with a line on stderr. Errors of a render stop
+/// the run.
+pub fn run_job(
+    job: &Job,
+    configs: &[Config],
+    plan: &Plan,
+    progress: &mut Progress,
+) -> anyhow::Result<Vec<Row>> {
+    let scene = job.scene;
+    let gpu = GpuScene::new(scene, job.bounces);
+    let info = SceneInfo {
+        width: scene.width,
+        height: scene.height,
+        spheres: scene.spheres.len(),
+        lights: scene.lights.len(),
+    };
+    let host = Machine::host();
+    let reference_runs = plan.reference_runs(scene, job.bounces);
+    let mut rows = Vec::new();
+    let mut reference: Option<Image> = None;
+    let mut reference_wall: Option<f64> = None;
+
+    let row = |config: &Config, wall: &[Duration], device: &[Duration], renders: usize| Row {
+        scene: job.name.to_string(),
+        scene_info: info.clone(),
+        config: config.name(),
+        config_detail: Some(config.clone()),
+        peer: false,
+        renders,
+        warmup: 0,
+        device_ms: Summary::of(device),
+        wall_ms: Summary::of(wall),
+        stages_ms: Default::default(),
+        speedup: Speedup::default(),
+        error: None,
+        error_against: None,
+        machine: host.clone(),
+        sweep: job.sweep.clone(),
+        counts: None,
+        note: None,
+    };
+
+    // The reference first: its time is every speedup's numerator and (without `against`)
+    // its image every error's denominator.
+    let wants_reference = configs.iter().any(|c| c.algo == Algo::Recursive);
+    if reference_runs && (wants_reference || job.against.is_none()) {
+        let n = if wants_reference { plan.reference_renders.max(1) } else { 1 };
+        let mut wall = Vec::new();
+        for _ in 0..n {
+            let t = Instant::now();
+            reference = Some(recursive::render(scene, job.bounces));
+            wall.push(t.elapsed());
+            if wants_reference {
+                progress.inc("recursive");
+            }
+        }
+        if wants_reference {
+            let config = Config::recursive(job.bounces);
+            let mut r = row(&config, &wall, &[], n);
+            reference_wall = r.wall_ms.map(|s| s.median);
+            r.speedup = Speedup { wall: Some(1.0), device: None };
+            r.note = (n < plan.renders).then(|| format!("{n} renders (the other rows: {})", plan.renders));
+            if let Some((against, what)) = &job.against {
+                r.error = Some(ErrorStats::new(reference.as_ref().unwrap(), against)?);
+                r.error_against = Some(what.clone());
+            } else {
+                r.error_against = Some("itself".into());
+            }
+            rows.push(r);
+        }
+    } else if wants_reference {
+        progress.println(&format!(
+            "strata bench: {}: recursive reference skipped (pixels x spheres x layers = {:.2e} > --reference-max-work {:.2e})",
+            job.name,
+            work(scene, job.bounces),
+            plan.reference_max_work
+        ));
+        for _ in 0..plan.reference_renders {
+            progress.inc("recursive (skipped)");
+        }
+    }
+    let against: Option<(&Image, String)> = match &job.against {
+        Some((im, what)) => Some((im, what.clone())),
+        None => reference
+            .as_ref()
+            .map(|im| (im, format!("recursive f64 reference, {} bounces", job.bounces))),
+    };
+
+    for config in configs.iter().filter(|c| c.algo != Algo::Recursive) {
+        let label = config.name();
+        let mut wall = Vec::with_capacity(plan.renders);
+        let mut device = Vec::new();
+        let mut stages: Vec<(&'static str, Vec<Duration>)> = Vec::new();
+        let mut last: Option<Image> = None;
+        let mut machine = host.clone();
+        match config.algo {
+            Algo::Naive => {
+                for i in 0..plan.warmup + plan.renders {
+                    let t = Instant::now();
+                    let image = naive::render(&gpu);
+                    if i >= plan.warmup {
+                        wall.push(t.elapsed());
+                    }
+                    last = Some(image);
+                    progress.inc(&label);
+                }
+            }
+            Algo::Layered => {
+                let (kind, layout) = config
+                    .backend_kind()
+                    .with_context(|| format!("{label}: unknown backend"))?;
+                let mut b = match AnyBackend::open(kind, layout) {
+                    Ok(b) => b,
+                    Err(e) => {
+                        progress.println(&format!("strata bench: {label}: skipped: {e}"));
+                        for _ in 0..plan.warmup + plan.renders {
+                            progress.inc(&label);
+                        }
+                        continue;
+                    }
+                };
+                if kind != crate::backend::BackendKind::Cpu {
+                    let d = b.describe();
+                    machine.driver = driver_of(&d);
+                    machine.card = Some(card_of(&d));
+                }
+                for i in 0..plan.warmup + plan.renders {
+                    let t = Instant::now();
+                    let (image, _) = b
+                        .render_timed(&gpu)
+                        .with_context(|| format!("rendering {label}"))?;
+                    if i >= plan.warmup {
+                        wall.push(t.elapsed());
+                        device.extend(b.device_time());
+                        for (stage, d) in b.stage_times() {
+                            match stages.iter_mut().find(|(s, _)| *s == stage) {
+                                Some((_, v)) => v.push(d),
+                                None => stages.push((stage, vec![d])),
+                            }
+                        }
+                    }
+                    last = Some(image);
+                    progress.inc(&label);
+                }
+            }
+            Algo::Recursive => unreachable!("filtered out above"),
+        }
+        let mut r = row(config, &wall, &device, plan.renders);
+        r.warmup = plan.warmup;
+        r.machine = machine;
+        r.stages_ms = stages
+            .into_iter()
+            .filter_map(|(s, v)| Some((s.to_string(), Summary::of(&v)?)))
+            .collect();
+        if let (Some((im, what)), Some(last)) = (&against, &last) {
+            r.error = Some(ErrorStats::new(last, im).with_context(|| format!("error of {label}"))?);
+            r.error_against = Some(what.clone());
+        } else {
+            r.note = Some("no reference image at this size (too slow): error not measured".into());
+        }
+        rows.push(r);
+    }
+    set_speedups(&mut rows, reference_wall);
+    Ok(rows)
+}
+
+/// Each row's speedup over the reference's median wall time.
+pub fn set_speedups(rows: &mut [Row], reference_wall: Option<f64>) {
+    let Some(reference) = reference_wall else { return };
+    for r in rows {
+        r.speedup.wall = r.wall_ms.map(|s| reference / s.median);
+        r.speedup.device = r.device_ms.map(|s| reference / s.median);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn driver_is_read_from_the_cuda_description() {
+        let d = "cuda naive layout on NVIDIA H100 (sm_90, driver CUDA 12.8, PTX ISA 8.7, 227 KB)";
+        assert_eq!(driver_of(d).as_deref(), Some("CUDA 12.8"));
+        assert_eq!(driver_of("cpu (layered, f32, 2 threads)"), None);
+        assert_eq!(card_of(d), "NVIDIA H100 (sm_90, driver CUDA 12.8, PTX ISA 8.7, 227 KB)");
+        assert_eq!(card_of("wgpu llvmpipe (Cpu, Vulkan) [naive; device time: x]"), "llvmpipe (Cpu, Vulkan)");
+    }
+}
