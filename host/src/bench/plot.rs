@@ -96,6 +96,7 @@ where
         .map_err(|e| anyhow::anyhow!("{e}"))?;
     chart
         .configure_mesh()
+        .light_line_style(RGBColor(238, 238, 238))
         .x_desc(c.x_label)
         .y_desc(c.y_label)
         .x_label_formatter(&|v| format!("{v:.3}"))
@@ -160,7 +161,8 @@ pub fn write(dir: &Path, stem: &str, chart: &Chart) -> anyhow::Result<Vec<PathBu
     for ext in ["svg", "png"] {
         let target = dir.join(format!("{stem}.{ext}"));
         let mut builder = tempfile::Builder::new();
-        builder.prefix(".strata-plot-").suffix(&format!(".{ext}"));
+        let suffix = format!(".{ext}");
+        builder.prefix(".strata-plot-").suffix(&suffix);
         // tempfile creates 0600 files; a plot is an ordinary file (0666 less the umask).
         #[cfg(unix)]
         {
