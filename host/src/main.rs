@@ -31,6 +31,8 @@ enum Command {
     /// The paper's table: every configuration timed over repeated renders, its speedup over
     /// the sequential reference and its error against the f64 reference (and sweeps).
     Bench(cli::bench::BenchArgs),
+    /// Write a scene as the plain text the benchmark's peers read (bench/peers/).
+    Export(cli::export::ExportArgs),
     /// Markdown tables and plots (SVG, PNG) from `strata bench --json` files.
     Report(cli::report::ReportArgs),
     /// List the compute devices strata can use (CUDA GPUs, wgpu adapters, the CPU).
@@ -53,6 +55,7 @@ fn main() -> ExitCode {
         Command::Check(a) => cli::check::run(a),
         Command::Bench(a) => cli::bench::run(a),
         Command::Report(a) => cli::report::run(a),
+        Command::Export(a) => cli::export::run(a),
         Command::Devices(a) => cli::devices::run(a),
     };
     match result {

@@ -6,6 +6,8 @@
 
 pub mod config;
 pub mod error;
+pub mod peer;
+pub mod peer_scene;
 pub mod plot;
 pub mod record;
 pub mod report;

@@ -10,7 +10,9 @@ use anyhow::Context;
 use strata::backend::{BackendKind, Layout};
 use strata::bench::config::{self, Algo, Config};
 use strata::bench::run::{self, Counts, Job, Plan, Progress};
-use strata::bench::{record, sweep, Row, Summary, Sweep};
+use strata::bench::peer::{self, PeerSpec};
+use strata::bench::record::{Machine, SceneInfo, Speedup};
+use strata::bench::{peer_scene, record, sweep, ErrorStats, Row, Summary, Sweep};
 use strata::reference::recursive;
 use strata::scene::gpu::GpuScene;
 use strata::scene::Scene;
@@ -76,6 +78,13 @@ pub struct BenchArgs {
     /// Count the sphere and shadow tests of a frame (the floor) for each scene.
     #[arg(long)]
     pub count: bool,
+    /// A peer program to run on each scene beside strata, checked against the f64
+    /// reference first (repeatable; protocol: host/src/bench/peer.rs, peers: bench/peers/).
+    #[arg(long, value_name = "NAME=CMD")]
+    pub peer: Vec<PeerSpec>,
+    /// Least fraction of a peer's pixels within 1/255 of the reference for it to be timed.
+    #[arg(long, default_value_t = 0.99)]
+    pub peer_min_within: f64,
     /// Write every row as JSON (one object per configuration and sweep point).
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -158,7 +167,7 @@ fn print_rows(rows: &[Row]) {
         let e = r.error;
         println!(
             "{:<32} {} {} {} {} {} {} {} {} {}",
-            r.config,
+            if r.peer { format!("{} (peer)", r.config) } else { r.config.clone() },
             ms(r.wall_ms),
             ms(r.device_ms),
             opt(r.speedup.wall, 7, 1),
@@ -236,6 +245,89 @@ fn jobs_of(
     }
 }
 
+fn scene_info(scene: &Scene) -> SceneInfo {
+    SceneInfo {
+        width: scene.width,
+        height: scene.height,
+        spheres: scene.spheres.len(),
+        lights: scene.lights.len(),
+    }
+}
+
+/// A peer's row with no figures, and why.
+fn failed_peer_row(p: &PeerSpec, name: &str, scene: &Scene, bounces: u32, a: &BenchArgs, why: String) -> Row {
+    Row {
+        scene: name.to_string(),
+        scene_info: scene_info(scene),
+        config: format!("{}/b{bounces}", p.name),
+        config_detail: None,
+        peer: true,
+        renders: 0,
+        warmup: a.warmup,
+        device_ms: None,
+        wall_ms: None,
+        stages_ms: Default::default(),
+        speedup: Speedup::default(),
+        error: None,
+        error_against: None,
+        machine: Machine::host(),
+        sweep: None,
+        counts: None,
+        note: Some(why),
+    }
+}
+
+/// Runs peer `p` on `scene`: once to check its image against the reference, then timed.
+fn peer_row(
+    a: &BenchArgs,
+    p: &PeerSpec,
+    name: &str,
+    scene: &Scene,
+    bounces: u32,
+    reference: Option<&strata::image_io::Image>,
+) -> anyhow::Result<Row> {
+    let dir = tempfile::tempdir().context("a folder for the peer's files")?;
+    let txt = dir.path().join("scene.txt");
+    let text = peer_scene::text(&GpuScene::new(scene, bounces));
+    strata::image_io::write_atomic(&txt, |w| w.write_all(text.as_bytes()))?;
+    let against = format!("recursive f64 reference, {bounces} bounces");
+    if let Some(reference) = reference {
+        let check = peer::run(p, &txt, dir.path(), 1, 0)?;
+        let e = ErrorStats::new(&check.image, reference).context("the peer's image")?;
+        if e.within_1_255 < a.peer_min_within {
+            let mut r = failed_peer_row(
+                p,
+                name,
+                scene,
+                bounces,
+                a,
+                format!(
+                    "failed the check: {:.4}% of pixels within 1/255 of the reference (needs {:.2}%): not timed",
+                    e.within_1_255 * 100.0,
+                    a.peer_min_within * 100.0
+                ),
+            );
+            r.error = Some(e);
+            r.error_against = Some(against);
+            return Ok(r);
+        }
+    }
+    let out = peer::run(p, &txt, dir.path(), a.renders, a.warmup)?;
+    let mut r = failed_peer_row(p, name, scene, bounces, a, String::new());
+    r.note = None;
+    r.renders = a.renders;
+    r.device_ms = Summary::of_ms(&out.times.device_ms);
+    r.wall_ms = Summary::of_ms(&out.times.wall_ms);
+    r.machine.card = out.times.device.clone();
+    if let Some(reference) = reference {
+        r.error = Some(ErrorStats::new(&out.image, reference).context("the peer's image")?);
+        r.error_against = Some(against);
+    } else {
+        r.note = Some("no reference at this size: not checked".into());
+    }
+    Ok(r)
+}
+
 pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     anyhow::ensure!(a.renders > 0, "--renders must be at least 1");
     anyhow::ensure!(a.reference_renders > 0, "--reference-renders must be at least 1");
@@ -307,6 +399,22 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
             }) {
                 r.counts = Some(counts);
             }
+        }
+        if sweep.is_none() && !a.peer.is_empty() {
+            let reference_wall = rows
+                .iter()
+                .find(|r| r.config_detail.as_ref().is_some_and(|c| c.algo == Algo::Recursive))
+                .and_then(|r| r.wall_ms.map(|s| s.median));
+            let reference = plan
+                .reference_runs(scene, *bounces)
+                .then(|| recursive::render(scene, *bounces));
+            for p in &a.peer {
+                progress.println(&format!("strata bench: {name}: peer {}", p.name));
+                let r = peer_row(&a, p, name, scene, *bounces, reference.as_ref())
+                    .unwrap_or_else(|e| failed_peer_row(p, name, scene, *bounces, &a, format!("{e:#}")));
+                rows.push(r);
+            }
+            run::set_speedups(&mut rows, reference_wall);
         }
         progress.bar_suspend(|| {
             if header != last_header {

@@ -1,0 +1,27 @@
+//! `strata export SCENE -o scene.txt`: the scene as the peers (bench/peers/) read it.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use strata::bench::peer_scene;
+use strata::scene::gpu::GpuScene;
+
+#[derive(clap::Args)]
+pub struct ExportArgs {
+    /// Scene file (TOML, SPEC.md).
+    pub scene: PathBuf,
+    /// The plain-text scene to write (format: host/src/bench/peer_scene.rs).
+    #[arg(short, long)]
+    pub output: PathBuf,
+    /// Reflections after the primary hit, instead of the scene's max_bounces.
+    #[arg(long)]
+    pub bounces: Option<u32>,
+}
+
+pub fn run(a: ExportArgs) -> anyhow::Result<()> {
+    let (scene, bounces) = super::render::load_scene(&a.scene, a.bounces)?;
+    let text = peer_scene::text(&GpuScene::new(&scene, bounces));
+    strata::image_io::write_atomic(&a.output, |w| w.write_all(text.as_bytes()))
+        .with_context(|| format!("writing {}", a.output.display()))?;
+    Ok(())
+}
