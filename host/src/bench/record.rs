@@ -21,6 +21,12 @@ pub struct Machine {
     pub cores: usize,
     /// The CPU model (Linux: /proc/cpuinfo).
     pub cpu: Option<String>,
+    /// The GPU's FP32 rate (GFLOP/s, an FMA counted as 2) and memory bandwidth (GB/s),
+    /// measured in the same run (bench/peers/cuda/floor.cu, `strata bench --floor`).
+    #[serde(default)]
+    pub fp32_gflops: Option<f64>,
+    #[serde(default)]
+    pub bandwidth_gbs: Option<f64>,
 }
 
 impl Machine {
@@ -37,6 +43,8 @@ impl Machine {
             driver: None,
             cores: std::thread::available_parallelism().map_or(1, |n| n.get()),
             cpu,
+            fp32_gflops: None,
+            bandwidth_gbs: None,
         }
     }
 }

@@ -151,8 +151,28 @@ pub fn sweep_table(rows: &[&Row]) -> String {
     out
 }
 
-/// The floor of each row that has counts: sphere and shadow tests per frame, and the
-/// tests per second the row's median time comes to.
+/// FP32 instructions of one ray-sphere test (`sphere_t`: the differences, dot products,
+/// discriminant, square root, the pair of roots and their comparisons), an FMA counted
+/// once: an estimate read off the source, the compute floor's unit.
+pub const INSTRUCTIONS_PER_TEST: f64 = 20.0;
+
+/// The least time one frame can take on the row's GPU: its sphere and shadow tests at
+/// the measured FP32 rate (`INSTRUCTIONS_PER_TEST` each, an FMA being 2 of the rate's
+/// flops), or the layer stack (16 bytes a texel, written once and read once in the
+/// unwind) at the measured bandwidth, whichever is longer. None without counts or rates.
+pub fn floor_ms(r: &Row) -> Option<f64> {
+    let c = r.counts?;
+    let gflops = r.machine.fp32_gflops?;
+    let compute = (c.sphere_tests + c.shadow_tests) as f64 * INSTRUCTIONS_PER_TEST / (gflops / 2.0 * 1e9) * 1e3;
+    let memory = r
+        .machine
+        .bandwidth_gbs
+        .map_or(0.0, |bw| c.rays as f64 * 16.0 * 2.0 / (bw * 1e9) * 1e3);
+    Some(compute.max(memory))
+}
+
+/// The floor of each row that has counts: sphere and shadow tests per frame, the tests
+/// per second the row's median time comes to, and its distance from the floor.
 fn floor_table(rows: &[&Row]) -> String {
     let mut out = String::new();
     let counted: Vec<&&Row> = rows.iter().filter(|r| r.counts.is_some()).collect();
@@ -161,22 +181,25 @@ fn floor_table(rows: &[&Row]) -> String {
     }
     let _ = writeln!(
         out,
-        "| configuration | rays | sphere tests | shadow rays | shadow tests | tests per second (median time) |"
+        "| configuration | rays | sphere tests | shadow rays | shadow tests | tests per second (median time) | floor ms | time / floor |"
     );
-    let _ = writeln!(out, "|{}", "---|".repeat(6));
+    let _ = writeln!(out, "|{}", "---|".repeat(8));
     for r in counted {
         let c = r.counts.unwrap_or_default();
         let t = r.device_ms.or(r.wall_ms).map(|s| s.median);
         let rate = t.map(|t| (c.sphere_tests + c.shadow_tests) as f64 / (t * 1e-3));
+        let floor = floor_ms(r);
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
             r.config,
             c.rays,
             c.sphere_tests,
             c.shadow_rays,
             c.shadow_tests,
-            e(rate)
+            e(rate),
+            f(floor, 4),
+            f(t.zip(floor).map(|(t, fl)| t / fl), 1)
         );
     }
     out
@@ -215,6 +238,13 @@ Every figure here was measured by `strata bench` and turned into this page by
   PSNR on linear radiance, the fraction of pixels within 1/255, and the mean ꟻLIP
   (nv-flip, LDR: both images clamped and stored as 8 bits, as the PNGs are). Where the
   reference would take too long (`--reference-max-work`), no error is given.
+- **The floor**: the sphere tests (every alive ray of every traced layer against every
+  sphere) and shadow tests (each shadow ray against the spheres up to the first blocker)
+  of one frame are counted by a pass over the very stage functions (`--count`); where the
+  GPU's FP32 rate and bandwidth were measured in the same run (bench/peers/cuda/floor.cu,
+  `--floor`), the floor is the longer of the tests at that rate (an estimated 20 FP32
+  instructions a test) and the layer stack's traffic at that bandwidth, and each row's
+  distance from it is its time over the floor.
 - **Plots**: error (RMSE, log) against time (median wall time, else device time; log) for
   every configuration; the Pareto front (no configuration both faster and more accurate)
   is drawn as a line and marked ● in the tables. The reference itself has no error and is
@@ -288,5 +318,23 @@ mod tests {
     fn the_front_keeps_the_points_nothing_beats() {
         let pts = [(1.0, 5.0), (2.0, 1.0), (3.0, 3.0), (1.0, 5.0), (0.5, 9.0)];
         assert_eq!(pareto(&pts), [true, true, false, true, true]);
+    }
+
+    #[test]
+    fn the_floor_is_the_longer_of_compute_and_memory() {
+        let text = r#"{"scene":"s","scene_info":{"width":1,"height":1,"spheres":1,"lights":1},
+            "config":"c","config_detail":null,"peer":false,"renders":1,"warmup":0,
+            "device_ms":null,"wall_ms":null,"speedup":{"wall":null,"device":null},
+            "error":null,"error_against":null,"machine":{"card":null,"driver":null,"cores":1,
+            "cpu":null,"fp32_gflops":2000.0,"bandwidth_gbs":1.0},"sweep":null,
+            "counts":{"rays":1000000,"sphere_tests":50000000,"shadow_rays":0,"shadow_tests":50000000},
+            "note":null}"#;
+        let mut r: Row = serde_json::from_str(text).unwrap();
+        // 1e8 tests x 20 instructions at 1e12 instructions/s = 2 ms; 32 MB at 1 GB/s = 32 ms.
+        assert!((floor_ms(&r).unwrap() - 32.0).abs() < 1e-9);
+        r.machine.bandwidth_gbs = Some(1000.0);
+        assert!((floor_ms(&r).unwrap() - 2.0).abs() < 1e-9);
+        r.machine.fp32_gflops = None;
+        assert_eq!(floor_ms(&r), None);
     }
 }

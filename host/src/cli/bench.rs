@@ -85,6 +85,10 @@ pub struct BenchArgs {
     /// Least fraction of a peer's pixels within 1/255 of the reference for it to be timed.
     #[arg(long, default_value_t = 0.99)]
     pub peer_min_within: f64,
+    /// The GPU's measured FP32 rate and bandwidth (the JSON bench/peers/cuda/floor.cu
+    /// prints), recorded in every row's machine for the floor.
+    #[arg(long, value_name = "FILE")]
+    pub floor: Option<PathBuf>,
     /// Write every row as JSON (one object per configuration and sweep point).
     #[arg(long)]
     pub json: Option<PathBuf>,
@@ -245,6 +249,13 @@ fn jobs_of(
     }
 }
 
+/// What bench/peers/cuda/floor.cu prints.
+#[derive(serde::Deserialize)]
+struct FloorFile {
+    fp32_gflops: Option<f64>,
+    bandwidth_gbs: Option<f64>,
+}
+
 fn scene_info(scene: &Scene) -> SceneInfo {
     SceneInfo {
         width: scene.width,
@@ -340,6 +351,16 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         let (scene, bounces) = load_scene(path, a.bounces)?;
         loaded.push((stem(path), scene, bounces));
     }
+    let floor: Option<FloorFile> = match &a.floor {
+        Some(path) => {
+            let text = std::fs::read_to_string(path)
+                .with_context(|| format!("--floor: reading {}", path.display()))?;
+            Some(serde_json::from_str(&text).with_context(|| {
+                format!("--floor {}: not the JSON of bench/peers/cuda/floor.cu", path.display())
+            })?)
+        }
+        None => None,
+    };
     let plan = Plan {
         renders: a.renders,
         warmup: a.warmup,
@@ -426,6 +447,12 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
             print_rows(&rows);
         });
         last_header = header;
+        if let Some(fl) = &floor {
+            for r in rows.iter_mut() {
+                r.machine.fp32_gflops = fl.fp32_gflops;
+                r.machine.bandwidth_gbs = fl.bandwidth_gbs;
+            }
+        }
         all_rows.extend(rows);
     }
     progress.finish();
