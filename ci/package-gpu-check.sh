@@ -2,7 +2,9 @@
 # Builds the release binary and test binaries and puts what ci/gpu-check.sh needs into
 # one folder, for a GPU machine without cargo:  ci/package-gpu-check.sh DIR
 #   DIR/strata  DIR/tests/<test binaries>  DIR/scenes/*.toml  DIR/gpu-check.sh
-# then, there:  bash DIR/gpu-check.sh LOGDIR
+#   DIR/gpu-bench.sh  DIR/peers/ (bench/peers: CUDA C++ sources, the PyTorch peer)
+#   DIR/fonts/ (a TrueType font for the report's plots, where this machine has one)
+# then, there:  bash DIR/gpu-check.sh LOGDIR;  bash DIR/gpu-bench.sh LOGDIR
 set -euo pipefail
 [ $# -eq 1 ] || { echo "usage: $0 DIR" >&2; exit 2; }
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -17,7 +19,11 @@ mkdir -p "$out/tests"
 cp target/release/strata "$out/"
 for b in $bins; do cp "$b" "$out/tests/$(basename "$b" | sed 's/-[0-9a-f]\{16\}$//')"; done
 cp -r scenes "$out/" 2>/dev/null || mkdir -p "$out/scenes"
-cp ci/gpu-check.sh ci/gpu-extra.sh "$out/"
+cp ci/gpu-check.sh ci/gpu-extra.sh ci/gpu-bench.sh "$out/"
+cp -r bench/peers "$out/peers"
+for f in /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf /usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf; do
+  [ -f "$f" ] && { mkdir -p "$out/fonts"; cp "$f" "$out/fonts/"; break; }
+done
 mkdir -p "$out/extra" && cp docs/h100/extra/*.toml "$out/extra/"
 # The Vulkan loader packages for wgpu, where they were fetched (see gpu-check.sh).
 [ -d .gl ] && cp -r .gl "$out/"

@@ -12,6 +12,13 @@ if ! ls /usr/share/vulkan/icd.d/lvp_icd*.json >/dev/null 2>&1 && [ "$(id -u)" = 
         echo "warning: could not install mesa-vulkan-drivers; the wgpu tests will fail without an adapter"
 fi
 
+# The report's plots draw text with a TrueType font found at run time (no fontconfig).
+if ! ls /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf >/dev/null 2>&1 && [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+    echo "== installing fonts-dejavu-core for the report's plots"
+    (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq fonts-dejavu-core >/dev/null) ||
+        echo "warning: could not install fonts-dejavu-core; the report tests will fail without a font"
+fi
+
 # Mesa's Vulkan drivers complain on every adapter query when this is unset (as under CI).
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
 
@@ -29,3 +36,5 @@ case "$ptx_rc" in
 esac
 echo "== cargo test"
 cargo test --workspace --release
+echo "== cargo bench --no-run (the criterion benchmark builds; it is not timed in CI)"
+cargo bench --workspace --no-run

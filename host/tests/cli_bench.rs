@@ -83,7 +83,10 @@ fn bench_writes_the_paper_table_as_json_and_the_report_draws_it() {
     assert_eq!(cpu["wall_ms"]["n"], 3);
     assert_eq!(cpu["config_detail"]["pipeline"], "split");
     assert_eq!(cpu["config_detail"]["precision"], "f32");
-    assert!(cpu["error"]["within_1_255"].as_f64().unwrap() >= 0.99, "{cpu}");
+    assert!(
+        cpu["error"]["within_1_255"].as_f64().unwrap() >= 0.99,
+        "{cpu}"
+    );
     assert!(cpu["error"]["rmse"].as_f64().unwrap() < 1e-3);
     assert!(cpu["error"]["flip_mean"].as_f64().is_some());
     assert!(cpu["speedup"]["wall"].as_f64().unwrap() > 0.0);
@@ -95,10 +98,18 @@ fn bench_writes_the_paper_table_as_json_and_the_report_draws_it() {
     assert!(naive["error"]["rmse"].as_f64().unwrap() > cpu["error"]["rmse"].as_f64().unwrap());
 
     let out = dir.path().join("report");
-    let o = strata(&["report", json.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    let o = strata(&[
+        "report",
+        json.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert!(o.status.success(), "{}", stderr(&o));
     let md = std::fs::read_to_string(out.join("benchmarks.md")).unwrap();
-    assert!(md.contains("| cpu/split/f32/b2 |") && md.contains("## Method"), "{md}");
+    assert!(
+        md.contains("| cpu/split/f32/b2 |") && md.contains("## Method"),
+        "{md}"
+    );
     assert!(md.contains("plots/tiny-error-time.svg"), "{md}");
     let svg = std::fs::read_to_string(out.join("plots/tiny-error-time.svg")).unwrap();
     assert!(svg.contains("<svg") && svg.contains("Pareto front"));
@@ -167,7 +178,11 @@ fn the_sphere_sweep_and_a_skipped_reference() {
         json.to_str().unwrap(),
     ]);
     assert!(o.status.success(), "{}", stderr(&o));
-    assert!(stderr(&o).contains("recursive reference skipped"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("recursive reference skipped"),
+        "{}",
+        stderr(&o)
+    );
     let rows = rows(&json);
     let at = |n: u64| -> Vec<&Value> { rows.iter().filter(|r| r["sweep"]["value"] == n).collect() };
     assert_eq!(at(8).len(), 2);
@@ -199,11 +214,96 @@ fn bad_input_fails_with_a_message_and_no_file() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("--renders"), "{}", stderr(&o));
 
+    // A backend named on the command line must open (a GPU check must not pass by skipping).
+    let o = strata(&[
+        "bench",
+        scene.to_str().unwrap(),
+        "--backend",
+        "cuda",
+        "--renders",
+        "1",
+    ]);
+    if o.status.success() {
+        eprintln!("CUDA opened here: the named-backend failure was not exercised");
+    } else {
+        assert_eq!(o.status.code(), Some(1));
+        assert!(stderr(&o).contains("must open"), "{}", stderr(&o));
+    }
+
     let not_json = dir.path().join("x.json");
     std::fs::write(&not_json, "not json").unwrap();
     let out = dir.path().join("rep");
-    let o = strata(&["report", not_json.to_str().unwrap(), "-o", out.to_str().unwrap()]);
+    let o = strata(&[
+        "report",
+        not_json.to_str().unwrap(),
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("x.json") && stderr(&o).contains("not a strata bench JSON"));
     assert!(!out.join("benchmarks.md").exists());
+}
+
+/// A peer that is strata itself (`strata render --float-out`), at `bounces`: right at the
+/// scene's bounces, wrong at others.
+fn fake_peer(dir: &Path, scene: &Path, bounces: u32) -> String {
+    let script = dir.join(format!("peer{bounces}.sh"));
+    std::fs::write(
+        &script,
+        format!(
+            "set -e\n\"{}\" render \"{}\" -o \"$2.png\" --float-out \"$2\" --backend cpu --bounces {bounces}\n\
+             printf '{{\"device\": \"test\", \"device_ms\": [1.5, 2.5], \"wall_ms\": []}}' > \"$3\"\n",
+            env!("CARGO_BIN_EXE_strata"),
+            scene.display()
+        ),
+    )
+    .unwrap();
+    format!("sh {}", script.display())
+}
+
+#[test]
+fn peers_are_checked_against_the_reference_before_they_are_timed() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = tiny_scene(dir.path());
+    let json = dir.path().join("peers.json");
+    let good = format!("good={}", fake_peer(dir.path(), &scene, 2));
+    let bad = format!("bad={}", fake_peer(dir.path(), &scene, 0));
+    let o = strata(&[
+        "bench",
+        scene.to_str().unwrap(),
+        "--algorithm",
+        "recursive",
+        "--renders",
+        "2",
+        "--reference-renders",
+        "1",
+        "--peer",
+        &good,
+        "--peer",
+        &bad,
+        "--peer",
+        "broken=false",
+        "--json",
+        json.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rows = rows(&json);
+    let good = row(&rows, "good/b2");
+    assert_eq!(good["peer"], true);
+    assert_eq!(good["device_ms"]["median"], 2.0);
+    assert!(good["wall_ms"].is_null());
+    assert_eq!(good["machine"]["card"], "test");
+    assert!(good["error"]["within_1_255"].as_f64().unwrap() >= 0.99);
+    assert!(good["speedup"]["device"].as_f64().unwrap() > 0.0);
+    let bad = row(&rows, "bad/b2");
+    assert!(
+        bad["device_ms"].is_null(),
+        "a peer that fails the check is not timed"
+    );
+    assert!(bad["note"].as_str().unwrap().contains("failed the check"));
+    let broken = row(&rows, "broken/b2");
+    assert!(
+        broken["note"].as_str().unwrap().contains("failed"),
+        "{broken}"
+    );
 }

@@ -81,7 +81,11 @@ mod tests {
         assert_eq!(e.psnr, None);
         assert_eq!(e.within_1_255, 1.0);
         assert_eq!(e.flip_mean, Some(0.0));
-        let b = image(16, 16, |x, y| if (x + y) % 2 == 0 { [1.0; 3] } else { [0.0; 3] });
+        let b = image(
+            16,
+            16,
+            |x, y| if (x + y) % 2 == 0 { [1.0; 3] } else { [0.0; 3] },
+        );
         let e = ErrorStats::new(&b, &a).unwrap();
         assert!(e.rmse.unwrap() > 0.1);
         assert!(e.flip_mean.unwrap() > 0.1, "{e:?}");

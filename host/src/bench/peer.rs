@@ -78,14 +78,27 @@ pub fn run(
         .with_context(|| format!("peer {}: starting sh", peer.name))?;
     if !out.status.success() {
         let err = String::from_utf8_lossy(&out.stderr);
-        let tail: String = err.lines().rev().take(8).collect::<Vec<_>>().into_iter().rev().collect::<Vec<_>>().join("\n");
+        let tail: String = err
+            .lines()
+            .rev()
+            .take(8)
+            .collect::<Vec<_>>()
+            .into_iter()
+            .rev()
+            .collect::<Vec<_>>()
+            .join("\n");
         anyhow::bail!("peer {} failed ({}): {tail}", peer.name, out.status);
     }
     let image = image_io::read(&pfm).with_context(|| format!("peer {}: its image", peer.name))?;
     let text = std::fs::read_to_string(&json)
         .with_context(|| format!("peer {}: reading {}", peer.name, json.display()))?;
-    let times: PeerTimes = serde_json::from_str(&text)
-        .with_context(|| format!("peer {}: {} is not the times JSON", peer.name, json.display()))?;
+    let times: PeerTimes = serde_json::from_str(&text).with_context(|| {
+        format!(
+            "peer {}: {} is not the times JSON",
+            peer.name,
+            json.display()
+        )
+    })?;
     Ok(PeerOutput { image, times })
 }
 
@@ -96,7 +109,10 @@ mod tests {
     #[test]
     fn specs_need_a_name_and_a_command() {
         let p: PeerSpec = "cuda-mk=./megakernel --fast".parse().unwrap();
-        assert_eq!((p.name.as_str(), p.cmd.as_str()), ("cuda-mk", "./megakernel --fast"));
+        assert_eq!(
+            (p.name.as_str(), p.cmd.as_str()),
+            ("cuda-mk", "./megakernel --fast")
+        );
         assert!("nocommand".parse::<PeerSpec>().is_err());
         assert!("=cmd".parse::<PeerSpec>().is_err());
         assert!("x= ".parse::<PeerSpec>().is_err());

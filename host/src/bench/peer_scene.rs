@@ -73,12 +73,19 @@ mod tests {
         assert_eq!(lines[0], "strata-scene 1");
         assert_eq!(lines[1], "image 8 6");
         assert_eq!(lines[2], "bounces 2");
-        let cam: Vec<f32> = lines[3].split(' ').skip(1).map(|x| x.parse().unwrap()).collect();
+        let cam: Vec<f32> = lines[3]
+            .split(' ')
+            .skip(1)
+            .map(|x| x.parse().unwrap())
+            .collect();
         assert_eq!(cam.len(), 14);
         assert_eq!(cam[12], gpu.params.tan_half_fov);
         let at = lines.iter().position(|l| l.starts_with("spheres")).unwrap();
         assert_eq!(lines[at], "spheres 5");
-        let s0: Vec<f32> = lines[at + 1].split(' ').map(|x| x.parse().unwrap()).collect();
+        let s0: Vec<f32> = lines[at + 1]
+            .split(' ')
+            .map(|x| x.parse().unwrap())
+            .collect();
         assert_eq!(s0.len(), 10);
         assert_eq!(s0[3], gpu.spheres[0].radius);
         assert_eq!(lines.len(), at + 6);

@@ -76,11 +76,18 @@ fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
         return (1e-3, 1.0);
     }
     // A margin of a fifth of a decade each side (and a decade for a single value).
-    let (lo, hi) = if lo == hi { (lo / 3.0, hi * 3.0) } else { (lo, hi) };
+    let (lo, hi) = if lo == hi {
+        (lo / 3.0, hi * 3.0)
+    } else {
+        (lo, hi)
+    };
     (lo / 1.6, hi * 1.6)
 }
 
-fn draw<DB: DrawingBackend>(root: DrawingArea<DB, plotters::coord::Shift>, c: &Chart) -> anyhow::Result<()>
+fn draw<DB: DrawingBackend>(
+    root: DrawingArea<DB, plotters::coord::Shift>,
+    c: &Chart,
+) -> anyhow::Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -116,7 +123,9 @@ where
                 .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
                 .map_err(|e| anyhow::anyhow!("{e}"))?
                 .label(&s.label)
-                .legend(move |(x, y)| PathElement::new([(x, y), (x + 16, y)], color.stroke_width(2)));
+                .legend(move |(x, y)| {
+                    PathElement::new([(x, y), (x + 16, y)], color.stroke_width(2))
+                });
             chart
                 .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
                 .map_err(|e| anyhow::anyhow!("{e}"))?;
@@ -175,7 +184,10 @@ pub fn write(dir: &Path, stem: &str, chart: &Chart) -> anyhow::Result<Vec<PathBu
         if ext == "svg" {
             draw(SVGBackend::new(tmp.path(), SIZE).into_drawing_area(), chart)
         } else {
-            draw(BitMapBackend::new(tmp.path(), SIZE).into_drawing_area(), chart)
+            draw(
+                BitMapBackend::new(tmp.path(), SIZE).into_drawing_area(),
+                chart,
+            )
         }
         .with_context(|| format!("drawing {}", target.display()))?;
         tmp.persist(&target)
@@ -193,12 +205,21 @@ pub fn error_time(scene: &str, rows: &[&Row]) -> Chart<'static> {
         .collect();
     let just: Vec<(f64, f64)> = pts.iter().map(|p| p.1).collect();
     let on = pareto(&just);
-    let mut front: Vec<(f64, f64)> = just.iter().zip(&on).filter(|x| *x.1).map(|x| *x.0).collect();
+    let mut front: Vec<(f64, f64)> = just
+        .iter()
+        .zip(&on)
+        .filter(|x| *x.1)
+        .map(|x| *x.0)
+        .collect();
     front.sort_by(|a, b| a.0.total_cmp(&b.0));
     let mut series: Vec<Series> = pts
         .iter()
         .map(|(r, p)| Series {
-            label: if r.peer { format!("{} (peer)", r.config) } else { r.config.clone() },
+            label: if r.peer {
+                format!("{} (peer)", r.config)
+            } else {
+                r.config.clone()
+            },
             points: vec![*p],
             line: false,
             point_labels: vec![],
@@ -246,7 +267,9 @@ pub fn sweep(scene: &str, kind: &str, rows: &[&Row]) -> Chart<'static> {
             let value = |r: &Row| r.sweep.as_ref().map_or(0, |s| s.value);
             let (points, labels) = if kind == "bounces" {
                 mine.iter()
-                    .filter_map(|r| Some(((time_ms(r)?, error_of(r)?.max(1e-12)), value(r).to_string())))
+                    .filter_map(|r| {
+                        Some(((time_ms(r)?, error_of(r)?.max(1e-12)), value(r).to_string()))
+                    })
                     .unzip()
             } else {
                 mine.iter()
@@ -262,7 +285,10 @@ pub fn sweep(scene: &str, kind: &str, rows: &[&Row]) -> Chart<'static> {
         })
         .collect();
     let (x_label, y_label) = match kind {
-        "bounces" => ("median time per frame (ms)", "RMSE against the converged image"),
+        "bounces" => (
+            "median time per frame (ms)",
+            "RMSE against the converged image",
+        ),
         "resolution" => ("image width (pixels)", "median time per frame (ms)"),
         _ => ("spheres", "median time per frame (ms)"),
     };

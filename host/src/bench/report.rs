@@ -56,7 +56,10 @@ fn machines(rows: &[Row]) -> Vec<String> {
             format!(
                 "{}{}; CPU: {} ({} cores)",
                 m.card.as_deref().unwrap_or("no GPU"),
-                m.driver.as_deref().map(|d| format!(", driver {d}")).unwrap_or_default(),
+                m.driver
+                    .as_deref()
+                    .map(|d| format!(", driver {d}"))
+                    .unwrap_or_default(),
                 m.cpu.as_deref().unwrap_or("unknown"),
                 m.cores
             )
@@ -78,8 +81,10 @@ fn scenes(rows: &[Row]) -> Vec<String> {
 /// The paper's table of the rows of one scene (no sweep rows).
 pub fn table(rows: &[&Row]) -> String {
     let mut out = String::new();
-    let points: Vec<Option<(f64, f64)>> =
-        rows.iter().map(|r| Some((time_ms(r)?, error_of(r)?))).collect();
+    let points: Vec<Option<(f64, f64)>> = rows
+        .iter()
+        .map(|r| Some((time_ms(r)?, error_of(r)?)))
+        .collect();
     let known: Vec<(f64, f64)> = points.iter().flatten().copied().collect();
     let front = pareto(&known);
     let on_front = |p: Option<(f64, f64)>| {
@@ -124,6 +129,45 @@ pub fn table(rows: &[&Row]) -> String {
     out
 }
 
+/// Which configuration to pick, read off the rows: the fastest, the most accurate, and
+/// the Pareto front between them.
+pub fn picks(rows: &[&Row]) -> String {
+    let pts: Vec<(&Row, f64, f64)> = rows
+        .iter()
+        .filter_map(|r| Some((*r, time_ms(r)?, error_of(r)?)))
+        .collect();
+    if pts.is_empty() {
+        return String::new();
+    }
+    let fastest = pts.iter().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+    let exact = pts
+        .iter()
+        .min_by(|a, b| a.2.total_cmp(&b.2).then(a.1.total_cmp(&b.1)))
+        .unwrap();
+    let just: Vec<(f64, f64)> = pts.iter().map(|p| (p.1, p.2)).collect();
+    let front = pareto(&just);
+    let mut on: Vec<&(&Row, f64, f64)> = pts
+        .iter()
+        .zip(&front)
+        .filter(|x| *x.1)
+        .map(|x| x.0)
+        .collect();
+    on.sort_by(|a, b| a.1.total_cmp(&b.1));
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "Which to pick (of what ran here): for speed, **{}** ({:.3} ms, RMSE {:.2e}); for the least error, **{}** ({:.3} ms, RMSE {:.2e}). The front, fastest first: {}.\n",
+        fastest.0.config,
+        fastest.1,
+        fastest.2,
+        exact.0.config,
+        exact.1,
+        exact.2,
+        on.iter().map(|p| p.0.config.as_str()).collect::<Vec<_>>().join(", ")
+    );
+    out
+}
+
 /// A sweep's table: one line per point and configuration.
 pub fn sweep_table(rows: &[&Row]) -> String {
     let mut out = String::new();
@@ -163,7 +207,9 @@ pub const INSTRUCTIONS_PER_TEST: f64 = 20.0;
 pub fn floor_ms(r: &Row) -> Option<f64> {
     let c = r.counts?;
     let gflops = r.machine.fp32_gflops?;
-    let compute = (c.sphere_tests + c.shadow_tests) as f64 * INSTRUCTIONS_PER_TEST / (gflops / 2.0 * 1e9) * 1e3;
+    let compute = (c.sphere_tests + c.shadow_tests) as f64 * INSTRUCTIONS_PER_TEST
+        / (gflops / 2.0 * 1e9)
+        * 1e3;
     let memory = r
         .machine
         .bandwidth_gbs
@@ -209,12 +255,26 @@ fn floor_table(rows: &[&Row]) -> String {
 pub fn plot_stem(scene: &str, kind: &str) -> String {
     let clean: String = scene
         .chars()
-        .map(|c| if c.is_ascii_alphanumeric() || c == '-' { c } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || c == '-' {
+                c
+            } else {
+                '_'
+            }
+        })
         .collect();
     format!("{clean}-{kind}")
 }
 
 pub const METHOD: &str = "\
+## The paper's figures
+
+Segovia, Li and Gao report speedups of their layered CUDA raytracer over a sequential CPU
+one of up to 85x (a GTX 280 against a Pentium D), on their own scene of 51 spheres at
+512x512 with 3 bounces, which scenes/paper51.toml is made to match (the paper does not
+publish its scene). The speedups above are over strata's own sequential reference on the
+CPU of the machine named, so they compare a newer CPU as well as a newer GPU.
+
 ## Method
 
 Every figure here was measured by `strata bench` and turned into this page by
@@ -284,6 +344,7 @@ pub fn markdown(rows: &[Row], plots: Option<&str>) -> String {
             );
             out.push_str(&table(&main));
             out.push('\n');
+            out.push_str(&picks(&main));
             out.push_str(&img(&plot_stem(&scene, "error-time")));
             let floor = floor_table(&main);
             if !floor.is_empty() {

@@ -28,6 +28,8 @@ pub struct Plan {
     pub reference_renders: usize,
     /// The reference is skipped where pixels x spheres x (bounces + 1) exceeds this.
     pub reference_max_work: f64,
+    /// A backend that cannot be opened is an error (it was named), not a skipped row.
+    pub strict: bool,
 }
 
 impl Plan {
@@ -187,7 +189,9 @@ fn driver_of(describe: &str) -> Option<String> {
 /// The card out of a backend's description: "cuda naive layout on NVIDIA H100 (sm_90, ...)"
 /// gives "NVIDIA H100 (sm_90, ...)"; the layout's own bracketed notes are dropped.
 fn card_of(describe: &str) -> String {
-    let s = describe.split_once(" layout on ").map_or(describe, |(_, rest)| rest);
+    let s = describe
+        .split_once(" layout on ")
+        .map_or(describe, |(_, rest)| rest);
     let s = s.strip_prefix("wgpu ").unwrap_or(s);
     let s = s.rsplit_once(" [").map_or(s, |(head, _)| head);
     s.to_string()
@@ -240,7 +244,11 @@ pub fn run_job(
     // its image every error's denominator.
     let wants_reference = configs.iter().any(|c| c.algo == Algo::Recursive);
     if reference_runs && (wants_reference || job.against.is_none()) {
-        let n = if wants_reference { plan.reference_renders.max(1) } else { 1 };
+        let n = if wants_reference {
+            plan.reference_renders.max(1)
+        } else {
+            1
+        };
         let mut wall = Vec::new();
         for _ in 0..n {
             let t = Instant::now();
@@ -254,8 +262,12 @@ pub fn run_job(
             let config = Config::recursive(job.bounces);
             let mut r = row(&config, &wall, &[], n);
             reference_wall = r.wall_ms.map(|s| s.median);
-            r.speedup = Speedup { wall: Some(1.0), device: None };
-            r.note = (n < plan.renders).then(|| format!("{n} renders (the other rows: {})", plan.renders));
+            r.speedup = Speedup {
+                wall: Some(1.0),
+                device: None,
+            };
+            r.note = (n < plan.renders)
+                .then(|| format!("{n} renders (the other rows: {})", plan.renders));
             if let Some((against, what)) = &job.against {
                 r.error = Some(ErrorStats::new(reference.as_ref().unwrap(), against)?);
                 r.error_against = Some(what.clone());
@@ -277,9 +289,12 @@ pub fn run_job(
     }
     let against: Option<(&Image, String)> = match &job.against {
         Some((im, what)) => Some((im, what.clone())),
-        None => reference
-            .as_ref()
-            .map(|im| (im, format!("recursive f64 reference, {} bounces", job.bounces))),
+        None => reference.as_ref().map(|im| {
+            (
+                im,
+                format!("recursive f64 reference, {} bounces", job.bounces),
+            )
+        }),
     };
 
     for config in configs.iter().filter(|c| c.algo != Algo::Recursive) {
@@ -307,6 +322,11 @@ pub fn run_job(
                     .with_context(|| format!("{label}: unknown backend"))?;
                 let mut b = match AnyBackend::open(kind, layout) {
                     Ok(b) => b,
+                    Err(e) if plan.strict => {
+                        return Err(e).with_context(|| {
+                            format!("{label}: the backend was named, so it must open")
+                        });
+                    }
                     Err(e) => {
                         progress.println(&format!("strata bench: {label}: skipped: {e}"));
                         for _ in 0..plan.warmup + plan.renders {
@@ -362,7 +382,9 @@ pub fn run_job(
 
 /// Each row's speedup over the reference's median wall time.
 pub fn set_speedups(rows: &mut [Row], reference_wall: Option<f64>) {
-    let Some(reference) = reference_wall else { return };
+    let Some(reference) = reference_wall else {
+        return;
+    };
     for r in rows {
         r.speedup.wall = r.wall_ms.map(|s| reference / s.median);
         r.speedup.device = r.device_ms.map(|s| reference / s.median);
@@ -378,7 +400,13 @@ mod tests {
         let d = "cuda naive layout on NVIDIA H100 (sm_90, driver CUDA 12.8, PTX ISA 8.7, 227 KB)";
         assert_eq!(driver_of(d).as_deref(), Some("CUDA 12.8"));
         assert_eq!(driver_of("cpu (layered, f32, 2 threads)"), None);
-        assert_eq!(card_of(d), "NVIDIA H100 (sm_90, driver CUDA 12.8, PTX ISA 8.7, 227 KB)");
-        assert_eq!(card_of("wgpu llvmpipe (Cpu, Vulkan) [naive; device time: x]"), "llvmpipe (Cpu, Vulkan)");
+        assert_eq!(
+            card_of(d),
+            "NVIDIA H100 (sm_90, driver CUDA 12.8, PTX ISA 8.7, 227 KB)"
+        );
+        assert_eq!(
+            card_of("wgpu llvmpipe (Cpu, Vulkan) [naive; device time: x]"),
+            "llvmpipe (Cpu, Vulkan)"
+        );
     }
 }

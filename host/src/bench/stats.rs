@@ -50,7 +50,10 @@ mod tests {
     #[test]
     fn median_of_odd_and_even_series() {
         let s = Summary::of_ms(&[3.0, 1.0, 2.0]).unwrap();
-        assert_eq!((s.median, s.mean, s.min, s.max, s.n), (2.0, 2.0, 1.0, 3.0, 3));
+        assert_eq!(
+            (s.median, s.mean, s.min, s.max, s.n),
+            (2.0, 2.0, 1.0, 3.0, 3)
+        );
         let s = Summary::of_ms(&[4.0, 1.0, 2.0, 3.0]).unwrap();
         assert_eq!((s.median, s.mean), (2.5, 2.5));
         assert!(Summary::of_ms(&[]).is_none());

@@ -59,7 +59,11 @@ pub fn spheres(n: usize, width: u32, height: u32, bounces: u32, seed: u64) -> Sc
                     rng.range(-1.0, 6.0),
                 ),
                 radius: radius * rng.range(0.6, 1.0),
-                color: DVec3::new(rng.range(0.2, 1.0), rng.range(0.2, 1.0), rng.range(0.2, 1.0)),
+                color: DVec3::new(
+                    rng.range(0.2, 1.0),
+                    rng.range(0.2, 1.0),
+                    rng.range(0.2, 1.0),
+                ),
                 alpha,
                 specular: if i % 2 == 0 { 0.6 } else { 0.0 },
                 shininess: 32.0,

@@ -9,9 +9,9 @@ use std::path::{Path, PathBuf};
 use anyhow::Context;
 use strata::backend::{BackendKind, Layout};
 use strata::bench::config::{self, Algo, Config};
-use strata::bench::run::{self, Counts, Job, Plan, Progress};
 use strata::bench::peer::{self, PeerSpec};
 use strata::bench::record::{Machine, SceneInfo, Speedup};
+use strata::bench::run::{self, Counts, Job, Plan, Progress};
 use strata::bench::{peer_scene, record, sweep, ErrorStats, Row, Summary, Sweep};
 use strata::reference::recursive;
 use strata::scene::gpu::GpuScene;
@@ -40,8 +40,9 @@ pub struct BenchArgs {
     /// Scene files (TOML, SPEC.md); each gets its own table.
     #[arg(required = true)]
     pub scene: Vec<PathBuf>,
-    /// Backends of the layered rows (repeatable). Without --backend, --layout and
-    /// --algorithm every configuration runs.
+    /// Backends of the layered rows (repeatable); a named backend that cannot be opened
+    /// is an error. Without --backend, --layout and --algorithm every configuration runs
+    /// (GPU backends that cannot be opened are skipped, with a line on stderr).
     #[arg(long, value_enum)]
     pub backend: Vec<BackendKind>,
     /// Algorithms (repeatable); the recursive reference always runs as the baseline.
@@ -146,7 +147,10 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
 
 fn ms(s: Option<Summary>) -> String {
     match s {
-        Some(s) => format!("{:9.3} {:9.3} {:9.3} {:9.3}", s.median, s.mean, s.min, s.max),
+        Some(s) => format!(
+            "{:9.3} {:9.3} {:9.3} {:9.3}",
+            s.median, s.mean, s.min, s.max
+        ),
         None => format!("{:>9} {:>9} {:>9} {:>9}", "-", "-", "-", "-"),
     }
 }
@@ -171,7 +175,11 @@ fn print_rows(rows: &[Row]) {
         let e = r.error;
         println!(
             "{:<32} {} {} {} {} {} {} {} {} {}",
-            if r.peer { format!("{} (peer)", r.config) } else { r.config.clone() },
+            if r.peer {
+                format!("{} (peer)", r.config)
+            } else {
+                r.config.clone()
+            },
             ms(r.wall_ms),
             ms(r.device_ms),
             opt(r.speedup.wall, 7, 1),
@@ -179,7 +187,10 @@ fn print_rows(rows: &[Row]) {
             sci(e.and_then(|e| e.rmse)),
             sci(e.and_then(|e| e.max_abs)),
             opt(e.and_then(|e| e.psnr), 7, 1),
-            e.map_or(format!("{:>9}", "-"), |e| format!("{:8.4}%", e.within_1_255 * 100.0)),
+            e.map_or(format!("{:>9}", "-"), |e| format!(
+                "{:8.4}%",
+                e.within_1_255 * 100.0
+            )),
             sci(e.and_then(|e| e.flip_mean)),
         );
         if let Some(n) = &r.note {
@@ -196,8 +207,10 @@ fn print_rows(rows: &[Row]) {
 }
 
 fn stem(path: &Path) -> String {
-    path.file_stem()
-        .map_or_else(|| path.display().to_string(), |s| s.to_string_lossy().into_owned())
+    path.file_stem().map_or_else(
+        || path.display().to_string(),
+        |s| s.to_string_lossy().into_owned(),
+    )
 }
 
 /// The jobs of one scene: the scene itself, and each sweep's points.
@@ -222,13 +235,25 @@ fn jobs_of(
         match kind {
             SweepKind::Bounces => {
                 for b in values(&sweep::BOUNCES.map(u64::from)) {
-                    let sweep = Sweep { kind: "bounces".into(), value: b };
-                    progress_total.push((name.to_string(), scene.clone(), b as u32, Some(sweep), true));
+                    let sweep = Sweep {
+                        kind: "bounces".into(),
+                        value: b,
+                    };
+                    progress_total.push((
+                        name.to_string(),
+                        scene.clone(),
+                        b as u32,
+                        Some(sweep),
+                        true,
+                    ));
                 }
             }
             SweepKind::Resolution => {
                 for w in values(&sweep::RESOLUTIONS.map(u64::from)) {
-                    let sweep = Sweep { kind: "resolution".into(), value: w };
+                    let sweep = Sweep {
+                        kind: "resolution".into(),
+                        value: w,
+                    };
                     progress_total.push((
                         name.to_string(),
                         sweep::at_width(scene, w as u32),
@@ -240,7 +265,10 @@ fn jobs_of(
             }
             SweepKind::Spheres => {
                 for n in values(&sweep::SPHERES.map(|n| n as u64)) {
-                    let sweep = Sweep { kind: "spheres".into(), value: n };
+                    let sweep = Sweep {
+                        kind: "spheres".into(),
+                        value: n,
+                    };
                     let s = sweep::spheres(n as usize, scene.width, scene.height, bounces, 51);
                     progress_total.push(("random-spheres".into(), s, bounces, Some(sweep), false));
                 }
@@ -266,7 +294,14 @@ fn scene_info(scene: &Scene) -> SceneInfo {
 }
 
 /// A peer's row with no figures, and why.
-fn failed_peer_row(p: &PeerSpec, name: &str, scene: &Scene, bounces: u32, a: &BenchArgs, why: String) -> Row {
+fn failed_peer_row(
+    p: &PeerSpec,
+    name: &str,
+    scene: &Scene,
+    bounces: u32,
+    a: &BenchArgs,
+    why: String,
+) -> Row {
     Row {
         scene: name.to_string(),
         scene_info: scene_info(scene),
@@ -341,7 +376,10 @@ fn peer_row(
 
 pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     anyhow::ensure!(a.renders > 0, "--renders must be at least 1");
-    anyhow::ensure!(a.reference_renders > 0, "--reference-renders must be at least 1");
+    anyhow::ensure!(
+        a.reference_renders > 0,
+        "--reference-renders must be at least 1"
+    );
     for &v in &a.sweep_values {
         anyhow::ensure!(v <= 16384, "--sweep-values {v}: at most 16384");
     }
@@ -356,7 +394,10 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
             let text = std::fs::read_to_string(path)
                 .with_context(|| format!("--floor: reading {}", path.display()))?;
             Some(serde_json::from_str(&text).with_context(|| {
-                format!("--floor {}: not the JSON of bench/peers/cuda/floor.cu", path.display())
+                format!(
+                    "--floor {}: not the JSON of bench/peers/cuda/floor.cu",
+                    path.display()
+                )
             })?)
         }
         None => None,
@@ -366,6 +407,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         warmup: a.warmup,
         reference_renders: a.reference_renders,
         reference_max_work: a.reference_max_work,
+        strict: !a.backend.is_empty() && a.configs.is_none(),
     };
     let mut jobs = Vec::new();
     for (name, scene, bounces) in &loaded {
@@ -389,20 +431,33 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
                 a.warmup,
                 a.reference_renders
             ),
-            Some(s) => format!("# {name}: sweep over {} ({})", s.kind, scene_summary(scene, *bounces)),
+            Some(s) => format!(
+                "# {name}: sweep over {} ({})",
+                s.kind,
+                scene_summary(scene, *bounces)
+            ),
         };
         if *against_converged && !converged.iter().any(|(n, _)| n == name) {
             progress.println(&format!(
                 "strata bench: {name}: rendering the converged image ({} bounces, f64)",
                 sweep::CONVERGED_BOUNCES
             ));
-            converged.push((name.clone(), recursive::render(scene, sweep::CONVERGED_BOUNCES)));
+            converged.push((
+                name.clone(),
+                recursive::render(scene, sweep::CONVERGED_BOUNCES),
+            ));
         }
         let against = against_converged
             .then(|| converged.iter().find(|(n, _)| n == name))
             .flatten()
             .map(|(_, im)| {
-                (im, format!("recursive f64, {} bounces (converged)", sweep::CONVERGED_BOUNCES))
+                (
+                    im,
+                    format!(
+                        "recursive f64, {} bounces (converged)",
+                        sweep::CONVERGED_BOUNCES
+                    ),
+                )
             });
         let job = Job {
             name,
@@ -416,7 +471,9 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         if a.count && sweep.is_none() {
             let counts = Counts::of(&GpuScene::new(scene, *bounces));
             for r in rows.iter_mut().filter(|r| {
-                r.config_detail.as_ref().is_some_and(|c| c.algo == Algo::Layered)
+                r.config_detail
+                    .as_ref()
+                    .is_some_and(|c| c.algo == Algo::Layered)
             }) {
                 r.counts = Some(counts);
             }
@@ -424,15 +481,20 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         if sweep.is_none() && !a.peer.is_empty() {
             let reference_wall = rows
                 .iter()
-                .find(|r| r.config_detail.as_ref().is_some_and(|c| c.algo == Algo::Recursive))
+                .find(|r| {
+                    r.config_detail
+                        .as_ref()
+                        .is_some_and(|c| c.algo == Algo::Recursive)
+                })
                 .and_then(|r| r.wall_ms.map(|s| s.median));
             let reference = plan
                 .reference_runs(scene, *bounces)
                 .then(|| recursive::render(scene, *bounces));
             for p in &a.peer {
                 progress.println(&format!("strata bench: {name}: peer {}", p.name));
-                let r = peer_row(&a, p, name, scene, *bounces, reference.as_ref())
-                    .unwrap_or_else(|e| failed_peer_row(p, name, scene, *bounces, &a, format!("{e:#}")));
+                let r = peer_row(&a, p, name, scene, *bounces, reference.as_ref()).unwrap_or_else(
+                    |e| failed_peer_row(p, name, scene, *bounces, &a, format!("{e:#}")),
+                );
                 rows.push(r);
             }
             run::set_speedups(&mut rows, reference_wall);
@@ -461,7 +523,11 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     );
     if let Some(path) = &a.json {
         record::write(path, &all_rows)?;
-        eprintln!("strata bench: {} rows -> {}", all_rows.len(), path.display());
+        eprintln!(
+            "strata bench: {} rows -> {}",
+            all_rows.len(),
+            path.display()
+        );
     }
     if let Some(dir) = &a.report {
         super::report::write_report(&all_rows, dir, "benchmarks.md", "plots")

@@ -45,7 +45,8 @@ pub fn write_report(rows: &[Row], dir: &Path, name: &str, plots: &str) -> anyhow
                 .collect();
             if !main.is_empty() {
                 let chart = plot::error_time(scene, &main);
-                drawn += plot::write(&plot_dir, &report::plot_stem(scene, "error-time"), &chart)?.len();
+                drawn +=
+                    plot::write(&plot_dir, &report::plot_stem(scene, "error-time"), &chart)?.len();
             }
             for kind in ["bounces", "resolution", "spheres"] {
                 let sweep: Vec<&Row> = rows
@@ -84,6 +85,14 @@ pub fn run(a: ReportArgs) -> anyhow::Result<()> {
     for path in &a.json {
         rows.extend(record::read(path)?);
     }
-    anyhow::ensure!(!rows.is_empty(), "no rows in {}", a.json.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "));
+    anyhow::ensure!(
+        !rows.is_empty(),
+        "no rows in {}",
+        a.json
+            .iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    );
     write_report(&rows, &a.output, &a.name, &a.plots)
 }

@@ -1,0 +1,122 @@
+#!/usr/bin/env bash
+# The paper's benchmark on a GPU machine, from the folder ci/package-gpu-check.sh makes
+# (or a checkout after `cargo build --release`), in one command:
+#
+#   bash gpu-bench.sh LOGDIR
+#
+# Steps, each logged to LOGDIR/<step>.log and summed up in LOGDIR/summary.txt; a step
+# that fails is noted and the rest still run:
+#   1. device: nvidia-smi, nvcc --version, python3/torch versions
+#   2. peers: nvcc -O3 -arch=sm_90 of peers/cuda/megakernel.cu and peers/cuda/floor.cu;
+#      floor measures the GPU's FP32 rate and bandwidth (LOGDIR/floor.json)
+#   3. bench: `strata bench --configs all` (30 renders) of paper51 with the floor counts,
+#      the floor and the peers (CUDA megakernel, PyTorch wavefront), then of every other
+#      scene; each to LOGDIR/bench/<scene>.json
+#   4. sweeps on paper51: bounces, resolution, spheres (LOGDIR/bench/sweep-*.json)
+#   5. report: `strata report LOGDIR/bench/*.json -o LOGDIR/report` (markdown + plots);
+#      to update the docs, copy LOGDIR/bench/*.json to docs/bench/ and run
+#      `strata report docs/bench/*.json -o docs --plots bench/plots`.
+# Options by environment: RENDERS (30), SWEEP_RENDERS (10), ARCH (sm_90), NO_WGPU=1,
+# SKIP_SWEEPS=1. Exit status 1 when any step failed.
+set -uo pipefail
+
+[ $# -ge 1 ] || { echo "usage: $0 LOGDIR" >&2; exit 2; }
+logs="$1"
+mkdir -p "$logs/bench"
+logs="$(cd "$logs" && pwd)"
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+if [ -x "$here/strata" ]; then
+  root="$here"; strata="${STRATA_BIN:-$here/strata}"; peers="$here/peers"
+else
+  root="$(cd "$here/.." && pwd)"; strata="${STRATA_BIN:-$root/target/release/strata}"; peers="$root/bench/peers"
+fi
+scenes_dir="$root/scenes"
+renders="${RENDERS:-30}"
+sweep_renders="${SWEEP_RENDERS:-10}"
+arch="${ARCH:-sm_90}"
+summary="$logs/summary.txt"
+: >"$summary"
+status=0
+note() { echo "$*" | tee -a "$summary"; }
+step() {
+  local name="$1"; shift
+  echo "== $name: $*" | tee -a "$logs/$name.log"
+  local t0=$SECONDS
+  "$@" >>"$logs/$name.log" 2>&1
+  local rc=$?
+  if [ $rc -eq 0 ]; then note "PASS    $name ($((SECONDS - t0)) s)"; else note "FAIL    $name (exit $rc, $((SECONDS - t0)) s): see $name.log"; status=1; fi
+  return $rc
+}
+export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
+[ -d "$root/fonts" ] && export STRATA_PLOT_FONT="${STRATA_PLOT_FONT:-$(ls "$root"/fonts/*.ttf | head -1)}"
+
+# wgpu's Vulkan loader, as gpu-check.sh sets it up.
+if [ "${NO_WGPU:-0}" != 1 ]; then
+  for gl in "$here/.gl" "$root/.gl"; do
+    [ -d "$gl" ] && for f in "$gl"/*.deb; do dpkg -x "$f" /; done
+  done
+  ldconfig 2>/dev/null || true
+  if ! "$strata" devices 2>/dev/null | grep -qE 'DiscreteGpu|IntegratedGpu'; then
+    export VK_DRIVER_FILES=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
+  fi
+fi
+
+# 1. device
+{ nvidia-smi; nvcc --version; python3 -c 'import torch; print("torch", torch.__version__, torch.cuda.is_available())'; "$strata" --version; "$strata" devices; } \
+  >"$logs/device.log" 2>&1 || note "NOTE    device: some of nvidia-smi/nvcc/torch missing (see device.log)"
+
+# 2. peers
+nvcc="$(command -v nvcc || ls /usr/local/cuda/bin/nvcc 2>/dev/null || true)"
+peer_args=()
+floor_args=()
+mkdir -p "$logs/peers"
+if [ -n "$nvcc" ]; then
+  if step build-megakernel "$nvcc" -O3 -arch="$arch" -o "$logs/peers/megakernel" "$peers/cuda/megakernel.cu"; then
+    peer_args+=(--peer "cuda-megakernel=$logs/peers/megakernel")
+  fi
+  if step build-floor "$nvcc" -O3 -arch="$arch" -o "$logs/peers/floor" "$peers/cuda/floor.cu" \
+     && step floor sh -c "'$logs/peers/floor' > '$logs/floor.json'"; then
+    cat "$logs/floor.json" >>"$logs/floor.log"
+    floor_args=(--floor "$logs/floor.json")
+  fi
+else
+  note "SKIPPED peers-cuda: no nvcc"; status=1
+fi
+if python3 -c 'import torch' 2>/dev/null; then
+  peer_args+=(--peer "torch-wavefront=python3 $peers/torch/wavefront.py")
+else
+  note "SKIPPED peer-torch: python3 has no torch"; status=1
+fi
+
+# 3. bench: paper51 with the peers and the floor, then the other scenes
+paper="$scenes_dir/paper51.toml"
+if [ -f "$paper" ]; then
+  step bench-paper51 "$strata" bench "$paper" --configs all --renders "$renders" --count \
+    "${floor_args[@]}" "${peer_args[@]}" --json "$logs/bench/paper51.json"
+fi
+for s in "$scenes_dir"/*.toml; do
+  n="$(basename "$s" .toml)"
+  [ "$n" = paper51 ] && continue
+  step "bench-$n" "$strata" bench "$s" --configs all --renders "$renders" --count \
+    "${floor_args[@]}" "${peer_args[@]}" --json "$logs/bench/$n.json"
+done
+
+# 4. sweeps on paper51 (the GPU backends and the layered CPU; the reference where it fits)
+if [ -f "$paper" ] && [ "${SKIP_SWEEPS:-0}" != 1 ]; then
+  gpu_sel=(--backend cuda --backend cpu --layout naive --layout incremental --layout hybrid)
+  step sweep-bounces "$strata" bench "$paper" "${gpu_sel[@]}" --renders "$sweep_renders" --reference-renders 1 \
+    --sweep bounces --json "$logs/bench/sweep-bounces.json"
+  step sweep-resolution "$strata" bench "$paper" "${gpu_sel[@]}" --renders "$sweep_renders" --reference-renders 1 \
+    --sweep resolution --json "$logs/bench/sweep-resolution.json"
+  step sweep-spheres "$strata" bench "$paper" "${gpu_sel[@]}" --renders "$sweep_renders" --reference-renders 1 \
+    --sweep spheres --json "$logs/bench/sweep-spheres.json"
+fi
+
+# 5. report
+if ls "$logs"/bench/*.json >/dev/null 2>&1; then
+  step report "$strata" report "$logs"/bench/*.json -o "$logs/report"
+else
+  note "SKIPPED report: no bench JSON"; status=1
+fi
+note "gpu-bench: $( [ $status -eq 0 ] && echo all passed || echo some steps failed ) (logs in $logs)"
+exit $status
