@@ -25,8 +25,8 @@ fn stages(c: &mut Criterion) {
     c.bench_function("camera: 64 primary rays", |b| {
         b.iter(|| {
             (0..64)
-                .map(|i| camera::primary_ray(black_box(&p), 200 + i, 256))
-                .count()
+                .map(|i| camera::primary_ray(black_box(&p), 200 + i, 256).dir[0])
+                .sum::<f32>()
         })
     });
     c.bench_function("intersect: 64 rays x 51 spheres", |b| {
