@@ -139,7 +139,15 @@ pub fn picks(rows: &[&Row]) -> String {
     if pts.is_empty() {
         return String::new();
     }
-    let fastest = pts.iter().min_by(|a, b| a.1.total_cmp(&b.1)).unwrap();
+    // Speed counts only among the images that are right: 99% of pixels within 1/255.
+    let right = |r: &Row| r.error.is_some_and(|e| e.within_1_255 >= 0.99);
+    let Some(fastest) = pts
+        .iter()
+        .filter(|p| right(p.0))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+    else {
+        return String::new();
+    };
     let exact = pts
         .iter()
         .min_by(|a, b| a.2.total_cmp(&b.2).then(a.1.total_cmp(&b.1)))
@@ -156,7 +164,7 @@ pub fn picks(rows: &[&Row]) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "Which to pick (of what ran here): for speed, **{}** ({:.3} ms, RMSE {:.2e}); for the least error, **{}** ({:.3} ms, RMSE {:.2e}). The front, fastest first: {}.\n",
+        "Which to pick (of what ran here): for speed (of those with 99% of pixels within 1/255), **{}** ({:.3} ms, RMSE {:.2e}); for the least error, **{}** ({:.3} ms, RMSE {:.2e}). The front, fastest first: {}.\n",
         fastest.0.config,
         fastest.1,
         fastest.2,
@@ -313,7 +321,7 @@ Every figure here was measured by `strata bench` and turned into this page by
 
 /// The whole markdown page of `rows`; `plots` is the folder of the plots relative to the
 /// page, or None where none were drawn.
-pub fn markdown(rows: &[Row], plots: Option<&str>) -> String {
+pub fn markdown(rows: &[Row], plots: Option<&str>, machine_note: Option<&str>) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
@@ -322,6 +330,9 @@ pub fn markdown(rows: &[Row], plots: Option<&str>) -> String {
     let _ = writeln!(out, "Measured on:\n");
     for m in machines(rows) {
         let _ = writeln!(out, "- {m}");
+    }
+    if let Some(n) = machine_note {
+        let _ = writeln!(out, "\n{n}");
     }
     let _ = writeln!(out);
     let img = |stem: &str| -> String {

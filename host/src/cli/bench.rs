@@ -530,7 +530,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         );
     }
     if let Some(dir) = &a.report {
-        super::report::write_report(&all_rows, dir, "benchmarks.md", "plots")
+        super::report::write_report(&all_rows, dir, "benchmarks.md", "plots", None)
             .context("writing the report")?;
     }
     Ok(())

@@ -20,11 +20,21 @@ pub struct ReportArgs {
     /// Folder of the plots, relative to the output folder.
     #[arg(long, default_value = "plots")]
     pub plots: String,
+    /// A sentence about the machine that the rows cannot say (shared, throttled, ...),
+    /// printed under the machine list.
+    #[arg(long)]
+    pub machine_note: Option<String>,
 }
 
 /// Writes `dir/name` and the plots under `dir/plots`; without a font the plots are left
 /// out and the page says so.
-pub fn write_report(rows: &[Row], dir: &Path, name: &str, plots: &str) -> anyhow::Result<()> {
+pub fn write_report(
+    rows: &[Row],
+    dir: &Path,
+    name: &str,
+    plots: &str,
+    machine_note: Option<&str>,
+) -> anyhow::Result<()> {
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let plot_dir = dir.join(plots);
     let font = plot::init_font();
@@ -63,7 +73,7 @@ pub fn write_report(rows: &[Row], dir: &Path, name: &str, plots: &str) -> anyhow
             }
         }
     }
-    let mut page = report::markdown(rows, font.is_ok().then_some(plots));
+    let mut page = report::markdown(rows, font.is_ok().then_some(plots), machine_note);
     if let Err(why) = &font {
         page.push_str(&format!("\n(No plots: {why}.)\n"));
         eprintln!("strata report: no plots: {why}");
@@ -94,5 +104,5 @@ pub fn run(a: ReportArgs) -> anyhow::Result<()> {
             .collect::<Vec<_>>()
             .join(", ")
     );
-    write_report(&rows, &a.output, &a.name, &a.plots)
+    write_report(&rows, &a.output, &a.name, &a.plots, a.machine_note.as_deref())
 }
