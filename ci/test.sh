@@ -37,4 +37,4 @@ esac
 echo "== cargo test"
 cargo test --workspace --release
 echo "== cargo bench --no-run (the criterion benchmark builds; it is not timed in CI)"
-cargo bench --workspace --no-run
+cargo bench -p strata --bench stages --no-run
