@@ -9,7 +9,7 @@
 #   1. device: nvidia-smi, nvcc --version, python3/torch versions
 #   2. peers: nvcc -O3 -arch=sm_90 of peers/cuda/megakernel.cu and peers/cuda/floor.cu;
 #      floor measures the GPU's FP32 rate and bandwidth (LOGDIR/floor.json)
-#   3. bench: `strata bench --configs all` (30 renders) of paper51 with the floor counts,
+#   3. bench: `strata bench` of every configuration (30 renders) of paper51 with the floor counts,
 #      the floor and the peers (CUDA megakernel, PyTorch wavefront), then of every other
 #      scene; each to LOGDIR/bench/<scene>.json
 #   4. sweeps on paper51: bounces, resolution, spheres (LOGDIR/bench/sweep-*.json)
@@ -88,16 +88,19 @@ else
   note "SKIPPED peer-torch: python3 has no torch"; status=1
 fi
 
-# 3. bench: paper51 with the peers and the floor, then the other scenes
+# 3. bench: paper51 with the peers and the floor, then the other scenes. Every backend
+# is named, so one that cannot be opened fails the step instead of being skipped.
 paper="$scenes_dir/paper51.toml"
+all_sel=(--algorithm naive --algorithm layered --backend cpu --backend cuda)
+[ "${NO_WGPU:-0}" != 1 ] && all_sel+=(--backend wgpu)
 if [ -f "$paper" ]; then
-  step bench-paper51 "$strata" bench "$paper" --configs all --renders "$renders" --count \
+  step bench-paper51 "$strata" bench "$paper" "${all_sel[@]}" --renders "$renders" --count \
     "${floor_args[@]}" "${peer_args[@]}" --json "$logs/bench/paper51.json"
 fi
 for s in "$scenes_dir"/*.toml; do
   n="$(basename "$s" .toml)"
   [ "$n" = paper51 ] && continue
-  step "bench-$n" "$strata" bench "$s" --configs all --renders "$renders" --count \
+  step "bench-$n" "$strata" bench "$s" "${all_sel[@]}" --renders "$renders" --count \
     "${floor_args[@]}" "${peer_args[@]}" --json "$logs/bench/$n.json"
 done
 
