@@ -286,7 +286,10 @@ CPU of the machine named, so they compare a newer CPU as well as a newer GPU.
 ## Method
 
 Every figure here was measured by `strata bench` and turned into this page by
-`strata report` from the JSON files it names; nothing is typed in by hand.
+`strata report` from the JSON files in docs/bench/; nothing is typed in by hand. On a GPU
+machine `ci/gpu-bench.sh` (from the `ci/package-gpu-check.sh` folder) runs it all, peers
+included; without a GPU `ci/bench-cpu.sh` does; then
+`strata report docs/bench/*.json -o docs --plots bench/plots` writes this page.
 
 - **Configurations**: the sequential recursive reference (Algorithm 1, f64, one thread:
   the paper's CPU baseline), the naive Algorithm 2 (f32, CPU), the layered Algorithm 3 on

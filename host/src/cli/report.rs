@@ -104,5 +104,11 @@ pub fn run(a: ReportArgs) -> anyhow::Result<()> {
             .collect::<Vec<_>>()
             .join(", ")
     );
-    write_report(&rows, &a.output, &a.name, &a.plots, a.machine_note.as_deref())
+    write_report(
+        &rows,
+        &a.output,
+        &a.name,
+        &a.plots,
+        a.machine_note.as_deref(),
+    )
 }
