@@ -76,6 +76,14 @@ class Xp:
             return torch.full((n,), v, dtype=torch.int64, device=self.device)
         return np.full((n,), v, dtype=np.int64)
 
+    def min_arg(self, t):
+        """Minimum and its first index along the last axis."""
+        if XP == "torch":
+            v, i = t.min(-1)
+            return v, i
+        i = t.argmin(-1)
+        return np.take_along_axis(t, i[:, None], -1)[:, 0], i
+
     def sqrt(self, x):
         return torch.sqrt(x) if XP == "torch" else np.sqrt(x)
 
@@ -146,7 +154,14 @@ def render(s, xp):
     d = normalize(fwd + right * sx[:, None] + up * sy[:, None], xp)
     o = origin + 0.0 * d
     alive = d[:, 0] == d[:, 0]
-    sph = [(xp.tensor(q[0:3]), q[3], xp.tensor(q[4:7]), q[7], q[8], q[9]) for q in spheres]
+    # Spheres in chunks, each tested against every ray at once as a (pixels, chunk)
+    # array, the chunk kept small enough that the temporaries stay within memory.
+    step = max(1, (1 << 24) // max(P, 1))
+    chunks = [
+        (j0, xp.tensor([q[0:3] for q in spheres[j0 : j0 + step]])[None, :, :],
+         xp.tensor([q[3] for q in spheres[j0 : j0 + step]])[None, :])
+        for j0 in range(0, len(spheres), step)
+    ]
     lts = [(xp.tensor(l[0:3]), xp.tensor(l[3:6])) for l in lights]
     # per-sphere attributes, gathered per pixel by the index of its hit
     att = xp.tensor(spheres) if spheres else xp.zeros((1, 10))
@@ -156,11 +171,12 @@ def render(s, xp):
         # intersect: closest hit; strict < keeps the lower index on a tie
         best = 0.0 * d[:, 0] + float("inf")
         which = xp.full_int(P, -1)
-        for j, (c, r, *_rest) in enumerate(sph):
-            t = sphere_t(o, d, c, r, xp)
-            closer = t < best
-            best = xp.where(closer, t, best)
-            which = xp.where(closer, j + 0 * which, which)
+        for j0, c, r in chunks:
+            t = sphere_t(o[:, None, :], d[:, None, :], c, r, xp)  # (P, chunk)
+            tmin, jmin = xp.min_arg(t)  # the first of equal minima: the lower index
+            closer = tmin < best
+            best = xp.where(closer, tmin, best)
+            which = xp.where(closer, jmin + j0, which)
         hit = alive & (which >= 0)
         safe = xp.where(hit, best, 0.0 * best)
         point = o + d * safe[:, None]
@@ -180,8 +196,9 @@ def render(s, xp):
             dist = xp.sqrt(dot(to, to))
             sd = to * (1.0 / dist)[:, None]
             blocked = dist != dist
-            for c, r, *_rest in sph:
-                blocked = blocked | (sphere_t(from_, sd, c, r, xp) < dist)
+            for _j0, c, r in chunks:
+                t = sphere_t(from_[:, None, :], sd[:, None, :], c, r, xp)
+                blocked = blocked | (t < dist[:, None]).any(-1)
             vis = (~blocked) & hit
             l = normalize(lp - point, xp)
             ndl = dot(n, l)
