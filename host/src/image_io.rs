@@ -31,6 +31,19 @@ pub struct Image8 {
 }
 
 impl Image8 {
+    /// The image as linear floats, each byte / 255.
+    pub fn to_float(&self) -> Image {
+        Image {
+            width: self.width,
+            height: self.height,
+            pixels: self
+                .pixels
+                .iter()
+                .map(|c| c.map(|b| b as f32 / 255.0))
+                .collect(),
+        }
+    }
+
     pub fn new(width: u32, height: u32) -> Self {
         Image8 {
             width,

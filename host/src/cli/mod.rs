@@ -2,10 +2,12 @@ pub mod bench;
 pub mod check;
 pub mod compare;
 pub mod devices;
+pub mod export;
 pub mod info;
 pub mod options;
 pub mod progress;
 pub mod render;
+pub mod report;
 pub mod stress;
 
 /// "1 sphere", "2 spheres".

@@ -84,36 +84,14 @@ pub struct Layered {
     pub intersect: Intersect,
 }
 
-/// Renders `scene` with `algorithm`; the CPU-only algorithms refuse a GPU backend rather
-/// than silently ignoring it.
-pub fn render(
-    scene: &Scene,
-    bounces: u32,
-    algorithm: Algorithm,
-    backend: BackendKind,
-    how: Layered,
-) -> anyhow::Result<(Image, String)> {
-    let (image, device) =
-        render_progress(scene, bounces, algorithm, backend, how, false, &|_, _| {})?;
-    Ok((image.into_float().expect("floats were asked for"), device))
-}
-
 /// A rendered image: linear floats, or the 8-bit image a GPU backend quantised.
 pub enum Rendered {
     Float(Image),
     Rgb8(Image8),
 }
 
-impl Rendered {
-    pub fn into_float(self) -> Option<Image> {
-        match self {
-            Rendered::Float(image) => Some(image),
-            Rendered::Rgb8(_) => None,
-        }
-    }
-}
-
-/// [`render`], reporting the layered driver's progress as
+/// Renders `scene` with `algorithm` (the CPU-only algorithms refuse a GPU backend rather
+/// than silently ignoring it), reporting the layered driver's progress as
 /// [`strata::layered::render_progress`] does (the CPU-only algorithms report none); with
 /// `rgb8` the layered algorithm reads back the 8-bit image (the CPU-only ones give floats).
 pub fn render_progress(
