@@ -91,7 +91,7 @@ fi
 # 3. bench: paper51 with the peers and the floor, then the other scenes. Every backend
 # is named, so one that cannot be opened fails the step instead of being skipped.
 paper="$scenes_dir/paper51.toml"
-all_sel=(--algorithm naive --algorithm layered --backend cpu --backend cuda)
+all_sel=(--algorithm naive --algorithm layered --backend cpu --backend cuda --pipeline split --pipeline fused --rgb8)
 [ "${NO_WGPU:-0}" != 1 ] && all_sel+=(--backend wgpu)
 if [ -f "$paper" ]; then
   step bench-paper51 "$strata" bench "$paper" "${all_sel[@]}" --renders "$renders" --count \

@@ -59,7 +59,10 @@ mod gpu {
                     &img,
                     &reference,
                     1.0,
-                    1e-5,
+                    // Every pixel within 1/255: the lost spheres the limit caused change a third
+                    // of them or more; a GPU's fused multiply-adds and its own sum order (CUDA,
+                    // NVIDIA's Vulkan) differ from the CPU backend's rounding, not by that much.
+                    1.0 / 255.0,
                 );
             }
         }

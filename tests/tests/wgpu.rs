@@ -242,7 +242,10 @@ fn scenes_past_65535_spheres_equal_the_cpu() {
                 &image,
                 &cpu,
                 1.0,
-                1e-5,
+                // Every pixel within 1/255: the lost spheres the limit caused change a third
+                // of them or more; a GPU's fused multiply-adds and its own sum order (CUDA,
+                // NVIDIA's Vulkan) differ from the CPU backend's rounding, not by that much.
+                1.0 / 255.0,
             );
         }
     }

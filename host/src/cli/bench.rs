@@ -170,7 +170,11 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                         _ => &layouts,
                     };
                     for &l in layouts {
-                        for &p in &pipelines {
+                        // The fused pipeline exists on the CPU and CUDA only.
+                        let pipelines = pipelines
+                            .iter()
+                            .filter(|&&p| p == Pipeline::Split || kind != BackendKind::Wgpu);
+                        for &p in pipelines {
                             let c = Config::layered(kind, l, bounces).with_pipeline(p);
                             if a.rgb8 {
                                 out.push(c.clone().rgb8());

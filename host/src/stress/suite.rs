@@ -420,11 +420,12 @@ pub fn cases() -> Vec<Case> {
 /// same figures; CUDA's are the coordinator's run), with the cause. docs/stability.md
 /// lists them; f64 stage kernels (issue 9, item 2) are the fix for the robust rows.
 fn known_limits(name: &str) -> Vec<Limit> {
-    use Measure::{Acne, HitMask, Within1};
+    use Measure::{Acne, HitMask, NanInf, Within1};
     let textbook_far = "textbook b^2 - 4ac: both terms are about 4 d^2, so in f32 no digit of r^2 survives the subtraction";
     let wall = "f32: c = |f|^2 - r^2 of a radius-1e4 wall rounds by about 1e8 * 2^-24 = 6, so each hit on it is off by about 3e-4 in t, and the mirror bounces carry it on (needs f64 stage kernels)";
     let ratio = "f32: a radius-R sphere's surface is known to about R * 2^-23, which is the small sphere's own size (needs f64 or sphere-relative coordinates)";
     let far = "f32: positions near 5e4 (1e6) keep only 0.004 (0.06) absolute, which moves the shading of a unit sphere visibly";
+    let wgsl_rounding = "wgpu on NVIDIA's Vulkan driver: WGSL lets division and sqrt be off by a few ulp and the compiler reassociate, which moves the rays that pass within an ulp of a sphere here (lavapipe, CUDA and the CPU round correctly and pass)";
     let mut out = Vec::new();
     let mut add = |b: &str, i: &str, m: Measure, why: &str| out.push(limit(b, i, m, why));
     match name {
@@ -437,6 +438,12 @@ fn known_limits(name: &str) -> Vec<Limit> {
         "far_small_1e5" => {
             add("*", "textbook", HitMask, textbook_far);
             add("*", "textbook", Within1, textbook_far);
+            add("wgpu", "robust", Within1, wgsl_rounding);
+        }
+        "limb_k16" | "on_surface" => add("wgpu", "textbook", Within1, wgsl_rounding),
+        "extreme_1e-20" => {
+            let why = "wgpu on NVIDIA's Vulkan driver: subnormals are flushed to zero (WGSL allows it), so at this scale a squared length (about 1e-40) is 0 and normalising it divides by 0 (CUDA and the CPU keep subnormals: no NaN there)";
+            add("wgpu", "*", NanInf, why);
         }
         "horizon_r6.4e6" => {
             let why = "f32: the radius-6.4e6 sphere's surface is known to about 0.5 (r * 2^-24), so the surface under the camera and the shadows on it move";
