@@ -30,6 +30,8 @@ enum Command {
     Check(cli::check::CheckArgs),
     /// Time repeated renders (median, min, max of wall and device time).
     Bench(cli::bench::BenchArgs),
+    /// Write a generated scene file: SPD's sphereflake ("balls") or random spheres.
+    Scene(cli::scene::SceneArgs),
     /// List the compute devices strata can use (CUDA GPUs, wgpu adapters, the CPU).
     Devices(cli::devices::DevicesArgs),
 }
@@ -50,6 +52,7 @@ fn main() -> ExitCode {
         Command::Check(a) => cli::check::run(a),
         Command::Bench(a) => cli::bench::run(a),
         Command::Devices(a) => cli::devices::run(a),
+        Command::Scene(a) => cli::scene::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,15 +1,18 @@
 //! Scenes: the TOML format of SPEC.md ([`load`]), validated into [`Scene`], the f64 form
 //! the reference renders, and converted by [`gpu`] into the shared kernel structs.
 
+pub mod balls;
 pub mod camera;
 pub mod gpu;
 pub mod load;
 mod locate;
 pub mod paper51;
+pub mod random;
 mod raw;
 pub mod stats;
 mod types;
 mod validate;
+pub mod write;
 
 pub use camera::CameraBasis;
 pub use load::{load, parse, SceneError};

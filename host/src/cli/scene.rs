@@ -1,0 +1,77 @@
+//! `strata scene balls|random -o FILE`: writes a generated scene file (SPD's sphereflake,
+//! random spheres), atomically: a failed write leaves no partial file.
+
+use std::io::Write;
+use std::path::PathBuf;
+
+use anyhow::Context;
+use strata::image_io::write_atomic;
+use strata::scene::{balls, random, write::to_toml, Scene};
+
+#[derive(clap::Args)]
+pub struct SceneArgs {
+    #[command(subcommand)]
+    pub kind: SceneKind,
+}
+
+/// Most spheres `strata scene random` writes (its file is about 110 bytes a sphere).
+pub const MAX_RANDOM_SPHERES: usize = 10_000_000;
+
+#[derive(clap::Subcommand)]
+pub enum SceneKind {
+    /// SPD's "balls" (sphereflake): 10, 91, 820, 7381, 66430, 597871 spheres for sizes 1..6.
+    Balls {
+        /// SPD's size factor, 1 ..= 6.
+        #[arg(long, value_parser = clap::value_parser!(u32).range(1..=balls::MAX_SIZE as i64))]
+        size: u32,
+        /// Stand in SPD's floor polygon by a large sphere (left out by default).
+        #[arg(long)]
+        floor: bool,
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+    /// Spheres scattered uniformly in a cube, for scaling measurements.
+    Random {
+        /// Number of spheres, 1 ..= 10,000,000.
+        #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_RANDOM_SPHERES as u64))]
+        spheres: u64,
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        #[arg(short, long)]
+        output: PathBuf,
+    },
+}
+
+pub fn run(a: SceneArgs) -> anyhow::Result<()> {
+    let (scene, header, output): (Scene, String, PathBuf) = match a.kind {
+        SceneKind::Balls {
+            size,
+            floor,
+            output,
+        } => (
+            balls::generate(size, floor),
+            balls::header(size, floor),
+            output,
+        ),
+        SceneKind::Random {
+            spheres,
+            seed,
+            output,
+        } => (
+            random::generate(spheres as usize, seed),
+            random::header(spheres as usize, seed),
+            output,
+        ),
+    };
+    let text = to_toml(&scene, &header);
+    write_atomic(&output, |w: &mut dyn Write| w.write_all(text.as_bytes()))
+        .with_context(|| format!("writing {}", output.display()))?;
+    eprintln!(
+        "{}: {} spheres, {} lights ({:.1} MB)",
+        output.display(),
+        scene.spheres.len(),
+        scene.lights.len(),
+        text.len() as f64 / 1e6
+    );
+    Ok(())
+}

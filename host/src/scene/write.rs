@@ -1,0 +1,75 @@
+//! A [`Scene`] as TOML text in the format of SPEC "Scene file", for the generated scenes
+//! (`strata scene`). Numbers are written as their f32 value's shortest round-trip form:
+//! the GPU backends render in f32 anyway, and it keeps a 600,000-sphere file to a size
+//! the loader reads in seconds.
+
+use std::fmt::Write;
+
+use glam::DVec3;
+
+use super::{Scene, DEFAULT_SHININESS};
+
+fn num(x: f64) -> String {
+    let f = x as f32;
+    // Display of an integral float has no decimal point, which TOML would read as an
+    // integer where a float is expected.
+    if f.fract() == 0.0 && f.abs() < 1e15 {
+        format!("{f:.1}")
+    } else {
+        format!("{f}")
+    }
+}
+
+fn v3(v: DVec3) -> String {
+    format!("[{}, {}, {}]", num(v.x), num(v.y), num(v.z))
+}
+
+/// The TOML text of `scene`, after the comment lines of `header` (each prefixed "# ").
+pub fn to_toml(scene: &Scene, header: &str) -> String {
+    let mut out = String::with_capacity(200 + 110 * scene.spheres.len());
+    let w = &mut out;
+    // Writing to a String cannot fail.
+    for line in header.lines() {
+        let _ = writeln!(w, "# {line}");
+    }
+    let c = &scene.camera;
+    let _ = writeln!(
+        w,
+        "\n[image]\nwidth = {}\nheight = {}\n\n[camera]\nposition = {}\nlook_at = {}\nup = {}\n\
+         fov_y_deg = {}\n\n[render]\nmax_bounces = {}\nbackground = {}\nambient = {}\n",
+        scene.width,
+        scene.height,
+        v3(c.position),
+        v3(c.look_at),
+        v3(c.up),
+        num(c.fov_y_deg),
+        scene.max_bounces,
+        v3(scene.background),
+        v3(scene.ambient)
+    );
+    for l in &scene.lights {
+        let _ = writeln!(
+            w,
+            "[[light]]\nposition = {}\ncolor = {}\n",
+            v3(l.position),
+            v3(l.color)
+        );
+    }
+    for s in &scene.spheres {
+        let _ = write!(
+            w,
+            "[[sphere]]\ncenter = {}\nradius = {}\ncolor = {}\nalpha = {}\n",
+            v3(s.center),
+            num(s.radius),
+            v3(s.color),
+            num(s.alpha)
+        );
+        if s.specular != 0.0 {
+            let _ = writeln!(w, "specular = {}", num(s.specular));
+        }
+        if s.shininess != DEFAULT_SHININESS {
+            let _ = writeln!(w, "shininess = {}", num(s.shininess));
+        }
+    }
+    out
+}
