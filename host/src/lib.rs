@@ -7,6 +7,7 @@
 //! - [`metrics`], [`image_io`]: image comparison and files.
 
 pub mod backend;
+pub mod bvh;
 pub mod image_io;
 pub mod layered;
 pub mod metrics;

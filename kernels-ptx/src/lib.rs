@@ -28,6 +28,6 @@ pub mod math;
 pub mod stages;
 pub mod types;
 
-pub use stages::{camera, intersect, lerp, lighting, reflect, shadows};
+pub use stages::{bvh, camera, intersect, lerp, lighting, reflect, shadows};
 
 pub use types::*;

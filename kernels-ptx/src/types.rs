@@ -64,6 +64,32 @@ pub struct Light {
     pub _pad1: f32,
 }
 
+/// A node of the bounding volume hierarchy of the bvh layout (built on the host,
+/// host/src/bvh.rs), stored depth first: an interior node's first child is the node right
+/// after it, its second child at `index`. A leaf covers `count` spheres of the leaf-ordered
+/// arrays ([`BvhSphere`] and their original indices) from slot `index`.
+#[repr(C, align(16))]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(not(target_os = "cuda"), derive(Pod, Zeroable))]
+pub struct BvhNode {
+    /// The box around the node's spheres, padded (see host/src/bvh.rs) so that rounding
+    /// in the traversal never culls a sphere the intersection test would report.
+    pub min: [f32; 3],
+    pub index: u32,
+    pub max: [f32; 3],
+    /// Spheres in a leaf; 0 for an interior node.
+    pub count: u32,
+}
+
+/// A sphere's geometry in leaf order (the bvh layout's copy, 16 bytes: one load).
+#[repr(C, align(16))]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(not(target_os = "cuda"), derive(Pod, Zeroable))]
+pub struct BvhSphere {
+    pub center: [f32; 3],
+    pub radius: f32,
+}
+
 /// One layer texel (and the final image's): rgb = local colour, a = alpha.
 pub type Texel = [f32; 4];
 
@@ -121,5 +147,7 @@ const _: () = {
     assert!(core::mem::size_of::<Sphere>() == 48);
     assert!(core::mem::size_of::<Light>() == 32);
     assert!(core::mem::size_of::<Params>() == 128);
+    assert!(core::mem::size_of::<BvhNode>() == 32);
+    assert!(core::mem::size_of::<BvhSphere>() == 16);
     assert!(core::mem::align_of::<Params>() == 16);
 };

@@ -1,17 +1,30 @@
 //! The layered CPU backend: each stage of kernels-ptx over all live pixels with rayon.
+//! The layout matters only as bvh (the hierarchy's traversal for intersect and shadows);
+//! the paper's three layouts are one sphere loop on the CPU.
 
 use std::convert::Infallible;
+use std::sync::Arc;
 
 use rayon::prelude::*;
 use strata_kernels::{
-    camera, intersect, lerp, lighting, reflect, shadows, Hit, Light, Params, Ray, Sphere, Texel,
+    bvh, camera, intersect, lerp, lighting, reflect, shadows, Hit, Light, Params, Ray, Sphere,
+    Texel,
 };
 
-use super::Backend;
+use super::{Backend, Layout};
+use crate::bvh::Bvh;
 use crate::scene::gpu::GpuScene;
 
 #[derive(Debug, Default)]
-pub struct CpuBackend;
+pub struct CpuBackend {
+    layout: Layout,
+}
+
+impl CpuBackend {
+    pub fn new(layout: Layout) -> Self {
+        CpuBackend { layout }
+    }
+}
 
 pub struct CpuFrame {
     params: Params,
@@ -21,6 +34,8 @@ pub struct CpuFrame {
     hits: Vec<Hit>,
     /// `params.mask_words` words per pixel.
     mask: Vec<u32>,
+    /// The hierarchy, for the bvh layout.
+    bvh: Option<Arc<Bvh>>,
 }
 
 impl CpuFrame {
@@ -35,8 +50,12 @@ impl Backend for CpuBackend {
     type Error = Infallible;
 
     fn describe(&self) -> String {
+        let layout = match self.layout {
+            Layout::Bvh => ", bvh",
+            _ => "",
+        };
         format!(
-            "cpu (layered, f32, {} threads)",
+            "cpu (layered, f32{layout}, {} threads)",
             rayon::current_num_threads()
         )
     }
@@ -54,6 +73,7 @@ impl Backend for CpuBackend {
             rays: vec![Ray::default(); n],
             hits: vec![Hit::default(); n],
             mask: vec![0; n * scene.params.mask_words as usize],
+            bvh: (self.layout == Layout::Bvh).then(|| scene.bvh()),
         })
     }
 
@@ -78,22 +98,28 @@ impl Backend for CpuBackend {
     fn intersect(&mut self, f: &mut CpuFrame) -> Result<(), Infallible> {
         let n = f.pixels();
         let spheres = &f.spheres;
-        f.hits[..n]
-            .par_iter_mut()
-            .zip(&f.rays[..n])
-            .for_each(|(hit, ray)| *hit = intersect::closest_hit(ray, spheres));
+        let hits = f.hits[..n].par_iter_mut().zip(&f.rays[..n]);
+        match &f.bvh {
+            Some(b) => hits.for_each(|(hit, ray)| {
+                *hit = bvh::closest_hit(ray, &b.nodes, &b.spheres, &b.ids, spheres)
+            }),
+            None => hits.for_each(|(hit, ray)| *hit = intersect::closest_hit(ray, spheres)),
+        }
         Ok(())
     }
 
     fn shadows(&mut self, f: &mut CpuFrame) -> Result<(), Infallible> {
         let (n, words) = (f.pixels(), f.params.mask_words as usize);
-        let (spheres, lights) = (&f.spheres, &f.lights);
+        let (spheres, lights, tree) = (&f.spheres, &f.lights, &f.bvh);
         f.mask[..n * words]
             .par_chunks_mut(words)
             .zip(&f.hits[..n])
             .for_each(|(mask, hit)| {
                 for (word, chunk) in mask.iter_mut().zip(lights.chunks(32)) {
-                    *word = shadows::visibility_word(hit, spheres, chunk);
+                    *word = match tree {
+                        Some(b) => bvh::visibility_word(hit, &b.nodes, &b.spheres, chunk),
+                        None => shadows::visibility_word(hit, spheres, chunk),
+                    };
                 }
             });
         Ok(())

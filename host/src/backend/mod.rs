@@ -35,15 +35,20 @@ pub enum Layout {
     Incremental,
     /// A prefix of the spheres held in shared memory, the rest read from global memory.
     Hybrid,
+    /// A bounding volume hierarchy built on the host (host/src/bvh.rs): each ray tests
+    /// only the spheres whose boxes it enters (the paper's future work).
+    Bvh,
 }
 
 impl Layout {
+    /// The paper's three layouts.
     pub const ALL: [Layout; 3] = [Layout::Naive, Layout::Incremental, Layout::Hybrid];
     pub fn name(self) -> &'static str {
         match self {
             Layout::Naive => "naive",
             Layout::Incremental => "incremental",
             Layout::Hybrid => "hybrid",
+            Layout::Bvh => "bvh",
         }
     }
 }
@@ -77,7 +82,7 @@ impl AnyBackend {
     /// passed over each.
     pub fn open(kind: BackendKind, layout: Layout) -> Result<AnyBackend, BackendError> {
         match kind {
-            BackendKind::Cpu => Ok(AnyBackend::Cpu(cpu::CpuBackend)),
+            BackendKind::Cpu => Ok(AnyBackend::Cpu(cpu::CpuBackend::new(layout))),
             BackendKind::Cuda => Self::open_cuda(layout),
             BackendKind::Wgpu => Self::open_wgpu(layout, false),
             BackendKind::Auto => Self::open_cuda(layout)
@@ -85,7 +90,7 @@ impl AnyBackend {
                 .or_else(|_| Self::open_wgpu(layout, true))
                 .or_else(|e| {
                     eprintln!("strata: no wgpu GPU ({e}); rendering on the CPU");
-                    Ok(AnyBackend::Cpu(cpu::CpuBackend))
+                    Ok(AnyBackend::Cpu(cpu::CpuBackend::new(layout)))
                 }),
         }
     }
@@ -93,6 +98,7 @@ impl AnyBackend {
     /// The CUDA backend with the options of the environment (STRATA_CUDA_SYNC=1, ...).
     #[cfg(feature = "cuda")]
     pub fn open_cuda(layout: Layout) -> Result<AnyBackend, BackendError> {
+        refuse_bvh("cuda", layout)?;
         let opts = cuda::CudaOptions::from_env();
         Ok(AnyBackend::Cuda(Box::new(cuda::CudaBackend::open(
             layout, opts,
@@ -111,6 +117,7 @@ impl AnyBackend {
     /// STRATA_WGPU_ADAPTER and STRATA_WGPU_MAX_TILE_PIXELS read from the environment.
     #[cfg(feature = "wgpu")]
     pub fn open_wgpu(layout: Layout, gpu_only: bool) -> Result<AnyBackend, BackendError> {
+        refuse_bvh("wgpu", layout)?;
         let mut options = wgpu::WgpuBackend::options(layout);
         options.adapter.gpu_only = gpu_only;
         Ok(AnyBackend::Wgpu(wgpu::WgpuBackend::open(&options)?))
@@ -185,6 +192,18 @@ impl AnyBackend {
             AnyBackend::Wgpu(b) => Ok(render_timed(b, scene)?),
         }
     }
+}
+
+/// The backends that have no bvh traversal yet say so instead of rendering another layout.
+#[allow(dead_code)]
+fn refuse_bvh(backend: &'static str, layout: Layout) -> Result<(), BackendError> {
+    if layout == Layout::Bvh {
+        return Err(BackendError::Unavailable(
+            backend,
+            "the bvh layout is not implemented on this backend yet (use --backend cpu)".into(),
+        ));
+    }
+    Ok(())
 }
 
 /// The rgb of `texels` into `out` (the alpha of the unwound image carries nothing). On

@@ -30,6 +30,8 @@ impl WgpuBackend {
                 Layout::Naive => strata_wgpu::Layout::Naive,
                 Layout::Incremental => strata_wgpu::Layout::Incremental,
                 Layout::Hybrid => strata_wgpu::Layout::Hybrid,
+                // Refused before this is reached (AnyBackend::open_wgpu).
+                Layout::Bvh => strata_wgpu::Layout::Naive,
             },
             ..Options::default()
         }

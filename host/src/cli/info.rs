@@ -4,7 +4,7 @@ use std::path::PathBuf;
 
 use glam::DVec3;
 use strata::scene::stats::{light_bounds, primary_hits, sphere_bounds, spheres_containing, Aabb};
-use strata::scene::{self, Scene};
+use strata::scene::{self, gpu::GpuScene, Scene};
 
 #[derive(clap::Args)]
 pub struct InfoArgs {
@@ -112,5 +112,20 @@ fn describe(name: &str, s: &Scene) -> String {
         ),
     );
     line("needs highlights", yes(highlights).to_string());
+    let gpu = GpuScene::new(s, s.max_bounces);
+    let bvh = gpu.bvh();
+    line(
+        "bvh",
+        format!(
+            "{} nodes, {} leaves, depth {}, {} bytes ({:.1} bytes per sphere), built in {:.1} ms on {} threads",
+            bvh.nodes.len(),
+            bvh.leaves(),
+            bvh.depth(),
+            bvh.bytes(),
+            bvh.bytes() as f64 / s.spheres.len() as f64,
+            bvh.build_time.as_secs_f64() * 1e3,
+            rayon::current_num_threads()
+        ),
+    );
     out
 }

@@ -1,6 +1,10 @@
 //! A scene in the shared kernel structs (f32), ready to upload to any backend.
 
+use std::sync::{Arc, OnceLock};
+
 use strata_kernels::{mask_words, Light, Params, Sphere};
+
+use crate::bvh::Bvh;
 
 use super::{CameraBasis, Scene};
 
@@ -12,6 +16,9 @@ pub struct GpuScene {
     /// by the layered driver.
     pub params: Params,
     pub bounces: u32,
+    /// The bvh layout's hierarchy, built on first use ([`GpuScene::bvh`]) and shared by
+    /// clones; a caller that edits `spheres` afterwards must make a new GpuScene.
+    bvh: OnceLock<Arc<Bvh>>,
 }
 
 fn f32x3(v: glam::DVec3) -> [f32; 3] {
@@ -71,7 +78,15 @@ impl GpuScene {
             lights,
             params,
             bounces,
+            bvh: OnceLock::new(),
         }
+    }
+
+    /// The hierarchy over the spheres (built on all cores the first time it is asked for).
+    pub fn bvh(&self) -> Arc<Bvh> {
+        self.bvh
+            .get_or_init(|| Arc::new(Bvh::build(&self.spheres, self.params.cam_origin)))
+            .clone()
     }
 
     /// Layers on the stack of one render: the primary hit and one per bounce.

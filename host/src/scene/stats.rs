@@ -4,7 +4,7 @@
 
 use glam::DVec3;
 use rayon::prelude::*;
-use strata_kernels::{camera::primary_ray, intersect::closest_hit, NO_HIT};
+use strata_kernels::{bvh::closest_hit, camera::primary_ray, NO_HIT};
 
 use super::gpu::GpuScene;
 use super::Scene;
@@ -74,10 +74,15 @@ impl PrimaryHits {
 pub fn primary_hits(scene: &Scene) -> PrimaryHits {
     let gpu = GpuScene::new(scene, scene.max_bounces);
     let n = gpu.spheres.len();
-    let count_row = |py: u32| {
-        let mut counts = vec![0u64; n + 1];
+    // Through the hierarchy: the very hits of the sphere loop (see kernels-ptx bvh.rs),
+    // at a cost that a 600,000-sphere scene can afford.
+    let bvh = gpu.bvh();
+    // One count vector per rayon job, not per row: a row's vector is as long as the
+    // sphere list.
+    let count_row = |mut counts: Vec<u64>, py: u32| {
         for px in 0..scene.width {
-            let hit = closest_hit(&primary_ray(&gpu.params, px, py), &gpu.spheres);
+            let ray = primary_ray(&gpu.params, px, py);
+            let hit = closest_hit(&ray, &bvh.nodes, &bvh.spheres, &bvh.ids, &gpu.spheres);
             let slot = if hit.sphere == NO_HIT {
                 n
             } else {
@@ -87,7 +92,10 @@ pub fn primary_hits(scene: &Scene) -> PrimaryHits {
         }
         counts
     };
-    let counts = (0..scene.height).into_par_iter().map(count_row).reduce(
+    let counts = (0..scene.height)
+        .into_par_iter()
+        .fold(|| vec![0u64; n + 1], count_row)
+        .reduce(
         || vec![0u64; n + 1],
         |mut a, b| {
             a.iter_mut().zip(b).for_each(|(x, y)| *x += y);

@@ -2,6 +2,7 @@
 //! (kernels-ptx/src/stages/X.rs, wgpu-fallback/shaders/X.wgsl). Each takes one pixel's
 //! data and returns that pixel's result; looping over pixels is the caller's business.
 
+pub mod bvh;
 pub mod camera;
 pub mod intersect;
 pub mod lerp;

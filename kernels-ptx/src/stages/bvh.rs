@@ -1,0 +1,220 @@
+//! The bvh layout's closest hit and shadow rays: the same sphere test as the other
+//! layouts ([`sphere_t`]), over only the spheres whose boxes a ray enters. Iterative, with
+//! a fixed stack of [`BVH_STACK`] entries (the host builds no deeper tree).
+//!
+//! Ties: the other layouts visit spheres in index order and keep the strictly closer, so
+//! equal t goes to the lower index. Here leaves come in any order, so a hit replaces the
+//! best when (t, original index) is lexicographically smaller, and a box is culled only
+//! when it starts strictly beyond the best t. The result is the very sphere and t of the
+//! naive loop, hence the same image bit for bit.
+
+use crate::intersect::{hit_from, sphere_t, Nearest, NO_HIT_RECORD};
+use crate::math::{fmax, fmin, Vec3};
+use crate::shadows::offset_origin;
+use crate::types::{BvhNode, BvhSphere, Hit, Light, Ray, Sphere, NO_HIT};
+
+/// Entries of the traversal stack; the host caps the tree's depth to fit it.
+pub const BVH_STACK: usize = 32;
+
+/// The leaf-ordered sphere as the sphere test takes it (only centre and radius are read).
+#[inline(always)]
+fn geometry(s: &BvhSphere) -> Sphere {
+    Sphere {
+        center: s.center,
+        radius: s.radius,
+        ..Sphere::default()
+    }
+}
+
+/// Where the ray (origin `o`, reciprocal direction `inv`) enters the node's box, clamped
+/// to t >= 0, or +inf when it misses the box or the box lies behind it.
+#[inline(always)]
+pub fn box_entry(node: &BvhNode, o: Vec3, inv: Vec3) -> f32 {
+    let tx0 = (node.min[0] - o.x) * inv.x;
+    let tx1 = (node.max[0] - o.x) * inv.x;
+    let ty0 = (node.min[1] - o.y) * inv.y;
+    let ty1 = (node.max[1] - o.y) * inv.y;
+    let tz0 = (node.min[2] - o.z) * inv.z;
+    let tz1 = (node.max[2] - o.z) * inv.z;
+    let near = fmax(
+        fmax(fmin(tx0, tx1), fmin(ty0, ty1)),
+        fmax(fmin(tz0, tz1), 0.0),
+    );
+    let far = fmin(fmin(fmax(tx0, tx1), fmax(ty0, ty1)), fmax(tz0, tz1));
+    if near <= far {
+        near
+    } else {
+        f32::INFINITY
+    }
+}
+
+#[inline(always)]
+fn reciprocal(d: Vec3) -> Vec3 {
+    Vec3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z)
+}
+
+/// Folds the spheres of a leaf into `best`, (t, original index) lexicographically.
+#[inline(always)]
+fn nearest_in_leaf(
+    o: Vec3,
+    d: Vec3,
+    node: &BvhNode,
+    spheres: &[BvhSphere],
+    ids: &[u32],
+    best: &mut Nearest,
+) {
+    let first = node.index as usize;
+    let last = first + node.count as usize;
+    for k in first..last {
+        let (Some(s), Some(&id)) = (spheres.get(k), ids.get(k)) else {
+            return;
+        };
+        let t = sphere_t(o, d, &geometry(s));
+        // best.t is finite once best.sphere is set, so a miss (t = inf) never wins a tie.
+        if t < best.t || (t == best.t && best.sphere != NO_HIT && id < best.sphere) {
+            best.t = t;
+            best.sphere = id;
+        }
+    }
+}
+
+/// The closest hit of `ray` (SPEC "Closest intersection") through the hierarchy; the hit
+/// record reads the sphere from `all` by its original index, as the other layouts do.
+#[inline(always)]
+pub fn closest_hit(
+    ray: &Ray,
+    nodes: &[BvhNode],
+    spheres: &[BvhSphere],
+    ids: &[u32],
+    all: &[Sphere],
+) -> Hit {
+    if ray.alive == 0 {
+        return NO_HIT_RECORD;
+    }
+    let o = Vec3::from_array(ray.origin);
+    let d = Vec3::from_array(ray.dir);
+    let inv = reciprocal(d);
+    let mut best = Nearest::NONE;
+    let mut stack_node = [0u32; BVH_STACK];
+    let mut stack_t = [0f32; BVH_STACK];
+    let mut top = 0usize;
+    let mut current = match nodes.first() {
+        Some(root) if box_entry(root, o, inv) < f32::INFINITY => Some(0usize),
+        _ => None,
+    };
+    while let Some(i) = current {
+        current = None;
+        let Some(node) = nodes.get(i) else { break };
+        if node.count > 0 {
+            nearest_in_leaf(o, d, node, spheres, ids, &mut best);
+        } else {
+            let (a, b) = (i + 1, node.index as usize);
+            let (Some(na), Some(nb)) = (nodes.get(a), nodes.get(b)) else {
+                break;
+            };
+            let (ta, tb) = (box_entry(na, o, inv), box_entry(nb, o, inv));
+            let (near, t_near, far, t_far) = if tb < ta {
+                (b, tb, a, ta)
+            } else {
+                (a, ta, b, tb)
+            };
+            // A missed box enters at +inf, which is no visit even before any hit.
+            if t_far < f32::INFINITY && t_far <= best.t && top < BVH_STACK {
+                stack_node[top] = far as u32;
+                stack_t[top] = t_far;
+                top += 1;
+            }
+            if t_near < f32::INFINITY && t_near <= best.t {
+                current = Some(near);
+                continue;
+            }
+        }
+        // Next: the nearest-pushed box that still starts no later than the best hit.
+        while top > 0 {
+            top -= 1;
+            if stack_t[top] <= best.t {
+                current = Some(stack_node[top] as usize);
+                break;
+            }
+        }
+    }
+    match all.get(best.sphere as usize) {
+        Some(s) => hit_from(ray, best, s),
+        None => NO_HIT_RECORD,
+    }
+}
+
+/// Whether any sphere blocks the segment from `o` to `target` (any hit: the first found
+/// ends the walk). Direction and length as [`crate::shadows::occluded`] computes them.
+#[inline(always)]
+pub fn occluded(o: Vec3, target: Vec3, nodes: &[BvhNode], spheres: &[BvhSphere]) -> bool {
+    let to = target - o;
+    let dist = to.length();
+    let d = to * (1.0 / dist);
+    let inv = reciprocal(d);
+    let mut stack = [0u32; BVH_STACK];
+    let mut top = 0usize;
+    let mut current = match nodes.first() {
+        Some(root) if box_entry(root, o, inv) <= dist => Some(0usize),
+        _ => None,
+    };
+    while let Some(i) = current {
+        current = None;
+        let Some(node) = nodes.get(i) else { break };
+        if node.count > 0 {
+            let first = node.index as usize;
+            let last = first + node.count as usize;
+            for k in first..last {
+                match spheres.get(k) {
+                    Some(s) if sphere_t(o, d, &geometry(s)) < dist => return true,
+                    _ => {}
+                }
+            }
+        } else {
+            let (a, b) = (i + 1, node.index as usize);
+            let (Some(na), Some(nb)) = (nodes.get(a), nodes.get(b)) else {
+                break;
+            };
+            let hit_a = box_entry(na, o, inv) <= dist;
+            if box_entry(nb, o, inv) <= dist {
+                if hit_a && top < BVH_STACK {
+                    stack[top] = b as u32;
+                    top += 1;
+                    current = Some(a);
+                } else {
+                    current = Some(b);
+                }
+                continue;
+            } else if hit_a {
+                current = Some(a);
+                continue;
+            }
+        }
+        if top > 0 {
+            top -= 1;
+            current = Some(stack[top] as usize);
+        }
+    }
+    false
+}
+
+/// [`crate::shadows::visibility_word`] through the hierarchy.
+#[inline(always)]
+pub fn visibility_word(
+    hit: &Hit,
+    nodes: &[BvhNode],
+    spheres: &[BvhSphere],
+    lights: &[Light],
+) -> u32 {
+    if hit.sphere == NO_HIT {
+        return 0;
+    }
+    let origin = offset_origin(Vec3::from_array(hit.point), Vec3::from_array(hit.normal));
+    let mut word = 0u32;
+    for (k, light) in lights.iter().take(32).enumerate() {
+        if !occluded(origin, Vec3::from_array(light.position), nodes, spheres) {
+            word |= 1 << k;
+        }
+    }
+    word
+}
