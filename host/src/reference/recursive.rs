@@ -3,11 +3,21 @@
 //!
 //! Written on purpose without the strata-kernels stage code (only the host's f64 camera
 //! basis is shared), so that a mistake in either shows up as a difference between them.
+//! [`render`] finds hits through the bvh layout's hierarchy ([`super::cull`]), which
+//! leaves out only spheres a ray cannot hit; [`Search::All`] tests every sphere.
 
 use glam::DVec3;
 
+use crate::bvh::Bvh;
 use crate::image_io::Image;
-use crate::scene::{CameraBasis, Scene, Sphere};
+use crate::scene::{gpu::GpuScene, CameraBasis, Scene, Sphere};
+
+/// How hits are found: every sphere tested, or through the hierarchy (same result).
+#[derive(Clone, Copy, Debug)]
+pub enum Search<'a> {
+    All,
+    Bvh(&'a Bvh),
+}
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Ray {
@@ -67,14 +77,25 @@ pub fn sphere_t(o: DVec3, d: DVec3, s: &Sphere) -> Option<f64> {
 
 /// The closest hit over all spheres; on equal t the lower index wins.
 pub fn closest_hit(ray: &Ray, spheres: &[Sphere]) -> Option<Hit> {
-    let mut best: Option<(f64, usize)> = None;
-    for (i, s) in spheres.iter().enumerate() {
-        if let Some(t) = sphere_t(ray.origin, ray.dir, s) {
-            if best.is_none_or(|(bt, _)| t < bt) {
-                best = Some((t, i));
+    closest_hit_in(ray, spheres, Search::All)
+}
+
+/// [`closest_hit`], the spheres searched as `search` says.
+pub fn closest_hit_in(ray: &Ray, spheres: &[Sphere], search: Search) -> Option<Hit> {
+    let best = match search {
+        Search::All => {
+            let mut best: Option<(f64, usize)> = None;
+            for (i, s) in spheres.iter().enumerate() {
+                if let Some(t) = sphere_t(ray.origin, ray.dir, s) {
+                    if best.is_none_or(|(bt, _)| t < bt) {
+                        best = Some((t, i));
+                    }
+                }
             }
+            best
         }
-    }
+        Search::Bvh(bvh) => super::cull::closest(ray.origin, ray.dir, bvh, spheres),
+    };
     let (t, i) = best?;
     let s = &spheres[i];
     let point = ray.origin + t * ray.dir;
@@ -99,12 +120,20 @@ pub fn offset_origin(p: DVec3, n: DVec3) -> DVec3 {
 /// Whether the light at `light` is seen from the offset origin `from`: no sphere hit at
 /// 0 < t < |light - from|.
 pub fn light_visible(from: DVec3, light: DVec3, spheres: &[Sphere]) -> bool {
+    light_visible_in(from, light, spheres, Search::All)
+}
+
+/// [`light_visible`], the spheres searched as `search` says.
+pub fn light_visible_in(from: DVec3, light: DVec3, spheres: &[Sphere], search: Search) -> bool {
     let to = light - from;
     let dist = to.length();
     let d = to / dist;
-    spheres
-        .iter()
-        .all(|s| sphere_t(from, d, s).is_none_or(|t| t >= dist))
+    match search {
+        Search::All => spheres
+            .iter()
+            .all(|s| sphere_t(from, d, s).is_none_or(|t| t >= dist)),
+        Search::Bvh(bvh) => super::cull::clear(from, d, dist, bvh, spheres),
+    }
 }
 
 /// Blinn-Phong specular factor max(0, n.h)^shininess, with the conventions the kernels
@@ -125,12 +154,16 @@ pub fn specular_lobe(n: DVec3, l: DVec3, v: DVec3, shininess: f64) -> f64 {
 
 /// calculateLighting (SPEC "Lighting"): the local colour at `hit` seen along `ray`.
 pub fn local_color(scene: &Scene, ray: &Ray, hit: &Hit) -> DVec3 {
+    local_color_in(scene, Search::All, ray, hit)
+}
+
+fn local_color_in(scene: &Scene, search: Search, ray: &Ray, hit: &Hit) -> DVec3 {
     let s = &scene.spheres[hit.sphere];
     let (p, n, v) = (hit.point, hit.normal, -ray.dir);
     let from = offset_origin(p, n);
     let mut local = s.color * scene.ambient;
     for light in &scene.lights {
-        if !light_visible(from, light.position, &scene.spheres) {
+        if !light_visible_in(from, light.position, &scene.spheres, search) {
             continue;
         }
         let l = (light.position - p).normalize();
@@ -153,31 +186,42 @@ pub fn reflect(ray: &Ray, hit: &Hit) -> Ray {
 
 /// trace(ray, b) of Algorithm 1: `bounces_left` reflections may still follow this ray.
 pub fn trace(scene: &Scene, ray: &Ray, bounces_left: i64) -> DVec3 {
+    trace_in(scene, Search::All, ray, bounces_left)
+}
+
+/// [`trace`], the spheres searched as `search` says.
+pub fn trace_in(scene: &Scene, search: Search, ray: &Ray, bounces_left: i64) -> DVec3 {
     if bounces_left <= -1 {
         return DVec3::ZERO;
     }
-    let Some(hit) = closest_hit(ray, &scene.spheres) else {
+    let Some(hit) = closest_hit_in(ray, &scene.spheres, search) else {
         return scene.background;
     };
     let a = scene.spheres[hit.sphere].alpha;
-    let local = local_color(scene, ray, &hit);
+    let local = local_color_in(scene, search, ray, &hit);
     // A mirror-free sphere needs no reflected ray: its weight is exactly 0 (and skipping it
     // keeps a 1024-bounce scene of matte spheres cheap).
     if a == 0.0 {
         return local;
     }
-    let reflected = trace(scene, &reflect(ray, &hit), bounces_left - 1);
+    let reflected = trace_in(scene, search, &reflect(ray, &hit), bounces_left - 1);
     (1.0 - a) * local + a * reflected
 }
 
 /// The whole image, `bounces` reflections after the primary hit (the scene's max_bounces
-/// or the CLI's override).
+/// or the CLI's override), hits found through the hierarchy.
 pub fn render(scene: &Scene, bounces: u32) -> Image {
+    let bvh = GpuScene::new(scene, bounces).bvh();
+    render_in(scene, bounces, Search::Bvh(&bvh))
+}
+
+/// [`render`], the spheres searched as `search` says.
+pub fn render_in(scene: &Scene, bounces: u32, search: Search) -> Image {
     let cam = CameraBasis::new(scene);
     let mut image = Image::new(scene.width, scene.height);
     for py in 0..scene.height {
         for px in 0..scene.width {
-            let c = trace(scene, &primary_ray(&cam, px, py), bounces as i64);
+            let c = trace_in(scene, search, &primary_ray(&cam, px, py), bounces as i64);
             image.set(px, py, [c.x as f32, c.y as f32, c.z as f32]);
         }
     }
