@@ -11,20 +11,18 @@ use strata_kernels::{
     Texel,
 };
 
-use super::{Backend, Layout};
+use super::Backend;
 use crate::bvh::Bvh;
 use crate::scene::gpu::GpuScene;
 
+/// The paper's layouts on the CPU (one sphere loop for all three).
 #[derive(Debug, Default)]
-pub struct CpuBackend {
-    layout: Layout,
-}
+pub struct CpuBackend;
 
-impl CpuBackend {
-    pub fn new(layout: Layout) -> Self {
-        CpuBackend { layout }
-    }
-}
+/// The bvh layout on the CPU: [`CpuBackend`]'s stages, with intersect and shadows
+/// walking the scene's hierarchy.
+#[derive(Debug, Default)]
+pub struct CpuBvhBackend;
 
 pub struct CpuFrame {
     params: Params,
@@ -34,7 +32,8 @@ pub struct CpuFrame {
     hits: Vec<Hit>,
     /// `params.mask_words` words per pixel.
     mask: Vec<u32>,
-    /// The hierarchy, for the bvh layout.
+    /// The hierarchy, for the bvh layout ([`CpuBvhBackend`]): intersect and shadows walk
+    /// it when it is there.
     bvh: Option<Arc<Bvh>>,
 }
 
@@ -50,12 +49,8 @@ impl Backend for CpuBackend {
     type Error = Infallible;
 
     fn describe(&self) -> String {
-        let layout = match self.layout {
-            Layout::Bvh => ", bvh",
-            _ => "",
-        };
         format!(
-            "cpu (layered, f32{layout}, {} threads)",
+            "cpu (layered, f32, {} threads)",
             rayon::current_num_threads()
         )
     }
@@ -73,7 +68,7 @@ impl Backend for CpuBackend {
             rays: vec![Ray::default(); n],
             hits: vec![Hit::default(); n],
             mask: vec![0; n * scene.params.mask_words as usize],
-            bvh: (self.layout == Layout::Bvh).then(|| scene.bvh()),
+            bvh: None,
         })
     }
 
@@ -176,5 +171,78 @@ impl Backend for CpuBackend {
     ) -> Result<(), Infallible> {
         super::copy_rgb(&image[..f.pixels()], out);
         Ok(())
+    }
+}
+
+impl Backend for CpuBvhBackend {
+    type Frame = CpuFrame;
+    type Layer = Vec<Texel>;
+    type Error = Infallible;
+
+    fn describe(&self) -> String {
+        format!(
+            "cpu (layered, f32, bvh, {} threads)",
+            rayon::current_num_threads()
+        )
+    }
+
+    fn max_tile_pixels(&self, scene: &GpuScene, layers: u32) -> Result<u64, Infallible> {
+        CpuBackend.max_tile_pixels(scene, layers)
+    }
+
+    fn begin(&mut self, scene: &GpuScene, tile_pixels: u64) -> Result<CpuFrame, Infallible> {
+        let mut frame = CpuBackend.begin(scene, tile_pixels)?;
+        frame.bvh = Some(scene.bvh());
+        Ok(frame)
+    }
+
+    fn new_layer(&mut self, frame: &CpuFrame) -> Result<Vec<Texel>, Infallible> {
+        CpuBackend.new_layer(frame)
+    }
+
+    fn set_tile(&mut self, frame: &mut CpuFrame, params: &Params) -> Result<(), Infallible> {
+        CpuBackend.set_tile(frame, params)
+    }
+
+    fn camera(&mut self, f: &mut CpuFrame) -> Result<(), Infallible> {
+        CpuBackend.camera(f)
+    }
+
+    fn intersect(&mut self, f: &mut CpuFrame) -> Result<(), Infallible> {
+        CpuBackend.intersect(f)
+    }
+
+    fn shadows(&mut self, f: &mut CpuFrame) -> Result<(), Infallible> {
+        CpuBackend.shadows(f)
+    }
+
+    fn lighting(&mut self, f: &mut CpuFrame, layer: &mut Vec<Texel>) -> Result<(), Infallible> {
+        CpuBackend.lighting(f, layer)
+    }
+
+    fn reflect(&mut self, f: &mut CpuFrame) -> Result<(), Infallible> {
+        CpuBackend.reflect(f)
+    }
+
+    fn lerp(
+        &mut self,
+        f: &mut CpuFrame,
+        image: &mut Vec<Texel>,
+        layer: &Vec<Texel>,
+    ) -> Result<(), Infallible> {
+        CpuBackend.lerp(f, image, layer)
+    }
+
+    fn clear(&mut self, f: &mut CpuFrame, image: &mut Vec<Texel>) -> Result<(), Infallible> {
+        CpuBackend.clear(f, image)
+    }
+
+    fn read(
+        &mut self,
+        f: &mut CpuFrame,
+        image: &Vec<Texel>,
+        out: &mut [[f32; 3]],
+    ) -> Result<(), Infallible> {
+        CpuBackend.read(f, image, out)
     }
 }

@@ -38,7 +38,15 @@ pub enum Layout {
     /// A bounding volume hierarchy built on the host (host/src/bvh.rs): each ray tests
     /// only the spheres whose boxes it enters (the paper's future work).
     Bvh,
+    /// One of the others, chosen by the scene's sphere count and the backend
+    /// ([`Layout::choose`]); the command says which.
+    Auto,
 }
+
+/// Fewest spheres at which the CPU takes the bvh layout under `--layout auto`: measured
+/// between 10 (naive faster) and 51 spheres (bvh faster) on SPD's sphereflake and
+/// paper51, see docs/bvh.md.
+pub const CPU_BVH_MIN_SPHERES: usize = 32;
 
 impl Layout {
     /// The paper's three layouts.
@@ -49,6 +57,27 @@ impl Layout {
             Layout::Incremental => "incremental",
             Layout::Hybrid => "hybrid",
             Layout::Bvh => "bvh",
+            Layout::Auto => "auto",
+        }
+    }
+
+    /// The layout `--layout auto` takes for `spheres` spheres on `backend` (an opened
+    /// backend's kind), and why. The GPU backends have no bvh traversal yet, so they keep
+    /// the naive layout (within a few percent of the other two at paper51 on the H100).
+    pub fn choose(backend: BackendKind, spheres: usize) -> (Layout, String) {
+        match backend {
+            BackendKind::Cpu if spheres >= CPU_BVH_MIN_SPHERES => (
+                Layout::Bvh,
+                format!("{spheres} spheres >= {CPU_BVH_MIN_SPHERES} on the CPU"),
+            ),
+            BackendKind::Cpu => (
+                Layout::Naive,
+                format!("{spheres} spheres < {CPU_BVH_MIN_SPHERES} on the CPU"),
+            ),
+            _ => (
+                Layout::Naive,
+                "the bvh layout is not on this backend yet".to_string(),
+            ),
         }
     }
 }
@@ -69,6 +98,7 @@ pub enum BackendError {
 /// A backend chosen at run time.
 pub enum AnyBackend {
     Cpu(cpu::CpuBackend),
+    CpuBvh(cpu::CpuBvhBackend),
     /// Boxed: the CUDA backend holds its kernel registry and events inline.
     #[cfg(feature = "cuda")]
     Cuda(Box<cuda::CudaBackend>),
@@ -81,8 +111,14 @@ impl AnyBackend {
     /// lavapipe is no faster than the CPU backend), then the CPU, saying on stderr why it
     /// passed over each.
     pub fn open(kind: BackendKind, layout: Layout) -> Result<AnyBackend, BackendError> {
+        if layout == Layout::Auto {
+            return Err(BackendError::Unavailable(
+                "any",
+                "--layout auto is resolved against a scene: use AnyBackend::open_for".into(),
+            ));
+        }
         match kind {
-            BackendKind::Cpu => Ok(AnyBackend::Cpu(cpu::CpuBackend::new(layout))),
+            BackendKind::Cpu => Ok(Self::cpu(layout)),
             BackendKind::Cuda => Self::open_cuda(layout),
             BackendKind::Wgpu => Self::open_wgpu(layout, false),
             BackendKind::Auto => Self::open_cuda(layout)
@@ -90,9 +126,39 @@ impl AnyBackend {
                 .or_else(|_| Self::open_wgpu(layout, true))
                 .or_else(|e| {
                     eprintln!("strata: no wgpu GPU ({e}); rendering on the CPU");
-                    Ok(AnyBackend::Cpu(cpu::CpuBackend::new(layout)))
+                    Ok(Self::cpu(layout))
                 }),
         }
+    }
+
+    fn cpu(layout: Layout) -> AnyBackend {
+        match layout {
+            Layout::Bvh => AnyBackend::CpuBvh(cpu::CpuBvhBackend),
+            _ => AnyBackend::Cpu(cpu::CpuBackend),
+        }
+    }
+
+    /// [`AnyBackend::open`] for a scene of `spheres` spheres, resolving `--layout auto`
+    /// ([`Layout::choose`]) on the backend that opened; returns the backend and, for auto,
+    /// what it chose and why.
+    pub fn open_for(
+        kind: BackendKind,
+        layout: Layout,
+        spheres: usize,
+    ) -> Result<(AnyBackend, Option<String>), BackendError> {
+        if layout != Layout::Auto {
+            return Ok((Self::open(kind, layout)?, None));
+        }
+        let b = Self::open(kind, Layout::Naive)?;
+        let (chosen, why) = Layout::choose(b.kind(), spheres);
+        let b = if chosen == Layout::Naive {
+            b
+        } else {
+            let opened = b.kind();
+            drop(b);
+            Self::open(opened, chosen)?
+        };
+        Ok((b, Some(format!("--layout auto: {} ({why})", chosen.name()))))
     }
 
     /// The CUDA backend with the options of the environment (STRATA_CUDA_SYNC=1, ...).
@@ -134,6 +200,7 @@ impl AnyBackend {
     pub fn describe(&self) -> String {
         match self {
             AnyBackend::Cpu(b) => b.describe(),
+            AnyBackend::CpuBvh(b) => b.describe(),
             #[cfg(feature = "cuda")]
             AnyBackend::Cuda(b) => b.describe(),
             #[cfg(feature = "wgpu")]
@@ -144,7 +211,7 @@ impl AnyBackend {
     /// Which backend this is (for `strata check`'s labels).
     pub fn kind(&self) -> BackendKind {
         match self {
-            AnyBackend::Cpu(_) => BackendKind::Cpu,
+            AnyBackend::Cpu(_) | AnyBackend::CpuBvh(_) => BackendKind::Cpu,
             #[cfg(feature = "cuda")]
             AnyBackend::Cuda(_) => BackendKind::Cuda,
             #[cfg(feature = "wgpu")]
@@ -155,6 +222,7 @@ impl AnyBackend {
     pub fn device_time(&self) -> Option<std::time::Duration> {
         match self {
             AnyBackend::Cpu(b) => b.device_time(),
+            AnyBackend::CpuBvh(b) => b.device_time(),
             #[cfg(feature = "cuda")]
             AnyBackend::Cuda(b) => b.device_time(),
             #[cfg(feature = "wgpu")]
@@ -165,7 +233,7 @@ impl AnyBackend {
     /// Device time per stage of the last render, where the backend measures it.
     pub fn stage_times(&self) -> Vec<(&'static str, std::time::Duration)> {
         match self {
-            AnyBackend::Cpu(_) => Vec::new(),
+            AnyBackend::Cpu(_) | AnyBackend::CpuBvh(_) => Vec::new(),
             #[cfg(feature = "cuda")]
             AnyBackend::Cuda(b) => b.stage_times(),
             #[cfg(feature = "wgpu")]
@@ -186,6 +254,10 @@ impl AnyBackend {
                 Ok(out) => Ok(out),
                 Err(never) => match never {},
             },
+            AnyBackend::CpuBvh(b) => match render_timed(b, scene) {
+                Ok(out) => Ok(out),
+                Err(never) => match never {},
+            },
             #[cfg(feature = "cuda")]
             AnyBackend::Cuda(b) => Ok(render_timed(b.as_mut(), scene)?),
             #[cfg(feature = "wgpu")]
@@ -197,7 +269,7 @@ impl AnyBackend {
 /// The backends that have no bvh traversal yet say so instead of rendering another layout.
 #[allow(dead_code)]
 fn refuse_bvh(backend: &'static str, layout: Layout) -> Result<(), BackendError> {
-    if layout == Layout::Bvh {
+    if matches!(layout, Layout::Bvh | Layout::Auto) {
         return Err(BackendError::Unavailable(
             backend,
             "the bvh layout is not implemented on this backend yet (use --backend cpu)".into(),

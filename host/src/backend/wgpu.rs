@@ -31,7 +31,7 @@ impl WgpuBackend {
                 Layout::Incremental => strata_wgpu::Layout::Incremental,
                 Layout::Hybrid => strata_wgpu::Layout::Hybrid,
                 // Refused before this is reached (AnyBackend::open_wgpu).
-                Layout::Bvh => strata_wgpu::Layout::Naive,
+                Layout::Bvh | Layout::Auto => strata_wgpu::Layout::Naive,
             },
             ..Options::default()
         }

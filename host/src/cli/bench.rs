@@ -89,10 +89,13 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         let mut host: Vec<(&'static str, Vec<Duration>)> = Vec::new();
         let label;
         if a.algorithm == Algorithm::Layered {
-            let mut b = AnyBackend::open(a.backend, layout)?;
+            let (mut b, chose) = AnyBackend::open_for(a.backend, layout, scene.spheres.len())?;
+            if let Some(chose) = chose {
+                println!("{chose}");
+            }
             println!("{}", b.describe());
             label = match b.kind() {
-                BackendKind::Cpu => "layered".to_string(),
+                BackendKind::Cpu if layout == Layout::Naive => "layered".to_string(),
                 _ => layout.name().to_string(),
             };
             for i in 0..a.warmup + a.renders {

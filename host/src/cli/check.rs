@@ -14,6 +14,9 @@ use strata::metrics::Comparison;
 use strata::reference::recursive;
 use strata::scene::gpu::GpuScene;
 
+/// Most spheres for which `check` also runs the CPU's sphere loop (naive layout).
+const CPU_SPHERE_LOOP_MAX: usize = 10_000;
+
 #[derive(clap::Args)]
 pub struct CheckArgs {
     pub scene: PathBuf,
@@ -61,9 +64,22 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
         Ok(())
     };
 
-    let mut cpu = AnyBackend::open(BackendKind::Cpu, Layout::Naive)?;
-    let image = timed(&mut cpu, &gpu, "cpu")?;
-    row("cpu layered", &image, &reference, "reference")?;
+    let mut cpu_bvh = AnyBackend::open(BackendKind::Cpu, Layout::Bvh)?;
+    let tree = timed(&mut cpu_bvh, &gpu, "cpu bvh")?;
+    row("cpu bvh", &tree, &reference, "reference")?;
+    // The sphere loop on the CPU tests every sphere for every ray: left out where that
+    // would take minutes (the bvh row above is the same image, bit for bit, when run).
+    if scene.spheres.len() <= CPU_SPHERE_LOOP_MAX {
+        let mut cpu = AnyBackend::open(BackendKind::Cpu, Layout::Naive)?;
+        let image = timed(&mut cpu, &gpu, "cpu")?;
+        row("cpu layered", &image, &reference, "reference")?;
+        row("cpu bvh", &tree, &image, "cpu layered")?;
+    } else {
+        println!(
+            "  cpu layered        left out: {} spheres > {CPU_SPHERE_LOOP_MAX} (the sphere loop would take minutes)",
+            scene.spheres.len()
+        );
+    }
 
     let mut skipped = Vec::new();
     // The naive-layout image of each GPU backend that ran, for the cross-backend row.

@@ -26,7 +26,8 @@ pub struct RenderArgs {
     pub backend: BackendKind,
     #[arg(long, value_enum, default_value_t = Algorithm::Layered)]
     pub algorithm: Algorithm,
-    /// How the GPU intersect stage holds the sphere list.
+    /// How the intersect and shadow stages hold the sphere list (auto: chosen by the
+    /// sphere count and the backend, and said on stderr).
     #[arg(long, value_enum, default_value_t = Layout::Naive)]
     pub layout: Layout,
     /// Override the scene's max_bounces (0 ..= 1024).
@@ -81,7 +82,10 @@ pub fn render(
             "cpu (naive, f32)".into(),
         ),
         Algorithm::Layered => {
-            let mut b = AnyBackend::open(backend, layout)?;
+            let (mut b, chose) = AnyBackend::open_for(backend, layout, scene.spheres.len())?;
+            if let Some(chose) = chose {
+                eprintln!("strata: {chose}");
+            }
             let image = b.render(&GpuScene::new(scene, bounces))?;
             (image, b.describe())
         }

@@ -59,7 +59,7 @@ impl DeviceLimits {
     pub fn shared_spheres(&self, layout: Layout, spheres: u32, forced: Option<u32>) -> u32 {
         let per = size_of::<Sphere>() as u32;
         let cap = match layout {
-            Layout::Naive | Layout::Bvh => return 0,
+            Layout::Naive | Layout::Bvh | Layout::Auto => return 0,
             Layout::Incremental => self.shared_per_block / per,
             Layout::Hybrid => self.shared_per_block_optin / per,
         };

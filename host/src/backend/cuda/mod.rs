@@ -367,7 +367,8 @@ impl Backend for CudaBackend {
         let sphere = size_of::<Sphere>() as u32;
         let n = f.params_host.num_spheres;
         let (name, k, shared) = match self.layout {
-            Layout::Naive | Layout::Bvh => ("intersect_naive", &self.kernels.intersect_naive, 0),
+            // Bvh and Auto are refused by AnyBackend::open_cuda until CUDA has a traversal.
+            Layout::Naive | Layout::Bvh | Layout::Auto => ("intersect_naive", &self.kernels.intersect_naive, 0),
             Layout::Incremental => (
                 "intersect_incremental",
                 &self.kernels.intersect_incremental,
