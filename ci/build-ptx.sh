@@ -17,7 +17,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 shipped="$root/kernels-ptx/ptx/strata_kernels.ptx"
 # sm_70 PTX: the driver JIT-compiles it for every GPU from Volta to Hopper (and later).
 arch="sm_70"
-kernels=(camera intersect_naive intersect_incremental intersect_hybrid shadows lighting reflect lerp)
+kernels=(camera intersect_naive intersect_incremental intersect_hybrid shadows lighting reflect lerp intersect_bvh shadows_bvh)
 
 mode=build
 case "${1:-}" in
@@ -64,8 +64,19 @@ for k in "${kernels[@]}"; do
   grep -Eq "^\.visible \.entry $k\(" "$built" || bad "kernel '$k' is missing from the PTX"
 done
 # Stack frames (spilled arrays, by-value copies): slow local memory, and a sign of code
-# that did not get optimised as expected.
-if grep -nE '\.local\b|ld\.local|st\.local|__local_depot' "$built"; then bad "PTX uses local memory (stack)"; fi
+# that did not get optimised as expected. Allowed on purpose in the bvh layout's kernels
+# only: their traversal stack (kernels-ptx/src/stages/bvh.rs, 2 x 32 words per thread,
+# never zeroed) is indexed at run time, which registers cannot be; anywhere else local
+# memory is still a failure.
+local_ok="intersect_bvh shadows_bvh"
+if awk -v ok=" $local_ok " '
+  /^\.visible \.entry / { name = $3; sub(/\(.*/, "", name) }
+  /\.local\b|ld\.local|st\.local|__local_depot/ && index(ok, " " name " ") == 0 {
+    print FILENAME ":" FNR ": (" name ") " $0; found = 1
+  }
+  END { exit !found }' "$built"; then
+  bad "PTX uses local memory (stack) outside the bvh kernels ($local_ok)"
+fi
 # No linker runs after this: any call to or declaration of an outside function fails to
 # load. (`.extern .shared` is the dynamic shared memory of the incremental and hybrid
 # intersect kernels, sized at launch: that one is expected.)

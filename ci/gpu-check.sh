@@ -133,7 +133,7 @@ if [ -z "$sanitizer" ]; then
 elif [ ! -f "$paper" ]; then
   skipped sanitizer "no $paper"
 else
-  for layout in naive incremental hybrid; do
+  for layout in naive incremental hybrid bvh; do
     step "memcheck-$layout" "$sanitizer" --tool memcheck --error-exitcode 9 --leak-check full \
       "$strata" render "$paper" --backend cuda --layout "$layout" -o "$logs/memcheck-$layout.png"
   done

@@ -27,8 +27,8 @@ use core::intrinsics::gpu::gpu_launch_sized_workgroup_mem;
 use core::slice;
 
 use crate::intersect::{finish, nearest_in, Nearest, NO_HIT_RECORD};
-use crate::types::{Hit, Light, Params, Ray, Sphere, Texel};
-use crate::{camera, intersect, lerp, lighting, reflect, shadows};
+use crate::types::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere, Texel};
+use crate::{bvh, camera, intersect, lerp, lighting, reflect, shadows};
 
 /// The tile pixel of this thread.
 #[inline(always)]
@@ -315,4 +315,74 @@ pub unsafe extern "ptx-kernel" fn lerp(
     }
     let px = image.add(i as usize);
     *px = lerp::lerp(*px, *layer.add(i as usize));
+}
+
+/// Closest hit through the bounding volume hierarchy (the bvh layout): `nodes` (of
+/// `*node_count` entries), `bvh_spheres` and `ids` (of `params.num_spheres` entries, in
+/// leaf order) are built on the host (host/src/bvh.rs); `spheres` is the scene's list,
+/// read for the hit record by original index.
+///
+/// # Safety
+/// See the module docs; `node_count` points at one u32; reads rays and the hierarchy,
+/// writes `hits[0..tile_pixels]`.
+///
+/// # Thread Mapping
+/// One thread per tile pixel; each thread walks the tree with its own fixed-size stack
+/// (`bvh::BVH_STACK` entries, in local memory).
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn intersect_bvh(
+    params: *const Params,
+    rays: *const Ray,
+    nodes: *const BvhNode,
+    node_count: *const u32,
+    bvh_spheres: *const BvhSphere,
+    ids: *const u32,
+    spheres: *const Sphere,
+    hits: *mut Hit,
+) {
+    let p = &*params;
+    let i = pixel_index();
+    if i >= p.tile_pixels() {
+        return;
+    }
+    let n = p.num_spheres as usize;
+    let nodes = slice::from_raw_parts(nodes, *node_count as usize);
+    let leaf = slice::from_raw_parts(bvh_spheres, n);
+    let ids = slice::from_raw_parts(ids, n);
+    let all = slice::from_raw_parts(spheres, n);
+    *hits.add(i as usize) = bvh::closest_hit(&*rays.add(i as usize), nodes, leaf, ids, all);
+}
+
+/// Shadow masks through the hierarchy (any hit ends a shadow ray's walk).
+///
+/// # Safety
+/// See the module docs and [`intersect_bvh`]; writes
+/// `mask[i * mask_words .. (i + 1) * mask_words]`.
+///
+/// # Thread Mapping
+/// One thread per tile pixel; the thread writes all of its pixel's mask words.
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn shadows_bvh(
+    params: *const Params,
+    hits: *const Hit,
+    nodes: *const BvhNode,
+    node_count: *const u32,
+    bvh_spheres: *const BvhSphere,
+    lights: *const Light,
+    mask: *mut u32,
+) {
+    let p = &*params;
+    let i = pixel_index();
+    if i >= p.tile_pixels() {
+        return;
+    }
+    let hit = &*hits.add(i as usize);
+    let nodes = slice::from_raw_parts(nodes, *node_count as usize);
+    let leaf = slice::from_raw_parts(bvh_spheres, p.num_spheres as usize);
+    let lights = slice::from_raw_parts(lights, p.num_lights as usize);
+    let words = p.mask_words as usize;
+    let out = mask.add(i as usize * words);
+    for (w, chunk) in lights.chunks(32).enumerate().take(words) {
+        *out.add(w) = bvh::visibility_word(hit, nodes, leaf, chunk);
+    }
 }

@@ -47,6 +47,10 @@ pub enum Layout {
 /// between 10 (naive faster) and 51 spheres (bvh faster) on SPD's sphereflake and
 /// paper51, see docs/bvh.md.
 pub const CPU_BVH_MIN_SPHERES: usize = 32;
+/// The same for CUDA: not measured yet (no GPU where the bvh layout was written), set
+/// high enough that the paper's 51-sphere scene keeps the paper's naive layout; see
+/// docs/bvh.md for the measurement that is to replace it.
+pub const CUDA_BVH_MIN_SPHERES: usize = 256;
 
 impl Layout {
     /// The paper's three layouts.
@@ -62,10 +66,18 @@ impl Layout {
     }
 
     /// The layout `--layout auto` takes for `spheres` spheres on `backend` (an opened
-    /// backend's kind), and why. The GPU backends have no bvh traversal yet, so they keep
-    /// the naive layout (within a few percent of the other two at paper51 on the H100).
+    /// backend's kind), and why. Below the bvh thresholds the naive layout, within a few
+    /// percent of the other two at paper51 on the H100 (docs/benchmarks.md).
     pub fn choose(backend: BackendKind, spheres: usize) -> (Layout, String) {
         match backend {
+            BackendKind::Cuda if spheres >= CUDA_BVH_MIN_SPHERES => (
+                Layout::Bvh,
+                format!("{spheres} spheres >= {CUDA_BVH_MIN_SPHERES} on CUDA"),
+            ),
+            BackendKind::Cuda => (
+                Layout::Naive,
+                format!("{spheres} spheres < {CUDA_BVH_MIN_SPHERES} on CUDA"),
+            ),
             BackendKind::Cpu if spheres >= CPU_BVH_MIN_SPHERES => (
                 Layout::Bvh,
                 format!("{spheres} spheres >= {CPU_BVH_MIN_SPHERES} on the CPU"),
@@ -164,7 +176,6 @@ impl AnyBackend {
     /// The CUDA backend with the options of the environment (STRATA_CUDA_SYNC=1, ...).
     #[cfg(feature = "cuda")]
     pub fn open_cuda(layout: Layout) -> Result<AnyBackend, BackendError> {
-        refuse_bvh("cuda", layout)?;
         let opts = cuda::CudaOptions::from_env();
         Ok(AnyBackend::Cuda(Box::new(cuda::CudaBackend::open(
             layout, opts,

@@ -90,7 +90,9 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     ] {
         let name = format!("{kind:?}").to_lowercase();
         let mut images: Vec<(String, Image)> = Vec::new();
-        for layout in Layout::ALL {
+        // The bvh layout where the backend has it (CUDA; wgpu does not yet).
+        let bvh = (kind == BackendKind::Cuda).then_some(Layout::Bvh);
+        for layout in Layout::ALL.into_iter().chain(bvh) {
             let label = format!("{name} {}", layout.name());
             match AnyBackend::open(kind, layout) {
                 Ok(mut b) => {

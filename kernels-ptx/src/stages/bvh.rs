@@ -8,6 +8,8 @@
 //! when it starts strictly beyond the best t. The result is the very sphere and t of the
 //! naive loop, hence the same image bit for bit.
 
+use core::mem::MaybeUninit;
+
 use crate::intersect::{hit_from, sphere_t, Nearest, NO_HIT_RECORD};
 use crate::math::{fmax, fmin, Vec3};
 use crate::shadows::offset_origin;
@@ -15,6 +17,50 @@ use crate::types::{BvhNode, BvhSphere, Hit, Light, Ray, Sphere, NO_HIT};
 
 /// Entries of the traversal stack; the host caps the tree's depth to fit it.
 pub const BVH_STACK: usize = 32;
+
+/// A fixed-size stack of (node, entry t), left uninitialised: on the GPU it lives in
+/// local memory, and zeroing it would cost every ray 2 x 32 stores.
+struct Stack {
+    node: [MaybeUninit<u32>; BVH_STACK],
+    t: [MaybeUninit<f32>; BVH_STACK],
+    top: usize,
+}
+
+impl Stack {
+    #[inline(always)]
+    fn new() -> Self {
+        Stack {
+            node: [MaybeUninit::uninit(); BVH_STACK],
+            t: [MaybeUninit::uninit(); BVH_STACK],
+            top: 0,
+        }
+    }
+
+    /// Pushes unless full (the host's depth cap keeps it from filling up).
+    #[inline(always)]
+    fn push(&mut self, node: usize, t: f32) {
+        if self.top < BVH_STACK {
+            self.node[self.top] = MaybeUninit::new(node as u32);
+            self.t[self.top] = MaybeUninit::new(t);
+            self.top += 1;
+        }
+    }
+
+    #[inline(always)]
+    fn pop(&mut self) -> Option<(usize, f32)> {
+        if self.top == 0 {
+            return None;
+        }
+        self.top -= 1;
+        // SAFETY: every slot below the old top was written by `push`.
+        unsafe {
+            Some((
+                self.node[self.top].assume_init() as usize,
+                self.t[self.top].assume_init(),
+            ))
+        }
+    }
+}
 
 /// The leaf-ordered sphere as the sphere test takes it (only centre and radius are read).
 #[inline(always)]
@@ -95,9 +141,7 @@ pub fn closest_hit(
     let d = Vec3::from_array(ray.dir);
     let inv = reciprocal(d);
     let mut best = Nearest::NONE;
-    let mut stack_node = [0u32; BVH_STACK];
-    let mut stack_t = [0f32; BVH_STACK];
-    let mut top = 0usize;
+    let mut stack = Stack::new();
     let mut current = match nodes.first() {
         Some(root) if box_entry(root, o, inv) < f32::INFINITY => Some(0usize),
         _ => None,
@@ -119,10 +163,8 @@ pub fn closest_hit(
                 (a, ta, b, tb)
             };
             // A missed box enters at +inf, which is no visit even before any hit.
-            if t_far < f32::INFINITY && t_far <= best.t && top < BVH_STACK {
-                stack_node[top] = far as u32;
-                stack_t[top] = t_far;
-                top += 1;
+            if t_far < f32::INFINITY && t_far <= best.t {
+                stack.push(far, t_far);
             }
             if t_near < f32::INFINITY && t_near <= best.t {
                 current = Some(near);
@@ -130,10 +172,9 @@ pub fn closest_hit(
             }
         }
         // Next: the nearest-pushed box that still starts no later than the best hit.
-        while top > 0 {
-            top -= 1;
-            if stack_t[top] <= best.t {
-                current = Some(stack_node[top] as usize);
+        while let Some((node, t)) = stack.pop() {
+            if t <= best.t {
+                current = Some(node);
                 break;
             }
         }
@@ -152,14 +193,12 @@ pub fn occluded(o: Vec3, target: Vec3, nodes: &[BvhNode], spheres: &[BvhSphere])
     let dist = to.length();
     let d = to * (1.0 / dist);
     let inv = reciprocal(d);
-    let mut stack = [0u32; BVH_STACK];
-    let mut top = 0usize;
+    let mut stack = Stack::new();
     let mut current = match nodes.first() {
         Some(root) if box_entry(root, o, inv) <= dist => Some(0usize),
         _ => None,
     };
     while let Some(i) = current {
-        current = None;
         let Some(node) = nodes.get(i) else { break };
         if node.count > 0 {
             let first = node.index as usize;
@@ -177,9 +216,8 @@ pub fn occluded(o: Vec3, target: Vec3, nodes: &[BvhNode], spheres: &[BvhSphere])
             };
             let hit_a = box_entry(na, o, inv) <= dist;
             if box_entry(nb, o, inv) <= dist {
-                if hit_a && top < BVH_STACK {
-                    stack[top] = b as u32;
-                    top += 1;
+                if hit_a {
+                    stack.push(b, 0.0);
                     current = Some(a);
                 } else {
                     current = Some(b);
@@ -190,10 +228,7 @@ pub fn occluded(o: Vec3, target: Vec3, nodes: &[BvhNode], spheres: &[BvhSphere])
                 continue;
             }
         }
-        if top > 0 {
-            top -= 1;
-            current = Some(stack[top] as usize);
-        }
+        current = stack.pop().map(|(node, _)| node);
     }
     false
 }

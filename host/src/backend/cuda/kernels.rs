@@ -54,7 +54,7 @@ pub fn ptx_arity(kernel: &str) -> Option<usize> {
 
 /// The buffers the host passes to each kernel (mod.rs), checked against the PTX's own
 /// parameter lists when the module loads and by a test without a GPU.
-pub const ARITY: [(&str, usize); 8] = [
+pub const ARITY: [(&str, usize); 10] = [
     ("camera", 2),
     ("intersect_naive", 4),
     ("intersect_incremental", 4),
@@ -63,6 +63,8 @@ pub const ARITY: [(&str, usize); 8] = [
     ("lighting", 7),
     ("reflect", 4),
     ("lerp", 3),
+    ("intersect_bvh", 8),
+    ("shadows_bvh", 7),
 ];
 
 /// The host's parameter count of `kernel`.
@@ -80,6 +82,8 @@ pub struct Kernels {
     pub lighting: CudaFunction,
     pub reflect: CudaFunction,
     pub lerp: CudaFunction,
+    pub intersect_bvh: CudaFunction,
+    pub shadows_bvh: CudaFunction,
     /// Kept so the functions stay valid (cudarc also holds it through each function).
     _module: Arc<CudaModule>,
 }
@@ -122,6 +126,8 @@ impl Kernels {
             lighting: f("lighting")?,
             reflect: f("reflect")?,
             lerp: f("lerp")?,
+            intersect_bvh: f("intersect_bvh")?,
+            shadows_bvh: f("shadows_bvh")?,
             _module: module,
         })
     }

@@ -19,7 +19,7 @@ use cudarc::driver::sys::{self, CUfunction_attribute};
 use cudarc::driver::{
     CudaContext, CudaFunction, CudaSlice, CudaStream, PinnedHostSlice, PushKernelArg,
 };
-use strata_kernels::{Hit, Light, Params, Ray, Sphere, Texel};
+use strata_kernels::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere, Texel};
 
 use error::Context;
 pub use error::CudaError;
@@ -104,6 +104,17 @@ pub struct CudaFrame {
     capacity: u64,
     /// `Params::shared_spheres` for this scene and layout.
     shared_spheres: u32,
+    /// The hierarchy, for the bvh layout only.
+    bvh: Option<CudaBvh>,
+}
+
+/// The bvh layout's buffers (host/src/bvh.rs), uploaded once per render.
+pub struct CudaBvh {
+    nodes: DeviceBuffer<BvhNode>,
+    /// One u32: the node count.
+    node_count: DeviceBuffer<u32>,
+    spheres: DeviceBuffer<BvhSphere>,
+    ids: DeviceBuffer<u32>,
 }
 
 /// One layer of the stack (or the image being unwound), in device memory.
@@ -253,7 +264,10 @@ impl Backend for CudaBackend {
     }
 
     fn max_tile_pixels(&self, scene: &GpuScene, layers: u32) -> Result<u64, CudaError> {
-        let plan = MemoryPlan::new(scene, layers);
+        let mut plan = MemoryPlan::new(scene, layers);
+        if self.layout == Layout::Bvh {
+            plan.fixed += scene.bvh().bytes() as u64 + 4;
+        }
         let (free, total) = self.ctx.mem_get_info().ctx("cuMemGetInfo")?;
         let (free, total) = (free as u64, total as u64);
         let mut available = free.saturating_sub(headroom(total));
@@ -329,6 +343,22 @@ impl Backend for CudaBackend {
             params_host,
             capacity: tile_pixels,
             shared_spheres,
+            bvh: match self.layout {
+                Layout::Bvh => {
+                    let b = scene.bvh();
+                    Some(CudaBvh {
+                        nodes: DeviceBuffer::from_slice(s, "bvh nodes", &b.nodes)?,
+                        node_count: DeviceBuffer::from_slice(
+                            s,
+                            "bvh node count",
+                            &[b.nodes.len() as u32],
+                        )?,
+                        spheres: DeviceBuffer::from_slice(s, "bvh spheres", &b.spheres)?,
+                        ids: DeviceBuffer::from_slice(s, "bvh ids", &b.ids)?,
+                    })
+                }
+                _ => None,
+            },
         })
     }
 
@@ -364,10 +394,25 @@ impl Backend for CudaBackend {
     }
 
     fn intersect(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
+        if let Some(b) = &f.bvh {
+            let k = self.kernels.intersect_bvh.clone();
+            let px = f.params_host.tile_pixels() as u64;
+            let args = [
+                &f.params.bytes,
+                &f.rays.bytes,
+                &b.nodes.bytes,
+                &b.node_count.bytes,
+                &b.spheres.bytes,
+                &b.ids.bytes,
+                &f.spheres.bytes,
+                &f.hits.bytes,
+            ];
+            return self.launch("intersect", "intersect_bvh", &k, px, 0, &args);
+        }
         let sphere = size_of::<Sphere>() as u32;
         let n = f.params_host.num_spheres;
         let (name, k, shared) = match self.layout {
-            // Bvh and Auto are refused by AnyBackend::open_cuda until CUDA has a traversal.
+            // Bvh returned above; Auto is resolved before a backend opens.
             Layout::Naive | Layout::Bvh | Layout::Auto => ("intersect_naive", &self.kernels.intersect_naive, 0),
             Layout::Incremental => (
                 "intersect_incremental",
@@ -392,6 +437,20 @@ impl Backend for CudaBackend {
     }
 
     fn shadows(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
+        if let Some(b) = &f.bvh {
+            let k = self.kernels.shadows_bvh.clone();
+            let px = f.params_host.tile_pixels() as u64;
+            let args = [
+                &f.params.bytes,
+                &f.hits.bytes,
+                &b.nodes.bytes,
+                &b.node_count.bytes,
+                &b.spheres.bytes,
+                &f.lights.bytes,
+                &f.mask.bytes,
+            ];
+            return self.launch("shadows", "shadows_bvh", &k, px, 0, &args);
+        }
         let k = self.kernels.shadows.clone();
         let px = f.params_host.tile_pixels() as u64;
         let args = [

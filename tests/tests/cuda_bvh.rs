@@ -1,0 +1,57 @@
+//! The bvh layout on CUDA: the same image as the naive layout (bit for bit: the PTX has
+//! no contracted arithmetic, and both layouts call the same sphere test), and SPD's
+//! sphereflake at sizes 1 to 4 against the f64 reference.
+
+#[cfg(feature = "cuda")]
+mod gpu {
+    use strata::backend::cuda::{CudaBackend, CudaOptions};
+    use strata::backend::Layout;
+    use strata::metrics::Comparison;
+    use strata::reference::recursive;
+    use strata::scene::gpu::GpuScene;
+    use strata::scene::{balls, random, Scene};
+    use strata_tests::scenes::field;
+
+    fn cuda(layout: Layout) -> CudaBackend {
+        CudaBackend::open(layout, CudaOptions::default()).expect("this test needs a CUDA GPU")
+    }
+
+    fn small(mut s: Scene, side: u32) -> Scene {
+        s.width = side;
+        s.height = side;
+        s
+    }
+
+    #[test]
+    #[ignore = "needs a CUDA GPU: ci/gpu-check.sh runs it with --include-ignored"]
+    fn bvh_equals_naive_on_cuda() {
+        for (name, scene) in [
+            ("field b5", field(160, 120, 5, 40, 3)),
+            ("field 1100 spheres", field(64, 48, 2, 1100, 2)),
+            ("balls 3", small(balls::generate(3, false), 96)),
+            ("balls 2 + floor", small(balls::generate(2, true), 96)),
+            ("random 5000", small(random::generate(5000, 3), 96)),
+        ] {
+            let g = GpuScene::new(&scene, scene.max_bounces);
+            let naive = strata::layered::render(&mut cuda(Layout::Naive), &g).unwrap();
+            let tree = strata::layered::render(&mut cuda(Layout::Bvh), &g).unwrap();
+            let c = Comparison::new(&tree, &naive).unwrap();
+            eprintln!("{name}: bvh vs naive: {c}");
+            assert!(c.max_abs == 0.0, "{name}: bvh vs naive: {c}");
+        }
+    }
+
+    #[test]
+    #[ignore = "needs a CUDA GPU: ci/gpu-check.sh runs it with --include-ignored"]
+    fn sphereflake_sizes_1_to_4_match_the_reference() {
+        for size in 1..=4 {
+            let scene = small(balls::generate(size, false), 128);
+            let g = GpuScene::new(&scene, scene.max_bounces);
+            let image = strata::layered::render(&mut cuda(Layout::Bvh), &g).unwrap();
+            let reference = recursive::render(&scene, scene.max_bounces);
+            let c = Comparison::new(&image, &reference).unwrap();
+            eprintln!("balls {size}: cuda bvh vs reference: {c}");
+            assert!(c.within_1 >= 0.999, "balls {size}: {c}");
+        }
+    }
+}
