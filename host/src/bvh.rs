@@ -69,10 +69,7 @@ impl Aabb {
         }
     }
     fn grow_point(&mut self, p: [f32; 3]) {
-        for k in 0..3 {
-            self.lo[k] = self.lo[k].min(p[k]);
-            self.hi[k] = self.hi[k].max(p[k]);
-        }
+        self.grow(&Aabb { lo: p, hi: p });
     }
     fn half_area(&self) -> f32 {
         let e = [
@@ -133,6 +130,40 @@ fn bin_of(c: f32, lo: f32, scale: f32) -> usize {
     (((c - lo) * scale) as usize).min(BINS - 1)
 }
 
+/// Per-bin boxes and counts of one axis.
+type Bins = ([Aabb; BINS], [usize; BINS]);
+
+fn bin_items(items: &[Item], axis: usize, lo: f32, scale: f32) -> Bins {
+    let mut boxes = [Aabb::EMPTY; BINS];
+    let mut counts = [0usize; BINS];
+    for it in items {
+        let b = bin_of(it.centroid[axis], lo, scale);
+        boxes[b].grow(&it.bounds);
+        counts[b] += 1;
+    }
+    (boxes, counts)
+}
+
+/// [`bin_items`], on all cores when there are many.
+fn bins(items: &[Item], axis: usize, lo: f32, scale: f32) -> Bins {
+    if items.len() < PARALLEL_MIN {
+        return bin_items(items, axis, lo, scale);
+    }
+    items
+        .par_chunks(PARALLEL_MIN)
+        .map(|ch| bin_items(ch, axis, lo, scale))
+        .reduce(
+            || ([Aabb::EMPTY; BINS], [0; BINS]),
+            |(mut b, mut c), (b2, c2)| {
+                for i in 0..BINS {
+                    b[i].grow(&b2[i]);
+                    c[i] += c2[i];
+                }
+                (b, c)
+            },
+        )
+}
+
 /// The best SAH split: (axis, bin boundary, cost), or None when every centroid is equal.
 fn best_split(items: &[Item], cent: &Aabb) -> Option<(usize, usize, f32)> {
     let mut best: Option<(usize, usize, f32)> = None;
@@ -142,13 +173,7 @@ fn best_split(items: &[Item], cent: &Aabb) -> Option<(usize, usize, f32)> {
             continue;
         }
         let scale = BINS as f32 / extent;
-        let mut boxes = [Aabb::EMPTY; BINS];
-        let mut counts = [0usize; BINS];
-        for it in items {
-            let b = bin_of(it.centroid[axis], cent.lo[axis], scale);
-            boxes[b].grow(&it.bounds);
-            counts[b] += 1;
-        }
+        let (boxes, counts) = bins(items, axis, cent.lo[axis], scale);
         // Sweep from the right, then from the left: cost of splitting before bin i.
         let mut right_area = [0f32; BINS];
         let mut right_count = [0usize; BINS];

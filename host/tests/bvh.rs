@@ -41,7 +41,10 @@ fn scenes() -> Vec<(String, Scene)> {
     let mut v: Vec<_> = (1..=3)
         .map(|n| (format!("balls {n}"), small(balls::generate(n, false), 48)))
         .collect();
-    v.push(("balls 2 + floor".into(), small(balls::generate(2, true), 48)));
+    v.push((
+        "balls 2 + floor".into(),
+        small(balls::generate(2, true), 48),
+    ));
     v.push(("random 2000".into(), small(random::generate(2000, 5), 48)));
     v.push(("twins".into(), small(twins(), 48)));
     v
@@ -56,7 +59,10 @@ fn every_sphere_is_in_exactly_one_leaf_inside_its_box() {
         for id in &b.ids {
             seen[*id as usize] += 1;
         }
-        assert!(seen.iter().all(|&c| c == 1), "{name}: ids are a permutation");
+        assert!(
+            seen.iter().all(|&c| c == 1),
+            "{name}: ids are a permutation"
+        );
         assert!(b.depth() <= MAX_DEPTH, "{name}: depth {}", b.depth());
         for node in b.nodes.iter().filter(|n| n.count > 0) {
             for k in node.index..node.index + node.count {

@@ -35,16 +35,37 @@ fn refuses_bad_sizes_and_unwritable_paths_without_leaving_a_file() {
     let out = dir.path().join("x.toml");
     let o = strata(&["scene", "balls", "--size", "7", "-o", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
-    assert!(text(&o.stderr).contains("7 is not in 1..=6"), "{}", text(&o.stderr));
+    assert!(
+        text(&o.stderr).contains("7 is not in 1..=6"),
+        "{}",
+        text(&o.stderr)
+    );
     assert!(!out.exists());
-    let o = strata(&["scene", "random", "--spheres", "0", "-o", out.to_str().unwrap()]);
+    let o = strata(&[
+        "scene",
+        "random",
+        "--spheres",
+        "0",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
     assert_eq!(o.status.code(), Some(2), "{}", text(&o.stderr));
     assert!(!out.exists());
     let missing = dir.path().join("no/such/dir/x.toml");
-    let o = strata(&["scene", "random", "--spheres", "10", "-o", missing.to_str().unwrap()]);
+    let o = strata(&[
+        "scene",
+        "random",
+        "--spheres",
+        "10",
+        "-o",
+        missing.to_str().unwrap(),
+    ]);
     let err = text(&o.stderr);
     assert_eq!(o.status.code(), Some(1), "{err}");
-    assert!(err.contains("strata: error:") && err.contains("no/such/dir"), "{err}");
+    assert!(
+        err.contains("strata: error:") && err.contains("no/such/dir"),
+        "{err}"
+    );
     assert!(!err.contains("panicked"), "{err}");
 }
 
@@ -52,14 +73,28 @@ fn refuses_bad_sizes_and_unwritable_paths_without_leaving_a_file() {
 fn layout_auto_says_what_it_chose() {
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("x.png");
-    for (scene, chosen) in [("scenes/single.toml", "naive"), ("scenes/paper51.toml", "bvh")] {
+    for (scene, chosen) in [
+        ("scenes/single.toml", "naive"),
+        ("scenes/paper51.toml", "bvh"),
+    ] {
         let o = strata(&[
-            "render", scene, "-o", png.to_str().unwrap(), "--backend", "cpu", "--layout", "auto",
-            "--bounces", "0",
+            "render",
+            scene,
+            "-o",
+            png.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--layout",
+            "auto",
+            "--bounces",
+            "0",
         ]);
         let err = text(&o.stderr);
         assert!(o.status.success(), "{err}");
-        assert!(err.contains(&format!("--layout auto: {chosen} (")), "{scene}: {err}");
+        assert!(
+            err.contains(&format!("--layout auto: {chosen} (")),
+            "{scene}: {err}"
+        );
     }
 }
 
@@ -75,6 +110,12 @@ fn check_passes_a_sphereflake_with_the_bvh_rows() {
     let o = strata(&["check", file.to_str().unwrap()]);
     let out = text(&o.stdout);
     assert!(o.status.success(), "{out}{}", text(&o.stderr));
-    assert!(out.contains("cpu bvh            vs reference  PASS"), "{out}");
-    assert!(out.contains("cpu bvh            vs cpu layered PASS  max abs 0.000e0"), "{out}");
+    assert!(
+        out.contains("cpu bvh            vs reference  PASS"),
+        "{out}"
+    );
+    assert!(
+        out.contains("cpu bvh            vs cpu layered PASS  max abs 0.000e0"),
+        "{out}"
+    );
 }

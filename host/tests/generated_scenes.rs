@@ -9,7 +9,11 @@ fn sphereflake_counts_follow_spd() {
     for (size, &n) in (1..=6).zip(&expected) {
         assert_eq!(balls::sphere_count(size), n, "size {size}");
         assert_eq!(balls::generate(size, false).spheres.len(), n, "size {size}");
-        assert_eq!(balls::generate(size, true).spheres.len(), n + 1, "size {size}");
+        assert_eq!(
+            balls::generate(size, true).spheres.len(),
+            n + 1,
+            "size {size}"
+        );
     }
 }
 
@@ -25,9 +29,15 @@ fn sphereflake_children_touch_their_parents_and_fit_spds_bound() {
     assert_eq!(root.radius, 0.5);
     assert!((child.radius - 0.5 / 3.0).abs() < 1e-15);
     let touch = (child.center - root.center).length();
-    assert!((touch - (root.radius + child.radius)).abs() < 1e-12, "{touch}");
+    assert!(
+        (touch - (root.radius + child.radius)).abs() < 1e-12,
+        "{touch}"
+    );
     let touch = (grandchild.center - child.center).length();
-    assert!((touch - (child.radius + grandchild.radius)).abs() < 1e-12, "{touch}");
+    assert!(
+        (touch - (child.radius + grandchild.radius)).abs() < 1e-12,
+        "{touch}"
+    );
     // Six children on the root's equator (z = 0), three above it.
     let children: Vec<_> = s
         .spheres
@@ -35,7 +45,10 @@ fn sphereflake_children_touch_their_parents_and_fit_spds_bound() {
         .filter(|c| (c.radius - 0.5 / 3.0).abs() < 1e-12)
         .collect();
     assert_eq!(children.len(), 9);
-    assert_eq!(children.iter().filter(|c| c.center.z.abs() < 1e-12).count(), 6);
+    assert_eq!(
+        children.iter().filter(|c| c.center.z.abs() < 1e-12).count(),
+        6
+    );
     assert_eq!(children.iter().filter(|c| c.center.z > 0.1).count(), 3);
 }
 
@@ -69,5 +82,8 @@ fn random_scenes_are_fixed_by_their_seed() {
     assert_ne!(random::generate(1000, 3), random::generate(1000, 4));
     let s = random::generate(1000, 3);
     assert_eq!(s.spheres.len(), 1000);
-    assert!(s.spheres.iter().all(|s| s.center.abs().max_element() <= 1.0));
+    assert!(s
+        .spheres
+        .iter()
+        .all(|s| s.center.abs().max_element() <= 1.0));
 }

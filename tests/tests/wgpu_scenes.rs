@@ -29,7 +29,7 @@ fn every_layout_matches_the_cpu_on_every_scene() {
     for path in scene_files() {
         let scene = strata::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
         let gpu_scene = GpuScene::new(&scene, scene.max_bounces);
-        let cpu = strata::layered::render(&mut CpuBackend::default(), &gpu_scene).unwrap();
+        let cpu = strata::layered::render(&mut CpuBackend, &gpu_scene).unwrap();
         for (layout, b) in Layout::ALL.iter().zip(&mut backends) {
             let what = format!("{}, wgpu {} vs layered cpu", path.display(), layout.name());
             let image =

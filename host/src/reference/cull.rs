@@ -76,7 +76,10 @@ pub fn closest(o: DVec3, d: DVec3, bvh: &Bvh, spheres: &[Sphere]) -> Option<(f64
         for &id in ids {
             let i = id as usize;
             if let Some(t) = sphere_t(o, d, &spheres[i]) {
-                if best.get().is_none_or(|(bt, bi)| t < bt || (t == bt && i < bi)) {
+                if best
+                    .get()
+                    .is_none_or(|(bt, bi)| t < bt || (t == bt && i < bi))
+                {
                     best.set(Some((t, i)));
                 }
             }

@@ -96,12 +96,12 @@ pub fn primary_hits(scene: &Scene) -> PrimaryHits {
         .into_par_iter()
         .fold(|| vec![0u64; n + 1], count_row)
         .reduce(
-        || vec![0u64; n + 1],
-        |mut a, b| {
-            a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
-            a
-        },
-    );
+            || vec![0u64; n + 1],
+            |mut a, b| {
+                a.iter_mut().zip(b).for_each(|(x, y)| *x += y);
+                a
+            },
+        );
     PrimaryHits {
         per_sphere: counts[..n].to_vec(),
         misses: counts[n],

@@ -413,7 +413,9 @@ impl Backend for CudaBackend {
         let n = f.params_host.num_spheres;
         let (name, k, shared) = match self.layout {
             // Bvh returned above; Auto is resolved before a backend opens.
-            Layout::Naive | Layout::Bvh | Layout::Auto => ("intersect_naive", &self.kernels.intersect_naive, 0),
+            Layout::Naive | Layout::Bvh | Layout::Auto => {
+                ("intersect_naive", &self.kernels.intersect_naive, 0)
+            }
             Layout::Incremental => (
                 "intersect_incremental",
                 &self.kernels.intersect_incremental,
