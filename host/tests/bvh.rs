@@ -173,3 +173,18 @@ fn the_twins_show_their_lower_index() {
         .count();
     assert_eq!(twin_hits, 0);
 }
+
+#[test]
+fn auto_takes_bvh_from_each_backends_threshold() {
+    use strata::backend::{CPU_BVH_MIN_SPHERES, CUDA_BVH_MIN_SPHERES, WGPU_BVH_MIN_SPHERES};
+    for (kind, min) in [
+        (BackendKind::Cpu, CPU_BVH_MIN_SPHERES),
+        (BackendKind::Cuda, CUDA_BVH_MIN_SPHERES),
+        (BackendKind::Wgpu, WGPU_BVH_MIN_SPHERES),
+    ] {
+        assert_eq!(Layout::choose(kind, min - 1).0, Layout::Naive, "{kind:?}");
+        assert_eq!(Layout::choose(kind, min).0, Layout::Bvh, "{kind:?}");
+    }
+    // A layout must be chosen against a scene, never opened as such.
+    assert!(AnyBackend::open(BackendKind::Cpu, Layout::Auto).is_err());
+}

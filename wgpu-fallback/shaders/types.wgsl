@@ -30,6 +30,21 @@ struct Sphere {
     _pad: vec2<f32>,
 }
 
+// The bvh layout's hierarchy (kernels-ptx BvhNode / BvhSphere): depth first; an interior
+// node (count 0) has its first child next and its second at `index`; a leaf covers
+// `count` leaf-ordered spheres from slot `index`.
+struct BvhNode {
+    min: vec3<f32>,
+    index: u32,
+    max: vec3<f32>,
+    count: u32,
+}
+
+struct BvhSphere {
+    center: vec3<f32>,
+    radius: f32,
+}
+
 struct Light {
     position: vec3<f32>,
     _pad0: f32,

@@ -10,20 +10,22 @@
 
 use std::time::{Duration, Instant};
 
-use strata_kernels::{Hit, Light, Params, Ray, Sphere, Texel};
+use strata_kernels::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere, Texel};
 
 use crate::device::{AdapterChoice, Gpu};
 use crate::error::WgpuError;
 use crate::shaders::{module_source, Stage};
 use crate::timing::Timer;
 
-/// How intersect holds the sphere list (the paper's three layouts).
+/// How intersect holds the sphere list (the paper's three layouts), or the bvh layout
+/// (intersect and shadows through the host's hierarchy: [`Engine::begin_bvh`]).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum Layout {
     #[default]
     Naive,
     Incremental,
     Hybrid,
+    Bvh,
 }
 
 impl Layout {
@@ -32,8 +34,17 @@ impl Layout {
             Layout::Naive => "intersect_naive",
             Layout::Incremental => "intersect_incremental",
             Layout::Hybrid => "intersect_hybrid",
+            Layout::Bvh => "intersect_bvh",
         }
     }
+}
+
+/// The bvh layout's arrays (built on the host; see kernels-ptx's BvhNode).
+#[derive(Clone, Copy, Debug)]
+pub struct BvhArrays<'a> {
+    pub nodes: &'a [BvhNode],
+    pub spheres: &'a [BvhSphere],
+    pub ids: &'a [u32],
 }
 
 /// Threads per workgroup: WG_SIZE in types.wgsl.
@@ -188,11 +199,16 @@ impl Engine {
         &self.gpu.limits
     }
 
+    pub fn layout(&self) -> Layout {
+        self.layout
+    }
+
     pub fn describe(&self) -> String {
         let layout = match self.layout {
             Layout::Naive => "naive".to_string(),
             Layout::Incremental => format!("incremental, batches of {}", self.shared_capacity),
             Layout::Hybrid => format!("hybrid, prefix of {}", self.shared_capacity),
+            Layout::Bvh => "bvh".to_string(),
         };
         format!(
             "wgpu {} [{layout}; device time: {}]",
@@ -275,6 +291,36 @@ impl Engine {
         params: &Params,
         tile_pixels: u64,
     ) -> Result<Frame, WgpuError> {
+        self.begin_with(spheres, lights, None, params, tile_pixels)
+    }
+
+    /// [`Engine::begin`] for the bvh layout: also uploads the hierarchy, which its
+    /// intersect and shadows stages read.
+    pub fn begin_bvh(
+        &mut self,
+        spheres: &[Sphere],
+        lights: &[Light],
+        bvh: BvhArrays,
+        params: &Params,
+        tile_pixels: u64,
+    ) -> Result<Frame, WgpuError> {
+        self.begin_with(spheres, lights, Some(bvh), params, tile_pixels)
+    }
+
+    fn begin_with(
+        &mut self,
+        spheres: &[Sphere],
+        lights: &[Light],
+        bvh: Option<BvhArrays>,
+        params: &Params,
+        tile_pixels: u64,
+    ) -> Result<Frame, WgpuError> {
+        if (self.layout == Layout::Bvh) != bvh.is_some() {
+            return Err(WgpuError::Pipeline {
+                stage: "intersect",
+                message: "the bvh layout needs the hierarchy (begin_bvh), and only it".into(),
+            });
+        }
         use wgpu::BufferUsages as U;
         let g = &self.gpu;
         let n = tile_pixels.max(1);
@@ -306,18 +352,47 @@ impl Engine {
 
         let p = &self.pipelines;
         let camera = bind(g, &p.camera, "camera", &[&params_buf, &rays]);
-        let intersect = bind(
-            g,
-            &p.intersect,
-            "intersect",
-            &[&params_buf, &sphere_buf, &rays, &hits],
-        );
-        let shadows = bind(
-            g,
-            &p.shadows,
-            "shadows",
-            &[&params_buf, &sphere_buf, &light_buf, &hits, &mask],
-        );
+        let (intersect, shadows) = match bvh {
+            None => (
+                bind(
+                    g,
+                    &p.intersect,
+                    "intersect",
+                    &[&params_buf, &sphere_buf, &rays, &hits],
+                ),
+                bind(
+                    g,
+                    &p.shadows,
+                    "shadows",
+                    &[&params_buf, &sphere_buf, &light_buf, &hits, &mask],
+                ),
+            ),
+            Some(b) => {
+                let upload =
+                    |name: &'static str, bytes: &[u8]| -> Result<wgpu::Buffer, WgpuError> {
+                        let buf = g.buffer(name, bytes.len().max(4) as u64, storage)?;
+                        g.queue.write_buffer(&buf, 0, bytes);
+                        Ok(buf)
+                    };
+                let nodes = upload("bvh nodes", bytemuck::cast_slice(b.nodes))?;
+                let leaf = upload("bvh spheres", bytemuck::cast_slice(b.spheres))?;
+                let ids = upload("bvh ids", bytemuck::cast_slice(b.ids))?;
+                (
+                    bind(
+                        g,
+                        &p.intersect,
+                        "intersect_bvh",
+                        &[&params_buf, &sphere_buf, &rays, &hits, &nodes, &leaf, &ids],
+                    ),
+                    bind(
+                        g,
+                        &p.shadows,
+                        "shadows_bvh",
+                        &[&params_buf, &light_buf, &hits, &mask, &nodes, &leaf],
+                    ),
+                )
+            }
+        };
         let reflect = bind(
             g,
             &p.reflect,
@@ -375,7 +450,7 @@ impl Engine {
         self.submit("finishing the previous tile")?;
         let mut p = *params;
         p.shared_spheres = match self.layout {
-            Layout::Naive => 0,
+            Layout::Naive | Layout::Bvh => 0,
             Layout::Incremental | Layout::Hybrid => self.shared_capacity.min(p.num_spheres).max(1),
         };
         assert!(
@@ -607,8 +682,14 @@ impl Pipelines {
         };
         Ok(Pipelines {
             camera: make(Stage::Camera, "camera")?,
-            intersect: make(Stage::Intersect, layout.entry_point())?,
-            shadows: make(Stage::Shadows, "shadows")?,
+            intersect: match layout {
+                Layout::Bvh => make(Stage::IntersectBvh, "intersect_bvh")?,
+                _ => make(Stage::Intersect, layout.entry_point())?,
+            },
+            shadows: match layout {
+                Layout::Bvh => make(Stage::ShadowsBvh, "shadows_bvh")?,
+                _ => make(Stage::Shadows, "shadows")?,
+            },
             lighting: make(Stage::Lighting, "lighting")?,
             reflect: make(Stage::Reflect, "reflect")?,
             lerp: make(Stage::Lerp, "lerp")?,
@@ -618,8 +699,9 @@ impl Pipelines {
     fn get(&self, stage: Stage) -> &wgpu::ComputePipeline {
         match stage {
             Stage::Camera => &self.camera,
-            Stage::Intersect => &self.intersect,
-            Stage::Shadows => &self.shadows,
+            // The bvh layout's pipelines stand in for intersect and shadows.
+            Stage::Intersect | Stage::IntersectBvh => &self.intersect,
+            Stage::Shadows | Stage::ShadowsBvh => &self.shadows,
             Stage::Lighting => &self.lighting,
             Stage::Reflect => &self.reflect,
             Stage::Lerp => &self.lerp,

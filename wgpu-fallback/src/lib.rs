@@ -15,7 +15,7 @@ mod timing;
 
 pub use device::{list_adapters, AdapterChoice, AdapterSummary};
 pub use engine::{
-    Engine, Frame, Layer, Layout, Options, DEFAULT_MEMORY_BUDGET, MAX_SHARED_SPHERES,
+    BvhArrays, Engine, Frame, Layer, Layout, Options, DEFAULT_MEMORY_BUDGET, MAX_SHARED_SPHERES,
     WORKGROUP_SIZE,
 };
 pub use error::WgpuError;

@@ -15,16 +15,24 @@ pub enum Stage {
     Lighting,
     Reflect,
     Lerp,
+    /// The bvh layout's intersect and shadows (their own bindings: the hierarchy).
+    IntersectBvh,
+    ShadowsBvh,
 }
 
+/// Helpers of the two bvh stages, prepended to their modules only.
+pub const BVH: &str = include_str!("../shaders/bvh.wgsl");
+
 impl Stage {
-    pub const ALL: [Stage; 6] = [
+    pub const ALL: [Stage; 8] = [
         Stage::Camera,
         Stage::Intersect,
         Stage::Shadows,
         Stage::Lighting,
         Stage::Reflect,
         Stage::Lerp,
+        Stage::IntersectBvh,
+        Stage::ShadowsBvh,
     ];
 
     pub fn name(self) -> &'static str {
@@ -35,6 +43,8 @@ impl Stage {
             Stage::Lighting => "lighting",
             Stage::Reflect => "reflect",
             Stage::Lerp => "lerp",
+            Stage::IntersectBvh => "intersect_bvh",
+            Stage::ShadowsBvh => "shadows_bvh",
         }
     }
 
@@ -47,6 +57,8 @@ impl Stage {
             Stage::Lighting => include_str!("../shaders/lighting.wgsl"),
             Stage::Reflect => include_str!("../shaders/reflect.wgsl"),
             Stage::Lerp => include_str!("../shaders/lerp.wgsl"),
+            Stage::IntersectBvh => include_str!("../shaders/intersect_bvh.wgsl"),
+            Stage::ShadowsBvh => include_str!("../shaders/shadows_bvh.wgsl"),
         }
     }
 }
@@ -54,8 +66,12 @@ impl Stage {
 /// The complete module of `stage`: the workgroup array's capacity (a const, since WGSL
 /// sizes workgroup arrays at shader creation), types.wgsl, math.wgsl, the stage.
 pub fn module_source(stage: Stage, shared_capacity: u32) -> String {
+    let bvh = match stage {
+        Stage::IntersectBvh | Stage::ShadowsBvh => BVH,
+        _ => "",
+    };
     format!(
-        "const SHARED_CAPACITY: u32 = {shared_capacity}u;\n{TYPES}\n{MATH}\n{}",
+        "const SHARED_CAPACITY: u32 = {shared_capacity}u;\n{TYPES}\n{MATH}\n{bvh}\n{}",
         stage.source()
     )
 }

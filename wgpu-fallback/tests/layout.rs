@@ -5,7 +5,7 @@
 
 use std::mem::{offset_of, size_of};
 
-use strata_kernels::{Hit, Light, Params, Ray, Sphere};
+use strata_kernels::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere};
 use strata_wgpu::shaders::{module_source, Stage, TYPES};
 
 /// (member, offset) of a Rust struct, in declaration order.
@@ -24,6 +24,8 @@ fn rust_structs() -> Vec<RustStruct> {
         members!(Hit: point, t, normal, sphere),
         members!(Sphere: center, radius, color, alpha, specular, shininess, _pad),
         members!(Light: position, _pad0, color, _pad1),
+        members!(BvhNode: min, index, max, count),
+        members!(BvhSphere: center, radius),
         members!(Params: cam_origin, tan_half_fov, cam_forward, aspect, cam_right, width,
             cam_up, height, ambient, num_spheres, background, num_lights, tile_x, tile_y,
             tile_width, tile_height, mask_words, shared_spheres, _pad),

@@ -51,6 +51,9 @@ pub const CPU_BVH_MIN_SPHERES: usize = 32;
 /// high enough that the paper's 51-sphere scene keeps the paper's naive layout; see
 /// docs/bvh.md for the measurement that is to replace it.
 pub const CUDA_BVH_MIN_SPHERES: usize = 256;
+/// The same for wgpu: measured on lavapipe (even with naive at 51 spheres, bvh faster at
+/// 91), not yet on a GPU adapter; docs/bvh.md.
+pub const WGPU_BVH_MIN_SPHERES: usize = 64;
 
 impl Layout {
     /// The paper's three layouts.
@@ -78,6 +81,14 @@ impl Layout {
                 Layout::Naive,
                 format!("{spheres} spheres < {CUDA_BVH_MIN_SPHERES} on CUDA"),
             ),
+            BackendKind::Wgpu if spheres >= WGPU_BVH_MIN_SPHERES => (
+                Layout::Bvh,
+                format!("{spheres} spheres >= {WGPU_BVH_MIN_SPHERES} on wgpu"),
+            ),
+            BackendKind::Wgpu => (
+                Layout::Naive,
+                format!("{spheres} spheres < {WGPU_BVH_MIN_SPHERES} on wgpu"),
+            ),
             BackendKind::Cpu if spheres >= CPU_BVH_MIN_SPHERES => (
                 Layout::Bvh,
                 format!("{spheres} spheres >= {CPU_BVH_MIN_SPHERES} on the CPU"),
@@ -86,10 +97,7 @@ impl Layout {
                 Layout::Naive,
                 format!("{spheres} spheres < {CPU_BVH_MIN_SPHERES} on the CPU"),
             ),
-            _ => (
-                Layout::Naive,
-                "the bvh layout is not on this backend yet".to_string(),
-            ),
+            BackendKind::Auto => (Layout::Naive, "no backend opened".to_string()),
         }
     }
 }
@@ -194,7 +202,12 @@ impl AnyBackend {
     /// STRATA_WGPU_ADAPTER and STRATA_WGPU_MAX_TILE_PIXELS read from the environment.
     #[cfg(feature = "wgpu")]
     pub fn open_wgpu(layout: Layout, gpu_only: bool) -> Result<AnyBackend, BackendError> {
-        refuse_bvh("wgpu", layout)?;
+        if layout == Layout::Auto {
+            return Err(BackendError::Unavailable(
+                "wgpu",
+                "--layout auto is resolved against a scene: use AnyBackend::open_for".into(),
+            ));
+        }
         let mut options = wgpu::WgpuBackend::options(layout);
         options.adapter.gpu_only = gpu_only;
         Ok(AnyBackend::Wgpu(wgpu::WgpuBackend::open(&options)?))
@@ -275,18 +288,6 @@ impl AnyBackend {
             AnyBackend::Wgpu(b) => Ok(render_timed(b, scene)?),
         }
     }
-}
-
-/// The backends that have no bvh traversal yet say so instead of rendering another layout.
-#[allow(dead_code)]
-fn refuse_bvh(backend: &'static str, layout: Layout) -> Result<(), BackendError> {
-    if matches!(layout, Layout::Bvh | Layout::Auto) {
-        return Err(BackendError::Unavailable(
-            backend,
-            "the bvh layout is not implemented on this backend yet (use --backend cpu)".into(),
-        ));
-    }
-    Ok(())
 }
 
 /// The rgb of `texels` into `out` (the alpha of the unwound image carries nothing). On

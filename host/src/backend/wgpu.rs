@@ -30,8 +30,9 @@ impl WgpuBackend {
                 Layout::Naive => strata_wgpu::Layout::Naive,
                 Layout::Incremental => strata_wgpu::Layout::Incremental,
                 Layout::Hybrid => strata_wgpu::Layout::Hybrid,
+                Layout::Bvh => strata_wgpu::Layout::Bvh,
                 // Refused before this is reached (AnyBackend::open_wgpu).
-                Layout::Bvh | Layout::Auto => strata_wgpu::Layout::Naive,
+                Layout::Auto => strata_wgpu::Layout::Naive,
             },
             ..Options::default()
         }
@@ -70,6 +71,21 @@ impl Backend for WgpuBackend {
     }
 
     fn begin(&mut self, scene: &GpuScene, tile_pixels: u64) -> Result<Frame, WgpuError> {
+        if self.engine.layout() == strata_wgpu::Layout::Bvh {
+            let b = scene.bvh();
+            let arrays = strata_wgpu::BvhArrays {
+                nodes: &b.nodes,
+                spheres: &b.spheres,
+                ids: &b.ids,
+            };
+            return self.engine.begin_bvh(
+                &scene.spheres,
+                &scene.lights,
+                arrays,
+                &scene.params,
+                tile_pixels,
+            );
+        }
         self.engine
             .begin(&scene.spheres, &scene.lights, &scene.params, tile_pixels)
     }

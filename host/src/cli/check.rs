@@ -90,9 +90,7 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     ] {
         let name = format!("{kind:?}").to_lowercase();
         let mut images: Vec<(String, Image)> = Vec::new();
-        // The bvh layout where the backend has it (CUDA; wgpu does not yet).
-        let bvh = (kind == BackendKind::Cuda).then_some(Layout::Bvh);
-        for layout in Layout::ALL.into_iter().chain(bvh) {
+        for layout in Layout::ALL.into_iter().chain([Layout::Bvh]) {
             let label = format!("{name} {}", layout.name());
             match AnyBackend::open(kind, layout) {
                 Ok(mut b) => {
