@@ -17,7 +17,7 @@ mkdir -p "$out/tests"
 cp target/release/strata "$out/"
 for b in $bins; do cp "$b" "$out/tests/$(basename "$b" | sed 's/-[0-9a-f]\{16\}$//')"; done
 cp -r scenes "$out/" 2>/dev/null || mkdir -p "$out/scenes"
-cp ci/gpu-check.sh ci/gpu-extra.sh "$out/"
+cp ci/gpu-check.sh ci/gpu-extra.sh ci/gpu-bvh.sh "$out/"
 mkdir -p "$out/extra" && cp docs/h100/extra/*.toml "$out/extra/"
 # The Vulkan loader packages for wgpu, where they were fetched (see gpu-check.sh).
 [ -d .gl ] && cp -r .gl "$out/"

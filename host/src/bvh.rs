@@ -27,6 +27,9 @@ const TRAVERSAL_COST: f32 = 2.0;
 const BINS: usize = 16;
 /// Below this many spheres a subtree is built on the current thread.
 const PARALLEL_MIN: usize = 4096;
+/// Below this many spheres a node's bounds and bins are computed on the current thread
+/// (the subtrees already run in parallel by then).
+const PARALLEL_BIN_MIN: usize = 1 << 16;
 
 pub struct Bvh {
     pub nodes: Vec<BvhNode>,
@@ -116,7 +119,7 @@ fn bounds_of(items: &[Item]) -> (Aabb, Aabb) {
         c.grow(&c2);
         (b, c)
     };
-    if items.len() >= PARALLEL_MIN {
+    if items.len() >= PARALLEL_BIN_MIN {
         items
             .par_chunks(PARALLEL_MIN)
             .map(|ch| ch.iter().fold((Aabb::EMPTY, Aabb::EMPTY), fold))
@@ -146,7 +149,7 @@ fn bin_items(items: &[Item], axis: usize, lo: f32, scale: f32) -> Bins {
 
 /// [`bin_items`], on all cores when there are many.
 fn bins(items: &[Item], axis: usize, lo: f32, scale: f32) -> Bins {
-    if items.len() < PARALLEL_MIN {
+    if items.len() < PARALLEL_BIN_MIN {
         return bin_items(items, axis, lo, scale);
     }
     items

@@ -94,8 +94,9 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
                 println!("{chose}");
             }
             println!("{}", b.describe());
-            label = match b.kind() {
-                BackendKind::Cpu if layout == Layout::Naive => "layered".to_string(),
+            label = match &b {
+                AnyBackend::CpuBvh(_) => "bvh".to_string(),
+                AnyBackend::Cpu(_) => "layered".to_string(),
                 _ => layout.name().to_string(),
             };
             for i in 0..a.warmup + a.renders {

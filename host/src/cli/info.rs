@@ -3,7 +3,9 @@
 use std::path::PathBuf;
 
 use glam::DVec3;
-use strata::scene::stats::{light_bounds, primary_hits, sphere_bounds, spheres_containing, Aabb};
+use strata::scene::stats::{
+    light_bounds, primary_hits_in, sphere_bounds, spheres_containing, Aabb,
+};
 use strata::scene::{self, gpu::GpuScene, Scene};
 
 #[derive(clap::Args)]
@@ -40,7 +42,8 @@ fn describe(name: &str, s: &Scene) -> String {
     let reflective = s.spheres.iter().filter(|s| s.alpha > 0.0).count();
     let specular = s.spheres.iter().filter(|s| s.specular > 0.0).count();
     let inside = spheres_containing(s, s.camera.position);
-    let hits = primary_hits(s);
+    let gpu = GpuScene::new(s, s.max_bounces);
+    let hits = primary_hits_in(&gpu);
     // A stage is needed only when it can change a pixel: shadow rays only test lights,
     // and reflections only add weight when some sphere reflects and a bounce is traced.
     let shadows = !s.lights.is_empty();
@@ -112,7 +115,6 @@ fn describe(name: &str, s: &Scene) -> String {
         ),
     );
     line("needs highlights", yes(highlights).to_string());
-    let gpu = GpuScene::new(s, s.max_bounces);
     let bvh = gpu.bvh();
     line(
         "bvh",

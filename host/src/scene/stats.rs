@@ -72,15 +72,20 @@ impl PrimaryHits {
 }
 
 pub fn primary_hits(scene: &Scene) -> PrimaryHits {
-    let gpu = GpuScene::new(scene, scene.max_bounces);
+    primary_hits_in(&GpuScene::new(scene, scene.max_bounces))
+}
+
+/// [`primary_hits`] of a scene already in kernel form (whose hierarchy may be built).
+pub fn primary_hits_in(gpu: &GpuScene) -> PrimaryHits {
     let n = gpu.spheres.len();
+    let (width, height) = (gpu.params.width, gpu.params.height);
     // Through the hierarchy: the very hits of the sphere loop (see kernels-ptx bvh.rs),
     // at a cost that a 600,000-sphere scene can afford.
     let bvh = gpu.bvh();
     // One count vector per rayon job, not per row: a row's vector is as long as the
     // sphere list.
     let count_row = |mut counts: Vec<u64>, py: u32| {
-        for px in 0..scene.width {
+        for px in 0..width {
             let ray = primary_ray(&gpu.params, px, py);
             let hit = closest_hit(&ray, &bvh.nodes, &bvh.spheres, &bvh.ids, &gpu.spheres);
             let slot = if hit.sphere == NO_HIT {
@@ -92,7 +97,7 @@ pub fn primary_hits(scene: &Scene) -> PrimaryHits {
         }
         counts
     };
-    let counts = (0..scene.height)
+    let counts = (0..height)
         .into_par_iter()
         .fold(|| vec![0u64; n + 1], count_row)
         .reduce(
