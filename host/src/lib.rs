@@ -8,6 +8,7 @@
 
 pub mod backend;
 pub mod bench;
+pub mod bvh;
 pub mod image_io;
 pub mod layered;
 pub mod metrics;

@@ -38,6 +38,8 @@ enum Command {
     Export(cli::export::ExportArgs),
     /// Markdown tables and plots (SVG, PNG) from `strata bench --json` files.
     Report(cli::report::ReportArgs),
+    /// Write a generated scene file: SPD's sphereflake ("balls") or random spheres.
+    Scene(cli::scene::SceneArgs),
     /// List the compute devices strata can use (CUDA GPUs, wgpu adapters, the CPU).
     Devices(cli::devices::DevicesArgs),
 }
@@ -117,6 +119,7 @@ fn main() -> ExitCode {
         Command::Export(a) => cli::export::run(a),
         Command::Devices(a) => cli::devices::run(a),
         Command::Stress(a) => cli::stress::run(a),
+        Command::Scene(a) => cli::scene::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

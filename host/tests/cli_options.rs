@@ -30,7 +30,7 @@ fn layout_with_the_cpu_backend_is_refused_by_render_and_bench() {
     let out = dir.path().join("x.png");
     let out = out.to_str().unwrap();
     let expected = "--layout hybrid applies to the GPU backends (cuda, wgpu); the cpu backend \
-                    has no sphere layouts";
+                    has one sphere loop, and the bvh layout";
     let o = strata(&[
         "render",
         SCENE,

@@ -23,7 +23,8 @@ use strata::scene::{gpu::GpuScene, Scene};
 fn measure(name: &str, scene: &Scene) -> Comparison {
     let b = scene.max_bounces;
     let reference = recursive::render(scene, b);
-    let layered = strata::layered::render(&mut CpuBackend, &GpuScene::new(scene, b)).unwrap();
+    let layered =
+        strata::layered::render(&mut CpuBackend::default(), &GpuScene::new(scene, b)).unwrap();
     let cmp = Comparison::new(&layered, &reference).unwrap();
     eprintln!("layered vs recursive, {name}: {cmp}");
     cmp
@@ -81,10 +82,11 @@ fn progress_reaches_the_total() {
     .unwrap();
     let gpu = GpuScene::new(&scene, scene.max_bounces);
     let seen = std::cell::RefCell::new(Vec::new());
-    let (image, _) = strata::layered::render_progress(&mut CpuBackend, &gpu, &|done, total| {
-        seen.borrow_mut().push((done, total))
-    })
-    .unwrap();
+    let (image, _) =
+        strata::layered::render_progress(&mut CpuBackend::default(), &gpu, &|done, total| {
+            seen.borrow_mut().push((done, total))
+        })
+        .unwrap();
     let seen = seen.into_inner();
     // One tile on the CPU: one step per traced layer, then the read-back.
     let total = gpu.traced_layers() as u64 + 1;
@@ -92,6 +94,6 @@ fn progress_reaches_the_total() {
     assert_eq!(seen, want);
     assert_eq!(
         image,
-        strata::layered::render(&mut CpuBackend, &gpu).unwrap()
+        strata::layered::render(&mut CpuBackend::default(), &gpu).unwrap()
     );
 }

@@ -13,7 +13,7 @@ fn renders(scene: &Scene) -> (strata::image_io::Image, strata::image_io::Image) 
     let gpu = GpuScene::new(scene, b);
     (
         naive::render(&gpu),
-        strata::layered::render(&mut CpuBackend, &gpu).unwrap(),
+        strata::layered::render(&mut CpuBackend::default(), &gpu).unwrap(),
     )
 }
 

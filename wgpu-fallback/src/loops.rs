@@ -54,8 +54,9 @@ fn ranges(n: u32, chunk: u32) -> Vec<(u32, u32)> {
 fn intersect_chunk(layout: Layout, batch: u32, budget: u32) -> u32 {
     let loads = batch.div_ceil(WORKGROUP_SIZE);
     match layout {
-        // The one loop over the range.
-        Layout::Naive => budget - 1,
+        // The one loop over the range. (The bvh layout's walk is not split: it visits a
+        // few nodes per level, far below any budget; its ranges go unused.)
+        Layout::Naive | Layout::Bvh => budget - 1,
         // The batch loop, and per batch its load loop and its fold loop.
         Layout::Incremental => (budget - 1) / (batch + loads + 3) * batch,
         // The prefix load, the prefix fold, the rest.
@@ -133,7 +134,7 @@ mod tests {
                     for &(lo, hi) in &s.intersect {
                         let c = hi - lo;
                         let cost = match layout {
-                            Layout::Naive => c + 1,
+                            Layout::Naive | Layout::Bvh => c + 1,
                             Layout::Incremental => {
                                 let batches = c.div_ceil(b);
                                 batches + 1 + batches * (b.div_ceil(64) + 1 + b + 1)

@@ -1,4 +1,6 @@
 //! The layered CPU backend: each stage of kernels-ptx over all live pixels with rayon.
+//! The layout matters only as bvh (the hierarchy's traversal for intersect and shadows);
+//! the paper's three layouts are one sphere loop on the CPU.
 //!
 //! Memory is planned as on the GPUs: the tile is the most pixels whose buffers (ray, hit,
 //! shadow mask, the stack of layers and the image being unwound) fit a budget taken from
@@ -8,19 +10,24 @@
 //! process taking the memory meanwhile) is an error too, never an abort.
 
 use std::mem::size_of;
+use std::sync::Arc;
 
 use rayon::prelude::*;
 use strata_kernels::{
-    camera, fused, intersect, lerp, lighting, quantize, reflect, shadows, Hit, Light, Params, Ray,
-    Sphere, Texel,
+    bvh, camera, fused, intersect, lerp, lighting, quantize, reflect, shadows, Hit, Light, Params,
+    Ray, Sphere, Texel,
 };
 
 use super::memory::{self, Available};
 use super::Backend;
+use crate::bvh::Bvh;
 use crate::scene::gpu::GpuScene;
 
 #[derive(Debug, Default)]
-pub struct CpuBackend;
+pub struct CpuBackend {
+    /// Intersect and shadows walk the scene's hierarchy (the bvh layout).
+    pub bvh: bool,
+}
 
 /// The most bytes of tile buffers a frame takes, however much memory is free: larger
 /// tiles buy the CPU nothing (a tile of a million pixels keeps every core busy).
@@ -106,6 +113,8 @@ pub struct CpuFrame {
     hits: Vec<Hit>,
     /// `params.mask_words` words per pixel.
     mask: Vec<u32>,
+    /// The scene's hierarchy, for the bvh layout.
+    bvh: Option<Arc<Bvh>>,
 }
 
 impl CpuFrame {
@@ -121,7 +130,8 @@ impl Backend for CpuBackend {
 
     fn describe(&self) -> String {
         format!(
-            "cpu (layered, f32, {} threads)",
+            "cpu (layered, f32, {}{} threads)",
+            if self.bvh { "bvh, " } else { "" },
             rayon::current_num_threads()
         )
     }
@@ -139,14 +149,18 @@ impl Backend for CpuBackend {
             rays: try_vec("rays", n, Ray::default())?,
             hits: try_vec("hits", n, Hit::default())?,
             mask: try_vec("shadow mask", n * scene.params.mask_words as usize, 0)?,
+            bvh: self.bvh.then(|| scene.bvh()),
         })
     }
 
-    fn update(&mut self, frame: &mut CpuFrame, scene: &GpuScene) -> Result<(), CpuError> {
+    fn update(&mut self, frame: &mut CpuFrame, scene: &GpuScene) -> Result<bool, CpuError> {
         frame.params = scene.params;
         frame.spheres.copy_from_slice(&scene.spheres);
         frame.lights.copy_from_slice(&scene.lights);
-        Ok(())
+        if self.bvh {
+            frame.bvh = Some(scene.bvh());
+        }
+        Ok(true)
     }
 
     fn new_layer(&mut self, frame: &CpuFrame) -> Result<Vec<Texel>, CpuError> {
@@ -170,22 +184,30 @@ impl Backend for CpuBackend {
     fn intersect(&mut self, f: &mut CpuFrame) -> Result<(), CpuError> {
         let n = f.pixels();
         let (spheres, mode) = (&f.spheres, f.params.intersect);
-        f.hits[..n]
-            .par_iter_mut()
-            .zip(&f.rays[..n])
-            .for_each(|(hit, ray)| *hit = intersect::closest_hit_by(mode, ray, spheres));
+        let hits = f.hits[..n].par_iter_mut().zip(&f.rays[..n]);
+        match &f.bvh {
+            Some(b) => hits.for_each(|(hit, ray)| {
+                *hit = bvh::closest_hit(ray, &b.nodes, &b.spheres, &b.ids, spheres)
+            }),
+            None => {
+                hits.for_each(|(hit, ray)| *hit = intersect::closest_hit_by(mode, ray, spheres))
+            }
+        }
         Ok(())
     }
 
     fn shadows(&mut self, f: &mut CpuFrame) -> Result<(), CpuError> {
         let (n, words) = (f.pixels(), f.params.mask_words as usize);
-        let (spheres, lights, mode) = (&f.spheres, &f.lights, f.params.intersect);
+        let (spheres, lights, mode, tree) = (&f.spheres, &f.lights, f.params.intersect, &f.bvh);
         f.mask[..n * words]
             .par_chunks_mut(words)
             .zip(&f.hits[..n])
             .for_each(|(mask, hit)| {
                 for (word, chunk) in mask.iter_mut().zip(lights.chunks(32)) {
-                    *word = shadows::visibility_word_by(mode, hit, spheres, chunk);
+                    *word = match tree {
+                        Some(b) => bvh::visibility_word(hit, &b.nodes, &b.spheres, chunk),
+                        None => shadows::visibility_word_by(mode, hit, spheres, chunk),
+                    };
                 }
             });
         Ok(())

@@ -36,15 +36,69 @@ pub enum Layout {
     Incremental,
     /// A prefix of the spheres held in shared memory, the rest read from global memory.
     Hybrid,
+    /// A bounding volume hierarchy built on the host (host/src/bvh.rs): each ray tests
+    /// only the spheres whose boxes it enters (the paper's future work).
+    Bvh,
+    /// One of the others, chosen by the scene's sphere count and the backend
+    /// ([`Layout::choose`]); the command says which.
+    Auto,
 }
 
+/// Fewest spheres at which the CPU takes the bvh layout under `--layout auto`: measured
+/// between 10 (naive faster) and 51 spheres (bvh faster) on SPD's sphereflake and
+/// paper51, see docs/bvh.md.
+pub const CPU_BVH_MIN_SPHERES: usize = 32;
+/// The same for CUDA: not measured yet (no GPU where the bvh layout was written), set
+/// high enough that the paper's 51-sphere scene keeps the paper's naive layout; see
+/// docs/bvh.md for the measurement that is to replace it.
+pub const CUDA_BVH_MIN_SPHERES: usize = 256;
+/// The same for wgpu: measured on lavapipe (even with naive at 51 spheres, bvh faster at
+/// 91), not yet on a GPU adapter; docs/bvh.md.
+pub const WGPU_BVH_MIN_SPHERES: usize = 64;
+
 impl Layout {
+    /// The paper's three layouts.
     pub const ALL: [Layout; 3] = [Layout::Naive, Layout::Incremental, Layout::Hybrid];
     pub fn name(self) -> &'static str {
         match self {
             Layout::Naive => "naive",
             Layout::Incremental => "incremental",
             Layout::Hybrid => "hybrid",
+            Layout::Bvh => "bvh",
+            Layout::Auto => "auto",
+        }
+    }
+
+    /// The layout `--layout auto` takes for `spheres` spheres on `backend` (an opened
+    /// backend's kind), and why. Below the bvh thresholds the naive layout, within a few
+    /// percent of the other two at paper51 on the H100 (docs/benchmarks.md).
+    pub fn choose(backend: BackendKind, spheres: usize) -> (Layout, String) {
+        match backend {
+            BackendKind::Cuda if spheres >= CUDA_BVH_MIN_SPHERES => (
+                Layout::Bvh,
+                format!("{spheres} spheres >= {CUDA_BVH_MIN_SPHERES} on CUDA"),
+            ),
+            BackendKind::Cuda => (
+                Layout::Naive,
+                format!("{spheres} spheres < {CUDA_BVH_MIN_SPHERES} on CUDA"),
+            ),
+            BackendKind::Wgpu if spheres >= WGPU_BVH_MIN_SPHERES => (
+                Layout::Bvh,
+                format!("{spheres} spheres >= {WGPU_BVH_MIN_SPHERES} on wgpu"),
+            ),
+            BackendKind::Wgpu => (
+                Layout::Naive,
+                format!("{spheres} spheres < {WGPU_BVH_MIN_SPHERES} on wgpu"),
+            ),
+            BackendKind::Cpu if spheres >= CPU_BVH_MIN_SPHERES => (
+                Layout::Bvh,
+                format!("{spheres} spheres >= {CPU_BVH_MIN_SPHERES} on the CPU"),
+            ),
+            BackendKind::Cpu => (
+                Layout::Naive,
+                format!("{spheres} spheres < {CPU_BVH_MIN_SPHERES} on the CPU"),
+            ),
+            BackendKind::Auto => (Layout::Naive, "no backend opened".to_string()),
         }
     }
 }
@@ -195,8 +249,14 @@ impl AnyBackend {
     /// lavapipe is no faster than the CPU backend), then the CPU, saying on stderr why it
     /// passed over each.
     pub fn open(kind: BackendKind, layout: Layout) -> Result<AnyBackend, BackendError> {
+        if layout == Layout::Auto {
+            return Err(BackendError::Unavailable(
+                "any",
+                "--layout auto is resolved against a scene: use AnyBackend::open_for".into(),
+            ));
+        }
         match kind {
-            BackendKind::Cpu => Ok(AnyBackend::Cpu(Served::new(cpu::CpuBackend))),
+            BackendKind::Cpu => Ok(Self::cpu(layout)),
             BackendKind::Cuda => Self::open_cuda(layout),
             BackendKind::Wgpu => Self::open_wgpu(layout, false),
             BackendKind::Auto => Self::open_cuda(layout)
@@ -204,9 +264,37 @@ impl AnyBackend {
                 .or_else(|_| Self::open_wgpu(layout, true))
                 .or_else(|e| {
                     eprintln!("strata: no wgpu GPU ({e}); rendering on the CPU");
-                    Ok(AnyBackend::Cpu(Served::new(cpu::CpuBackend)))
+                    Ok(Self::cpu(layout))
                 }),
         }
+    }
+
+    fn cpu(layout: Layout) -> AnyBackend {
+        let bvh = layout == Layout::Bvh;
+        AnyBackend::Cpu(Served::new(cpu::CpuBackend { bvh }))
+    }
+
+    /// [`AnyBackend::open`] for a scene of `spheres` spheres, resolving `--layout auto`
+    /// ([`Layout::choose`]) on the backend that opened; returns the backend and, for auto,
+    /// what it chose and why.
+    pub fn open_for(
+        kind: BackendKind,
+        layout: Layout,
+        spheres: usize,
+    ) -> Result<(AnyBackend, Option<String>), BackendError> {
+        if layout != Layout::Auto {
+            return Ok((Self::open(kind, layout)?, None));
+        }
+        let b = Self::open(kind, Layout::Naive)?;
+        let (chosen, why) = Layout::choose(b.kind(), spheres);
+        let b = if chosen == Layout::Naive {
+            b
+        } else {
+            let opened = b.kind();
+            drop(b);
+            Self::open(opened, chosen)?
+        };
+        Ok((b, Some(format!("--layout auto: {} ({why})", chosen.name()))))
     }
 
     /// The CUDA backend with the options of the environment (STRATA_CUDA_SYNC=1, ...).
@@ -229,6 +317,12 @@ impl AnyBackend {
     /// STRATA_WGPU_ADAPTER and STRATA_WGPU_MAX_TILE_PIXELS read from the environment.
     #[cfg(feature = "wgpu")]
     pub fn open_wgpu(layout: Layout, gpu_only: bool) -> Result<AnyBackend, BackendError> {
+        if layout == Layout::Auto {
+            return Err(BackendError::Unavailable(
+                "wgpu",
+                "--layout auto is resolved against a scene: use AnyBackend::open_for".into(),
+            ));
+        }
         let mut options = wgpu::WgpuBackend::options(layout);
         options.adapter.gpu_only = gpu_only;
         Ok(AnyBackend::Wgpu(Served::new(wgpu::WgpuBackend::open(
@@ -400,8 +494,9 @@ pub trait Backend {
     fn begin(&mut self, scene: &GpuScene, tile_pixels: u64) -> Result<Self::Frame, Self::Error>;
     /// Uploads `scene` (of the shape the frame was begun with: the same counts and size)
     /// into the frame's buffers in place: a session's next frame after the camera or the
-    /// materials moved.
-    fn update(&mut self, frame: &mut Self::Frame, scene: &GpuScene) -> Result<(), Self::Error>;
+    /// materials moved. Ok(false) where the frame cannot take it in place (a GPU frame's
+    /// hierarchy is built for the old spheres): the session is then opened anew.
+    fn update(&mut self, frame: &mut Self::Frame, scene: &GpuScene) -> Result<bool, Self::Error>;
     /// Called before each frame of a session (timers are per frame).
     fn start_frame(&mut self, _frame: &mut Self::Frame) -> Result<(), Self::Error> {
         Ok(())

@@ -72,7 +72,9 @@ impl Config {
         Config {
             algo: Algo::Layered,
             backend: name.into(),
-            layout: (backend != BackendKind::Cpu).then(|| layout.name().to_string()),
+            // The CPU's only layout besides its sphere loop is the hierarchy.
+            layout: (backend != BackendKind::Cpu || layout == Layout::Bvh)
+                .then(|| layout.name().to_string()),
             pipeline: Pipeline::Split.name().into(),
             precision: "f32".into(),
             bounces,
@@ -133,6 +135,7 @@ impl Config {
         let layout = match self.layout.as_deref() {
             Some("incremental") => Layout::Incremental,
             Some("hybrid") => Layout::Hybrid,
+            Some("bvh") => Layout::Bvh,
             _ => Layout::Naive,
         };
         Some((kind, layout))
@@ -157,9 +160,10 @@ pub fn all(bounces: u32) -> Vec<Config> {
         Config::naive(bounces),
         cpu.clone(),
         cpu.with_pipeline(Pipeline::Fused),
+        Config::layered(BackendKind::Cpu, Layout::Bvh, bounces),
     ];
     for kind in [BackendKind::Cuda, BackendKind::Wgpu] {
-        for layout in Layout::ALL {
+        for layout in Layout::ALL.into_iter().chain([Layout::Bvh]) {
             v.push(Config::layered(kind, layout, bounces));
         }
         // The naive layout's image read back as 8 bits: what `render` does for a PNG.
@@ -182,8 +186,9 @@ mod tests {
         let mut names: Vec<String> = configs.iter().map(Config::name).collect();
         assert_eq!(names[0], "recursive/f64/b3");
         assert_eq!(names[3], "cpu/fused/f32/b3");
-        assert_eq!(names[4], "cuda/naive/split/f32/b3");
-        assert_eq!(names[7], "cuda/naive/split/f32/rgb8/b3");
+        assert_eq!(names[4], "cpu/bvh/split/f32/b3");
+        assert_eq!(names[5], "cuda/naive/split/f32/b3");
+        assert_eq!(names[9], "cuda/naive/split/f32/rgb8/b3");
         names.sort();
         names.dedup();
         assert_eq!(names.len(), configs.len());

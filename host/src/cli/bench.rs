@@ -165,8 +165,13 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                     a.pipeline.clone()
                 };
                 for kind in backends {
+                    // The CPU's one sphere loop serves the paper's three layouts.
+                    let cpu: Vec<Layout> = match layouts.contains(&Layout::Bvh) {
+                        true => vec![Layout::Naive, Layout::Bvh],
+                        false => vec![Layout::Naive],
+                    };
                     let layouts = match kind {
-                        BackendKind::Cpu => &[Layout::Naive][..],
+                        BackendKind::Cpu => &cpu[..],
                         _ => &layouts,
                     };
                     for &l in layouts {

@@ -14,6 +14,9 @@ use strata::metrics::{Comparison, Tolerance};
 use strata::reference::recursive;
 use strata::scene::gpu::GpuScene;
 
+/// Most spheres for which `check` also runs the CPU's sphere loop (naive layout).
+const CPU_SPHERE_LOOP_MAX: usize = 10_000;
+
 #[derive(clap::Args)]
 pub struct CheckArgs {
     /// The scene file (TOML; the format is in docs/spec.md).
@@ -67,11 +70,24 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
         Ok(())
     };
 
-    let mut cpu = AnyBackend::open(BackendKind::Cpu, Layout::Naive)?;
-    let image = timed(&mut cpu, &gpu, "cpu")?;
-    row("cpu layered", &image, &reference, "reference")?;
-    let fused = other_pipelines(&mut cpu, &gpu, "cpu", &image, &mut row)?;
-    row("cpu fused", &fused, &reference, "reference")?;
+    let mut cpu_bvh = AnyBackend::open(BackendKind::Cpu, Layout::Bvh)?;
+    let tree = timed(&mut cpu_bvh, &gpu, "cpu bvh")?;
+    row("cpu bvh", &tree, &reference, "reference")?;
+    // The sphere loop on the CPU tests every sphere for every ray: left out where that
+    // would take minutes (the bvh row above is the same image, bit for bit, when run).
+    if scene.spheres.len() <= CPU_SPHERE_LOOP_MAX {
+        let mut cpu = AnyBackend::open(BackendKind::Cpu, Layout::Naive)?;
+        let image = timed(&mut cpu, &gpu, "cpu")?;
+        row("cpu layered", &image, &reference, "reference")?;
+        row("cpu bvh", &tree, &image, "cpu layered")?;
+        let fused = other_pipelines(&mut cpu, &gpu, "cpu", &image, &mut row)?;
+        row("cpu fused", &fused, &reference, "reference")?;
+    } else {
+        println!(
+            "  cpu layered        left out: {} spheres > {CPU_SPHERE_LOOP_MAX} (the sphere loop would take minutes)",
+            scene.spheres.len()
+        );
+    }
 
     let mut skipped = Vec::new();
     // The naive-layout image of each GPU backend that ran, for the cross-backend row.
@@ -82,7 +98,7 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     ] {
         let name = super::options::name(kind);
         let mut images: Vec<(String, Image)> = Vec::new();
-        for layout in Layout::ALL {
+        for layout in Layout::ALL.into_iter().chain([Layout::Bvh]) {
             let label = format!("{name} {}", layout.name());
             match AnyBackend::open(kind, layout) {
                 Ok(mut b) => {

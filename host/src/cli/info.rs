@@ -3,8 +3,10 @@
 use std::path::PathBuf;
 
 use glam::DVec3;
-use strata::scene::stats::{light_bounds, primary_hits, sphere_bounds, spheres_containing, Aabb};
-use strata::scene::{self, Scene};
+use strata::scene::stats::{
+    light_bounds, primary_hits_in, sphere_bounds, spheres_containing, Aabb,
+};
+use strata::scene::{self, gpu::GpuScene, Scene};
 
 use super::plural;
 
@@ -53,7 +55,8 @@ fn describe(name: &str, s: &Scene) -> String {
     let reflective = s.spheres.iter().filter(|s| s.alpha > 0.0).count();
     let specular = s.spheres.iter().filter(|s| s.specular > 0.0).count();
     let inside = spheres_containing(s, s.camera.position);
-    let hits = primary_hits(s);
+    let gpu = GpuScene::new(s, s.max_bounces);
+    let hits = primary_hits_in(&gpu);
     // A stage is needed only when it can change a pixel: shadow rays only test lights,
     // and reflections only add weight when some sphere reflects and a bounce is traced.
     let shadows = !s.lights.is_empty();
@@ -129,5 +132,19 @@ fn describe(name: &str, s: &Scene) -> String {
         ),
     );
     line("needs highlights", yes(highlights).to_string());
+    let bvh = gpu.bvh();
+    line(
+        "bvh",
+        format!(
+            "{} nodes, {} leaves, depth {}, {} bytes ({:.1} bytes per sphere), built in {:.1} ms on {} threads",
+            bvh.nodes.len(),
+            bvh.leaves(),
+            bvh.depth(),
+            bvh.bytes(),
+            bvh.bytes() as f64 / s.spheres.len() as f64,
+            bvh.build_time.as_secs_f64() * 1e3,
+            rayon::current_num_threads()
+        ),
+    );
     out
 }

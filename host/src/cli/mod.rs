@@ -8,6 +8,7 @@ pub mod options;
 pub mod progress;
 pub mod render;
 pub mod report;
+pub mod scene;
 pub mod stress;
 
 /// "1 sphere", "2 spheres".

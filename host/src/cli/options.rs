@@ -35,10 +35,12 @@ pub fn check(algorithm: Algorithm, backend: BackendKind, layouts: &[Layout]) -> 
                 name(algorithm)
             );
         }
-        if backend == BackendKind::Cpu {
+        // The CPU's one sphere loop serves the paper's three layouts; it has the hierarchy.
+        let paper = !matches!(layout, Layout::Bvh | Layout::Auto);
+        if backend == BackendKind::Cpu && paper {
             anyhow::bail!(
                 "--layout {} applies to the GPU backends (cuda, wgpu); the cpu backend has \
-                 no sphere layouts",
+                 one sphere loop, and the bvh layout",
                 name(layout)
             );
         }

@@ -30,8 +30,9 @@ pub struct RenderArgs {
     pub backend: BackendKind,
     #[arg(long, value_enum, default_value_t = Algorithm::Layered)]
     pub algorithm: Algorithm,
-    /// How the GPU intersect stage holds the sphere list (default naive; refused with
-    /// --backend cpu and the CPU-only algorithms, which have no layouts).
+    /// How the intersect and shadow stages hold the sphere list (default naive; auto:
+    /// chosen by the sphere count and the backend, and said on stderr; refused with the
+    /// CPU-only algorithms).
     #[arg(long, value_enum)]
     pub layout: Option<Layout>,
     /// How the stages of a bounce are launched (split: the paper's kernels; fused: one
@@ -122,7 +123,10 @@ pub fn render_progress(
             "cpu (naive, f32)".into(),
         ),
         Algorithm::Layered => {
-            let mut b = AnyBackend::open(backend, how.layout)?;
+            let (mut b, chose) = AnyBackend::open_for(backend, how.layout, scene.spheres.len())?;
+            if let Some(chose) = chose {
+                eprintln!("strata: {chose}");
+            }
             b.set_pipeline(how.pipeline)?;
             let gpu = how.intersect.apply(GpuScene::new(scene, bounces));
             let image = if rgb8 {

@@ -163,8 +163,11 @@ impl<B: Backend> Session<B> {
             "a session renders scenes of its own shape"
         );
         if !same_scene(&self.uploaded, scene) {
-            backend.update(&mut self.frame, scene)?;
-            self.uploaded = scene.clone();
+            if backend.update(&mut self.frame, scene)? {
+                self.uploaded = scene.clone();
+            } else {
+                *self = Session::open(backend, scene, self.shape.pipeline)?;
+            }
         }
         backend.start_frame(&mut self.frame)?;
         lap(&mut times.setup);

@@ -54,7 +54,7 @@ pub fn ptx_arity(kernel: &str) -> Option<usize> {
 
 /// The buffers the host passes to each kernel (mod.rs), checked against the PTX's own
 /// parameter lists when the module loads and by a test without a GPU.
-pub const ARITY: [(&str, usize); 10] = [
+pub const ARITY: [(&str, usize); 12] = [
     ("camera", 2),
     ("intersect_naive", 4),
     ("intersect_incremental", 4),
@@ -65,6 +65,8 @@ pub const ARITY: [(&str, usize); 10] = [
     ("lerp", 3),
     ("quantize", 3),
     ("bounce_fused", 5),
+    ("intersect_bvh", 8),
+    ("shadows_bvh", 7),
 ];
 
 /// The host's parameter count of `kernel`.
@@ -84,6 +86,8 @@ pub struct Kernels {
     pub lerp: CudaFunction,
     pub quantize: CudaFunction,
     pub bounce_fused: CudaFunction,
+    pub intersect_bvh: CudaFunction,
+    pub shadows_bvh: CudaFunction,
     /// Kept so the functions stay valid (cudarc also holds it through each function).
     _module: Arc<CudaModule>,
 }
@@ -128,6 +132,8 @@ impl Kernels {
             lerp: f("lerp")?,
             quantize: f("quantize")?,
             bounce_fused: f("bounce_fused")?,
+            intersect_bvh: f("intersect_bvh")?,
+            shadows_bvh: f("shadows_bvh")?,
             _module: module,
         })
     }
