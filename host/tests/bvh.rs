@@ -182,7 +182,11 @@ fn auto_takes_bvh_from_each_backends_threshold() {
         (BackendKind::Cuda, CUDA_BVH_MIN_SPHERES),
         (BackendKind::Wgpu, WGPU_BVH_MIN_SPHERES),
     ] {
-        assert_eq!(Layout::choose(kind, min - 1).0, Layout::Naive, "{kind:?}");
+        let below = match kind {
+            BackendKind::Cuda => Layout::Hybrid,
+            _ => Layout::Naive,
+        };
+        assert_eq!(Layout::choose(kind, min - 1).0, below, "{kind:?}");
         assert_eq!(Layout::choose(kind, min).0, Layout::Bvh, "{kind:?}");
     }
     // A layout must be chosen against a scene, never opened as such.

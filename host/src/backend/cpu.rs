@@ -14,8 +14,8 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 use strata_kernels::{
-    bvh, camera, fused, intersect, lerp, lighting, quantize, reflect, shadows, Hit, Light, Params,
-    Ray, Sphere, Texel,
+    bvh, camera, fused, intersect, lerp, lighting, reflect, shadows, Hit, Light, Params, Ray,
+    Sphere, Texel,
 };
 
 use super::memory::{self, Available};
@@ -282,9 +282,7 @@ impl Backend for CpuBackend {
         image: &Vec<Texel>,
         out: &mut [[u8; 3]],
     ) -> Result<(), CpuError> {
-        out.par_iter_mut()
-            .zip(&image[..f.pixels()])
-            .for_each(|(o, t)| *o = [t[0], t[1], t[2]].map(quantize::to_u8));
+        super::quantize_rgb(&image[..f.pixels()], out);
         Ok(())
     }
 }

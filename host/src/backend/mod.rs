@@ -48,9 +48,8 @@ pub enum Layout {
 /// between 10 (naive faster) and 51 spheres (bvh faster) on SPD's sphereflake and
 /// paper51, see docs/bvh.md.
 pub const CPU_BVH_MIN_SPHERES: usize = 32;
-/// The same for CUDA: not measured yet (no GPU where the bvh layout was written), set
-/// high enough that the paper's 51-sphere scene keeps the paper's naive layout; see
-/// docs/bvh.md for the measurement that is to replace it.
+/// The same for CUDA: measured on the H100 between 128 spheres (hybrid faster) and 256
+/// (bvh faster) in the sphere sweep of docs/benchmarks.md.
 pub const CUDA_BVH_MIN_SPHERES: usize = 256;
 /// The same for wgpu: measured on lavapipe (even with naive at 51 spheres, bvh faster at
 /// 91), not yet on a GPU adapter; docs/bvh.md.
@@ -70,8 +69,10 @@ impl Layout {
     }
 
     /// The layout `--layout auto` takes for `spheres` spheres on `backend` (an opened
-    /// backend's kind), and why. Below the bvh thresholds the naive layout, within a few
-    /// percent of the other two at paper51 on the H100 (docs/benchmarks.md).
+    /// backend's kind), and why. Below the bvh thresholds: on CUDA the hybrid layout
+    /// (the fastest of the paper's three or within 2% of it from 8 to 256 spheres and at
+    /// paper51 on the H100, docs/benchmarks.md), elsewhere the naive one (on wgpu the
+    /// shared-memory layouts are slower; the CPU has one sphere loop).
     pub fn choose(backend: BackendKind, spheres: usize) -> (Layout, String) {
         match backend {
             BackendKind::Cuda if spheres >= CUDA_BVH_MIN_SPHERES => (
@@ -79,7 +80,7 @@ impl Layout {
                 format!("{spheres} spheres >= {CUDA_BVH_MIN_SPHERES} on CUDA"),
             ),
             BackendKind::Cuda => (
-                Layout::Naive,
+                Layout::Hybrid,
                 format!("{spheres} spheres < {CUDA_BVH_MIN_SPHERES} on CUDA"),
             ),
             BackendKind::Wgpu if spheres >= WGPU_BVH_MIN_SPHERES => (
@@ -474,6 +475,19 @@ pub fn copy_rgb(texels: &[Texel], out: &mut [[f32; 3]]) {
         });
 }
 
+/// The 8-bit rgb of `texels` into `out` (SPEC "Output"), on all cores as [`copy_rgb`].
+pub fn quantize_rgb(texels: &[Texel], out: &mut [[u8; 3]]) {
+    use rayon::prelude::*;
+    const CHUNK: usize = 1 << 15;
+    out.par_chunks_mut(CHUNK)
+        .zip(texels.par_chunks(CHUNK))
+        .for_each(|(out, texels)| {
+            for (px, t) in out.iter_mut().zip(texels) {
+                *px = [t[0], t[1], t[2]].map(crate::image_io::to_u8);
+            }
+        });
+}
+
 /// The device side of Algorithm 3. A frame holds one tile's rays, hits and shadow masks
 /// and the scene's spheres and lights; a layer is one tile of texels. The driver calls
 /// `begin` once per render, then per tile `set_tile` and the stages in SPEC order.
@@ -561,22 +575,15 @@ pub trait Backend {
         out: &mut [[f32; 3]],
     ) -> Result<(), Self::Error>;
 
-    /// [`Backend::read`] as the 8-bit image (SPEC "Output"). By default the floats are
-    /// read and quantised on the host; a GPU backend quantises on the device and reads
-    /// back a quarter of the bytes.
+    /// [`Backend::read`] as the 8-bit image (SPEC "Output"): quantised on the device by
+    /// the CUDA backend (a quarter of the bytes read back), from the read-back memory by
+    /// the others.
     fn read_rgb8(
         &mut self,
         frame: &mut Self::Frame,
         image: &Self::Layer,
         out: &mut [[u8; 3]],
-    ) -> Result<(), Self::Error> {
-        let mut floats = vec![[0.0f32; 3]; out.len()];
-        self.read(frame, image, &mut floats)?;
-        for (o, f) in out.iter_mut().zip(&floats) {
-            *o = f.map(crate::image_io::to_u8);
-        }
-        Ok(())
-    }
+    ) -> Result<(), Self::Error>;
 
     /// Device time of the stages of the last render (GPU events), where the backend can
     /// measure it; `strata bench` reports it beside the wall time.

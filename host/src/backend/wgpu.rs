@@ -144,6 +144,15 @@ impl Backend for WgpuBackend {
         self.engine
             .read_with(frame, image, |texels| super::copy_rgb(texels, out))
     }
+    fn read_rgb8(
+        &mut self,
+        frame: &mut Frame,
+        image: &Layer,
+        out: &mut [[u8; 3]],
+    ) -> Result<(), WgpuError> {
+        self.engine
+            .read_with(frame, image, |texels| super::quantize_rgb(texels, out))
+    }
 
     fn device_time(&self) -> Option<Duration> {
         self.engine.device_time()

@@ -303,6 +303,7 @@ pub fn run_job(
         let mut device = Vec::new();
         let mut stages: Vec<(&'static str, Vec<Duration>)> = Vec::new();
         let mut last: Option<Image> = None;
+        let mut clamp_reference = false;
         let mut machine = host.clone();
         match config.algo {
             Algo::Naive => {
@@ -345,15 +346,17 @@ pub fn run_job(
                 let rgb8 = config.output == "rgb8";
                 for i in 0..plan.warmup + plan.renders {
                     let t = Instant::now();
-                    // An 8-bit row's error is that of the image it delivers.
                     let image = if rgb8 {
-                        b.render_rgb8_timed(&gpu).map(|(image, _)| image.to_float())
+                        b.render_rgb8_timed(&gpu)
+                            .map(|(image, _)| Rendered::Rgb8(image))
                     } else {
-                        b.render_timed(&gpu).map(|(image, _)| image)
+                        b.render_timed(&gpu)
+                            .map(|(image, _)| Rendered::Float(image))
                     };
+                    let elapsed = t.elapsed();
                     let image = image.with_context(|| format!("rendering {label}"))?;
                     if i >= plan.warmup {
-                        wall.push(t.elapsed());
+                        wall.push(elapsed);
                         device.extend(b.device_time());
                         for (stage, d) in b.stage_times() {
                             match stages.iter_mut().find(|(s, _)| *s == stage) {
@@ -362,8 +365,16 @@ pub fn run_job(
                             }
                         }
                     }
-                    last = Some(image);
+                    // An 8-bit row's error is that of the image it delivers, against the
+                    // reference as a PNG would hold it: clamped.
+                    last = Some(match image {
+                        Rendered::Float(image) => image,
+                        Rendered::Rgb8(image) => image.to_float(),
+                    });
                     progress.inc(&label);
+                }
+                if rgb8 {
+                    clamp_reference = true;
                 }
             }
             Algo::Recursive => unreachable!("filtered out above"),
@@ -376,8 +387,15 @@ pub fn run_job(
             .filter_map(|(s, v)| Some((s.to_string(), Summary::of(&v)?)))
             .collect();
         if let (Some((im, what)), Some(last)) = (&against, &last) {
+            let (im, what) = match clamp_reference {
+                true => (
+                    &crate::metrics::clamp01(im),
+                    format!("{what}, clamped to [0, 1] as a PNG holds it"),
+                ),
+                false => (*im, what.clone()),
+            };
             r.error = Some(ErrorStats::new(last, im).with_context(|| format!("error of {label}"))?);
-            r.error_against = Some(what.clone());
+            r.error_against = Some(what);
         } else {
             r.note = Some("no reference image at this size (too slow): error not measured".into());
         }
@@ -385,6 +403,12 @@ pub fn run_job(
     }
     set_speedups(&mut rows, reference_wall);
     Ok(rows)
+}
+
+/// What a timed render gave back: floats, or the 8-bit image.
+enum Rendered {
+    Float(Image),
+    Rgb8(crate::image_io::Image8),
 }
 
 /// Each row's speedup over the reference's median wall time.
