@@ -129,11 +129,12 @@ pub fn table(rows: &[&Row]) -> String {
     out
 }
 
-/// Which configuration to pick, read off the rows: the fastest, the most accurate, and
-/// the Pareto front between them.
+/// Which of strata's configurations to pick, read off the rows: the fastest, the most
+/// accurate, and the Pareto front between them (peers are for comparison, not choices).
 pub fn picks(rows: &[&Row]) -> String {
     let pts: Vec<(&Row, f64, f64)> = rows
         .iter()
+        .filter(|r| !r.peer)
         .filter_map(|r| Some((*r, time_ms(r)?, error_of(r)?)))
         .collect();
     if pts.is_empty() {
@@ -164,7 +165,7 @@ pub fn picks(rows: &[&Row]) -> String {
     let mut out = String::new();
     let _ = writeln!(
         out,
-        "Which to pick (of what ran here): for speed (of those with 99% of pixels within 1/255), **{}** ({:.3} ms, RMSE {:.2e}); for the least error, **{}** ({:.3} ms, RMSE {:.2e}). The front, fastest first: {}.\n",
+        "Which of strata's configurations to pick (of what ran here): for speed (of those with 99% of pixels within 1/255), **{}** ({:.3} ms, RMSE {:.2e}); for the least error, **{}** ({:.3} ms, RMSE {:.2e}). The front, fastest first: {}.\n",
         fastest.0.config,
         fastest.1,
         fastest.2,

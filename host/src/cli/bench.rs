@@ -175,10 +175,11 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                         _ => &layouts,
                     };
                     for &l in layouts {
-                        // The fused pipeline exists on the CPU and CUDA only.
-                        let pipelines = pipelines
-                            .iter()
-                            .filter(|&&p| p == Pipeline::Split || kind != BackendKind::Wgpu);
+                        // The fused pipeline exists on the CPU and CUDA only, and reads the
+                        // spheres as the naive layout does (the CPU's loop).
+                        let fused = kind != BackendKind::Wgpu && l == Layout::Naive;
+                        let pipelines =
+                            pipelines.iter().filter(|&&p| p == Pipeline::Split || fused);
                         for &p in pipelines {
                             let c = Config::layered(kind, l, bounces).with_pipeline(p);
                             if a.rgb8 {
