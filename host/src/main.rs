@@ -21,6 +21,9 @@ struct Args {
 enum Command {
     /// Render a scene to an 8-bit PNG (and optionally a float PFM).
     Render(cli::render::RenderArgs),
+    /// Join the tiles `strata render --tile I/N` wrote into one image, checking that they
+    /// are every tile of one render, each intact (docs/jobs.md).
+    Assemble(cli::jobs::AssembleArgs),
     /// Compare two images (PNG or PFM): max abs diff, RMSE, PSNR, fractions within 1/255, 2/255;
     /// exit 1 on NaN/infinite pixels or below --min-within / above --max-abs.
     Compare(cli::compare::CompareArgs),
@@ -112,6 +115,7 @@ fn main() -> ExitCode {
     let result = match args.command {
         Command::Render(a) => cli::render::run(a),
         Command::Compare(a) => cli::compare::run(a),
+        Command::Assemble(a) => cli::jobs::assemble(a),
         Command::Info(a) => cli::info::run(a),
         Command::Check(a) => cli::check::run(a),
         Command::Bench(a) => cli::bench::run(a),

@@ -203,6 +203,7 @@ impl<B: Backend> Served<B> {
     fn render_into(
         &mut self,
         scene: &GpuScene,
+        rows: std::ops::Range<u32>,
         out: Pixels<'_>,
         progress: &dyn Fn(u64, u64),
     ) -> Result<HostTimes, B::Error> {
@@ -216,7 +217,7 @@ impl<B: Backend> Served<B> {
             }
         };
         let opened = start.elapsed();
-        let mut times = session.render(&mut self.backend, scene, out, progress)?;
+        let mut times = session.render_rows(&mut self.backend, scene, rows, out, progress)?;
         times.setup += opened;
         Ok(times)
     }
@@ -419,8 +420,19 @@ impl AnyBackend {
         scene: &GpuScene,
         progress: &dyn Fn(u64, u64),
     ) -> Result<(Image, HostTimes), BackendError> {
-        let mut out = Image::new(scene.params.width, scene.params.height);
-        let times = self.render_into(scene, Pixels::Float(&mut out.pixels), progress)?;
+        self.render_rows_progress(scene, 0..scene.params.height, progress)
+    }
+
+    /// [`Self::render_progress`] of the band `rows` only: an image of width x rows.len()
+    /// pixels, bit for bit those rows of the whole render (`strata render --tile`).
+    pub fn render_rows_progress(
+        &mut self,
+        scene: &GpuScene,
+        rows: std::ops::Range<u32>,
+        progress: &dyn Fn(u64, u64),
+    ) -> Result<(Image, HostTimes), BackendError> {
+        let mut out = Image::new(scene.params.width, rows.end - rows.start);
+        let times = self.render_into(scene, rows, Pixels::Float(&mut out.pixels), progress)?;
         Ok((out, times))
     }
 
@@ -440,22 +452,24 @@ impl AnyBackend {
         progress: &dyn Fn(u64, u64),
     ) -> Result<(Image8, HostTimes), BackendError> {
         let mut out = Image8::new(scene.params.width, scene.params.height);
-        let times = self.render_into(scene, Pixels::Rgb8(&mut out.pixels), progress)?;
+        let rows = 0..scene.params.height;
+        let times = self.render_into(scene, rows, Pixels::Rgb8(&mut out.pixels), progress)?;
         Ok((out, times))
     }
 
     fn render_into(
         &mut self,
         scene: &GpuScene,
+        rows: std::ops::Range<u32>,
         out: Pixels<'_>,
         progress: &dyn Fn(u64, u64),
     ) -> Result<HostTimes, BackendError> {
         match self {
-            AnyBackend::Cpu(b) => Ok(b.render_into(scene, out, progress)?),
+            AnyBackend::Cpu(b) => Ok(b.render_into(scene, rows, out, progress)?),
             #[cfg(feature = "cuda")]
-            AnyBackend::Cuda(b) => Ok(b.render_into(scene, out, progress)?),
+            AnyBackend::Cuda(b) => Ok(b.render_into(scene, rows, out, progress)?),
             #[cfg(feature = "wgpu")]
-            AnyBackend::Wgpu(b) => Ok(b.render_into(scene, out, progress)?),
+            AnyBackend::Wgpu(b) => Ok(b.render_into(scene, rows, out, progress)?),
         }
     }
 }

@@ -4,6 +4,7 @@ pub mod compare;
 pub mod devices;
 pub mod export;
 pub mod info;
+pub mod jobs;
 pub mod options;
 pub mod progress;
 pub mod render;

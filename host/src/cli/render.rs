@@ -48,6 +48,11 @@ pub struct RenderArgs {
     /// Also write the unclamped linear image to this .pfm file (for error measurement).
     #[arg(long)]
     pub float_out: Option<PathBuf>,
+    /// Render only the I-th (0-based) of N bands of rows, rows [floor(I*H/N),
+    /// floor((I+1)*H/N)), to -o (a .pfm) and a sidecar -o.json; `strata assemble` joins
+    /// them (docs/jobs.md).
+    #[arg(long, value_name = "I/N", value_parser = super::jobs::parse_tile)]
+    pub tile: Option<super::jobs::Tile>,
 }
 
 /// `--bounces`: a count in SPEC's range, so clap's message states that range.
@@ -140,6 +145,9 @@ pub fn render_progress(
 }
 
 pub fn run(a: RenderArgs) -> anyhow::Result<()> {
+    if let Some(tile) = a.tile {
+        return super::jobs::render_tile(&a, tile);
+    }
     super::options::check(a.algorithm, a.backend, a.layout.as_slice())?;
     let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
     // Every output is checked and its temporary file created before the render, so a

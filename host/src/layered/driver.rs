@@ -148,9 +148,28 @@ impl<B: Backend> Session<B> {
         &mut self,
         backend: &mut B,
         scene: &GpuScene,
+        out: Pixels<'_>,
+        progress: &dyn Fn(u64, u64),
+    ) -> Result<HostTimes, B::Error> {
+        let rows = 0..scene.params.height;
+        self.render_rows(backend, scene, rows, out, progress)
+    }
+
+    /// [`Session::render`] of the band `rows` of the image only, into `out` (width x
+    /// rows.len() pixels). The camera is computed per pixel from the whole image's size,
+    /// so the band's pixels are those rows of a whole render, bit for bit (`--tile`).
+    pub fn render_rows(
+        &mut self,
+        backend: &mut B,
+        scene: &GpuScene,
+        rows: std::ops::Range<u32>,
         mut out: Pixels<'_>,
         progress: &dyn Fn(u64, u64),
     ) -> Result<HostTimes, B::Error> {
+        assert!(
+            rows.start <= rows.end && rows.end <= scene.params.height,
+            "rows {rows:?} outside the image"
+        );
         let mut times = HostTimes::default();
         let mut clock = Instant::now();
         let mut lap = |slot: &mut Duration| {
@@ -172,14 +191,17 @@ impl<B: Backend> Session<B> {
         backend.start_frame(&mut self.frame)?;
         lap(&mut times.setup);
         let p = scene.params;
-        let tiles = tiles(p.width, p.height, self.tile_pixels);
+        let tiles = tiles(p.width, rows.end - rows.start, self.tile_pixels);
         // One tile: the same stages on the same buffers every frame, so the backend may
         // record them once and replay them as one launch (the params are set outside).
-        let replayable = tiles.len() == 1;
+        // A band is rendered once per job, so it is never recorded.
+        let whole = rows == (0..p.height);
+        let replayable = tiles.len() == 1 && whole;
         let layers = self.stack.len() as u64;
         let steps = tiles.len() as u64 * (layers + 1);
         let mut done = 0;
-        for (x, y, w, h) in tiles {
+        for (x, band_y, w, h) in tiles {
+            let y = rows.start + band_y;
             let params = Params {
                 tile_x: x,
                 tile_y: y,
@@ -207,8 +229,8 @@ impl<B: Backend> Session<B> {
                 }
             }
             lap(&mut times.launch);
-            // A tile is whole rows or a piece of one row, so it is one run of the image.
-            let start = (y * p.width + x) as usize;
+            // A tile is whole rows or a piece of one row, so it is one run of the band.
+            let start = (band_y * p.width + x) as usize;
             let n = (w * h) as usize;
             let run = start..start + n;
             let (frame, image) = (&mut self.frame, &self.image);
