@@ -133,6 +133,31 @@ fn bad_tile_syntax_is_refused() {
     let png = dir.path().join("t.png");
     let o = strata(&["render", SCENE, "--tile", "0/2", "-o", p(&png)]);
     assert_fails(&o, "name a .pfm file", &png);
+    // The floats are the tile itself; the CPU-only algorithms render no bands.
+    let pfm = dir.path().join("f.pfm");
+    let o = strata(&[
+        "render",
+        SCENE,
+        "--tile",
+        "0/2",
+        "-o",
+        p(&out),
+        "--float-out",
+        p(&pfm),
+    ]);
+    assert_fails(&o, "--float-out applies to `strata assemble`", &out);
+    assert!(!pfm.exists());
+    let o = strata(&[
+        "render",
+        SCENE,
+        "--tile",
+        "0/2",
+        "-o",
+        p(&out),
+        "--algorithm",
+        "naive",
+    ]);
+    assert_fails(&o, "--tile renders with --algorithm layered only", &out);
 }
 
 #[test]
