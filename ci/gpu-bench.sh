@@ -34,32 +34,12 @@ scenes_dir="$root/scenes"
 renders="${RENDERS:-30}"
 sweep_renders="${SWEEP_RENDERS:-10}"
 arch="${ARCH:-sm_90}"
-summary="$logs/summary.txt"
-: >"$summary"
-status=0
-note() { echo "$*" | tee -a "$summary"; }
-step() {
-  local name="$1"; shift
-  echo "== $name: $*" | tee -a "$logs/$name.log"
-  local t0=$SECONDS
-  "$@" >>"$logs/$name.log" 2>&1
-  local rc=$?
-  if [ $rc -eq 0 ]; then note "PASS    $name ($((SECONDS - t0)) s)"; else note "FAIL    $name (exit $rc, $((SECONDS - t0)) s): see $name.log"; status=1; fi
-  return $rc
-}
+. "$here/gpu-steps.sh"
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
 [ -d "$root/fonts" ] && export STRATA_PLOT_FONT="${STRATA_PLOT_FONT:-$(ls "$root"/fonts/*.ttf | head -1)}"
 
-# wgpu's Vulkan loader, as gpu-check.sh sets it up.
-if [ "${NO_WGPU:-0}" != 1 ]; then
-  for gl in "$here/.gl" "$root/.gl"; do
-    [ -d "$gl" ] && for f in "$gl"/*.deb; do dpkg -x "$f" /; done
-  done
-  ldconfig 2>/dev/null || true
-  if ! "$strata" devices 2>/dev/null | grep -qE 'DiscreteGpu|IntegratedGpu'; then
-    export VK_DRIVER_FILES=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
-  fi
-fi
+# wgpu's Vulkan loader.
+[ "${NO_WGPU:-0}" != 1 ] && vulkan_loader
 
 # 1. device
 { nvidia-smi; nvcc --version; python3 -c 'import torch; print("torch", torch.__version__, torch.cuda.is_available())'; "$strata" --version; "$strata" devices; } \

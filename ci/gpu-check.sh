@@ -45,35 +45,14 @@ else                                      # ci/ of a checkout
 fi
 scenes_dir="$root/scenes"
 export STRATA_SCENES="$scenes_dir"   # for the test binaries built elsewhere
-summary="$logs/summary.txt"
-: >"$summary"
-status=0
-note() { echo "$*" | tee -a "$summary"; }
-# step NAME CMD...: runs CMD with its output in LOGDIR/NAME.log, notes PASS or FAIL.
-step() {
-  local name="$1"; shift
-  echo "== $name: $*" | tee -a "$logs/$name.log"
-  local t0=$SECONDS
-  "$@" >>"$logs/$name.log" 2>&1
-  local rc=$?
-  if [ $rc -eq 0 ]; then note "PASS    $name ($((SECONDS - t0)) s)"; else note "FAIL    $name (exit $rc, $((SECONDS - t0)) s): see $name.log"; status=1; fi
-  return $rc
-}
-skipped() { note "SKIPPED $1: $2"; status=1; }
+. "$here/gpu-steps.sh"
 
 # 0. Vulkan for wgpu
 wgpu_flag=--require-wgpu
 if [ "${NO_WGPU:-0}" = 1 ]; then
   wgpu_flag=""
 else
-  for gl in "$here/.gl" "$root/.gl"; do
-    [ -d "$gl" ] && for f in "$gl"/*.deb; do dpkg -x "$f" /; done
-  done
-  ldconfig 2>/dev/null || true
-  if ! "$strata" devices 2>/dev/null | grep -qE 'DiscreteGpu|IntegratedGpu'; then
-    # The NVIDIA driver's ICD where the loader does not find it by itself.
-    export VK_DRIVER_FILES=/usr/local/nvidia/share/vulkan/icd.d/nvidia_icd.json
-  fi
+  vulkan_loader
 fi
 
 # 1. device

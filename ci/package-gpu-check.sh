@@ -19,7 +19,7 @@ mkdir -p "$out/tests"
 cp target/release/strata "$out/"
 for b in $bins; do cp "$b" "$out/tests/$(basename "$b" | sed 's/-[0-9a-f]\{16\}$//')"; done
 cp -r scenes "$out/" 2>/dev/null || mkdir -p "$out/scenes"
-cp ci/gpu-check.sh ci/gpu-extra.sh ci/gpu-bench.sh ci/gpu-bvh.sh "$out/"
+cp ci/gpu-steps.sh ci/gpu-check.sh ci/gpu-extra.sh ci/gpu-bench.sh ci/gpu-bvh.sh "$out/"
 cp -r bench/peers "$out/peers"
 for f in /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf /usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf; do
   [ -f "$f" ] && { mkdir -p "$out/fonts"; cp "$f" "$out/fonts/"; break; }

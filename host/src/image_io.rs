@@ -30,6 +30,13 @@ pub struct Image8 {
     pub pixels: Vec<[u8; 3]>,
 }
 
+/// A rendered image as it came back: linear floats, or the 8-bit image (which a GPU
+/// backend quantises on the device when only a PNG is wanted).
+pub enum Rendered {
+    Float(Image),
+    Rgb8(Image8),
+}
+
 impl Image8 {
     /// The image as linear floats, each byte / 255.
     pub fn to_float(&self) -> Image {

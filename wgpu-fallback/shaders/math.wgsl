@@ -85,6 +85,11 @@ fn sphere_t(o: vec3<f32>, d: vec3<f32>, s: Sphere) -> f32 {
     if behind(k) {
         return T_NONE;
     }
+    return nearest_root(d, k);
+}
+
+// intersect::nearest_root: the smallest root t > 0 of a sphere not passed over, or T_NONE.
+fn nearest_root(d: vec3<f32>, k: Setup) -> f32 {
     let root = disc_root(d, k);
     if root < 0.0 {
         return T_NONE;
@@ -92,24 +97,25 @@ fn sphere_t(o: vec3<f32>, d: vec3<f32>, s: Sphere) -> f32 {
     return smallest_positive(k, root);
 }
 
-// intersect::sphere_t_below: a sphere whose nearest possible root (-b - r, outside) is no
-// closer than t_max cannot win; sphere_t otherwise.
+// intersect::out_of_reach: behind the ray, or its nearest possible root (-b - r, outside)
+// no closer than t_max; decided before the discriminant.
+fn out_of_reach(k: Setup, radius: f32, t_max: f32) -> bool {
+    return behind(k) || (k.c > 0.0 && -k.b - radius >= t_max);
+}
+
+// intersect::sphere_t_below: T_NONE early for a sphere out_of_reach of t_max.
 fn sphere_t_below(o: vec3<f32>, d: vec3<f32>, s: Sphere, t_max: f32) -> f32 {
     let k = setup(o, d, s);
-    if behind(k) || (k.c > 0.0 && -k.b - s.radius >= t_max) {
+    if out_of_reach(k, s.radius, t_max) {
         return T_NONE;
     }
-    let root = disc_root(d, k);
-    if root < 0.0 {
-        return T_NONE;
-    }
-    return smallest_positive(k, root);
+    return nearest_root(d, k);
 }
 
 // intersect::blocks: a root in 0 < t < dist, the near root compared without dividing.
 fn blocks(o: vec3<f32>, d: vec3<f32>, s: Sphere, dist: f32) -> bool {
     let k = setup(o, d, s);
-    if behind(k) || (k.c > 0.0 && -k.b - s.radius >= dist) {
+    if out_of_reach(k, s.radius, dist) {
         return false;
     }
     let root = disc_root(d, k);

@@ -474,30 +474,28 @@ impl AnyBackend {
     }
 }
 
-/// The rgb of `texels` into `out` (the alpha of the unwound image carries nothing). On
-/// all cores: `out` is usually fresh memory, and first touching its pages costs more
-/// than the copy itself.
+/// The rgb of `texels` into `out` (the alpha of the unwound image carries nothing).
 pub fn copy_rgb(texels: &[Texel], out: &mut [[f32; 3]]) {
-    use rayon::prelude::*;
-    const CHUNK: usize = 1 << 15;
-    out.par_chunks_mut(CHUNK)
-        .zip(texels.par_chunks(CHUNK))
-        .for_each(|(out, texels)| {
-            for (px, t) in out.iter_mut().zip(texels) {
-                *px = [t[0], t[1], t[2]];
-            }
-        });
+    each_texel(texels, out, |t| [t[0], t[1], t[2]]);
 }
 
-/// The 8-bit rgb of `texels` into `out` (SPEC "Output"), on all cores as [`copy_rgb`].
+/// The 8-bit rgb of `texels` into `out` (SPEC "Output").
 pub fn quantize_rgb(texels: &[Texel], out: &mut [[u8; 3]]) {
+    each_texel(texels, out, |t| {
+        [t[0], t[1], t[2]].map(crate::image_io::to_u8)
+    });
+}
+
+/// `out[i] = pixel(texels[i])` on all cores: `out` is usually fresh memory, and first
+/// touching its pages costs more than the conversion itself.
+fn each_texel<T: Send>(texels: &[Texel], out: &mut [T], pixel: impl Fn(&Texel) -> T + Sync) {
     use rayon::prelude::*;
     const CHUNK: usize = 1 << 15;
     out.par_chunks_mut(CHUNK)
         .zip(texels.par_chunks(CHUNK))
         .for_each(|(out, texels)| {
             for (px, t) in out.iter_mut().zip(texels) {
-                *px = [t[0], t[1], t[2]].map(crate::image_io::to_u8);
+                *px = pixel(t);
             }
         });
 }

@@ -14,6 +14,7 @@ use super::record::{Machine, Row, SceneInfo, Speedup, Sweep};
 use super::{Algo, Config, ErrorStats, Summary};
 use crate::backend::AnyBackend;
 use crate::image_io::Image;
+use crate::image_io::Rendered;
 use crate::reference::{naive, recursive};
 use crate::scene::gpu::GpuScene;
 use crate::scene::Scene;
@@ -403,12 +404,6 @@ pub fn run_job(
     }
     set_speedups(&mut rows, reference_wall);
     Ok(rows)
-}
-
-/// What a timed render gave back: floats, or the 8-bit image.
-enum Rendered {
-    Float(Image),
-    Rgb8(crate::image_io::Image8),
 }
 
 /// Each row's speedup over the reference's median wall time.

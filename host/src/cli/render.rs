@@ -2,7 +2,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use strata::backend::{AnyBackend, BackendKind, Intersect, Layout, Pipeline};
-use strata::image_io::{Format, Image, Image8, Outputs};
+use strata::image_io::{Format, Outputs, Rendered};
 use strata::scene::{self, gpu::GpuScene, Scene, MAX_BOUNCES};
 
 use super::plural;
@@ -88,12 +88,6 @@ pub struct Layered {
     pub layout: Layout,
     pub pipeline: Pipeline,
     pub intersect: Intersect,
-}
-
-/// A rendered image: linear floats, or the 8-bit image a GPU backend quantised.
-pub enum Rendered {
-    Float(Image),
-    Rgb8(Image8),
 }
 
 /// Renders `scene` with `algorithm` (the CPU-only algorithms refuse a GPU backend rather

@@ -296,18 +296,11 @@ fn same_scene(a: &GpuScene, b: &GpuScene) -> bool {
 
 /// Renders `scene` with Algorithm 3 on `backend`, in a session of its own.
 pub fn render<B: Backend>(backend: &mut B, scene: &GpuScene) -> Result<Image, B::Error> {
-    render_timed(backend, scene).map(|(image, _)| image)
+    render_progress(backend, scene, &|_, _| {}).map(|(image, _)| image)
 }
 
-/// [`render`], with the host time of each phase: a fresh session, one frame, torn down.
-pub fn render_timed<B: Backend>(
-    backend: &mut B,
-    scene: &GpuScene,
-) -> Result<(Image, HostTimes), B::Error> {
-    render_progress(backend, scene, &|_, _| {})
-}
-
-/// [`render_timed`], calling `progress(done, total)` as [`Session::render`] does.
+/// [`render`], with the host time of each phase (a fresh session, one frame, torn down),
+/// calling `progress(done, total)` as [`Session::render`] does.
 pub fn render_progress<B: Backend>(
     backend: &mut B,
     scene: &GpuScene,

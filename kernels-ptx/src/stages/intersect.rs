@@ -87,26 +87,35 @@ fn smallest_positive(k: &Setup, root: f32) -> f32 {
 #[inline(always)]
 pub fn sphere_t(o: Vec3, d: Vec3, s: &Sphere) -> f32 {
     let k = setup(o, d, s);
-    if behind(&k) {
-        return f32::INFINITY;
+    match behind(&k) {
+        true => f32::INFINITY,
+        false => nearest_root(d, &k),
     }
-    match root(d, &k) {
-        Some(root) => smallest_positive(&k, root),
+}
+
+/// The smallest root t > 0 of a sphere not passed over, or +inf.
+#[inline(always)]
+fn nearest_root(d: Vec3, k: &Setup) -> f32 {
+    match root(d, k) {
+        Some(root) => smallest_positive(k, root),
         None => f32::INFINITY,
     }
 }
 
-/// [`sphere_t`], or +inf early for a sphere that cannot come closer than `t_max`: one
-/// whose nearest possible root, -b - r from outside, is no closer.
+/// Whether a sphere has no root in 0 < t < `t_max`, decided before its discriminant: it
+/// is behind the ray, or its nearest possible root, -b - r from outside, is no closer.
+#[inline(always)]
+fn out_of_reach(k: &Setup, radius: f32, t_max: f32) -> bool {
+    behind(k) || (k.c > 0.0 && -k.b - radius >= t_max)
+}
+
+/// [`sphere_t`], or +inf early for a sphere [`out_of_reach`] of `t_max`.
 #[inline(always)]
 pub fn sphere_t_below(o: Vec3, d: Vec3, s: &Sphere, t_max: f32) -> f32 {
     let k = setup(o, d, s);
-    if behind(&k) || (k.c > 0.0 && -k.b - s.radius >= t_max) {
-        return f32::INFINITY;
-    }
-    match root(d, &k) {
-        Some(root) => smallest_positive(&k, root),
-        None => f32::INFINITY,
+    match out_of_reach(&k, s.radius, t_max) {
+        true => f32::INFINITY,
+        false => nearest_root(d, &k),
     }
 }
 
@@ -116,8 +125,7 @@ pub fn sphere_t_below(o: Vec3, d: Vec3, s: &Sphere, t_max: f32) -> f32 {
 #[inline(always)]
 pub fn blocks(o: Vec3, d: Vec3, s: &Sphere, dist: f32) -> bool {
     let k = setup(o, d, s);
-    // The near root is at least -b - r: a sphere wholly beyond the light cannot block.
-    if behind(&k) || (k.c > 0.0 && -k.b - s.radius >= dist) {
+    if out_of_reach(&k, s.radius, dist) {
         return false;
     }
     let Some(root) = root(d, &k) else {
