@@ -28,7 +28,9 @@ use core::slice;
 
 use crate::intersect::{finish, nearest_in_by, Nearest, NO_HIT_RECORD};
 use crate::types::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere, Texel};
-use crate::{bvh, camera, fused, intersect, lerp, lighting, quantize, reflect, shadows};
+use crate::{
+    accumulate, bvh, camera, fused, intersect, lerp, lighting, mega, quantize, reflect, shadows,
+};
 
 /// The tile pixel of this thread.
 #[inline(always)]
@@ -442,4 +444,53 @@ pub unsafe extern "ptx-kernel" fn shadows_bvh(
     for (w, chunk) in lights.chunks(32).enumerate().take(words) {
         *out.add(w) = bvh::visibility_word(hit, nodes, leaf, chunk);
     }
+}
+
+/// One bounce of forward accumulation: `image[i]` = `layer[i]` composited under it.
+///
+/// # Safety
+/// See the module docs; `image` and `layer` are distinct buffers of `tile_pixels` texels.
+///
+/// # Thread Mapping
+/// One thread per tile pixel (texel).
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn accumulate(
+    params: *const Params,
+    image: *mut Texel,
+    layer: *const Texel,
+) {
+    let p = &*params;
+    let i = pixel_index();
+    if i >= p.tile_pixels() {
+        return;
+    }
+    let px = image.add(i as usize);
+    *px = accumulate::accumulate(*px, *layer.add(i as usize));
+}
+
+/// The whole frame of a pixel in one launch (`--pipeline mega`): the camera ray, then
+/// `*bounces` fused bounces composited forward into `image`, spheres read from global
+/// memory. No rays, hits, masks or layers in memory.
+///
+/// # Safety
+/// See the module docs; `bounces` points at one u32; writes `image[0..tile_pixels]`.
+///
+/// # Thread Mapping
+/// One thread per tile pixel; a thread's loop ends when its ray dies.
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn mega(
+    params: *const Params,
+    bounces: *const u32,
+    spheres: *const Sphere,
+    lights: *const Light,
+    image: *mut Texel,
+) {
+    let p = &*params;
+    let i = pixel_index();
+    if i >= p.tile_pixels() {
+        return;
+    }
+    let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
+    let lights = slice::from_raw_parts(lights, p.num_lights as usize);
+    *image.add(i as usize) = mega::pixel(p, i, *bounces, spheres, lights);
 }

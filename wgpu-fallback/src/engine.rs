@@ -99,6 +99,7 @@ struct Pipelines {
     lighting: wgpu::ComputePipeline,
     reflect: wgpu::ComputePipeline,
     lerp: wgpu::ComputePipeline,
+    accumulate: wgpu::ComputePipeline,
 }
 
 pub struct Engine {
@@ -596,6 +597,17 @@ impl Engine {
         self.dispatch("lerp", Stage::Lerp, &group, f.params.tile_pixels())
     }
 
+    /// Forward accumulation: `layer` composited under `image` (accumulate.wgsl).
+    pub fn accumulate(&mut self, f: &Frame, image: &Layer, layer: &Layer) -> Result<(), WgpuError> {
+        let group = bind(
+            &self.gpu,
+            &self.pipelines.accumulate,
+            "accumulate",
+            &[&f.params_buf, &layer.texels, &image.texels],
+        );
+        self.dispatch("accumulate", Stage::Accumulate, &group, f.params.tile_pixels())
+    }
+
     pub fn clear(&mut self, _f: &Frame, image: &Layer) -> Result<(), WgpuError> {
         self.encoder().clear_buffer(&image.texels, 0, None);
         Ok(())
@@ -806,6 +818,7 @@ impl Pipelines {
             lighting: make(Stage::Lighting, "lighting")?,
             reflect: make(Stage::Reflect, "reflect")?,
             lerp: make(Stage::Lerp, "lerp")?,
+            accumulate: make(Stage::Accumulate, "accumulate")?,
         })
     }
 
@@ -818,6 +831,7 @@ impl Pipelines {
             Stage::Lighting => &self.lighting,
             Stage::Reflect => &self.reflect,
             Stage::Lerp => &self.lerp,
+            Stage::Accumulate => &self.accumulate,
         }
     }
 }

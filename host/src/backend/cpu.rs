@@ -14,8 +14,8 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 use strata_kernels::{
-    bvh, camera, fused, intersect, lerp, lighting, reflect, shadows, Hit, Light, Params, Ray,
-    Sphere, Texel,
+    accumulate, bvh, camera, fused, intersect, lerp, lighting, mega, reflect, shadows, Hit,
+    Light, Params, Ray, Sphere, Texel,
 };
 
 use super::memory::{self, Available};
@@ -259,6 +259,52 @@ impl Backend for CpuBackend {
             .zip(&layer[..n])
             .for_each(|(px, l)| *px = lerp::lerp(*px, *l));
         Ok(())
+    }
+
+    fn accumulate(
+        &mut self,
+        f: &mut CpuFrame,
+        image: &mut Vec<Texel>,
+        layer: &Vec<Texel>,
+    ) -> Result<(), CpuError> {
+        let n = f.pixels();
+        image[..n]
+            .par_iter_mut()
+            .zip(&layer[..n])
+            .for_each(|(px, l)| *px = accumulate::accumulate(*px, *l));
+        Ok(())
+    }
+
+    fn mega(
+        &mut self,
+        f: &mut CpuFrame,
+        image: &mut Vec<Texel>,
+        bounces: u32,
+    ) -> Result<(), CpuError> {
+        let (p, n) = (f.params, f.pixels());
+        let (spheres, lights) = (&f.spheres, &f.lights);
+        image[..n]
+            .par_iter_mut()
+            .enumerate()
+            .for_each(|(i, px)| *px = mega::pixel(&p, i as u32, bounces, spheres, lights));
+        Ok(())
+    }
+
+    fn frame_bytes(&self, f: &CpuFrame) -> Option<u64> {
+        fn bytes<T>(v: &Vec<T>) -> u64 {
+            (v.capacity() * size_of::<T>()) as u64
+        }
+        Some(
+            bytes(&f.spheres)
+                + bytes(&f.lights)
+                + bytes(&f.rays)
+                + bytes(&f.hits)
+                + bytes(&f.mask),
+        )
+    }
+
+    fn layer_bytes(&self, layer: &Vec<Texel>) -> Option<u64> {
+        Some((layer.capacity() * size_of::<Texel>()) as u64)
     }
 
     fn clear(&mut self, _f: &mut CpuFrame, image: &mut Vec<Texel>) -> Result<(), CpuError> {

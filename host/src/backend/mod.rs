@@ -113,16 +113,54 @@ pub enum Pipeline {
     /// One kernel per bounce doing all four (the hit and the shadow mask stay in
     /// registers); still one layer per bounce, unwound by lerp. CPU and CUDA.
     Fused,
+    /// One kernel per frame: the camera and every bounce of a pixel, composited forward
+    /// (implies `--accumulate forward`). The design the paper argues against, kept as a
+    /// comparator. CPU and CUDA.
+    Mega,
 }
 
 impl Pipeline {
-    pub const ALL: [Pipeline; 2] = [Pipeline::Split, Pipeline::Fused];
+    pub const ALL: [Pipeline; 3] = [Pipeline::Split, Pipeline::Fused, Pipeline::Mega];
     pub fn name(self) -> &'static str {
         match self {
             Pipeline::Split => "split",
             Pipeline::Fused => "fused",
+            Pipeline::Mega => "mega",
         }
     }
+}
+
+/// `--accumulate`: how a frame's bounces become the image.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Accumulate {
+    /// The paper's layer stack: one layer per bounce, unwound by lerp from the last.
+    #[default]
+    Stack,
+    /// Each bounce composited into the image as it is made (pixel += w (1 - a) c;
+    /// w *= a): one scratch layer, memory that does not grow with the bounces.
+    Forward,
+    /// Forward where the stack would not fit the device whole (its tile plan would split
+    /// the image because of the layers), else the stack; the command says which.
+    Auto,
+}
+
+impl Accumulate {
+    pub const ALL: [Accumulate; 2] = [Accumulate::Stack, Accumulate::Forward];
+    pub fn name(self) -> &'static str {
+        match self {
+            Accumulate::Stack => "stack",
+            Accumulate::Forward => "forward",
+            Accumulate::Auto => "auto",
+        }
+    }
+}
+
+/// `--pipeline mega` with `--accumulate stack`: the megakernel keeps no layers.
+pub fn check_modes(pipeline: Pipeline, accumulate: Accumulate) -> Result<(), BackendError> {
+    if pipeline == Pipeline::Mega && accumulate == Accumulate::Stack {
+        return Err(BackendError::MegaStack);
+    }
+    Ok(())
 }
 
 /// `--intersect`: how the closest-hit and shadow tests find a sphere's roots
@@ -173,6 +211,11 @@ pub enum BackendError {
         pipeline: &'static str,
         backend: &'static str,
     },
+    #[error(
+        "--pipeline mega cannot use --accumulate stack: the megakernel composites every \
+         bounce forward and keeps no layers (use --accumulate forward or auto)"
+    )]
+    MegaStack,
     #[cfg(feature = "cuda")]
     #[error(transparent)]
     Cuda(#[from] cuda::CudaError),
@@ -186,6 +229,7 @@ pub enum BackendError {
 pub struct Served<B: Backend> {
     pub backend: B,
     pipeline: Pipeline,
+    accumulate: Accumulate,
     session: Option<Session<B>>,
 }
 
@@ -194,8 +238,14 @@ impl<B: Backend> Served<B> {
         Served {
             backend,
             pipeline: Pipeline::Split,
+            accumulate: Accumulate::Stack,
             session: None,
         }
+    }
+
+    /// The kept session (the last render's), if any.
+    pub fn session(&self) -> Option<&Session<B>> {
+        self.session.as_ref()
     }
 
     /// Renders `scene` into `out` in the kept session, or in a new one (which is then
@@ -209,11 +259,12 @@ impl<B: Backend> Served<B> {
     ) -> Result<HostTimes, B::Error> {
         let start = std::time::Instant::now();
         let session = match &mut self.session {
-            Some(s) if s.fits(scene, self.pipeline) => s,
+            Some(s) if s.fits_with(scene, self.pipeline, self.accumulate) => s,
             slot => {
                 // The old session's buffers go before the new ones are allocated.
                 *slot = None;
-                slot.insert(Session::open(&mut self.backend, scene, self.pipeline)?)
+                let (b, p, a) = (&mut self.backend, self.pipeline, self.accumulate);
+                slot.insert(Session::open_with(b, scene, p, a)?)
             }
         };
         let opened = start.elapsed();
@@ -349,7 +400,7 @@ impl AnyBackend {
             AnyBackend::Cuda(b) => b.pipeline = pipeline,
             #[cfg(feature = "wgpu")]
             AnyBackend::Wgpu(b) => {
-                if pipeline != Pipeline::Split {
+                if pipeline == Pipeline::Fused || pipeline == Pipeline::Mega {
                     return Err(BackendError::NoPipeline {
                         pipeline: pipeline.name(),
                         backend: "wgpu",
@@ -359,6 +410,49 @@ impl AnyBackend {
             }
         }
         Ok(())
+    }
+
+    /// Composites the bounces as `accumulate` from the next render on (`auto` is
+    /// resolved when the session opens: [`Self::accumulate_chosen`]).
+    pub fn set_accumulate(&mut self, accumulate: Accumulate) {
+        match self {
+            AnyBackend::Cpu(b) => b.accumulate = accumulate,
+            #[cfg(feature = "cuda")]
+            AnyBackend::Cuda(b) => b.accumulate = accumulate,
+            #[cfg(feature = "wgpu")]
+            AnyBackend::Wgpu(b) => b.accumulate = accumulate,
+        }
+    }
+
+    /// How the last render composited its bounces (never `auto`), and why where `auto`
+    /// chose it; None before any render.
+    pub fn accumulate_chosen(&self) -> Option<(Accumulate, Option<String>)> {
+        fn of<B: Backend>(b: &Served<B>) -> Option<(Accumulate, Option<String>)> {
+            b.session()
+                .map(|s| (s.accumulate(), s.accumulate_reason().map(str::to_string)))
+        }
+        match self {
+            AnyBackend::Cpu(b) => of(b),
+            #[cfg(feature = "cuda")]
+            AnyBackend::Cuda(b) => of(b),
+            #[cfg(feature = "wgpu")]
+            AnyBackend::Wgpu(b) => of(b),
+        }
+    }
+
+    /// Bytes the kept session allocated (frame and layers), where the backend counts
+    /// them (the CPU and CUDA backends do).
+    pub fn session_bytes(&self) -> Option<u64> {
+        fn of<B: Backend>(b: &Served<B>) -> Option<u64> {
+            b.session()?.allocated_bytes(&b.backend)
+        }
+        match self {
+            AnyBackend::Cpu(b) => of(b),
+            #[cfg(feature = "cuda")]
+            AnyBackend::Cuda(b) => of(b),
+            #[cfg(feature = "wgpu")]
+            AnyBackend::Wgpu(b) => of(b),
+        }
     }
 
     pub fn describe(&self) -> String {
@@ -564,6 +658,30 @@ pub trait Backend {
         frame: &mut Self::Frame,
         layer: &mut Self::Layer,
     ) -> Result<(), Self::Error>;
+    /// Forward accumulation: `layer` composited under `image`, every texel of the tile
+    /// (kernels-ptx/src/stages/accumulate.rs).
+    fn accumulate(
+        &mut self,
+        frame: &mut Self::Frame,
+        image: &mut Self::Layer,
+        layer: &Self::Layer,
+    ) -> Result<(), Self::Error>;
+    /// The megakernel: the camera and `bounces` bounces of every tile pixel composited
+    /// forward into `image` in one launch (kernels-ptx/src/stages/mega.rs).
+    fn mega(
+        &mut self,
+        frame: &mut Self::Frame,
+        image: &mut Self::Layer,
+        bounces: u32,
+    ) -> Result<(), Self::Error>;
+    /// Bytes of device (or host) memory `frame` holds, where the backend counts them.
+    fn frame_bytes(&self, _frame: &Self::Frame) -> Option<u64> {
+        None
+    }
+    /// Bytes `layer` holds, where the backend counts them.
+    fn layer_bytes(&self, _layer: &Self::Layer) -> Option<u64> {
+        None
+    }
     /// image = lerp(image, layer), every texel of the tile.
     fn lerp(
         &mut self,

@@ -132,6 +132,17 @@ impl Backend for WgpuBackend {
     ) -> Result<(), WgpuError> {
         self.engine.lerp(frame, image, layer)
     }
+    fn accumulate(
+        &mut self,
+        frame: &mut Frame,
+        image: &mut Layer,
+        layer: &Layer,
+    ) -> Result<(), WgpuError> {
+        self.engine.accumulate(frame, image, layer)
+    }
+    fn mega(&mut self, _frame: &mut Frame, _image: &mut Layer, _bounces: u32) -> Result<(), WgpuError> {
+        Err(WgpuError::Unsupported("the mega pipeline"))
+    }
     fn clear(&mut self, frame: &mut Frame, image: &mut Layer) -> Result<(), WgpuError> {
         self.engine.clear(frame, image)
     }

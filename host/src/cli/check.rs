@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context;
-use strata::backend::{AnyBackend, BackendKind, Layout, Pipeline};
+use strata::backend::{Accumulate, AnyBackend, BackendKind, Layout, Pipeline};
 use strata::image_io::Image;
 use strata::metrics::{Comparison, Tolerance};
 use strata::reference::recursive;
@@ -34,6 +34,10 @@ pub struct CheckArgs {
     /// Fail when the wgpu backend cannot be opened instead of reporting it skipped.
     #[arg(long)]
     pub require_wgpu: bool,
+    /// How every backend's main rows composite the bounces (default stack); the other
+    /// accumulation and the megakernel are checked beside them on the naive layout.
+    #[arg(long, value_enum, default_value_t = Accumulate::Stack)]
+    pub accumulate: Accumulate,
 }
 
 pub fn run(a: CheckArgs) -> anyhow::Result<()> {
@@ -70,18 +74,22 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
         Ok(())
     };
 
+    let acc = a.accumulate;
     let mut cpu_bvh = AnyBackend::open(BackendKind::Cpu, Layout::Bvh)?;
+    cpu_bvh.set_accumulate(acc);
     let tree = timed(&mut cpu_bvh, &gpu, "cpu bvh")?;
     row("cpu bvh", &tree, &reference, "reference")?;
     // The sphere loop on the CPU tests every sphere for every ray: left out where that
     // would take minutes (the bvh row above is the same image, bit for bit, when run).
     if scene.spheres.len() <= CPU_SPHERE_LOOP_MAX {
         let mut cpu = AnyBackend::open(BackendKind::Cpu, Layout::Naive)?;
+        cpu.set_accumulate(acc);
         let image = timed(&mut cpu, &gpu, "cpu")?;
         row("cpu layered", &image, &reference, "reference")?;
         row("cpu bvh", &tree, &image, "cpu layered")?;
         let fused = other_pipelines(&mut cpu, &gpu, "cpu", &image, &mut row)?;
         row("cpu fused", &fused, &reference, "reference")?;
+        accumulations(&mut cpu, &gpu, "cpu", acc, &image, &reference, &mut row)?;
     } else {
         println!(
             "  cpu layered        left out: {} spheres > {CPU_SPHERE_LOOP_MAX} (the sphere loop would take minutes)",
@@ -102,12 +110,16 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
             let label = format!("{name} {}", layout.name());
             match AnyBackend::open(kind, layout) {
                 Ok(mut b) => {
+                    b.set_accumulate(acc);
                     let image = timed(&mut b, &gpu, &label)?;
                     row(&label, &image, &reference, "reference")?;
                     // The fused pipeline reads the spheres as the naive layout does.
                     if layout == Layout::Naive && kind == BackendKind::Cuda {
                         let fused = other_pipelines(&mut b, &gpu, &name, &image, &mut row)?;
                         row(&format!("{name} fused"), &fused, &reference, "reference")?;
+                    }
+                    if layout == Layout::Naive {
+                        accumulations(&mut b, &gpu, &name, acc, &image, &reference, &mut row)?;
                     }
                     images.push((label, image));
                 }
@@ -182,6 +194,41 @@ fn other_pipelines(
         &format!("{name} split"),
     )?;
     Ok(fused)
+}
+
+/// The rows of the accumulation other than `asked` (whose image is `main`), and of the
+/// megakernel where the backend has it: each against `main` and the reference.
+fn accumulations(
+    b: &mut AnyBackend,
+    gpu: &GpuScene,
+    name: &str,
+    asked: Accumulate,
+    main: &Image,
+    reference: &Image,
+    row: &mut impl FnMut(&str, &Image, &Image, &str) -> anyhow::Result<()>,
+) -> anyhow::Result<()> {
+    let main_label = format!("{name} {}", asked.name());
+    let other = match asked {
+        Accumulate::Forward => Accumulate::Stack,
+        _ => Accumulate::Forward,
+    };
+    let label = format!("{name} {}", other.name());
+    b.set_accumulate(other);
+    let image = timed(b, gpu, &label)?;
+    row(&label, &image, reference, "reference")?;
+    row(&label, &image, main, &main_label)?;
+    // The megakernel: CPU and CUDA.
+    if b.kind() != BackendKind::Wgpu {
+        b.set_pipeline(Pipeline::Mega)?;
+        b.set_accumulate(Accumulate::Forward);
+        let label = format!("{name} mega");
+        let mega = timed(b, gpu, &label)?;
+        row(&label, &mega, reference, "reference")?;
+        row(&label, &mega, main, &main_label)?;
+        b.set_pipeline(Pipeline::Split)?;
+    }
+    b.set_accumulate(asked);
+    Ok(())
 }
 
 /// One render, with its wall (and device, where measured) time printed.

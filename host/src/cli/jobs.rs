@@ -82,6 +82,14 @@ pub struct Settings {
     pub pipeline: String,
     pub intersect: String,
     pub bounces: u32,
+    /// `--accumulate` as rendered (stack or forward); sidecars from before it was
+    /// recorded were rendered with the stack.
+    #[serde(default = "stack")]
+    pub accumulate: String,
+}
+
+fn stack() -> String {
+    "stack".into()
 }
 
 /// Where a tile's sidecar lives: the tile's file name with `.json` appended.
@@ -106,6 +114,7 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
         );
     }
     super::options::check(a.algorithm, a.backend, a.layout.as_slice())?;
+    let accumulate = super::render::accumulate_for(a.pipeline, a.accumulate)?;
     let scene_bytes =
         std::fs::read(&a.scene).with_context(|| format!("cannot read {}", a.scene.display()))?;
     let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
@@ -132,6 +141,7 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
         l => l,
     };
     b.set_pipeline(a.pipeline)?;
+    b.set_accumulate(accumulate);
     let gpu = a.intersect.apply(GpuScene::new(&scene, bounces));
     let band = rows(tile.index, tile.count, scene.height);
     let bar = super::progress::start(
@@ -172,6 +182,11 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
             pipeline: a.pipeline.name().into(),
             intersect: a.intersect.name().into(),
             bounces,
+            accumulate: b
+                .accumulate_chosen()
+                .map_or(accumulate, |(chosen, _)| chosen)
+                .name()
+                .into(),
         },
         tile: tile.index,
         tiles: tile.count,

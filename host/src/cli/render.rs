@@ -1,7 +1,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use strata::backend::{AnyBackend, BackendKind, Intersect, Layout, Pipeline};
+use strata::backend::{Accumulate, AnyBackend, BackendKind, Intersect, Layout, Pipeline};
 use strata::image_io::{Format, Outputs, Rendered};
 use strata::scene::{self, gpu::GpuScene, Scene, MAX_BOUNCES};
 
@@ -36,9 +36,16 @@ pub struct RenderArgs {
     #[arg(long, value_enum)]
     pub layout: Option<Layout>,
     /// How the stages of a bounce are launched (split: the paper's kernels; fused: one
-    /// kernel per bounce, CPU and CUDA).
+    /// kernel per bounce, CPU and CUDA; mega: one kernel per frame, composited forward,
+    /// CPU and CUDA).
     #[arg(long, value_enum, default_value_t = Pipeline::Split)]
     pub pipeline: Pipeline,
+    /// How the bounces become the image (stack: the paper's layers, unwound by lerp;
+    /// forward: composited as they come, memory that does not grow with the bounces;
+    /// auto: forward where the stack would not fit whole, said on stderr). Default
+    /// stack, forward with --pipeline mega.
+    #[arg(long, value_enum)]
+    pub accumulate: Option<Accumulate>,
     /// How the layered stages find sphere roots (textbook: the naive quadratic, to compare).
     #[arg(long, value_enum, default_value_t = Intersect::Robust)]
     pub intersect: Intersect,
@@ -88,6 +95,28 @@ pub struct Layered {
     pub layout: Layout,
     pub pipeline: Pipeline,
     pub intersect: Intersect,
+    pub accumulate: Accumulate,
+}
+
+/// The accumulation of `--accumulate` (None: stack, or forward for mega), refusing
+/// `--pipeline mega --accumulate stack`.
+pub fn accumulate_for(
+    pipeline: Pipeline,
+    accumulate: Option<Accumulate>,
+) -> anyhow::Result<Accumulate> {
+    let a = accumulate.unwrap_or(match pipeline {
+        Pipeline::Mega => Accumulate::Forward,
+        _ => Accumulate::Stack,
+    });
+    strata::backend::check_modes(pipeline, a)?;
+    Ok(a)
+}
+
+/// Says on stderr what `--accumulate auto` chose for the last render of `b`, and why.
+pub fn say_accumulate(b: &AnyBackend) {
+    if let Some((chosen, Some(why))) = b.accumulate_chosen() {
+        eprintln!("strata: --accumulate auto: {} ({why})", chosen.name());
+    }
 }
 
 /// Renders `scene` with `algorithm` (the CPU-only algorithms refuse a GPU backend rather
@@ -127,12 +156,14 @@ pub fn render_progress(
                 eprintln!("strata: {chose}");
             }
             b.set_pipeline(how.pipeline)?;
+            b.set_accumulate(how.accumulate);
             let gpu = how.intersect.apply(GpuScene::new(scene, bounces));
             let image = if rgb8 {
                 Rendered::Rgb8(b.render_rgb8_progress(&gpu, progress)?.0)
             } else {
                 Rendered::Float(b.render_progress(&gpu, progress)?.0)
             };
+            say_accumulate(&b);
             (image, b.describe())
         }
     })
@@ -143,6 +174,10 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
         return super::jobs::render_tile(&a, tile);
     }
     super::options::check(a.algorithm, a.backend, a.layout.as_slice())?;
+    let accumulate = accumulate_for(a.pipeline, a.accumulate)?;
+    if a.algorithm != Algorithm::Layered && a.accumulate.is_some() {
+        anyhow::bail!("--accumulate applies to --algorithm layered only");
+    }
     let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
     // Every output is checked and its temporary file created before the render, so a
     // path that cannot be written fails now, not after a long render.
@@ -181,6 +216,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
             layout: a.layout.unwrap_or_default(),
             pipeline: a.pipeline,
             intersect: a.intersect,
+            accumulate,
         },
         // Only a PNG is asked for: the GPU backends quantise on the device.
         a.float_out.is_none() && Format::from_extension(&a.output)? == Format::Png,

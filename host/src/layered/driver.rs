@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use strata_kernels::Params;
 
-use crate::backend::{Backend, Pipeline};
+use crate::backend::{Accumulate, Backend, Pipeline};
 use crate::image_io::Image;
 use crate::scene::gpu::GpuScene;
 
@@ -80,10 +80,12 @@ struct Shape {
     spheres: usize,
     lights: usize,
     pipeline: Pipeline,
+    /// As asked (`auto` included): a session opened for auto serves auto again.
+    accumulate: Accumulate,
 }
 
 impl Shape {
-    fn of(scene: &GpuScene, pipeline: Pipeline) -> Shape {
+    fn of(scene: &GpuScene, pipeline: Pipeline, accumulate: Accumulate) -> Shape {
         Shape {
             width: scene.params.width,
             height: scene.params.height,
@@ -91,6 +93,7 @@ impl Shape {
             spheres: scene.spheres.len(),
             lights: scene.lights.len(),
             pipeline,
+            accumulate,
         }
     }
 }
@@ -105,7 +108,12 @@ pub struct Session<B: Backend> {
     /// The scene on the device now, to skip uploading it again.
     uploaded: GpuScene,
     frame: B::Frame,
-    /// One layer per bounce.
+    /// How the bounces are composited (stack or forward, `auto` resolved).
+    accumulate: Accumulate,
+    /// Why `auto` chose `accumulate`.
+    reason: Option<String>,
+    /// One layer per bounce (the stack); one scratch layer reused by every bounce
+    /// (forward); none (mega).
     stack: Vec<B::Layer>,
     /// The image being unwound.
     image: B::Layer,
@@ -115,12 +123,63 @@ impl<B: Backend> Session<B> {
     /// Plans the tiles, uploads `scene` and allocates the frame and the layer stack, for
     /// bounces launched as `pipeline`.
     pub fn open(backend: &mut B, scene: &GpuScene, pipeline: Pipeline) -> Result<Self, B::Error> {
-        let shape = Shape::of(scene, pipeline);
+        let accumulate = match pipeline {
+            Pipeline::Mega => Accumulate::Forward,
+            _ => Accumulate::Stack,
+        };
+        Self::open_with(backend, scene, pipeline, accumulate)
+    }
+
+    /// [`Session::open`] compositing the bounces as `accumulate`; `--pipeline mega`
+    /// composites forward whatever is asked (the CLI refuses mega with stack before).
+    /// `auto` takes forward when the stack's tile plan would split the image, else the
+    /// stack.
+    pub fn open_with(
+        backend: &mut B,
+        scene: &GpuScene,
+        pipeline: Pipeline,
+        accumulate: Accumulate,
+    ) -> Result<Self, B::Error> {
+        let shape = Shape::of(scene, pipeline, accumulate);
         let total = shape.width as u64 * shape.height as u64;
-        let tile_pixels = backend.max_tile_pixels(scene, shape.layers)?.min(total);
+        let mut reason = None;
+        let chosen = match (pipeline, accumulate) {
+            (Pipeline::Mega, _) => Accumulate::Forward,
+            (_, Accumulate::Auto) => {
+                let stack = backend.max_tile_pixels(scene, shape.layers);
+                match stack {
+                    Ok(tile) if tile >= total => {
+                        reason = Some(format!("the stack of {} layers fits", shape.layers));
+                        Accumulate::Stack
+                    }
+                    Ok(tile) => {
+                        reason = Some(format!(
+                            "the stack of {} layers would split the image into tiles of {tile} pixels",
+                            shape.layers
+                        ));
+                        Accumulate::Forward
+                    }
+                    Err(_) => {
+                        reason = Some(format!(
+                            "the stack of {} layers does not fit at all",
+                            shape.layers
+                        ));
+                        Accumulate::Forward
+                    }
+                }
+            }
+            (_, a) => a,
+        };
+        // Forward keeps one scratch layer for every bounce; mega none.
+        let layers = match (pipeline, chosen) {
+            (Pipeline::Mega, _) => 0,
+            (_, Accumulate::Forward) => 1,
+            _ => shape.layers,
+        };
+        let tile_pixels = backend.max_tile_pixels(scene, layers)?.min(total);
         let frame = backend.begin(scene, tile_pixels)?;
-        let mut stack = Vec::with_capacity(shape.layers as usize);
-        for _ in 0..shape.layers {
+        let mut stack = Vec::with_capacity(layers as usize);
+        for _ in 0..layers {
             stack.push(backend.new_layer(&frame)?);
         }
         let image = backend.new_layer(&frame)?;
@@ -129,14 +188,52 @@ impl<B: Backend> Session<B> {
             tile_pixels,
             uploaded: scene.clone(),
             frame,
+            accumulate: chosen,
+            reason,
             stack,
             image,
         })
     }
 
-    /// Whether this session's buffers serve `scene` launched as `pipeline`.
+    /// Whether this session's buffers serve `scene` launched as `pipeline` (with the
+    /// accumulation [`Session::open`] gives it).
     pub fn fits(&self, scene: &GpuScene, pipeline: Pipeline) -> bool {
-        self.shape == Shape::of(scene, pipeline)
+        let accumulate = match pipeline {
+            Pipeline::Mega => Accumulate::Forward,
+            _ => Accumulate::Stack,
+        };
+        self.fits_with(scene, pipeline, accumulate)
+    }
+
+    /// Whether this session's buffers serve `scene` launched as `pipeline` and
+    /// composited as `accumulate` (as asked: `auto` is served by a session opened so).
+    pub fn fits_with(&self, scene: &GpuScene, pipeline: Pipeline, accumulate: Accumulate) -> bool {
+        self.shape == Shape::of(scene, pipeline, accumulate)
+    }
+
+    /// How this session composites the bounces: stack or forward.
+    pub fn accumulate(&self) -> Accumulate {
+        self.accumulate
+    }
+
+    /// Why `--accumulate auto` chose [`Session::accumulate`]; None where it was asked.
+    pub fn accumulate_reason(&self) -> Option<&str> {
+        self.reason.as_deref()
+    }
+
+    /// The pixels of one tile (the whole image when it fits).
+    pub fn tile_pixels(&self) -> u64 {
+        self.tile_pixels
+    }
+
+    /// Bytes the session's frame, layers and image hold, as the backend counts them
+    /// (None where it does not).
+    pub fn allocated_bytes(&self, backend: &B) -> Option<u64> {
+        let mut bytes = backend.frame_bytes(&self.frame)?;
+        for layer in self.stack.iter().chain(std::iter::once(&self.image)) {
+            bytes += backend.layer_bytes(layer)?;
+        }
+        Some(bytes)
     }
 
     /// Renders `scene` (of the session's shape, see [`Session::fits`]) into `out`,
@@ -177,15 +274,16 @@ impl<B: Backend> Session<B> {
             *slot += now - clock;
             clock = now;
         };
+        let (pipeline, accumulate) = (self.shape.pipeline, self.shape.accumulate);
         assert!(
-            self.fits(scene, self.shape.pipeline),
+            self.fits_with(scene, pipeline, accumulate),
             "a session renders scenes of its own shape"
         );
         if !same_scene(&self.uploaded, scene) {
             if backend.update(&mut self.frame, scene)? {
                 self.uploaded = scene.clone();
             } else {
-                *self = Session::open(backend, scene, self.shape.pipeline)?;
+                *self = Session::open_with(backend, scene, pipeline, accumulate)?;
             }
         }
         backend.start_frame(&mut self.frame)?;
@@ -197,7 +295,7 @@ impl<B: Backend> Session<B> {
         // A band is rendered once per job, so it is never recorded.
         let whole = rows == (0..p.height);
         let replayable = tiles.len() == 1 && whole;
-        let layers = self.stack.len() as u64;
+        let layers = self.shape.layers as u64;
         let steps = tiles.len() as u64 * (layers + 1);
         let mut done = 0;
         for (x, band_y, w, h) in tiles {
@@ -254,6 +352,9 @@ impl<B: Backend> Session<B> {
         lights: bool,
         bounced: &mut dyn FnMut(),
     ) -> Result<(), B::Error> {
+        if self.accumulate == Accumulate::Forward {
+            return self.issue_tile_forward(backend, lights, bounced);
+        }
         let frame = &mut self.frame;
         let layers = self.stack.len();
         backend.camera(frame)?;
@@ -278,10 +379,51 @@ impl<B: Backend> Session<B> {
                     bounced();
                 }
             }
+            Pipeline::Mega => unreachable!("mega composites forward"),
         }
         backend.clear(frame, &mut self.image)?;
         for layer in self.stack.iter().rev() {
             backend.lerp(frame, &mut self.image, layer)?;
+        }
+        Ok(())
+    }
+
+    /// [`Session::issue_tile`] composited forward: the image is cleared first and each
+    /// bounce's layer (the one scratch layer) is accumulated into it straight away; the
+    /// megakernel does all of it in one launch.
+    fn issue_tile_forward(
+        &mut self,
+        backend: &mut B,
+        lights: bool,
+        bounced: &mut dyn FnMut(),
+    ) -> Result<(), B::Error> {
+        let frame = &mut self.frame;
+        let image = &mut self.image;
+        let layers = self.shape.layers;
+        backend.clear(frame, image)?;
+        if self.shape.pipeline == Pipeline::Mega {
+            backend.mega(frame, image, layers)?;
+            (0..layers).for_each(|_| bounced());
+            return Ok(());
+        }
+        let scratch = &mut self.stack[0];
+        backend.camera(frame)?;
+        for bounce in 0..layers {
+            match self.shape.pipeline {
+                Pipeline::Fused => backend.fused_bounce(frame, scratch)?,
+                _ => {
+                    backend.intersect(frame)?;
+                    if lights {
+                        backend.shadows(frame)?;
+                    }
+                    backend.lighting(frame, scratch)?;
+                    if bounce + 1 < layers {
+                        backend.reflect(frame)?;
+                    }
+                }
+            }
+            backend.accumulate(frame, image, scratch)?;
+            bounced();
         }
         Ok(())
     }

@@ -2,12 +2,14 @@
 //! (kernels-ptx/src/stages/X.rs, wgpu-fallback/shaders/X.wgsl). Each takes one pixel's
 //! data and returns that pixel's result; looping over pixels is the caller's business.
 
+pub mod accumulate;
 pub mod bvh;
 pub mod camera;
 pub mod fused;
 pub mod intersect;
 pub mod lerp;
 pub mod lighting;
+pub mod mega;
 pub mod quantize;
 pub mod reflect;
 pub mod shadows;

@@ -54,7 +54,7 @@ pub fn ptx_arity(kernel: &str) -> Option<usize> {
 
 /// The buffers the host passes to each kernel (mod.rs), checked against the PTX's own
 /// parameter lists when the module loads and by a test without a GPU.
-pub const ARITY: [(&str, usize); 12] = [
+pub const ARITY: [(&str, usize); 14] = [
     ("camera", 2),
     ("intersect_naive", 4),
     ("intersect_incremental", 4),
@@ -67,6 +67,8 @@ pub const ARITY: [(&str, usize); 12] = [
     ("bounce_fused", 5),
     ("intersect_bvh", 8),
     ("shadows_bvh", 7),
+    ("accumulate", 3),
+    ("mega", 5),
 ];
 
 /// The host's parameter count of `kernel`.
@@ -88,6 +90,8 @@ pub struct Kernels {
     pub bounce_fused: CudaFunction,
     pub intersect_bvh: CudaFunction,
     pub shadows_bvh: CudaFunction,
+    pub accumulate: CudaFunction,
+    pub mega: CudaFunction,
     /// Kept so the functions stay valid (cudarc also holds it through each function).
     _module: Arc<CudaModule>,
 }
@@ -134,6 +138,8 @@ impl Kernels {
             bounce_fused: f("bounce_fused")?,
             intersect_bvh: f("intersect_bvh")?,
             shadows_bvh: f("shadows_bvh")?,
+            accumulate: f("accumulate")?,
+            mega: f("mega")?,
             _module: module,
         })
     }

@@ -128,6 +128,10 @@ pub struct CudaFrame {
     graph: Option<CudaGraph>,
     /// The hierarchy, for the bvh layout only.
     bvh: Option<CudaBvh>,
+    /// The megakernel's bounce count (one u32; `bounces_host` on the host), uploaded in
+    /// `begin` so that a recorded frame never copies from the host mid-capture.
+    bounces: DeviceBuffer<u32>,
+    bounces_host: u32,
 }
 
 /// The bvh layout's buffers (host/src/bvh.rs), uploaded once per render.
@@ -436,6 +440,8 @@ impl Backend for CudaBackend {
             capacity: tile_pixels,
             shared_spheres,
             graph: None,
+            bounces: DeviceBuffer::from_slice(s, "bounce count", &[scene.traced_layers()])?,
+            bounces_host: scene.traced_layers(),
             bvh: match self.layout {
                 Layout::Bvh => {
                     let b = scene.bvh();
@@ -628,6 +634,64 @@ impl Backend for CudaBackend {
         let px = f.params_host.tile_pixels() as u64;
         let args = [&f.params.bytes, &image.texels.bytes, &layer.texels.bytes];
         self.launch("lerp", "lerp", &k, px, 0, &args)
+    }
+
+    fn accumulate(
+        &mut self,
+        f: &mut CudaFrame,
+        image: &mut CudaLayer,
+        layer: &CudaLayer,
+    ) -> Result<(), CudaError> {
+        let k = self.kernels.accumulate.clone();
+        let px = f.params_host.tile_pixels() as u64;
+        let args = [&f.params.bytes, &image.texels.bytes, &layer.texels.bytes];
+        self.launch("accumulate", "accumulate", &k, px, 0, &args)
+    }
+
+    fn mega(
+        &mut self,
+        f: &mut CudaFrame,
+        image: &mut CudaLayer,
+        bounces: u32,
+    ) -> Result<(), CudaError> {
+        if bounces != f.bounces_host {
+            f.bounces.upload(&self.stream, &[bounces])?;
+            f.bounces_host = bounces;
+        }
+        let k = self.kernels.mega.clone();
+        let px = f.params_host.tile_pixels() as u64;
+        let args = [
+            &f.params.bytes,
+            &f.bounces.bytes,
+            &f.spheres.bytes,
+            &f.lights.bytes,
+            &image.texels.bytes,
+        ];
+        self.launch("mega", "mega", &k, px, 0, &args)
+    }
+
+    fn frame_bytes(&self, f: &CudaFrame) -> Option<u64> {
+        fn b<T: bytemuck::Pod>(d: &DeviceBuffer<T>) -> u64 {
+            (d.len() * size_of::<T>()) as u64
+        }
+        let mut bytes = b(&f.params)
+            + b(&f.spheres)
+            + b(&f.lights)
+            + b(&f.rays)
+            + b(&f.hits)
+            + b(&f.mask)
+            + b(&f.bounces);
+        if let Some(r) = &f.rgba8 {
+            bytes += b(r);
+        }
+        if let Some(t) = &f.bvh {
+            bytes += b(&t.nodes) + b(&t.node_count) + b(&t.spheres) + b(&t.ids);
+        }
+        Some(bytes)
+    }
+
+    fn layer_bytes(&self, layer: &CudaLayer) -> Option<u64> {
+        Some((layer.texels.len() * size_of::<Texel>()) as u64)
     }
 
     fn clear(&mut self, _f: &mut CudaFrame, image: &mut CudaLayer) -> Result<(), CudaError> {
