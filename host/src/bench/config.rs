@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::backend::{BackendKind, Layout, Pipeline};
+use crate::backend::{Accumulate, BackendKind, Layout, Pipeline};
 
 /// The algorithm of a row.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -35,10 +35,18 @@ pub struct Config {
     /// image a PNG holds, quantised on the device by the GPU backends).
     #[serde(default = "f32_output")]
     pub output: String,
+    /// How the bounces become the image: "stack" (the layer stack, unwound by lerp) or
+    /// "forward" (composited as they come; the megakernel's only way).
+    #[serde(default = "stack")]
+    pub accumulate: String,
 }
 
 fn f32_output() -> String {
     "f32".into()
+}
+
+fn stack() -> String {
+    Accumulate::Stack.name().into()
 }
 
 impl Config {
@@ -51,6 +59,7 @@ impl Config {
             precision: "f64".into(),
             bounces,
             output: f32_output(),
+            accumulate: stack(),
         }
     }
 
@@ -63,6 +72,7 @@ impl Config {
             precision: "f32".into(),
             bounces,
             output: f32_output(),
+            accumulate: stack(),
         }
     }
 
@@ -79,13 +89,35 @@ impl Config {
             precision: "f32".into(),
             bounces,
             output: f32_output(),
+            accumulate: stack(),
         }
     }
 
-    /// This layered configuration with the bounces launched as `pipeline`.
+    /// This layered configuration with the bounces launched as `pipeline` (mega:
+    /// composited forward).
     pub fn with_pipeline(mut self, pipeline: Pipeline) -> Config {
         self.pipeline = pipeline.name().into();
+        if pipeline == Pipeline::Mega {
+            self.accumulate = Accumulate::Forward.name().into();
+        }
         self
+    }
+
+    /// This layered configuration compositing the bounces as `accumulate` (stack or
+    /// forward; the megakernel stays forward).
+    pub fn with_accumulate(mut self, accumulate: Accumulate) -> Config {
+        if self.pipeline != Pipeline::Mega.name() {
+            self.accumulate = accumulate.name().into();
+        }
+        self
+    }
+
+    /// The accumulation of a layered configuration.
+    pub fn accumulate_kind(&self) -> Accumulate {
+        Accumulate::ALL
+            .into_iter()
+            .find(|a| a.name() == self.accumulate)
+            .unwrap_or_default()
     }
 
     /// This layered configuration reading back the 8-bit image.
@@ -112,6 +144,9 @@ impl Config {
                 parts.push(&self.backend);
                 parts.extend(self.layout.as_deref());
                 parts.push(&self.pipeline);
+                if self.accumulate != stack() {
+                    parts.push(&self.accumulate);
+                }
             }
         }
         parts.push(&self.precision);
@@ -173,6 +208,16 @@ pub fn all(bounces: u32) -> Vec<Config> {
     v.push(
         Config::layered(BackendKind::Cuda, Layout::Naive, bounces).with_pipeline(Pipeline::Fused),
     );
+    // Forward accumulation and the megakernel, on the naive layout's sphere loop.
+    let forward = Accumulate::Forward;
+    for kind in [BackendKind::Cpu, BackendKind::Cuda, BackendKind::Wgpu] {
+        let naive = Config::layered(kind, Layout::Naive, bounces);
+        v.push(naive.clone().with_accumulate(forward));
+        if kind != BackendKind::Wgpu {
+            v.push(naive.clone().with_pipeline(Pipeline::Fused).with_accumulate(forward));
+            v.push(naive.with_pipeline(Pipeline::Mega));
+        }
+    }
     v
 }
 
@@ -189,6 +234,8 @@ mod tests {
         assert_eq!(names[4], "cpu/bvh/split/f32/b3");
         assert_eq!(names[5], "cuda/naive/split/f32/b3");
         assert_eq!(names[9], "cuda/naive/split/f32/rgb8/b3");
+        assert!(names.contains(&"cuda/naive/mega/forward/f32/b3".to_string()));
+        assert!(names.contains(&"wgpu/naive/split/forward/f32/b3".to_string()));
         names.sort();
         names.dedup();
         assert_eq!(names.len(), configs.len());

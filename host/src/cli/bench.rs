@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use strata::backend::{BackendKind, Layout, Pipeline};
+use strata::backend::{Accumulate, BackendKind, Layout, Pipeline};
 use strata::bench::config::{self, Algo, Config};
 use strata::bench::peer::{self, PeerSpec};
 use strata::bench::record::{Machine, SceneInfo, Speedup};
@@ -54,6 +54,10 @@ pub struct BenchArgs {
     /// Pipelines of the layered rows (repeatable); default: split.
     #[arg(long, value_enum)]
     pub pipeline: Vec<Pipeline>,
+    /// Accumulations of the layered rows (repeatable: stack, forward); default: stack.
+    /// The mega pipeline's rows are always forward.
+    #[arg(long, value_enum)]
+    pub accumulate: Vec<Accumulate>,
     /// Also time each layered row reading back the 8-bit image (quantised on the device),
     /// as `render` does when only a PNG is asked for.
     #[arg(long)]
@@ -112,9 +116,13 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
             && a.layout.is_empty()
             && a.algorithm.is_empty()
             && a.pipeline.is_empty()
+            && a.accumulate.is_empty()
             && !a.rgb8)
     {
         return Ok(config::all(bounces));
+    }
+    if a.accumulate.contains(&Accumulate::Auto) {
+        anyhow::bail!("--accumulate auto means nothing to bench: name stack or forward");
     }
     if a.backend.contains(&BackendKind::Auto) {
         anyhow::bail!("--backend auto means nothing to bench: name cpu, cuda or wgpu");
@@ -159,6 +167,11 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                 } else {
                     a.layout.clone()
                 };
+                let accumulates = if a.accumulate.is_empty() {
+                    vec![Accumulate::Stack]
+                } else {
+                    a.accumulate.clone()
+                };
                 let pipelines = if a.pipeline.is_empty() {
                     vec![Pipeline::Split]
                 } else {
@@ -175,24 +188,30 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                         _ => &layouts,
                     };
                     for &l in layouts {
-                        // The fused pipeline exists on the CPU and CUDA only, and reads the
-                        // spheres as the naive layout does (the CPU's loop).
+                        // The fused and mega pipelines exist on the CPU and CUDA only, and
+                        // read the spheres as the naive layout does (the CPU's loop).
                         let fused = kind != BackendKind::Wgpu && l == Layout::Naive;
                         let pipelines =
                             pipelines.iter().filter(|&&p| p == Pipeline::Split || fused);
                         for &p in pipelines {
-                            let c = Config::layered(kind, l, bounces).with_pipeline(p);
-                            if a.rgb8 {
-                                out.push(c.clone().rgb8());
+                            for &acc in &accumulates {
+                                let c = Config::layered(kind, l, bounces)
+                                    .with_pipeline(p)
+                                    .with_accumulate(acc);
+                                if a.rgb8 {
+                                    out.push(c.clone().rgb8());
+                                }
+                                out.push(c);
                             }
-                            out.push(c);
                         }
                     }
                 }
             }
         }
     }
-    out.dedup();
+    // Mega is forward whatever --accumulate says: one row each.
+    let mut seen = std::collections::HashSet::new();
+    out.retain(|c| seen.insert(c.name()));
     Ok(out)
 }
 
