@@ -112,10 +112,21 @@ pub fn accumulate_for(
     Ok(a)
 }
 
-/// Says on stderr what `--accumulate auto` chose for the last render of `b`, and why.
+/// Says on stderr what `--accumulate auto` chose for the last render of `b`, and why,
+/// and what its session allocated where the backend counts it (the CPU and CUDA do):
+/// the memory that the stack grows with the bounces and forward accumulation does not.
 pub fn say_accumulate(b: &AnyBackend) {
-    if let Some((chosen, Some(why))) = b.accumulate_chosen() {
-        eprintln!("strata: --accumulate auto: {} ({why})", chosen.name());
+    if let Some((chosen, why)) = b.accumulate_chosen() {
+        if let Some(why) = why {
+            eprintln!("strata: --accumulate auto: {} ({why})", chosen.name());
+        }
+        if let Some(bytes) = b.session_bytes() {
+            eprintln!(
+                "strata: session memory: {bytes} bytes ({:.1} MiB: frame, layers and image; --accumulate {})",
+                bytes as f64 / (1u64 << 20) as f64,
+                chosen.name()
+            );
+        }
     }
 }
 
