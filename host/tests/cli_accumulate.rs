@@ -1,0 +1,122 @@
+//! `--accumulate` and `--pipeline mega` on the command line: mega with the stack is
+//! refused naming both; `auto` says what it chose and why; `bench` names the accumulation
+//! in its rows.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn strata(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_strata"));
+    c.args(args)
+        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c.output().unwrap()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The deep mirror room of docs/h100/extra at `size` pixels square, written into `dir`.
+pub fn deep_scene(dir: &Path, size: u32) -> String {
+    let text = include_str!("../../docs/h100/extra/deep_256_b1000.toml")
+        .replace("width = 256", &format!("width = {size}"))
+        .replace("height = 256", &format!("height = {size}"));
+    let path = dir.join("deep.toml");
+    std::fs::write(&path, text).unwrap();
+    path.to_str().unwrap().to_string()
+}
+
+#[test]
+fn mega_with_stack_is_refused_naming_both() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.png");
+    let args = [
+        "render",
+        "scenes/single.toml",
+        "-o",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--pipeline",
+        "mega",
+        "--accumulate",
+        "stack",
+    ];
+    let o = strata(&args, &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("strata: error: --pipeline mega cannot use --accumulate stack"),
+        "{err}"
+    );
+    assert!(!out.exists(), "no image is written");
+}
+
+#[test]
+fn auto_says_what_it_chose() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = deep_scene(dir.path(), 32);
+    let out = dir.path().join("x.png");
+    let args = [
+        "render",
+        &scene,
+        "-o",
+        out.to_str().unwrap(),
+        "--backend",
+        "cpu",
+        "--accumulate",
+        "auto",
+    ];
+    // Unbounded memory: the 1001-layer stack of 32x32 pixels fits whole.
+    let o = strata(&args, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--accumulate auto: stack (the stack of 1001 layers fits)"));
+    // 4 MB: the stack (16 MB) would split the image into tiles; forward fits whole.
+    let o = strata(&args, &[("STRATA_CPU_MEMORY_LIMIT", "4000000")]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("--accumulate auto: forward (the stack of 1001 layers would split"),
+        "{err}"
+    );
+}
+
+#[test]
+fn bench_rows_name_the_accumulation() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("b.json");
+    let args = [
+        "bench",
+        "scenes/single.toml",
+        "--backend",
+        "cpu",
+        "--pipeline",
+        "split",
+        "--pipeline",
+        "mega",
+        "--accumulate",
+        "stack",
+        "--accumulate",
+        "forward",
+        "--renders",
+        "1",
+        "--reference-renders",
+        "1",
+        "--json",
+        json.to_str().unwrap(),
+    ];
+    let o = strata(&args, &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&json).unwrap();
+    for name in [
+        "\"cpu/split/f32/b1\"",
+        "\"cpu/split/forward/f32/b1\"",
+        "\"cpu/mega/forward/f32/b1\"",
+    ] {
+        assert!(text.contains(name), "{name} missing from {text}");
+    }
+    assert!(!text.contains("cpu/mega/f32"), "mega is never a stack row");
+}
