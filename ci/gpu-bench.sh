@@ -11,7 +11,9 @@
 #      floor measures the GPU's FP32 rate and bandwidth (LOGDIR/floor.json)
 #   3. bench: `strata bench` of every configuration (30 renders) of paper51 with the floor counts,
 #      the floor and the peers (CUDA megakernel, PyTorch wavefront), then of every other
-#      scene; each to LOGDIR/bench/<scene>.json
+#      scene; each to LOGDIR/bench/<scene>.json. paper51 also runs the pipelines split,
+#      fused and mega by accumulation stack and forward (mega is forward only; fused and
+#      mega on CUDA and the CPU, wgpu has split).
 #   4. sweeps on paper51: bounces, resolution, spheres (LOGDIR/bench/sweep-*.json)
 #   5. report: `strata report LOGDIR/bench/*.json -o LOGDIR/report` (markdown + plots);
 #      to update the docs, copy LOGDIR/bench/*.json to docs/bench/ and run
@@ -73,8 +75,9 @@ fi
 paper="$scenes_dir/paper51.toml"
 all_sel=(--algorithm naive --algorithm layered --backend cpu --backend cuda --pipeline split --pipeline fused --rgb8)
 [ "${NO_WGPU:-0}" != 1 ] && all_sel+=(--backend wgpu)
+paper_sel=("${all_sel[@]}" --pipeline mega --accumulate stack --accumulate forward)
 if [ -f "$paper" ]; then
-  step bench-paper51 "$strata" bench "$paper" "${all_sel[@]}" --renders "$renders" --count \
+  step bench-paper51 "$strata" bench "$paper" "${paper_sel[@]}" --renders "$renders" --count \
     "${floor_args[@]}" "${peer_args[@]}" --json "$logs/bench/paper51.json"
 fi
 for s in "$scenes_dir"/*.toml; do

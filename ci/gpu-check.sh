@@ -116,6 +116,11 @@ else
     step "memcheck-$layout" "$sanitizer" --tool memcheck --error-exitcode 9 --leak-check full \
       "$strata" render "$paper" --backend cuda --layout "$layout" -o "$logs/memcheck-$layout.png"
   done
+  # Forward accumulation and the megakernel (their own kernels: accumulate, mega).
+  for p in split mega; do
+    step "memcheck-forward-$p" "$sanitizer" --tool memcheck --error-exitcode 9 --leak-check full \
+      "$strata" render "$paper" --backend cuda --accumulate forward --pipeline "$p" -o "$logs/memcheck-forward-$p.png"
+  done
   for layout in incremental hybrid; do
     step "racecheck-$layout" "$sanitizer" --tool racecheck --error-exitcode 9 \
       "$strata" render "$paper" --backend cuda --layout "$layout" -o "$logs/racecheck-$layout.png"
