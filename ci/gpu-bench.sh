@@ -13,7 +13,7 @@
 #      the floor and the peers (CUDA megakernel, PyTorch wavefront), then of every other
 #      scene; each to LOGDIR/bench/<scene>.json. paper51 also runs the pipelines split,
 #      fused and mega by accumulation stack and forward (mega is forward only; fused and
-#      mega on CUDA and the CPU, wgpu has split).
+#      mega on CUDA and the CPU, wgpu split and mega).
 #   4. sweeps on paper51: bounces, resolution, spheres (LOGDIR/bench/sweep-*.json)
 #   5. report: `strata report LOGDIR/bench/*.json -o LOGDIR/report` (markdown + plots);
 #      to update the docs, copy LOGDIR/bench/*.json to docs/bench/ and run

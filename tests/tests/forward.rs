@@ -42,15 +42,17 @@ fn render(b: &mut AnyBackend, gpu: &GpuScene, pipeline: Pipeline, acc: Accumulat
     image
 }
 
-/// Forward within rounding of the stack, both within 1/255 of the reference on >= 99.9%
-/// of the pixels; on the CPU and CUDA the megakernel too.
+/// Forward and the megakernel (and on the CPU and CUDA the fused pipeline composited
+/// forward) within rounding of the stack, all within 1/255 of the reference on >= 99.9%
+/// of the pixels.
 fn agree(b: &mut AnyBackend, name: &str, s: &Scene, reference: &Image) -> Vec<String> {
     let gpu = GpuScene::new(s, s.max_bounces);
     let stack = render(b, &gpu, Pipeline::Split, Accumulate::Stack);
     let forward = render(b, &gpu, Pipeline::Split, Accumulate::Forward);
-    let mut runs = vec![("forward", forward)];
+    let mega = render(b, &gpu, Pipeline::Mega, Accumulate::Forward);
+    let mut runs = vec![("forward", forward), ("mega", mega)];
+    // The fused pipeline: CPU and CUDA.
     if b.kind() != BackendKind::Wgpu {
-        runs.push(("mega", render(b, &gpu, Pipeline::Mega, Accumulate::Forward)));
         let fused = render(b, &gpu, Pipeline::Fused, Accumulate::Forward);
         runs.push(("fused forward", fused));
     }

@@ -295,3 +295,26 @@ fn lights_past_the_loop_budget_are_a_clear_error() {
     );
     eprintln!("as expected: {err}");
 }
+
+/// A megakernel whose one invocation would loop past a bounded driver's budget (its
+/// sphere loops cannot be split into ranges): refused before any work, naming the
+/// pipeline; the split pipeline renders the same scene.
+#[test]
+fn mega_past_the_loop_budget_is_a_clear_error() {
+    let scene = strata_tests::scenes::random_spheres(4, 4, 40, 10, 2);
+    let gpu = GpuScene::new(&scene, scene.max_bounces);
+    let mut b = open(Layout::Naive, |o| o.max_loop_iterations = Some(1_000));
+    let mut session =
+        strata::layered::Session::open(&mut b, &gpu, strata::backend::Pipeline::Mega).unwrap();
+    let mut out = vec![[0.0f32; 3]; 16];
+    let err = session
+        .render(&mut b, &gpu, strata::layered::Pixels::Float(&mut out), &|_, _| {})
+        .err()
+        .expect("past the budget");
+    assert!(
+        matches!(err, WgpuError::MegaLoopBudget { budget: 1_000, .. }),
+        "expected MegaLoopBudget, got {err}"
+    );
+    assert!(err.to_string().contains("--pipeline mega"), "{err}");
+    render(&mut b, &scene).unwrap();
+}

@@ -100,6 +100,8 @@ struct Pipelines {
     reflect: wgpu::ComputePipeline,
     lerp: wgpu::ComputePipeline,
     accumulate: wgpu::ComputePipeline,
+    /// Made on the first `--pipeline mega` frame (most engines never run it).
+    mega: Option<wgpu::ComputePipeline>,
 }
 
 pub struct Engine {
@@ -134,6 +136,8 @@ pub struct Frame {
     intersect: Vec<wgpu::BindGroup>,
     shadows: Vec<wgpu::BindGroup>,
     reflect: wgpu::BindGroup,
+    /// The megakernel's bounce count (one u32) and the value it holds, once one ran.
+    mega_bounces: Option<(u32, wgpu::Buffer)>,
 }
 
 /// One layer of the stack (or the image being unwound): a texel per tile pixel.
@@ -488,6 +492,7 @@ impl Engine {
             intersect,
             shadows,
             reflect,
+            mega_bounces: None,
         })
     }
 
@@ -606,6 +611,41 @@ impl Engine {
             &[&f.params_buf, &layer.texels, &image.texels],
         );
         self.dispatch("accumulate", Stage::Accumulate, &group, f.params.tile_pixels())
+    }
+
+    /// The megakernel: the camera and `bounces` bounces of every tile pixel composited
+    /// forward into `image` in one dispatch (mega.wgsl).
+    pub fn mega(&mut self, f: &mut Frame, image: &Layer, bounces: u32) -> Result<(), WgpuError> {
+        if let Some(budget) = self.loop_budget {
+            let p = &f.params;
+            let iterations = loops::mega_iterations(p.num_spheres, p.num_lights, bounces);
+            if iterations > budget as u64 {
+                return Err(WgpuError::MegaLoopBudget { iterations, budget });
+            }
+        }
+        if self.pipelines.mega.is_none() {
+            self.pipelines.mega = Some(Pipelines::make(
+                &self.gpu,
+                Stage::Mega,
+                "mega",
+                self.shared_capacity,
+            )?);
+        }
+        if f.mega_bounces.as_ref().map(|(n, _)| *n) != Some(bounces) {
+            use wgpu::BufferUsages as U;
+            let buf = self.gpu.buffer("mega bounces", 16, U::STORAGE | U::COPY_DST)?;
+            self.gpu.queue.write_buffer(&buf, 0, bytemuck::bytes_of(&bounces));
+            f.mega_bounces = Some((bounces, buf));
+        }
+        let (_, count) = f.mega_bounces.as_ref().expect("set above");
+        let pipeline = self.pipelines.mega.as_ref().expect("made above");
+        let group = bind(
+            &self.gpu,
+            pipeline,
+            "mega",
+            &[&f.params_buf, &f.spheres, &f.lights, &image.texels, count],
+        );
+        self.dispatch("mega", Stage::Mega, &group, f.params.tile_pixels())
     }
 
     pub fn clear(&mut self, _f: &Frame, image: &Layer) -> Result<(), WgpuError> {
@@ -778,33 +818,42 @@ pub(crate) fn map_read<R>(
 }
 
 impl Pipelines {
+    /// The pipeline of `stage`'s entry point `entry`, its module built behind the shared
+    /// declarations.
+    fn make(
+        gpu: &Gpu,
+        stage: Stage,
+        entry: &str,
+        shared_capacity: u32,
+    ) -> Result<wgpu::ComputePipeline, WgpuError> {
+        let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
+        let module = gpu
+            .device
+            .create_shader_module(wgpu::ShaderModuleDescriptor {
+                label: Some(stage.name()),
+                source: wgpu::ShaderSource::Wgsl(module_source(stage, shared_capacity).into()),
+            });
+        let pipeline = gpu
+            .device
+            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+                label: Some(stage.name()),
+                layout: None,
+                module: &module,
+                entry_point: Some(entry),
+                compilation_options: Default::default(),
+                cache: None,
+            });
+        match pollster::block_on(scope.pop()) {
+            Some(e) => Err(WgpuError::Pipeline {
+                stage: stage.name(),
+                message: e.to_string(),
+            }),
+            None => Ok(pipeline),
+        }
+    }
+
     fn new(gpu: &Gpu, layout: Layout, shared_capacity: u32) -> Result<Self, WgpuError> {
-        let make = |stage: Stage, entry: &str| -> Result<wgpu::ComputePipeline, WgpuError> {
-            let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
-            let module = gpu
-                .device
-                .create_shader_module(wgpu::ShaderModuleDescriptor {
-                    label: Some(stage.name()),
-                    source: wgpu::ShaderSource::Wgsl(module_source(stage, shared_capacity).into()),
-                });
-            let pipeline = gpu
-                .device
-                .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(stage.name()),
-                    layout: None,
-                    module: &module,
-                    entry_point: Some(entry),
-                    compilation_options: Default::default(),
-                    cache: None,
-                });
-            match pollster::block_on(scope.pop()) {
-                Some(e) => Err(WgpuError::Pipeline {
-                    stage: stage.name(),
-                    message: e.to_string(),
-                }),
-                None => Ok(pipeline),
-            }
-        };
+        let make = |stage: Stage, entry: &str| Self::make(gpu, stage, entry, shared_capacity);
         Ok(Pipelines {
             camera: make(Stage::Camera, "camera")?,
             intersect: match layout {
@@ -819,6 +868,7 @@ impl Pipelines {
             reflect: make(Stage::Reflect, "reflect")?,
             lerp: make(Stage::Lerp, "lerp")?,
             accumulate: make(Stage::Accumulate, "accumulate")?,
+            mega: None,
         })
     }
 
@@ -832,6 +882,7 @@ impl Pipelines {
             Stage::Reflect => &self.reflect,
             Stage::Lerp => &self.lerp,
             Stage::Accumulate => &self.accumulate,
+            Stage::Mega => self.mega.as_ref().expect("made before its first dispatch"),
         }
     }
 }

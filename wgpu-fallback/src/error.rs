@@ -50,6 +50,13 @@ pub enum WgpuError {
     )]
     LoopBudget { lights: u32, budget: u32, most: u32 },
 
+    #[error(
+        "--pipeline mega: one invocation would run {iterations} loop iterations, and this \
+         adapter's driver stops every shader loop after {budget} (llvmpipe's limit); use \
+         --pipeline split"
+    )]
+    MegaLoopBudget { iterations: u64, budget: u32 },
+
     #[error("creating buffer {buffer} ({bytes} bytes) failed: {message}")]
     Allocation {
         buffer: &'static str,

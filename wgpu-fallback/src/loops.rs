@@ -64,6 +64,14 @@ fn intersect_chunk(layout: Layout, batch: u32, budget: u32) -> u32 {
     }
 }
 
+/// Loop iterations of one megakernel invocation (mega.wgsl, which cannot split its sphere
+/// loops), counted as [`split`] counts: per bounce the bounce loop's pass, the closest-hit
+/// loop, the light loop and each light's occlusion loop, each with its closing pass.
+pub fn mega_iterations(spheres: u32, lights: u32, bounces: u32) -> u64 {
+    let (s, l) = (spheres as u64, lights as u64);
+    bounces as u64 * (1 + (s + 1) + (l + 1) + l * (s + 1)) + 1 + MARGIN as u64
+}
+
 /// Splits `spheres` for `lights` lights under `budget` (None: no bound, one range each).
 pub fn split(
     layout: Layout,

@@ -17,6 +17,8 @@ pub enum Stage {
     Lerp,
     /// Forward accumulation (`--accumulate forward`).
     Accumulate,
+    /// The megakernel (`--pipeline mega`): a whole frame per invocation.
+    Mega,
     /// The bvh layout's intersect and shadows (their own bindings: the hierarchy).
     IntersectBvh,
     ShadowsBvh,
@@ -26,7 +28,7 @@ pub enum Stage {
 pub const BVH: &str = include_str!("../shaders/bvh.wgsl");
 
 impl Stage {
-    pub const ALL: [Stage; 9] = [
+    pub const ALL: [Stage; 10] = [
         Stage::Camera,
         Stage::Intersect,
         Stage::Shadows,
@@ -34,6 +36,7 @@ impl Stage {
         Stage::Reflect,
         Stage::Lerp,
         Stage::Accumulate,
+        Stage::Mega,
         Stage::IntersectBvh,
         Stage::ShadowsBvh,
     ];
@@ -47,6 +50,7 @@ impl Stage {
             Stage::Reflect => "reflect",
             Stage::Lerp => "lerp",
             Stage::Accumulate => "accumulate",
+            Stage::Mega => "mega",
             Stage::IntersectBvh => "intersect_bvh",
             Stage::ShadowsBvh => "shadows_bvh",
         }
@@ -62,6 +66,7 @@ impl Stage {
             Stage::Reflect => include_str!("../shaders/reflect.wgsl"),
             Stage::Lerp => include_str!("../shaders/lerp.wgsl"),
             Stage::Accumulate => include_str!("../shaders/accumulate.wgsl"),
+            Stage::Mega => include_str!("../shaders/mega.wgsl"),
             Stage::IntersectBvh => include_str!("../shaders/intersect_bvh.wgsl"),
             Stage::ShadowsBvh => include_str!("../shaders/shadows_bvh.wgsl"),
         }

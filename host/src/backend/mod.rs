@@ -115,7 +115,7 @@ pub enum Pipeline {
     Fused,
     /// One kernel per frame: the camera and every bounce of a pixel, composited forward
     /// (implies `--accumulate forward`). The design the paper argues against, kept as a
-    /// comparator. CPU and CUDA.
+    /// comparator. CPU, CUDA and wgpu.
     Mega,
 }
 
@@ -400,7 +400,7 @@ impl AnyBackend {
             AnyBackend::Cuda(b) => b.pipeline = pipeline,
             #[cfg(feature = "wgpu")]
             AnyBackend::Wgpu(b) => {
-                if pipeline == Pipeline::Fused || pipeline == Pipeline::Mega {
+                if pipeline == Pipeline::Fused {
                     return Err(BackendError::NoPipeline {
                         pipeline: pipeline.name(),
                         backend: "wgpu",

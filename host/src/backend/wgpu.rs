@@ -140,8 +140,8 @@ impl Backend for WgpuBackend {
     ) -> Result<(), WgpuError> {
         self.engine.accumulate(frame, image, layer)
     }
-    fn mega(&mut self, _frame: &mut Frame, _image: &mut Layer, _bounces: u32) -> Result<(), WgpuError> {
-        Err(WgpuError::Unsupported("the mega pipeline"))
+    fn mega(&mut self, frame: &mut Frame, image: &mut Layer, bounces: u32) -> Result<(), WgpuError> {
+        self.engine.mega(frame, image, bounces)
     }
     fn clear(&mut self, frame: &mut Frame, image: &mut Layer) -> Result<(), WgpuError> {
         self.engine.clear(frame, image)

@@ -215,8 +215,8 @@ pub fn all(bounces: u32) -> Vec<Config> {
         v.push(naive.clone().with_accumulate(forward));
         if kind != BackendKind::Wgpu {
             v.push(naive.clone().with_pipeline(Pipeline::Fused).with_accumulate(forward));
-            v.push(naive.with_pipeline(Pipeline::Mega));
         }
+        v.push(naive.with_pipeline(Pipeline::Mega));
     }
     v
 }

@@ -188,11 +188,15 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                         _ => &layouts,
                     };
                     for &l in layouts {
-                        // The fused and mega pipelines exist on the CPU and CUDA only, and
+                        // The fused pipeline exists on the CPU and CUDA only; fused and mega
                         // read the spheres as the naive layout does (the CPU's loop).
                         let fused = kind != BackendKind::Wgpu && l == Layout::Naive;
-                        let pipelines =
-                            pipelines.iter().filter(|&&p| p == Pipeline::Split || fused);
+                        let mega = l == Layout::Naive;
+                        let pipelines = pipelines.iter().filter(|&&p| match p {
+                            Pipeline::Split => true,
+                            Pipeline::Fused => fused,
+                            Pipeline::Mega => mega,
+                        });
                         for &p in pipelines {
                             for &acc in &accumulates {
                                 let c = Config::layered(kind, l, bounces)

@@ -197,7 +197,7 @@ fn other_pipelines(
 }
 
 /// The rows of the accumulation other than `asked` (whose image is `main`), and of the
-/// megakernel where the backend has it: each against `main` and the reference.
+/// megakernel: each against `main` and the reference.
 fn accumulations(
     b: &mut AnyBackend,
     gpu: &GpuScene,
@@ -217,16 +217,14 @@ fn accumulations(
     let image = timed(b, gpu, &label)?;
     row(&label, &image, reference, "reference")?;
     row(&label, &image, main, &main_label)?;
-    // The megakernel: CPU and CUDA.
-    if b.kind() != BackendKind::Wgpu {
-        b.set_pipeline(Pipeline::Mega)?;
-        b.set_accumulate(Accumulate::Forward);
-        let label = format!("{name} mega");
-        let mega = timed(b, gpu, &label)?;
-        row(&label, &mega, reference, "reference")?;
-        row(&label, &mega, main, &main_label)?;
-        b.set_pipeline(Pipeline::Split)?;
-    }
+    // The megakernel, composited forward.
+    b.set_pipeline(Pipeline::Mega)?;
+    b.set_accumulate(Accumulate::Forward);
+    let label = format!("{name} mega");
+    let mega = timed(b, gpu, &label)?;
+    row(&label, &mega, reference, "reference")?;
+    row(&label, &mega, main, &main_label)?;
+    b.set_pipeline(Pipeline::Split)?;
     b.set_accumulate(asked);
     Ok(())
 }

@@ -36,8 +36,7 @@ pub struct RenderArgs {
     #[arg(long, value_enum)]
     pub layout: Option<Layout>,
     /// How the stages of a bounce are launched (split: the paper's kernels; fused: one
-    /// kernel per bounce, CPU and CUDA; mega: one kernel per frame, composited forward,
-    /// CPU and CUDA).
+    /// kernel per bounce, CPU and CUDA; mega: one kernel per frame, composited forward).
     #[arg(long, value_enum, default_value_t = Pipeline::Split)]
     pub pipeline: Pipeline,
     /// How the bounces become the image (stack: the paper's layers, unwound by lerp;
@@ -96,6 +95,8 @@ pub struct Layered {
     pub pipeline: Pipeline,
     pub intersect: Intersect,
     pub accumulate: Accumulate,
+    /// Say the session's bytes on stderr (when `--accumulate` was named).
+    pub say_memory: bool,
 }
 
 /// The accumulation of `--accumulate` (None: stack, or forward for mega), refusing
@@ -113,14 +114,14 @@ pub fn accumulate_for(
 }
 
 /// Says on stderr what `--accumulate auto` chose for the last render of `b`, and why,
-/// and what its session allocated where the backend counts it (the CPU and CUDA do):
-/// the memory that the stack grows with the bounces and forward accumulation does not.
-pub fn say_accumulate(b: &AnyBackend) {
+/// and with `memory` what its session allocated where the backend counts it (the CPU and
+/// CUDA do): the memory that the stack grows with the bounces and forward does not.
+pub fn say_accumulate(b: &AnyBackend, memory: bool) {
     if let Some((chosen, why)) = b.accumulate_chosen() {
         if let Some(why) = why {
             eprintln!("strata: --accumulate auto: {} ({why})", chosen.name());
         }
-        if let Some(bytes) = b.session_bytes() {
+        if let Some(bytes) = b.session_bytes().filter(|_| memory) {
             eprintln!(
                 "strata: session memory: {bytes} bytes ({:.1} MiB: frame, layers and image; --accumulate {})",
                 bytes as f64 / (1u64 << 20) as f64,
@@ -174,7 +175,7 @@ pub fn render_progress(
             } else {
                 Rendered::Float(b.render_progress(&gpu, progress)?.0)
             };
-            say_accumulate(&b);
+            say_accumulate(&b, how.say_memory);
             (image, b.describe())
         }
     })
@@ -228,6 +229,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
             pipeline: a.pipeline,
             intersect: a.intersect,
             accumulate,
+            say_memory: a.accumulate.is_some(),
         },
         // Only a PNG is asked for: the GPU backends quantise on the device.
         a.float_out.is_none() && Format::from_extension(&a.output)? == Format::Png,
