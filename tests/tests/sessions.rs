@@ -59,3 +59,46 @@ fn cuda() {
     }
     check(BackendKind::Cuda, Layout::Naive, Pipeline::Fused);
 }
+
+/// [`check`] with the bounces composited forward (`--accumulate forward`; mega always is).
+fn check_forward(kind: BackendKind, layout: Layout, pipeline: Pipeline) {
+    use strata::backend::Accumulate;
+    let mut kept = strata_tests::open(kind, layout);
+    kept.set_pipeline(pipeline).unwrap();
+    kept.set_accumulate(Accumulate::Forward);
+    for (k, scene) in frames().iter().enumerate() {
+        let gpu = GpuScene::new(scene, scene.max_bounces);
+        let mut fresh = strata_tests::open(kind, layout);
+        fresh.set_pipeline(pipeline).unwrap();
+        fresh.set_accumulate(Accumulate::Forward);
+        let want = fresh.render(&gpu).unwrap();
+        let got = kept.render(&gpu).unwrap();
+        assert!(got == want, "{pipeline:?} frame {k}: the kept session's image differs");
+        let (rgb8, _) = kept.render_rgb8_timed(&gpu).unwrap();
+        assert!(rgb8 == want.to_rgb8(), "{pipeline:?} frame {k}: the 8-bit image differs");
+        assert_eq!(kept.accumulate_chosen().unwrap().0, Accumulate::Forward);
+    }
+}
+
+#[test]
+fn cpu_forward() {
+    for pipeline in [Pipeline::Split, Pipeline::Fused, Pipeline::Mega] {
+        check_forward(BackendKind::Cpu, Layout::Naive, pipeline);
+    }
+    check_forward(BackendKind::Cpu, Layout::Bvh, Pipeline::Split);
+}
+
+#[test]
+fn wgpu_forward() {
+    check_forward(BackendKind::Wgpu, Layout::Naive, Pipeline::Split);
+    check_forward(BackendKind::Wgpu, Layout::Naive, Pipeline::Mega);
+}
+
+#[test]
+#[ignore = "needs a CUDA GPU: ci/gpu-check.sh runs it with --include-ignored"]
+fn cuda_forward() {
+    for pipeline in [Pipeline::Split, Pipeline::Fused, Pipeline::Mega] {
+        check_forward(BackendKind::Cuda, Layout::Naive, pipeline);
+    }
+    check_forward(BackendKind::Cuda, Layout::Bvh, Pipeline::Split);
+}
