@@ -67,8 +67,11 @@ fn agree(b: &mut AnyBackend, name: &str, s: &Scene, reference: &Image) -> Vec<St
     }
     for (what, image) in &runs {
         let (d, r) = (to_stack(image), to_ref(image));
-        eprintln!("{}: {name}: {what} vs stack: {d}; vs reference: {r}", b.describe());
-        if !(d.max_abs <= bound) {
+        eprintln!(
+            "{}: {name}: {what} vs stack: {d}; vs reference: {r}",
+            b.describe()
+        );
+        if d.max_abs.is_nan() || d.max_abs > bound {
             failures.push(format!("{name}: {what} vs stack: {d}"));
         }
         if !(r.max_abs.is_finite() && r.within_1 >= 0.999) {
@@ -96,7 +99,10 @@ backend_test!(forward_agrees_with_stack_and_reference, |backend| {
 backend_test!(mega_with_stack_is_refused_and_auto_resolves, |backend| {
     let err = strata::backend::check_modes(Pipeline::Mega, Accumulate::Stack).unwrap_err();
     let msg = err.to_string();
-    assert!(msg.contains("--pipeline mega") && msg.contains("--accumulate stack"), "{msg}");
+    assert!(
+        msg.contains("--pipeline mega") && msg.contains("--accumulate stack"),
+        "{msg}"
+    );
     // A small scene's stack fits whole on every backend: auto takes the stack, and says
     // why; the image is the stack's bit for bit.
     let s = deep(16, 4);
@@ -133,12 +139,19 @@ fn forward_memory_does_not_grow_with_bounces() {
             session_bytes(Accumulate::Forward, pipeline, 1000),
         );
         eprintln!("{pipeline:?} forward: {few} bytes at 10 bounces, {many} at 1000");
-        assert_eq!(few, many, "{pipeline:?}: forward memory grew with the bounces");
+        assert_eq!(
+            few, many,
+            "{pipeline:?}: forward memory grew with the bounces"
+        );
     }
     let (few, many) = (
         session_bytes(Accumulate::Stack, Pipeline::Split, 10),
         session_bytes(Accumulate::Stack, Pipeline::Split, 1000),
     );
     eprintln!("stack: {few} bytes at 10 bounces, {many} at 1000");
-    assert_eq!(many - few, 990 * texels, "the stack holds one layer per bounce");
+    assert_eq!(
+        many - few,
+        990 * texels,
+        "the stack holds one layer per bounce"
+    );
 }

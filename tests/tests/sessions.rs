@@ -73,9 +73,15 @@ fn check_forward(kind: BackendKind, layout: Layout, pipeline: Pipeline) {
         fresh.set_accumulate(Accumulate::Forward);
         let want = fresh.render(&gpu).unwrap();
         let got = kept.render(&gpu).unwrap();
-        assert!(got == want, "{pipeline:?} frame {k}: the kept session's image differs");
+        assert!(
+            got == want,
+            "{pipeline:?} frame {k}: the kept session's image differs"
+        );
         let (rgb8, _) = kept.render_rgb8_timed(&gpu).unwrap();
-        assert!(rgb8 == want.to_rgb8(), "{pipeline:?} frame {k}: the 8-bit image differs");
+        assert!(
+            rgb8 == want.to_rgb8(),
+            "{pipeline:?} frame {k}: the 8-bit image differs"
+        );
         assert_eq!(kept.accumulate_chosen().unwrap().0, Accumulate::Forward);
     }
 }

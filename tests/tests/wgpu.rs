@@ -308,9 +308,13 @@ fn mega_past_the_loop_budget_is_a_clear_error() {
         strata::layered::Session::open(&mut b, &gpu, strata::backend::Pipeline::Mega).unwrap();
     let mut out = vec![[0.0f32; 3]; 16];
     let err = session
-        .render(&mut b, &gpu, strata::layered::Pixels::Float(&mut out), &|_, _| {})
-        .err()
-        .expect("past the budget");
+        .render(
+            &mut b,
+            &gpu,
+            strata::layered::Pixels::Float(&mut out),
+            &|_, _| {},
+        )
+        .expect_err("past the budget");
     assert!(
         matches!(err, WgpuError::MegaLoopBudget { budget: 1_000, .. }),
         "expected MegaLoopBudget, got {err}"

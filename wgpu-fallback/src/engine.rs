@@ -610,7 +610,12 @@ impl Engine {
             "accumulate",
             &[&f.params_buf, &layer.texels, &image.texels],
         );
-        self.dispatch("accumulate", Stage::Accumulate, &group, f.params.tile_pixels())
+        self.dispatch(
+            "accumulate",
+            Stage::Accumulate,
+            &group,
+            f.params.tile_pixels(),
+        )
     }
 
     /// The megakernel: the camera and `bounces` bounces of every tile pixel composited
@@ -633,8 +638,12 @@ impl Engine {
         }
         if f.mega_bounces.as_ref().map(|(n, _)| *n) != Some(bounces) {
             use wgpu::BufferUsages as U;
-            let buf = self.gpu.buffer("mega bounces", 16, U::STORAGE | U::COPY_DST)?;
-            self.gpu.queue.write_buffer(&buf, 0, bytemuck::bytes_of(&bounces));
+            let buf = self
+                .gpu
+                .buffer("mega bounces", 16, U::STORAGE | U::COPY_DST)?;
+            self.gpu
+                .queue
+                .write_buffer(&buf, 0, bytemuck::bytes_of(&bounces));
             f.mega_bounces = Some((bounces, buf));
         }
         let (_, count) = f.mega_bounces.as_ref().expect("set above");

@@ -14,8 +14,8 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 use strata_kernels::{
-    accumulate, bvh, camera, fused, intersect, lerp, lighting, mega, reflect, shadows, Hit,
-    Light, Params, Ray, Sphere, Texel,
+    accumulate, bvh, camera, fused, intersect, lerp, lighting, mega, reflect, shadows, Hit, Light,
+    Params, Ray, Sphere, Texel,
 };
 
 use super::memory::{self, Available};
@@ -295,11 +295,7 @@ impl Backend for CpuBackend {
             (v.capacity() * size_of::<T>()) as u64
         }
         Some(
-            bytes(&f.spheres)
-                + bytes(&f.lights)
-                + bytes(&f.rays)
-                + bytes(&f.hits)
-                + bytes(&f.mask),
+            bytes(&f.spheres) + bytes(&f.lights) + bytes(&f.rays) + bytes(&f.hits) + bytes(&f.mask),
         )
     }
 

@@ -230,7 +230,8 @@ pub struct Served<B: Backend> {
     pub backend: B,
     pipeline: Pipeline,
     accumulate: Accumulate,
-    session: Option<Session<B>>,
+    /// Boxed: a session holds the whole scene and its buffers' handles.
+    session: Option<Box<Session<B>>>,
 }
 
 impl<B: Backend> Served<B> {
@@ -245,7 +246,7 @@ impl<B: Backend> Served<B> {
 
     /// The kept session (the last render's), if any.
     pub fn session(&self) -> Option<&Session<B>> {
-        self.session.as_ref()
+        self.session.as_deref()
     }
 
     /// Renders `scene` into `out` in the kept session, or in a new one (which is then
@@ -264,7 +265,7 @@ impl<B: Backend> Served<B> {
                 // The old session's buffers go before the new ones are allocated.
                 *slot = None;
                 let (b, p, a) = (&mut self.backend, self.pipeline, self.accumulate);
-                slot.insert(Session::open_with(b, scene, p, a)?)
+                slot.insert(Box::new(Session::open_with(b, scene, p, a)?))
             }
         };
         let opened = start.elapsed();

@@ -140,7 +140,12 @@ impl Backend for WgpuBackend {
     ) -> Result<(), WgpuError> {
         self.engine.accumulate(frame, image, layer)
     }
-    fn mega(&mut self, frame: &mut Frame, image: &mut Layer, bounces: u32) -> Result<(), WgpuError> {
+    fn mega(
+        &mut self,
+        frame: &mut Frame,
+        image: &mut Layer,
+        bounces: u32,
+    ) -> Result<(), WgpuError> {
         self.engine.mega(frame, image, bounces)
     }
     fn clear(&mut self, frame: &mut Frame, image: &mut Layer) -> Result<(), WgpuError> {

@@ -214,7 +214,12 @@ pub fn all(bounces: u32) -> Vec<Config> {
         let naive = Config::layered(kind, Layout::Naive, bounces);
         v.push(naive.clone().with_accumulate(forward));
         if kind != BackendKind::Wgpu {
-            v.push(naive.clone().with_pipeline(Pipeline::Fused).with_accumulate(forward));
+            v.push(
+                naive
+                    .clone()
+                    .with_pipeline(Pipeline::Fused)
+                    .with_accumulate(forward),
+            );
         }
         v.push(naive.with_pipeline(Pipeline::Mega));
     }
