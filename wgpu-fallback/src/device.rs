@@ -58,9 +58,16 @@ pub struct AdapterChoice {
     pub name_contains: Option<String>,
 }
 
-fn instance() -> wgpu::Instance {
+/// The process's one instance. Opening a Vulkan instance per backend made NVIDIA's driver
+/// report no physical device once many had been made and dropped in one process (the
+/// wgpu test binary, its backends opened from parallel threads); one shared instance is
+/// also what wgpu recommends.
+fn instance() -> &'static wgpu::Instance {
+    static INSTANCE: std::sync::OnceLock<wgpu::Instance> = std::sync::OnceLock::new();
     // from_env: WGPU_BACKEND and friends still work for whoever needs to force a backend.
-    wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
+    INSTANCE.get_or_init(|| {
+        wgpu::Instance::new(wgpu::InstanceDescriptor::new_without_display_handle_from_env())
+    })
 }
 
 /// Preference order: discrete, integrated, virtual, CPU, other.
