@@ -12,7 +12,8 @@
 #   3. bench: `strata bench` of every configuration (30 renders) of paper51 with the floor counts,
 #      the floor and the peers (CUDA megakernel, PyTorch wavefront), then of every other
 #      scene; each to LOGDIR/bench/<scene>.json
-#   4. sweeps on paper51: bounces, resolution, spheres (LOGDIR/bench/sweep-*.json)
+#   4. sweeps on paper51: bounces, resolution, spheres, and SPD's sphereflake at 1024x1024
+#      (LOGDIR/bench/sweep-*.json)
 #   5. report: `strata report LOGDIR/bench/*.json -o LOGDIR/report` (markdown + plots);
 #      to update the docs, copy LOGDIR/bench/*.json to docs/bench/ and run
 #      `strata report docs/bench/*.json -o docs --plots bench/plots`.
@@ -93,6 +94,18 @@ if [ -f "$paper" ] && [ "${SKIP_SWEEPS:-0}" != 1 ]; then
     --sweep resolution --json "$logs/bench/sweep-resolution.json"
   step sweep-spheres "$strata" bench "$paper" "${gpu_sel[@]}" --renders "$sweep_renders" --reference-renders 1 \
     --sweep spheres --json "$logs/bench/sweep-spheres.json"
+  # SPD's sphereflake at 1024x1024 (issue 12): every layout up to 66,430 spheres, the
+  # bvh alone at 597,871 (the others test every sphere for every ray: minutes a frame).
+  big="$logs/paper51_1024.toml"
+  sed -e 's/^width = .*/width = 1024/' -e 's/^height = .*/height = 1024/' "$paper" >"$big"
+  balls_sel=(--backend cuda --layout naive --layout hybrid --layout bvh)
+  [ "${NO_WGPU:-0}" != 1 ] && balls_sel+=(--backend wgpu)
+  step sweep-balls "$strata" bench "$big" "${balls_sel[@]}" --renders "$sweep_renders" --reference-renders 1 \
+    --sweep balls --sweep-values 1,2,3,4,5 --json "$logs/bench/sweep-balls.json"
+  balls_big=(--backend cuda --layout bvh)
+  [ "${NO_WGPU:-0}" != 1 ] && balls_big+=(--backend wgpu)
+  step sweep-balls6 "$strata" bench "$big" "${balls_big[@]}" --renders "$sweep_renders" --reference-renders 1 \
+    --sweep balls --sweep-values 6 --json "$logs/bench/sweep-balls6.json"
 fi
 
 # 5. report

@@ -16,6 +16,20 @@ pub const RESOLUTIONS: [u32; 6] = [256, 512, 1024, 2048, 4096, 8192];
 /// Sphere counts of `--sweep spheres`.
 pub const SPHERES: [usize; 10] = [8, 16, 32, 64, 128, 256, 512, 1024, 2048, 4096];
 
+/// Size factors of `--sweep balls` (SPD's sphereflake).
+pub const BALLS_SIZES: [u32; 6] = [1, 2, 3, 4, 5, 6];
+
+/// SPD's sphereflake of size factor `size` (without its floor, as `strata scene balls`
+/// writes it by default) at width x height pixels and `bounces` bounces.
+pub fn balls(size: u32, width: u32, height: u32, bounces: u32) -> Scene {
+    Scene {
+        width,
+        height,
+        max_bounces: bounces,
+        ..crate::scene::balls::generate(size, false)
+    }
+}
+
 /// `scene` at `width` pixels across, the height scaled to keep the aspect ratio.
 pub fn at_width(scene: &Scene, width: u32) -> Scene {
     let height = ((scene.height as u64 * width as u64) / scene.width.max(1) as u64).max(1) as u32;
@@ -108,5 +122,8 @@ mod tests {
         assert_ne!(a.spheres[0], spheres(64, 16, 16, 3, 2).spheres[0]);
         let s = at_width(&a, 32);
         assert_eq!((s.width, s.height), (32, 32));
+        let b = balls(2, 24, 16, 5);
+        assert_eq!((b.width, b.height, b.max_bounces), (24, 16, 5));
+        assert_eq!(b.spheres.len(), 91);
     }
 }

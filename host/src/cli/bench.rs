@@ -27,6 +27,9 @@ pub enum SweepKind {
     Resolution,
     /// 8 .. 4096 random spheres at the scene's size and bounces.
     Spheres,
+    /// SPD's sphereflake of sizes 1 .. 6 (10 to 597,871 spheres; `--sweep-values` gives
+    /// the sizes) at the scene's size and bounces, under the name "sphereflake".
+    Balls,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -324,6 +327,16 @@ fn jobs_of(
                     progress_total.push(("random-spheres".into(), s, bounces, Some(sweep), false));
                 }
             }
+            SweepKind::Balls => {
+                for size in values(&sweep::BALLS_SIZES.map(u64::from)) {
+                    let s = sweep::balls(size as u32, scene.width, scene.height, bounces);
+                    let sweep = Sweep {
+                        kind: "spheres".into(),
+                        value: s.spheres.len() as u64,
+                    };
+                    progress_total.push(("sphereflake".into(), s, bounces, Some(sweep), false));
+                }
+            }
         }
     }
 }
@@ -433,6 +446,11 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     );
     for &v in &a.sweep_values {
         anyhow::ensure!(v <= 16384, "--sweep-values {v}: at most 16384");
+        let max = strata::scene::balls::MAX_SIZE as u64;
+        anyhow::ensure!(
+            !a.sweep.contains(&SweepKind::Balls) || (1..=max).contains(&v),
+            "--sweep-values {v}: the sphereflake's sizes are 1 ..= {max}"
+        );
     }
     // Load every scene before any work, so a bad file fails at once.
     let mut loaded = Vec::new();
