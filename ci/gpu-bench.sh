@@ -18,7 +18,8 @@
 #      to update the docs, copy LOGDIR/bench/*.json to docs/bench/ and run
 #      `strata report docs/bench/*.json -o docs --plots bench/plots`.
 # Options by environment: RENDERS (30), SWEEP_RENDERS (10), ARCH (sm_90), NO_WGPU=1,
-# SKIP_SWEEPS=1. Exit status 1 when any step failed.
+# SKIP_SWEEPS=1, ONLY_SWEEPS=1 (steps 4-5 alone: the two fit the device's 10-minute calls
+# apart). Exit status 1 when any step failed.
 set -uo pipefail
 
 [ $# -ge 1 ] || { echo "usage: $0 LOGDIR" >&2; exit 2; }
@@ -74,13 +75,13 @@ fi
 paper="$scenes_dir/paper51.toml"
 all_sel=(--algorithm naive --algorithm layered --backend cpu --backend cuda --pipeline split --pipeline fused --rgb8)
 [ "${NO_WGPU:-0}" != 1 ] && all_sel+=(--backend wgpu)
-if [ -f "$paper" ]; then
+if [ -f "$paper" ] && [ "${ONLY_SWEEPS:-0}" != 1 ]; then
   step bench-paper51 "$strata" bench "$paper" "${all_sel[@]}" --renders "$renders" --count \
     "${floor_args[@]}" "${peer_args[@]}" --json "$logs/bench/paper51.json"
 fi
 for s in "$scenes_dir"/*.toml; do
   n="$(basename "$s" .toml)"
-  [ "$n" = paper51 ] && continue
+  [ "$n" = paper51 ] || [ "${ONLY_SWEEPS:-0}" = 1 ] && continue
   step "bench-$n" "$strata" bench "$s" "${all_sel[@]}" --renders "$renders" --count \
     "${floor_args[@]}" "${peer_args[@]}" --json "$logs/bench/$n.json"
 done
@@ -88,11 +89,14 @@ done
 # 4. sweeps on paper51 (the GPU backends and the layered CPU; the reference where it fits)
 if [ -f "$paper" ] && [ "${SKIP_SWEEPS:-0}" != 1 ]; then
   gpu_sel=(--backend cuda --backend cpu --layout naive --layout incremental --layout hybrid)
+  # The sphere sweep also sets wgpu's --layout auto threshold (and every backend's bvh).
+  sphere_sel=("${gpu_sel[@]}" --layout bvh)
+  [ "${NO_WGPU:-0}" != 1 ] && sphere_sel+=(--backend wgpu)
   step sweep-bounces "$strata" bench "$paper" "${gpu_sel[@]}" --renders "$sweep_renders" --reference-renders 1 \
     --sweep bounces --json "$logs/bench/sweep-bounces.json"
   step sweep-resolution "$strata" bench "$paper" "${gpu_sel[@]}" --renders "$sweep_renders" --reference-renders 1 \
     --sweep resolution --json "$logs/bench/sweep-resolution.json"
-  step sweep-spheres "$strata" bench "$paper" "${gpu_sel[@]}" --renders "$sweep_renders" --reference-renders 1 \
+  step sweep-spheres "$strata" bench "$paper" "${sphere_sel[@]}" --renders "$sweep_renders" --reference-renders 1 \
     --sweep spheres --json "$logs/bench/sweep-spheres.json"
   # SPD's sphereflake at 1024x1024 (issue 12): every layout up to 66,430 spheres, the
   # bvh alone at 597,871 (the others test every sphere for every ray: minutes a frame).
