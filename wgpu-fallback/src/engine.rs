@@ -99,6 +99,7 @@ struct Pipelines {
     lighting: wgpu::ComputePipeline,
     reflect: wgpu::ComputePipeline,
     lerp: wgpu::ComputePipeline,
+    quantize: wgpu::ComputePipeline,
 }
 
 pub struct Engine {
@@ -128,6 +129,9 @@ pub struct Frame {
     hits: wgpu::Buffer,
     mask: wgpu::Buffer,
     staging: wgpu::Buffer,
+    /// The 8-bit image (a word per pixel) and its readback.
+    rgba8: wgpu::Buffer,
+    staging8: wgpu::Buffer,
     camera: wgpu::BindGroup,
     /// One bind group per sphere range (loops.rs), dispatched in order.
     intersect: Vec<wgpu::BindGroup>,
@@ -140,6 +144,10 @@ pub struct Layer {
     texels: wgpu::Buffer,
     /// lighting's bind group writing this layer.
     lighting: wgpu::BindGroup,
+    /// lerp's bind group folding this layer into an image (the session's one image, so
+    /// made once), and quantize's reading this layer as the image.
+    lerp: std::cell::RefCell<Option<(wgpu::Buffer, wgpu::BindGroup)>>,
+    quantize: std::cell::OnceCell<wgpu::BindGroup>,
 }
 
 /// Bytes per pixel of each tile buffer.
@@ -148,6 +156,8 @@ struct PixelBytes {
     hit: u64,
     mask: u64,
     texel: u64,
+    /// The 8-bit image and its readback.
+    rgba8: u64,
 }
 
 impl PixelBytes {
@@ -158,11 +168,12 @@ impl PixelBytes {
             // At least a word: wgpu refuses zero-sized bindings (a scene without lights).
             mask: 4 * mask_words.max(1) as u64,
             texel: size_of::<Texel>() as u64,
+            rgba8: 2 * size_of::<u32>() as u64,
         }
     }
-    /// All of a frame's per-pixel bytes with `layers` layers, the image and the readback.
+    /// All of a frame's per-pixel bytes with `layers` layers, the image and the readbacks.
     fn total(&self, layers: u32) -> u64 {
-        self.ray + self.hit + self.mask + self.texel * (layers as u64 + 2)
+        self.ray + self.hit + self.mask + self.texel * (layers as u64 + 2) + self.rgba8
     }
 }
 
@@ -207,6 +218,14 @@ impl Engine {
     #[doc(hidden)]
     pub fn destroy_device_for_test(&self) {
         self.gpu.device.destroy();
+    }
+
+    /// Writes `texels` into the start of `layer`.
+    pub fn write_layer(&self, layer: &Layer, texels: &[Texel]) -> Result<(), WgpuError> {
+        self.gpu
+            .queue
+            .write_buffer(&layer.texels, 0, bytemuck::cast_slice(texels));
+        self.gpu.check("writing a layer")
     }
 
     pub fn limits(&self) -> &wgpu::Limits {
@@ -381,6 +400,8 @@ impl Engine {
         let hits = g.buffer("hits", n * px.hit, storage)?;
         let mask = g.buffer("shadow mask", n * px.mask, storage)?;
         let staging = g.buffer("image readback", n * px.texel, U::MAP_READ | U::COPY_DST)?;
+        let rgba8 = g.buffer("8-bit image", n * 4, U::STORAGE | U::COPY_SRC)?;
+        let staging8 = g.buffer("8-bit image readback", n * 4, U::MAP_READ | U::COPY_DST)?;
         g.queue
             .write_buffer(&sphere_buf, 0, bytemuck::cast_slice(spheres));
         g.queue
@@ -483,6 +504,8 @@ impl Engine {
             hits,
             mask,
             staging,
+            rgba8,
+            staging8,
             camera,
             intersect,
             shadows,
@@ -531,7 +554,12 @@ impl Engine {
                 &texels,
             ],
         );
-        Ok(Layer { texels, lighting })
+        Ok(Layer {
+            texels,
+            lighting,
+            lerp: Default::default(),
+            quantize: Default::default(),
+        })
     }
 
     /// Points the frame at a tile: the Params every stage of the tile reads.
@@ -587,13 +615,21 @@ impl Engine {
     }
 
     pub fn lerp(&mut self, f: &Frame, image: &Layer, layer: &Layer) -> Result<(), WgpuError> {
-        let group = bind(
-            &self.gpu,
-            &self.pipelines.lerp,
-            "lerp",
-            &[&f.params_buf, &layer.texels, &image.texels],
-        );
-        self.dispatch("lerp", Stage::Lerp, &group, f.params.tile_pixels())
+        let mut cached = layer.lerp.borrow_mut();
+        if cached
+            .as_ref()
+            .is_none_or(|(into, _)| *into != image.texels)
+        {
+            let group = bind(
+                &self.gpu,
+                &self.pipelines.lerp,
+                "lerp",
+                &[&f.params_buf, &layer.texels, &image.texels],
+            );
+            *cached = Some((image.texels.clone(), group));
+        }
+        let (_, group) = cached.as_ref().expect("set above");
+        self.dispatch("lerp", Stage::Lerp, group, f.params.tile_pixels())
     }
 
     pub fn clear(&mut self, _f: &Frame, image: &Layer) -> Result<(), WgpuError> {
@@ -616,6 +652,37 @@ impl Engine {
         map_read(&self.gpu, &f.staging, bytes, "image readback", |view| {
             use_texels(bytemuck::cast_slice(view))
         })
+    }
+
+    /// [`Engine::read_with`] of the 8-bit image: quantised on the device (r, g, b, 255
+    /// per pixel), so a quarter of the bytes come back.
+    pub fn read_rgba8_with<R>(
+        &mut self,
+        f: &Frame,
+        image: &Layer,
+        use_bytes: impl FnOnce(&[u8]) -> R,
+    ) -> Result<R, WgpuError> {
+        let group = image.quantize.get_or_init(|| {
+            bind(
+                &self.gpu,
+                &self.pipelines.quantize,
+                "quantize",
+                &[&f.params_buf, &image.texels, &f.rgba8],
+            )
+        });
+        let pixels = f.params.tile_pixels();
+        self.dispatch("quantize", Stage::Quantize, group, pixels)?;
+        let bytes = pixels as u64 * 4;
+        self.encoder()
+            .copy_buffer_to_buffer(&f.rgba8, 0, &f.staging8, 0, bytes);
+        self.submit("rendering a tile")?;
+        map_read(
+            &self.gpu,
+            &f.staging8,
+            bytes,
+            "8-bit image readback",
+            use_bytes,
+        )
     }
 
     fn encoder(&mut self) -> &mut wgpu::CommandEncoder {
@@ -806,6 +873,7 @@ impl Pipelines {
             lighting: make(Stage::Lighting, "lighting")?,
             reflect: make(Stage::Reflect, "reflect")?,
             lerp: make(Stage::Lerp, "lerp")?,
+            quantize: make(Stage::Quantize, "quantize")?,
         })
     }
 
@@ -818,6 +886,7 @@ impl Pipelines {
             Stage::Lighting => &self.lighting,
             Stage::Reflect => &self.reflect,
             Stage::Lerp => &self.lerp,
+            Stage::Quantize => &self.quantize,
         }
     }
 }

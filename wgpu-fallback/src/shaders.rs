@@ -15,6 +15,8 @@ pub enum Stage {
     Lighting,
     Reflect,
     Lerp,
+    /// The 8-bit image, packed on the device for the read-back.
+    Quantize,
     /// The bvh layout's intersect and shadows (their own bindings: the hierarchy).
     IntersectBvh,
     ShadowsBvh,
@@ -24,13 +26,14 @@ pub enum Stage {
 pub const BVH: &str = include_str!("../shaders/bvh.wgsl");
 
 impl Stage {
-    pub const ALL: [Stage; 8] = [
+    pub const ALL: [Stage; 9] = [
         Stage::Camera,
         Stage::Intersect,
         Stage::Shadows,
         Stage::Lighting,
         Stage::Reflect,
         Stage::Lerp,
+        Stage::Quantize,
         Stage::IntersectBvh,
         Stage::ShadowsBvh,
     ];
@@ -43,6 +46,7 @@ impl Stage {
             Stage::Lighting => "lighting",
             Stage::Reflect => "reflect",
             Stage::Lerp => "lerp",
+            Stage::Quantize => "quantize",
             Stage::IntersectBvh => "intersect_bvh",
             Stage::ShadowsBvh => "shadows_bvh",
         }
@@ -57,6 +61,7 @@ impl Stage {
             Stage::Lighting => include_str!("../shaders/lighting.wgsl"),
             Stage::Reflect => include_str!("../shaders/reflect.wgsl"),
             Stage::Lerp => include_str!("../shaders/lerp.wgsl"),
+            Stage::Quantize => include_str!("../shaders/quantize.wgsl"),
             Stage::IntersectBvh => include_str!("../shaders/intersect_bvh.wgsl"),
             Stage::ShadowsBvh => include_str!("../shaders/shadows_bvh.wgsl"),
         }

@@ -285,4 +285,14 @@ impl Backend for CpuBackend {
         super::quantize_rgb(&image[..f.pixels()], out);
         Ok(())
     }
+
+    fn write_layer(
+        &mut self,
+        _frame: &mut CpuFrame,
+        layer: &mut Vec<Texel>,
+        texels: &[Texel],
+    ) -> Result<(), CpuError> {
+        layer[..texels.len()].copy_from_slice(texels);
+        Ok(())
+    }
 }

@@ -186,7 +186,8 @@ pub enum BackendError {
 pub struct Served<B: Backend> {
     pub backend: B,
     pipeline: Pipeline,
-    session: Option<Session<B>>,
+    /// Boxed: a session holds its frame and layers inline.
+    session: Option<Box<Session<B>>>,
 }
 
 impl<B: Backend> Served<B> {
@@ -213,7 +214,11 @@ impl<B: Backend> Served<B> {
             slot => {
                 // The old session's buffers go before the new ones are allocated.
                 *slot = None;
-                slot.insert(Session::open(&mut self.backend, scene, self.pipeline)?)
+                slot.insert(Box::new(Session::open(
+                    &mut self.backend,
+                    scene,
+                    self.pipeline,
+                )?))
             }
         };
         let opened = start.elapsed();
@@ -327,9 +332,8 @@ impl AnyBackend {
         }
         let mut options = wgpu::WgpuBackend::options(layout);
         options.adapter.gpu_only = gpu_only;
-        Ok(AnyBackend::Wgpu(Served::new(wgpu::WgpuBackend::open(
-            &options,
-        )?)))
+        let backend = wgpu::WgpuBackend::open(&options)?;
+        Ok(AnyBackend::Wgpu(Served::new(backend)))
     }
 
     #[cfg(not(feature = "wgpu"))]
@@ -486,9 +490,16 @@ pub fn quantize_rgb(texels: &[Texel], out: &mut [[u8; 3]]) {
     });
 }
 
+/// The 8-bit rgb of `bytes` read r, g, b, a per pixel (the GPU backends' quantised image)
+/// into `out`.
+pub fn unpack_rgba8(bytes: &[u8], out: &mut [[u8; 3]]) {
+    let pixels: &[[u8; 4]] = bytemuck::cast_slice(bytes);
+    each_texel(pixels, out, |&[r, g, b, _]| [r, g, b]);
+}
+
 /// `out[i] = pixel(texels[i])` on all cores: `out` is usually fresh memory, and first
 /// touching its pages costs more than the conversion itself.
-fn each_texel<T: Send>(texels: &[Texel], out: &mut [T], pixel: impl Fn(&Texel) -> T + Sync) {
+fn each_texel<S: Sync, T: Send>(texels: &[S], out: &mut [T], pixel: impl Fn(&S) -> T + Sync) {
     use rayon::prelude::*;
     const CHUNK: usize = 1 << 15;
     out.par_chunks_mut(CHUNK)
@@ -595,6 +606,15 @@ pub trait Backend {
         frame: &mut Self::Frame,
         image: &Self::Layer,
         out: &mut [[u8; 3]],
+    ) -> Result<(), Self::Error>;
+
+    /// Writes `texels` (at most the frame's tile size) into the start of `layer`: tests of
+    /// the read-back on values no render is sure to produce.
+    fn write_layer(
+        &mut self,
+        frame: &mut Self::Frame,
+        layer: &mut Self::Layer,
+        texels: &[Texel],
     ) -> Result<(), Self::Error>;
 
     /// Device time of the stages of the last render (GPU events), where the backend can

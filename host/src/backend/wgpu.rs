@@ -4,7 +4,7 @@
 
 use std::time::Duration;
 
-use strata_kernels::Params;
+use strata_kernels::{Params, Texel};
 use strata_wgpu::{Engine, Frame, Layer, Options, WgpuError};
 
 use super::{Backend, Layout};
@@ -151,7 +151,16 @@ impl Backend for WgpuBackend {
         out: &mut [[u8; 3]],
     ) -> Result<(), WgpuError> {
         self.engine
-            .read_with(frame, image, |texels| super::quantize_rgb(texels, out))
+            .read_rgba8_with(frame, image, |bytes| super::unpack_rgba8(bytes, out))
+    }
+
+    fn write_layer(
+        &mut self,
+        _frame: &mut Frame,
+        layer: &mut Layer,
+        texels: &[Texel],
+    ) -> Result<(), WgpuError> {
+        self.engine.write_layer(layer, texels)
     }
 
     fn device_time(&self) -> Option<Duration> {

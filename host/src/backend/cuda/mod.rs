@@ -708,13 +708,20 @@ impl Backend for CudaBackend {
         let launched = self.launch("quantize", "quantize", &k, px as u64, 0, &args);
         let result = launched.and_then(|()| {
             self.read_back(&rgba8.bytes, px * 4, "8-bit image", |bytes| {
-                for (o, p) in out.iter_mut().zip(bytes.chunks_exact(4)) {
-                    *o = [p[0], p[1], p[2]];
-                }
+                super::unpack_rgba8(bytes, out)
             })
         });
         f.rgba8 = Some(rgba8);
         result
+    }
+
+    fn write_layer(
+        &mut self,
+        _frame: &mut CudaFrame,
+        layer: &mut CudaLayer,
+        texels: &[Texel],
+    ) -> Result<(), CudaError> {
+        layer.texels.upload(&self.stream, texels)
     }
 
     fn device_time(&self) -> Option<Duration> {
