@@ -12,14 +12,16 @@
 #   3. bench: `strata bench` of every configuration (30 renders) of paper51 with the floor counts,
 #      the floor and the peers (CUDA megakernel, PyTorch wavefront), then of every other
 #      scene; each to LOGDIR/bench/<scene>.json. paper51 also runs the pipelines split,
-#      fused and mega by accumulation stack and forward (mega is forward only; fused and
-#      mega on CUDA and the CPU, wgpu split and mega).
-#   4. sweeps on paper51: bounces, resolution, spheres (LOGDIR/bench/sweep-*.json)
+#      fused and mega by accumulation stack and forward (mega is forward only; fused on
+#      CUDA and the CPU, split and mega everywhere).
+#   4. sweeps on paper51: bounces, resolution, spheres, and SPD's sphereflake at 1024x1024
+#      (LOGDIR/bench/sweep-*.json)
 #   5. report: `strata report LOGDIR/bench/*.json -o LOGDIR/report` (markdown + plots);
 #      to update the docs, copy LOGDIR/bench/*.json to docs/bench/ and run
 #      `strata report docs/bench/*.json -o docs --plots bench/plots`.
 # Options by environment: RENDERS (30), SWEEP_RENDERS (10), ARCH (sm_90), NO_WGPU=1,
-# SKIP_SWEEPS=1. Exit status 1 when any step failed.
+# SKIP_SWEEPS=1, ONLY_SWEEPS=1 (steps 4-5 alone: the two fit the device's 10-minute calls
+# apart). Exit status 1 when any step failed.
 set -uo pipefail
 
 [ $# -ge 1 ] || { echo "usage: $0 LOGDIR" >&2; exit 2; }
@@ -76,13 +78,13 @@ paper="$scenes_dir/paper51.toml"
 all_sel=(--algorithm naive --algorithm layered --backend cpu --backend cuda --pipeline split --pipeline fused --rgb8)
 [ "${NO_WGPU:-0}" != 1 ] && all_sel+=(--backend wgpu)
 paper_sel=("${all_sel[@]}" --pipeline mega --accumulate stack --accumulate forward)
-if [ -f "$paper" ]; then
+if [ -f "$paper" ] && [ "${ONLY_SWEEPS:-0}" != 1 ]; then
   step bench-paper51 "$strata" bench "$paper" "${paper_sel[@]}" --renders "$renders" --count \
     "${floor_args[@]}" "${peer_args[@]}" --json "$logs/bench/paper51.json"
 fi
 for s in "$scenes_dir"/*.toml; do
   n="$(basename "$s" .toml)"
-  [ "$n" = paper51 ] && continue
+  [ "$n" = paper51 ] || [ "${ONLY_SWEEPS:-0}" = 1 ] && continue
   step "bench-$n" "$strata" bench "$s" "${all_sel[@]}" --renders "$renders" --count \
     "${floor_args[@]}" "${peer_args[@]}" --json "$logs/bench/$n.json"
 done
@@ -90,12 +92,27 @@ done
 # 4. sweeps on paper51 (the GPU backends and the layered CPU; the reference where it fits)
 if [ -f "$paper" ] && [ "${SKIP_SWEEPS:-0}" != 1 ]; then
   gpu_sel=(--backend cuda --backend cpu --layout naive --layout incremental --layout hybrid)
+  # The sphere sweep also sets wgpu's --layout auto threshold (and every backend's bvh).
+  sphere_sel=("${gpu_sel[@]}" --layout bvh)
+  [ "${NO_WGPU:-0}" != 1 ] && sphere_sel+=(--backend wgpu)
   step sweep-bounces "$strata" bench "$paper" "${gpu_sel[@]}" --renders "$sweep_renders" --reference-renders 1 \
     --sweep bounces --json "$logs/bench/sweep-bounces.json"
   step sweep-resolution "$strata" bench "$paper" "${gpu_sel[@]}" --renders "$sweep_renders" --reference-renders 1 \
     --sweep resolution --json "$logs/bench/sweep-resolution.json"
-  step sweep-spheres "$strata" bench "$paper" "${gpu_sel[@]}" --renders "$sweep_renders" --reference-renders 1 \
+  step sweep-spheres "$strata" bench "$paper" "${sphere_sel[@]}" --renders "$sweep_renders" --reference-renders 1 \
     --sweep spheres --json "$logs/bench/sweep-spheres.json"
+  # SPD's sphereflake at 1024x1024 (issue 12): every layout up to 66,430 spheres, the
+  # bvh alone at 597,871 (the others test every sphere for every ray: minutes a frame).
+  big="$logs/paper51_1024.toml"
+  sed -e 's/^width = .*/width = 1024/' -e 's/^height = .*/height = 1024/' "$paper" >"$big"
+  balls_sel=(--backend cuda --layout naive --layout hybrid --layout bvh)
+  [ "${NO_WGPU:-0}" != 1 ] && balls_sel+=(--backend wgpu)
+  step sweep-balls "$strata" bench "$big" "${balls_sel[@]}" --renders "$sweep_renders" --reference-renders 1 \
+    --sweep balls --sweep-values 1,2,3,4,5 --json "$logs/bench/sweep-balls.json"
+  balls_big=(--backend cuda --layout bvh)
+  [ "${NO_WGPU:-0}" != 1 ] && balls_big+=(--backend wgpu)
+  step sweep-balls6 "$strata" bench "$big" "${balls_big[@]}" --renders "$sweep_renders" --reference-renders 1 \
+    --sweep balls --sweep-values 6 --json "$logs/bench/sweep-balls6.json"
 fi
 
 # 5. report

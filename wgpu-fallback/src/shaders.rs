@@ -19,6 +19,8 @@ pub enum Stage {
     Accumulate,
     /// The megakernel (`--pipeline mega`): a whole frame per invocation.
     Mega,
+    /// The 8-bit image, packed on the device for the read-back.
+    Quantize,
     /// The bvh layout's intersect and shadows (their own bindings: the hierarchy).
     IntersectBvh,
     ShadowsBvh,
@@ -28,7 +30,7 @@ pub enum Stage {
 pub const BVH: &str = include_str!("../shaders/bvh.wgsl");
 
 impl Stage {
-    pub const ALL: [Stage; 10] = [
+    pub const ALL: [Stage; 11] = [
         Stage::Camera,
         Stage::Intersect,
         Stage::Shadows,
@@ -37,6 +39,7 @@ impl Stage {
         Stage::Lerp,
         Stage::Accumulate,
         Stage::Mega,
+        Stage::Quantize,
         Stage::IntersectBvh,
         Stage::ShadowsBvh,
     ];
@@ -51,6 +54,7 @@ impl Stage {
             Stage::Lerp => "lerp",
             Stage::Accumulate => "accumulate",
             Stage::Mega => "mega",
+            Stage::Quantize => "quantize",
             Stage::IntersectBvh => "intersect_bvh",
             Stage::ShadowsBvh => "shadows_bvh",
         }
@@ -67,6 +71,7 @@ impl Stage {
             Stage::Lerp => include_str!("../shaders/lerp.wgsl"),
             Stage::Accumulate => include_str!("../shaders/accumulate.wgsl"),
             Stage::Mega => include_str!("../shaders/mega.wgsl"),
+            Stage::Quantize => include_str!("../shaders/quantize.wgsl"),
             Stage::IntersectBvh => include_str!("../shaders/intersect_bvh.wgsl"),
             Stage::ShadowsBvh => include_str!("../shaders/shadows_bvh.wgsl"),
         }
