@@ -120,3 +120,53 @@ fn bench_rows_name_the_accumulation() {
     }
     assert!(!text.contains("cpu/mega/f32"), "mega is never a stack row");
 }
+
+/// `render --tile` records the accumulation: a forward tile assembles with forward tiles
+/// into the one-job forward image, bit for bit, and is refused beside a stack tile.
+#[test]
+fn tiles_record_the_accumulation() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = |name: &str| dir.path().join(name).to_str().unwrap().to_string();
+    let tile = |i: &str, out: &str, acc: &str| {
+        let args = [
+            "render",
+            "scenes/mirrors.toml",
+            "--backend",
+            "cpu",
+            "--accumulate",
+            acc,
+            "--tile",
+            i,
+            "-o",
+            out,
+        ];
+        let o = strata(&args, &[]);
+        assert!(o.status.success(), "{}", stderr(&o));
+    };
+    tile("0/2", &p("f0.pfm"), "forward");
+    tile("1/2", &p("f1.pfm"), "forward");
+    tile("1/2", &p("s1.pfm"), "stack");
+    let whole = p("whole.pfm");
+    let args = [
+        "render",
+        "scenes/mirrors.toml",
+        "--backend",
+        "cpu",
+        "--accumulate",
+        "forward",
+        "-o",
+        &whole,
+    ];
+    assert!(strata(&args, &[]).status.success());
+    let joined = p("joined.pfm");
+    let o = strata(&["assemble", &p("f0.pfm"), &p("f1.pfm"), "-o", &joined], &[]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        std::fs::read(&joined).unwrap(),
+        std::fs::read(&whole).unwrap()
+    );
+    let mixed = p("mixed.pfm");
+    let o = strata(&["assemble", &p("f0.pfm"), &p("s1.pfm"), "-o", &mixed], &[]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("not tiles of one render"), "{}", stderr(&o));
+}
