@@ -81,18 +81,30 @@ fn agree(b: &mut AnyBackend, name: &str, s: &Scene, reference: &Image) -> Vec<St
     failures
 }
 
+/// The reference of `name`, rendered once per test binary (the backends' arms share it).
+fn reference(name: &str, s: &Scene) -> Image {
+    use std::collections::HashMap;
+    use std::sync::{Mutex, OnceLock};
+    static CACHE: OnceLock<Mutex<HashMap<String, Image>>> = OnceLock::new();
+    let cache = CACHE.get_or_init(Default::default);
+    if let Some(img) = cache.lock().unwrap().get(name) {
+        return img.clone();
+    }
+    let img = recursive::render(s, s.max_bounces);
+    cache.lock().unwrap().insert(name.to_owned(), img.clone());
+    img
+}
+
 backend_test!(forward_agrees_with_stack_and_reference, |backend| {
     let mut failures = Vec::new();
     for path in scene_files() {
         let s = scene::load(&path).unwrap();
-        let reference = recursive::render(&s, s.max_bounces);
         let name = path.file_name().unwrap().to_string_lossy().into_owned();
-        failures.extend(agree(backend, &name, &s, &reference));
+        failures.extend(agree(backend, &name, &s, &reference(&name, &s)));
     }
     // Deep: 1000 bounces in the closed room, small enough for a 1001-layer stack.
-    let s = deep(24, 1000);
-    let reference = recursive::render(&s, s.max_bounces);
-    failures.extend(agree(backend, "deep 24x24 b1000", &s, &reference));
+    let (name, s) = ("deep 24x24 b1000", deep(24, 1000));
+    failures.extend(agree(backend, name, &s, &reference(name, &s)));
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 });
 

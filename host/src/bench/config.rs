@@ -25,8 +25,8 @@ pub struct Config {
     pub backend: String,
     /// The sphere layout of the GPU intersect stage; None where it means nothing.
     pub layout: Option<String>,
-    /// How the stages are launched: "split" (one launch per stage) or "fused" (one per
-    /// bounce); the CPU-only algorithms' own name.
+    /// How the stages are launched: "split" (one launch per stage), "fused" (one per
+    /// bounce) or "mega" (one per frame); the CPU-only algorithms' own name.
     pub pipeline: String,
     /// Arithmetic of the stages: "f32", or "f64" for the reference.
     pub precision: String,
