@@ -159,7 +159,10 @@ fn tiles_record_the_accumulation() {
     ];
     assert!(strata(&args, &[]).status.success());
     let joined = p("joined.pfm");
-    let o = strata(&["assemble", &p("f0.pfm"), &p("f1.pfm"), "-o", &joined], &[]);
+    let o = strata(
+        &["assemble", &p("f0.pfm"), &p("f1.pfm"), "-o", &joined],
+        &[],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(
         std::fs::read(&joined).unwrap(),
@@ -168,5 +171,9 @@ fn tiles_record_the_accumulation() {
     let mixed = p("mixed.pfm");
     let o = strata(&["assemble", &p("f0.pfm"), &p("s1.pfm"), "-o", &mixed], &[]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(stderr(&o).contains("not tiles of one render"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("not tiles of one render"),
+        "{}",
+        stderr(&o)
+    );
 }
