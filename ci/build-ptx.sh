@@ -17,7 +17,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 shipped="$root/kernels-ptx/ptx/strata_kernels.ptx"
 # sm_70 PTX: the driver JIT-compiles it for every GPU from Volta to Hopper (and later).
 arch="sm_70"
-kernels=(camera intersect_naive intersect_incremental intersect_hybrid shadows lighting reflect lerp quantize bounce_fused intersect_bvh shadows_bvh)
+kernels=(camera intersect_naive intersect_incremental intersect_hybrid shadows lighting lighting_nospec reflect lerp quantize bounce_fused bounce_fused_nospec intersect_bvh shadows_bvh)
 
 mode=build
 case "${1:-}" in

@@ -255,8 +255,8 @@ pub unsafe extern "ptx-kernel" fn shadows(
 ///
 /// # Thread Mapping
 /// One thread per tile pixel.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn lighting(
+#[inline(always)]
+unsafe fn lighting_spec<const SPECULAR: bool>(
     params: *const Params,
     rays: *const Ray,
     hits: *const Hit,
@@ -275,8 +275,48 @@ pub unsafe extern "ptx-kernel" fn lighting(
     let lights = slice::from_raw_parts(lights, p.num_lights as usize);
     let m = slice::from_raw_parts(mask.add(i as usize * words), words);
     let (ray, hit) = (&*rays.add(i as usize), &*hits.add(i as usize));
-    *layer.add(i as usize) = lighting::shade(p, ray, hit, spheres, lights, m);
+    *layer.add(i as usize) = lighting::shade_spec::<SPECULAR>(p, ray, hit, spheres, lights, m);
 }
+
+/// One monomorphised entry per specialisation (an `extern "ptx-kernel"` function cannot
+/// be generic): `$name` calls `$body::<$spec>` with the same parameters. The host picks
+/// the entry of its plan (host/src/plan.rs, backend/cuda/kernels.rs).
+macro_rules! specialised_entry {
+    ($(#[$doc:meta])* $name:ident = $body:ident::<$spec:literal>($($arg:ident: $ty:ty),* $(,)?)) => {
+        $(#[$doc])*
+        /// # Safety
+        /// As the general entry.
+        #[no_mangle]
+        pub unsafe extern "ptx-kernel" fn $name($($arg: $ty),*) {
+            $body::<$spec>($($arg),*)
+        }
+    };
+}
+
+specialised_entry!(
+    /// [`lighting_spec`] with the highlight term (any scene).
+    lighting = lighting_spec::<true>(
+        params: *const Params,
+        rays: *const Ray,
+        hits: *const Hit,
+        spheres: *const Sphere,
+        lights: *const Light,
+        mask: *const u32,
+        layer: *mut Texel,
+    )
+);
+specialised_entry!(
+    /// [`lighting_spec`] without the highlight term (no sphere with specular > 0).
+    lighting_nospec = lighting_spec::<false>(
+        params: *const Params,
+        rays: *const Ray,
+        hits: *const Hit,
+        spheres: *const Sphere,
+        lights: *const Light,
+        mask: *const u32,
+        layer: *mut Texel,
+    )
+);
 
 /// The next bounce's rays, in place: the mirror ray, or a dead ray after a miss or a
 /// matte sphere (alpha 0: the unwind weighs every later layer by 0).
@@ -355,8 +395,8 @@ pub unsafe extern "ptx-kernel" fn quantize(
 ///
 /// # Thread Mapping
 /// One thread per tile pixel.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn bounce_fused(
+#[inline(always)]
+unsafe fn bounce_fused_spec<const SPECULAR: bool>(
     params: *const Params,
     rays: *mut Ray,
     spheres: *const Sphere,
@@ -371,8 +411,29 @@ pub unsafe extern "ptx-kernel" fn bounce_fused(
     let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
     let lights = slice::from_raw_parts(lights, p.num_lights as usize);
     let ray = &mut *rays.add(i as usize);
-    *layer.add(i as usize) = fused::bounce(p, ray, spheres, lights);
+    *layer.add(i as usize) = fused::bounce_spec::<SPECULAR>(p, ray, spheres, lights);
 }
+
+specialised_entry!(
+    /// [`bounce_fused_spec`] with the highlight term (any scene).
+    bounce_fused = bounce_fused_spec::<true>(
+        params: *const Params,
+        rays: *mut Ray,
+        spheres: *const Sphere,
+        lights: *const Light,
+        layer: *mut Texel,
+    )
+);
+specialised_entry!(
+    /// [`bounce_fused_spec`] without the highlight term (no sphere with specular > 0).
+    bounce_fused_nospec = bounce_fused_spec::<false>(
+        params: *const Params,
+        rays: *mut Ray,
+        spheres: *const Sphere,
+        lights: *const Light,
+        layer: *mut Texel,
+    )
+);
 
 /// Closest hit through the bounding volume hierarchy (the bvh layout): `nodes` (of
 /// `*node_count` entries), `bvh_spheres` and `ids` (of `params.num_spheres` entries, in

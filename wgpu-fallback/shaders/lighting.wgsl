@@ -4,6 +4,10 @@
 // nothing to the unwind.
 // Thread mapping: one thread per tile pixel.
 
+// false leaves the highlight term out (a pipeline-overridable constant, set where the
+// engine makes the pipeline): exact for a scene without a sphere of specular > 0.
+override SPECULAR: bool = true;
+
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> spheres: array<Sphere>;
 @group(0) @binding(2) var<storage, read> lights: array<Light>;
@@ -45,7 +49,7 @@ fn lighting(
         let light = lights[k];
         let l = unit(light.position - hit.point);
         local += (s.color * light.color) * max(0.0, dot(n, l));
-        if s.specular > 0.0 {
+        if SPECULAR && s.specular > 0.0 {
             let half_vector = l + v;
             // L = -v leaves no half vector; the lobe is then 0 (as in the reference).
             if dot(half_vector, half_vector) > 0.0 {

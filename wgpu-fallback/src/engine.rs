@@ -97,6 +97,9 @@ struct Pipelines {
     intersect: wgpu::ComputePipeline,
     shadows: wgpu::ComputePipeline,
     lighting: wgpu::ComputePipeline,
+    /// lighting.wgsl with the override constant SPECULAR = false: no highlight term, for
+    /// a scene without a sphere of specular > 0 ([`Engine::specialise`]).
+    lighting_nospec: wgpu::ComputePipeline,
     reflect: wgpu::ComputePipeline,
     lerp: wgpu::ComputePipeline,
 }
@@ -133,6 +136,8 @@ pub struct Frame {
     intersect: Vec<wgpu::BindGroup>,
     shadows: Vec<wgpu::BindGroup>,
     reflect: wgpu::BindGroup,
+    /// Whether lighting runs with the highlight term (see [`Engine::specialise`]).
+    specular: bool,
 }
 
 /// One layer of the stack (or the image being unwound): a texel per tile pixel.
@@ -487,6 +492,7 @@ impl Engine {
             intersect,
             shadows,
             reflect,
+            specular: true,
         })
     }
 
@@ -509,6 +515,13 @@ impl Engine {
         self.rendered = true;
     }
 
+    /// Chooses the frame's specialised pipelines, before its layers are made: without
+    /// `specular` lighting leaves out the highlight term (exact where no sphere has
+    /// specular > 0: the branch it removes could not be taken).
+    pub fn specialise(&mut self, frame: &mut Frame, specular: bool) {
+        frame.specular = specular;
+    }
+
     pub fn new_layer(&mut self, frame: &Frame) -> Result<Layer, WgpuError> {
         use wgpu::BufferUsages as U;
         let g = &self.gpu;
@@ -519,7 +532,7 @@ impl Engine {
         )?;
         let lighting = bind(
             g,
-            &self.pipelines.lighting,
+            self.pipelines.lighting_for(frame.specular),
             "lighting",
             &[
                 &frame.params_buf,
@@ -570,9 +583,10 @@ impl Engine {
         Ok(())
     }
     pub fn lighting(&mut self, f: &Frame, layer: &Layer) -> Result<(), WgpuError> {
-        self.dispatch(
+        self.dispatch_spec(
             "lighting",
             Stage::Lighting,
+            f.specular,
             &layer.lighting,
             f.params.tile_pixels(),
         )
@@ -635,6 +649,18 @@ impl Engine {
         group: &wgpu::BindGroup,
         pixels: u32,
     ) -> Result<(), WgpuError> {
+        self.dispatch_spec(label, stage, true, group, pixels)
+    }
+
+    /// [`Engine::dispatch`] of the stage's pipeline specialised for `specular`.
+    fn dispatch_spec(
+        &mut self,
+        label: &'static str,
+        stage: Stage,
+        specular: bool,
+        group: &wgpu::BindGroup,
+        pixels: u32,
+    ) -> Result<(), WgpuError> {
         if self.timer.full() {
             self.submit(label)?;
         }
@@ -648,7 +674,10 @@ impl Engine {
             label: Some(label),
             timestamp_writes: timer.next_pass(label),
         });
-        pass.set_pipeline(p.get(stage));
+        pass.set_pipeline(match stage {
+            Stage::Lighting => p.lighting_for(specular),
+            _ => p.get(stage),
+        });
         pass.set_bind_group(0, group, &[]);
         pass.dispatch_workgroups(x, y, 1);
         Ok(())
@@ -767,7 +796,10 @@ pub(crate) fn map_read<R>(
 
 impl Pipelines {
     fn new(gpu: &Gpu, layout: Layout, shared_capacity: u32) -> Result<Self, WgpuError> {
-        let make = |stage: Stage, entry: &str| -> Result<wgpu::ComputePipeline, WgpuError> {
+        let make_with = |stage: Stage,
+                         entry: &str,
+                         constants: &[(&str, f64)]|
+         -> Result<wgpu::ComputePipeline, WgpuError> {
             let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
             let module = gpu
                 .device
@@ -782,7 +814,10 @@ impl Pipelines {
                     layout: None,
                     module: &module,
                     entry_point: Some(entry),
-                    compilation_options: Default::default(),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants,
+                        ..Default::default()
+                    },
                     cache: None,
                 });
             match pollster::block_on(scope.pop()) {
@@ -793,6 +828,7 @@ impl Pipelines {
                 None => Ok(pipeline),
             }
         };
+        let make = |stage: Stage, entry: &str| make_with(stage, entry, &[]);
         Ok(Pipelines {
             camera: make(Stage::Camera, "camera")?,
             intersect: match layout {
@@ -804,9 +840,17 @@ impl Pipelines {
                 _ => make(Stage::Shadows, "shadows")?,
             },
             lighting: make(Stage::Lighting, "lighting")?,
+            lighting_nospec: make_with(Stage::Lighting, "lighting", &[("SPECULAR", 0.0)])?,
             reflect: make(Stage::Reflect, "reflect")?,
             lerp: make(Stage::Lerp, "lerp")?,
         })
+    }
+
+    fn lighting_for(&self, specular: bool) -> &wgpu::ComputePipeline {
+        match specular {
+            true => &self.lighting,
+            false => &self.lighting_nospec,
+        }
     }
 
     fn get(&self, stage: Stage) -> &wgpu::ComputePipeline {

@@ -21,6 +21,7 @@ use strata_kernels::{
 use super::memory::{self, Available};
 use super::Backend;
 use crate::bvh::Bvh;
+use crate::plan::Features;
 use crate::scene::gpu::GpuScene;
 
 #[derive(Debug, Default)]
@@ -115,6 +116,8 @@ pub struct CpuFrame {
     mask: Vec<u32>,
     /// The scene's hierarchy, for the bvh layout.
     bvh: Option<Arc<Bvh>>,
+    /// What the scene's plan needs: the stage functions are monomorphised for it.
+    features: Features,
 }
 
 impl CpuFrame {
@@ -150,6 +153,7 @@ impl Backend for CpuBackend {
             hits: try_vec("hits", n, Hit::default())?,
             mask: try_vec("shadow mask", n * scene.params.mask_words as usize, 0)?,
             bvh: self.bvh.then(|| scene.bvh()),
+            features: scene.features(),
         })
     }
 
@@ -217,12 +221,17 @@ impl Backend for CpuBackend {
         let (n, words, p) = (f.pixels(), f.params.mask_words as usize, f.params);
         let (spheres, lights, rays, hits, mask) =
             (&f.spheres, &f.lights, &f.rays, &f.hits, &f.mask);
+        let specular = f.features.specular;
         layer[..n]
             .par_iter_mut()
             .enumerate()
             .for_each(|(i, texel)| {
                 let m = &mask[i * words..(i + 1) * words];
-                *texel = lighting::shade(&p, &rays[i], &hits[i], spheres, lights, m);
+                let (ray, hit) = (&rays[i], &hits[i]);
+                *texel = match specular {
+                    true => lighting::shade_spec::<true>(&p, ray, hit, spheres, lights, m),
+                    false => lighting::shade_spec::<false>(&p, ray, hit, spheres, lights, m),
+                };
             });
         Ok(())
     }
@@ -239,11 +248,16 @@ impl Backend for CpuBackend {
 
     fn fused_bounce(&mut self, f: &mut CpuFrame, layer: &mut Vec<Texel>) -> Result<(), CpuError> {
         let (p, n) = (f.params, f.pixels());
-        let (spheres, lights) = (&f.spheres, &f.lights);
+        let (spheres, lights, specular) = (&f.spheres, &f.lights, f.features.specular);
         f.rays[..n]
             .par_iter_mut()
             .zip(&mut layer[..n])
-            .for_each(|(ray, t)| *t = fused::bounce(&p, ray, spheres, lights));
+            .for_each(|(ray, t)| {
+                *t = match specular {
+                    true => fused::bounce_spec::<true>(&p, ray, spheres, lights),
+                    false => fused::bounce_spec::<false>(&p, ray, spheres, lights),
+                }
+            });
         Ok(())
     }
 

@@ -71,23 +71,28 @@ impl Backend for WgpuBackend {
     }
 
     fn begin(&mut self, scene: &GpuScene, tile_pixels: u64) -> Result<Frame, WgpuError> {
-        if self.engine.layout() == strata_wgpu::Layout::Bvh {
+        let mut frame = if self.engine.layout() == strata_wgpu::Layout::Bvh {
             let b = scene.bvh();
             let arrays = strata_wgpu::BvhArrays {
                 nodes: &b.nodes,
                 spheres: &b.spheres,
                 ids: &b.ids,
             };
-            return self.engine.begin_bvh(
+            self.engine.begin_bvh(
                 &scene.spheres,
                 &scene.lights,
                 arrays,
                 &scene.params,
                 tile_pixels,
-            );
-        }
+            )?
+        } else {
+            self.engine
+                .begin(&scene.spheres, &scene.lights, &scene.params, tile_pixels)?
+        };
+        // The session's kernels: those of the scene's plan (before any layer is made).
         self.engine
-            .begin(&scene.spheres, &scene.lights, &scene.params, tile_pixels)
+            .specialise(&mut frame, scene.features().specular);
+        Ok(frame)
     }
     fn update(&mut self, frame: &mut Frame, scene: &GpuScene) -> Result<bool, WgpuError> {
         if self.engine.layout() == strata_wgpu::Layout::Bvh {

@@ -3,6 +3,8 @@
 use std::path::PathBuf;
 
 use glam::DVec3;
+use strata::backend::{BackendKind, Layout};
+use strata::plan::{Plan, DEFAULT_TOLERANCE};
 use strata::scene::stats::{
     light_bounds, primary_hits_in, sphere_bounds, spheres_containing, Aabb,
 };
@@ -146,5 +148,18 @@ fn describe(name: &str, s: &Scene) -> String {
             rayon::current_num_threads()
         ),
     );
+    // The plan `strata render` makes by default (its --tolerance, split pipeline, auto
+    // layout per backend, since no backend is opened here).
+    let mut plan = Plan::of(&gpu.clone().with_tolerance(DEFAULT_TOLERANCE));
+    plan.layout = Some(
+        [BackendKind::Cpu, BackendKind::Cuda, BackendKind::Wgpu]
+            .map(|k| {
+                let (l, _) = Layout::choose(k, s.spheres.len());
+                format!("{} on {}", l.name(), strata::bench::config::backend_name(k))
+            })
+            .join(", ")
+            + " (auto)",
+    );
+    out.push_str(&plan.to_string());
     out
 }

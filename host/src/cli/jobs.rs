@@ -10,7 +10,6 @@ use anyhow::{bail, Context};
 use serde::{Deserialize, Serialize};
 use strata::backend::{AnyBackend, Layout};
 use strata::image_io::{self, Format, Image, Outputs};
-use strata::scene::gpu::GpuScene;
 
 use super::render::{load_scene, RenderArgs};
 
@@ -82,6 +81,9 @@ pub struct Settings {
     pub pipeline: String,
     pub intersect: String,
     pub bounces: u32,
+    /// Layers traced after the bounce cut-off (`--tolerance`); 0 in sidecars from before it.
+    #[serde(default)]
+    pub layers: u32,
 }
 
 /// Where a tile's sidecar lives: the tile's file name with `.json` appended.
@@ -132,7 +134,18 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
         l => l,
     };
     b.set_pipeline(a.pipeline)?;
-    let gpu = a.intersect.apply(GpuScene::new(&scene, bounces));
+    let how = super::render::Layered {
+        layout,
+        pipeline: a.pipeline,
+        intersect: a.intersect,
+        tolerance: a.tolerance,
+        specialise: a.specialise == super::render::Switch::On,
+        print_plan: a.plan,
+    };
+    let gpu = super::render::planned_scene(&scene, bounces, &how);
+    if a.plan {
+        eprint!("{}", super::render::plan_for(&gpu, &b, &how));
+    }
     let band = rows(tile.index, tile.count, scene.height);
     let bar = super::progress::start(
         &format!(
@@ -172,6 +185,7 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
             pipeline: a.pipeline.name().into(),
             intersect: a.intersect.name().into(),
             bounces,
+            layers: gpu.traced_layers(),
         },
         tile: tile.index,
         tiles: tile.count,

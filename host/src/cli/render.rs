@@ -53,6 +53,34 @@ pub struct RenderArgs {
     /// them (docs/jobs.md).
     #[arg(long, value_name = "I/N", value_parser = super::jobs::parse_tile)]
     pub tile: Option<super::jobs::Tile>,
+    /// Leave out the layers that cannot move any channel of a pixel by this much (linear;
+    /// default half an 8-bit level, 0.5/255; 0: every bounce). The bound it guarantees is
+    /// printed (docs/spec.md, "Bounce cut-off").
+    #[arg(long, value_parser = tolerance_parser, default_value_t = strata::plan::DEFAULT_TOLERANCE)]
+    pub tolerance: f64,
+    /// Kernels specialised for the scene's plan (on, the default) or the general ones.
+    #[arg(long, value_enum, default_value_t = Switch::On)]
+    pub specialise: Switch,
+    /// Print the plan (stages, specialised kernels, layers and their bound, layout,
+    /// pipeline) on stderr before rendering.
+    #[arg(long)]
+    pub plan: bool,
+}
+
+/// `--specialise on|off`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Switch {
+    On,
+    Off,
+}
+
+/// `--tolerance`: a finite number >= 0.
+pub fn tolerance_parser(s: &str) -> Result<f64, String> {
+    let t: f64 = s.parse().map_err(|_| format!("{s:?} is not a number"))?;
+    if !t.is_finite() || t < 0.0 {
+        return Err(format!("{s}: must be a finite number >= 0"));
+    }
+    Ok(t)
 }
 
 /// `--bounces`: a count in SPEC's range, so clap's message states that range.
@@ -82,12 +110,55 @@ pub fn scene_summary(scene: &Scene, bounces: u32) -> String {
     )
 }
 
-/// How the layered algorithm runs: its sphere layout, pipeline and root formulation.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// How the layered algorithm runs: its sphere layout, pipeline and root formulation,
+/// the bounce cut-off's tolerance and whether its kernels are specialised.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Layered {
     pub layout: Layout,
     pub pipeline: Pipeline,
     pub intersect: Intersect,
+    pub tolerance: f64,
+    pub specialise: bool,
+    /// Print the plan on stderr first.
+    pub print_plan: bool,
+}
+
+impl Default for Layered {
+    fn default() -> Self {
+        Layered {
+            layout: Layout::default(),
+            pipeline: Pipeline::default(),
+            intersect: Intersect::default(),
+            tolerance: 0.0,
+            specialise: true,
+            print_plan: false,
+        }
+    }
+}
+
+/// The scene in kernel form as `how` renders it.
+pub fn planned_scene(scene: &Scene, bounces: u32, how: &Layered) -> GpuScene {
+    let mut gpu = how
+        .intersect
+        .apply(GpuScene::new(scene, bounces))
+        .with_tolerance(how.tolerance);
+    gpu.specialise = how.specialise;
+    gpu
+}
+
+/// The plan of `gpu` on the opened backend `b` with `how`'s options.
+pub fn plan_for(gpu: &GpuScene, b: &AnyBackend, how: &Layered) -> strata::plan::Plan {
+    let mut plan = strata::plan::Plan::of(gpu);
+    let spheres = gpu.spheres.len();
+    plan.layout = Some(match how.layout {
+        Layout::Auto => {
+            let (l, why) = Layout::choose(b.kind(), spheres);
+            format!("{} (auto: {why})", l.name())
+        }
+        l => l.name().to_string(),
+    });
+    plan.pipeline = how.pipeline.name().into();
+    plan
 }
 
 /// Renders `scene` with `algorithm` (the CPU-only algorithms refuse a GPU backend rather
@@ -127,12 +198,17 @@ pub fn render_progress(
                 eprintln!("strata: {chose}");
             }
             b.set_pipeline(how.pipeline)?;
-            let gpu = how.intersect.apply(GpuScene::new(scene, bounces));
+            let gpu = planned_scene(scene, bounces, &how);
+            let plan = plan_for(&gpu, &b, &how);
+            if how.print_plan {
+                eprint!("{plan}");
+            }
             let image = if rgb8 {
                 Rendered::Rgb8(b.render_rgb8_progress(&gpu, progress)?.0)
             } else {
                 Rendered::Float(b.render_progress(&gpu, progress)?.0)
             };
+            eprintln!("strata: {}", plan.cut_summary());
             (image, b.describe())
         }
     })
@@ -181,6 +257,9 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
             layout: a.layout.unwrap_or_default(),
             pipeline: a.pipeline,
             intersect: a.intersect,
+            tolerance: a.tolerance,
+            specialise: a.specialise == Switch::On,
+            print_plan: a.plan,
         },
         // Only a PNG is asked for: the GPU backends quantise on the device.
         a.float_out.is_none() && Format::from_extension(&a.output)? == Format::Png,

@@ -8,6 +8,7 @@ use strata_kernels::Params;
 
 use crate::backend::{Backend, Pipeline};
 use crate::image_io::Image;
+use crate::plan::Features;
 use crate::scene::gpu::GpuScene;
 
 /// The tiles (x, y, width, height) of a width x height image with at most `max_pixels`
@@ -80,6 +81,8 @@ struct Shape {
     spheres: usize,
     lights: usize,
     pipeline: Pipeline,
+    /// The kernels a backend chose for the session are those of these features.
+    features: Features,
 }
 
 impl Shape {
@@ -91,6 +94,7 @@ impl Shape {
             spheres: scene.spheres.len(),
             lights: scene.lights.len(),
             pipeline,
+            features: scene.features(),
         }
     }
 }

@@ -16,6 +16,12 @@ pub struct GpuScene {
     /// by the layered driver.
     pub params: Params,
     pub bounces: u32,
+    /// `--tolerance`: the most a channel may differ from the render of every bounce for
+    /// the deeper layers to be left out (crate::plan::Cut); 0 (the default here) is exact.
+    pub tolerance: f64,
+    /// `--specialise`: whether the backends take the kernels specialised for the scene's
+    /// plan (the default) or the general ones.
+    pub specialise: bool,
     /// The bvh layout's hierarchy, built on first use ([`GpuScene::bvh`]) and shared by
     /// clones; a caller that edits `spheres` afterwards must make a new GpuScene.
     bvh: OnceLock<Arc<Bvh>>,
@@ -79,6 +85,8 @@ impl GpuScene {
             lights,
             params,
             bounces,
+            tolerance: 0.0,
+            specialise: true,
             bvh: OnceLock::new(),
         }
     }
@@ -95,13 +103,27 @@ impl GpuScene {
         self.bounces + 1
     }
 
-    /// Layers worth tracing: when no sphere reflects (every alpha 0) the unwind gives
-    /// layer 0's colour exactly, whatever the later layers hold, so they are left out.
+    /// Layers worth tracing ([`crate::plan::Cut`]): when no sphere reflects (every alpha
+    /// 0) the unwind gives layer 0's colour exactly, whatever the later layers hold, so
+    /// they are left out; with a tolerance, so are the layers that cannot move a channel
+    /// by as much.
     pub fn traced_layers(&self) -> u32 {
-        if self.spheres.iter().all(|s| s.alpha == 0.0) {
-            1
+        crate::plan::Cut::of(self, self.tolerance).layers
+    }
+
+    /// This scene rendered with `--tolerance tolerance`.
+    pub fn with_tolerance(mut self, tolerance: f64) -> Self {
+        self.tolerance = tolerance;
+        self
+    }
+
+    /// The kernel features this scene's render needs: [`crate::plan::Features::ALL`] when
+    /// specialisation is off.
+    pub fn features(&self) -> crate::plan::Features {
+        if self.specialise {
+            crate::plan::Features::of(&self.spheres, &self.lights, self.traced_layers())
         } else {
-            self.layers()
+            crate::plan::Features::ALL
         }
     }
 }

@@ -4,7 +4,7 @@
 //! mask stay in registers instead of going through memory between four launches.
 
 use crate::intersect::closest_hit_by;
-use crate::lighting::shade_with;
+use crate::lighting::shade_with_spec;
 use crate::math::Vec3;
 use crate::reflect;
 use crate::shadows::{occluded_by, offset_origin};
@@ -13,9 +13,20 @@ use crate::types::{Light, Params, Ray, Sphere, Texel};
 /// The bounce's layer texel of `ray`, which becomes the next bounce's ray.
 #[inline(always)]
 pub fn bounce(p: &Params, ray: &mut Ray, spheres: &[Sphere], lights: &[Light]) -> Texel {
+    bounce_spec::<true>(p, ray, spheres, lights)
+}
+
+/// [`bounce`] with the highlight term only where `SPECULAR` (`lighting::shade_spec`).
+#[inline(always)]
+pub fn bounce_spec<const SPECULAR: bool>(
+    p: &Params,
+    ray: &mut Ray,
+    spheres: &[Sphere],
+    lights: &[Light],
+) -> Texel {
     let hit = closest_hit_by(p.intersect, ray, spheres);
     let origin = offset_origin(Vec3::from_array(hit.point), Vec3::from_array(hit.normal));
-    let texel = shade_with(p, ray, &hit, spheres, lights, |k| {
+    let texel = shade_with_spec::<SPECULAR>(p, ray, &hit, spheres, lights, |k| {
         !occluded_by(
             p.intersect,
             origin,

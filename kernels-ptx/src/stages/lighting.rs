@@ -19,10 +19,38 @@ pub fn shade(
     shade_with(p, ray, hit, spheres, lights, |k| is_visible(mask, k))
 }
 
+/// [`shade`] specialised at compile time: `SPECULAR = false` leaves out the highlight
+/// term, which adds nothing to a scene without a sphere of specular > 0 (the branch it
+/// removes could not be taken), so the texel is the same bit for bit.
+#[inline(always)]
+pub fn shade_spec<const SPECULAR: bool>(
+    p: &Params,
+    ray: &Ray,
+    hit: &Hit,
+    spheres: &[Sphere],
+    lights: &[Light],
+    mask: &[u32],
+) -> Texel {
+    shade_with_spec::<SPECULAR>(p, ray, hit, spheres, lights, |k| is_visible(mask, k))
+}
+
 /// [`shade`] with light k's visibility from `visible(k)`: the shadow stage's mask, or a
 /// shadow ray traced on the spot (the fused pipeline), asked only for lights that count.
 #[inline(always)]
 pub fn shade_with(
+    p: &Params,
+    ray: &Ray,
+    hit: &Hit,
+    spheres: &[Sphere],
+    lights: &[Light],
+    visible: impl Fn(usize) -> bool,
+) -> Texel {
+    shade_with_spec::<true>(p, ray, hit, spheres, lights, visible)
+}
+
+/// [`shade_with`], with the highlight term only where `SPECULAR` (see [`shade_spec`]).
+#[inline(always)]
+pub fn shade_with_spec<const SPECULAR: bool>(
     p: &Params,
     ray: &Ray,
     hit: &Hit,
@@ -52,7 +80,7 @@ pub fn shade_with(
         let lc = Vec3::from_array(light.color);
         let l = (Vec3::from_array(light.position) - point).normalize();
         local = local + color.mul_elem(lc) * fmax(0.0, n.dot(l));
-        if s.specular > 0.0 {
+        if SPECULAR && s.specular > 0.0 {
             let half = l + v;
             // L = -v leaves no half vector; the lobe is then 0 (as in the reference).
             if half.length_squared() > 0.0 {

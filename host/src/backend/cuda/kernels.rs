@@ -54,17 +54,19 @@ pub fn ptx_arity(kernel: &str) -> Option<usize> {
 
 /// The buffers the host passes to each kernel (mod.rs), checked against the PTX's own
 /// parameter lists when the module loads and by a test without a GPU.
-pub const ARITY: [(&str, usize); 12] = [
+pub const ARITY: [(&str, usize); 14] = [
     ("camera", 2),
     ("intersect_naive", 4),
     ("intersect_incremental", 4),
     ("intersect_hybrid", 4),
     ("shadows", 5),
     ("lighting", 7),
+    ("lighting_nospec", 7),
     ("reflect", 4),
     ("lerp", 3),
     ("quantize", 3),
     ("bounce_fused", 5),
+    ("bounce_fused_nospec", 5),
     ("intersect_bvh", 8),
     ("shadows_bvh", 7),
 ];
@@ -82,10 +84,14 @@ pub struct Kernels {
     pub intersect_hybrid: CudaFunction,
     pub shadows: CudaFunction,
     pub lighting: CudaFunction,
+    /// `lighting` without the highlight term, for a plan without specular.
+    pub lighting_nospec: CudaFunction,
     pub reflect: CudaFunction,
     pub lerp: CudaFunction,
     pub quantize: CudaFunction,
     pub bounce_fused: CudaFunction,
+    /// `bounce_fused` without the highlight term.
+    pub bounce_fused_nospec: CudaFunction,
     pub intersect_bvh: CudaFunction,
     pub shadows_bvh: CudaFunction,
     /// Kept so the functions stay valid (cudarc also holds it through each function).
@@ -128,10 +134,12 @@ impl Kernels {
             intersect_hybrid: f("intersect_hybrid")?,
             shadows: f("shadows")?,
             lighting: f("lighting")?,
+            lighting_nospec: f("lighting_nospec")?,
             reflect: f("reflect")?,
             lerp: f("lerp")?,
             quantize: f("quantize")?,
             bounce_fused: f("bounce_fused")?,
+            bounce_fused_nospec: f("bounce_fused_nospec")?,
             intersect_bvh: f("intersect_bvh")?,
             shadows_bvh: f("shadows_bvh")?,
             _module: module,

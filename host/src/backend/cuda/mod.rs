@@ -30,6 +30,7 @@ use memory::DeviceBuffer;
 pub use memory::MemoryPlan;
 
 use super::{Backend, Layout};
+use crate::plan::Features;
 use crate::scene::gpu::GpuScene;
 
 /// How a [`CudaBackend`] is opened. [`CudaOptions::from_env`] reads the debug switches.
@@ -128,6 +129,9 @@ pub struct CudaFrame {
     graph: Option<CudaGraph>,
     /// The hierarchy, for the bvh layout only.
     bvh: Option<CudaBvh>,
+    /// What the scene's plan needs: the kernels specialised for it are chosen by these
+    /// (a scene needing more opens a new session, layered::Session).
+    features: Features,
 }
 
 /// The bvh layout's buffers (host/src/bvh.rs), uploaded once per render.
@@ -436,6 +440,7 @@ impl Backend for CudaBackend {
             capacity: tile_pixels,
             shared_spheres,
             graph: None,
+            features: scene.features(),
             bvh: match self.layout {
                 Layout::Bvh => {
                     let b = scene.bvh();
@@ -579,7 +584,10 @@ impl Backend for CudaBackend {
     }
 
     fn lighting(&mut self, f: &mut CudaFrame, layer: &mut CudaLayer) -> Result<(), CudaError> {
-        let k = self.kernels.lighting.clone();
+        let (name, k) = match f.features.specular {
+            true => ("lighting", self.kernels.lighting.clone()),
+            false => ("lighting_nospec", self.kernels.lighting_nospec.clone()),
+        };
         let px = f.params_host.tile_pixels() as u64;
         let args = [
             &f.params.bytes,
@@ -590,7 +598,7 @@ impl Backend for CudaBackend {
             &f.mask.bytes,
             &layer.texels.bytes,
         ];
-        self.launch("lighting", "lighting", &k, px, 0, &args)
+        self.launch("lighting", name, &k, px, 0, &args)
     }
 
     fn reflect(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
@@ -606,7 +614,13 @@ impl Backend for CudaBackend {
     }
 
     fn fused_bounce(&mut self, f: &mut CudaFrame, layer: &mut CudaLayer) -> Result<(), CudaError> {
-        let k = self.kernels.bounce_fused.clone();
+        let (name, k) = match f.features.specular {
+            true => ("bounce_fused", self.kernels.bounce_fused.clone()),
+            false => (
+                "bounce_fused_nospec",
+                self.kernels.bounce_fused_nospec.clone(),
+            ),
+        };
         let px = f.params_host.tile_pixels() as u64;
         let args = [
             &f.params.bytes,
@@ -615,7 +629,7 @@ impl Backend for CudaBackend {
             &f.lights.bytes,
             &layer.texels.bytes,
         ];
-        self.launch("fused bounce", "bounce_fused", &k, px, 0, &args)
+        self.launch("fused bounce", name, &k, px, 0, &args)
     }
 
     fn lerp(

@@ -1,0 +1,276 @@
+//! The plan of a render, made from the scene (and the options) before anything is
+//! launched: which stages and terms the scene needs, how many layers can still change a
+//! pixel under `--tolerance`, and how the bounces run. `strata info` and `strata render
+//! --plan` print it; the driver traces [`Plan::layers`] layers, and the backends take the
+//! kernels specialised for [`Features`] at session start.
+//!
+//! The bounce cut-off (docs/spec.md, "Bounce cut-off"): the pixel of Algorithm 1 is
+//! `sum_i w_i (1 - a_i) local_i` with `w_i` the product of the alphas of the hits before
+//! hit i. Leaving out every layer from L on replaces `w_L trace(L)` by 0, and since every
+//! trace value is a convex combination of local colours, the background and black, each
+//! channel of it lies in [0, R] with R the largest local colour any hit can return or the
+//! background. So the cut changes a channel by at most `alpha_max^L * R`.
+
+use std::fmt;
+
+use strata_kernels::{Light, Params, Sphere};
+
+use crate::scene::gpu::GpuScene;
+
+/// `--tolerance`'s default: half an 8-bit level, the most a linear value may move and
+/// still round to the same level when it sat at a level's centre.
+pub const DEFAULT_TOLERANCE: f64 = 0.5 / 255.0;
+
+/// What the kernels of a plan must contain: each `false` is code a specialised kernel
+/// leaves out, and leaving it out changes no pixel (it could not run or adds zero).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Features {
+    /// Some light exists: the shadow stage runs and lighting loops over lights.
+    pub shadows: bool,
+    /// Some sphere has specular > 0 (and some light exists): the highlight term.
+    pub specular: bool,
+    /// More than one layer is traced: the reflect stage runs.
+    pub reflect: bool,
+}
+
+impl Features {
+    /// Everything: the general kernels, which serve every scene.
+    pub const ALL: Features = Features {
+        shadows: true,
+        specular: true,
+        reflect: true,
+    };
+
+    pub fn of(spheres: &[Sphere], lights: &[Light], layers: u32) -> Features {
+        let shadows = !lights.is_empty();
+        Features {
+            shadows,
+            specular: shadows && spheres.iter().any(|s| s.specular > 0.0),
+            reflect: layers > 1,
+        }
+    }
+}
+
+/// The layers a render traces and the error its cut-off allows.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Cut {
+    /// Layers traced: 1 ..= max_bounces + 1.
+    pub layers: u32,
+    /// Layers the scene asks for: max_bounces + 1.
+    pub max_layers: u32,
+    /// The most any channel of any pixel differs from the render of all `max_layers`
+    /// (in exact arithmetic): 0 when nothing that could matter is left out.
+    pub bound: f64,
+    /// The largest alpha of any sphere.
+    pub alpha_max: f64,
+    /// The largest channel any trace can return (R above).
+    pub radiance_max: f64,
+}
+
+/// The largest channel value of any local colour, the background, or black (0): every
+/// value a trace returns is a convex combination of these, per channel.
+pub fn radiance_bound(params: &Params, spheres: &[Sphere], lights: &[Light]) -> f64 {
+    let mut r = 0.0f64;
+    for c in 0..3 {
+        r = r.max(params.background[c] as f64);
+        for s in spheres {
+            // max(0, n.L) <= 1 and max(0, n.H)^shininess <= 1, with every colour >= 0.
+            let mut local = s.color[c] as f64 * params.ambient[c] as f64;
+            for l in lights {
+                local += (s.color[c] as f64 + s.specular as f64) * l.color[c] as f64;
+            }
+            r = r.max(local);
+        }
+    }
+    r
+}
+
+impl Cut {
+    /// The fewest layers (never more than `max_layers`) whose bound is 0 or below
+    /// `tolerance`; `tolerance` 0 leaves out only what adds exactly nothing.
+    pub fn of(scene: &GpuScene, tolerance: f64) -> Cut {
+        let max_layers = scene.bounces + 1;
+        let alpha_max = scene
+            .spheres
+            .iter()
+            .map(|s| s.alpha as f64)
+            .fold(0.0, f64::max);
+        let radiance_max = radiance_bound(&scene.params, &scene.spheres, &scene.lights);
+        let bound = |layers: u32| alpha_max.powi(layers as i32) * radiance_max;
+        let layers = (1..max_layers)
+            .find(|&l| bound(l) == 0.0 || bound(l) < tolerance)
+            .unwrap_or(max_layers);
+        Cut {
+            layers,
+            max_layers,
+            bound: if layers < max_layers {
+                bound(layers)
+            } else {
+                0.0
+            },
+            alpha_max,
+            radiance_max,
+        }
+    }
+}
+
+/// The whole plan of one render.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Plan {
+    pub features: Features,
+    pub cut: Cut,
+    pub tolerance: f64,
+    /// Lights and spheres, for the report.
+    pub lights: usize,
+    pub specular_spheres: usize,
+    /// The sphere layout (`Layout::choose` under auto), and why; None where no backend
+    /// was chosen (`strata info` lists each backend's).
+    pub layout: Option<String>,
+    /// `--pipeline`.
+    pub pipeline: String,
+    /// The arithmetic of the stages (`--precision` where it exists).
+    pub precision: String,
+    /// How the layers are combined (the layer stack; `--accumulate` where it exists).
+    pub accumulate: String,
+    /// `--intersect`.
+    pub intersect: String,
+    /// Whether the backends take the kernels specialised for [`Plan::features`]
+    /// (`--specialise`), or the general ones.
+    pub specialise: bool,
+}
+
+impl Plan {
+    /// The plan of `scene` as it will be rendered (its tolerance and bounces applied).
+    pub fn of(scene: &GpuScene) -> Plan {
+        let cut = Cut::of(scene, scene.tolerance);
+        Plan {
+            features: Features::of(&scene.spheres, &scene.lights, cut.layers),
+            cut,
+            tolerance: scene.tolerance,
+            lights: scene.lights.len(),
+            specular_spheres: scene.spheres.iter().filter(|s| s.specular > 0.0).count(),
+            layout: None,
+            pipeline: "split".into(),
+            precision: "f32".into(),
+            accumulate: "stack".into(),
+            intersect: match scene.params.intersect {
+                strata_kernels::INTERSECT_TEXTBOOK => "textbook".into(),
+                _ => "robust".into(),
+            },
+            specialise: scene.specialise,
+        }
+    }
+
+    /// One line of how the cut-off went: what `strata render` prints.
+    pub fn cut_summary(&self) -> String {
+        let c = &self.cut;
+        if c.layers < c.max_layers && c.bound == 0.0 {
+            format!(
+                "{} of {} layers traced (exact: the deeper layers weigh 0)",
+                c.layers, c.max_layers
+            )
+        } else if c.layers < c.max_layers {
+            format!(
+                "{} of {} layers traced (tolerance {:.3e}: deeper layers change a channel by at most {:.3e})",
+                c.layers, c.max_layers, self.tolerance, c.bound
+            )
+        } else {
+            format!("all {} layers traced (exact)", c.max_layers)
+        }
+    }
+}
+
+fn count(n: usize, what: &str) -> String {
+    match n {
+        1 => format!("1 {what}"),
+        n => format!("{n} {what}s"),
+    }
+}
+
+fn yes(b: bool) -> &'static str {
+    if b {
+        "yes"
+    } else {
+        "no"
+    }
+}
+
+impl fmt::Display for Plan {
+    /// The plan as `key value` lines, the keys padded as `strata info` pads its own.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let k = &self.features;
+        let c = &self.cut;
+        let mut line = |key: &str, val: String| writeln!(f, "{:<20}{val}", format!("plan {key}"));
+        line(
+            "shadows",
+            match k.shadows {
+                true => format!("yes (shadow stage, {})", count(self.lights, "light")),
+                false => "no (no lights: no shadow stage)".into(),
+            },
+        )?;
+        line(
+            "specular",
+            match (k.specular, k.shadows) {
+                (true, _) => format!(
+                    "yes ({} with specular > 0)",
+                    count(self.specular_spheres, "sphere")
+                ),
+                (false, true) => "no (no sphere with specular > 0: no highlight term)".into(),
+                (false, false) => "no (no lights: no highlight term)".into(),
+            },
+        )?;
+        line(
+            "reflect",
+            match k.reflect {
+                true => "yes (reflect stage)".into(),
+                false if c.alpha_max == 0.0 => "no (every alpha 0: one layer)".into(),
+                false => "no (one layer)".into(),
+            },
+        )?;
+        line(
+            "layers",
+            format!(
+                "{} of {} (alpha max {:.4}, radiance bound {:.4})",
+                c.layers, c.max_layers, c.alpha_max, c.radiance_max
+            ),
+        )?;
+        line(
+            "bound",
+            if c.layers < c.max_layers && c.bound == 0.0 {
+                "0 (exact: the deeper layers weigh 0)".into()
+            } else if c.layers < c.max_layers {
+                format!(
+                    "{:.3e} (alpha_max^{} x radiance bound < tolerance {:.3e})",
+                    c.bound, c.layers, self.tolerance
+                )
+            } else if self.tolerance > 0.0 {
+                format!(
+                    "0 (exact: every layer can still move a channel by {:.3e} or more)",
+                    self.tolerance
+                )
+            } else {
+                "0 (exact: tolerance 0)".into()
+            },
+        )?;
+        line(
+            "kernels",
+            match self.specialise {
+                true => format!(
+                    "specialised (shadows {}, specular {}, reflect {})",
+                    yes(k.shadows),
+                    yes(k.specular),
+                    yes(k.reflect)
+                ),
+                false => "general (--specialise off)".into(),
+            },
+        )?;
+        if let Some(layout) = &self.layout {
+            line("layout", layout.clone())?;
+        }
+        line("pipeline", self.pipeline.clone())?;
+        line("intersect", self.intersect.clone())?;
+        line("precision", self.precision.clone())?;
+        line("accumulate", self.accumulate.clone())?;
+        Ok(())
+    }
+}
