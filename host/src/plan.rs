@@ -274,3 +274,75 @@ impl fmt::Display for Plan {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::{Camera, Light as SceneLight, Scene, Sphere as SceneSphere};
+    use glam::DVec3;
+
+    fn scene(alpha: f64, specular: f64, lights: usize, bounces: u32) -> GpuScene {
+        let s = Scene {
+            width: 4,
+            height: 4,
+            camera: Camera {
+                position: DVec3::new(0.0, 0.0, -5.0),
+                look_at: DVec3::ZERO,
+                up: DVec3::Y,
+                fov_y_deg: 40.0,
+            },
+            max_bounces: bounces,
+            background: DVec3::ZERO,
+            ambient: DVec3::splat(0.5),
+            lights: (0..lights)
+                .map(|_| SceneLight {
+                    position: DVec3::new(0.0, 5.0, -5.0),
+                    color: DVec3::splat(0.25),
+                })
+                .collect(),
+            spheres: vec![SceneSphere {
+                center: DVec3::ZERO,
+                radius: 1.0,
+                color: DVec3::splat(1.0),
+                alpha,
+                specular,
+                shininess: 32.0,
+            }],
+        };
+        GpuScene::new(&s, bounces)
+    }
+
+    #[test]
+    fn cut_is_the_first_layer_count_below_the_tolerance() {
+        // R = 1 * 0.5 + (1 + 1) * 0.25 = 1; 0.5^6 = 0.0156 > 0.01 > 0.5^7 = 0.0078.
+        let g = scene(0.5, 1.0, 1, 20);
+        let c = Cut::of(&g, 0.01);
+        assert_eq!(c.radiance_max, 1.0);
+        assert_eq!((c.layers, c.max_layers), (7, 21));
+        assert_eq!(c.bound, 0.5f64.powi(7));
+        // Tolerance 0: every layer; a perfect mirror is never cut.
+        assert_eq!(Cut::of(&g, 0.0).layers, 21);
+        assert_eq!((Cut::of(&g, 0.0).bound), 0.0);
+        assert_eq!(Cut::of(&scene(1.0, 1.0, 1, 20), 0.01).layers, 21);
+        // Never beyond max_bounces: a cut that would come later is no cut.
+        let short = Cut::of(&scene(0.5, 1.0, 1, 3), 0.01);
+        assert_eq!((short.layers, short.bound), (4, 0.0));
+        // Every alpha 0: one layer, exact even at tolerance 0.
+        let matte = Cut::of(&scene(0.0, 1.0, 1, 5), 0.0);
+        assert_eq!((matte.layers, matte.bound), (1, 0.0));
+    }
+
+    #[test]
+    fn features_follow_the_scene() {
+        let f = Plan::of(&scene(0.5, 1.0, 1, 2)).features;
+        assert_eq!(f, Features::ALL);
+        let f = Plan::of(&scene(0.5, 0.0, 1, 2)).features;
+        assert!(f.shadows && !f.specular && f.reflect);
+        // Without lights a specular sphere has no highlight.
+        let f = Plan::of(&scene(0.0, 1.0, 0, 2)).features;
+        assert!(!f.shadows && !f.specular && !f.reflect);
+        let mut general = scene(0.0, 0.0, 0, 2);
+        general.specialise = false;
+        assert_eq!(general.features(), Features::ALL);
+    }
+}
