@@ -145,3 +145,39 @@ fn scene_argument_has_help() {
         );
     }
 }
+
+/// Every scene in scenes/ gets its plan, with what the scene leaves out.
+#[test]
+fn plan_of_every_scene() {
+    for name in [
+        "inside",
+        "mirrors",
+        "no_lights",
+        "paper51",
+        "single",
+        "specular",
+    ] {
+        let text = String::from_utf8(info(&format!("scenes/{name}.toml")).stdout).unwrap();
+        for key in [
+            "plan shadows",
+            "plan layers",
+            "plan bound",
+            "plan kernels",
+            "plan layout",
+        ] {
+            assert!(text.contains(key), "{name}: no {key:?} in\n{text}");
+        }
+    }
+    let text = String::from_utf8(info("scenes/no_lights.toml").stdout).unwrap();
+    assert!(
+        text.contains("plan shadows        no (no lights: no shadow stage)"),
+        "{text}"
+    );
+    let text = String::from_utf8(info("scenes/single.toml").stdout).unwrap();
+    assert!(
+        text.contains("plan reflect        no (every alpha 0: one layer)"),
+        "{text}"
+    );
+    assert!(text.contains("plan layers         1 of 2"), "{text}");
+    assert!(text.contains("specular no, reflect no"), "{text}");
+}

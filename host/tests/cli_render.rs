@@ -496,3 +496,38 @@ fn progress_bar_on_a_terminal() {
     assert!(seen.contains("rendering scenes/paper51.toml"), "{seen:?}");
     assert!(seen.contains('%'), "{seen:?}");
 }
+
+/// `--plan` prints the plan before the render; `--tolerance` cuts deep bounces and says
+/// the bound it guarantees; a bad tolerance is refused by name.
+#[test]
+fn plan_and_tolerance() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("m.png");
+    let o = render(
+        "scenes/mirrors.toml",
+        &png,
+        &["--backend", "cpu", "--bounces", "100", "--plan"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("plan layers         63 of 101"), "{err}");
+    assert!(
+        err.contains("63 of 101 layers traced (tolerance 1.961e-3"),
+        "{err}"
+    );
+    let o = render(
+        "scenes/mirrors.toml",
+        &png,
+        &["--backend", "cpu", "--bounces", "100", "--tolerance", "0"],
+    );
+    assert!(
+        stderr(&o).contains("all 101 layers traced (exact)"),
+        "{}",
+        stderr(&o)
+    );
+    for bad in ["--tolerance=-1", "--tolerance=nan", "--tolerance=x"] {
+        let o = render("scenes/single.toml", &png, &[bad]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        assert!(stderr(&o).contains("--tolerance"), "{}", stderr(&o));
+    }
+}

@@ -18,7 +18,7 @@ pub enum Algo {
     Layered,
 }
 
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Config {
     pub algo: Algo,
     /// "cpu", "cuda" or "wgpu" (for the CPU-only algorithms: "cpu").
@@ -35,6 +35,22 @@ pub struct Config {
     /// image a PNG holds, quantised on the device by the GPU backends).
     #[serde(default = "f32_output")]
     pub output: String,
+    /// `--tolerance` of the bounce cut-off (crate::plan::Cut); None: exact, every bounce
+    /// (rows from before the cut-off existed).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub tolerance: Option<f64>,
+    /// `--specialise off`: the general kernels; true (the default) takes the kernels
+    /// specialised for the scene's plan.
+    #[serde(default = "yes", skip_serializing_if = "is_true")]
+    pub specialise: bool,
+}
+
+fn yes() -> bool {
+    true
+}
+
+fn is_true(b: &bool) -> bool {
+    *b
 }
 
 fn f32_output() -> String {
@@ -51,6 +67,8 @@ impl Config {
             precision: "f64".into(),
             bounces,
             output: f32_output(),
+            tolerance: None,
+            specialise: true,
         }
     }
 
@@ -63,6 +81,8 @@ impl Config {
             precision: "f32".into(),
             bounces,
             output: f32_output(),
+            tolerance: None,
+            specialise: true,
         }
     }
 
@@ -79,6 +99,8 @@ impl Config {
             precision: "f32".into(),
             bounces,
             output: f32_output(),
+            tolerance: None,
+            specialise: true,
         }
     }
 
@@ -92,6 +114,25 @@ impl Config {
     pub fn rgb8(mut self) -> Config {
         self.output = "rgb8".into();
         self
+    }
+
+    /// This layered configuration with the bounce cut-off at `tolerance` (0: none).
+    pub fn with_tolerance(mut self, tolerance: f64) -> Config {
+        self.tolerance = (tolerance > 0.0).then_some(tolerance);
+        self
+    }
+
+    /// This layered configuration on the general kernels (`--specialise off`).
+    pub fn general(mut self) -> Config {
+        self.specialise = false;
+        self
+    }
+
+    /// The scene as this row renders it: its tolerance and kernels applied.
+    pub fn apply(&self, scene: &crate::scene::gpu::GpuScene) -> crate::scene::gpu::GpuScene {
+        let mut gpu = scene.clone().with_tolerance(self.tolerance.unwrap_or(0.0));
+        gpu.specialise = self.specialise;
+        gpu
     }
 
     /// The pipeline of a layered configuration.
@@ -117,6 +158,11 @@ impl Config {
         parts.push(&self.precision);
         if self.output != "f32" {
             parts.push(&self.output);
+        }
+        let tol = self.tolerance.map(|t| format!("tol{t:e}"));
+        parts.extend(tol.as_deref());
+        if !self.specialise {
+            parts.push("general");
         }
         format!("{}/b{}", parts.join("/"), self.bounces)
     }
@@ -173,6 +219,13 @@ pub fn all(bounces: u32) -> Vec<Config> {
     v.push(
         Config::layered(BackendKind::Cuda, Layout::Naive, bounces).with_pipeline(Pipeline::Fused),
     );
+    // The plan's savings against their absence: the bounce cut-off at render's default
+    // tolerance, and the general kernels beside the specialised ones.
+    for kind in [BackendKind::Cpu, BackendKind::Cuda, BackendKind::Wgpu] {
+        let c = Config::layered(kind, Layout::Naive, bounces);
+        v.push(c.clone().with_tolerance(crate::plan::DEFAULT_TOLERANCE));
+        v.push(c.general());
+    }
     v
 }
 
@@ -189,6 +242,18 @@ mod tests {
         assert_eq!(names[4], "cpu/bvh/split/f32/b3");
         assert_eq!(names[5], "cuda/naive/split/f32/b3");
         assert_eq!(names[9], "cuda/naive/split/f32/rgb8/b3");
+        assert_eq!(
+            Config::layered(BackendKind::Cuda, Layout::Naive, 3)
+                .with_tolerance(0.5 / 255.0)
+                .name(),
+            "cuda/naive/split/f32/tol1.96078431372549e-3/b3"
+        );
+        assert_eq!(
+            Config::layered(BackendKind::Cpu, Layout::Naive, 3)
+                .general()
+                .name(),
+            "cpu/split/f32/general/b3"
+        );
         names.sort();
         names.dedup();
         assert_eq!(names.len(), configs.len());

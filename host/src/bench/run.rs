@@ -345,6 +345,7 @@ pub fn run_job(
                 b.set_pipeline(config.pipeline_kind())
                     .with_context(|| format!("{label}: the pipeline"))?;
                 let rgb8 = config.output == "rgb8";
+                let gpu = config.apply(&gpu);
                 for i in 0..plan.warmup + plan.renders {
                     let t = Instant::now();
                     let image = if rgb8 {
@@ -382,6 +383,12 @@ pub fn run_job(
         }
         let mut r = row(config, &wall, &device, plan.renders);
         r.warmup = plan.warmup;
+        // A cut row states the bound its error against the reference may exceed the
+        // exact row's by.
+        let cut_note = config.tolerance.map(|_| {
+            let planned = crate::plan::Plan::of(&config.apply(&gpu));
+            format!("bounce cut-off: {}", planned.cut_summary())
+        });
         r.machine = machine;
         r.stages_ms = stages
             .into_iter()
@@ -397,6 +404,7 @@ pub fn run_job(
             };
             r.error = Some(ErrorStats::new(last, im).with_context(|| format!("error of {label}"))?);
             r.error_against = Some(what);
+            r.note = cut_note;
         } else {
             r.note = Some("no reference image at this size (too slow): error not measured".into());
         }

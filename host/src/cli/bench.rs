@@ -58,6 +58,14 @@ pub struct BenchArgs {
     /// as `render` does when only a PNG is asked for.
     #[arg(long)]
     pub rgb8: bool,
+    /// Tolerances of the bounce cut-off of the layered rows (repeatable, or
+    /// comma-separated; 0: exact, the default); each is one more row per configuration.
+    #[arg(long, value_delimiter = ',', value_parser = super::render::tolerance_parser)]
+    pub tolerance: Vec<f64>,
+    /// Kernels of the layered rows: on (specialised for the scene's plan, the default),
+    /// off (the general kernels), or both (repeatable).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub specialise: Vec<super::render::Switch>,
     /// A named set of configurations instead of --backend/--layout/--algorithm.
     #[arg(long, value_enum)]
     pub configs: Option<ConfigSet>,
@@ -112,6 +120,8 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
             && a.layout.is_empty()
             && a.algorithm.is_empty()
             && a.pipeline.is_empty()
+            && a.tolerance.is_empty()
+            && a.specialise.is_empty()
             && !a.rgb8)
     {
         return Ok(config::all(bounces));
@@ -181,11 +191,14 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                         let pipelines =
                             pipelines.iter().filter(|&&p| p == Pipeline::Split || fused);
                         for &p in pipelines {
-                            let c = Config::layered(kind, l, bounces).with_pipeline(p);
-                            if a.rgb8 {
-                                out.push(c.clone().rgb8());
+                            for c in
+                                plan_variants(a, Config::layered(kind, l, bounces).with_pipeline(p))
+                            {
+                                if a.rgb8 {
+                                    out.push(c.clone().rgb8());
+                                }
+                                out.push(c);
                             }
-                            out.push(c);
                         }
                     }
                 }
@@ -194,6 +207,31 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
     }
     out.dedup();
     Ok(out)
+}
+
+/// `c` at each of `--tolerance` and `--specialise` (by default: exact, specialised).
+fn plan_variants(a: &BenchArgs, c: Config) -> Vec<Config> {
+    let tolerances = if a.tolerance.is_empty() {
+        vec![0.0]
+    } else {
+        a.tolerance.clone()
+    };
+    let kernels = if a.specialise.is_empty() {
+        vec![super::render::Switch::On]
+    } else {
+        a.specialise.clone()
+    };
+    let mut out = Vec::new();
+    for &t in &tolerances {
+        for &k in &kernels {
+            let v = c.clone().with_tolerance(t);
+            out.push(match k {
+                super::render::Switch::On => v,
+                super::render::Switch::Off => v.general(),
+            });
+        }
+    }
+    out
 }
 
 fn ms(s: Option<Summary>) -> String {

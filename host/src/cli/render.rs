@@ -173,7 +173,7 @@ pub fn render_progress(
     how: Layered,
     rgb8: bool,
     progress: &dyn Fn(u64, u64),
-) -> anyhow::Result<(Rendered, String)> {
+) -> anyhow::Result<(Rendered, String, Option<String>)> {
     if algorithm != Algorithm::Layered && how.intersect != Intersect::Robust {
         anyhow::bail!(
             "--intersect {} applies to --algorithm layered only",
@@ -185,12 +185,14 @@ pub fn render_progress(
         Algorithm::Recursive => (
             Rendered::Float(strata::reference::recursive::render(scene, bounces)),
             "cpu (recursive, f64, 1 thread)".into(),
+            None,
         ),
         Algorithm::Naive => (
             Rendered::Float(strata::reference::naive::render(&GpuScene::new(
                 scene, bounces,
             ))),
             "cpu (naive, f32)".into(),
+            None,
         ),
         Algorithm::Layered => {
             let (mut b, chose) = AnyBackend::open_for(backend, how.layout, scene.spheres.len())?;
@@ -208,8 +210,7 @@ pub fn render_progress(
             } else {
                 Rendered::Float(b.render_progress(&gpu, progress)?.0)
             };
-            eprintln!("strata: {}", plan.cut_summary());
-            (image, b.describe())
+            (image, b.describe(), Some(plan.cut_summary()))
         }
     })
 }
@@ -269,7 +270,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }
-    let (image, device) = rendered?;
+    let (image, device, cut) = rendered?;
     match &image {
         Rendered::Float(image) => pending.commit(image)?,
         Rendered::Rgb8(image) => pending.commit_rgb8(image)?,
@@ -278,8 +279,9 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     if let Some(pfm) = &a.float_out {
         written += &format!(", {}", pfm.display());
     }
+    let cut = cut.map(|c| format!(" ({c})")).unwrap_or_default();
     eprintln!(
-        "{}: {}x{}, {}, {} on {device}: {:.1} ms -> {written}",
+        "{}: {}x{}, {}, {}{cut} on {device}: {:.1} ms -> {written}",
         a.scene.display(),
         scene.width,
         scene.height,
