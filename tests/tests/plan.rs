@@ -2,18 +2,20 @@
 //! general kernels' image bit for bit, and the bounce cut-off stays within the bound it
 //! states, of the full render and of the f64 reference.
 
-use std::path::Path;
-
 use strata::backend::{BackendKind, Pipeline};
 use strata::image_io::Image;
 use strata::plan::{Plan, DEFAULT_TOLERANCE};
 use strata::reference::recursive;
 use strata::scene::{self, gpu::GpuScene, Scene};
-use strata_tests::backend_test;
+use strata_tests::{backend_test, scene_files};
 
+/// A scene of scenes/ (found as `scene_files` finds them: STRATA_SCENES on the GPU machine).
 fn load(name: &str) -> Scene {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes");
-    scene::load(&dir.join(name)).unwrap()
+    let path = scene_files()
+        .into_iter()
+        .find(|p| p.file_name().is_some_and(|f| f == name))
+        .unwrap_or_else(|| panic!("{name} not in scenes/"));
+    scene::load(&path).unwrap()
 }
 
 fn bits(image: &Image) -> Vec<u32> {
