@@ -2,7 +2,7 @@
 //! general kernels' image bit for bit, and the bounce cut-off stays within the bound it
 //! states, of the full render and of the f64 reference.
 
-use strata::backend::{BackendKind, Pipeline};
+use strata::backend::Pipeline;
 use strata::image_io::Image;
 use strata::plan::{Plan, DEFAULT_TOLERANCE};
 use strata::reference::recursive;
