@@ -109,3 +109,18 @@ backend_test!(nothing_cut_is_bit_identical, |backend| {
     let b = backend.render(&default).unwrap();
     assert!(bits(&a) == bits(&b), "{}", backend.describe());
 });
+
+backend_test!(a_scene_needing_more_kernels_gets_them, |backend| {
+    // The same shape (size, layers, counts) but a highlight: the session of the matte
+    // scene, whose kernels leave the highlight out, must not serve it.
+    let s = load("mirrors.toml");
+    let shiny = GpuScene::new(&s, s.max_bounces);
+    let matte = matte_mirrors();
+    let matte = GpuScene::new(&matte, matte.max_bounces);
+    let first = backend.render(&shiny).unwrap();
+    // Another shape in between, so that the matte scene opens a session of its own.
+    backend.render(&GpuScene::new(&s, 1)).unwrap();
+    backend.render(&matte).unwrap();
+    let again = backend.render(&shiny).unwrap();
+    assert!(bits(&first) == bits(&again), "{}", backend.describe());
+});
