@@ -12,6 +12,7 @@
 #   3. bench: `strata bench` of every configuration (30 renders) of paper51 with the floor counts,
 #      the floor and the peers (CUDA megakernel, PyTorch wavefront), then of every other
 #      scene; each to LOGDIR/bench/<scene>.json
+#   3b. the plan's savings: --tolerance and --specialise rows (LOGDIR/bench/plan-*.json)
 #   4. sweeps on paper51: bounces, resolution, spheres, and SPD's sphereflake at 1024x1024
 #      (LOGDIR/bench/sweep-*.json)
 #   5. report: `strata report LOGDIR/bench/*.json -o LOGDIR/report` (markdown + plots);
@@ -85,6 +86,22 @@ for s in "$scenes_dir"/*.toml; do
   step "bench-$n" "$strata" bench "$s" "${all_sel[@]}" --renders "$renders" --count \
     "${floor_args[@]}" "${peer_args[@]}" --json "$logs/bench/$n.json"
 done
+
+# 3b. the plan's savings (issue 10.1), each with its image check: the bounce cut-off
+# (--tolerance 0 = exact vs render's default) where it cuts (mirrors at 100 bounces), and
+# the specialised kernels against the general ones where they leave the highlight out
+# (single: no specular sphere; no_lights: no lights).
+if [ "${ONLY_SWEEPS:-0}" != 1 ]; then
+  plan_sel=(--backend cpu --backend cuda --layout naive --layout hybrid --pipeline split --pipeline fused)
+  [ "${NO_WGPU:-0}" != 1 ] && plan_sel+=(--backend wgpu)
+  [ -f "$scenes_dir/mirrors.toml" ] && step bench-plan-cut "$strata" bench "$scenes_dir/mirrors.toml" \
+    "${plan_sel[@]}" --bounces 100 --tolerance 0,0.00196078431372549 --renders "$renders" \
+    --json "$logs/bench/plan-cut.json"
+  for n in single no_lights; do
+    [ -f "$scenes_dir/$n.toml" ] && step "bench-plan-specialise-$n" "$strata" bench "$scenes_dir/$n.toml" \
+      "${plan_sel[@]}" --specialise on,off --renders "$renders" --json "$logs/bench/plan-specialise-$n.json"
+  done
+fi
 
 # 4. sweeps on paper51 (the GPU backends and the layered CPU; the reference where it fits)
 if [ -f "$paper" ] && [ "${SKIP_SWEEPS:-0}" != 1 ]; then
