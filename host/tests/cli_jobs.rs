@@ -278,3 +278,24 @@ fn the_documented_shell_loop_renders_the_one_job_image() {
     assert!(std::fs::read(dir.path().join("out.pfm")).unwrap() == expect);
     assert!(dir.path().join("out.png").exists());
 }
+
+/// Tiles whose bounce cut-off traced other layers (`--tolerance`) do not join.
+#[test]
+fn tiles_cut_differently_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out.png");
+    let deep = ["--bounces", "100"];
+    let cut = render_tiles(SCENE, 2, dir.path(), &deep);
+    let exact_dir = dir.path().join("exact");
+    std::fs::create_dir(&exact_dir).unwrap();
+    let exact = render_tiles(
+        SCENE,
+        2,
+        &exact_dir,
+        &["--bounces", "100", "--tolerance", "0"],
+    );
+    ok(&assemble(&cut, &out));
+    std::fs::remove_file(&out).unwrap();
+    let o = assemble(&[cut[0].clone(), exact[1].clone()], &out);
+    assert_fails(&o, "has settings", &out);
+}
