@@ -530,4 +530,23 @@ fn plan_and_tolerance() {
         assert_eq!(o.status.code(), Some(2), "{bad}");
         assert!(stderr(&o).contains("--tolerance"), "{}", stderr(&o));
     }
+    // The reference algorithms trace every bounce on the CPU: the options are refused.
+    for option in [
+        &["--tolerance", "0.1"][..],
+        &["--specialise", "off"],
+        &["--plan"],
+    ] {
+        let mut args = vec!["--algorithm", "recursive"];
+        args.extend_from_slice(option);
+        let o = render("scenes/single.toml", &png, &args);
+        assert_eq!(o.status.code(), Some(1), "{option:?}");
+        assert!(
+            stderr(&o).contains(&format!(
+                "{} applies to --algorithm layered only",
+                option[0]
+            )),
+            "{}",
+            stderr(&o)
+        );
+    }
 }

@@ -138,8 +138,8 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
         layout,
         pipeline: a.pipeline,
         intersect: a.intersect,
-        tolerance: a.tolerance,
-        specialise: a.specialise == super::render::Switch::On,
+        tolerance: a.tolerance(),
+        specialise: a.specialised(),
         print_plan: a.plan,
     };
     let gpu = super::render::planned_scene(&scene, bounces, &how);

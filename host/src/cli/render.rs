@@ -56,15 +56,47 @@ pub struct RenderArgs {
     /// Leave out the layers that cannot move any channel of a pixel by this much (linear;
     /// default half an 8-bit level, 0.5/255; 0: every bounce). The bound it guarantees is
     /// printed (docs/spec.md, "Bounce cut-off").
-    #[arg(long, value_parser = tolerance_parser, default_value_t = strata::plan::DEFAULT_TOLERANCE)]
-    pub tolerance: f64,
+    #[arg(long, value_parser = tolerance_parser)]
+    pub tolerance: Option<f64>,
     /// Kernels specialised for the scene's plan (on, the default) or the general ones.
-    #[arg(long, value_enum, default_value_t = Switch::On)]
-    pub specialise: Switch,
+    #[arg(long, value_enum)]
+    pub specialise: Option<Switch>,
     /// Print the plan (stages, specialised kernels, layers and their bound, layout,
     /// pipeline) on stderr before rendering.
     #[arg(long)]
     pub plan: bool,
+}
+
+impl RenderArgs {
+    /// `--tolerance`, or its default.
+    pub fn tolerance(&self) -> f64 {
+        self.tolerance.unwrap_or(strata::plan::DEFAULT_TOLERANCE)
+    }
+
+    /// Whether the kernels are specialised (`--specialise`, default on).
+    pub fn specialised(&self) -> bool {
+        self.specialise != Some(Switch::Off)
+    }
+
+    /// The plan's options apply to the layered algorithm only: given with another, they
+    /// are refused (the options rule of options.rs).
+    pub fn check_plan_options(&self) -> anyhow::Result<()> {
+        if self.algorithm == Algorithm::Layered {
+            return Ok(());
+        }
+        let given = [
+            (self.tolerance.is_some(), "--tolerance"),
+            (self.specialise.is_some(), "--specialise"),
+            (self.plan, "--plan"),
+        ];
+        if let Some((_, option)) = given.iter().find(|(given, _)| *given) {
+            anyhow::bail!(
+                "{option} applies to --algorithm layered only, not to --algorithm {}",
+                super::options::name(self.algorithm)
+            );
+        }
+        Ok(())
+    }
 }
 
 /// `--specialise on|off`.
@@ -220,6 +252,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
         return super::jobs::render_tile(&a, tile);
     }
     super::options::check(a.algorithm, a.backend, a.layout.as_slice())?;
+    a.check_plan_options()?;
     let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
     // Every output is checked and its temporary file created before the render, so a
     // path that cannot be written fails now, not after a long render.
@@ -258,8 +291,8 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
             layout: a.layout.unwrap_or_default(),
             pipeline: a.pipeline,
             intersect: a.intersect,
-            tolerance: a.tolerance,
-            specialise: a.specialise == Switch::On,
+            tolerance: a.tolerance(),
+            specialise: a.specialised(),
             print_plan: a.plan,
         },
         // Only a PNG is asked for: the GPU backends quantise on the device.
