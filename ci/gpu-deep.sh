@@ -14,7 +14,7 @@
 #      against the f64 reference: forward, stack and mega rows.
 #   3. deep-4096-*: extra/deep_4096_b1000.toml (4096x4096, 1000 bounces; its stack would
 #      be 1001 layers x 256 MiB) rendered with --accumulate forward on CUDA (split, fused,
-#      mega) and wgpu (split, mega): wall time, the session's bytes (strata's stderr) and the
+#      mega) and wgpu (split, mega), every bounce traced (--tolerance 0): wall time, the session's bytes (strata's stderr) and the
 #      peak of nvidia-smi's memory.used sampled every 100 ms, in LOGDIR/deep.txt; the
 #      images compared with each other (LOGDIR/deep-*.pfm are removed after).
 #   4. deep-auto: --accumulate auto on CUDA must choose forward for it.
@@ -72,12 +72,12 @@ peak_during() {  # peak_during NAME CMD...: step NAME, with the peak memory.used
   return $rc
 }
 for p in split fused mega; do
-  peak_during "deep-4096-cuda-$p" "$strata" render "$deep" --backend cuda --accumulate forward --pipeline "$p" \
+  peak_during "deep-4096-cuda-$p" "$strata" render "$deep" --backend cuda --accumulate forward --tolerance 0 --pipeline "$p" \
     -o "$logs/deep-cuda-$p.png" --float-out "$logs/deep-cuda-$p.pfm"
 done
 if [ -n "$wgpu_flag" ]; then
   for p in split mega; do
-    peak_during "deep-4096-wgpu-$p" "$strata" render "$deep" --backend wgpu --accumulate forward --pipeline "$p" \
+    peak_during "deep-4096-wgpu-$p" "$strata" render "$deep" --backend wgpu --accumulate forward --tolerance 0 --pipeline "$p" \
       -o "$logs/deep-wgpu-$p.png" --float-out "$logs/deep-wgpu-$p.pfm"
   done
 fi
@@ -88,7 +88,7 @@ done
 rm -f "$logs"/deep-*.pfm
 
 # 4. auto chooses forward where the stack cannot fit whole
-if step deep-auto "$strata" render "$deep" --backend cuda --accumulate auto -o "$logs/deep-auto.png"; then
+if step deep-auto "$strata" render "$deep" --backend cuda --accumulate auto --tolerance 0 -o "$logs/deep-auto.png"; then
   grep -q -- "--accumulate auto: forward" "$logs/deep-auto.log" \
     || { note "FAIL    deep-auto-forward: --accumulate auto did not choose forward (see deep-auto.log)"; status=1; }
 fi

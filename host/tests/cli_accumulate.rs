@@ -69,6 +69,8 @@ fn auto_says_what_it_chose() {
         "cpu",
         "--accumulate",
         "auto",
+        "--tolerance",
+        "0",
     ];
     // Unbounded memory: the 1001-layer stack of 32x32 pixels fits whole.
     let o = strata(&args, &[]);

@@ -27,6 +27,9 @@ fn render(scene: &str, out: &str, bounces: &str, accumulate: &str) -> u64 {
         bounces,
         "--accumulate",
         accumulate,
+        // Every bounce traced: no cut-off of the layers that no longer show.
+        "--tolerance",
+        "0",
     ];
     let o = Command::new(env!("CARGO_BIN_EXE_strata"))
         .args(args)

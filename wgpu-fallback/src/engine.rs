@@ -97,6 +97,9 @@ struct Pipelines {
     intersect: wgpu::ComputePipeline,
     shadows: wgpu::ComputePipeline,
     lighting: wgpu::ComputePipeline,
+    /// lighting.wgsl with the override constant SPECULAR = false: no highlight term, for
+    /// a scene without a sphere of specular > 0 ([`Engine::specialise`]).
+    lighting_nospec: wgpu::ComputePipeline,
     reflect: wgpu::ComputePipeline,
     lerp: wgpu::ComputePipeline,
     accumulate: wgpu::ComputePipeline,
@@ -142,6 +145,8 @@ pub struct Frame {
     reflect: wgpu::BindGroup,
     /// The megakernel's bounce count (one u32) and the value it holds, once one ran.
     mega_bounces: Option<(u32, wgpu::Buffer)>,
+    /// Whether lighting runs with the highlight term (see [`Engine::specialise`]).
+    specular: bool,
 }
 
 /// One layer of the stack (or the image being unwound): a texel per tile pixel.
@@ -519,6 +524,7 @@ impl Engine {
             shadows,
             reflect,
             mega_bounces: None,
+            specular: true,
         })
     }
 
@@ -541,6 +547,13 @@ impl Engine {
         self.rendered = true;
     }
 
+    /// Chooses the frame's specialised pipelines, before its layers are made: without
+    /// `specular` lighting leaves out the highlight term (exact where no sphere has
+    /// specular > 0: the branch it removes could not be taken).
+    pub fn specialise(&mut self, frame: &mut Frame, specular: bool) {
+        frame.specular = specular;
+    }
+
     pub fn new_layer(&mut self, frame: &Frame) -> Result<Layer, WgpuError> {
         use wgpu::BufferUsages as U;
         let g = &self.gpu;
@@ -551,7 +564,7 @@ impl Engine {
         )?;
         let lighting = bind(
             g,
-            &self.pipelines.lighting,
+            self.pipelines.lighting_for(frame.specular),
             "lighting",
             &[
                 &frame.params_buf,
@@ -608,9 +621,10 @@ impl Engine {
         Ok(())
     }
     pub fn lighting(&mut self, f: &Frame, layer: &Layer) -> Result<(), WgpuError> {
-        self.dispatch(
+        self.dispatch_spec(
             "lighting",
             Stage::Lighting,
+            f.specular,
             &layer.lighting,
             f.params.tile_pixels(),
         )
@@ -682,6 +696,7 @@ impl Engine {
                 Stage::Mega,
                 "mega",
                 self.shared_capacity,
+                &[],
             )?);
         }
         if f.mega_bounces.as_ref().map(|(n, _)| *n) != Some(bounces) {
@@ -775,6 +790,18 @@ impl Engine {
         group: &wgpu::BindGroup,
         pixels: u32,
     ) -> Result<(), WgpuError> {
+        self.dispatch_spec(label, stage, true, group, pixels)
+    }
+
+    /// [`Engine::dispatch`] of the stage's pipeline specialised for `specular`.
+    fn dispatch_spec(
+        &mut self,
+        label: &'static str,
+        stage: Stage,
+        specular: bool,
+        group: &wgpu::BindGroup,
+        pixels: u32,
+    ) -> Result<(), WgpuError> {
         if self.timer.full() {
             self.submit(label)?;
         }
@@ -788,7 +815,10 @@ impl Engine {
             label: Some(label),
             timestamp_writes: timer.next_pass(label),
         });
-        pass.set_pipeline(p.get(stage));
+        pass.set_pipeline(match stage {
+            Stage::Lighting => p.lighting_for(specular),
+            _ => p.get(stage),
+        });
         pass.set_bind_group(0, group, &[]);
         pass.dispatch_workgroups(x, y, 1);
         Ok(())
@@ -913,6 +943,7 @@ impl Pipelines {
         stage: Stage,
         entry: &str,
         shared_capacity: u32,
+        constants: &[(&str, f64)],
     ) -> Result<wgpu::ComputePipeline, WgpuError> {
         let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
         let module = gpu
@@ -928,7 +959,10 @@ impl Pipelines {
                 layout: None,
                 module: &module,
                 entry_point: Some(entry),
-                compilation_options: Default::default(),
+                compilation_options: wgpu::PipelineCompilationOptions {
+                    constants,
+                    ..Default::default()
+                },
                 cache: None,
             });
         match pollster::block_on(scope.pop()) {
@@ -941,7 +975,10 @@ impl Pipelines {
     }
 
     fn new(gpu: &Gpu, layout: Layout, shared_capacity: u32) -> Result<Self, WgpuError> {
-        let make = |stage: Stage, entry: &str| Self::make(gpu, stage, entry, shared_capacity);
+        let make_with = |stage: Stage, entry: &str, constants: &[(&str, f64)]| {
+            Self::make(gpu, stage, entry, shared_capacity, constants)
+        };
+        let make = |stage: Stage, entry: &str| make_with(stage, entry, &[]);
         Ok(Pipelines {
             camera: make(Stage::Camera, "camera")?,
             intersect: match layout {
@@ -953,12 +990,20 @@ impl Pipelines {
                 _ => make(Stage::Shadows, "shadows")?,
             },
             lighting: make(Stage::Lighting, "lighting")?,
+            lighting_nospec: make_with(Stage::Lighting, "lighting", &[("SPECULAR", 0.0)])?,
             reflect: make(Stage::Reflect, "reflect")?,
             lerp: make(Stage::Lerp, "lerp")?,
             accumulate: make(Stage::Accumulate, "accumulate")?,
             mega: None,
             quantize: make(Stage::Quantize, "quantize")?,
         })
+    }
+
+    fn lighting_for(&self, specular: bool) -> &wgpu::ComputePipeline {
+        match specular {
+            true => &self.lighting,
+            false => &self.lighting_nospec,
+        }
     }
 
     fn get(&self, stage: Stage) -> &wgpu::ComputePipeline {

@@ -10,7 +10,6 @@ use anyhow::{bail, Context};
 use serde::{Deserialize, Serialize};
 use strata::backend::{AnyBackend, Layout};
 use strata::image_io::{self, Format, Image, Outputs};
-use strata::scene::gpu::GpuScene;
 
 use super::render::{load_scene, RenderArgs};
 
@@ -86,6 +85,9 @@ pub struct Settings {
     /// recorded were rendered with the stack.
     #[serde(default = "stack")]
     pub accumulate: String,
+    /// Layers traced after the bounce cut-off (`--tolerance`); 0 in sidecars from before it.
+    #[serde(default)]
+    pub layers: u32,
 }
 
 fn stack() -> String {
@@ -142,7 +144,20 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
     };
     b.set_pipeline(a.pipeline)?;
     b.set_accumulate(accumulate);
-    let gpu = a.intersect.apply(GpuScene::new(&scene, bounces));
+    let how = super::render::Layered {
+        layout,
+        pipeline: a.pipeline,
+        intersect: a.intersect,
+        tolerance: a.tolerance(),
+        specialise: a.specialised(),
+        print_plan: a.plan,
+        accumulate,
+        say_memory: a.accumulate.is_some(),
+    };
+    let gpu = super::render::planned_scene(&scene, bounces, &how);
+    if a.plan {
+        eprint!("{}", super::render::plan_for(&gpu, &b, &how));
+    }
     let band = rows(tile.index, tile.count, scene.height);
     let bar = super::progress::start(
         &format!(
@@ -187,6 +202,7 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
                 .map_or(accumulate, |(chosen, _)| chosen)
                 .name()
                 .into(),
+            layers: gpu.traced_layers(),
         },
         tile: tile.index,
         tiles: tile.count,

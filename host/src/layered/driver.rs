@@ -8,6 +8,7 @@ use strata_kernels::Params;
 
 use crate::backend::{Accumulate, Backend, Pipeline};
 use crate::image_io::Image;
+use crate::plan::Features;
 use crate::scene::gpu::GpuScene;
 
 /// The tiles (x, y, width, height) of a width x height image with at most `max_pixels`
@@ -82,6 +83,8 @@ struct Shape {
     pipeline: Pipeline,
     /// As asked (`auto` included): a session opened for auto serves auto again.
     accumulate: Accumulate,
+    /// The kernels a backend chose for the session are those of these features.
+    features: Features,
 }
 
 impl Shape {
@@ -94,6 +97,7 @@ impl Shape {
             lights: scene.lights.len(),
             pipeline,
             accumulate,
+            features: scene.features(),
         }
     }
 }

@@ -30,6 +30,7 @@ use memory::DeviceBuffer;
 pub use memory::MemoryPlan;
 
 use super::{Backend, Layout};
+use crate::plan::Features;
 use crate::scene::gpu::GpuScene;
 
 /// How a [`CudaBackend`] is opened. [`CudaOptions::from_env`] reads the debug switches.
@@ -132,6 +133,9 @@ pub struct CudaFrame {
     /// `begin` so that a recorded frame never copies from the host mid-capture.
     bounces: DeviceBuffer<u32>,
     bounces_host: u32,
+    /// What the scene's plan needs: the kernels specialised for it are chosen by these
+    /// (a scene needing more opens a new session, layered::Session).
+    features: Features,
 }
 
 /// The bvh layout's buffers (host/src/bvh.rs), uploaded once per render.
@@ -442,6 +446,7 @@ impl Backend for CudaBackend {
             graph: None,
             bounces: DeviceBuffer::from_slice(s, "bounce count", &[scene.traced_layers()])?,
             bounces_host: scene.traced_layers(),
+            features: scene.features(),
             bvh: match self.layout {
                 Layout::Bvh => {
                     let b = scene.bvh();
@@ -585,7 +590,10 @@ impl Backend for CudaBackend {
     }
 
     fn lighting(&mut self, f: &mut CudaFrame, layer: &mut CudaLayer) -> Result<(), CudaError> {
-        let k = self.kernels.lighting.clone();
+        let (name, k) = match f.features.specular {
+            true => ("lighting", self.kernels.lighting.clone()),
+            false => ("lighting_nospec", self.kernels.lighting_nospec.clone()),
+        };
         let px = f.params_host.tile_pixels() as u64;
         let args = [
             &f.params.bytes,
@@ -596,7 +604,7 @@ impl Backend for CudaBackend {
             &f.mask.bytes,
             &layer.texels.bytes,
         ];
-        self.launch("lighting", "lighting", &k, px, 0, &args)
+        self.launch("lighting", name, &k, px, 0, &args)
     }
 
     fn reflect(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
@@ -612,7 +620,13 @@ impl Backend for CudaBackend {
     }
 
     fn fused_bounce(&mut self, f: &mut CudaFrame, layer: &mut CudaLayer) -> Result<(), CudaError> {
-        let k = self.kernels.bounce_fused.clone();
+        let (name, k) = match f.features.specular {
+            true => ("bounce_fused", self.kernels.bounce_fused.clone()),
+            false => (
+                "bounce_fused_nospec",
+                self.kernels.bounce_fused_nospec.clone(),
+            ),
+        };
         let px = f.params_host.tile_pixels() as u64;
         let args = [
             &f.params.bytes,
@@ -621,7 +635,7 @@ impl Backend for CudaBackend {
             &f.lights.bytes,
             &layer.texels.bytes,
         ];
-        self.launch("fused bounce", "bounce_fused", &k, px, 0, &args)
+        self.launch("fused bounce", name, &k, px, 0, &args)
     }
 
     fn lerp(
