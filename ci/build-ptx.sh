@@ -17,7 +17,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 shipped="$root/kernels-ptx/ptx/strata_kernels.ptx"
 # sm_70 PTX: the driver JIT-compiles it for every GPU from Volta to Hopper (and later).
 arch="sm_70"
-kernels=(camera intersect_naive intersect_incremental intersect_hybrid shadows lighting reflect lerp quantize bounce_fused intersect_bvh shadows_bvh)
+kernels=(camera intersect_naive intersect_incremental intersect_hybrid shadows lighting reflect lerp quantize bounce_fused intersect_bvh shadows_bvh compact_all compact_listed intersect_naive_listed intersect_incremental_listed intersect_hybrid_listed intersect_bvh_listed shadows_listed shadows_bvh_listed lighting_listed reflect_listed lerp_listed bounce_fused_listed)
 
 mode=build
 case "${1:-}" in
@@ -68,7 +68,7 @@ done
 # only: their traversal stack (kernels-ptx/src/stages/bvh.rs, 2 x 32 words per thread,
 # never zeroed) is indexed at run time, which registers cannot be; anywhere else local
 # memory is still a failure.
-local_ok="intersect_bvh shadows_bvh"
+local_ok="intersect_bvh shadows_bvh intersect_bvh_listed shadows_bvh_listed"
 if awk -v ok=" $local_ok " '
   /^\.visible \.entry / { name = $3; sub(/\(.*/, "", name) }
   /\.local\b|ld\.local|st\.local|__local_depot/ && index(ok, " " name " ") == 0 {

@@ -21,6 +21,15 @@
 //! alias buffers it reads (the image and layer of `lerp` are distinct). The incremental
 //! and hybrid intersect kernels need `params.shared_spheres >= 1` (incremental) and
 //! `params.shared_spheres * size_of::<Sphere>()` bytes of dynamic shared memory.
+//!
+//! # Work lists (`--compact on`)
+//!
+//! The `*_listed` kernels are the stages above over a work list (stages/compact.rs):
+//! `list` points at its count, then its entries. Thread `j` of the same full-tile grid
+//! takes entry `j` as its tile pixel `i`; threads past the count take `u32::MAX`, which
+//! the usual `i >= tile_pixels` check leaves out, and a block wholly past the count
+//! returns at once. The host passes lists of `tile_pixels + 1` words whose entries are
+//! distinct tile pixels (written by `compact_all` / `compact_listed`).
 
 use core::arch::nvptx::{_block_dim_x, _block_idx_x, _syncthreads, _thread_idx_x};
 use core::intrinsics::gpu::gpu_launch_sized_workgroup_mem;
@@ -28,7 +37,7 @@ use core::slice;
 
 use crate::intersect::{finish, nearest_in_by, Nearest, NO_HIT_RECORD};
 use crate::types::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere, Texel};
-use crate::{bvh, camera, fused, intersect, lerp, lighting, quantize, reflect, shadows};
+use crate::{bvh, camera, compact, fused, intersect, lerp, lighting, quantize, reflect, shadows};
 
 /// The tile pixel of this thread.
 #[inline(always)]
@@ -442,4 +451,435 @@ pub unsafe extern "ptx-kernel" fn shadows_bvh(
     for (w, chunk) in lights.chunks(32).enumerate().take(words) {
         *out.add(w) = bvh::visibility_word(hit, nodes, leaf, chunk);
     }
+}
+
+// ---- Work lists (`--compact on`): the stages over the live rays only -----------------
+
+/// This thread's tile pixel in work list `list` (count, then entries), or `u32::MAX` past
+/// the count.
+#[inline(always)]
+unsafe fn listed_pixel(list: *const u32) -> u32 {
+    let j = pixel_index();
+    if j >= *list {
+        u32::MAX
+    } else {
+        *list.add(compact::LIST_HEADER + j as usize)
+    }
+}
+
+/// Whether the whole block is past the list's count (the same answer for every thread of
+/// the block, so it may return before a barrier).
+#[inline(always)]
+unsafe fn block_past(list: *const u32) -> bool {
+    _block_idx_x() * _block_dim_x() >= *list
+}
+
+/// Appends tile pixel `i` (when its ray lives; `u32::MAX` never does) to list `next`:
+/// an inclusive scan of the block's flags in shared memory gives each live thread its
+/// place, and one atomic add per block reserves the block's run, so a block's pixels
+/// stay in order and neighbouring threads of the next bounce trace neighbouring rays.
+/// Every thread of the block must call it (it meets the barriers).
+#[inline(always)]
+unsafe fn append_live(p: &Params, rays: *const Ray, i: u32, next: *mut u32) {
+    use core::sync::atomic::{AtomicU32, Ordering};
+    let scan = gpu_launch_sized_workgroup_mem::<u32>();
+    let (t, n) = (_thread_idx_x(), _block_dim_x());
+    let live = (i < p.tile_pixels() && compact::lives(&*rays.add(i as usize))) as u32;
+    *scan.add(t as usize) = live;
+    _syncthreads();
+    let mut offset = 1;
+    while offset < n {
+        let add = if t >= offset {
+            *scan.add((t - offset) as usize)
+        } else {
+            0
+        };
+        _syncthreads();
+        *scan.add(t as usize) += add;
+        _syncthreads();
+        offset <<= 1;
+    }
+    if t == n - 1 {
+        let total = *scan.add(t as usize);
+        *scan.add(n as usize) = if total > 0 {
+            AtomicU32::from_ptr(next).fetch_add(total, Ordering::Relaxed)
+        } else {
+            0
+        };
+    }
+    _syncthreads();
+    if live != 0 {
+        let slot = *scan.add(n as usize) + *scan.add(t as usize) - 1;
+        *next.add(compact::LIST_HEADER + slot as usize) = i;
+    }
+}
+
+/// The first bounce's compaction: list `next` (count zeroed by the host) gets every tile
+/// pixel whose ray is alive after reflect.
+///
+/// # Safety
+/// See the module docs; `next` has `tile_pixels + 1` words; needs
+/// `(blockDim.x + 1) * 4` bytes of dynamic shared memory.
+///
+/// # Thread Mapping
+/// One thread per tile pixel; every thread of a block meets its barriers.
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn compact_all(
+    params: *const Params,
+    rays: *const Ray,
+    next: *mut u32,
+) {
+    append_live(&*params, rays, pixel_index(), next);
+}
+
+/// A later bounce's compaction: list `next` gets the entries of `list` whose ray lives.
+///
+/// # Safety
+/// As [`compact_all`]; `list` and `next` are distinct lists.
+///
+/// # Thread Mapping
+/// One thread per entry of `list` (see the module docs).
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn compact_listed(
+    params: *const Params,
+    list: *const u32,
+    rays: *const Ray,
+    next: *mut u32,
+) {
+    if block_past(list) {
+        return;
+    }
+    append_live(&*params, rays, listed_pixel(list), next);
+}
+
+/// [`intersect_naive`] over a work list.
+///
+/// # Safety
+/// See the module docs.
+///
+/// # Thread Mapping
+/// One thread per list entry.
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn intersect_naive_listed(
+    params: *const Params,
+    list: *const u32,
+    rays: *const Ray,
+    spheres: *const Sphere,
+    hits: *mut Hit,
+) {
+    let p = &*params;
+    let i = listed_pixel(list);
+    if i >= p.tile_pixels() {
+        return;
+    }
+    let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
+    *hits.add(i as usize) = intersect::closest_hit_by(p.intersect, &*rays.add(i as usize), spheres);
+}
+
+/// [`intersect_incremental`] over a work list.
+///
+/// # Safety
+/// See the module docs and [`intersect_incremental`].
+///
+/// # Thread Mapping
+/// One thread per list entry; a block wholly past the count returns before the batch
+/// loop (uniformly), the others meet every barrier as in [`intersect_incremental`].
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn intersect_incremental_listed(
+    params: *const Params,
+    list: *const u32,
+    rays: *const Ray,
+    spheres: *const Sphere,
+    hits: *mut Hit,
+) {
+    if block_past(list) {
+        return;
+    }
+    let p = &*params;
+    let shared = gpu_launch_sized_workgroup_mem::<Sphere>();
+    let i = listed_pixel(list);
+    let ray = ray_or_dead(p, rays, i);
+    let n = p.num_spheres;
+    let batch = p.shared_spheres;
+    let mut best = Nearest::NONE;
+    let mut base = 0u32;
+    while base < n {
+        let count = if n - base < batch { n - base } else { batch };
+        load_block(shared, spheres.add(base as usize), count);
+        _syncthreads();
+        if ray.alive != 0 {
+            nearest_in_by(
+                p.intersect,
+                &ray,
+                slice::from_raw_parts(shared, count as usize),
+                base,
+                &mut best,
+            );
+        }
+        _syncthreads();
+        base += count;
+    }
+    if i < p.tile_pixels() {
+        let all = slice::from_raw_parts(spheres, n as usize);
+        *hits.add(i as usize) = if ray.alive != 0 {
+            finish(&ray, best, all)
+        } else {
+            NO_HIT_RECORD
+        };
+    }
+}
+
+/// [`intersect_hybrid`] over a work list.
+///
+/// # Safety
+/// See the module docs and [`intersect_hybrid`].
+///
+/// # Thread Mapping
+/// One thread per list entry; a block wholly past the count returns before the barrier.
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn intersect_hybrid_listed(
+    params: *const Params,
+    list: *const u32,
+    rays: *const Ray,
+    spheres: *const Sphere,
+    hits: *mut Hit,
+) {
+    if block_past(list) {
+        return;
+    }
+    let p = &*params;
+    let shared = gpu_launch_sized_workgroup_mem::<Sphere>();
+    let i = listed_pixel(list);
+    let n = p.num_spheres;
+    let prefix = if p.shared_spheres < n {
+        p.shared_spheres
+    } else {
+        n
+    };
+    load_block(shared, spheres, prefix);
+    _syncthreads();
+    if i >= p.tile_pixels() {
+        return;
+    }
+    let ray = *rays.add(i as usize);
+    let all = slice::from_raw_parts(spheres, n as usize);
+    *hits.add(i as usize) = if ray.alive != 0 {
+        let mut best = Nearest::NONE;
+        let cached = slice::from_raw_parts(shared, prefix as usize);
+        nearest_in_by(p.intersect, &ray, cached, 0, &mut best);
+        nearest_in_by(
+            p.intersect,
+            &ray,
+            &all[prefix as usize..],
+            prefix,
+            &mut best,
+        );
+        finish(&ray, best, all)
+    } else {
+        NO_HIT_RECORD
+    };
+}
+
+/// [`intersect_bvh`] over a work list.
+///
+/// # Safety
+/// See the module docs and [`intersect_bvh`].
+///
+/// # Thread Mapping
+/// One thread per list entry.
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn intersect_bvh_listed(
+    params: *const Params,
+    list: *const u32,
+    rays: *const Ray,
+    nodes: *const BvhNode,
+    node_count: *const u32,
+    bvh_spheres: *const BvhSphere,
+    ids: *const u32,
+    spheres: *const Sphere,
+    hits: *mut Hit,
+) {
+    let p = &*params;
+    let i = listed_pixel(list);
+    if i >= p.tile_pixels() {
+        return;
+    }
+    let n = p.num_spheres as usize;
+    let nodes = slice::from_raw_parts(nodes, *node_count as usize);
+    let leaf = slice::from_raw_parts(bvh_spheres, n);
+    let ids = slice::from_raw_parts(ids, n);
+    let all = slice::from_raw_parts(spheres, n);
+    *hits.add(i as usize) = bvh::closest_hit(&*rays.add(i as usize), nodes, leaf, ids, all);
+}
+
+/// [`shadows`] over a work list.
+///
+/// # Safety
+/// See the module docs and [`shadows`].
+///
+/// # Thread Mapping
+/// One thread per list entry.
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn shadows_listed(
+    params: *const Params,
+    list: *const u32,
+    hits: *const Hit,
+    spheres: *const Sphere,
+    lights: *const Light,
+    mask: *mut u32,
+) {
+    let p = &*params;
+    let i = listed_pixel(list);
+    if i >= p.tile_pixels() {
+        return;
+    }
+    let hit = &*hits.add(i as usize);
+    let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
+    let lights = slice::from_raw_parts(lights, p.num_lights as usize);
+    let words = p.mask_words as usize;
+    let out = mask.add(i as usize * words);
+    for (w, chunk) in lights.chunks(32).enumerate().take(words) {
+        *out.add(w) = shadows::visibility_word_by(p.intersect, hit, spheres, chunk);
+    }
+}
+
+/// [`shadows_bvh`] over a work list.
+///
+/// # Safety
+/// See the module docs and [`shadows_bvh`].
+///
+/// # Thread Mapping
+/// One thread per list entry.
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn shadows_bvh_listed(
+    params: *const Params,
+    list: *const u32,
+    hits: *const Hit,
+    nodes: *const BvhNode,
+    node_count: *const u32,
+    bvh_spheres: *const BvhSphere,
+    lights: *const Light,
+    mask: *mut u32,
+) {
+    let p = &*params;
+    let i = listed_pixel(list);
+    if i >= p.tile_pixels() {
+        return;
+    }
+    let hit = &*hits.add(i as usize);
+    let nodes = slice::from_raw_parts(nodes, *node_count as usize);
+    let leaf = slice::from_raw_parts(bvh_spheres, p.num_spheres as usize);
+    let lights = slice::from_raw_parts(lights, p.num_lights as usize);
+    let words = p.mask_words as usize;
+    let out = mask.add(i as usize * words);
+    for (w, chunk) in lights.chunks(32).enumerate().take(words) {
+        *out.add(w) = bvh::visibility_word(hit, nodes, leaf, chunk);
+    }
+}
+
+/// [`lighting`] over a work list: writes the layer texels of the listed pixels only.
+///
+/// # Safety
+/// See the module docs and [`lighting`].
+///
+/// # Thread Mapping
+/// One thread per list entry.
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn lighting_listed(
+    params: *const Params,
+    list: *const u32,
+    rays: *const Ray,
+    hits: *const Hit,
+    spheres: *const Sphere,
+    lights: *const Light,
+    mask: *const u32,
+    layer: *mut Texel,
+) {
+    let p = &*params;
+    let i = listed_pixel(list);
+    if i >= p.tile_pixels() {
+        return;
+    }
+    let words = p.mask_words as usize;
+    let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
+    let lights = slice::from_raw_parts(lights, p.num_lights as usize);
+    let m = slice::from_raw_parts(mask.add(i as usize * words), words);
+    let (ray, hit) = (&*rays.add(i as usize), &*hits.add(i as usize));
+    *layer.add(i as usize) = lighting::shade(p, ray, hit, spheres, lights, m);
+}
+
+/// [`reflect`] over a work list.
+///
+/// # Safety
+/// See the module docs and [`reflect`].
+///
+/// # Thread Mapping
+/// One thread per list entry; each reads and writes only its own pixel's ray.
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn reflect_listed(
+    params: *const Params,
+    list: *const u32,
+    rays: *mut Ray,
+    hits: *const Hit,
+    spheres: *const Sphere,
+) {
+    let p = &*params;
+    let i = listed_pixel(list);
+    if i >= p.tile_pixels() {
+        return;
+    }
+    let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
+    let ray = rays.add(i as usize);
+    *ray = reflect::bounce(&*ray, &*hits.add(i as usize), spheres);
+}
+
+/// [`lerp`] over a work list: the unwind of a layer touches only the texels its bounce
+/// wrote.
+///
+/// # Safety
+/// See the module docs and [`lerp`].
+///
+/// # Thread Mapping
+/// One thread per list entry.
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn lerp_listed(
+    params: *const Params,
+    list: *const u32,
+    image: *mut Texel,
+    layer: *const Texel,
+) {
+    let p = &*params;
+    let i = listed_pixel(list);
+    if i >= p.tile_pixels() {
+        return;
+    }
+    let px = image.add(i as usize);
+    *px = lerp::lerp(*px, *layer.add(i as usize));
+}
+
+/// [`bounce_fused`] over a work list.
+///
+/// # Safety
+/// See the module docs and [`bounce_fused`].
+///
+/// # Thread Mapping
+/// One thread per list entry.
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn bounce_fused_listed(
+    params: *const Params,
+    list: *const u32,
+    rays: *mut Ray,
+    spheres: *const Sphere,
+    lights: *const Light,
+    layer: *mut Texel,
+) {
+    let p = &*params;
+    let i = listed_pixel(list);
+    if i >= p.tile_pixels() {
+        return;
+    }
+    let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
+    let lights = slice::from_raw_parts(lights, p.num_lights as usize);
+    let ray = &mut *rays.add(i as usize);
+    *layer.add(i as usize) = fused::bounce(p, ray, spheres, lights);
 }

@@ -82,7 +82,7 @@ fn intersect_naive(
     @builtin(num_workgroups) groups: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let i = thread_index(wg, groups, lid);
+    let i = pixel_index(wg, groups, lid);
     if i >= params.tile_width * params.tile_height {
         return;
     }
@@ -102,7 +102,7 @@ fn intersect_incremental(
     @builtin(num_workgroups) groups: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let i = thread_index(wg, groups, lid);
+    let i = pixel_index(wg, groups, lid);
     let ray = ray_of(i);
     var best = best_so_far(i);
     let batch = params.shared_spheres;
@@ -131,7 +131,7 @@ fn intersect_hybrid(
     @builtin(num_workgroups) groups: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let i = thread_index(wg, groups, lid);
+    let i = pixel_index(wg, groups, lid);
     let ray = ray_of(i);
     // The prefix is the first spheres of this dispatch's range.
     let prefix = min(params.shared_spheres, range.end - range.begin);

@@ -83,7 +83,7 @@ fn intersect_bvh(
     @builtin(num_workgroups) groups: vec3<u32>,
     @builtin(local_invocation_index) lid: u32,
 ) {
-    let i = thread_index(wg, groups, lid);
+    let i = pixel_index(wg, groups, lid);
     if i >= params.tile_width * params.tile_height {
         return;
     }

@@ -15,7 +15,7 @@ use strata_kernels::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere, Texel}
 use crate::device::{AdapterChoice, Gpu};
 use crate::error::WgpuError;
 use crate::loops;
-use crate::shaders::{module_source, Stage};
+use crate::shaders::{module_source_for, Stage};
 use crate::timing::Timer;
 
 /// How intersect holds the sphere list (the paper's three layouts), or the bvh layout
@@ -114,6 +114,45 @@ pub struct Engine {
     loop_budget: Option<u32>,
     encoder: Option<wgpu::CommandEncoder>,
     rendered: bool,
+    /// `--compact on`: the stages over a work list, made with the first lists.
+    listed: Option<Listed>,
+}
+
+/// The pipelines of `--compact on` (shaders/compact.wgsl and each stage's module over
+/// the work list at group 1, shaders.rs).
+struct Listed {
+    intersect: wgpu::ComputePipeline,
+    shadows: wgpu::ComputePipeline,
+    lighting: wgpu::ComputePipeline,
+    reflect: wgpu::ComputePipeline,
+    lerp: wgpu::ComputePipeline,
+    /// The first bounce's compaction, over every pixel.
+    compact_all: wgpu::ComputePipeline,
+    /// A later bounce's, over a work list.
+    compact: wgpu::ComputePipeline,
+    list_dispatch: wgpu::ComputePipeline,
+}
+
+/// One bounce's work list: the count and the tile pixels (written by compact), the
+/// indirect dispatch over them (written by list_dispatch), and the bind groups that read
+/// or write them.
+pub struct WorkList {
+    entries: wgpu::Buffer,
+    args: wgpu::Buffer,
+    /// Group 1 of each listed pipeline, reading this list: intersect, shadows, lighting,
+    /// reflect, lerp, compact.
+    work: [wgpu::BindGroup; 6],
+    /// Group 0 of compact_all and of compact, appending to this list.
+    into: [wgpu::BindGroup; 2],
+    /// Group 0 of list_dispatch for this list.
+    dispatch: wgpu::BindGroup,
+}
+
+/// How many threads a dispatch has: `pixels` of them, or what a work list's indirect
+/// arguments say.
+enum Size<'a> {
+    Direct(u32),
+    Indirect(&'a wgpu::Buffer),
 }
 
 /// One tile's buffers and the scene, with the bind groups of the stages that use only
@@ -133,6 +172,92 @@ pub struct Frame {
     intersect: Vec<wgpu::BindGroup>,
     shadows: Vec<wgpu::BindGroup>,
     reflect: wgpu::BindGroup,
+    /// What intersect's, shadows' and reflect's bind groups are made of, to make them
+    /// again for the listed pipelines (a derived layout serves its own pipeline only).
+    sources: GroupSources,
+    /// `--compact on`: intersect's, shadows' and reflect's bind groups for the listed
+    /// pipelines.
+    listed_groups: Option<StageGroups>,
+    /// `--compact on`: one work list per bounce after the first, and the one the stages
+    /// run over now.
+    lists: Vec<WorkList>,
+    active: Option<usize>,
+}
+
+/// Intersect's bind groups (one per sphere range), shadows' (likewise) and reflect's.
+type StageGroups = (Vec<wgpu::BindGroup>, Vec<wgpu::BindGroup>, wgpu::BindGroup);
+
+/// The buffers of a frame's intersect, shadows and reflect bind groups.
+struct GroupSources {
+    params: wgpu::Buffer,
+    spheres: wgpu::Buffer,
+    lights: wgpu::Buffer,
+    rays: wgpu::Buffer,
+    hits: wgpu::Buffer,
+    mask: wgpu::Buffer,
+    /// Every sphere range, a uniform slot each: the intersect ranges, then the shadows.
+    ranges: wgpu::Buffer,
+    slot: u64,
+    intersect_ranges: usize,
+    shadows_ranges: usize,
+    /// The bvh layout's nodes, leaf spheres and ids.
+    bvh: Option<[wgpu::Buffer; 3]>,
+}
+
+impl GroupSources {
+    /// The bind groups of `[intersect, shadows, reflect]`.
+    fn groups(&self, g: &Gpu, pipelines: [&wgpu::ComputePipeline; 3]) -> StageGroups {
+        let [intersect, shadows, reflect] = pipelines;
+        let range = |k: usize| wgpu::BufferBinding {
+            buffer: &self.ranges,
+            offset: k as u64 * self.slot,
+            size: wgpu::BufferSize::new(16),
+        };
+        let (params, spheres, lights) = (&self.params, &self.spheres, &self.lights);
+        let (rays, hits, mask) = (&self.rays, &self.hits, &self.mask);
+        let (i, s) = match &self.bvh {
+            None => (
+                (0..self.intersect_ranges)
+                    .map(|k| {
+                        bind_with_range(
+                            g,
+                            intersect,
+                            "intersect",
+                            &[params, spheres, rays, hits],
+                            range(k),
+                        )
+                    })
+                    .collect(),
+                (0..self.shadows_ranges)
+                    .map(|k| {
+                        bind_with_range(
+                            g,
+                            shadows,
+                            "shadows",
+                            &[params, spheres, lights, hits, mask],
+                            range(self.intersect_ranges + k),
+                        )
+                    })
+                    .collect(),
+            ),
+            Some([nodes, leaf, ids]) => (
+                vec![bind(
+                    g,
+                    intersect,
+                    "intersect_bvh",
+                    &[params, spheres, rays, hits, nodes, leaf, ids],
+                )],
+                vec![bind(
+                    g,
+                    shadows,
+                    "shadows_bvh",
+                    &[params, lights, hits, mask, nodes, leaf],
+                )],
+            ),
+        };
+        let r = bind(g, reflect, "reflect", &[params, spheres, hits, rays]);
+        (i, s, r)
+    }
 }
 
 /// One layer of the stack (or the image being unwound): a texel per tile pixel.
@@ -140,6 +265,8 @@ pub struct Layer {
     texels: wgpu::Buffer,
     /// lighting's bind group writing this layer.
     lighting: wgpu::BindGroup,
+    /// The same for the listed pipeline (`--compact on`).
+    lighting_listed: Option<wgpu::BindGroup>,
 }
 
 /// Bytes per pixel of each tile buffer.
@@ -195,6 +322,7 @@ impl Engine {
             loop_budget,
             encoder: None,
             rendered: false,
+            listed: None,
         })
     }
 
@@ -408,38 +536,8 @@ impl Engine {
                 bytemuck::cast_slice(&[begin, end, 0, 0]),
             );
         }
-        let range = |k: usize| wgpu::BufferBinding {
-            buffer: &range_buf,
-            offset: k as u64 * slot,
-            size: wgpu::BufferSize::new(16),
-        };
-        let p = &self.pipelines;
-        let camera = bind(g, &p.camera, "camera", &[&params_buf, &rays]);
-        let (intersect, shadows): (Vec<_>, Vec<_>) = match bvh {
-            None => (
-                (0..split.intersect.len())
-                    .map(|k| {
-                        bind_with_range(
-                            g,
-                            &p.intersect,
-                            "intersect",
-                            &[&params_buf, &sphere_buf, &rays, &hits],
-                            range(k),
-                        )
-                    })
-                    .collect(),
-                (0..split.shadows.len())
-                    .map(|k| {
-                        bind_with_range(
-                            g,
-                            &p.shadows,
-                            "shadows",
-                            &[&params_buf, &sphere_buf, &light_buf, &hits, &mask],
-                            range(split.intersect.len() + k),
-                        )
-                    })
-                    .collect(),
-            ),
+        let bvh = match bvh {
+            None => None,
             Some(b) => {
                 let upload =
                     |name: &'static str, bytes: &[u8]| -> Result<wgpu::Buffer, WgpuError> {
@@ -447,31 +545,30 @@ impl Engine {
                         g.queue.write_buffer(&buf, 0, bytes);
                         Ok(buf)
                     };
-                let nodes = upload("bvh nodes", bytemuck::cast_slice(b.nodes))?;
-                let leaf = upload("bvh spheres", bytemuck::cast_slice(b.spheres))?;
-                let ids = upload("bvh ids", bytemuck::cast_slice(b.ids))?;
-                (
-                    vec![bind(
-                        g,
-                        &p.intersect,
-                        "intersect_bvh",
-                        &[&params_buf, &sphere_buf, &rays, &hits, &nodes, &leaf, &ids],
-                    )],
-                    vec![bind(
-                        g,
-                        &p.shadows,
-                        "shadows_bvh",
-                        &[&params_buf, &light_buf, &hits, &mask, &nodes, &leaf],
-                    )],
-                )
+                Some([
+                    upload("bvh nodes", bytemuck::cast_slice(b.nodes))?,
+                    upload("bvh spheres", bytemuck::cast_slice(b.spheres))?,
+                    upload("bvh ids", bytemuck::cast_slice(b.ids))?,
+                ])
             }
         };
-        let reflect = bind(
-            g,
-            &p.reflect,
-            "reflect",
-            &[&params_buf, &sphere_buf, &hits, &rays],
-        );
+        let sources = GroupSources {
+            params: params_buf.clone(),
+            spheres: sphere_buf.clone(),
+            lights: light_buf.clone(),
+            rays: rays.clone(),
+            hits: hits.clone(),
+            mask: mask.clone(),
+            ranges: range_buf,
+            slot,
+            intersect_ranges: split.intersect.len(),
+            shadows_ranges: split.shadows.len(),
+            bvh,
+        };
+        let p = &self.pipelines;
+        let camera = bind(g, &p.camera, "camera", &[&params_buf, &rays]);
+        let (intersect, shadows, reflect) =
+            sources.groups(g, [&p.intersect, &p.shadows, &p.reflect]);
         g.check("allocating the frame")?;
         Ok(Frame {
             params: *params,
@@ -487,6 +584,10 @@ impl Engine {
             intersect,
             shadows,
             reflect,
+            sources,
+            listed_groups: None,
+            lists: Vec::new(),
+            active: None,
         })
     }
 
@@ -517,21 +618,25 @@ impl Engine {
             frame.capacity * size_of::<Texel>() as u64,
             U::STORAGE | U::COPY_SRC | U::COPY_DST,
         )?;
-        let lighting = bind(
-            g,
-            &self.pipelines.lighting,
-            "lighting",
-            &[
-                &frame.params_buf,
-                &frame.spheres,
-                &frame.lights,
-                &frame.rays,
-                &frame.hits,
-                &frame.mask,
-                &texels,
-            ],
-        );
-        Ok(Layer { texels, lighting })
+        let buffers = [
+            &frame.params_buf,
+            &frame.spheres,
+            &frame.lights,
+            &frame.rays,
+            &frame.hits,
+            &frame.mask,
+            &texels,
+        ];
+        let lighting = bind(g, &self.pipelines.lighting, "lighting", &buffers);
+        let lighting_listed = match (&self.listed, frame.lists.is_empty()) {
+            (Some(p), false) => Some(bind(g, &p.lighting, "lighting", &buffers)),
+            _ => None,
+        };
+        Ok(Layer {
+            texels,
+            lighting,
+            lighting_listed,
+        })
     }
 
     /// Points the frame at a tile: the Params every stage of the tile reads.
@@ -558,35 +663,185 @@ impl Engine {
         self.dispatch("camera", Stage::Camera, &f.camera, f.params.tile_pixels())
     }
     pub fn intersect(&mut self, f: &Frame) -> Result<(), WgpuError> {
-        for group in &f.intersect {
-            self.dispatch("intersect", Stage::Intersect, group, f.params.tile_pixels())?;
+        for group in f.stage_groups().0 {
+            self.dispatch_work(f, "intersect", Stage::Intersect, group)?;
         }
         Ok(())
     }
     pub fn shadows(&mut self, f: &Frame) -> Result<(), WgpuError> {
-        for group in &f.shadows {
-            self.dispatch("shadows", Stage::Shadows, group, f.params.tile_pixels())?;
+        for group in f.stage_groups().1 {
+            self.dispatch_work(f, "shadows", Stage::Shadows, group)?;
         }
         Ok(())
     }
     pub fn lighting(&mut self, f: &Frame, layer: &Layer) -> Result<(), WgpuError> {
-        self.dispatch(
-            "lighting",
-            Stage::Lighting,
-            &layer.lighting,
-            f.params.tile_pixels(),
-        )
+        let group = match f.active {
+            None => &layer.lighting,
+            Some(_) => layer
+                .lighting_listed
+                .as_ref()
+                .expect("a frame with work lists makes its layers' listed groups"),
+        };
+        self.dispatch_work(f, "lighting", Stage::Lighting, group)
     }
     pub fn reflect(&mut self, f: &Frame) -> Result<(), WgpuError> {
-        self.dispatch(
-            "reflect",
-            Stage::Reflect,
-            &f.reflect,
-            f.params.tile_pixels(),
+        self.dispatch_work(f, "reflect", Stage::Reflect, f.stage_groups().2)
+    }
+
+    /// Allocates `count` work lists for the frame's tile size (`--compact on`), making
+    /// the listed pipelines on first use.
+    pub fn open_lists(&mut self, f: &mut Frame, count: usize) -> Result<(), WgpuError> {
+        if self.listed.is_none() {
+            self.listed = Some(Listed::new(&self.gpu, self.layout, self.shared_capacity)?);
+        }
+        let (g, p) = (&self.gpu, self.listed.as_ref().expect("made above"));
+        use wgpu::BufferUsages as U;
+        f.listed_groups = Some(
+            f.sources
+                .groups(g, [&p.intersect, &p.shadows, &p.reflect]),
+        );
+        f.lists.clear();
+        for _ in 0..count {
+            let entries = g.buffer(
+                "work list",
+                (f.capacity + 1) * 4,
+                U::STORAGE | U::COPY_DST,
+            )?;
+            let args = g.buffer(
+                "work list dispatch",
+                12,
+                U::STORAGE | U::INDIRECT | U::COPY_DST,
+            )?;
+            let work = |pipeline: &wgpu::ComputePipeline| {
+                g.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("work list"),
+                    layout: &pipeline.get_bind_group_layout(1),
+                    entries: &[wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: entries.as_entire_binding(),
+                    }],
+                })
+            };
+            let into = |pipeline: &wgpu::ComputePipeline| {
+                bind(g, pipeline, "compact", &[&f.params_buf, &f.rays, &entries])
+            };
+            let dispatch = g.device.create_bind_group(&wgpu::BindGroupDescriptor {
+                label: Some("list dispatch"),
+                layout: &p.list_dispatch.get_bind_group_layout(0),
+                entries: &[
+                    wgpu::BindGroupEntry {
+                        binding: 3,
+                        resource: entries.as_entire_binding(),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 4,
+                        resource: args.as_entire_binding(),
+                    },
+                ],
+            });
+            f.lists.push(WorkList {
+                work: [
+                    work(&p.intersect),
+                    work(&p.shadows),
+                    work(&p.lighting),
+                    work(&p.reflect),
+                    work(&p.lerp),
+                    work(&p.compact),
+                ],
+                into: [into(&p.compact_all), into(&p.compact)],
+                dispatch,
+                entries,
+                args,
+            });
+        }
+        g.check("allocating the work lists")
+    }
+
+    /// The stages recorded from now on run over work list `list`, or every tile pixel.
+    pub fn use_list(&mut self, f: &mut Frame, list: Option<usize>) -> Result<(), WgpuError> {
+        assert!(list.is_none_or(|k| k < f.lists.len()), "no work list {list:?}");
+        f.active = list;
+        Ok(())
+    }
+
+    /// Work list `list` = the pixels of the active work whose ray is alive, and its
+    /// indirect dispatch, all on the device.
+    pub fn compact(&mut self, f: &Frame, list: usize) -> Result<(), WgpuError> {
+        let next = &f.lists[list];
+        self.encoder().clear_buffer(&next.entries, 0, Some(4));
+        let p = self.listed.as_ref().expect("open_lists made the pipelines");
+        let (compact_all, compact, list_dispatch) = (
+            p.compact_all.clone(),
+            p.compact.clone(),
+            p.list_dispatch.clone(),
+        );
+        match f.active {
+            None => self.pass(
+                "compact",
+                &compact_all,
+                &[&next.into[0]],
+                Size::Direct(f.params.tile_pixels()),
+            )?,
+            Some(k) => {
+                let from = &f.lists[k];
+                self.pass(
+                    "compact",
+                    &compact,
+                    &[&next.into[1], &from.work[5]],
+                    Size::Indirect(&from.args),
+                )?
+            }
+        }
+        self.pass(
+            "compact",
+            &list_dispatch,
+            &[&next.dispatch],
+            Size::Direct(1),
+        )
+    }
+
+    /// Records `stage` with `group` over the frame's active work: every tile pixel, or
+    /// the active list (its listed pipeline, the list at group 1, dispatched indirectly).
+    fn dispatch_work(
+        &mut self,
+        f: &Frame,
+        label: &'static str,
+        stage: Stage,
+        group: &wgpu::BindGroup,
+    ) -> Result<(), WgpuError> {
+        let Some(k) = f.active else {
+            return self.dispatch(label, stage, group, f.params.tile_pixels());
+        };
+        let list = &f.lists[k];
+        let p = self.listed.as_ref().expect("open_lists made the pipelines");
+        let (pipeline, slot) = match stage {
+            Stage::Intersect | Stage::IntersectBvh => (&p.intersect, 0),
+            Stage::Shadows | Stage::ShadowsBvh => (&p.shadows, 1),
+            Stage::Lighting => (&p.lighting, 2),
+            Stage::Reflect => (&p.reflect, 3),
+            Stage::Lerp => (&p.lerp, 4),
+            Stage::Camera | Stage::Compact => unreachable!("{label} has no listed pipeline"),
+        };
+        let pipeline = pipeline.clone();
+        self.pass(
+            label,
+            &pipeline,
+            &[group, &list.work[slot]],
+            Size::Indirect(&list.args),
         )
     }
 
     pub fn lerp(&mut self, f: &Frame, image: &Layer, layer: &Layer) -> Result<(), WgpuError> {
+        if f.active.is_some() {
+            let p = self.listed.as_ref().expect("open_lists made the pipelines");
+            let group = bind(
+                &self.gpu,
+                &p.lerp,
+                "lerp",
+                &[&f.params_buf, &layer.texels, &image.texels],
+            );
+            return self.dispatch_work(f, "lerp", Stage::Lerp, &group);
+        }
         let group = bind(
             &self.gpu,
             &self.pipelines.lerp,
@@ -635,22 +890,41 @@ impl Engine {
         group: &wgpu::BindGroup,
         pixels: u32,
     ) -> Result<(), WgpuError> {
+        let pipeline = self.pipelines.get(stage).clone();
+        self.pass(label, &pipeline, &[group], Size::Direct(pixels))
+    }
+
+    /// Records one compute pass of `pipeline` with `groups` at groups 0, 1, ...
+    fn pass(
+        &mut self,
+        label: &'static str,
+        pipeline: &wgpu::ComputePipeline,
+        groups: &[&wgpu::BindGroup],
+        size: Size,
+    ) -> Result<(), WgpuError> {
         if self.timer.full() {
             self.submit(label)?;
         }
-        let (x, y) = grid(pixels, self.gpu.limits.max_compute_workgroups_per_dimension);
+        let max_per_dim = self.gpu.limits.max_compute_workgroups_per_dimension;
         self.encoder();
-        let (Some(encoder), timer, p) = (self.encoder.as_mut(), &mut self.timer, &self.pipelines)
-        else {
+        let (Some(encoder), timer) = (self.encoder.as_mut(), &mut self.timer) else {
             unreachable!("encoder() just made one");
         };
         let mut pass = encoder.begin_compute_pass(&wgpu::ComputePassDescriptor {
             label: Some(label),
             timestamp_writes: timer.next_pass(label),
         });
-        pass.set_pipeline(p.get(stage));
-        pass.set_bind_group(0, group, &[]);
-        pass.dispatch_workgroups(x, y, 1);
+        pass.set_pipeline(pipeline);
+        for (k, group) in groups.iter().enumerate() {
+            pass.set_bind_group(k as u32, *group, &[]);
+        }
+        match size {
+            Size::Direct(pixels) => {
+                let (x, y) = grid(pixels, max_per_dim);
+                pass.dispatch_workgroups(x, y, 1);
+            }
+            Size::Indirect(args) => pass.dispatch_workgroups_indirect(args, 0),
+        }
         Ok(())
     }
 
@@ -765,6 +1039,74 @@ pub(crate) fn map_read<R>(
     Ok(out)
 }
 
+/// The compute pipeline of `entry` in `stage`'s module (over the work list at group 1
+/// when `listed`), or the validation error that refused it.
+fn make_pipeline(
+    gpu: &Gpu,
+    shared_capacity: u32,
+    listed: bool,
+    stage: Stage,
+    entry: &str,
+) -> Result<wgpu::ComputePipeline, WgpuError> {
+    let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let source = module_source_for(stage, shared_capacity, listed);
+    let module = gpu
+        .device
+        .create_shader_module(wgpu::ShaderModuleDescriptor {
+            label: Some(stage.name()),
+            source: wgpu::ShaderSource::Wgsl(source.into()),
+        });
+    let pipeline = gpu
+        .device
+        .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
+            label: Some(stage.name()),
+            layout: None,
+            module: &module,
+            entry_point: Some(entry),
+            compilation_options: Default::default(),
+            cache: None,
+        });
+    match pollster::block_on(scope.pop()) {
+        Some(e) => Err(WgpuError::Pipeline {
+            stage: stage.name(),
+            message: e.to_string(),
+        }),
+        None => Ok(pipeline),
+    }
+}
+
+impl Frame {
+    /// Intersect's, shadows' and reflect's bind groups for the active work.
+    fn stage_groups(&self) -> (&[wgpu::BindGroup], &[wgpu::BindGroup], &wgpu::BindGroup) {
+        match (&self.listed_groups, self.active) {
+            (Some((i, s, r)), Some(_)) => (i, s, r),
+            _ => (&self.intersect, &self.shadows, &self.reflect),
+        }
+    }
+}
+
+impl Listed {
+    fn new(gpu: &Gpu, layout: Layout, shared_capacity: u32) -> Result<Self, WgpuError> {
+        let make = |listed, stage, entry| make_pipeline(gpu, shared_capacity, listed, stage, entry);
+        Ok(Listed {
+            intersect: match layout {
+                Layout::Bvh => make(true, Stage::IntersectBvh, "intersect_bvh")?,
+                _ => make(true, Stage::Intersect, layout.entry_point())?,
+            },
+            shadows: match layout {
+                Layout::Bvh => make(true, Stage::ShadowsBvh, "shadows_bvh")?,
+                _ => make(true, Stage::Shadows, "shadows")?,
+            },
+            lighting: make(true, Stage::Lighting, "lighting")?,
+            reflect: make(true, Stage::Reflect, "reflect")?,
+            lerp: make(true, Stage::Lerp, "lerp")?,
+            compact_all: make(false, Stage::Compact, "compact")?,
+            compact: make(true, Stage::Compact, "compact")?,
+            list_dispatch: make(false, Stage::Compact, "list_dispatch")?,
+        })
+    }
+}
+
 impl Pipelines {
     fn new(gpu: &Gpu, layout: Layout, shared_capacity: u32) -> Result<Self, WgpuError> {
         let make = |stage: Stage, entry: &str| -> Result<wgpu::ComputePipeline, WgpuError> {
@@ -773,7 +1115,9 @@ impl Pipelines {
                 .device
                 .create_shader_module(wgpu::ShaderModuleDescriptor {
                     label: Some(stage.name()),
-                    source: wgpu::ShaderSource::Wgsl(module_source(stage, shared_capacity).into()),
+                    source: wgpu::ShaderSource::Wgsl(
+                        module_source_for(stage, shared_capacity, false).into(),
+                    ),
                 });
             let pipeline = gpu
                 .device
@@ -818,6 +1162,7 @@ impl Pipelines {
             Stage::Lighting => &self.lighting,
             Stage::Reflect => &self.reflect,
             Stage::Lerp => &self.lerp,
+            Stage::Compact => unreachable!("compact's pipelines are the listed ones"),
         }
     }
 }

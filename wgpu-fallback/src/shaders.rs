@@ -18,13 +18,16 @@ pub enum Stage {
     /// The bvh layout's intersect and shadows (their own bindings: the hierarchy).
     IntersectBvh,
     ShadowsBvh,
+    /// `--compact on`: the live rays into the next bounce's work list, and the indirect
+    /// dispatch of a list.
+    Compact,
 }
 
 /// Helpers of the two bvh stages, prepended to their modules only.
 pub const BVH: &str = include_str!("../shaders/bvh.wgsl");
 
 impl Stage {
-    pub const ALL: [Stage; 8] = [
+    pub const ALL: [Stage; 9] = [
         Stage::Camera,
         Stage::Intersect,
         Stage::Shadows,
@@ -33,6 +36,7 @@ impl Stage {
         Stage::Lerp,
         Stage::IntersectBvh,
         Stage::ShadowsBvh,
+        Stage::Compact,
     ];
 
     pub fn name(self) -> &'static str {
@@ -45,6 +49,7 @@ impl Stage {
             Stage::Lerp => "lerp",
             Stage::IntersectBvh => "intersect_bvh",
             Stage::ShadowsBvh => "shadows_bvh",
+            Stage::Compact => "compact",
         }
     }
 
@@ -59,19 +64,47 @@ impl Stage {
             Stage::Lerp => include_str!("../shaders/lerp.wgsl"),
             Stage::IntersectBvh => include_str!("../shaders/intersect_bvh.wgsl"),
             Stage::ShadowsBvh => include_str!("../shaders/shadows_bvh.wgsl"),
+            Stage::Compact => include_str!("../shaders/compact.wgsl"),
         }
     }
 }
 
+/// `pixel_index` of a module over every tile pixel: the thread's own index.
+const EVERY_PIXEL: &str = "
+fn pixel_index(wg: vec3<u32>, groups: vec3<u32>, lid: u32) -> u32 {
+    return thread_index(wg, groups, lid);
+}
+";
+
+/// `pixel_index` of a module over a work list (`--compact on`, group 1): the thread's
+/// entry of the list (count at word 0), or a pixel past every tile (which each stage's
+/// `i >= tile pixels` check leaves out) for threads past the count.
+const LISTED: &str = "
+@group(1) @binding(0) var<storage, read> work: array<u32>;
+fn pixel_index(wg: vec3<u32>, groups: vec3<u32>, lid: u32) -> u32 {
+    let j = thread_index(wg, groups, lid);
+    if j >= work[0] {
+        return 0xffffffffu;
+    }
+    return work[j + 1u];
+}
+";
+
 /// The complete module of `stage`: the workgroup array's capacity (a const, since WGSL
 /// sizes workgroup arrays at shader creation), types.wgsl, math.wgsl, the stage.
 pub fn module_source(stage: Stage, shared_capacity: u32) -> String {
+    module_source_for(stage, shared_capacity, false)
+}
+
+/// [`module_source`], its stage over the work list bound at group 1 when `listed`.
+pub fn module_source_for(stage: Stage, shared_capacity: u32, listed: bool) -> String {
+    let work = if listed { LISTED } else { EVERY_PIXEL };
     let bvh = match stage {
         Stage::IntersectBvh | Stage::ShadowsBvh => BVH,
         _ => "",
     };
     format!(
-        "const SHARED_CAPACITY: u32 = {shared_capacity}u;\n{TYPES}\n{MATH}\n{bvh}\n{}",
+        "const SHARED_CAPACITY: u32 = {shared_capacity}u;\n{TYPES}\n{MATH}\n{work}\n{bvh}\n{}",
         stage.source()
     )
 }

@@ -115,11 +115,67 @@ pub struct CpuFrame {
     mask: Vec<u32>,
     /// The scene's hierarchy, for the bvh layout.
     bvh: Option<Arc<Bvh>>,
+    /// `--compact on`: the work list of each bounce after the first (tile pixels in
+    /// increasing order), and the one the stages run over now.
+    lists: Vec<Vec<u32>>,
+    active: Option<usize>,
 }
 
 impl CpuFrame {
     fn pixels(&self) -> usize {
         self.params.tile_pixels() as usize
+    }
+}
+
+/// Writes to distinct elements of a slice from rayon's threads: the stages over a work
+/// list, whose entries are distinct pixels, write each pixel's own ray, hit, mask and
+/// texel.
+#[derive(Clone, Copy)]
+struct Scatter<T> {
+    ptr: *mut T,
+    len: usize,
+}
+
+// SAFETY: a Scatter only hands out elements through `at`, whose callers write distinct
+// indices from different threads (see there).
+unsafe impl<T: Send> Send for Scatter<T> {}
+unsafe impl<T: Send> Sync for Scatter<T> {}
+
+impl<T> Scatter<T> {
+    fn new(slice: &mut [T]) -> Self {
+        Scatter {
+            ptr: slice.as_mut_ptr(),
+            len: slice.len(),
+        }
+    }
+
+    /// Element `i`, bounds-checked.
+    ///
+    /// # Safety
+    /// No other reference to element `i` may live while the returned one does: callers
+    /// pass each index of a work list (distinct by construction, [`compact_into`]) once.
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn at(&self, i: usize) -> &mut T {
+        assert!(i < self.len, "work list entry {i} past {} pixels", self.len);
+        &mut *self.ptr.add(i)
+    }
+}
+
+/// `next` = the entries of `work` (all of 0..n for None) whose ray is alive, in the
+/// same (increasing) order, so every entry is a distinct pixel.
+fn compact_into(next: &mut Vec<u32>, work: Option<&[u32]>, rays: &[Ray]) {
+    next.clear();
+    match work {
+        None => next.par_extend(
+            (0..rays.len() as u32)
+                .into_par_iter()
+                .filter(|&i| rays[i as usize].alive != 0),
+        ),
+        Some(list) => next.par_extend(
+            list.par_iter()
+                .copied()
+                .filter(|&i| rays[i as usize].alive != 0),
+        ),
     }
 }
 
@@ -150,6 +206,8 @@ impl Backend for CpuBackend {
             hits: try_vec("hits", n, Hit::default())?,
             mask: try_vec("shadow mask", n * scene.params.mask_words as usize, 0)?,
             bvh: self.bvh.then(|| scene.bvh()),
+            lists: Vec::new(),
+            active: None,
         })
     }
 
@@ -182,6 +240,20 @@ impl Backend for CpuBackend {
     }
 
     fn intersect(&mut self, f: &mut CpuFrame) -> Result<(), CpuError> {
+        if let Some(k) = f.active {
+            let (spheres, mode, tree, rays) = (&f.spheres, f.params.intersect, &f.bvh, &f.rays);
+            let hits = Scatter::new(&mut f.hits);
+            f.lists[k].par_iter().for_each(|&i| {
+                let (i, ray) = (i as usize, &rays[i as usize]);
+                // SAFETY: the entries of a work list are distinct pixels.
+                let hit = unsafe { hits.at(i) };
+                *hit = match tree {
+                    Some(b) => bvh::closest_hit(ray, &b.nodes, &b.spheres, &b.ids, spheres),
+                    None => intersect::closest_hit_by(mode, ray, spheres),
+                };
+            });
+            return Ok(());
+        }
         let n = f.pixels();
         let (spheres, mode) = (&f.spheres, f.params.intersect);
         let hits = f.hits[..n].par_iter_mut().zip(&f.rays[..n]);
@@ -199,6 +271,21 @@ impl Backend for CpuBackend {
     fn shadows(&mut self, f: &mut CpuFrame) -> Result<(), CpuError> {
         let (n, words) = (f.pixels(), f.params.mask_words as usize);
         let (spheres, lights, mode, tree) = (&f.spheres, &f.lights, f.params.intersect, &f.bvh);
+        if let Some(k) = f.active {
+            let (hits, mask) = (&f.hits, Scatter::new(&mut f.mask));
+            f.lists[k].par_iter().for_each(|&i| {
+                let (i, hit) = (i as usize, &hits[i as usize]);
+                for (w, chunk) in lights.chunks(32).enumerate().take(words) {
+                    // SAFETY: distinct pixels own distinct mask words.
+                    let word = unsafe { mask.at(i * words + w) };
+                    *word = match tree {
+                        Some(b) => bvh::visibility_word(hit, &b.nodes, &b.spheres, chunk),
+                        None => shadows::visibility_word_by(mode, hit, spheres, chunk),
+                    };
+                }
+            });
+            return Ok(());
+        }
         f.mask[..n * words]
             .par_chunks_mut(words)
             .zip(&f.hits[..n])
@@ -217,6 +304,17 @@ impl Backend for CpuBackend {
         let (n, words, p) = (f.pixels(), f.params.mask_words as usize, f.params);
         let (spheres, lights, rays, hits, mask) =
             (&f.spheres, &f.lights, &f.rays, &f.hits, &f.mask);
+        if let Some(k) = f.active {
+            let texels = Scatter::new(layer);
+            f.lists[k].par_iter().for_each(|&i| {
+                let i = i as usize;
+                let m = &mask[i * words..(i + 1) * words];
+                // SAFETY: the entries of a work list are distinct pixels.
+                let texel = unsafe { texels.at(i) };
+                *texel = lighting::shade(&p, &rays[i], &hits[i], spheres, lights, m);
+            });
+            return Ok(());
+        }
         layer[..n]
             .par_iter_mut()
             .enumerate()
@@ -230,6 +328,15 @@ impl Backend for CpuBackend {
     fn reflect(&mut self, f: &mut CpuFrame) -> Result<(), CpuError> {
         let n = f.pixels();
         let spheres = &f.spheres;
+        if let Some(k) = f.active {
+            let (hits, rays) = (&f.hits, Scatter::new(&mut f.rays));
+            f.lists[k].par_iter().for_each(|&i| {
+                // SAFETY: the entries of a work list are distinct pixels.
+                let ray = unsafe { rays.at(i as usize) };
+                *ray = reflect::bounce(ray, &hits[i as usize], spheres);
+            });
+            return Ok(());
+        }
         f.rays[..n]
             .par_iter_mut()
             .zip(&f.hits[..n])
@@ -240,6 +347,15 @@ impl Backend for CpuBackend {
     fn fused_bounce(&mut self, f: &mut CpuFrame, layer: &mut Vec<Texel>) -> Result<(), CpuError> {
         let (p, n) = (f.params, f.pixels());
         let (spheres, lights) = (&f.spheres, &f.lights);
+        if let Some(k) = f.active {
+            let (rays, texels) = (Scatter::new(&mut f.rays), Scatter::new(layer));
+            f.lists[k].par_iter().for_each(|&i| {
+                // SAFETY: the entries of a work list are distinct pixels.
+                let (ray, t) = unsafe { (rays.at(i as usize), texels.at(i as usize)) };
+                *t = fused::bounce(&p, ray, spheres, lights);
+            });
+            return Ok(());
+        }
         f.rays[..n]
             .par_iter_mut()
             .zip(&mut layer[..n])
@@ -254,6 +370,15 @@ impl Backend for CpuBackend {
         layer: &Vec<Texel>,
     ) -> Result<(), CpuError> {
         let n = f.pixels();
+        if let Some(k) = f.active {
+            let px = Scatter::new(image);
+            f.lists[k].par_iter().for_each(|&i| {
+                // SAFETY: the entries of a work list are distinct pixels.
+                let px = unsafe { px.at(i as usize) };
+                *px = lerp::lerp(*px, layer[i as usize]);
+            });
+            return Ok(());
+        }
         image[..n]
             .par_iter_mut()
             .zip(&layer[..n])
@@ -263,6 +388,37 @@ impl Backend for CpuBackend {
 
     fn clear(&mut self, _f: &mut CpuFrame, image: &mut Vec<Texel>) -> Result<(), CpuError> {
         image.fill([0.0; 4]);
+        Ok(())
+    }
+
+    fn open_lists(&mut self, f: &mut CpuFrame, lists: usize) -> Result<(), CpuError> {
+        let n = f.rays.len();
+        f.lists.clear();
+        for _ in 0..lists {
+            // Sized for the whole tile now, so no frame allocates (the plan counted it).
+            let mut list = Vec::new();
+            list.try_reserve_exact(n)
+                .map_err(|_| CpuError::Allocation {
+                    what: "work list",
+                    bytes: 4 * n as u64,
+                })?;
+            f.lists.push(list);
+        }
+        Ok(())
+    }
+
+    fn use_list(&mut self, f: &mut CpuFrame, list: Option<usize>) -> Result<(), CpuError> {
+        assert!(list.is_none_or(|k| k < f.lists.len()), "no work list {list:?}");
+        f.active = list;
+        Ok(())
+    }
+
+    fn compact(&mut self, f: &mut CpuFrame, list: usize) -> Result<(), CpuError> {
+        let n = f.pixels();
+        let mut next = std::mem::take(&mut f.lists[list]);
+        let work = f.active.map(|k| f.lists[k].as_slice());
+        compact_into(&mut next, work, &f.rays[..n]);
+        f.lists[list] = next;
         Ok(())
     }
 

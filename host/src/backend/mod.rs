@@ -125,6 +125,30 @@ impl Pipeline {
     }
 }
 
+/// `--compact`: whether each bounce traces only the rays still alive. `on`: after each
+/// bounce's reflect a compact stage writes the pixels whose ray lives on into the next
+/// bounce's work list (on the device, no count read back), the next bounce runs over that
+/// list only, and the unwind lerps each layer over its own list. The image is the same bit
+/// for bit: a pixel outside list i would have written an all-zero texel at bounce i.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Compact {
+    /// Every bounce launches every pixel of the tile; dead rays are skipped by the stages.
+    #[default]
+    Off,
+    /// Bounces after the first run over the work list of the live rays.
+    On,
+}
+
+impl Compact {
+    pub const ALL: [Compact; 2] = [Compact::Off, Compact::On];
+    pub fn name(self) -> &'static str {
+        match self {
+            Compact::Off => "off",
+            Compact::On => "on",
+        }
+    }
+}
+
 /// `--intersect`: how the closest-hit and shadow tests find a sphere's roots
 /// (`Params::intersect`), on every backend.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
@@ -186,6 +210,7 @@ pub enum BackendError {
 pub struct Served<B: Backend> {
     pub backend: B,
     pipeline: Pipeline,
+    compact: Compact,
     session: Option<Session<B>>,
 }
 
@@ -194,6 +219,7 @@ impl<B: Backend> Served<B> {
         Served {
             backend,
             pipeline: Pipeline::Split,
+            compact: Compact::Off,
             session: None,
         }
     }
@@ -209,11 +235,17 @@ impl<B: Backend> Served<B> {
     ) -> Result<HostTimes, B::Error> {
         let start = std::time::Instant::now();
         let session = match &mut self.session {
-            Some(s) if s.fits(scene, self.pipeline) => s,
+            Some(s) if s.fits_with(scene, self.pipeline, self.compact) => s,
             slot => {
                 // The old session's buffers go before the new ones are allocated.
                 *slot = None;
-                slot.insert(Session::open(&mut self.backend, scene, self.pipeline)?)
+                let (pipeline, compact) = (self.pipeline, self.compact);
+                slot.insert(Session::open_with(
+                    &mut self.backend,
+                    scene,
+                    pipeline,
+                    compact,
+                )?)
             }
         };
         let opened = start.elapsed();
@@ -359,6 +391,18 @@ impl AnyBackend {
             }
         }
         Ok(())
+    }
+
+    /// Traces only the live rays (`--compact on`) or every pixel at every bounce, from
+    /// the next render on; every backend has both.
+    pub fn set_compact(&mut self, compact: Compact) {
+        match self {
+            AnyBackend::Cpu(b) => b.compact = compact,
+            #[cfg(feature = "cuda")]
+            AnyBackend::Cuda(b) => b.compact = compact,
+            #[cfg(feature = "wgpu")]
+            AnyBackend::Wgpu(b) => b.compact = compact,
+        }
     }
 
     pub fn describe(&self) -> String {
@@ -596,6 +640,21 @@ pub trait Backend {
         image: &Self::Layer,
         out: &mut [[u8; 3]],
     ) -> Result<(), Self::Error>;
+
+    /// Allocates the frame's `lists` work lists (`--compact on`): list k holds the tile
+    /// pixels whose ray is alive at bounce k + 1 (bounce 0 runs over every pixel), with
+    /// its count kept on the device.
+    fn open_lists(&mut self, frame: &mut Self::Frame, lists: usize) -> Result<(), Self::Error>;
+    /// The stages issued from now on (intersect, shadows, lighting, reflect, the fused
+    /// bounce, lerp and compact; a stage added later, such as a forward accumulation, the
+    /// same way) run over list `list` only, or over every tile pixel for None. Each
+    /// entry owns one pixel: the per-pixel buffers stay indexed by pixel, so the order of
+    /// a list changes nothing in the image.
+    fn use_list(&mut self, frame: &mut Self::Frame, list: Option<usize>)
+        -> Result<(), Self::Error>;
+    /// Writes list `list` (its count first zeroed) with the pixels of the active work
+    /// (see [`Backend::use_list`]) whose ray is still alive after reflect.
+    fn compact(&mut self, frame: &mut Self::Frame, list: usize) -> Result<(), Self::Error>;
 
     /// Device time of the stages of the last render (GPU events), where the backend can
     /// measure it; `strata bench` reports it beside the wall time.

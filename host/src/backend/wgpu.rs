@@ -154,6 +154,16 @@ impl Backend for WgpuBackend {
             .read_with(frame, image, |texels| super::quantize_rgb(texels, out))
     }
 
+    fn open_lists(&mut self, frame: &mut Frame, lists: usize) -> Result<(), WgpuError> {
+        self.engine.open_lists(frame, lists)
+    }
+    fn use_list(&mut self, frame: &mut Frame, list: Option<usize>) -> Result<(), WgpuError> {
+        self.engine.use_list(frame, list)
+    }
+    fn compact(&mut self, frame: &mut Frame, list: usize) -> Result<(), WgpuError> {
+        self.engine.compact(frame, list)
+    }
+
     fn device_time(&self) -> Option<Duration> {
         self.engine.device_time()
     }

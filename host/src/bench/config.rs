@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::backend::{BackendKind, Layout, Pipeline};
+use crate::backend::{BackendKind, Compact, Layout, Pipeline};
 
 /// The algorithm of a row.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -35,10 +35,18 @@ pub struct Config {
     /// image a PNG holds, quantised on the device by the GPU backends).
     #[serde(default = "f32_output")]
     pub output: String,
+    /// `--compact`: "on" where the bounces after the first trace the live rays only
+    /// (the same image bit for bit), else "off".
+    #[serde(default = "compact_off")]
+    pub compact: String,
 }
 
 fn f32_output() -> String {
     "f32".into()
+}
+
+fn compact_off() -> String {
+    Compact::Off.name().into()
 }
 
 impl Config {
@@ -51,6 +59,7 @@ impl Config {
             precision: "f64".into(),
             bounces,
             output: f32_output(),
+            compact: compact_off(),
         }
     }
 
@@ -63,6 +72,7 @@ impl Config {
             precision: "f32".into(),
             bounces,
             output: f32_output(),
+            compact: compact_off(),
         }
     }
 
@@ -79,6 +89,7 @@ impl Config {
             precision: "f32".into(),
             bounces,
             output: f32_output(),
+            compact: compact_off(),
         }
     }
 
@@ -86,6 +97,20 @@ impl Config {
     pub fn with_pipeline(mut self, pipeline: Pipeline) -> Config {
         self.pipeline = pipeline.name().into();
         self
+    }
+
+    /// This layered configuration with `--compact`.
+    pub fn with_compact(mut self, compact: Compact) -> Config {
+        self.compact = compact.name().into();
+        self
+    }
+
+    /// The compaction of a layered configuration.
+    pub fn compact_kind(&self) -> Compact {
+        Compact::ALL
+            .into_iter()
+            .find(|c| c.name() == self.compact)
+            .unwrap_or_default()
     }
 
     /// This layered configuration reading back the 8-bit image.
@@ -102,7 +127,8 @@ impl Config {
             .unwrap_or_default()
     }
 
-    /// The row's label: "cuda/hybrid/split/f32/b3", "recursive/f64/b3".
+    /// The row's label: "cuda/hybrid/split/f32/b3", "cuda/naive/split/compact/f32/b3",
+    /// "recursive/f64/b3".
     pub fn name(&self) -> String {
         let mut parts: Vec<&str> = Vec::new();
         match self.algo {
@@ -112,6 +138,9 @@ impl Config {
                 parts.push(&self.backend);
                 parts.extend(self.layout.as_deref());
                 parts.push(&self.pipeline);
+                if self.compact_kind() == Compact::On {
+                    parts.push("compact");
+                }
             }
         }
         parts.push(&self.precision);
@@ -173,6 +202,13 @@ pub fn all(bounces: u32) -> Vec<Config> {
     v.push(
         Config::layered(BackendKind::Cuda, Layout::Naive, bounces).with_pipeline(Pipeline::Fused),
     );
+    // Only the live rays traced: beside the rows above of the same layout.
+    v.push(Config::layered(BackendKind::Cpu, Layout::Naive, bounces).with_compact(Compact::On));
+    for kind in [BackendKind::Cuda, BackendKind::Wgpu] {
+        for layout in [Layout::Naive, Layout::Hybrid, Layout::Bvh] {
+            v.push(Config::layered(kind, layout, bounces).with_compact(Compact::On));
+        }
+    }
     v
 }
 
@@ -189,6 +225,10 @@ mod tests {
         assert_eq!(names[4], "cpu/bvh/split/f32/b3");
         assert_eq!(names[5], "cuda/naive/split/f32/b3");
         assert_eq!(names[9], "cuda/naive/split/f32/rgb8/b3");
+        assert!(names.contains(&"cuda/hybrid/split/compact/f32/b3".to_string()));
+        let on = Config::layered(BackendKind::Cuda, Layout::Naive, 3).with_compact(Compact::On);
+        assert_eq!(on.compact_kind(), Compact::On);
+        assert_eq!(configs[5].compact_kind(), Compact::Off);
         names.sort();
         names.dedup();
         assert_eq!(names.len(), configs.len());

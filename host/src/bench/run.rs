@@ -344,6 +344,7 @@ pub fn run_job(
                 }
                 b.set_pipeline(config.pipeline_kind())
                     .with_context(|| format!("{label}: the pipeline"))?;
+                b.set_compact(config.compact_kind());
                 let rgb8 = config.output == "rgb8";
                 for i in 0..plan.warmup + plan.renders {
                     let t = Instant::now();

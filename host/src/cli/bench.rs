@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use strata::backend::{BackendKind, Layout, Pipeline};
+use strata::backend::{BackendKind, Compact, Layout, Pipeline};
 use strata::bench::config::{self, Algo, Config};
 use strata::bench::peer::{self, PeerSpec};
 use strata::bench::record::{Machine, SceneInfo, Speedup};
@@ -54,6 +54,10 @@ pub struct BenchArgs {
     /// Pipelines of the layered rows (repeatable); default: split.
     #[arg(long, value_enum)]
     pub pipeline: Vec<Pipeline>,
+    /// Compaction of the layered rows (repeatable: `--compact off --compact on` times
+    /// both); default: off.
+    #[arg(long, value_enum)]
+    pub compact: Vec<Compact>,
     /// Also time each layered row reading back the 8-bit image (quantised on the device),
     /// as `render` does when only a PNG is asked for.
     #[arg(long)]
@@ -112,6 +116,7 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
             && a.layout.is_empty()
             && a.algorithm.is_empty()
             && a.pipeline.is_empty()
+            && a.compact.is_empty()
             && !a.rgb8)
     {
         return Ok(config::all(bounces));
@@ -164,6 +169,11 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                 } else {
                     a.pipeline.clone()
                 };
+                let compacts = if a.compact.is_empty() {
+                    vec![Compact::Off]
+                } else {
+                    a.compact.clone()
+                };
                 for kind in backends {
                     // The CPU's one sphere loop serves the paper's three layouts.
                     let cpu: Vec<Layout> = match layouts.contains(&Layout::Bvh) {
@@ -181,11 +191,15 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                         let pipelines =
                             pipelines.iter().filter(|&&p| p == Pipeline::Split || fused);
                         for &p in pipelines {
-                            let c = Config::layered(kind, l, bounces).with_pipeline(p);
-                            if a.rgb8 {
-                                out.push(c.clone().rgb8());
+                            for &compact in &compacts {
+                                let c = Config::layered(kind, l, bounces)
+                                    .with_pipeline(p)
+                                    .with_compact(compact);
+                                if a.rgb8 {
+                                    out.push(c.clone().rgb8());
+                                }
+                                out.push(c);
                             }
-                            out.push(c);
                         }
                     }
                 }

@@ -132,6 +132,8 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
         l => l,
     };
     b.set_pipeline(a.pipeline)?;
+    // Compaction leaves every pixel as it is: tiles with and without it join.
+    b.set_compact(a.compact);
     let gpu = a.intersect.apply(GpuScene::new(&scene, bounces));
     let band = rows(tile.index, tile.count, scene.height);
     let bar = super::progress::start(

@@ -1,7 +1,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use strata::backend::{AnyBackend, BackendKind, Intersect, Layout, Pipeline};
+use strata::backend::{AnyBackend, BackendKind, Compact, Intersect, Layout, Pipeline};
 use strata::image_io::{Format, Outputs, Rendered};
 use strata::scene::{self, gpu::GpuScene, Scene, MAX_BOUNCES};
 
@@ -42,6 +42,11 @@ pub struct RenderArgs {
     /// How the layered stages find sphere roots (textbook: the naive quadratic, to compare).
     #[arg(long, value_enum, default_value_t = Intersect::Robust)]
     pub intersect: Intersect,
+    /// Trace only the live rays (on: after each bounce the rays that missed or met a
+    /// matte sphere leave a work list kept on the device; the image is the same bit for
+    /// bit).
+    #[arg(long, value_enum, default_value_t = Compact::Off)]
+    pub compact: Compact,
     /// Override the scene's max_bounces.
     #[arg(long, value_parser = bounces_parser())]
     pub bounces: Option<u32>,
@@ -88,6 +93,7 @@ pub struct Layered {
     pub layout: Layout,
     pub pipeline: Pipeline,
     pub intersect: Intersect,
+    pub compact: Compact,
 }
 
 /// Renders `scene` with `algorithm` (the CPU-only algorithms refuse a GPU backend rather
@@ -109,6 +115,12 @@ pub fn render_progress(
             how.intersect.name()
         );
     }
+    if algorithm != Algorithm::Layered && how.compact != Compact::Off {
+        anyhow::bail!(
+            "--compact {} applies to --algorithm layered only",
+            how.compact.name()
+        );
+    }
     super::options::check(algorithm, backend, &[])?;
     Ok(match algorithm {
         Algorithm::Recursive => (
@@ -127,6 +139,7 @@ pub fn render_progress(
                 eprintln!("strata: {chose}");
             }
             b.set_pipeline(how.pipeline)?;
+            b.set_compact(how.compact);
             let gpu = how.intersect.apply(GpuScene::new(scene, bounces));
             let image = if rgb8 {
                 Rendered::Rgb8(b.render_rgb8_progress(&gpu, progress)?.0)
@@ -181,6 +194,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
             layout: a.layout.unwrap_or_default(),
             pipeline: a.pipeline,
             intersect: a.intersect,
+            compact: a.compact,
         },
         // Only a PNG is asked for: the GPU backends quantise on the device.
         a.float_out.is_none() && Format::from_extension(&a.output)? == Format::Png,

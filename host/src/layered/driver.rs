@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use strata_kernels::Params;
 
-use crate::backend::{Backend, Pipeline};
+use crate::backend::{Backend, Compact, Pipeline};
 use crate::image_io::Image;
 use crate::scene::gpu::GpuScene;
 
@@ -80,10 +80,11 @@ struct Shape {
     spheres: usize,
     lights: usize,
     pipeline: Pipeline,
+    compact: Compact,
 }
 
 impl Shape {
-    fn of(scene: &GpuScene, pipeline: Pipeline) -> Shape {
+    fn of(scene: &GpuScene, pipeline: Pipeline, compact: Compact) -> Shape {
         Shape {
             width: scene.params.width,
             height: scene.params.height,
@@ -91,7 +92,23 @@ impl Shape {
             spheres: scene.spheres.len(),
             lights: scene.lights.len(),
             pipeline,
+            compact,
         }
+    }
+
+    /// The work lists of `--compact on`: one per bounce after the first (the first runs
+    /// over every pixel).
+    fn lists(&self) -> usize {
+        match self.compact {
+            Compact::Off => 0,
+            Compact::On => self.layers.saturating_sub(1) as usize,
+        }
+    }
+
+    /// What the tile plan sizes per pixel, in layers: the stack, and the work lists at a
+    /// quarter of a layer each (a 4-byte pixel index against a 16-byte texel), rounded up.
+    fn planned_layers(&self) -> u32 {
+        self.layers + (self.lists() as u32).div_ceil(4)
     }
 }
 
@@ -115,10 +132,26 @@ impl<B: Backend> Session<B> {
     /// Plans the tiles, uploads `scene` and allocates the frame and the layer stack, for
     /// bounces launched as `pipeline`.
     pub fn open(backend: &mut B, scene: &GpuScene, pipeline: Pipeline) -> Result<Self, B::Error> {
-        let shape = Shape::of(scene, pipeline);
+        Self::open_with(backend, scene, pipeline, Compact::Off)
+    }
+
+    /// [`Session::open`], tracing only the live rays after the first bounce when
+    /// `compact` is on (the frame then holds one work list per later bounce).
+    pub fn open_with(
+        backend: &mut B,
+        scene: &GpuScene,
+        pipeline: Pipeline,
+        compact: Compact,
+    ) -> Result<Self, B::Error> {
+        let shape = Shape::of(scene, pipeline, compact);
         let total = shape.width as u64 * shape.height as u64;
-        let tile_pixels = backend.max_tile_pixels(scene, shape.layers)?.min(total);
-        let frame = backend.begin(scene, tile_pixels)?;
+        let tile_pixels = backend
+            .max_tile_pixels(scene, shape.planned_layers())?
+            .min(total);
+        let mut frame = backend.begin(scene, tile_pixels)?;
+        if shape.lists() > 0 {
+            backend.open_lists(&mut frame, shape.lists())?;
+        }
         let mut stack = Vec::with_capacity(shape.layers as usize);
         for _ in 0..shape.layers {
             stack.push(backend.new_layer(&frame)?);
@@ -136,7 +169,12 @@ impl<B: Backend> Session<B> {
 
     /// Whether this session's buffers serve `scene` launched as `pipeline`.
     pub fn fits(&self, scene: &GpuScene, pipeline: Pipeline) -> bool {
-        self.shape == Shape::of(scene, pipeline)
+        self.fits_with(scene, pipeline, Compact::Off)
+    }
+
+    /// Whether this session's buffers serve `scene` launched as `pipeline` with `compact`.
+    pub fn fits_with(&self, scene: &GpuScene, pipeline: Pipeline, compact: Compact) -> bool {
+        self.shape == Shape::of(scene, pipeline, compact)
     }
 
     /// Renders `scene` (of the session's shape, see [`Session::fits`]) into `out`,
@@ -178,14 +216,14 @@ impl<B: Backend> Session<B> {
             clock = now;
         };
         assert!(
-            self.fits(scene, self.shape.pipeline),
+            self.fits_with(scene, self.shape.pipeline, self.shape.compact),
             "a session renders scenes of its own shape"
         );
         if !same_scene(&self.uploaded, scene) {
             if backend.update(&mut self.frame, scene)? {
                 self.uploaded = scene.clone();
             } else {
-                *self = Session::open(backend, scene, self.shape.pipeline)?;
+                *self = Session::open_with(backend, scene, self.shape.pipeline, self.shape.compact)?;
             }
         }
         backend.start_frame(&mut self.frame)?;
@@ -248,6 +286,13 @@ impl<B: Backend> Session<B> {
     /// Every stage of one tile in SPEC order: per bounce intersect, shadows, lighting (the
     /// bounce's layer) and reflect (or the fused bounce doing all four), then the unwind.
     /// `bounced()` after each bounce.
+    ///
+    /// With `--compact on`, bounce b > 0 runs over work list b - 1, which the compact
+    /// stage after bounce b - 1's reflect filled with the pixels whose ray is still alive.
+    /// The lists are nested, so with the image cleared to zero the unwind lerps layer b
+    /// over the same list: a pixel left out of it holds zero there, exactly what the lerp
+    /// of its all-zero texel would have given, and layer b is never read where bounce b
+    /// did not write it.
     fn issue_tile(
         &mut self,
         backend: &mut B,
@@ -256,10 +301,16 @@ impl<B: Backend> Session<B> {
     ) -> Result<(), B::Error> {
         let frame = &mut self.frame;
         let layers = self.stack.len();
+        let compact = self.shape.lists() > 0;
+        // The work of bounce b: every pixel for the first, else list b - 1.
+        let work = |b: usize| (compact && b > 0).then(|| b - 1);
         backend.camera(frame)?;
         match self.shape.pipeline {
             Pipeline::Split => {
                 for (bounce, layer) in self.stack.iter_mut().enumerate() {
+                    if compact {
+                        backend.use_list(frame, work(bounce))?;
+                    }
                     backend.intersect(frame)?;
                     // Without lights there is nothing to shadow: lighting sees no lights.
                     if lights {
@@ -268,20 +319,38 @@ impl<B: Backend> Session<B> {
                     backend.lighting(frame, layer)?;
                     if bounce + 1 < layers {
                         backend.reflect(frame)?;
+                        if compact {
+                            backend.compact(frame, bounce)?;
+                        }
                     }
                     bounced();
                 }
             }
             Pipeline::Fused => {
-                for layer in self.stack.iter_mut() {
+                for (bounce, layer) in self.stack.iter_mut().enumerate() {
+                    if compact {
+                        backend.use_list(frame, work(bounce))?;
+                    }
                     backend.fused_bounce(frame, layer)?;
+                    if compact && bounce + 1 < layers {
+                        backend.compact(frame, bounce)?;
+                    }
                     bounced();
                 }
             }
         }
+        if compact {
+            backend.use_list(frame, None)?;
+        }
         backend.clear(frame, &mut self.image)?;
-        for layer in self.stack.iter().rev() {
+        for (bounce, layer) in self.stack.iter().enumerate().rev() {
+            if compact {
+                backend.use_list(frame, work(bounce))?;
+            }
             backend.lerp(frame, &mut self.image, layer)?;
+        }
+        if compact {
+            backend.use_list(frame, None)?;
         }
         Ok(())
     }

@@ -4,6 +4,7 @@
 
 pub mod bvh;
 pub mod camera;
+pub mod compact;
 pub mod fused;
 pub mod intersect;
 pub mod lerp;

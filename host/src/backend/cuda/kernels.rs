@@ -54,7 +54,7 @@ pub fn ptx_arity(kernel: &str) -> Option<usize> {
 
 /// The buffers the host passes to each kernel (mod.rs), checked against the PTX's own
 /// parameter lists when the module loads and by a test without a GPU.
-pub const ARITY: [(&str, usize); 12] = [
+pub const ARITY: [(&str, usize); 24] = [
     ("camera", 2),
     ("intersect_naive", 4),
     ("intersect_incremental", 4),
@@ -67,6 +67,18 @@ pub const ARITY: [(&str, usize); 12] = [
     ("bounce_fused", 5),
     ("intersect_bvh", 8),
     ("shadows_bvh", 7),
+    ("compact_all", 3),
+    ("compact_listed", 4),
+    ("intersect_naive_listed", 5),
+    ("intersect_incremental_listed", 5),
+    ("intersect_hybrid_listed", 5),
+    ("intersect_bvh_listed", 9),
+    ("shadows_listed", 6),
+    ("shadows_bvh_listed", 8),
+    ("lighting_listed", 8),
+    ("reflect_listed", 5),
+    ("lerp_listed", 4),
+    ("bounce_fused_listed", 6),
 ];
 
 /// The host's parameter count of `kernel`.
@@ -88,8 +100,26 @@ pub struct Kernels {
     pub bounce_fused: CudaFunction,
     pub intersect_bvh: CudaFunction,
     pub shadows_bvh: CudaFunction,
+    /// `--compact on`: the compaction and the stages over a work list.
+    pub listed: Listed,
     /// Kept so the functions stay valid (cudarc also holds it through each function).
     _module: Arc<CudaModule>,
+}
+
+/// The `*_listed` entry points and the two compactions (`compact_listed` is `compact`).
+pub struct Listed {
+    pub compact_all: CudaFunction,
+    pub compact: CudaFunction,
+    pub intersect_naive: CudaFunction,
+    pub intersect_incremental: CudaFunction,
+    pub intersect_hybrid: CudaFunction,
+    pub intersect_bvh: CudaFunction,
+    pub shadows: CudaFunction,
+    pub shadows_bvh: CudaFunction,
+    pub lighting: CudaFunction,
+    pub reflect: CudaFunction,
+    pub lerp: CudaFunction,
+    pub bounce_fused: CudaFunction,
 }
 
 impl Kernels {
@@ -134,6 +164,20 @@ impl Kernels {
             bounce_fused: f("bounce_fused")?,
             intersect_bvh: f("intersect_bvh")?,
             shadows_bvh: f("shadows_bvh")?,
+            listed: Listed {
+                compact_all: f("compact_all")?,
+                compact: f("compact_listed")?,
+                intersect_naive: f("intersect_naive_listed")?,
+                intersect_incremental: f("intersect_incremental_listed")?,
+                intersect_hybrid: f("intersect_hybrid_listed")?,
+                intersect_bvh: f("intersect_bvh_listed")?,
+                shadows: f("shadows_listed")?,
+                shadows_bvh: f("shadows_bvh_listed")?,
+                lighting: f("lighting_listed")?,
+                reflect: f("reflect_listed")?,
+                lerp: f("lerp_listed")?,
+                bounce_fused: f("bounce_fused_listed")?,
+            },
             _module: module,
         })
     }

@@ -75,6 +75,19 @@ impl<T: Pod> DeviceBuffer<T> {
             })
     }
 
+    /// Zeroes the first `n` elements on the device (a work list's count).
+    pub fn clear_first(&mut self, stream: &Arc<CudaStream>, n: usize) -> Result<(), CudaError> {
+        let bytes = (n * size_of::<T>()).min(self.bytes.len());
+        let mut head = self.bytes.slice_mut(..bytes);
+        stream
+            .memset_zeros(&mut head)
+            .map_err(|source| CudaError::Copy {
+                buffer: self.name,
+                bytes: bytes as u64,
+                source,
+            })
+    }
+
     /// Zeroes the buffer on the device.
     pub fn clear(&mut self, stream: &Arc<CudaStream>) -> Result<(), CudaError> {
         let bytes = self.bytes.len() as u64;

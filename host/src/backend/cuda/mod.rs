@@ -128,6 +128,22 @@ pub struct CudaFrame {
     graph: Option<CudaGraph>,
     /// The hierarchy, for the bvh layout only.
     bvh: Option<CudaBvh>,
+    /// `--compact on`: one work list per bounce after the first (count, then up to
+    /// `capacity` tile pixels), and the one the stages run over now.
+    lists: Vec<DeviceBuffer<u32>>,
+    active: Option<usize>,
+}
+
+impl CudaFrame {
+    /// `args` with the active work list after the params (the `*_listed` kernels take it
+    /// there), or as they are.
+    fn work_args<'a>(&'a self, args: &[&'a CudaSlice<u8>]) -> Vec<&'a CudaSlice<u8>> {
+        let mut out = args.to_vec();
+        if let Some(k) = self.active {
+            out.insert(1, &self.lists[k].bytes);
+        }
+        out
+    }
 }
 
 /// The bvh layout's buffers (host/src/bvh.rs), uploaded once per render.
@@ -407,15 +423,19 @@ impl Backend for CudaBackend {
             // Above 48 KB a kernel must opt in to its dynamic shared memory.
             let bytes = shared_spheres.min(n) * size_of::<Sphere>() as u32;
             if bytes > self.limits.shared_per_block {
-                self.kernels
-                    .intersect_hybrid
-                    .set_attribute(
+                let k = &self.kernels;
+                for (name, f) in [
+                    ("intersect_hybrid", &k.intersect_hybrid),
+                    ("intersect_hybrid_listed", &k.listed.intersect_hybrid),
+                ] {
+                    f.set_attribute(
                         CUfunction_attribute::CU_FUNC_ATTRIBUTE_MAX_DYNAMIC_SHARED_SIZE_BYTES,
                         bytes as i32,
                     )
                     .ctx(format!(
-                        "raising intersect_hybrid's dynamic shared memory to {bytes} bytes"
+                        "raising {name}'s dynamic shared memory to {bytes} bytes"
                     ))?;
+                }
             }
         }
         let pixels = tile_pixels as usize;
@@ -436,6 +456,8 @@ impl Backend for CudaBackend {
             capacity: tile_pixels,
             shared_spheres,
             graph: None,
+            lists: Vec::new(),
+            active: None,
             bvh: match self.layout {
                 Layout::Bvh => {
                     let b = scene.bvh();
@@ -507,8 +529,15 @@ impl Backend for CudaBackend {
     }
 
     fn intersect(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
+        let listed = f.active.is_some();
         if let Some(b) = &f.bvh {
-            let k = self.kernels.intersect_bvh.clone();
+            let (name, k) = match listed {
+                false => ("intersect_bvh", self.kernels.intersect_bvh.clone()),
+                true => (
+                    "intersect_bvh_listed",
+                    self.kernels.listed.intersect_bvh.clone(),
+                ),
+            };
             let px = f.params_host.tile_pixels() as u64;
             let args = [
                 &f.params.bytes,
@@ -520,7 +549,7 @@ impl Backend for CudaBackend {
                 &f.spheres.bytes,
                 &f.hits.bytes,
             ];
-            return self.launch("intersect", "intersect_bvh", &k, px, 0, &args);
+            return self.launch("intersect", name, &k, px, 0, &f.work_args(&args));
         }
         let sphere = size_of::<Sphere>() as u32;
         let n = f.params_host.num_spheres;
@@ -540,7 +569,21 @@ impl Backend for CudaBackend {
                 f.shared_spheres.min(n) * sphere,
             ),
         };
-        let k = k.clone();
+        let (name, k) = match (listed, self.layout) {
+            (false, _) => (name, k.clone()),
+            (true, Layout::Incremental) => (
+                "intersect_incremental_listed",
+                self.kernels.listed.intersect_incremental.clone(),
+            ),
+            (true, Layout::Hybrid) => (
+                "intersect_hybrid_listed",
+                self.kernels.listed.intersect_hybrid.clone(),
+            ),
+            (true, _) => (
+                "intersect_naive_listed",
+                self.kernels.listed.intersect_naive.clone(),
+            ),
+        };
         let px = f.params_host.tile_pixels() as u64;
         let args = [
             &f.params.bytes,
@@ -548,12 +591,19 @@ impl Backend for CudaBackend {
             &f.spheres.bytes,
             &f.hits.bytes,
         ];
-        self.launch("intersect", name, &k, px, shared, &args)
+        self.launch("intersect", name, &k, px, shared, &f.work_args(&args))
     }
 
     fn shadows(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
+        let listed = f.active.is_some();
         if let Some(b) = &f.bvh {
-            let k = self.kernels.shadows_bvh.clone();
+            let (name, k) = match listed {
+                false => ("shadows_bvh", self.kernels.shadows_bvh.clone()),
+                true => (
+                    "shadows_bvh_listed",
+                    self.kernels.listed.shadows_bvh.clone(),
+                ),
+            };
             let px = f.params_host.tile_pixels() as u64;
             let args = [
                 &f.params.bytes,
@@ -564,9 +614,12 @@ impl Backend for CudaBackend {
                 &f.lights.bytes,
                 &f.mask.bytes,
             ];
-            return self.launch("shadows", "shadows_bvh", &k, px, 0, &args);
+            return self.launch("shadows", name, &k, px, 0, &f.work_args(&args));
         }
-        let k = self.kernels.shadows.clone();
+        let (name, k) = match listed {
+            false => ("shadows", self.kernels.shadows.clone()),
+            true => ("shadows_listed", self.kernels.listed.shadows.clone()),
+        };
         let px = f.params_host.tile_pixels() as u64;
         let args = [
             &f.params.bytes,
@@ -575,11 +628,14 @@ impl Backend for CudaBackend {
             &f.lights.bytes,
             &f.mask.bytes,
         ];
-        self.launch("shadows", "shadows", &k, px, 0, &args)
+        self.launch("shadows", name, &k, px, 0, &f.work_args(&args))
     }
 
     fn lighting(&mut self, f: &mut CudaFrame, layer: &mut CudaLayer) -> Result<(), CudaError> {
-        let k = self.kernels.lighting.clone();
+        let (name, k) = match f.active {
+            None => ("lighting", self.kernels.lighting.clone()),
+            Some(_) => ("lighting_listed", self.kernels.listed.lighting.clone()),
+        };
         let px = f.params_host.tile_pixels() as u64;
         let args = [
             &f.params.bytes,
@@ -590,11 +646,14 @@ impl Backend for CudaBackend {
             &f.mask.bytes,
             &layer.texels.bytes,
         ];
-        self.launch("lighting", "lighting", &k, px, 0, &args)
+        self.launch("lighting", name, &k, px, 0, &f.work_args(&args))
     }
 
     fn reflect(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
-        let k = self.kernels.reflect.clone();
+        let (name, k) = match f.active {
+            None => ("reflect", self.kernels.reflect.clone()),
+            Some(_) => ("reflect_listed", self.kernels.listed.reflect.clone()),
+        };
         let px = f.params_host.tile_pixels() as u64;
         let args = [
             &f.params.bytes,
@@ -602,11 +661,17 @@ impl Backend for CudaBackend {
             &f.hits.bytes,
             &f.spheres.bytes,
         ];
-        self.launch("reflect", "reflect", &k, px, 0, &args)
+        self.launch("reflect", name, &k, px, 0, &f.work_args(&args))
     }
 
     fn fused_bounce(&mut self, f: &mut CudaFrame, layer: &mut CudaLayer) -> Result<(), CudaError> {
-        let k = self.kernels.bounce_fused.clone();
+        let (name, k) = match f.active {
+            None => ("bounce_fused", self.kernels.bounce_fused.clone()),
+            Some(_) => (
+                "bounce_fused_listed",
+                self.kernels.listed.bounce_fused.clone(),
+            ),
+        };
         let px = f.params_host.tile_pixels() as u64;
         let args = [
             &f.params.bytes,
@@ -615,7 +680,7 @@ impl Backend for CudaBackend {
             &f.lights.bytes,
             &layer.texels.bytes,
         ];
-        self.launch("fused bounce", "bounce_fused", &k, px, 0, &args)
+        self.launch("fused bounce", name, &k, px, 0, &f.work_args(&args))
     }
 
     fn lerp(
@@ -624,10 +689,13 @@ impl Backend for CudaBackend {
         image: &mut CudaLayer,
         layer: &CudaLayer,
     ) -> Result<(), CudaError> {
-        let k = self.kernels.lerp.clone();
+        let (name, k) = match f.active {
+            None => ("lerp", self.kernels.lerp.clone()),
+            Some(_) => ("lerp_listed", self.kernels.listed.lerp.clone()),
+        };
         let px = f.params_host.tile_pixels() as u64;
         let args = [&f.params.bytes, &image.texels.bytes, &layer.texels.bytes];
-        self.launch("lerp", "lerp", &k, px, 0, &args)
+        self.launch("lerp", name, &k, px, 0, &f.work_args(&args))
     }
 
     fn clear(&mut self, _f: &mut CudaFrame, image: &mut CudaLayer) -> Result<(), CudaError> {
@@ -637,6 +705,51 @@ impl Backend for CudaBackend {
         let slot = self.timer.start("clear", &self.stream)?;
         image.texels.clear(&self.stream)?;
         self.timer.end(slot, &self.stream)
+    }
+
+    fn open_lists(&mut self, f: &mut CudaFrame, lists: usize) -> Result<(), CudaError> {
+        let words = strata_kernels::compact::LIST_HEADER + f.capacity as usize;
+        f.lists.clear();
+        for _ in 0..lists {
+            f.lists
+                .push(DeviceBuffer::zeroed(&self.stream, "work list", words)?);
+        }
+        Ok(())
+    }
+
+    fn use_list(&mut self, f: &mut CudaFrame, list: Option<usize>) -> Result<(), CudaError> {
+        assert!(list.is_none_or(|k| k < f.lists.len()), "no work list {list:?}");
+        f.active = list;
+        Ok(())
+    }
+
+    fn compact(&mut self, f: &mut CudaFrame, list: usize) -> Result<(), CudaError> {
+        // The count is zeroed on the stream, before the appends: inside a recorded frame
+        // too, so a replay starts every list empty.
+        let slot = match self.recording {
+            false => Some(self.timer.start("compact", &self.stream)?),
+            true => None,
+        };
+        f.lists[list].clear_first(&self.stream, strata_kernels::compact::LIST_HEADER)?;
+        if let Some(slot) = slot {
+            self.timer.end(slot, &self.stream)?;
+        }
+        let px = f.params_host.tile_pixels() as u64;
+        // The block scan's flags and the block's run start.
+        let shared = (launch::BLOCK_THREADS + 1) * 4;
+        let next = &f.lists[list].bytes;
+        match f.active {
+            None => {
+                let k = self.kernels.listed.compact_all.clone();
+                let args = [&f.params.bytes, &f.rays.bytes, next];
+                self.launch("compact", "compact_all", &k, px, shared, &args)
+            }
+            Some(k) => {
+                let kernel = self.kernels.listed.compact.clone();
+                let args = [&f.params.bytes, &f.lists[k].bytes, &f.rays.bytes, next];
+                self.launch("compact", "compact_listed", &kernel, px, shared, &args)
+            }
+        }
     }
 
     fn start_recording(&mut self, f: &mut CudaFrame) -> Result<bool, CudaError> {
