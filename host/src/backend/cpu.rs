@@ -442,3 +442,46 @@ impl Backend for CpuBackend {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::gpu::GpuScene;
+
+    /// After each bounce the next work list holds exactly the pixels whose ray is alive,
+    /// in increasing order (the Scatter writes rely on it), and each list is a subset of
+    /// the one before.
+    #[test]
+    fn lists_hold_exactly_the_live_rays() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/matte.toml");
+        let mut scene = crate::scene::load(std::path::Path::new(path)).unwrap();
+        (scene.width, scene.height) = (64, 48);
+        let gpu = GpuScene::new(&scene, 4);
+        let mut b = CpuBackend::default();
+        let n = 64 * 48;
+        let mut f = b.begin(&gpu, n).unwrap();
+        b.open_lists(&mut f, 4).unwrap();
+        let mut layer = b.new_layer(&f).unwrap();
+        b.set_tile(&mut f, &gpu.params).unwrap();
+        b.camera(&mut f).unwrap();
+        let mut before: Vec<u32> = (0..n as u32).collect();
+        for bounce in 0..4usize {
+            b.use_list(&mut f, bounce.checked_sub(1)).unwrap();
+            b.intersect(&mut f).unwrap();
+            b.shadows(&mut f).unwrap();
+            b.lighting(&mut f, &mut layer).unwrap();
+            b.reflect(&mut f).unwrap();
+            b.compact(&mut f, bounce).unwrap();
+            let live: Vec<u32> = before
+                .iter()
+                .copied()
+                .filter(|&i| f.rays[i as usize].alive != 0)
+                .collect();
+            assert_eq!(f.lists[bounce], live, "list after bounce {bounce}");
+            before = live;
+        }
+        // Mostly matte: few rays live past the first hit.
+        assert!(f.lists[0].len() < n as usize / 4, "{} live", f.lists[0].len());
+        assert!(!f.lists[0].is_empty());
+    }
+}

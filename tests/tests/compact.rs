@@ -1,0 +1,122 @@
+//! `--compact on` traces only the live rays: the bounces after the first run over work
+//! lists built on the device and the unwind lerps each layer over its own list. Its image
+//! must be the uncompacted one bit for bit, on every backend and layout, on scenes where
+//! most rays die (sparse, mostly matte) and where few do (paper51, mirrors), frame after
+//! frame of one session (a CUDA frame recorded once is replayed), in floats and 8 bits.
+
+use strata::backend::{AnyBackend, Compact, Pipeline};
+use strata::image_io::Image;
+use strata::scene::gpu::GpuScene;
+use strata::scene::Scene;
+use strata_tests::backend_test;
+use strata_tests::scenes::{field, random_spheres};
+
+/// A scene of scenes/ at `width` x `height` (the same view, fewer pixels: quick on
+/// lavapipe and the CPU).
+fn scene_file(name: &str, width: u32, height: u32) -> Scene {
+    let path = strata_tests::scene_files()
+        .into_iter()
+        .find(|p| p.file_name().is_some_and(|f| f == name))
+        .unwrap_or_else(|| panic!("scenes/{name} is missing"));
+    let mut scene = strata::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    scene.width = width;
+    scene.height = height;
+    scene
+}
+
+/// The scenes: most rays die (sparse, matte, random mostly-matte spheres) or few do
+/// (paper51, mirrors, the mirror-floored field).
+pub fn scenes() -> Vec<(&'static str, Scene)> {
+    vec![
+        ("sparse", scene_file("sparse.toml", 96, 80)),
+        ("matte", scene_file("matte.toml", 96, 80)),
+        ("paper51", scene_file("paper51.toml", 96, 96)),
+        ("mirrors", scene_file("mirrors.toml", 160, 120)),
+        ("field", field(72, 56, 5, 14, 2)),
+        ("random matte", random_spheres(64, 48, 4, 60, 2)),
+    ]
+}
+
+/// Whether two images hold the same bits (== would take -0 for 0).
+pub fn same_bits(a: &Image, b: &Image) -> bool {
+    a.width == b.width
+        && a.height == b.height
+        && a.pixels
+            .iter()
+            .flatten()
+            .zip(b.pixels.iter().flatten())
+            .all(|(x, y)| x.to_bits() == y.to_bits())
+}
+
+/// Every scene rendered with and without compaction on `b`, with `pipeline`: twice each
+/// (the second frame reuses the session: lists emptied, a recorded frame replayed), then
+/// with the camera moved in the same session (other pixels live at each bounce, over
+/// layers that still hold the first view's texels), and the 8-bit read-back of the
+/// compacted session.
+pub fn check(b: &mut AnyBackend, pipeline: Pipeline) {
+    b.set_pipeline(pipeline).unwrap();
+    for (name, scene) in scenes() {
+        let mut moved = scene.clone();
+        moved.camera.position += glam::DVec3::new(0.7, 0.4, 0.5);
+        moved.camera.look_at += glam::DVec3::new(-0.5, 0.3, 0.0);
+        let frames = [&scene, &scene, &moved].map(|s| GpuScene::new(s, s.max_bounces));
+        b.set_compact(Compact::On);
+        let got: Vec<Image> = frames
+            .iter()
+            .map(|g| b.render(g).unwrap_or_else(|e| panic!("{name}: {e}")))
+            .collect();
+        let (rgb8, _) = b.render_rgb8_timed(&frames[0]).unwrap();
+        b.set_compact(Compact::Off);
+        for (frame, (g, got)) in frames.iter().zip(&got).enumerate() {
+            let want = b.render(g).unwrap_or_else(|e| panic!("{name}: {e}"));
+            assert!(
+                same_bits(got, &want),
+                "{name}, frame {frame}: the compacted image differs ({})",
+                b.describe()
+            );
+            if frame == 0 {
+                assert!(rgb8 == want.to_rgb8(), "{name}: the 8-bit image differs");
+            }
+        }
+    }
+}
+
+backend_test!(compacted_image_is_bit_identical, |b| {
+    check(b, Pipeline::Split);
+});
+
+#[test]
+fn cpu_fused_and_bvh() {
+    use strata::backend::{BackendKind, Layout};
+    check(
+        &mut strata_tests::open(BackendKind::Cpu, Layout::Naive),
+        Pipeline::Fused,
+    );
+    check(
+        &mut strata_tests::open(BackendKind::Cpu, Layout::Bvh),
+        Pipeline::Split,
+    );
+}
+
+#[test]
+fn wgpu_bvh() {
+    use strata::backend::{BackendKind, Layout};
+    check(
+        &mut strata_tests::open(BackendKind::Wgpu, Layout::Bvh),
+        Pipeline::Split,
+    );
+}
+
+#[test]
+#[ignore = "needs a CUDA GPU: ci/gpu-check.sh runs it with --include-ignored"]
+fn cuda_fused_and_bvh() {
+    use strata::backend::{BackendKind, Layout};
+    check(
+        &mut strata_tests::open(BackendKind::Cuda, Layout::Naive),
+        Pipeline::Fused,
+    );
+    check(
+        &mut strata_tests::open(BackendKind::Cuda, Layout::Bvh),
+        Pipeline::Split,
+    );
+}
