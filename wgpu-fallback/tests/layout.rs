@@ -6,7 +6,7 @@
 use std::mem::{offset_of, size_of};
 
 use strata_kernels::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere};
-use strata_wgpu::shaders::{module_source, Stage, TYPES};
+use strata_wgpu::shaders::{module_source_for, Stage, TYPES};
 
 /// (member, offset) of a Rust struct, in declaration order.
 macro_rules! members {
@@ -77,8 +77,12 @@ fn wgsl_structs_match_rust_layouts() {
 fn every_stage_module_validates() {
     for stage in Stage::ALL {
         // The smallest and the largest workgroup cache the engine may choose.
-        for capacity in [1, strata_wgpu::MAX_SHARED_SPHERES] {
-            let src = module_source(stage, capacity);
+        // Over every pixel, and over a work list (`--compact on`).
+        let variants = [1, strata_wgpu::MAX_SHARED_SPHERES]
+            .into_iter()
+            .flat_map(|c| [(c, false), (c, true)]);
+        for (capacity, listed) in variants {
+            let src = module_source_for(stage, capacity, listed);
             let module = naga::front::wgsl::parse_str(&src)
                 .unwrap_or_else(|e| panic!("{}.wgsl: {}", stage.name(), e.emit_to_string(&src)));
             naga::valid::Validator::new(

@@ -296,7 +296,8 @@ included; without a GPU `ci/bench-cpu.sh` does; then
   the paper's CPU baseline), the naive Algorithm 2 (f32, CPU), the layered Algorithm 3 on
   the CPU backend (rayon, every core), and every GPU backend that opened (CUDA, wgpu) in
   each sphere layout (naive, incremental, hybrid). A configuration is named
-  `backend/layout/pipeline/precision/bBOUNCES`. Peers (bench/peers/) are other programs
+  `backend/layout/pipeline/precision/bBOUNCES`, with `compact` after the pipeline where
+  only the live rays are traced (`--compact on`). Peers (bench/peers/) are other programs
   run on the same inputs.
 - **Times**: each configuration renders `--warmup` times untimed, then `--renders` times
   timed (the reference fewer: `--reference-renders`, said in the notes). Wall time is the
