@@ -28,6 +28,8 @@ pub mod math;
 pub mod stages;
 pub mod types;
 
-pub use stages::{bvh, camera, compact, fused, intersect, lerp, lighting, quantize, reflect, shadows};
+pub use stages::{
+    bvh, camera, compact, fused, intersect, lerp, lighting, quantize, reflect, shadows,
+};
 
 pub use types::*;

@@ -115,7 +115,7 @@ pub struct Engine {
     encoder: Option<wgpu::CommandEncoder>,
     rendered: bool,
     /// `--compact on`: the stages over a work list, made with the first lists.
-    listed: Option<Listed>,
+    listed: Option<Box<Listed>>,
 }
 
 /// The pipelines of `--compact on` (shaders/compact.wgsl and each stage's module over
@@ -174,10 +174,10 @@ pub struct Frame {
     reflect: wgpu::BindGroup,
     /// What intersect's, shadows' and reflect's bind groups are made of, to make them
     /// again for the listed pipelines (a derived layout serves its own pipeline only).
-    sources: GroupSources,
+    sources: Box<GroupSources>,
     /// `--compact on`: intersect's, shadows' and reflect's bind groups for the listed
     /// pipelines.
-    listed_groups: Option<StageGroups>,
+    listed_groups: Option<Box<StageGroups>>,
     /// `--compact on`: one work list per bounce after the first, and the one the stages
     /// run over now.
     lists: Vec<WorkList>,
@@ -584,7 +584,7 @@ impl Engine {
             intersect,
             shadows,
             reflect,
-            sources,
+            sources: Box::new(sources),
             listed_groups: None,
             lists: Vec::new(),
             active: None,
@@ -692,21 +692,20 @@ impl Engine {
     /// the listed pipelines on first use.
     pub fn open_lists(&mut self, f: &mut Frame, count: usize) -> Result<(), WgpuError> {
         if self.listed.is_none() {
-            self.listed = Some(Listed::new(&self.gpu, self.layout, self.shared_capacity)?);
+            self.listed = Some(Box::new(Listed::new(
+                &self.gpu,
+                self.layout,
+                self.shared_capacity,
+            )?));
         }
         let (g, p) = (&self.gpu, self.listed.as_ref().expect("made above"));
         use wgpu::BufferUsages as U;
-        f.listed_groups = Some(
-            f.sources
-                .groups(g, [&p.intersect, &p.shadows, &p.reflect]),
-        );
+        f.listed_groups = Some(Box::new(
+            f.sources.groups(g, [&p.intersect, &p.shadows, &p.reflect]),
+        ));
         f.lists.clear();
         for _ in 0..count {
-            let entries = g.buffer(
-                "work list",
-                (f.capacity + 1) * 4,
-                U::STORAGE | U::COPY_DST,
-            )?;
+            let entries = g.buffer("work list", (f.capacity + 1) * 4, U::STORAGE | U::COPY_DST)?;
             let args = g.buffer(
                 "work list dispatch",
                 12,
@@ -759,7 +758,10 @@ impl Engine {
 
     /// The stages recorded from now on run over work list `list`, or every tile pixel.
     pub fn use_list(&mut self, f: &mut Frame, list: Option<usize>) -> Result<(), WgpuError> {
-        assert!(list.is_none_or(|k| k < f.lists.len()), "no work list {list:?}");
+        assert!(
+            list.is_none_or(|k| k < f.lists.len()),
+            "no work list {list:?}"
+        );
         f.active = list;
         Ok(())
     }
@@ -1078,7 +1080,7 @@ fn make_pipeline(
 impl Frame {
     /// Intersect's, shadows' and reflect's bind groups for the active work.
     fn stage_groups(&self) -> (&[wgpu::BindGroup], &[wgpu::BindGroup], &wgpu::BindGroup) {
-        match (&self.listed_groups, self.active) {
+        match (self.listed_groups.as_deref(), self.active) {
             (Some((i, s, r)), Some(_)) => (i, s, r),
             _ => (&self.intersect, &self.shadows, &self.reflect),
         }

@@ -408,7 +408,10 @@ impl Backend for CpuBackend {
     }
 
     fn use_list(&mut self, f: &mut CpuFrame, list: Option<usize>) -> Result<(), CpuError> {
-        assert!(list.is_none_or(|k| k < f.lists.len()), "no work list {list:?}");
+        assert!(
+            list.is_none_or(|k| k < f.lists.len()),
+            "no work list {list:?}"
+        );
         f.active = list;
         Ok(())
     }
@@ -481,7 +484,11 @@ mod tests {
             before = live;
         }
         // Mostly matte: few rays live past the first hit.
-        assert!(f.lists[0].len() < n as usize / 4, "{} live", f.lists[0].len());
+        assert!(
+            f.lists[0].len() < n as usize / 4,
+            "{} live",
+            f.lists[0].len()
+        );
         assert!(!f.lists[0].is_empty());
     }
 }

@@ -223,7 +223,8 @@ impl<B: Backend> Session<B> {
             if backend.update(&mut self.frame, scene)? {
                 self.uploaded = scene.clone();
             } else {
-                *self = Session::open_with(backend, scene, self.shape.pipeline, self.shape.compact)?;
+                *self =
+                    Session::open_with(backend, scene, self.shape.pipeline, self.shape.compact)?;
             }
         }
         backend.start_frame(&mut self.frame)?;

@@ -718,7 +718,10 @@ impl Backend for CudaBackend {
     }
 
     fn use_list(&mut self, f: &mut CudaFrame, list: Option<usize>) -> Result<(), CudaError> {
-        assert!(list.is_none_or(|k| k < f.lists.len()), "no work list {list:?}");
+        assert!(
+            list.is_none_or(|k| k < f.lists.len()),
+            "no work list {list:?}"
+        );
         f.active = list;
         Ok(())
     }
