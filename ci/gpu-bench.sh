@@ -84,6 +84,17 @@ for s in "$scenes_dir"/*.toml; do
     "${floor_args[@]}" "${peer_args[@]}" --json "$logs/bench/$n.json"
 done
 
+# 3b. --compact off against on where most rays die (sparse, matte) and where few do
+# (paper51, mirrors): the same image, so the rows differ in time only.
+compact_sel=(--backend cpu --backend cuda --layout naive --layout hybrid --layout bvh --compact off --compact on)
+[ "${NO_WGPU:-0}" != 1 ] && compact_sel+=(--backend wgpu)
+for n in sparse matte paper51 mirrors; do
+  s="$scenes_dir/$n.toml"
+  [ -f "$s" ] || { note "SKIPPED bench-compact-$n: no $s"; status=1; continue; }
+  step "bench-compact-$n" "$strata" bench "$s" "${compact_sel[@]}" --renders "$renders" \
+    --json "$logs/bench/compact-$n.json"
+done
+
 # 4. sweeps on paper51 (the GPU backends and the layered CPU; the reference where it fits)
 if [ -f "$paper" ] && [ "${SKIP_SWEEPS:-0}" != 1 ]; then
   gpu_sel=(--backend cuda --backend cpu --layout naive --layout incremental --layout hybrid)

@@ -120,6 +120,19 @@ else
     step "racecheck-$layout" "$sanitizer" --tool racecheck --error-exitcode 9 \
       "$strata" render "$paper" --backend cuda --layout "$layout" -o "$logs/racecheck-$layout.png"
   done
+  # --compact on: the work lists' appends (a shared-memory scan per block) and the
+  # listed kernels, on a scene where most rays die.
+  sparse="$scenes_dir/sparse.toml"
+  if [ -f "$sparse" ]; then
+    for layout in naive hybrid bvh; do
+      step "memcheck-compact-$layout" "$sanitizer" --tool memcheck --error-exitcode 9 --leak-check full \
+        "$strata" render "$sparse" --backend cuda --layout "$layout" --compact on -o "$logs/memcheck-compact-$layout.png"
+    done
+    step "racecheck-compact" "$sanitizer" --tool racecheck --error-exitcode 9 \
+      "$strata" render "$sparse" --backend cuda --layout hybrid --compact on -o "$logs/racecheck-compact.png"
+  else
+    skipped sanitizer-compact "no $sparse"
+  fi
 fi
 
 echo "gpu-check: summary in $summary"
