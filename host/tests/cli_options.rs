@@ -156,3 +156,34 @@ fn no_xdg_runtime_dir_noise() {
         );
     }
 }
+
+#[test]
+fn compact_with_a_cpu_only_algorithm_is_refused_by_render_and_bench() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.png");
+    let out = out.to_str().unwrap();
+    let expected = "--compact on applies to --algorithm layered only";
+    let o = strata(&[
+        "render",
+        SCENE,
+        "-o",
+        out,
+        "--algorithm",
+        "recursive",
+        "--compact",
+        "on",
+    ]);
+    assert_refused(&o, expected);
+    assert!(!std::path::Path::new(out).exists());
+    let o = strata(&[
+        "bench",
+        SCENE,
+        "--algorithm",
+        "naive",
+        "--compact",
+        "on",
+        "--renders",
+        "1",
+    ]);
+    assert_refused(&o, expected);
+}

@@ -148,6 +148,12 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
         }
         _ => {}
     }
+    if let (false, Some(&compact)) = (layered, a.compact.first()) {
+        anyhow::bail!(
+            "--compact {} applies to --algorithm layered only",
+            compact.name()
+        );
+    }
     let mut out = vec![Config::recursive(bounces)];
     for algo in algorithms {
         match algo {
