@@ -99,6 +99,7 @@ struct Pipelines {
     lighting: wgpu::ComputePipeline,
     reflect: wgpu::ComputePipeline,
     lerp: wgpu::ComputePipeline,
+    quantize: wgpu::ComputePipeline,
 }
 
 pub struct Engine {
@@ -167,6 +168,9 @@ pub struct Frame {
     hits: wgpu::Buffer,
     mask: wgpu::Buffer,
     staging: wgpu::Buffer,
+    /// The 8-bit image (a word per pixel) and its readback.
+    rgba8: wgpu::Buffer,
+    staging8: wgpu::Buffer,
     camera: wgpu::BindGroup,
     /// One bind group per sphere range (loops.rs), dispatched in order.
     intersect: Vec<wgpu::BindGroup>,
@@ -267,6 +271,12 @@ pub struct Layer {
     lighting: wgpu::BindGroup,
     /// The same for the listed pipeline (`--compact on`).
     lighting_listed: Option<wgpu::BindGroup>,
+    /// lerp's bind group folding this layer into an image (the session's one image, so
+    /// made once), and quantize's reading this layer as the image.
+    lerp: std::cell::RefCell<Option<(wgpu::Buffer, wgpu::BindGroup)>>,
+    quantize: std::cell::OnceCell<wgpu::BindGroup>,
+    /// lerp's bind group for the listed pipeline, made once likewise.
+    lerp_listed: std::cell::RefCell<Option<(wgpu::Buffer, wgpu::BindGroup)>>,
 }
 
 /// Bytes per pixel of each tile buffer.
@@ -275,6 +285,8 @@ struct PixelBytes {
     hit: u64,
     mask: u64,
     texel: u64,
+    /// The 8-bit image and its readback.
+    rgba8: u64,
 }
 
 impl PixelBytes {
@@ -285,11 +297,12 @@ impl PixelBytes {
             // At least a word: wgpu refuses zero-sized bindings (a scene without lights).
             mask: 4 * mask_words.max(1) as u64,
             texel: size_of::<Texel>() as u64,
+            rgba8: 2 * size_of::<u32>() as u64,
         }
     }
-    /// All of a frame's per-pixel bytes with `layers` layers, the image and the readback.
+    /// All of a frame's per-pixel bytes with `layers` layers, the image and the readbacks.
     fn total(&self, layers: u32) -> u64 {
-        self.ray + self.hit + self.mask + self.texel * (layers as u64 + 2)
+        self.ray + self.hit + self.mask + self.texel * (layers as u64 + 2) + self.rgba8
     }
 }
 
@@ -335,6 +348,14 @@ impl Engine {
     #[doc(hidden)]
     pub fn destroy_device_for_test(&self) {
         self.gpu.device.destroy();
+    }
+
+    /// Writes `texels` into the start of `layer`.
+    pub fn write_layer(&self, layer: &Layer, texels: &[Texel]) -> Result<(), WgpuError> {
+        self.gpu
+            .queue
+            .write_buffer(&layer.texels, 0, bytemuck::cast_slice(texels));
+        self.gpu.check("writing a layer")
     }
 
     pub fn limits(&self) -> &wgpu::Limits {
@@ -509,6 +530,8 @@ impl Engine {
         let hits = g.buffer("hits", n * px.hit, storage)?;
         let mask = g.buffer("shadow mask", n * px.mask, storage)?;
         let staging = g.buffer("image readback", n * px.texel, U::MAP_READ | U::COPY_DST)?;
+        let rgba8 = g.buffer("8-bit image", n * 4, U::STORAGE | U::COPY_SRC)?;
+        let staging8 = g.buffer("8-bit image readback", n * 4, U::MAP_READ | U::COPY_DST)?;
         g.queue
             .write_buffer(&sphere_buf, 0, bytemuck::cast_slice(spheres));
         g.queue
@@ -580,6 +603,8 @@ impl Engine {
             hits,
             mask,
             staging,
+            rgba8,
+            staging8,
             camera,
             intersect,
             shadows,
@@ -636,6 +661,9 @@ impl Engine {
             texels,
             lighting,
             lighting_listed,
+            lerp: Default::default(),
+            lerp_listed: Default::default(),
+            quantize: Default::default(),
         })
     }
 
@@ -822,7 +850,9 @@ impl Engine {
             Stage::Lighting => (&p.lighting, 2),
             Stage::Reflect => (&p.reflect, 3),
             Stage::Lerp => (&p.lerp, 4),
-            Stage::Camera | Stage::Compact => unreachable!("{label} has no listed pipeline"),
+            Stage::Camera | Stage::Quantize | Stage::Compact => {
+                unreachable!("{label} has no listed pipeline")
+            }
         };
         let pipeline = pipeline.clone();
         self.pass(
@@ -834,23 +864,28 @@ impl Engine {
     }
 
     pub fn lerp(&mut self, f: &Frame, image: &Layer, layer: &Layer) -> Result<(), WgpuError> {
-        if f.active.is_some() {
-            let p = self.listed.as_ref().expect("open_lists made the pipelines");
+        let listed = match f.active {
+            Some(_) => Some(self.listed.as_ref().expect("open_lists made the pipelines")),
+            None => None,
+        };
+        let (mut cached, pipeline) = match listed {
+            None => (layer.lerp.borrow_mut(), &self.pipelines.lerp),
+            Some(p) => (layer.lerp_listed.borrow_mut(), &p.lerp),
+        };
+        if cached
+            .as_ref()
+            .is_none_or(|(into, _)| *into != image.texels)
+        {
             let group = bind(
                 &self.gpu,
-                &p.lerp,
+                pipeline,
                 "lerp",
                 &[&f.params_buf, &layer.texels, &image.texels],
             );
-            return self.dispatch_work(f, "lerp", Stage::Lerp, &group);
+            *cached = Some((image.texels.clone(), group));
         }
-        let group = bind(
-            &self.gpu,
-            &self.pipelines.lerp,
-            "lerp",
-            &[&f.params_buf, &layer.texels, &image.texels],
-        );
-        self.dispatch("lerp", Stage::Lerp, &group, f.params.tile_pixels())
+        let (_, group) = cached.as_ref().expect("set above");
+        self.dispatch_work(f, "lerp", Stage::Lerp, group)
     }
 
     pub fn clear(&mut self, _f: &Frame, image: &Layer) -> Result<(), WgpuError> {
@@ -873,6 +908,37 @@ impl Engine {
         map_read(&self.gpu, &f.staging, bytes, "image readback", |view| {
             use_texels(bytemuck::cast_slice(view))
         })
+    }
+
+    /// [`Engine::read_with`] of the 8-bit image: quantised on the device (r, g, b, 255
+    /// per pixel), so a quarter of the bytes come back.
+    pub fn read_rgba8_with<R>(
+        &mut self,
+        f: &Frame,
+        image: &Layer,
+        use_bytes: impl FnOnce(&[u8]) -> R,
+    ) -> Result<R, WgpuError> {
+        let group = image.quantize.get_or_init(|| {
+            bind(
+                &self.gpu,
+                &self.pipelines.quantize,
+                "quantize",
+                &[&f.params_buf, &image.texels, &f.rgba8],
+            )
+        });
+        let pixels = f.params.tile_pixels();
+        self.dispatch("quantize", Stage::Quantize, group, pixels)?;
+        let bytes = pixels as u64 * 4;
+        self.encoder()
+            .copy_buffer_to_buffer(&f.rgba8, 0, &f.staging8, 0, bytes);
+        self.submit("rendering a tile")?;
+        map_read(
+            &self.gpu,
+            &f.staging8,
+            bytes,
+            "8-bit image readback",
+            use_bytes,
+        )
     }
 
     fn encoder(&mut self) -> &mut wgpu::CommandEncoder {
@@ -1152,6 +1218,7 @@ impl Pipelines {
             lighting: make(Stage::Lighting, "lighting")?,
             reflect: make(Stage::Reflect, "reflect")?,
             lerp: make(Stage::Lerp, "lerp")?,
+            quantize: make(Stage::Quantize, "quantize")?,
         })
     }
 
@@ -1164,6 +1231,7 @@ impl Pipelines {
             Stage::Lighting => &self.lighting,
             Stage::Reflect => &self.reflect,
             Stage::Lerp => &self.lerp,
+            Stage::Quantize => &self.quantize,
             Stage::Compact => unreachable!("compact's pipelines are the listed ones"),
         }
     }
