@@ -12,6 +12,7 @@
 #   3. bench: `strata bench` of every configuration (30 renders) of paper51 with the floor counts,
 #      the floor and the peers (CUDA megakernel, PyTorch wavefront), then of every other
 #      scene; each to LOGDIR/bench/<scene>.json
+#   3b. the plan's savings: --tolerance and --specialise rows (LOGDIR/bench/plan-*.json)
 #   4. sweeps on paper51: bounces, resolution, spheres, and SPD's sphereflake at 1024x1024
 #      (LOGDIR/bench/sweep-*.json)
 #   5. report: `strata report LOGDIR/bench/*.json -o LOGDIR/report` (markdown + plots);
@@ -86,7 +87,23 @@ for s in "$scenes_dir"/*.toml; do
     "${floor_args[@]}" "${peer_args[@]}" --json "$logs/bench/$n.json"
 done
 
-# 3b. --compact off against on where most rays die (sparse, matte) and where few do
+# 3b. the plan's savings (issue 10.1), each with its image check: the bounce cut-off
+# (--tolerance 0 = exact vs render's default) where it cuts (mirrors at 100 bounces), and
+# the specialised kernels against the general ones where they leave the highlight out
+# (single: no specular sphere; no_lights: no lights).
+if [ "${ONLY_SWEEPS:-0}" != 1 ]; then
+  plan_sel=(--backend cpu --backend cuda --layout naive --layout hybrid --pipeline split --pipeline fused)
+  [ "${NO_WGPU:-0}" != 1 ] && plan_sel+=(--backend wgpu)
+  [ -f "$scenes_dir/mirrors.toml" ] && step bench-plan-cut "$strata" bench "$scenes_dir/mirrors.toml" \
+    "${plan_sel[@]}" --bounces 100 --tolerance 0,0.00196078431372549 --renders "$renders" \
+    --json "$logs/bench/plan-cut.json"
+  for n in single no_lights; do
+    [ -f "$scenes_dir/$n.toml" ] && step "bench-plan-specialise-$n" "$strata" bench "$scenes_dir/$n.toml" \
+      "${plan_sel[@]}" --specialise on,off --renders "$renders" --json "$logs/bench/plan-specialise-$n.json"
+  done
+fi
+
+# 3c. --compact off against on where most rays die (sparse, matte) and where few do
 # (paper51, mirrors): the same image, so the rows differ in time only.
 compact_sel=(--backend cpu --backend cuda --layout naive --layout hybrid --layout bvh --compact off --compact on)
 [ "${NO_WGPU:-0}" != 1 ] && compact_sel+=(--backend wgpu)

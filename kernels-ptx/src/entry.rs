@@ -264,8 +264,8 @@ pub unsafe extern "ptx-kernel" fn shadows(
 ///
 /// # Thread Mapping
 /// One thread per tile pixel.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn lighting(
+#[inline(always)]
+unsafe fn lighting_spec<const SPECULAR: bool>(
     params: *const Params,
     rays: *const Ray,
     hits: *const Hit,
@@ -284,8 +284,48 @@ pub unsafe extern "ptx-kernel" fn lighting(
     let lights = slice::from_raw_parts(lights, p.num_lights as usize);
     let m = slice::from_raw_parts(mask.add(i as usize * words), words);
     let (ray, hit) = (&*rays.add(i as usize), &*hits.add(i as usize));
-    *layer.add(i as usize) = lighting::shade(p, ray, hit, spheres, lights, m);
+    *layer.add(i as usize) = lighting::shade_spec::<SPECULAR>(p, ray, hit, spheres, lights, m);
 }
+
+/// One monomorphised entry per specialisation (an `extern "ptx-kernel"` function cannot
+/// be generic): `$name` calls `$body::<$spec>` with the same parameters. The host picks
+/// the entry of its plan (host/src/plan.rs, backend/cuda/kernels.rs).
+macro_rules! specialised_entry {
+    ($(#[$doc:meta])* $name:ident = $body:ident::<$spec:literal>($($arg:ident: $ty:ty),* $(,)?)) => {
+        $(#[$doc])*
+        /// # Safety
+        /// As the general entry.
+        #[no_mangle]
+        pub unsafe extern "ptx-kernel" fn $name($($arg: $ty),*) {
+            $body::<$spec>($($arg),*)
+        }
+    };
+}
+
+specialised_entry!(
+    /// [`lighting_spec`] with the highlight term (any scene).
+    lighting = lighting_spec::<true>(
+        params: *const Params,
+        rays: *const Ray,
+        hits: *const Hit,
+        spheres: *const Sphere,
+        lights: *const Light,
+        mask: *const u32,
+        layer: *mut Texel,
+    )
+);
+specialised_entry!(
+    /// [`lighting_spec`] without the highlight term (no sphere with specular > 0).
+    lighting_nospec = lighting_spec::<false>(
+        params: *const Params,
+        rays: *const Ray,
+        hits: *const Hit,
+        spheres: *const Sphere,
+        lights: *const Light,
+        mask: *const u32,
+        layer: *mut Texel,
+    )
+);
 
 /// The next bounce's rays, in place: the mirror ray, or a dead ray after a miss or a
 /// matte sphere (alpha 0: the unwind weighs every later layer by 0).
@@ -364,8 +404,8 @@ pub unsafe extern "ptx-kernel" fn quantize(
 ///
 /// # Thread Mapping
 /// One thread per tile pixel.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn bounce_fused(
+#[inline(always)]
+unsafe fn bounce_fused_spec<const SPECULAR: bool>(
     params: *const Params,
     rays: *mut Ray,
     spheres: *const Sphere,
@@ -380,8 +420,29 @@ pub unsafe extern "ptx-kernel" fn bounce_fused(
     let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
     let lights = slice::from_raw_parts(lights, p.num_lights as usize);
     let ray = &mut *rays.add(i as usize);
-    *layer.add(i as usize) = fused::bounce(p, ray, spheres, lights);
+    *layer.add(i as usize) = fused::bounce_spec::<SPECULAR>(p, ray, spheres, lights);
 }
+
+specialised_entry!(
+    /// [`bounce_fused_spec`] with the highlight term (any scene).
+    bounce_fused = bounce_fused_spec::<true>(
+        params: *const Params,
+        rays: *mut Ray,
+        spheres: *const Sphere,
+        lights: *const Light,
+        layer: *mut Texel,
+    )
+);
+specialised_entry!(
+    /// [`bounce_fused_spec`] without the highlight term (no sphere with specular > 0).
+    bounce_fused_nospec = bounce_fused_spec::<false>(
+        params: *const Params,
+        rays: *mut Ray,
+        spheres: *const Sphere,
+        lights: *const Light,
+        layer: *mut Texel,
+    )
+);
 
 /// Closest hit through the bounding volume hierarchy (the bvh layout): `nodes` (of
 /// `*node_count` entries), `bvh_spheres` and `ids` (of `params.num_spheres` entries, in
@@ -777,15 +838,15 @@ pub unsafe extern "ptx-kernel" fn shadows_bvh_listed(
     }
 }
 
-/// [`lighting`] over a work list: writes the layer texels of the listed pixels only.
+/// [`lighting_spec`] over a work list: writes the layer texels of the listed pixels only.
 ///
 /// # Safety
-/// See the module docs and [`lighting`].
+/// See the module docs and [`lighting_spec`].
 ///
 /// # Thread Mapping
 /// One thread per list entry.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn lighting_listed(
+#[inline(always)]
+unsafe fn lighting_listed_spec<const SPECULAR: bool>(
     params: *const Params,
     list: *const u32,
     rays: *const Ray,
@@ -805,8 +866,35 @@ pub unsafe extern "ptx-kernel" fn lighting_listed(
     let lights = slice::from_raw_parts(lights, p.num_lights as usize);
     let m = slice::from_raw_parts(mask.add(i as usize * words), words);
     let (ray, hit) = (&*rays.add(i as usize), &*hits.add(i as usize));
-    *layer.add(i as usize) = lighting::shade(p, ray, hit, spheres, lights, m);
+    *layer.add(i as usize) = lighting::shade_spec::<SPECULAR>(p, ray, hit, spheres, lights, m);
 }
+
+specialised_entry!(
+    /// [`lighting_listed_spec`] with the highlight term (any scene).
+    lighting_listed = lighting_listed_spec::<true>(
+        params: *const Params,
+        list: *const u32,
+        rays: *const Ray,
+        hits: *const Hit,
+        spheres: *const Sphere,
+        lights: *const Light,
+        mask: *const u32,
+        layer: *mut Texel,
+    )
+);
+specialised_entry!(
+    /// [`lighting_listed_spec`] without the highlight term.
+    lighting_listed_nospec = lighting_listed_spec::<false>(
+        params: *const Params,
+        list: *const u32,
+        rays: *const Ray,
+        hits: *const Hit,
+        spheres: *const Sphere,
+        lights: *const Light,
+        mask: *const u32,
+        layer: *mut Texel,
+    )
+);
 
 /// [`reflect`] over a work list.
 ///
@@ -857,15 +945,15 @@ pub unsafe extern "ptx-kernel" fn lerp_listed(
     *px = lerp::lerp(*px, *layer.add(i as usize));
 }
 
-/// [`bounce_fused`] over a work list.
+/// [`bounce_fused_spec`] over a work list.
 ///
 /// # Safety
-/// See the module docs and [`bounce_fused`].
+/// See the module docs and [`bounce_fused_spec`].
 ///
 /// # Thread Mapping
 /// One thread per list entry.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn bounce_fused_listed(
+#[inline(always)]
+unsafe fn bounce_fused_listed_spec<const SPECULAR: bool>(
     params: *const Params,
     list: *const u32,
     rays: *mut Ray,
@@ -881,5 +969,28 @@ pub unsafe extern "ptx-kernel" fn bounce_fused_listed(
     let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
     let lights = slice::from_raw_parts(lights, p.num_lights as usize);
     let ray = &mut *rays.add(i as usize);
-    *layer.add(i as usize) = fused::bounce(p, ray, spheres, lights);
+    *layer.add(i as usize) = fused::bounce_spec::<SPECULAR>(p, ray, spheres, lights);
 }
+
+specialised_entry!(
+    /// [`bounce_fused_listed_spec`] with the highlight term (any scene).
+    bounce_fused_listed = bounce_fused_listed_spec::<true>(
+        params: *const Params,
+        list: *const u32,
+        rays: *mut Ray,
+        spheres: *const Sphere,
+        lights: *const Light,
+        layer: *mut Texel,
+    )
+);
+specialised_entry!(
+    /// [`bounce_fused_listed_spec`] without the highlight term.
+    bounce_fused_listed_nospec = bounce_fused_listed_spec::<false>(
+        params: *const Params,
+        list: *const u32,
+        rays: *mut Ray,
+        spheres: *const Sphere,
+        lights: *const Light,
+        layer: *mut Texel,
+    )
+);

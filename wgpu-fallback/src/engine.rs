@@ -97,6 +97,9 @@ struct Pipelines {
     intersect: wgpu::ComputePipeline,
     shadows: wgpu::ComputePipeline,
     lighting: wgpu::ComputePipeline,
+    /// lighting.wgsl with the override constant SPECULAR = false: no highlight term, for
+    /// a scene without a sphere of specular > 0 ([`Engine::specialise`]).
+    lighting_nospec: wgpu::ComputePipeline,
     reflect: wgpu::ComputePipeline,
     lerp: wgpu::ComputePipeline,
     quantize: wgpu::ComputePipeline,
@@ -125,6 +128,8 @@ struct Listed {
     intersect: wgpu::ComputePipeline,
     shadows: wgpu::ComputePipeline,
     lighting: wgpu::ComputePipeline,
+    /// With SPECULAR = false, as `Pipelines::lighting_nospec`.
+    lighting_nospec: wgpu::ComputePipeline,
     reflect: wgpu::ComputePipeline,
     lerp: wgpu::ComputePipeline,
     /// The first bounce's compaction, over every pixel.
@@ -176,6 +181,8 @@ pub struct Frame {
     intersect: Vec<wgpu::BindGroup>,
     shadows: Vec<wgpu::BindGroup>,
     reflect: wgpu::BindGroup,
+    /// Whether lighting runs with the highlight term (see [`Engine::specialise`]).
+    specular: bool,
     /// What intersect's, shadows' and reflect's bind groups are made of, to make them
     /// again for the listed pipelines (a derived layout serves its own pipeline only).
     sources: Box<GroupSources>,
@@ -613,6 +620,7 @@ impl Engine {
             listed_groups: None,
             lists: Vec::new(),
             active: None,
+            specular: true,
         })
     }
 
@@ -635,6 +643,13 @@ impl Engine {
         self.rendered = true;
     }
 
+    /// Chooses the frame's specialised pipelines, before its layers are made: without
+    /// `specular` lighting leaves out the highlight term (exact where no sphere has
+    /// specular > 0: the branch it removes could not be taken).
+    pub fn specialise(&mut self, frame: &mut Frame, specular: bool) {
+        frame.specular = specular;
+    }
+
     pub fn new_layer(&mut self, frame: &Frame) -> Result<Layer, WgpuError> {
         use wgpu::BufferUsages as U;
         let g = &self.gpu;
@@ -652,9 +667,19 @@ impl Engine {
             &frame.mask,
             &texels,
         ];
-        let lighting = bind(g, &self.pipelines.lighting, "lighting", &buffers);
+        let lighting = bind(
+            g,
+            self.pipelines.lighting_for(frame.specular),
+            "lighting",
+            &buffers,
+        );
         let lighting_listed = match (&self.listed, frame.lists.is_empty()) {
-            (Some(p), false) => Some(bind(g, &p.lighting, "lighting", &buffers)),
+            (Some(p), false) => Some(bind(
+                g,
+                p.lighting_for(frame.specular),
+                "lighting",
+                &buffers,
+            )),
             _ => None,
         };
         Ok(Layer {
@@ -770,7 +795,7 @@ impl Engine {
                 work: [
                     work(&p.intersect),
                     work(&p.shadows),
-                    work(&p.lighting),
+                    work(p.lighting_for(f.specular)),
                     work(&p.reflect),
                     work(&p.lerp),
                     work(&p.compact),
@@ -840,14 +865,14 @@ impl Engine {
         group: &wgpu::BindGroup,
     ) -> Result<(), WgpuError> {
         let Some(k) = f.active else {
-            return self.dispatch(label, stage, group, f.params.tile_pixels());
+            return self.dispatch_spec(label, stage, f.specular, group, f.params.tile_pixels());
         };
         let list = &f.lists[k];
         let p = self.listed.as_ref().expect("open_lists made the pipelines");
         let (pipeline, slot) = match stage {
             Stage::Intersect | Stage::IntersectBvh => (&p.intersect, 0),
             Stage::Shadows | Stage::ShadowsBvh => (&p.shadows, 1),
-            Stage::Lighting => (&p.lighting, 2),
+            Stage::Lighting => (p.lighting_for(f.specular), 2),
             Stage::Reflect => (&p.reflect, 3),
             Stage::Lerp => (&p.lerp, 4),
             Stage::Camera | Stage::Quantize | Stage::Compact => {
@@ -958,7 +983,24 @@ impl Engine {
         group: &wgpu::BindGroup,
         pixels: u32,
     ) -> Result<(), WgpuError> {
-        let pipeline = self.pipelines.get(stage).clone();
+        self.dispatch_spec(label, stage, true, group, pixels)
+    }
+
+    /// [`Engine::dispatch`] of the stage's pipeline specialised for `specular`.
+    fn dispatch_spec(
+        &mut self,
+        label: &'static str,
+        stage: Stage,
+        specular: bool,
+        group: &wgpu::BindGroup,
+        pixels: u32,
+    ) -> Result<(), WgpuError> {
+        let p = &self.pipelines;
+        let pipeline = match stage {
+            Stage::Lighting => p.lighting_for(specular),
+            _ => p.get(stage),
+        }
+        .clone();
         self.pass(label, &pipeline, &[group], Size::Direct(pixels))
     }
 
@@ -1115,6 +1157,7 @@ fn make_pipeline(
     listed: bool,
     stage: Stage,
     entry: &str,
+    constants: &[(&str, f64)],
 ) -> Result<wgpu::ComputePipeline, WgpuError> {
     let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
     let source = module_source_for(stage, shared_capacity, listed);
@@ -1131,7 +1174,10 @@ fn make_pipeline(
             layout: None,
             module: &module,
             entry_point: Some(entry),
-            compilation_options: Default::default(),
+            compilation_options: wgpu::PipelineCompilationOptions {
+                constants,
+                ..Default::default()
+            },
             cache: None,
         });
     match pollster::block_on(scope.pop()) {
@@ -1140,6 +1186,15 @@ fn make_pipeline(
             message: e.to_string(),
         }),
         None => Ok(pipeline),
+    }
+}
+
+impl Listed {
+    fn lighting_for(&self, specular: bool) -> &wgpu::ComputePipeline {
+        match specular {
+            true => &self.lighting,
+            false => &self.lighting_nospec,
+        }
     }
 }
 
@@ -1155,7 +1210,8 @@ impl Frame {
 
 impl Listed {
     fn new(gpu: &Gpu, layout: Layout, shared_capacity: u32) -> Result<Self, WgpuError> {
-        let make = |listed, stage, entry| make_pipeline(gpu, shared_capacity, listed, stage, entry);
+        let make =
+            |listed, stage, entry| make_pipeline(gpu, shared_capacity, listed, stage, entry, &[]);
         Ok(Listed {
             intersect: match layout {
                 Layout::Bvh => make(true, Stage::IntersectBvh, "intersect_bvh")?,
@@ -1166,6 +1222,14 @@ impl Listed {
                 _ => make(true, Stage::Shadows, "shadows")?,
             },
             lighting: make(true, Stage::Lighting, "lighting")?,
+            lighting_nospec: make_pipeline(
+                gpu,
+                shared_capacity,
+                true,
+                Stage::Lighting,
+                "lighting",
+                &[("SPECULAR", 0.0)],
+            )?,
             reflect: make(true, Stage::Reflect, "reflect")?,
             lerp: make(true, Stage::Lerp, "lerp")?,
             compact_all: make(false, Stage::Compact, "compact")?,
@@ -1177,7 +1241,10 @@ impl Listed {
 
 impl Pipelines {
     fn new(gpu: &Gpu, layout: Layout, shared_capacity: u32) -> Result<Self, WgpuError> {
-        let make = |stage: Stage, entry: &str| -> Result<wgpu::ComputePipeline, WgpuError> {
+        let make_with = |stage: Stage,
+                         entry: &str,
+                         constants: &[(&str, f64)]|
+         -> Result<wgpu::ComputePipeline, WgpuError> {
             let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
             let module = gpu
                 .device
@@ -1194,7 +1261,10 @@ impl Pipelines {
                     layout: None,
                     module: &module,
                     entry_point: Some(entry),
-                    compilation_options: Default::default(),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants,
+                        ..Default::default()
+                    },
                     cache: None,
                 });
             match pollster::block_on(scope.pop()) {
@@ -1205,6 +1275,7 @@ impl Pipelines {
                 None => Ok(pipeline),
             }
         };
+        let make = |stage: Stage, entry: &str| make_with(stage, entry, &[]);
         Ok(Pipelines {
             camera: make(Stage::Camera, "camera")?,
             intersect: match layout {
@@ -1216,10 +1287,18 @@ impl Pipelines {
                 _ => make(Stage::Shadows, "shadows")?,
             },
             lighting: make(Stage::Lighting, "lighting")?,
+            lighting_nospec: make_with(Stage::Lighting, "lighting", &[("SPECULAR", 0.0)])?,
             reflect: make(Stage::Reflect, "reflect")?,
             lerp: make(Stage::Lerp, "lerp")?,
             quantize: make(Stage::Quantize, "quantize")?,
         })
+    }
+
+    fn lighting_for(&self, specular: bool) -> &wgpu::ComputePipeline {
+        match specular {
+            true => &self.lighting,
+            false => &self.lighting_nospec,
+        }
     }
 
     fn get(&self, stage: Stage) -> &wgpu::ComputePipeline {

@@ -21,6 +21,7 @@ use strata_kernels::{
 use super::memory::{self, Available};
 use super::Backend;
 use crate::bvh::Bvh;
+use crate::plan::Features;
 use crate::scene::gpu::GpuScene;
 
 #[derive(Debug, Default)]
@@ -119,6 +120,8 @@ pub struct CpuFrame {
     /// increasing order), and the one the stages run over now.
     lists: Vec<Vec<u32>>,
     active: Option<usize>,
+    /// What the scene's plan needs: the stage functions are monomorphised for it.
+    features: Features,
 }
 
 impl CpuFrame {
@@ -208,6 +211,7 @@ impl Backend for CpuBackend {
             bvh: self.bvh.then(|| scene.bvh()),
             lists: Vec::new(),
             active: None,
+            features: scene.features(),
         })
     }
 
@@ -304,14 +308,19 @@ impl Backend for CpuBackend {
         let (n, words, p) = (f.pixels(), f.params.mask_words as usize, f.params);
         let (spheres, lights, rays, hits, mask) =
             (&f.spheres, &f.lights, &f.rays, &f.hits, &f.mask);
+        let specular = f.features.specular;
         if let Some(k) = f.active {
             let texels = Scatter::new(layer);
             f.lists[k].par_iter().for_each(|&i| {
                 let i = i as usize;
                 let m = &mask[i * words..(i + 1) * words];
+                let (ray, hit) = (&rays[i], &hits[i]);
                 // SAFETY: the entries of a work list are distinct pixels.
                 let texel = unsafe { texels.at(i) };
-                *texel = lighting::shade(&p, &rays[i], &hits[i], spheres, lights, m);
+                *texel = match specular {
+                    true => lighting::shade_spec::<true>(&p, ray, hit, spheres, lights, m),
+                    false => lighting::shade_spec::<false>(&p, ray, hit, spheres, lights, m),
+                };
             });
             return Ok(());
         }
@@ -320,7 +329,11 @@ impl Backend for CpuBackend {
             .enumerate()
             .for_each(|(i, texel)| {
                 let m = &mask[i * words..(i + 1) * words];
-                *texel = lighting::shade(&p, &rays[i], &hits[i], spheres, lights, m);
+                let (ray, hit) = (&rays[i], &hits[i]);
+                *texel = match specular {
+                    true => lighting::shade_spec::<true>(&p, ray, hit, spheres, lights, m),
+                    false => lighting::shade_spec::<false>(&p, ray, hit, spheres, lights, m),
+                };
             });
         Ok(())
     }
@@ -346,20 +359,28 @@ impl Backend for CpuBackend {
 
     fn fused_bounce(&mut self, f: &mut CpuFrame, layer: &mut Vec<Texel>) -> Result<(), CpuError> {
         let (p, n) = (f.params, f.pixels());
-        let (spheres, lights) = (&f.spheres, &f.lights);
+        let (spheres, lights, specular) = (&f.spheres, &f.lights, f.features.specular);
         if let Some(k) = f.active {
             let (rays, texels) = (Scatter::new(&mut f.rays), Scatter::new(layer));
             f.lists[k].par_iter().for_each(|&i| {
                 // SAFETY: the entries of a work list are distinct pixels.
                 let (ray, t) = unsafe { (rays.at(i as usize), texels.at(i as usize)) };
-                *t = fused::bounce(&p, ray, spheres, lights);
+                *t = match specular {
+                    true => fused::bounce_spec::<true>(&p, ray, spheres, lights),
+                    false => fused::bounce_spec::<false>(&p, ray, spheres, lights),
+                };
             });
             return Ok(());
         }
         f.rays[..n]
             .par_iter_mut()
             .zip(&mut layer[..n])
-            .for_each(|(ray, t)| *t = fused::bounce(&p, ray, spheres, lights));
+            .for_each(|(ray, t)| {
+                *t = match specular {
+                    true => fused::bounce_spec::<true>(&p, ray, spheres, lights),
+                    false => fused::bounce_spec::<false>(&p, ray, spheres, lights),
+                }
+            });
         Ok(())
     }
 

@@ -58,6 +58,66 @@ pub struct RenderArgs {
     /// them (docs/jobs.md).
     #[arg(long, value_name = "I/N", value_parser = super::jobs::parse_tile)]
     pub tile: Option<super::jobs::Tile>,
+    /// Leave out the layers that cannot move any channel of a pixel by this much (linear;
+    /// default half an 8-bit level, 0.5/255; 0: every bounce). The bound it guarantees is
+    /// printed (docs/spec.md, "Bounce cut-off").
+    #[arg(long, value_parser = tolerance_parser)]
+    pub tolerance: Option<f64>,
+    /// Kernels specialised for the scene's plan (on, the default) or the general ones.
+    #[arg(long, value_enum)]
+    pub specialise: Option<Switch>,
+    /// Print the plan (stages, specialised kernels, layers and their bound, layout,
+    /// pipeline) on stderr before rendering.
+    #[arg(long)]
+    pub plan: bool,
+}
+
+impl RenderArgs {
+    /// `--tolerance`, or its default.
+    pub fn tolerance(&self) -> f64 {
+        self.tolerance.unwrap_or(strata::plan::DEFAULT_TOLERANCE)
+    }
+
+    /// Whether the kernels are specialised (`--specialise`, default on).
+    pub fn specialised(&self) -> bool {
+        self.specialise != Some(Switch::Off)
+    }
+
+    /// The plan's options apply to the layered algorithm only: given with another, they
+    /// are refused (the options rule of options.rs).
+    pub fn check_plan_options(&self) -> anyhow::Result<()> {
+        if self.algorithm == Algorithm::Layered {
+            return Ok(());
+        }
+        let given = [
+            (self.tolerance.is_some(), "--tolerance"),
+            (self.specialise.is_some(), "--specialise"),
+            (self.plan, "--plan"),
+        ];
+        if let Some((_, option)) = given.iter().find(|(given, _)| *given) {
+            anyhow::bail!(
+                "{option} applies to --algorithm layered only, not to --algorithm {}",
+                super::options::name(self.algorithm)
+            );
+        }
+        Ok(())
+    }
+}
+
+/// `--specialise on|off`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Switch {
+    On,
+    Off,
+}
+
+/// `--tolerance`: a finite number >= 0.
+pub fn tolerance_parser(s: &str) -> Result<f64, String> {
+    let t: f64 = s.parse().map_err(|_| format!("{s:?} is not a number"))?;
+    if !t.is_finite() || t < 0.0 {
+        return Err(format!("{s}: must be a finite number >= 0"));
+    }
+    Ok(t)
 }
 
 /// `--bounces`: a count in SPEC's range, so clap's message states that range.
@@ -87,13 +147,57 @@ pub fn scene_summary(scene: &Scene, bounces: u32) -> String {
     )
 }
 
-/// How the layered algorithm runs: its sphere layout, pipeline and root formulation.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+/// How the layered algorithm runs: its sphere layout, pipeline and root formulation,
+/// the bounce cut-off's tolerance and whether its kernels are specialised.
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Layered {
     pub layout: Layout,
     pub pipeline: Pipeline,
     pub intersect: Intersect,
     pub compact: Compact,
+    pub tolerance: f64,
+    pub specialise: bool,
+    /// Print the plan on stderr first.
+    pub print_plan: bool,
+}
+
+impl Default for Layered {
+    fn default() -> Self {
+        Layered {
+            layout: Layout::default(),
+            pipeline: Pipeline::default(),
+            intersect: Intersect::default(),
+            tolerance: 0.0,
+            specialise: true,
+            print_plan: false,
+            compact: Compact::Off,
+        }
+    }
+}
+
+/// The scene in kernel form as `how` renders it.
+pub fn planned_scene(scene: &Scene, bounces: u32, how: &Layered) -> GpuScene {
+    let mut gpu = how
+        .intersect
+        .apply(GpuScene::new(scene, bounces))
+        .with_tolerance(how.tolerance);
+    gpu.specialise = how.specialise;
+    gpu
+}
+
+/// The plan of `gpu` on the opened backend `b` with `how`'s options.
+pub fn plan_for(gpu: &GpuScene, b: &AnyBackend, how: &Layered) -> strata::plan::Plan {
+    let mut plan = strata::plan::Plan::of(gpu);
+    let spheres = gpu.spheres.len();
+    plan.layout = Some(match how.layout {
+        Layout::Auto => {
+            let (l, why) = Layout::choose(b.kind(), spheres);
+            format!("{} (auto: {why})", l.name())
+        }
+        l => l.name().to_string(),
+    });
+    plan.pipeline = how.pipeline.name().into();
+    plan
 }
 
 /// Renders `scene` with `algorithm` (the CPU-only algorithms refuse a GPU backend rather
@@ -108,7 +212,7 @@ pub fn render_progress(
     how: Layered,
     rgb8: bool,
     progress: &dyn Fn(u64, u64),
-) -> anyhow::Result<(Rendered, String)> {
+) -> anyhow::Result<(Rendered, String, Option<String>)> {
     if algorithm != Algorithm::Layered && how.intersect != Intersect::Robust {
         anyhow::bail!(
             "--intersect {} applies to --algorithm layered only",
@@ -126,12 +230,14 @@ pub fn render_progress(
         Algorithm::Recursive => (
             Rendered::Float(strata::reference::recursive::render(scene, bounces)),
             "cpu (recursive, f64, 1 thread)".into(),
+            None,
         ),
         Algorithm::Naive => (
             Rendered::Float(strata::reference::naive::render(&GpuScene::new(
                 scene, bounces,
             ))),
             "cpu (naive, f32)".into(),
+            None,
         ),
         Algorithm::Layered => {
             let (mut b, chose) = AnyBackend::open_for(backend, how.layout, scene.spheres.len())?;
@@ -140,13 +246,17 @@ pub fn render_progress(
             }
             b.set_pipeline(how.pipeline)?;
             b.set_compact(how.compact);
-            let gpu = how.intersect.apply(GpuScene::new(scene, bounces));
+            let gpu = planned_scene(scene, bounces, &how);
+            let plan = plan_for(&gpu, &b, &how);
+            if how.print_plan {
+                eprint!("{plan}");
+            }
             let image = if rgb8 {
                 Rendered::Rgb8(b.render_rgb8_progress(&gpu, progress)?.0)
             } else {
                 Rendered::Float(b.render_progress(&gpu, progress)?.0)
             };
-            (image, b.describe())
+            (image, b.describe(), Some(plan.cut_summary()))
         }
     })
 }
@@ -156,6 +266,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
         return super::jobs::render_tile(&a, tile);
     }
     super::options::check(a.algorithm, a.backend, a.layout.as_slice())?;
+    a.check_plan_options()?;
     let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
     // Every output is checked and its temporary file created before the render, so a
     // path that cannot be written fails now, not after a long render.
@@ -195,6 +306,9 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
             pipeline: a.pipeline,
             intersect: a.intersect,
             compact: a.compact,
+            tolerance: a.tolerance(),
+            specialise: a.specialised(),
+            print_plan: a.plan,
         },
         // Only a PNG is asked for: the GPU backends quantise on the device.
         a.float_out.is_none() && Format::from_extension(&a.output)? == Format::Png,
@@ -204,7 +318,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }
-    let (image, device) = rendered?;
+    let (image, device, cut) = rendered?;
     match &image {
         Rendered::Float(image) => pending.commit(image)?,
         Rendered::Rgb8(image) => pending.commit_rgb8(image)?,
@@ -213,8 +327,9 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     if let Some(pfm) = &a.float_out {
         written += &format!(", {}", pfm.display());
     }
+    let cut = cut.map(|c| format!(" ({c})")).unwrap_or_default();
     eprintln!(
-        "{}: {}x{}, {}, {} on {device}: {:.1} ms -> {written}",
+        "{}: {}x{}, {}, {}{cut} on {device}: {:.1} ms -> {written}",
         a.scene.display(),
         scene.width,
         scene.height,

@@ -8,6 +8,7 @@ use strata_kernels::Params;
 
 use crate::backend::{Backend, Compact, Pipeline};
 use crate::image_io::Image;
+use crate::plan::Features;
 use crate::scene::gpu::GpuScene;
 
 /// The tiles (x, y, width, height) of a width x height image with at most `max_pixels`
@@ -81,6 +82,8 @@ struct Shape {
     lights: usize,
     pipeline: Pipeline,
     compact: Compact,
+    /// The kernels a backend chose for the session are those of these features.
+    features: Features,
 }
 
 impl Shape {
@@ -93,6 +96,7 @@ impl Shape {
             lights: scene.lights.len(),
             pipeline,
             compact,
+            features: scene.features(),
         }
     }
 

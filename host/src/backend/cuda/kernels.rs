@@ -54,17 +54,19 @@ pub fn ptx_arity(kernel: &str) -> Option<usize> {
 
 /// The buffers the host passes to each kernel (mod.rs), checked against the PTX's own
 /// parameter lists when the module loads and by a test without a GPU.
-pub const ARITY: [(&str, usize); 24] = [
+pub const ARITY: [(&str, usize); 28] = [
     ("camera", 2),
     ("intersect_naive", 4),
     ("intersect_incremental", 4),
     ("intersect_hybrid", 4),
     ("shadows", 5),
     ("lighting", 7),
+    ("lighting_nospec", 7),
     ("reflect", 4),
     ("lerp", 3),
     ("quantize", 3),
     ("bounce_fused", 5),
+    ("bounce_fused_nospec", 5),
     ("intersect_bvh", 8),
     ("shadows_bvh", 7),
     ("compact_all", 3),
@@ -76,9 +78,11 @@ pub const ARITY: [(&str, usize); 24] = [
     ("shadows_listed", 6),
     ("shadows_bvh_listed", 8),
     ("lighting_listed", 8),
+    ("lighting_listed_nospec", 8),
     ("reflect_listed", 5),
     ("lerp_listed", 4),
     ("bounce_fused_listed", 6),
+    ("bounce_fused_listed_nospec", 6),
 ];
 
 /// The host's parameter count of `kernel`.
@@ -94,10 +98,14 @@ pub struct Kernels {
     pub intersect_hybrid: CudaFunction,
     pub shadows: CudaFunction,
     pub lighting: CudaFunction,
+    /// `lighting` without the highlight term, for a plan without specular.
+    pub lighting_nospec: CudaFunction,
     pub reflect: CudaFunction,
     pub lerp: CudaFunction,
     pub quantize: CudaFunction,
     pub bounce_fused: CudaFunction,
+    /// `bounce_fused` without the highlight term.
+    pub bounce_fused_nospec: CudaFunction,
     pub intersect_bvh: CudaFunction,
     pub shadows_bvh: CudaFunction,
     /// `--compact on`: the compaction and the stages over a work list.
@@ -117,9 +125,11 @@ pub struct Listed {
     pub shadows: CudaFunction,
     pub shadows_bvh: CudaFunction,
     pub lighting: CudaFunction,
+    pub lighting_nospec: CudaFunction,
     pub reflect: CudaFunction,
     pub lerp: CudaFunction,
     pub bounce_fused: CudaFunction,
+    pub bounce_fused_nospec: CudaFunction,
 }
 
 impl Kernels {
@@ -158,10 +168,12 @@ impl Kernels {
             intersect_hybrid: f("intersect_hybrid")?,
             shadows: f("shadows")?,
             lighting: f("lighting")?,
+            lighting_nospec: f("lighting_nospec")?,
             reflect: f("reflect")?,
             lerp: f("lerp")?,
             quantize: f("quantize")?,
             bounce_fused: f("bounce_fused")?,
+            bounce_fused_nospec: f("bounce_fused_nospec")?,
             intersect_bvh: f("intersect_bvh")?,
             shadows_bvh: f("shadows_bvh")?,
             listed: Listed {
@@ -174,9 +186,11 @@ impl Kernels {
                 shadows: f("shadows_listed")?,
                 shadows_bvh: f("shadows_bvh_listed")?,
                 lighting: f("lighting_listed")?,
+                lighting_nospec: f("lighting_listed_nospec")?,
                 reflect: f("reflect_listed")?,
                 lerp: f("lerp_listed")?,
                 bounce_fused: f("bounce_fused_listed")?,
+                bounce_fused_nospec: f("bounce_fused_listed_nospec")?,
             },
             _module: module,
         })

@@ -30,6 +30,7 @@ use memory::DeviceBuffer;
 pub use memory::MemoryPlan;
 
 use super::{Backend, Layout};
+use crate::plan::Features;
 use crate::scene::gpu::GpuScene;
 
 /// How a [`CudaBackend`] is opened. [`CudaOptions::from_env`] reads the debug switches.
@@ -128,6 +129,9 @@ pub struct CudaFrame {
     graph: Option<CudaGraph>,
     /// The hierarchy, for the bvh layout only.
     bvh: Option<CudaBvh>,
+    /// What the scene's plan needs: the kernels specialised for it are chosen by these
+    /// (a scene needing more opens a new session, layered::Session).
+    features: Features,
     /// `--compact on`: one work list per bounce after the first (count, then up to
     /// `capacity` tile pixels), and the one the stages run over now.
     lists: Vec<DeviceBuffer<u32>>,
@@ -458,6 +462,7 @@ impl Backend for CudaBackend {
             graph: None,
             lists: Vec::new(),
             active: None,
+            features: scene.features(),
             bvh: match self.layout {
                 Layout::Bvh => {
                     let b = scene.bvh();
@@ -632,9 +637,12 @@ impl Backend for CudaBackend {
     }
 
     fn lighting(&mut self, f: &mut CudaFrame, layer: &mut CudaLayer) -> Result<(), CudaError> {
-        let (name, k) = match f.active {
-            None => ("lighting", self.kernels.lighting.clone()),
-            Some(_) => ("lighting_listed", self.kernels.listed.lighting.clone()),
+        let k = &self.kernels;
+        let (name, k) = match (f.active, f.features.specular) {
+            (None, true) => ("lighting", k.lighting.clone()),
+            (None, false) => ("lighting_nospec", k.lighting_nospec.clone()),
+            (Some(_), true) => ("lighting_listed", k.listed.lighting.clone()),
+            (Some(_), false) => ("lighting_listed_nospec", k.listed.lighting_nospec.clone()),
         };
         let px = f.params_host.tile_pixels() as u64;
         let args = [
@@ -665,11 +673,14 @@ impl Backend for CudaBackend {
     }
 
     fn fused_bounce(&mut self, f: &mut CudaFrame, layer: &mut CudaLayer) -> Result<(), CudaError> {
-        let (name, k) = match f.active {
-            None => ("bounce_fused", self.kernels.bounce_fused.clone()),
-            Some(_) => (
-                "bounce_fused_listed",
-                self.kernels.listed.bounce_fused.clone(),
+        let k = &self.kernels;
+        let (name, k) = match (f.active, f.features.specular) {
+            (None, true) => ("bounce_fused", k.bounce_fused.clone()),
+            (None, false) => ("bounce_fused_nospec", k.bounce_fused_nospec.clone()),
+            (Some(_), true) => ("bounce_fused_listed", k.listed.bounce_fused.clone()),
+            (Some(_), false) => (
+                "bounce_fused_listed_nospec",
+                k.listed.bounce_fused_nospec.clone(),
             ),
         };
         let px = f.params_host.tile_pixels() as u64;
