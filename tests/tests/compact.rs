@@ -25,9 +25,13 @@ fn scene_file(name: &str, width: u32, height: u32) -> Scene {
 }
 
 /// The scenes: most rays die (sparse, matte, random mostly-matte spheres) or few do
-/// (paper51, mirrors, the mirror-floored field).
+/// (paper51, mirrors, the mirror-floored field); one without highlights.
 pub fn scenes() -> Vec<(&'static str, Scene)> {
+    // No highlight anywhere: the kernels specialised without the specular term.
+    let mut dull = scene_file("matte.toml", 96, 80);
+    dull.spheres.iter_mut().for_each(|s| s.specular = 0.0);
     vec![
+        ("matte, no highlights", dull),
         ("sparse", scene_file("sparse.toml", 96, 80)),
         ("matte", scene_file("matte.toml", 96, 80)),
         ("paper51", scene_file("paper51.toml", 96, 96)),
