@@ -179,3 +179,30 @@ fn tiles_record_the_accumulation() {
         stderr(&o)
     );
 }
+
+#[test]
+fn compact_with_forward_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.png");
+    for extra in [["--accumulate", "forward"], ["--pipeline", "mega"]] {
+        let mut args = vec![
+            "render",
+            "scenes/single.toml",
+            "-o",
+            out.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--compact",
+            "on",
+        ];
+        args.extend(extra);
+        let o = strata(&args, &[]);
+        assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("--compact on applies to --accumulate stack only"),
+            "{}",
+            stderr(&o)
+        );
+        assert!(!out.exists());
+    }
+}

@@ -29,7 +29,8 @@ pub mod stages;
 pub mod types;
 
 pub use stages::{
-    accumulate, bvh, camera, fused, intersect, lerp, lighting, mega, quantize, reflect, shadows,
+    accumulate, bvh, camera, compact, fused, intersect, lerp, lighting, mega, quantize, reflect,
+    shadows,
 };
 
 pub use types::*;

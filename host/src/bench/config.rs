@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::backend::{Accumulate, BackendKind, Layout, Pipeline};
+use crate::backend::{Accumulate, BackendKind, Compact, Layout, Pipeline};
 
 /// The algorithm of a row.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -39,6 +39,10 @@ pub struct Config {
     /// "forward" (composited as they come; the megakernel's only way).
     #[serde(default = "stack")]
     pub accumulate: String,
+    /// `--compact`: "on" where the bounces after the first trace the live rays only
+    /// (the same image bit for bit), else "off".
+    #[serde(default = "compact_off")]
+    pub compact: String,
     /// `--tolerance` of the bounce cut-off (crate::plan::Cut); None: exact, every bounce
     /// (rows from before the cut-off existed).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -65,6 +69,10 @@ fn stack() -> String {
     Accumulate::Stack.name().into()
 }
 
+fn compact_off() -> String {
+    Compact::Off.name().into()
+}
+
 impl Config {
     pub fn recursive(bounces: u32) -> Config {
         Config {
@@ -76,6 +84,7 @@ impl Config {
             bounces,
             output: f32_output(),
             accumulate: stack(),
+            compact: compact_off(),
             tolerance: None,
             specialise: true,
         }
@@ -91,6 +100,7 @@ impl Config {
             bounces,
             output: f32_output(),
             accumulate: stack(),
+            compact: compact_off(),
             tolerance: None,
             specialise: true,
         }
@@ -110,6 +120,7 @@ impl Config {
             bounces,
             output: f32_output(),
             accumulate: stack(),
+            compact: compact_off(),
             tolerance: None,
             specialise: true,
         }
@@ -139,6 +150,20 @@ impl Config {
         Accumulate::ALL
             .into_iter()
             .find(|a| a.name() == self.accumulate)
+            .unwrap_or_default()
+    }
+
+    /// This layered configuration with `--compact`.
+    pub fn with_compact(mut self, compact: Compact) -> Config {
+        self.compact = compact.name().into();
+        self
+    }
+
+    /// The compaction of a layered configuration.
+    pub fn compact_kind(&self) -> Compact {
+        Compact::ALL
+            .into_iter()
+            .find(|c| c.name() == self.compact)
             .unwrap_or_default()
     }
 
@@ -175,7 +200,8 @@ impl Config {
             .unwrap_or_default()
     }
 
-    /// The row's label: "cuda/hybrid/split/f32/b3", "recursive/f64/b3".
+    /// The row's label: "cuda/hybrid/split/f32/b3", "cuda/naive/split/compact/f32/b3",
+    /// "recursive/f64/b3".
     pub fn name(&self) -> String {
         let mut parts: Vec<&str> = Vec::new();
         match self.algo {
@@ -187,6 +213,9 @@ impl Config {
                 parts.push(&self.pipeline);
                 if self.accumulate != stack() {
                     parts.push(&self.accumulate);
+                }
+                if self.compact_kind() == Compact::On {
+                    parts.push("compact");
                 }
             }
         }
@@ -269,6 +298,13 @@ pub fn all(bounces: u32) -> Vec<Config> {
         }
         v.push(naive.with_pipeline(Pipeline::Mega));
     }
+    // Only the live rays traced: beside the rows above of the same layout.
+    v.push(Config::layered(BackendKind::Cpu, Layout::Naive, bounces).with_compact(Compact::On));
+    for kind in [BackendKind::Cuda, BackendKind::Wgpu] {
+        for layout in [Layout::Naive, Layout::Hybrid, Layout::Bvh] {
+            v.push(Config::layered(kind, layout, bounces).with_compact(Compact::On));
+        }
+    }
     // The plan's savings against their absence: the bounce cut-off at render's default
     // tolerance, and the general kernels beside the specialised ones.
     for kind in [BackendKind::Cpu, BackendKind::Cuda, BackendKind::Wgpu] {
@@ -294,6 +330,10 @@ mod tests {
         assert_eq!(names[9], "cuda/naive/split/f32/rgb8/b3");
         assert!(names.contains(&"cuda/naive/mega/forward/f32/b3".to_string()));
         assert!(names.contains(&"wgpu/naive/split/forward/f32/b3".to_string()));
+        assert!(names.contains(&"cuda/hybrid/split/compact/f32/b3".to_string()));
+        let on = Config::layered(BackendKind::Cuda, Layout::Naive, 3).with_compact(Compact::On);
+        assert_eq!(on.compact_kind(), Compact::On);
+        assert_eq!(configs[5].compact_kind(), Compact::Off);
         assert_eq!(
             Config::layered(BackendKind::Cuda, Layout::Naive, 3)
                 .with_tolerance(0.5 / 255.0)

@@ -297,7 +297,8 @@ included; without a GPU `ci/bench-cpu.sh` does; then
   the CPU backend (rayon, every core), and every GPU backend that opened (CUDA, wgpu) in
   each sphere layout (naive, incremental, hybrid). A configuration is named
   `backend/layout/pipeline/precision/bBOUNCES`, with `forward` after the pipeline where the
-  bounces are composited forward (`--accumulate forward`; the mega pipeline always is). Peers (bench/peers/) are other programs
+  bounces are composited forward (`--accumulate forward`; the mega pipeline always is) and
+  `compact` where only the live rays are traced (`--compact on`). Peers (bench/peers/) are other programs
   run on the same inputs.
 - **Times**: each configuration renders `--warmup` times untimed, then `--renders` times
   timed (the reference fewer: `--reference-renders`, said in the notes). Wall time is the

@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use strata::backend::{Accumulate, BackendKind, Layout, Pipeline};
+use strata::backend::{Accumulate, BackendKind, Compact, Layout, Pipeline};
 use strata::bench::config::{self, Algo, Config};
 use strata::bench::peer::{self, PeerSpec};
 use strata::bench::record::{Machine, SceneInfo, Speedup};
@@ -61,6 +61,10 @@ pub struct BenchArgs {
     /// The mega pipeline's rows are always forward.
     #[arg(long, value_enum)]
     pub accumulate: Vec<Accumulate>,
+    /// Compaction of the layered rows (repeatable: `--compact off --compact on` times
+    /// both); default: off.
+    #[arg(long, value_enum)]
+    pub compact: Vec<Compact>,
     /// Also time each layered row reading back the 8-bit image (quantised on the device),
     /// as `render` does when only a PNG is asked for.
     #[arg(long)]
@@ -128,6 +132,7 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
             && a.algorithm.is_empty()
             && a.pipeline.is_empty()
             && a.accumulate.is_empty()
+            && a.compact.is_empty()
             && a.tolerance.is_empty()
             && a.specialise.is_empty()
             && !a.rgb8)
@@ -164,6 +169,12 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
         }
         _ => {}
     }
+    if let (false, Some(&compact)) = (layered, a.compact.first()) {
+        anyhow::bail!(
+            "--compact {} applies to --algorithm layered only",
+            compact.name()
+        );
+    }
     let mut out = vec![Config::recursive(bounces)];
     for algo in algorithms {
         match algo {
@@ -190,6 +201,11 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                 } else {
                     a.pipeline.clone()
                 };
+                let compacts = if a.compact.is_empty() {
+                    vec![Compact::Off]
+                } else {
+                    a.compact.clone()
+                };
                 for kind in backends {
                     // The CPU's one sphere loop serves the paper's three layouts.
                     let cpu: Vec<Layout> = match layouts.contains(&Layout::Bvh) {
@@ -215,7 +231,9 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                                 let c = Config::layered(kind, l, bounces)
                                     .with_pipeline(p)
                                     .with_accumulate(acc);
-                                for c in plan_variants(a, c) {
+                                for c in plan_variants(a, c).into_iter().flat_map(|c| {
+                                    compacts.iter().map(move |&x| c.clone().with_compact(x))
+                                }) {
                                     if a.rgb8 {
                                         out.push(c.clone().rgb8());
                                     }
@@ -228,9 +246,11 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
             }
         }
     }
-    // Mega is forward whatever --accumulate says: one row each.
+    // Mega is forward whatever --accumulate says: one row each. Compaction applies to
+    // the stack only (forward traces every pixel), so forward rows are not compacted.
     let mut seen = std::collections::HashSet::new();
     out.retain(|c| seen.insert(c.name()));
+    out.retain(|c| c.compact_kind() == Compact::Off || c.accumulate_kind() == Accumulate::Stack);
     Ok(out)
 }
 

@@ -116,7 +116,7 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
         );
     }
     super::options::check(a.algorithm, a.backend, a.layout.as_slice())?;
-    let accumulate = super::render::accumulate_for(a.pipeline, a.accumulate)?;
+    let accumulate = super::render::accumulate_for(a.pipeline, a.accumulate, a.compact)?;
     let scene_bytes =
         std::fs::read(&a.scene).with_context(|| format!("cannot read {}", a.scene.display()))?;
     let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
@@ -144,6 +144,8 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
     };
     b.set_pipeline(a.pipeline)?;
     b.set_accumulate(accumulate);
+    // Compaction leaves every pixel as it is: tiles with and without it join.
+    b.set_compact(a.compact);
     let how = super::render::Layered {
         layout,
         pipeline: a.pipeline,
@@ -153,6 +155,7 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
         print_plan: a.plan,
         accumulate,
         say_memory: a.accumulate.is_some(),
+        compact: a.compact,
     };
     let gpu = super::render::planned_scene(&scene, bounces, &how);
     if a.plan {

@@ -1,7 +1,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use strata::backend::{Accumulate, AnyBackend, BackendKind, Intersect, Layout, Pipeline};
+use strata::backend::{Accumulate, AnyBackend, BackendKind, Compact, Intersect, Layout, Pipeline};
 use strata::image_io::{Format, Outputs, Rendered};
 use strata::scene::{self, gpu::GpuScene, Scene, MAX_BOUNCES};
 
@@ -48,6 +48,11 @@ pub struct RenderArgs {
     /// How the layered stages find sphere roots (textbook: the naive quadratic, to compare).
     #[arg(long, value_enum, default_value_t = Intersect::Robust)]
     pub intersect: Intersect,
+    /// Trace only the live rays (on: after each bounce the rays that missed or met a
+    /// matte sphere leave a work list kept on the device; the image is the same bit for
+    /// bit).
+    #[arg(long, value_enum, default_value_t = Compact::Off)]
+    pub compact: Compact,
     /// Override the scene's max_bounces.
     #[arg(long, value_parser = bounces_parser())]
     pub bounces: Option<u32>,
@@ -155,6 +160,7 @@ pub struct Layered {
     pub layout: Layout,
     pub pipeline: Pipeline,
     pub intersect: Intersect,
+    pub compact: Compact,
     pub tolerance: f64,
     pub specialise: bool,
     /// Print the plan on stderr first.
@@ -175,6 +181,7 @@ impl Default for Layered {
             print_plan: false,
             accumulate: Accumulate::Stack,
             say_memory: false,
+            compact: Compact::Off,
         }
     }
 }
@@ -205,16 +212,25 @@ pub fn plan_for(gpu: &GpuScene, b: &AnyBackend, how: &Layered) -> strata::plan::
 }
 
 /// The accumulation of `--accumulate` (None: stack, or forward for mega), refusing
-/// `--pipeline mega --accumulate stack`.
+/// `--pipeline mega --accumulate stack`, and `--compact on` with anything but the stack
+/// (forward accumulation traces every pixel at every bounce).
 pub fn accumulate_for(
     pipeline: Pipeline,
     accumulate: Option<Accumulate>,
+    compact: Compact,
 ) -> anyhow::Result<Accumulate> {
     let a = accumulate.unwrap_or(match pipeline {
         Pipeline::Mega => Accumulate::Forward,
         _ => Accumulate::Stack,
     });
     strata::backend::check_modes(pipeline, a)?;
+    if compact == Compact::On && a != Accumulate::Stack {
+        anyhow::bail!(
+            "--compact on applies to --accumulate stack only, not to --accumulate {} or \
+             --pipeline mega (forward accumulation traces every pixel at every bounce)",
+            a.name()
+        );
+    }
     Ok(a)
 }
 
@@ -255,6 +271,12 @@ pub fn render_progress(
             how.intersect.name()
         );
     }
+    if algorithm != Algorithm::Layered && how.compact != Compact::Off {
+        anyhow::bail!(
+            "--compact {} applies to --algorithm layered only",
+            how.compact.name()
+        );
+    }
     super::options::check(algorithm, backend, &[])?;
     Ok(match algorithm {
         Algorithm::Recursive => (
@@ -276,6 +298,7 @@ pub fn render_progress(
             }
             b.set_pipeline(how.pipeline)?;
             b.set_accumulate(how.accumulate);
+            b.set_compact(how.compact);
             let gpu = planned_scene(scene, bounces, &how);
             let plan = plan_for(&gpu, &b, &how);
             if how.print_plan {
@@ -297,7 +320,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
         return super::jobs::render_tile(&a, tile);
     }
     super::options::check(a.algorithm, a.backend, a.layout.as_slice())?;
-    let accumulate = accumulate_for(a.pipeline, a.accumulate)?;
+    let accumulate = accumulate_for(a.pipeline, a.accumulate, a.compact)?;
     if a.algorithm != Algorithm::Layered && a.accumulate.is_some() {
         anyhow::bail!("--accumulate applies to --algorithm layered only");
     }
@@ -342,6 +365,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
             intersect: a.intersect,
             accumulate,
             say_memory: a.accumulate.is_some(),
+            compact: a.compact,
             tolerance: a.tolerance(),
             specialise: a.specialised(),
             print_plan: a.plan,

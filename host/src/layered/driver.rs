@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use strata_kernels::Params;
 
-use crate::backend::{Accumulate, Backend, Pipeline};
+use crate::backend::{Accumulate, Backend, Compact, Pipeline};
 use crate::image_io::Image;
 use crate::plan::Features;
 use crate::scene::gpu::GpuScene;
@@ -81,6 +81,7 @@ struct Shape {
     spheres: usize,
     lights: usize,
     pipeline: Pipeline,
+    compact: Compact,
     /// As asked (`auto` included): a session opened for auto serves auto again.
     accumulate: Accumulate,
     /// The kernels a backend chose for the session are those of these features.
@@ -88,7 +89,7 @@ struct Shape {
 }
 
 impl Shape {
-    fn of(scene: &GpuScene, pipeline: Pipeline, accumulate: Accumulate) -> Shape {
+    fn of(scene: &GpuScene, pipeline: Pipeline, compact: Compact, accumulate: Accumulate) -> Shape {
         Shape {
             width: scene.params.width,
             height: scene.params.height,
@@ -96,9 +97,25 @@ impl Shape {
             spheres: scene.spheres.len(),
             lights: scene.lights.len(),
             pipeline,
+            compact,
             accumulate,
             features: scene.features(),
         }
+    }
+
+    /// The work lists of `--compact on`: one per bounce after the first (the first runs
+    /// over every pixel).
+    fn lists(&self) -> usize {
+        match self.compact {
+            Compact::Off => 0,
+            Compact::On => self.layers.saturating_sub(1) as usize,
+        }
+    }
+
+    /// What the tile plan sizes per pixel, in layers: the stack, and the work lists at a
+    /// quarter of a layer each (a 4-byte pixel index against a 16-byte texel), rounded up.
+    fn planned_layers(&self) -> u32 {
+        self.layers + (self.lists() as u32).div_ceil(4)
     }
 }
 
@@ -127,30 +144,45 @@ impl<B: Backend> Session<B> {
     /// Plans the tiles, uploads `scene` and allocates the frame and the layer stack, for
     /// bounces launched as `pipeline`.
     pub fn open(backend: &mut B, scene: &GpuScene, pipeline: Pipeline) -> Result<Self, B::Error> {
-        let accumulate = match pipeline {
-            Pipeline::Mega => Accumulate::Forward,
-            _ => Accumulate::Stack,
-        };
-        Self::open_with(backend, scene, pipeline, accumulate)
+        Self::open_with(backend, scene, pipeline, Compact::Off)
     }
 
-    /// [`Session::open`] compositing the bounces as `accumulate`; `--pipeline mega`
-    /// composites forward whatever is asked (the CLI refuses mega with stack before).
-    /// `auto` takes forward when the stack's tile plan would split the image, else the
-    /// stack.
+    /// [`Session::open`], tracing only the live rays after the first bounce when
+    /// `compact` is on (the frame then holds one work list per later bounce).
     pub fn open_with(
         backend: &mut B,
         scene: &GpuScene,
         pipeline: Pipeline,
+        compact: Compact,
+    ) -> Result<Self, B::Error> {
+        Self::open_accumulating(
+            backend,
+            scene,
+            pipeline,
+            compact,
+            default_accumulate(pipeline),
+        )
+    }
+
+    /// [`Session::open_with`] compositing the bounces as `accumulate`; `--pipeline mega`
+    /// composites forward whatever is asked (the CLI refuses mega with stack before).
+    /// `auto` takes forward when the stack's tile plan would split the image, else the
+    /// stack. Forward accumulation traces every pixel at every bounce: compaction applies
+    /// to the stack only (the CLI refuses the two together).
+    pub fn open_accumulating(
+        backend: &mut B,
+        scene: &GpuScene,
+        pipeline: Pipeline,
+        compact: Compact,
         accumulate: Accumulate,
     ) -> Result<Self, B::Error> {
-        let shape = Shape::of(scene, pipeline, accumulate);
+        let shape = Shape::of(scene, pipeline, compact, accumulate);
         let total = shape.width as u64 * shape.height as u64;
         let mut reason = None;
         let chosen = match (pipeline, accumulate) {
             (Pipeline::Mega, _) => Accumulate::Forward,
             (_, Accumulate::Auto) => {
-                let stack = backend.max_tile_pixels(scene, shape.layers);
+                let stack = backend.max_tile_pixels(scene, shape.planned_layers());
                 match stack {
                     Ok(tile) if tile >= total => {
                         reason = Some(format!("the stack of {} layers fits", shape.layers));
@@ -175,13 +207,16 @@ impl<B: Backend> Session<B> {
             (_, a) => a,
         };
         // Forward keeps one scratch layer for every bounce; mega none.
-        let layers = match (pipeline, chosen) {
-            (Pipeline::Mega, _) => 0,
-            (_, Accumulate::Forward) => 1,
-            _ => shape.layers,
+        let (layers, planned, lists) = match (pipeline, chosen) {
+            (Pipeline::Mega, _) => (0, 0, 0),
+            (_, Accumulate::Forward) => (1, 1, 0),
+            _ => (shape.layers, shape.planned_layers(), shape.lists()),
         };
-        let tile_pixels = backend.max_tile_pixels(scene, layers)?.min(total);
-        let frame = backend.begin(scene, tile_pixels)?;
+        let tile_pixels = backend.max_tile_pixels(scene, planned)?.min(total);
+        let mut frame = backend.begin(scene, tile_pixels)?;
+        if lists > 0 {
+            backend.open_lists(&mut frame, lists)?;
+        }
         let mut stack = Vec::with_capacity(layers as usize);
         for _ in 0..layers {
             stack.push(backend.new_layer(&frame)?);
@@ -199,20 +234,27 @@ impl<B: Backend> Session<B> {
         })
     }
 
-    /// Whether this session's buffers serve `scene` launched as `pipeline` (with the
-    /// accumulation [`Session::open`] gives it).
+    /// Whether this session's buffers serve `scene` launched as `pipeline`.
     pub fn fits(&self, scene: &GpuScene, pipeline: Pipeline) -> bool {
-        let accumulate = match pipeline {
-            Pipeline::Mega => Accumulate::Forward,
-            _ => Accumulate::Stack,
-        };
-        self.fits_with(scene, pipeline, accumulate)
+        self.fits_with(scene, pipeline, Compact::Off)
     }
 
-    /// Whether this session's buffers serve `scene` launched as `pipeline` and
-    /// composited as `accumulate` (as asked: `auto` is served by a session opened so).
-    pub fn fits_with(&self, scene: &GpuScene, pipeline: Pipeline, accumulate: Accumulate) -> bool {
-        self.shape == Shape::of(scene, pipeline, accumulate)
+    /// Whether this session's buffers serve `scene` launched as `pipeline` with `compact`
+    /// (and the accumulation [`Session::open_with`] gives it).
+    pub fn fits_with(&self, scene: &GpuScene, pipeline: Pipeline, compact: Compact) -> bool {
+        self.fits_accumulating(scene, pipeline, compact, default_accumulate(pipeline))
+    }
+
+    /// Whether this session's buffers serve `scene` launched as `pipeline` with `compact`
+    /// and composited as `accumulate` (as asked: `auto` is served by a session opened so).
+    pub fn fits_accumulating(
+        &self,
+        scene: &GpuScene,
+        pipeline: Pipeline,
+        compact: Compact,
+        accumulate: Accumulate,
+    ) -> bool {
+        self.shape == Shape::of(scene, pipeline, compact, accumulate)
     }
 
     /// How this session composites the bounces: stack or forward.
@@ -278,16 +320,17 @@ impl<B: Backend> Session<B> {
             *slot += now - clock;
             clock = now;
         };
-        let (pipeline, accumulate) = (self.shape.pipeline, self.shape.accumulate);
+        let shape = self.shape;
+        let (pipeline, compact, accumulate) = (shape.pipeline, shape.compact, shape.accumulate);
         assert!(
-            self.fits_with(scene, pipeline, accumulate),
+            self.fits_accumulating(scene, pipeline, compact, accumulate),
             "a session renders scenes of its own shape"
         );
         if !same_scene(&self.uploaded, scene) {
             if backend.update(&mut self.frame, scene)? {
                 self.uploaded = scene.clone();
             } else {
-                *self = Session::open_with(backend, scene, pipeline, accumulate)?;
+                *self = Session::open_accumulating(backend, scene, pipeline, compact, accumulate)?;
             }
         }
         backend.start_frame(&mut self.frame)?;
@@ -350,6 +393,13 @@ impl<B: Backend> Session<B> {
     /// Every stage of one tile in SPEC order: per bounce intersect, shadows, lighting (the
     /// bounce's layer) and reflect (or the fused bounce doing all four), then the unwind.
     /// `bounced()` after each bounce.
+    ///
+    /// With `--compact on`, bounce b > 0 runs over work list b - 1, which the compact
+    /// stage after bounce b - 1's reflect filled with the pixels whose ray is still alive.
+    /// The lists are nested, so with the image cleared to zero the unwind lerps layer b
+    /// over the same list: a pixel left out of it holds zero there, exactly what the lerp
+    /// of its all-zero texel would have given, and layer b is never read where bounce b
+    /// did not write it.
     fn issue_tile(
         &mut self,
         backend: &mut B,
@@ -361,10 +411,16 @@ impl<B: Backend> Session<B> {
         }
         let frame = &mut self.frame;
         let layers = self.stack.len();
+        let compact = self.shape.lists() > 0;
+        // The work of bounce b: every pixel for the first, else list b - 1.
+        let work = |b: usize| (compact && b > 0).then(|| b - 1);
         backend.camera(frame)?;
         match self.shape.pipeline {
             Pipeline::Split => {
                 for (bounce, layer) in self.stack.iter_mut().enumerate() {
+                    if compact {
+                        backend.use_list(frame, work(bounce))?;
+                    }
                     backend.intersect(frame)?;
                     // Without lights there is nothing to shadow: lighting sees no lights.
                     if lights {
@@ -373,21 +429,39 @@ impl<B: Backend> Session<B> {
                     backend.lighting(frame, layer)?;
                     if bounce + 1 < layers {
                         backend.reflect(frame)?;
+                        if compact {
+                            backend.compact(frame, bounce)?;
+                        }
                     }
                     bounced();
                 }
             }
             Pipeline::Fused => {
-                for layer in self.stack.iter_mut() {
+                for (bounce, layer) in self.stack.iter_mut().enumerate() {
+                    if compact {
+                        backend.use_list(frame, work(bounce))?;
+                    }
                     backend.fused_bounce(frame, layer)?;
+                    if compact && bounce + 1 < layers {
+                        backend.compact(frame, bounce)?;
+                    }
                     bounced();
                 }
             }
             Pipeline::Mega => unreachable!("mega composites forward"),
         }
+        if compact {
+            backend.use_list(frame, None)?;
+        }
         backend.clear(frame, &mut self.image)?;
-        for layer in self.stack.iter().rev() {
+        for (bounce, layer) in self.stack.iter().enumerate().rev() {
+            if compact {
+                backend.use_list(frame, work(bounce))?;
+            }
             backend.lerp(frame, &mut self.image, layer)?;
+        }
+        if compact {
+            backend.use_list(frame, None)?;
         }
         Ok(())
     }
@@ -430,6 +504,14 @@ impl<B: Backend> Session<B> {
             bounced();
         }
         Ok(())
+    }
+}
+
+/// The accumulation a session takes unless asked: the stack, forward for mega.
+fn default_accumulate(pipeline: Pipeline) -> Accumulate {
+    match pipeline {
+        Pipeline::Mega => Accumulate::Forward,
+        _ => Accumulate::Stack,
     }
 }
 

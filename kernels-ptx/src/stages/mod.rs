@@ -5,6 +5,7 @@
 pub mod accumulate;
 pub mod bvh;
 pub mod camera;
+pub mod compact;
 pub mod fused;
 pub mod intersect;
 pub mod lerp;

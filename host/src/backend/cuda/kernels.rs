@@ -54,7 +54,7 @@ pub fn ptx_arity(kernel: &str) -> Option<usize> {
 
 /// The buffers the host passes to each kernel (mod.rs), checked against the PTX's own
 /// parameter lists when the module loads and by a test without a GPU.
-pub const ARITY: [(&str, usize); 16] = [
+pub const ARITY: [(&str, usize); 30] = [
     ("camera", 2),
     ("intersect_naive", 4),
     ("intersect_incremental", 4),
@@ -71,6 +71,20 @@ pub const ARITY: [(&str, usize); 16] = [
     ("shadows_bvh", 7),
     ("accumulate", 3),
     ("mega", 5),
+    ("compact_all", 3),
+    ("compact_listed", 4),
+    ("intersect_naive_listed", 5),
+    ("intersect_incremental_listed", 5),
+    ("intersect_hybrid_listed", 5),
+    ("intersect_bvh_listed", 9),
+    ("shadows_listed", 6),
+    ("shadows_bvh_listed", 8),
+    ("lighting_listed", 8),
+    ("lighting_listed_nospec", 8),
+    ("reflect_listed", 5),
+    ("lerp_listed", 4),
+    ("bounce_fused_listed", 6),
+    ("bounce_fused_listed_nospec", 6),
 ];
 
 /// The host's parameter count of `kernel`.
@@ -98,8 +112,28 @@ pub struct Kernels {
     pub shadows_bvh: CudaFunction,
     pub accumulate: CudaFunction,
     pub mega: CudaFunction,
+    /// `--compact on`: the compaction and the stages over a work list.
+    pub listed: Listed,
     /// Kept so the functions stay valid (cudarc also holds it through each function).
     _module: Arc<CudaModule>,
+}
+
+/// The `*_listed` entry points and the two compactions (`compact_listed` is `compact`).
+pub struct Listed {
+    pub compact_all: CudaFunction,
+    pub compact: CudaFunction,
+    pub intersect_naive: CudaFunction,
+    pub intersect_incremental: CudaFunction,
+    pub intersect_hybrid: CudaFunction,
+    pub intersect_bvh: CudaFunction,
+    pub shadows: CudaFunction,
+    pub shadows_bvh: CudaFunction,
+    pub lighting: CudaFunction,
+    pub lighting_nospec: CudaFunction,
+    pub reflect: CudaFunction,
+    pub lerp: CudaFunction,
+    pub bounce_fused: CudaFunction,
+    pub bounce_fused_nospec: CudaFunction,
 }
 
 impl Kernels {
@@ -148,6 +182,22 @@ impl Kernels {
             shadows_bvh: f("shadows_bvh")?,
             accumulate: f("accumulate")?,
             mega: f("mega")?,
+            listed: Listed {
+                compact_all: f("compact_all")?,
+                compact: f("compact_listed")?,
+                intersect_naive: f("intersect_naive_listed")?,
+                intersect_incremental: f("intersect_incremental_listed")?,
+                intersect_hybrid: f("intersect_hybrid_listed")?,
+                intersect_bvh: f("intersect_bvh_listed")?,
+                shadows: f("shadows_listed")?,
+                shadows_bvh: f("shadows_bvh_listed")?,
+                lighting: f("lighting_listed")?,
+                lighting_nospec: f("lighting_listed_nospec")?,
+                reflect: f("reflect_listed")?,
+                lerp: f("lerp_listed")?,
+                bounce_fused: f("bounce_fused_listed")?,
+                bounce_fused_nospec: f("bounce_fused_listed_nospec")?,
+            },
             _module: module,
         })
     }
