@@ -8,7 +8,8 @@ use strata::backend::{AnyBackend, BackendKind, Layout};
 use strata::bvh::MAX_DEPTH;
 use strata::reference::recursive::{render_in, Search};
 use strata::scene::{balls, gpu::GpuScene, random, Light, Scene, Sphere};
-use strata_kernels::{bvh, camera, intersect, reflect, shadows, Ray};
+use strata_kernels::intersect::SphereTest;
+use strata_kernels::{bvh, camera, intersect, reflect, shadows, Ray, PRECISION_F32, PRECISION_F64};
 
 fn small(mut s: Scene, side: u32) -> Scene {
     s.width = side;
@@ -108,14 +109,22 @@ fn traversal_finds_the_hits_and_shadows_of_the_sphere_loop() {
         let gpu = GpuScene::new(&scene, 3);
         let b = gpu.bvh();
         let mut hits = 0;
-        for ray in rays(&gpu) {
-            let want = intersect::closest_hit(&ray, &gpu.spheres);
-            let got = bvh::closest_hit(&ray, &b.nodes, &b.spheres, &b.ids, &gpu.spheres);
-            assert_eq!(got, want, "{name}: {ray:?}");
-            hits += (want.sphere != strata_kernels::NO_HIT) as usize;
-            let want = shadows::visibility_word(&want, &gpu.spheres, &gpu.lights);
-            let got = bvh::visibility_word(&got, &b.nodes, &b.spheres, &gpu.lights);
-            assert_eq!(got, want, "{name}: {ray:?}");
+        // In either precision the hierarchy's f32 boxes cull no sphere the test reports.
+        for precision in [PRECISION_F32, PRECISION_F64] {
+            let test = SphereTest {
+                precision,
+                ..SphereTest::ROBUST
+            };
+            for ray in rays(&gpu) {
+                let want = intersect::closest_hit_by(test, &ray, &gpu.spheres);
+                let got =
+                    bvh::closest_hit(precision, &ray, &b.nodes, &b.spheres, &b.ids, &gpu.spheres);
+                assert_eq!(got, want, "{name} precision {precision}: {ray:?}");
+                hits += (want.sphere != strata_kernels::NO_HIT) as usize;
+                let want = shadows::visibility_word_by(test, &want, &gpu.spheres, &gpu.lights);
+                let got = bvh::visibility_word(precision, &got, &b.nodes, &b.spheres, &gpu.lights);
+                assert_eq!(got, want, "{name} precision {precision}: {ray:?}");
+            }
         }
         assert!(hits > 0, "{name}: no ray hit anything");
     }
@@ -168,7 +177,7 @@ fn the_twins_show_their_lower_index() {
     let b = gpu.bvh();
     let twin_hits = (0..48 * 48)
         .map(|i| camera::primary_ray(&gpu.params, i % 48, i / 48))
-        .map(|r| bvh::closest_hit(&r, &b.nodes, &b.spheres, &b.ids, &gpu.spheres))
+        .map(|r| bvh::closest_hit(PRECISION_F32, &r, &b.nodes, &b.spheres, &b.ids, &gpu.spheres))
         .filter(|h| (200..400).contains(&h.sphere))
         .count();
     assert_eq!(twin_hits, 0);

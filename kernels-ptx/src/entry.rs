@@ -26,7 +26,7 @@ use core::arch::nvptx::{_block_dim_x, _block_idx_x, _syncthreads, _thread_idx_x}
 use core::intrinsics::gpu::gpu_launch_sized_workgroup_mem;
 use core::slice;
 
-use crate::intersect::{finish, nearest_in_by, Nearest, NO_HIT_RECORD};
+use crate::intersect::{finish, nearest_in_by, Nearest, SphereTest, NO_HIT_RECORD};
 use crate::types::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere, Texel};
 use crate::{bvh, camera, fused, intersect, lerp, lighting, quantize, reflect, shadows};
 
@@ -83,7 +83,7 @@ pub unsafe extern "ptx-kernel" fn intersect_naive(
         return;
     }
     let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
-    *hits.add(i as usize) = intersect::closest_hit_by(p.intersect, &*rays.add(i as usize), spheres);
+    *hits.add(i as usize) = intersect::closest_hit_by(SphereTest::of(p), &*rays.add(i as usize), spheres);
 }
 
 /// The block's threads copy `count` spheres from `src` into shared memory `dst`, strided
@@ -141,7 +141,7 @@ pub unsafe extern "ptx-kernel" fn intersect_incremental(
         _syncthreads();
         if ray.alive != 0 {
             nearest_in_by(
-                p.intersect,
+                SphereTest::of(p),
                 &ray,
                 slice::from_raw_parts(shared, count as usize),
                 base,
@@ -155,7 +155,7 @@ pub unsafe extern "ptx-kernel" fn intersect_incremental(
     if i < p.tile_pixels() {
         let all = slice::from_raw_parts(spheres, n as usize);
         *hits.add(i as usize) = if ray.alive != 0 {
-            finish(&ray, best, all)
+            finish(SphereTest::of(p), &ray, best, all)
         } else {
             NO_HIT_RECORD
         };
@@ -199,20 +199,20 @@ pub unsafe extern "ptx-kernel" fn intersect_hybrid(
     *hits.add(i as usize) = if ray.alive != 0 {
         let mut best = Nearest::NONE;
         nearest_in_by(
-            p.intersect,
+            SphereTest::of(p),
             &ray,
             slice::from_raw_parts(shared, prefix as usize),
             0,
             &mut best,
         );
         nearest_in_by(
-            p.intersect,
+            SphereTest::of(p),
             &ray,
             &all[prefix as usize..],
             prefix,
             &mut best,
         );
-        finish(&ray, best, all)
+        finish(SphereTest::of(p), &ray, best, all)
     } else {
         NO_HIT_RECORD
     };
@@ -244,7 +244,7 @@ pub unsafe extern "ptx-kernel" fn shadows(
     let words = p.mask_words as usize;
     let out = mask.add(i as usize * words);
     for (w, chunk) in lights.chunks(32).enumerate().take(words) {
-        *out.add(w) = shadows::visibility_word_by(p.intersect, hit, spheres, chunk);
+        *out.add(w) = shadows::visibility_word_by(SphereTest::of(p), hit, spheres, chunk);
     }
 }
 
@@ -407,7 +407,7 @@ pub unsafe extern "ptx-kernel" fn intersect_bvh(
     let leaf = slice::from_raw_parts(bvh_spheres, n);
     let ids = slice::from_raw_parts(ids, n);
     let all = slice::from_raw_parts(spheres, n);
-    *hits.add(i as usize) = bvh::closest_hit(&*rays.add(i as usize), nodes, leaf, ids, all);
+    *hits.add(i as usize) = bvh::closest_hit(p.test_precision, &*rays.add(i as usize), nodes, leaf, ids, all);
 }
 
 /// Shadow masks through the hierarchy (any hit ends a shadow ray's walk).
@@ -440,6 +440,6 @@ pub unsafe extern "ptx-kernel" fn shadows_bvh(
     let words = p.mask_words as usize;
     let out = mask.add(i as usize * words);
     for (w, chunk) in lights.chunks(32).enumerate().take(words) {
-        *out.add(w) = bvh::visibility_word(hit, nodes, leaf, chunk);
+        *out.add(w) = bvh::visibility_word(p.test_precision, hit, nodes, leaf, chunk);
     }
 }

@@ -183,3 +183,81 @@ pub fn pow_nonneg(x: f32, y: f32) -> f32 {
         x.powf(y)
     }
 }
+
+/// A vector of f64, for the sphere test of `--precision f64` (intersect's `*_f64`
+/// functions): the buffers stay f32, and only the test's own arithmetic is widened.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct DVec3 {
+    pub x: f64,
+    pub y: f64,
+    pub z: f64,
+}
+
+impl DVec3 {
+    #[inline(always)]
+    pub const fn new(x: f64, y: f64, z: f64) -> Self {
+        DVec3 { x, y, z }
+    }
+    /// Exact: every f32 is an f64.
+    #[inline(always)]
+    pub fn from_f32(a: [f32; 3]) -> Self {
+        DVec3::new(a[0] as f64, a[1] as f64, a[2] as f64)
+    }
+    /// Rounded to nearest f32.
+    #[inline(always)]
+    pub fn to_f32(self) -> [f32; 3] {
+        [self.x as f32, self.y as f32, self.z as f32]
+    }
+    /// Summed x, y, z in that order, fused on the GPU, as [`Vec3::dot`].
+    #[inline(always)]
+    pub fn dot(self, o: DVec3) -> f64 {
+        mul_add_f64(self.z, o.z, mul_add_f64(self.y, o.y, self.x * o.x))
+    }
+    /// self + o * s, fused on the GPU.
+    #[inline(always)]
+    pub fn mul_add(self, o: DVec3, s: f64) -> DVec3 {
+        DVec3::new(
+            mul_add_f64(o.x, s, self.x),
+            mul_add_f64(o.y, s, self.y),
+            mul_add_f64(o.z, s, self.z),
+        )
+    }
+    #[inline(always)]
+    pub fn length_squared(self) -> f64 {
+        self.dot(self)
+    }
+    #[inline(always)]
+    pub fn sub(self, o: DVec3) -> DVec3 {
+        DVec3::new(self.x - o.x, self.y - o.y, self.z - o.z)
+    }
+    #[inline(always)]
+    pub fn scale(self, s: f64) -> DVec3 {
+        DVec3::new(self.x * s, self.y * s, self.z * s)
+    }
+}
+
+/// [`mul_add`] in f64 (fma.rn.f64 on the GPU, two roundings on the host).
+#[inline(always)]
+pub fn mul_add_f64(a: f64, b: f64, c: f64) -> f64 {
+    #[cfg(target_os = "cuda")]
+    {
+        core::intrinsics::fmaf64(a, b, c)
+    }
+    #[cfg(not(target_os = "cuda"))]
+    {
+        a * b + c
+    }
+}
+
+/// Correctly rounded f64 square root (sqrt.rn.f64 on the GPU).
+#[inline(always)]
+pub fn sqrt_f64(x: f64) -> f64 {
+    #[cfg(target_os = "cuda")]
+    {
+        core::intrinsics::sqrtf64(x)
+    }
+    #[cfg(not(target_os = "cuda"))]
+    {
+        x.sqrt()
+    }
+}

@@ -127,7 +127,9 @@ pub struct Params {
     /// Which sphere-root formulation the closest-hit and shadow tests use:
     /// [`INTERSECT_ROBUST`] (0, the default) or [`INTERSECT_TEXTBOOK`].
     pub intersect: u32,
-    pub _pad: u32,
+    /// The arithmetic of the sphere test (closest hit, shadow rays, the bvh layout's
+    /// leaves): [`PRECISION_F32`] (0, the default) or [`PRECISION_F64`].
+    pub test_precision: u32,
 }
 
 impl Params {
@@ -143,6 +145,13 @@ pub const INTERSECT_ROBUST: u32 = 0;
 /// `Params::intersect`: the textbook quadratic, b^2 - 4ac and (-b +- sqrt) / 2a
 /// (`intersect::sphere_t_textbook`), kept to show what the robust form buys.
 pub const INTERSECT_TEXTBOOK: u32 = 1;
+
+/// `Params::test_precision`: the sphere test in f32, as every other stage.
+pub const PRECISION_F32: u32 = 0;
+/// `Params::test_precision`: the sphere test (f = o - c, b, c = |f|^2 - r^2, the roots, the
+/// hit point and normal) in f64 from the f32 buffers, rounded back to f32
+/// (`intersect::SphereTest`); the buffers and the other stages stay f32.
+pub const PRECISION_F64: u32 = 1;
 
 /// Words of shadow mask needed for `lights` lights.
 pub const fn mask_words(lights: u32) -> u32 {

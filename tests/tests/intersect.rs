@@ -48,7 +48,7 @@ backend_test!(textbook_against_robust, |b| {
 /// one still sees the sphere.
 #[test]
 fn textbook_roots_cancel_far_away() {
-    use strata_kernels::intersect::{sphere_t, sphere_t_by, sphere_t_textbook};
+    use strata_kernels::intersect::{sphere_t, sphere_t_by, sphere_t_textbook, SphereTest};
     use strata_kernels::math::Vec3;
     use strata_kernels::{Sphere, INTERSECT_ROBUST, INTERSECT_TEXTBOOK};
     let sphere = |z: f32| Sphere {
@@ -64,8 +64,8 @@ fn textbook_roots_cancel_far_away() {
     // A ray 0.5 off the axis of a sphere 4.1e3 away: hit at t = 4100 - sqrt(0.75).
     let far = sphere(4100.0);
     let off = Vec3::from_array([0.5, 0.0, 0.0]);
-    let robust = sphere_t_by(INTERSECT_ROBUST, off, d, &far);
-    let textbook = sphere_t_by(INTERSECT_TEXTBOOK, off, d, &far);
+    let robust = sphere_t_by(SphereTest::f32(INTERSECT_ROBUST), off, d, &far);
+    let textbook = sphere_t_by(SphereTest::f32(INTERSECT_TEXTBOOK), off, d, &far);
     let exact = 4100.0 - 0.75f64.sqrt();
     assert!((robust as f64 - exact).abs() < 1e-2, "robust {robust}");
     assert!(

@@ -50,13 +50,7 @@ fn finish(ray: Ray, best: Nearest) -> Hit {
     if ray.alive == 0u || best.sphere >= params.num_spheres {
         return Hit(vec3<f32>(0.0), T_NONE, vec3<f32>(0.0), NO_HIT);
     }
-    let s = spheres[best.sphere];
-    let point = ray.origin + ray.dir * best.t;
-    var normal = (point - s.center) * (1.0 / s.radius);
-    if dot(normal, ray.dir) > 0.0 {
-        normal = -normal;
-    }
-    return Hit(point, best.t, normal, best.sphere);
+    return hit_record(ray, best.t, best.sphere, spheres[best.sphere]);
 }
 
 // The best hit of the earlier ranges (none before the first) for tile pixel i.

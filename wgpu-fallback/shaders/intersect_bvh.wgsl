@@ -97,11 +97,5 @@ fn intersect_bvh(
         hits[i] = Hit(vec3<f32>(0.0), T_NONE, vec3<f32>(0.0), NO_HIT);
         return;
     }
-    let s = spheres[best.sphere];
-    let point = ray.origin + ray.dir * best.t;
-    var normal = (point - s.center) * (1.0 / s.radius);
-    if dot(normal, ray.dir) > 0.0 {
-        normal = -normal;
-    }
-    hits[i] = Hit(point, best.t, normal, best.sphere);
+    hits[i] = hit_record(ray, best.t, best.sphere, spheres[best.sphere]);
 }

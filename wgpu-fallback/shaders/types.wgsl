@@ -75,7 +75,9 @@ struct Params {
     shared_spheres: u32,
     // INTERSECT_ROBUST or INTERSECT_TEXTBOOK: the root formulation of sphere_t_by.
     intersect: u32,
-    _pad: u32,
+    // PRECISION_F32 or PRECISION_F64. The engine builds the f64 modules (sphere_f64.wgsl)
+    // for PRECISION_F64, so the shaders never branch on it; it is kept for the layout.
+    test_precision: u32,
 }
 
 // The spheres [begin, end) one intersect or shadows dispatch folds: the engine splits the
@@ -90,6 +92,9 @@ struct SphereRange {
 
 const INTERSECT_ROBUST: u32 = 0u;
 const INTERSECT_TEXTBOOK: u32 = 1u;
+
+const PRECISION_F32: u32 = 0u;
+const PRECISION_F64: u32 = 1u;
 
 const NO_HIT: u32 = 0xffffffffu;
 

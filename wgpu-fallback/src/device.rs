@@ -99,6 +99,9 @@ pub struct Gpu {
     pub limits: wgpu::Limits,
     /// Timestamp queries on compute passes, when the adapter has them.
     pub timestamps: bool,
+    /// f64 in shaders (SHADER_F64), which `--precision f64` needs; requested whenever
+    /// the adapter has it.
+    pub shader_f64: bool,
     faults: Arc<Mutex<Faults>>,
 }
 
@@ -143,11 +146,15 @@ impl Gpu {
         // Ask for everything the adapter offers: tiles and the workgroup cache are sized
         // from these limits, so the defaults would waste a large GPU.
         let limits = adapter.limits();
-        let features = if timestamps {
+        let shader_f64 = adapter.features().contains(wgpu::Features::SHADER_F64);
+        let mut features = if timestamps {
             wgpu::Features::TIMESTAMP_QUERY
         } else {
             wgpu::Features::empty()
         };
+        if shader_f64 {
+            features |= wgpu::Features::SHADER_F64;
+        }
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("strata"),
             required_features: features,
@@ -183,6 +190,7 @@ impl Gpu {
             queue,
             limits,
             timestamps,
+            shader_f64,
             faults,
         })
     }

@@ -106,7 +106,11 @@ pub struct Engine {
     layout: Layout,
     /// Spheres the workgroup cache holds (SHARED_CAPACITY of intersect.wgsl).
     shared_capacity: u32,
+    /// The pipelines of `precision` (`Params::test_precision`), and those of the other
+    /// precision once a frame has asked for it.
     pipelines: Pipelines,
+    precision: u32,
+    other_pipelines: Option<Pipelines>,
     timer: Timer,
     max_tile_override: Option<u64>,
     memory_budget: u64,
@@ -173,7 +177,8 @@ impl Engine {
         let shared_capacity = (gpu.limits.max_compute_workgroup_storage_size / sphere_bytes)
             .clamp(1, MAX_SHARED_SPHERES)
             .min(options.max_shared_spheres.unwrap_or(u32::MAX).max(1));
-        let pipelines = Pipelines::new(&gpu, options.layout, shared_capacity)?;
+        let precision = strata_kernels::PRECISION_F32;
+        let pipelines = Pipelines::new(&gpu, options.layout, shared_capacity, precision)?;
         let timer = Timer::new(&gpu)?;
         let max_tile_override = options.max_tile_pixels.or_else(|| {
             std::env::var("STRATA_WGPU_MAX_TILE_PIXELS")
@@ -189,6 +194,8 @@ impl Engine {
             layout: options.layout,
             shared_capacity,
             pipelines,
+            precision,
+            other_pipelines: None,
             timer,
             max_tile_override,
             memory_budget: options.memory_budget,
@@ -357,6 +364,7 @@ impl Engine {
                 message: "the bvh layout needs the hierarchy (begin_bvh), and only it".into(),
             });
         }
+        self.use_precision(params.test_precision)?;
         use wgpu::BufferUsages as U;
         let g = &self.gpu;
         let n = tile_pixels.max(1);
@@ -765,15 +773,43 @@ pub(crate) fn map_read<R>(
     Ok(out)
 }
 
+impl Engine {
+    /// Makes the pipelines of `precision` current (built on first use; f64 needs the
+    /// adapter's SHADER_F64). A frame's bind groups belong to the pipelines current when
+    /// it began.
+    fn use_precision(&mut self, precision: u32) -> Result<(), WgpuError> {
+        if precision == self.precision {
+            return Ok(());
+        }
+        if precision == strata_kernels::PRECISION_F64 && !self.gpu.shader_f64 {
+            return Err(WgpuError::NoShaderF64(self.gpu.info.to_string()));
+        }
+        let other = match self.other_pipelines.take() {
+            Some(p) => p,
+            None => Pipelines::new(&self.gpu, self.layout, self.shared_capacity, precision)?,
+        };
+        self.other_pipelines = Some(std::mem::replace(&mut self.pipelines, other));
+        self.precision = precision;
+        Ok(())
+    }
+}
+
 impl Pipelines {
-    fn new(gpu: &Gpu, layout: Layout, shared_capacity: u32) -> Result<Self, WgpuError> {
+    fn new(
+        gpu: &Gpu,
+        layout: Layout,
+        shared_capacity: u32,
+        precision: u32,
+    ) -> Result<Self, WgpuError> {
         let make = |stage: Stage, entry: &str| -> Result<wgpu::ComputePipeline, WgpuError> {
             let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
             let module = gpu
                 .device
                 .create_shader_module(wgpu::ShaderModuleDescriptor {
                     label: Some(stage.name()),
-                    source: wgpu::ShaderSource::Wgsl(module_source(stage, shared_capacity).into()),
+                    source: wgpu::ShaderSource::Wgsl(
+                        module_source(stage, shared_capacity, precision).into(),
+                    ),
                 });
             let pipeline = gpu
                 .device

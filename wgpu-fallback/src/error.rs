@@ -11,6 +11,9 @@ pub enum WgpuError {
     #[error("{0} is not implemented on wgpu")]
     Unsupported(&'static str),
 
+    #[error("--precision f64 needs f64 in shaders (SHADER_F64), which adapter {0} lacks; use --precision f32, or the CPU or CUDA backend")]
+    NoShaderF64(String),
+
     #[error("could not open a device on adapter {adapter}: {source}")]
     RequestDevice {
         adapter: String,

@@ -6,6 +6,12 @@ pub const TYPES: &str = include_str!("../shaders/types.wgsl");
 /// Helpers more than one stage needs (kernels-ptx's math.rs and cross-stage functions).
 pub const MATH: &str = include_str!("../shaders/math.wgsl");
 
+/// The sphere test in f32 (`Params::test_precision` PRECISION_F32).
+pub const SPHERE_F32: &str = include_str!("../shaders/sphere.wgsl");
+/// The same functions with the test's arithmetic in f64 (PRECISION_F64; the adapter
+/// needs SHADER_F64).
+pub const SPHERE_F64: &str = include_str!("../shaders/sphere_f64.wgsl");
+
 /// A compute stage: its file and its entry points.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stage {
@@ -64,14 +70,20 @@ impl Stage {
 }
 
 /// The complete module of `stage`: the workgroup array's capacity (a const, since WGSL
-/// sizes workgroup arrays at shader creation), types.wgsl, math.wgsl, the stage.
-pub fn module_source(stage: Stage, shared_capacity: u32) -> String {
+/// sizes workgroup arrays at shader creation), types.wgsl, math.wgsl, the sphere test of
+/// `precision` (`Params::test_precision`: the one place it is switched on), the stage.
+pub fn module_source(stage: Stage, shared_capacity: u32, precision: u32) -> String {
     let bvh = match stage {
         Stage::IntersectBvh | Stage::ShadowsBvh => BVH,
         _ => "",
     };
+    let sphere = if precision == strata_kernels::PRECISION_F64 {
+        SPHERE_F64
+    } else {
+        SPHERE_F32
+    };
     format!(
-        "const SHARED_CAPACITY: u32 = {shared_capacity}u;\n{TYPES}\n{MATH}\n{bvh}\n{}",
+        "const SHARED_CAPACITY: u32 = {shared_capacity}u;\n{TYPES}\n{MATH}\n{sphere}\n{bvh}\n{}",
         stage.source()
     )
 }

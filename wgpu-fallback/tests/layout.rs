@@ -28,7 +28,7 @@ fn rust_structs() -> Vec<RustStruct> {
         members!(BvhSphere: center, radius),
         members!(Params: cam_origin, tan_half_fov, cam_forward, aspect, cam_right, width,
             cam_up, height, ambient, num_spheres, background, num_lights, tile_x, tile_y,
-            tile_width, tile_height, mask_words, shared_spheres, intersect, _pad),
+            tile_width, tile_height, mask_words, shared_spheres, intersect, test_precision),
     ]
 }
 
@@ -75,18 +75,41 @@ fn wgsl_structs_match_rust_layouts() {
 
 #[test]
 fn every_stage_module_validates() {
+    use naga::valid::Capabilities;
+    // f32 modules need no capability; f64 ones FLOAT64 (SHADER_F64) only.
+    let precisions = [
+        (strata_kernels::PRECISION_F32, Capabilities::empty()),
+        (strata_kernels::PRECISION_F64, Capabilities::FLOAT64),
+    ];
     for stage in Stage::ALL {
         // The smallest and the largest workgroup cache the engine may choose.
         for capacity in [1, strata_wgpu::MAX_SHARED_SPHERES] {
-            let src = module_source(stage, capacity);
-            let module = naga::front::wgsl::parse_str(&src)
-                .unwrap_or_else(|e| panic!("{}.wgsl: {}", stage.name(), e.emit_to_string(&src)));
-            naga::valid::Validator::new(
-                naga::valid::ValidationFlags::all(),
-                naga::valid::Capabilities::empty(),
-            )
-            .validate(&module)
-            .unwrap_or_else(|e| panic!("{}.wgsl: {}", stage.name(), e.emit_to_string(&src)));
+            for (precision, caps) in precisions {
+                let src = module_source(stage, capacity, precision);
+                let name = format!("{}.wgsl, precision {precision}", stage.name());
+                let module = naga::front::wgsl::parse_str(&src)
+                    .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&src)));
+                naga::valid::Validator::new(naga::valid::ValidationFlags::all(), caps)
+                    .validate(&module)
+                    .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&src)));
+            }
         }
+    }
+}
+
+/// The f64 modules of the stages that test spheres do use f64 (so an adapter without
+/// SHADER_F64 must be refused them), and the f32 ones do not.
+#[test]
+fn f64_modules_need_float64_and_f32_ones_do_not() {
+    use naga::valid::Capabilities;
+    for stage in [Stage::Intersect, Stage::Shadows, Stage::IntersectBvh, Stage::ShadowsBvh] {
+        let src = module_source(stage, 1, strata_kernels::PRECISION_F64);
+        let module = naga::front::wgsl::parse_str(&src).expect("parses");
+        let without = naga::valid::Validator::new(
+            naga::valid::ValidationFlags::all(),
+            Capabilities::empty(),
+        )
+        .validate(&module);
+        assert!(without.is_err(), "{}: f64 module validates without FLOAT64", stage.name());
     }
 }

@@ -13,6 +13,7 @@ use std::mem::size_of;
 use std::sync::Arc;
 
 use rayon::prelude::*;
+use strata_kernels::intersect::SphereTest;
 use strata_kernels::{
     bvh, camera, fused, intersect, lerp, lighting, reflect, shadows, Hit, Light, Params, Ray,
     Sphere, Texel,
@@ -183,11 +184,11 @@ impl Backend for CpuBackend {
 
     fn intersect(&mut self, f: &mut CpuFrame) -> Result<(), CpuError> {
         let n = f.pixels();
-        let (spheres, mode) = (&f.spheres, f.params.intersect);
+        let (spheres, mode) = (&f.spheres, SphereTest::of(&f.params));
         let hits = f.hits[..n].par_iter_mut().zip(&f.rays[..n]);
         match &f.bvh {
             Some(b) => hits.for_each(|(hit, ray)| {
-                *hit = bvh::closest_hit(ray, &b.nodes, &b.spheres, &b.ids, spheres)
+                *hit = bvh::closest_hit(mode.precision, ray, &b.nodes, &b.spheres, &b.ids, spheres)
             }),
             None => {
                 hits.for_each(|(hit, ray)| *hit = intersect::closest_hit_by(mode, ray, spheres))
@@ -198,14 +199,17 @@ impl Backend for CpuBackend {
 
     fn shadows(&mut self, f: &mut CpuFrame) -> Result<(), CpuError> {
         let (n, words) = (f.pixels(), f.params.mask_words as usize);
-        let (spheres, lights, mode, tree) = (&f.spheres, &f.lights, f.params.intersect, &f.bvh);
+        let (spheres, lights, tree) = (&f.spheres, &f.lights, &f.bvh);
+        let mode = SphereTest::of(&f.params);
         f.mask[..n * words]
             .par_chunks_mut(words)
             .zip(&f.hits[..n])
             .for_each(|(mask, hit)| {
                 for (word, chunk) in mask.iter_mut().zip(lights.chunks(32)) {
                     *word = match tree {
-                        Some(b) => bvh::visibility_word(hit, &b.nodes, &b.spheres, chunk),
+                        Some(b) => {
+                            bvh::visibility_word(mode.precision, hit, &b.nodes, &b.spheres, chunk)
+                        }
                         None => shadows::visibility_word_by(mode, hit, spheres, chunk),
                     };
                 }

@@ -159,6 +159,53 @@ impl Intersect {
     }
 }
 
+/// `--precision`: the arithmetic of the sphere test (`Params::test_precision`), on every
+/// backend. f64 widens only the closest-hit and shadow tests and the hit record (f =
+/// o - c, |f|^2 - r^2, the roots, the hit point and normal, from the f32 buffers); the
+/// buffers and the other stages stay f32. `auto` takes f64 only where the scene needs
+/// it, by [`crate::scene::precision::Need`] (`strata info` prints it).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Precision {
+    #[default]
+    F32,
+    F64,
+    Auto,
+}
+
+impl Precision {
+    /// The two a backend runs (`auto` resolves to one of them).
+    pub const BOTH: [Precision; 2] = [Precision::F32, Precision::F64];
+    pub fn name(self) -> &'static str {
+        match self {
+            Precision::F32 => "f32",
+            Precision::F64 => "f64",
+            Precision::Auto => "auto",
+        }
+    }
+    /// F32 or F64: `auto` decided for `scene` with `bounces`.
+    pub fn resolve(self, scene: &crate::scene::Scene, bounces: u32) -> Precision {
+        match self {
+            Precision::Auto if crate::scene::precision::Need::of(scene, bounces).wants_f64() => {
+                Precision::F64
+            }
+            Precision::Auto => Precision::F32,
+            p => p,
+        }
+    }
+    /// The `Params::test_precision` value (`auto` must be resolved first; it counts as f32).
+    pub fn code(self) -> u32 {
+        match self {
+            Precision::F64 => strata_kernels::PRECISION_F64,
+            Precision::F32 | Precision::Auto => strata_kernels::PRECISION_F32,
+        }
+    }
+    /// `gpu` (made from `scene`) with this precision, resolved, for every sphere test.
+    pub fn apply(self, scene: &crate::scene::Scene, mut gpu: GpuScene) -> GpuScene {
+        gpu.params.test_precision = self.resolve(scene, gpu.bounces).code();
+        gpu
+    }
+}
+
 /// A backend failed to open or to render.
 #[derive(Debug, thiserror::Error)]
 pub enum BackendError {

@@ -8,7 +8,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context;
-use strata::backend::{AnyBackend, BackendKind, Layout, Pipeline};
+use strata::backend::{AnyBackend, BackendKind, Layout, Pipeline, Precision};
 use strata::image_io::Image;
 use strata::metrics::{Comparison, Tolerance};
 use strata::reference::recursive;
@@ -34,15 +34,22 @@ pub struct CheckArgs {
     /// Fail when the wgpu backend cannot be opened instead of reporting it skipped.
     #[arg(long)]
     pub require_wgpu: bool,
+    /// The sphere test's arithmetic on every backend (auto: f64 where `strata info`'s
+    /// rule says the scene needs it).
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    pub precision: Precision,
 }
 
 pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     let (scene, bounces) = super::render::load_scene(&a.scene, a.bounces)?;
-    let gpu = GpuScene::new(&scene, bounces);
+    let precision = a.precision.resolve(&scene, bounces);
+    let gpu = precision.apply(&scene, GpuScene::new(&scene, bounces));
     println!(
-        "check {}: {}; pass: >= {:.2}% of pixels within 1/255 of the reference, none NaN or infinite",
+        "check {}: {}, precision {}{}; pass: >= {:.2}% of pixels within 1/255 of the reference, none NaN or infinite",
         a.scene.display(),
         super::render::scene_summary(&scene, bounces),
+        precision.name(),
+        if a.precision == Precision::Auto { " (auto)" } else { "" },
         a.min_within * 100.0
     );
     let t = Instant::now();

@@ -132,6 +132,10 @@ fn describe(name: &str, s: &Scene) -> String {
         ),
     );
     line("needs highlights", yes(highlights).to_string());
+    line(
+        "precision auto",
+        strata::scene::precision::Need::of(s, s.max_bounces).describe(),
+    );
     let bvh = gpu.bvh();
     line(
         "bvh",

@@ -81,7 +81,14 @@ pub struct Settings {
     pub layout: String,
     pub pipeline: String,
     pub intersect: String,
+    /// The resolved `--precision` (f32 or f64); absent in sidecars written before it.
+    #[serde(default = "f32_name")]
+    pub precision: String,
     pub bounces: u32,
+}
+
+fn f32_name() -> String {
+    "f32".into()
 }
 
 /// Where a tile's sidecar lives: the tile's file name with `.json` appended.
@@ -132,7 +139,8 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
         l => l,
     };
     b.set_pipeline(a.pipeline)?;
-    let gpu = a.intersect.apply(GpuScene::new(&scene, bounces));
+    let precision = a.precision.resolve(&scene, bounces);
+    let gpu = precision.apply(&scene, a.intersect.apply(GpuScene::new(&scene, bounces)));
     let band = rows(tile.index, tile.count, scene.height);
     let bar = super::progress::start(
         &format!(
@@ -171,6 +179,7 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
             layout: layout.name().into(),
             pipeline: a.pipeline.name().into(),
             intersect: a.intersect.name().into(),
+            precision: precision.name().into(),
             bounces,
         },
         tile: tile.index,

@@ -1,7 +1,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use strata::backend::{AnyBackend, BackendKind, Intersect, Layout, Pipeline};
+use strata::backend::{AnyBackend, BackendKind, Intersect, Layout, Pipeline, Precision};
 use strata::image_io::{Format, Outputs, Rendered};
 use strata::scene::{self, gpu::GpuScene, Scene, MAX_BOUNCES};
 
@@ -42,6 +42,11 @@ pub struct RenderArgs {
     /// How the layered stages find sphere roots (textbook: the naive quadratic, to compare).
     #[arg(long, value_enum, default_value_t = Intersect::Robust)]
     pub intersect: Intersect,
+    /// The layered stages' sphere-test arithmetic (f64: the test and hit record widened
+    /// from the f32 buffers; auto: f64 where the scene needs it, by the rule `strata
+    /// info` prints).
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    pub precision: Precision,
     /// Override the scene's max_bounces.
     #[arg(long, value_parser = bounces_parser())]
     pub bounces: Option<u32>,
@@ -88,6 +93,7 @@ pub struct Layered {
     pub layout: Layout,
     pub pipeline: Pipeline,
     pub intersect: Intersect,
+    pub precision: Precision,
 }
 
 /// Renders `scene` with `algorithm` (the CPU-only algorithms refuse a GPU backend rather
@@ -109,6 +115,12 @@ pub fn render_progress(
             how.intersect.name()
         );
     }
+    if algorithm != Algorithm::Layered && how.precision != Precision::F32 {
+        anyhow::bail!(
+            "--precision {} applies to --algorithm layered only",
+            how.precision.name()
+        );
+    }
     super::options::check(algorithm, backend, &[])?;
     Ok(match algorithm {
         Algorithm::Recursive => (
@@ -128,6 +140,7 @@ pub fn render_progress(
             }
             b.set_pipeline(how.pipeline)?;
             let gpu = how.intersect.apply(GpuScene::new(scene, bounces));
+            let gpu = how.precision.apply(scene, gpu);
             let image = if rgb8 {
                 Rendered::Rgb8(b.render_rgb8_progress(&gpu, progress)?.0)
             } else {
@@ -181,6 +194,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
             layout: a.layout.unwrap_or_default(),
             pipeline: a.pipeline,
             intersect: a.intersect,
+            precision: a.precision,
         },
         // Only a PNG is asked for: the GPU backends quantise on the device.
         a.float_out.is_none() && Format::from_extension(&a.output)? == Format::Png,

@@ -72,7 +72,7 @@ impl GpuScene {
             mask_words: mask_words(lights.len() as u32),
             shared_spheres: 0,
             intersect: strata_kernels::INTERSECT_ROBUST,
-            _pad: 0,
+            test_precision: strata_kernels::PRECISION_F32,
         };
         GpuScene {
             spheres,

@@ -7,6 +7,7 @@ pub mod gpu;
 pub mod load;
 mod locate;
 pub mod paper51;
+pub mod precision;
 pub mod random;
 mod raw;
 pub mod stats;

@@ -5,6 +5,7 @@
 use std::fmt;
 
 use glam::DVec3;
+use strata_kernels::intersect::SphereTest;
 use strata_kernels::{camera, intersect, shadows, NO_HIT};
 
 use crate::image_io::Image;
@@ -210,12 +211,12 @@ pub fn stage_hits(gpu: &GpuScene) -> PrimaryHits {
     for py in 0..p.height {
         for px in 0..p.width {
             let ray = camera::primary_ray(p, px, py);
-            let hit = intersect::closest_hit_by(p.intersect, &ray, &gpu.spheres);
+            let hit = intersect::closest_hit_by(SphereTest::of(p), &ray, &gpu.spheres);
             out.sphere.push(hit.sphere);
             let mask: Vec<u32> = gpu
                 .lights
                 .chunks(32)
-                .map(|c| shadows::visibility_word_by(p.intersect, &hit, &gpu.spheres, c))
+                .map(|c| shadows::visibility_word_by(SphereTest::of(p), &hit, &gpu.spheres, c))
                 .collect();
             out.visible
                 .extend((0..lights).map(|k| shadows::is_visible(&mask, k)));

@@ -1,5 +1,5 @@
 //! The bvh layout's closest hit and shadow rays: the same sphere test as the other
-//! layouts ([`sphere_t`]), over only the spheres whose boxes a ray enters. Iterative, with
+//! layouts ([`sphere_t_by`]: the robust roots, in the launch's precision), over only the spheres whose boxes a ray enters. Iterative, with
 //! a fixed stack of [`BVH_STACK`] entries (the host builds no deeper tree).
 //!
 //! Ties: the other layouts visit spheres in index order and keep the strictly closer, so
@@ -10,7 +10,7 @@
 
 use core::mem::MaybeUninit;
 
-use crate::intersect::{hit_from, sphere_t, Nearest, NO_HIT_RECORD};
+use crate::intersect::{hit_from_by, sphere_t_by, Nearest, SphereTest, NO_HIT_RECORD};
 use crate::math::{fmax, fmin, Vec3};
 use crate::shadows::offset_origin;
 use crate::types::{BvhNode, BvhSphere, Hit, Light, Ray, Sphere, NO_HIT};
@@ -94,6 +94,15 @@ pub fn box_entry(node: &BvhNode, o: Vec3, inv: Vec3) -> f32 {
     }
 }
 
+/// The bvh layout's sphere test: the robust roots in `precision`.
+#[inline(always)]
+fn robust_in(precision: u32) -> SphereTest {
+    SphereTest {
+        precision,
+        ..SphereTest::ROBUST
+    }
+}
+
 #[inline(always)]
 fn reciprocal(d: Vec3) -> Vec3 {
     Vec3::new(1.0 / d.x, 1.0 / d.y, 1.0 / d.z)
@@ -102,6 +111,7 @@ fn reciprocal(d: Vec3) -> Vec3 {
 /// Folds the spheres of a leaf into `best`, (t, original index) lexicographically.
 #[inline(always)]
 fn nearest_in_leaf(
+    test: SphereTest,
     o: Vec3,
     d: Vec3,
     node: &BvhNode,
@@ -115,7 +125,7 @@ fn nearest_in_leaf(
         let (Some(s), Some(&id)) = (spheres.get(k), ids.get(k)) else {
             return;
         };
-        let t = sphere_t(o, d, &geometry(s));
+        let t = sphere_t_by(test, o, d, &geometry(s));
         // best.t is finite once best.sphere is set, so a miss (t = inf) never wins a tie.
         if t < best.t || (t == best.t && best.sphere != NO_HIT && id < best.sphere) {
             best.t = t;
@@ -126,8 +136,10 @@ fn nearest_in_leaf(
 
 /// The closest hit of `ray` (SPEC "Closest intersection") through the hierarchy; the hit
 /// record reads the sphere from `all` by its original index, as the other layouts do.
+/// `precision` is `Params::test_precision` (the roots are always the robust ones).
 #[inline(always)]
 pub fn closest_hit(
+    precision: u32,
     ray: &Ray,
     nodes: &[BvhNode],
     spheres: &[BvhSphere],
@@ -137,6 +149,7 @@ pub fn closest_hit(
     if ray.alive == 0 {
         return NO_HIT_RECORD;
     }
+    let test = robust_in(precision);
     let o = Vec3::from_array(ray.origin);
     let d = Vec3::from_array(ray.dir);
     let inv = reciprocal(d);
@@ -150,7 +163,7 @@ pub fn closest_hit(
         current = None;
         let Some(node) = nodes.get(i) else { break };
         if node.count > 0 {
-            nearest_in_leaf(o, d, node, spheres, ids, &mut best);
+            nearest_in_leaf(test, o, d, node, spheres, ids, &mut best);
         } else {
             let (a, b) = (i + 1, node.index as usize);
             let (Some(na), Some(nb)) = (nodes.get(a), nodes.get(b)) else {
@@ -180,7 +193,7 @@ pub fn closest_hit(
         }
     }
     match all.get(best.sphere as usize) {
-        Some(s) => hit_from(ray, best, s),
+        Some(s) => hit_from_by(test, ray, best, s),
         None => NO_HIT_RECORD,
     }
 }
@@ -188,7 +201,14 @@ pub fn closest_hit(
 /// Whether any sphere blocks the segment from `o` to `target` (any hit: the first found
 /// ends the walk). Direction and length as [`crate::shadows::occluded`] computes them.
 #[inline(always)]
-pub fn occluded(o: Vec3, target: Vec3, nodes: &[BvhNode], spheres: &[BvhSphere]) -> bool {
+pub fn occluded(
+    precision: u32,
+    o: Vec3,
+    target: Vec3,
+    nodes: &[BvhNode],
+    spheres: &[BvhSphere],
+) -> bool {
+    let test = robust_in(precision);
     let to = target - o;
     let dist = to.length();
     let d = to * (1.0 / dist);
@@ -205,7 +225,7 @@ pub fn occluded(o: Vec3, target: Vec3, nodes: &[BvhNode], spheres: &[BvhSphere])
             let last = first + node.count as usize;
             for k in first..last {
                 match spheres.get(k) {
-                    Some(s) if sphere_t(o, d, &geometry(s)) < dist => return true,
+                    Some(s) if sphere_t_by(test, o, d, &geometry(s)) < dist => return true,
                     _ => {}
                 }
             }
@@ -236,6 +256,7 @@ pub fn occluded(o: Vec3, target: Vec3, nodes: &[BvhNode], spheres: &[BvhSphere])
 /// [`crate::shadows::visibility_word`] through the hierarchy.
 #[inline(always)]
 pub fn visibility_word(
+    precision: u32,
     hit: &Hit,
     nodes: &[BvhNode],
     spheres: &[BvhSphere],
@@ -247,7 +268,7 @@ pub fn visibility_word(
     let origin = offset_origin(Vec3::from_array(hit.point), Vec3::from_array(hit.normal));
     let mut word = 0u32;
     for (k, light) in lights.iter().take(32).enumerate() {
-        if !occluded(origin, Vec3::from_array(light.position), nodes, spheres) {
+        if !occluded(precision, origin, Vec3::from_array(light.position), nodes, spheres) {
             word |= 1 << k;
         }
     }

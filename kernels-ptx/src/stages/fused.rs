@@ -3,7 +3,7 @@
 //! bounce, unwound by lerp as in the split pipeline; only the hit record and the shadow
 //! mask stay in registers instead of going through memory between four launches.
 
-use crate::intersect::closest_hit_by;
+use crate::intersect::{closest_hit_by, SphereTest};
 use crate::lighting::shade_with;
 use crate::math::Vec3;
 use crate::reflect;
@@ -13,15 +13,11 @@ use crate::types::{Light, Params, Ray, Sphere, Texel};
 /// The bounce's layer texel of `ray`, which becomes the next bounce's ray.
 #[inline(always)]
 pub fn bounce(p: &Params, ray: &mut Ray, spheres: &[Sphere], lights: &[Light]) -> Texel {
-    let hit = closest_hit_by(p.intersect, ray, spheres);
+    let test = SphereTest::of(p);
+    let hit = closest_hit_by(test, ray, spheres);
     let origin = offset_origin(Vec3::from_array(hit.point), Vec3::from_array(hit.normal));
     let texel = shade_with(p, ray, &hit, spheres, lights, |k| {
-        !occluded_by(
-            p.intersect,
-            origin,
-            Vec3::from_array(lights[k].position),
-            spheres,
-        )
+        !occluded_by(test, origin, Vec3::from_array(lights[k].position), spheres)
     });
     *ray = reflect::bounce(ray, &hit, spheres);
     texel

@@ -3,8 +3,56 @@
 //! from global or shared memory in batches: [`nearest_in`] over each batch, in index
 //! order, then [`hit_from`] once.
 
-use crate::math::{sqrt, Vec3};
-use crate::types::{Hit, Ray, Sphere, INTERSECT_ROBUST, INTERSECT_TEXTBOOK, NO_HIT};
+use crate::math::{sqrt, sqrt_f64, DVec3, Vec3};
+use crate::types::{
+    Hit, Params, Ray, Sphere, INTERSECT_ROBUST, INTERSECT_TEXTBOOK, NO_HIT, PRECISION_F32,
+    PRECISION_F64,
+};
+
+/// How a launch tests a ray against a sphere: the root formulation (`Params::intersect`)
+/// and the arithmetic (`Params::test_precision`). Every closest-hit and shadow test goes
+/// through the `*_by` functions below, which are the one place the two are dispatched
+/// on; both are uniform across a launch, so the branches do not diverge.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SphereTest {
+    pub intersect: u32,
+    pub precision: u32,
+}
+
+impl SphereTest {
+    /// The default: robust roots in f32.
+    pub const ROBUST: SphereTest = SphereTest {
+        intersect: INTERSECT_ROBUST,
+        precision: PRECISION_F32,
+    };
+
+    #[inline(always)]
+    pub fn of(p: &Params) -> SphereTest {
+        SphereTest {
+            intersect: p.intersect,
+            precision: p.test_precision,
+        }
+    }
+
+    /// `intersect` in f32.
+    #[inline(always)]
+    pub const fn f32(intersect: u32) -> SphereTest {
+        SphereTest {
+            intersect,
+            precision: PRECISION_F32,
+        }
+    }
+
+    #[inline(always)]
+    fn textbook(self) -> bool {
+        self.intersect == INTERSECT_TEXTBOOK
+    }
+
+    #[inline(always)]
+    fn wide(self) -> bool {
+        self.precision == PRECISION_F64
+    }
+}
 
 /// The best hit so far: ray parameter and sphere index (`NO_HIT`, t = +inf before any).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -140,15 +188,15 @@ pub fn blocks(o: Vec3, d: Vec3, s: &Sphere, dist: f32) -> bool {
 /// [`nearest_in_by`] with the robust roots.
 #[inline(always)]
 pub fn nearest_in(ray: &Ray, spheres: &[Sphere], first: u32, best: &mut Nearest) {
-    nearest_in_by(INTERSECT_ROBUST, ray, spheres, first, best)
+    nearest_in_by(SphereTest::ROBUST, ray, spheres, first, best)
 }
 
-/// Folds `spheres` (whose first element has index `first`) into `best`, with the root
-/// formulation `intersect` (`Params::intersect`). Strictly closer wins, so visiting
-/// batches in index order resolves ties to the lower index.
+/// Folds `spheres` (whose first element has index `first`) into `best`, with the sphere
+/// test `test`. Strictly closer wins, so visiting batches in index order resolves ties
+/// to the lower index.
 #[inline(always)]
 pub fn nearest_in_by(
-    intersect: u32,
+    test: SphereTest,
     ray: &Ray,
     spheres: &[Sphere],
     first: u32,
@@ -157,12 +205,7 @@ pub fn nearest_in_by(
     let o = Vec3::from_array(ray.origin);
     let d = Vec3::from_array(ray.dir);
     for (index, s) in (first..).zip(spheres) {
-        // `intersect` is uniform across a launch: the branch does not diverge.
-        let t = if intersect == INTERSECT_TEXTBOOK {
-            sphere_t_textbook(o, d, s)
-        } else {
-            sphere_t_below(o, d, s, best.t)
-        };
+        let t = sphere_t_below_by(test, o, d, s, best.t);
         if t < best.t {
             best.t = t;
             best.sphere = index;
@@ -188,6 +231,36 @@ pub fn hit_from(ray: &Ray, best: Nearest, s: &Sphere) -> Hit {
     }
 }
 
+/// [`hit_from`] with the point and normal computed in f64 and rounded back.
+#[inline(always)]
+pub fn hit_from_f64(ray: &Ray, best: Nearest, s: &Sphere) -> Hit {
+    let o = DVec3::from_f32(ray.origin);
+    let d = DVec3::from_f32(ray.dir);
+    let point = o.mul_add(d, best.t as f64);
+    let mut normal = point
+        .sub(DVec3::from_f32(s.center))
+        .scale(1.0 / s.radius as f64);
+    if normal.dot(d) > 0.0 {
+        normal = normal.scale(-1.0);
+    }
+    Hit {
+        point: point.to_f32(),
+        t: best.t,
+        normal: normal.to_f32(),
+        sphere: best.sphere,
+    }
+}
+
+/// [`hit_from`] or [`hit_from_f64`], as `test` says.
+#[inline(always)]
+pub fn hit_from_by(test: SphereTest, ray: &Ray, best: Nearest, s: &Sphere) -> Hit {
+    if test.wide() {
+        hit_from_f64(ray, best, s)
+    } else {
+        hit_from(ray, best, s)
+    }
+}
+
 /// What a dead or missing ray records.
 pub const NO_HIT_RECORD: Hit = Hit {
     point: [0.0; 3],
@@ -198,9 +271,9 @@ pub const NO_HIT_RECORD: Hit = Hit {
 
 /// The finished hit of a ray after all spheres were folded into `best`.
 #[inline(always)]
-pub fn finish(ray: &Ray, best: Nearest, spheres: &[Sphere]) -> Hit {
+pub fn finish(test: SphereTest, ray: &Ray, best: Nearest, spheres: &[Sphere]) -> Hit {
     match spheres.get(best.sphere as usize) {
-        Some(s) if ray.alive != 0 => hit_from(ray, best, s),
+        Some(s) if ray.alive != 0 => hit_from_by(test, ray, best, s),
         _ => NO_HIT_RECORD,
     }
 }
@@ -208,19 +281,19 @@ pub fn finish(ray: &Ray, best: Nearest, spheres: &[Sphere]) -> Hit {
 /// [`closest_hit_by`] with the robust roots.
 #[inline(always)]
 pub fn closest_hit(ray: &Ray, spheres: &[Sphere]) -> Hit {
-    closest_hit_by(INTERSECT_ROBUST, ray, spheres)
+    closest_hit_by(SphereTest::ROBUST, ray, spheres)
 }
 
 /// Closest hit over the whole sphere list (the naive layout, and the CPU backend), with
-/// the root formulation `intersect` (`Params::intersect`).
+/// the sphere test `test`.
 #[inline(always)]
-pub fn closest_hit_by(intersect: u32, ray: &Ray, spheres: &[Sphere]) -> Hit {
+pub fn closest_hit_by(test: SphereTest, ray: &Ray, spheres: &[Sphere]) -> Hit {
     if ray.alive == 0 {
         return NO_HIT_RECORD;
     }
     let mut best = Nearest::NONE;
-    nearest_in_by(intersect, ray, spheres, 0, &mut best);
-    finish(ray, best, spheres)
+    nearest_in_by(test, ray, spheres, 0, &mut best);
+    finish(test, ray, best, spheres)
 }
 
 /// [`sphere_t`] by the textbook quadratic: disc = b^2 - 4ac, t = (-b -+ sqrt(disc)) / 2a.
@@ -249,22 +322,157 @@ pub fn sphere_t_textbook(o: Vec3, d: Vec3, s: &Sphere) -> f32 {
     }
 }
 
-/// [`sphere_t`] or [`sphere_t_textbook`], as `Params::intersect` says.
+/// [`sphere_t`], [`sphere_t_textbook`] or their f64 forms, as `test` says.
 #[inline(always)]
-pub fn sphere_t_by(intersect: u32, o: Vec3, d: Vec3, s: &Sphere) -> f32 {
-    if intersect == INTERSECT_TEXTBOOK {
-        sphere_t_textbook(o, d, s)
-    } else {
-        sphere_t(o, d, s)
+pub fn sphere_t_by(test: SphereTest, o: Vec3, d: Vec3, s: &Sphere) -> f32 {
+    match (test.textbook(), test.wide()) {
+        (true, false) => sphere_t_textbook(o, d, s),
+        (true, true) => sphere_t_textbook_f64(o, d, s),
+        (false, false) => sphere_t(o, d, s),
+        (false, true) => sphere_t_below_f64(o, d, s, f32::INFINITY),
     }
 }
 
-/// [`blocks`] or its textbook counterpart, as `Params::intersect` says.
+/// The closest-hit loop's candidate: the textbook roots, or [`sphere_t_below`] (each in
+/// the precision `test` says).
 #[inline(always)]
-pub fn blocks_by(intersect: u32, o: Vec3, d: Vec3, s: &Sphere, dist: f32) -> bool {
-    if intersect == INTERSECT_TEXTBOOK {
-        sphere_t_textbook(o, d, s) < dist
+pub fn sphere_t_below_by(test: SphereTest, o: Vec3, d: Vec3, s: &Sphere, t_max: f32) -> f32 {
+    match (test.textbook(), test.wide()) {
+        (true, false) => sphere_t_textbook(o, d, s),
+        (true, true) => sphere_t_textbook_f64(o, d, s),
+        (false, false) => sphere_t_below(o, d, s, t_max),
+        (false, true) => sphere_t_below_f64(o, d, s, t_max),
+    }
+}
+
+/// [`blocks`], its textbook counterpart, or their f64 forms, as `test` says.
+#[inline(always)]
+pub fn blocks_by(test: SphereTest, o: Vec3, d: Vec3, s: &Sphere, dist: f32) -> bool {
+    match (test.textbook(), test.wide()) {
+        (true, false) => sphere_t_textbook(o, d, s) < dist,
+        (true, true) => sphere_t_textbook_f64(o, d, s) < dist,
+        (false, false) => blocks(o, d, s, dist),
+        (false, true) => blocks_f64(o, d, s, dist),
+    }
+}
+
+// The f64 sphere test (`--precision f64`): the same steps as the f32 one above, on f64
+// copies of the f32 ray and sphere. What f32 cannot hold is c = |f|^2 - r^2 of a large
+// sphere near its surface: |f|^2 and r^2 are both about r^2, and their f32 rounding
+// (r^2 2^-24) is far larger than their difference; in f64 it is 2^-29 of that.
+
+/// [`Setup`] in f64.
+#[derive(Clone, Copy)]
+struct Setup64 {
+    f: DVec3,
+    b: f64,
+    c: f64,
+    r2: f64,
+}
+
+#[inline(always)]
+fn setup_f64(o: Vec3, d: DVec3, s: &Sphere) -> Setup64 {
+    let f = DVec3::from_f32(o.to_array()).sub(DVec3::from_f32(s.center));
+    let r = s.radius as f64;
+    let r2 = r * r;
+    Setup64 {
+        f,
+        b: f.dot(d),
+        c: f.length_squared() - r2,
+        r2,
+    }
+}
+
+/// [`root`] in f64.
+#[inline(always)]
+fn root_f64(d: DVec3, k: &Setup64) -> Option<f64> {
+    let disc = k.r2 - k.f.mul_add(d, -k.b).length_squared();
+    if disc >= 0.0 {
+        Some(sqrt_f64(disc))
     } else {
-        blocks(o, d, s, dist)
+        None
+    }
+}
+
+/// [`smallest_positive`] in f64.
+#[inline(always)]
+fn smallest_positive_f64(k: &Setup64, root: f64) -> f64 {
+    let q = if k.b >= 0.0 {
+        -(k.b + root)
+    } else {
+        -(k.b - root)
+    };
+    let t0 = k.c / q;
+    let t1 = q;
+    let (lo, hi) = if t0 < t1 { (t0, t1) } else { (t1, t0) };
+    if lo > 0.0 {
+        lo
+    } else if hi > 0.0 {
+        hi
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// [`out_of_reach`] in f64.
+#[inline(always)]
+fn out_of_reach_f64(k: &Setup64, radius: f32, t_max: f32) -> bool {
+    k.c > 0.0 && (k.b >= 0.0 || -k.b - radius as f64 >= t_max as f64)
+}
+
+/// [`sphere_t_below`] in f64; the root is rounded to f32 (+inf for none).
+#[inline(always)]
+pub fn sphere_t_below_f64(o: Vec3, d: Vec3, s: &Sphere, t_max: f32) -> f32 {
+    let d = DVec3::from_f32(d.to_array());
+    let k = setup_f64(o, d, s);
+    if out_of_reach_f64(&k, s.radius, t_max) {
+        return f32::INFINITY;
+    }
+    match root_f64(d, &k) {
+        Some(root) => smallest_positive_f64(&k, root) as f32,
+        None => f32::INFINITY,
+    }
+}
+
+/// [`blocks`] in f64.
+#[inline(always)]
+pub fn blocks_f64(o: Vec3, d: Vec3, s: &Sphere, dist: f32) -> bool {
+    let d = DVec3::from_f32(d.to_array());
+    let k = setup_f64(o, d, s);
+    if out_of_reach_f64(&k, s.radius, dist) {
+        return false;
+    }
+    let Some(root) = root_f64(d, &k) else {
+        return false;
+    };
+    let dist = dist as f64;
+    if k.c > 0.0 {
+        return k.c < dist * (root - k.b);
+    }
+    smallest_positive_f64(&k, root) < dist
+}
+
+/// [`sphere_t_textbook`] in f64.
+#[inline(always)]
+pub fn sphere_t_textbook_f64(o: Vec3, d: Vec3, s: &Sphere) -> f32 {
+    let d = DVec3::from_f32(d.to_array());
+    let f = DVec3::from_f32(o.to_array()).sub(DVec3::from_f32(s.center));
+    let a = d.dot(d);
+    let b = 2.0 * f.dot(d);
+    let r = s.radius as f64;
+    let c = f.length_squared() - r * r;
+    let disc = b * b - 4.0 * a * c;
+    if disc.is_nan() || disc < 0.0 {
+        return f32::INFINITY;
+    }
+    let root = sqrt_f64(disc);
+    let t0 = (-b - root) / (2.0 * a);
+    let t1 = (-b + root) / (2.0 * a);
+    if t0 > 0.0 {
+        t0 as f32
+    } else if t1 > 0.0 {
+        t1 as f32
+    } else {
+        f32::INFINITY
     }
 }

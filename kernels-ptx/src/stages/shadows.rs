@@ -1,8 +1,8 @@
 //! Shadow rays (SPEC "Lighting": visibility), one bit per light.
 
-use crate::intersect::blocks_by;
+use crate::intersect::{blocks_by, SphereTest};
 use crate::math::{fmax, Vec3};
-use crate::types::{Hit, Light, Sphere, INTERSECT_ROBUST, NO_HIT};
+use crate::types::{Hit, Light, Sphere, NO_HIT};
 
 /// Where a secondary ray starts: p + n eps, eps relative to the point's magnitude so the
 /// offset stays above f32 rounding of p far from the origin.
@@ -15,36 +15,41 @@ pub fn offset_origin(p: Vec3, n: Vec3) -> Vec3 {
 /// [`occluded_by`] with the robust roots.
 #[inline(always)]
 pub fn occluded(o: Vec3, target: Vec3, spheres: &[Sphere]) -> bool {
-    occluded_by(INTERSECT_ROBUST, o, target, spheres)
+    occluded_by(SphereTest::ROBUST, o, target, spheres)
 }
 
-/// Whether any sphere blocks the segment from `o` to `target`, with the root formulation
-/// `intersect` (`Params::intersect`).
+/// Whether any sphere blocks the segment from `o` to `target`, with the sphere test
+/// `test`.
 #[inline(always)]
-pub fn occluded_by(intersect: u32, o: Vec3, target: Vec3, spheres: &[Sphere]) -> bool {
+pub fn occluded_by(test: SphereTest, o: Vec3, target: Vec3, spheres: &[Sphere]) -> bool {
     let to = target - o;
     let dist = to.length();
     let d = to * (1.0 / dist);
-    spheres.iter().any(|s| blocks_by(intersect, o, d, s, dist))
+    spheres.iter().any(|s| blocks_by(test, o, d, s, dist))
 }
 
 /// [`visibility_word_by`] with the robust roots.
 #[inline(always)]
 pub fn visibility_word(hit: &Hit, spheres: &[Sphere], lights: &[Light]) -> u32 {
-    visibility_word_by(INTERSECT_ROBUST, hit, spheres, lights)
+    visibility_word_by(SphereTest::ROBUST, hit, spheres, lights)
 }
 
 /// Bit k set when light k of `lights` (at most 32: one word of the mask) is visible from
-/// the hit, with the root formulation `intersect`. A missed or dead ray gets 0.
+/// the hit, with the sphere test `test`. A missed or dead ray gets 0.
 #[inline(always)]
-pub fn visibility_word_by(intersect: u32, hit: &Hit, spheres: &[Sphere], lights: &[Light]) -> u32 {
+pub fn visibility_word_by(
+    test: SphereTest,
+    hit: &Hit,
+    spheres: &[Sphere],
+    lights: &[Light],
+) -> u32 {
     if hit.sphere == NO_HIT {
         return 0;
     }
     let origin = offset_origin(Vec3::from_array(hit.point), Vec3::from_array(hit.normal));
     let mut word = 0u32;
     for (k, light) in lights.iter().take(32).enumerate() {
-        if !occluded_by(intersect, origin, Vec3::from_array(light.position), spheres) {
+        if !occluded_by(test, origin, Vec3::from_array(light.position), spheres) {
             word |= 1 << k;
         }
     }
