@@ -124,6 +124,8 @@ pub struct Engine {
 /// these.
 pub struct Frame {
     params: Params,
+    /// `Params::test_precision` of the pipelines its bind groups were made for.
+    precision: u32,
     capacity: u64,
     params_buf: wgpu::Buffer,
     spheres: wgpu::Buffer,
@@ -483,6 +485,7 @@ impl Engine {
         g.check("allocating the frame")?;
         Ok(Frame {
             params: *params,
+            precision: params.test_precision,
             capacity: n,
             params_buf,
             spheres: sphere_buf,
@@ -509,6 +512,12 @@ impl Engine {
         q.write_buffer(&frame.spheres, 0, bytemuck::cast_slice(spheres));
         q.write_buffer(&frame.lights, 0, bytemuck::cast_slice(lights));
         self.gpu.check("uploading the scene")
+    }
+
+    /// Whether `frame` was made for the pipelines of `precision` (`Params::test_precision`):
+    /// a scene in the other precision needs a new frame.
+    pub fn serves_precision(&self, frame: &Frame, precision: u32) -> bool {
+        frame.precision == precision
     }
 
     /// Forgets the last frame's timings: a new frame of a session begins.
@@ -546,6 +555,12 @@ impl Engine {
     pub fn set_tile(&mut self, frame: &mut Frame, params: &Params) -> Result<(), WgpuError> {
         // The previous tile's commands must run with the previous Params.
         self.submit("finishing the previous tile")?;
+        if params.test_precision != frame.precision {
+            return Err(WgpuError::Pipeline {
+                stage: "set_tile",
+                message: "a frame renders in the precision it began with (begin a new one)".into(),
+            });
+        }
         let mut p = *params;
         p.shared_spheres = match self.layout {
             Layout::Naive | Layout::Bvh => 0,

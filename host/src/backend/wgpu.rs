@@ -90,7 +90,11 @@ impl Backend for WgpuBackend {
             .begin(&scene.spheres, &scene.lights, &scene.params, tile_pixels)
     }
     fn update(&mut self, frame: &mut Frame, scene: &GpuScene) -> Result<bool, WgpuError> {
-        if self.engine.layout() == strata_wgpu::Layout::Bvh {
+        // The frame's bind groups belong to the pipelines of its precision.
+        let precision = scene.params.test_precision;
+        if self.engine.layout() == strata_wgpu::Layout::Bvh
+            || !self.engine.serves_precision(frame, precision)
+        {
             return Ok(false);
         }
         self.engine.update(frame, &scene.spheres, &scene.lights)?;

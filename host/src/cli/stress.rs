@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use strata::backend::{AnyBackend, Intersect, Layout};
+use strata::backend::{AnyBackend, Intersect, Layout, Precision};
 use strata::image_io;
 use strata::stress::run::{self, Reference, Row, Runner, Status};
 use strata::stress::suite;
@@ -37,6 +37,10 @@ pub struct StressArgs {
     /// Root formulations to run (default both).
     #[arg(long, value_enum, value_delimiter = ',')]
     pub intersect: Vec<Intersect>,
+    /// Precisions to run (default f32, f64 and auto; a scene's limits name the
+    /// precision they hold in, and `auto` is judged by the one it chose).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub precision: Vec<Precision>,
     /// Only the scenes whose name contains this.
     #[arg(long)]
     pub only: Option<String>,
@@ -113,6 +117,12 @@ pub fn run(a: StressArgs) -> anyhow::Result<()> {
         a.intersect.clone()
     };
 
+    let precisions = if a.precision.is_empty() {
+        vec![Precision::F32, Precision::F64, Precision::Auto]
+    } else {
+        a.precision.clone()
+    };
+
     println!(
         "{:<24} {:<7} {:<9} {:<9} {:<9} {:>10} {:>10} {:<6} {:>9}  note",
         "scene",
@@ -129,8 +139,11 @@ pub fn run(a: StressArgs) -> anyhow::Result<()> {
     for file in &files {
         let reference = Reference::new(file);
         for runner in &mut runners {
-            for &intersect in &intersects {
-                for r in run::run(file, &reference, runner, intersect) {
+            for (&precision, &intersect) in precisions
+                .iter()
+                .flat_map(|p| intersects.iter().map(move |i| (p, i)))
+            {
+                for r in run::run(file, &reference, runner, intersect, precision) {
                     println!(
                         "{:<24} {:<7} {:<9} {:<9} {:<9} {:>10} {:>10} {:<6} {:>9.1}  {}",
                         r.scene,

@@ -88,19 +88,22 @@ impl fmt::Display for Criterion {
     }
 }
 
-/// A criterion a backend (or `*`) with an intersect formulation (or `*`) is known not to
-/// meet today, and why.
+/// A criterion a backend (or `*`) in a precision (the resolved `--precision`, f32 or
+/// f64, or `*`) with an intersect formulation (or `*`) is known not to meet today, and
+/// why.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Limit {
     pub backend: String,
+    pub precision: String,
     pub intersect: String,
     pub measure: Measure,
     pub reason: String,
 }
 
 impl Limit {
-    pub fn applies(&self, backend: &str, intersect: &str, measure: Measure) -> bool {
+    pub fn applies(&self, backend: &str, precision: &str, intersect: &str, measure: Measure) -> bool {
         (self.backend == "*" || self.backend == backend)
+            && (self.precision == "*" || self.precision == precision)
             && (self.intersect == "*" || self.intersect == intersect)
             && self.measure == measure
     }
@@ -110,8 +113,9 @@ impl fmt::Display for Limit {
     fn fmt(&self, f: &mut fmt::Formatter) -> fmt::Result {
         write!(
             f,
-            "{} {} {}: {}",
+            "{} {} {} {}: {}",
             self.backend,
+            self.precision,
             self.intersect,
             self.measure.name(),
             self.reason
@@ -140,12 +144,23 @@ pub fn parse_header(text: &str) -> Result<(Vec<Criterion>, Vec<Limit>), String> 
         } else if let Some(rest) = line.strip_prefix("# limit:") {
             let (head, reason) = rest.split_once(':').ok_or_else(|| bad("no reason"))?;
             let words: Vec<&str> = head.split_whitespace().collect();
-            let [b, i, m] = words[..] else {
-                return Err(bad("expected `# limit: BACKEND INTERSECT MEASURE: reason`"));
+            // The three-word form (from before --precision) holds in either precision.
+            let (b, p, i, m) = match words[..] {
+                [b, p, i, m] => (b, p, i, m),
+                [b, i, m] => (b, "*", i, m),
+                _ => {
+                    return Err(bad(
+                        "expected `# limit: BACKEND PRECISION INTERSECT MEASURE: reason`",
+                    ))
+                }
             };
+            if !["*", "f32", "f64"].contains(&p) {
+                return Err(bad("precision is f32, f64 or *"));
+            }
             let measure = Measure::parse(m).ok_or_else(|| bad("unknown measure"))?;
             limits.push(Limit {
                 backend: b.into(),
+                precision: p.into(),
                 intersect: i.into(),
                 measure,
                 reason: reason.trim().into(),
@@ -351,6 +366,7 @@ mod tests {
         ];
         let l = vec![Limit {
             backend: "*".into(),
+            precision: "f32".into(),
             intersect: "textbook".into(),
             measure: Measure::Within1,
             reason: "why: with a colon".into(),
@@ -364,19 +380,25 @@ mod tests {
         assert!(parse_header("# criterion: within1 <= 0.99").is_err());
         assert!(parse_header("# criterion: within1 >= x").is_err());
         assert!(parse_header("# limit: cpu robust within1").is_err());
+        assert!(parse_header("# limit: cpu f16 robust within1: why").is_err());
+        // The three-word form holds in either precision.
+        let (_, old) = parse_header("# limit: cpu robust within1: why").unwrap();
+        assert_eq!(old[0].precision, "*");
     }
 
     #[test]
-    fn limit_applies_to_its_backend_formulation_and_measure() {
+    fn limit_applies_to_its_backend_precision_formulation_and_measure() {
         let l = Limit {
             backend: "wgpu".into(),
+            precision: "f32".into(),
             intersect: "*".into(),
             measure: Measure::Acne,
             reason: String::new(),
         };
-        assert!(l.applies("wgpu", "robust", Measure::Acne));
-        assert!(l.applies("wgpu", "textbook", Measure::Acne));
-        assert!(!l.applies("cpu", "robust", Measure::Acne));
-        assert!(!l.applies("wgpu", "robust", Measure::Within1));
+        assert!(l.applies("wgpu", "f32", "robust", Measure::Acne));
+        assert!(l.applies("wgpu", "f32", "textbook", Measure::Acne));
+        assert!(!l.applies("wgpu", "f64", "robust", Measure::Acne));
+        assert!(!l.applies("cpu", "f32", "robust", Measure::Acne));
+        assert!(!l.applies("wgpu", "f32", "robust", Measure::Within1));
     }
 }

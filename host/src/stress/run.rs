@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use crate::backend::{AnyBackend, Intersect};
+use crate::backend::{AnyBackend, Intersect, Precision};
 use crate::image_io::Image;
 use crate::reference::recursive;
 use crate::scene::{self, gpu::GpuScene, Scene};
@@ -83,7 +83,8 @@ impl Status {
 pub struct Row {
     pub scene: String,
     pub backend: String,
-    pub precision: &'static str,
+    /// f32, f64, or auto=f32 / auto=f64 (what `auto` chose).
+    pub precision: String,
     pub intersect: &'static str,
     pub criterion: &'static str,
     pub measured: Option<f64>,
@@ -130,14 +131,25 @@ pub struct Runner {
     pub backend: AnyBackend,
 }
 
-/// The rows of `file` on `runner` with formulation `intersect`.
+/// The rows of `file` on `runner` with formulation `intersect` in `precision` (`auto`
+/// resolved for the scene: the limits of the precision it chose apply).
 pub fn run(
     file: &SceneFile,
     reference: &Reference,
     runner: &mut Runner,
     intersect: Intersect,
+    precision: Precision,
 ) -> Vec<Row> {
-    let gpu = intersect.apply(GpuScene::new(&file.scene, file.scene.max_bounces));
+    let bounces = file.scene.max_bounces;
+    let resolved = precision.resolve(&file.scene, bounces);
+    let gpu = resolved.apply(
+        &file.scene,
+        intersect.apply(GpuScene::new(&file.scene, bounces)),
+    );
+    let precision_name = match precision {
+        Precision::Auto => format!("auto={}", resolved.name()),
+        p => p.name().to_string(),
+    };
     let start = Instant::now();
     let rendered = runner.backend.render(&gpu);
     let time_ms = start.elapsed().as_secs_f64() * 1e3;
@@ -145,7 +157,7 @@ pub fn run(
     let row = |c: &Criterion| Row {
         scene: file.name.clone(),
         backend: runner.name.into(),
-        precision: "f32",
+        precision: precision_name.clone(),
         intersect: intersect.name(),
         criterion: c.measure.name(),
         measured: None,
@@ -194,7 +206,7 @@ pub fn run(
             let limit = file
                 .limits
                 .iter()
-                .find(|l| l.applies(runner.name, intersect.name(), c.measure));
+                .find(|l| l.applies(runner.name, resolved.name(), intersect.name(), c.measure));
             r.status = match (c.holds(figure, threshold), limit) {
                 (true, None) => Status::Pass,
                 (true, Some(_)) => {

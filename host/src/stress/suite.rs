@@ -181,9 +181,16 @@ fn four_mirrors() -> Build {
     b
 }
 
-fn limit(backend: &str, intersect: &str, measure: Measure, reason: &str) -> Limit {
+fn limit(
+    backend: &str,
+    precision: &str,
+    intersect: &str,
+    measure: Measure,
+    reason: &str,
+) -> Limit {
     Limit {
         backend: backend.into(),
+        precision: precision.into(),
         intersect: intersect.into(),
         measure,
         reason: reason.into(),
@@ -416,76 +423,82 @@ pub fn cases() -> Vec<Case> {
     out
 }
 
-/// The criteria f32 does not meet today, measured on the CPU and lavapipe (both give the
-/// same figures; CUDA's are the coordinator's run), with the cause. docs/stability.md
-/// lists them; f64 stage kernels (issue 9, item 2) are the fix for the robust rows.
+/// The criteria not met today, measured on the CPU and lavapipe (both give the same
+/// figures; CUDA's are the coordinator's run), with the cause and the precision they
+/// hold in. docs/stability.md lists them.
 fn known_limits(name: &str) -> Vec<Limit> {
     use Measure::{Acne, HitMask, NanInf, Within1};
     let textbook_far = "textbook b^2 - 4ac: both terms are about 4 d^2, so in f32 no digit of r^2 survives the subtraction";
-    let wall = "f32: c = |f|^2 - r^2 of a radius-1e4 wall rounds by about 1e8 * 2^-24 = 6, so each hit on it is off by about 3e-4 in t, and the mirror bounces carry it on (needs f64 stage kernels)";
-    let ratio = "f32: a radius-R sphere's surface is known to about R * 2^-23, which is the small sphere's own size (needs f64 or sphere-relative coordinates)";
+    let wall = "f32: c = |f|^2 - r^2 of a radius-1e4 wall rounds by about 1e8 * 2^-24 = 6, so each hit on it is off by about 3e-4 in t, and the mirror bounces carry it on (--precision f64 passes)";
+    let ratio = "f32: a radius-R sphere's surface is known to about R * 2^-23, which is the small sphere's own size (--precision f64 passes at 1e-3 on 1e4)";
     let far = "f32: positions near 5e4 (1e6) keep only 0.004 (0.06) absolute, which moves the shading of a unit sphere visibly";
     let wgsl_rounding = "wgpu on NVIDIA's Vulkan driver: WGSL lets division and sqrt be off by a few ulp and the compiler reassociate, which moves the rays that pass within an ulp of a sphere here (lavapipe, CUDA and the CPU round correctly and pass)";
     let mut out = Vec::new();
-    let mut add = |b: &str, i: &str, m: Measure, why: &str| out.push(limit(b, i, m, why));
+    // (backend, precision, intersect): most limits are f32's, and the f64 sphere test
+    // (--precision f64) passes those scenes; the rest hold in either precision.
+    let mut add = |(b, p, i): (&str, &str, &str), m: Measure, why: &str| {
+        out.push(limit(b, p, i, m, why))
+    };
     match name {
         "far_small_2e3" | "far_small_4.1e3" => {
             for m in [HitMask, Acne, Within1] {
-                add("*", "textbook", m, textbook_far);
+                add(("*", "f32", "textbook"), m, textbook_far);
             }
         }
         // Too few textbook hits agree with the reference's to show acne.
         "far_small_1e5" => {
-            add("*", "textbook", HitMask, textbook_far);
-            add("*", "textbook", Within1, textbook_far);
-            add("wgpu", "robust", Within1, wgsl_rounding);
+            add(("*", "f32", "textbook"), HitMask, textbook_far);
+            add(("*", "f32", "textbook"), Within1, textbook_far);
+            add(("wgpu", "*", "robust"), Within1, wgsl_rounding);
         }
-        "limb_k16" | "on_surface" => add("wgpu", "textbook", Within1, wgsl_rounding),
+        "limb_k16" | "on_surface" => add(("wgpu", "*", "textbook"), Within1, wgsl_rounding),
         "extreme_1e-20" => {
             let why = "wgpu on NVIDIA's Vulkan driver: subnormals are flushed to zero (WGSL allows it), so at this scale a squared length (about 1e-40) is 0 and normalising it divides by 0 (CUDA and the CPU keep subnormals: no NaN there)";
-            add("wgpu", "*", NanInf, why);
+            add(("wgpu", "*", "*"), NanInf, why);
         }
         "horizon_r6.4e6" => {
             let why = "f32: the radius-6.4e6 sphere's surface is known to about 0.5 (r * 2^-24), so the surface under the camera and the shadows on it move";
-            add("*", "*", Acne, why);
-            add("*", "*", Within1, why);
+            add(("*", "f32", "*"), Acne, why);
+            add(("*", "f32", "*"), Within1, why);
         }
         "walls_b16" | "walls_b64" | "walls_b256" => {
-            add("*", "*", Acne, wall);
-            add("*", "*", Within1, wall);
+            add(("*", "f32", "*"), Acne, wall);
+            add(("*", "f32", "*"), Within1, wall);
         }
         "ratio_1e-3_on_1e4" => {
-            add("*", "textbook", Acne, ratio);
-            add("*", "*", Within1, ratio);
+            add(("*", "f32", "textbook"), Acne, ratio);
+            add(("*", "f32", "*"), Within1, ratio);
         }
         "ratio_1e-6_on_1e6" => {
-            add("*", "*", Acne, ratio);
-            add("*", "*", Within1, ratio);
+            add(("*", "f32", "*"), Acne, ratio);
+            add(("*", "f32", "*"), Within1, ratio);
+            let why = "f64 sphere test: the tiny sphere's centre, 1e6 from the origin, is rounded to f32 in the buffers (by up to 0.03, 3e4 of its radii), so it sits where f32 puts it, not on the big sphere";
+            add(("*", "f64", "*"), Within1, why);
         }
-        "translated_5e4" | "translated_1e5" => add("*", "*", Within1, far),
+        "translated_5e4" | "translated_1e5" => add(("*", "f32", "*"), Within1, far),
         "scaled_1e-9" => {
             let why = "textbook: SPEC's offset floor of 1e-4 is 1e5 radii at this scale, so every secondary ray is a small sphere far away, where b^2 - 4ac cancels";
-            add("*", "textbook", Acne, why);
-            add("*", "textbook", Within1, why);
+            add(("*", "f32", "textbook"), Acne, why);
+            add(("*", "f32", "textbook"), Within1, why);
         }
         "scaled_1e-15" => {
             let why = "textbook: SPEC's offset floor of 1e-4 puts secondary rays 1e11 radii away, where b^2 - 4ac keeps no digit of r^2 (the robust roots, which pass a sphere behind the ray over before its discriminant, render it)";
-            add("*", "textbook", Acne, why);
-            add("*", "textbook", Within1, why);
+            add(("*", "*", "textbook"), Acne, why);
+            add(("*", "*", "textbook"), Within1, why);
         }
         "translated_1e6" => {
-            add("*", "*", HitMask, far);
-            add("*", "*", Acne, far);
-            add("*", "*", Within1, far);
+            add(("*", "*", "*"), HitMask, far);
+            add(("*", "f32", "*"), Acne, far);
+            add(("*", "*", "*"), Within1, far);
         }
         "limb_k1" => {
             let why = "f32: primary ray directions are rounded to about 2^-24, so rays within 2^-20 r of the limb fall either side (2 of 64 columns)";
-            add("*", "*", HitMask, why);
-            add("*", "*", Within1, why);
+            add(("*", "*", "*"), HitMask, why);
+            add(("*", "*", "*"), Within1, why);
         }
         "grazing_89.9" => {
             let why = "SPEC's offset 1e-4 max(1, |p|) along n: at 0.1 degree above the tangent a few f32 shadow rays by the terminator still hit the sphere they leave";
-            add("*", "*", Acne, why);
+            add(("*", "f32", "*"), Acne, why);
         }
         _ => {}
     }
