@@ -25,9 +25,18 @@ fn describes_paper51() {
         "primary hits        100.00% (262144 of 262144 rays",
         "needs shadows       yes",
         "needs reflections   yes",
+        "precision auto      f32: ",
     ] {
         assert!(text.contains(line), "missing {line:?} in\n{text}");
     }
+}
+
+#[test]
+fn precision_rule_chooses_f64_for_the_walls() {
+    let out = info("scenes/stress/walls_b16.toml");
+    assert!(out.status.success());
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(text.contains("precision auto      f64: "), "{text}");
 }
 
 #[test]

@@ -156,3 +156,33 @@ fn no_xdg_runtime_dir_noise() {
         );
     }
 }
+
+#[test]
+fn precision_with_a_cpu_only_algorithm_or_auto_in_bench_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.png");
+    let out = out.to_str().unwrap();
+    let o = strata(&[
+        "render",
+        SCENE,
+        "-o",
+        out,
+        "--algorithm",
+        "recursive",
+        "--precision",
+        "f64",
+    ]);
+    assert_refused(&o, "--precision f64 applies to --algorithm layered only");
+    assert!(!std::path::Path::new(out).exists());
+    let o = strata(&[
+        "bench",
+        SCENE,
+        "--backend",
+        "cpu",
+        "--precision",
+        "auto",
+        "--renders",
+        "1",
+    ]);
+    assert_refused(&o, "--precision auto means nothing to bench: name f32 or f64");
+}

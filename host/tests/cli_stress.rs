@@ -58,6 +58,8 @@ fn documented_limit_is_marked_and_json_written() {
         "cpu",
         "--intersect",
         "textbook",
+        "--precision",
+        "f32",
         "--json",
         json.to_str().unwrap(),
     ]);
@@ -70,7 +72,7 @@ fn documented_limit_is_marked_and_json_written() {
     assert!(rows.iter().any(|r| r["status"] == "limit"));
     assert!(rows
         .iter()
-        .all(|r| r["backend"] == "cpu" && r["intersect"] == "textbook"));
+        .all(|r| r["backend"] == "cpu" && r["intersect"] == "textbook" && r["precision"] == "f32"));
 }
 
 #[test]
@@ -126,4 +128,31 @@ fn render_intersect_option() {
     assert!(String::from_utf8_lossy(&o.stderr)
         .contains("--intersect textbook applies to --algorithm layered"));
     assert!(!out.exists());
+}
+
+/// The walls' limits are f32's: with `--precision auto` (which chooses f64 for them)
+/// every criterion passes outright, and in f32 they are marked `limit`.
+#[test]
+fn walls_pass_with_precision_auto() {
+    let dir = tempfile::tempdir().unwrap();
+    let case = suite::cases()
+        .into_iter()
+        .find(|c| c.name == "walls_b16")
+        .unwrap();
+    std::fs::write(dir.path().join("walls.toml"), suite::file_text(&case)).unwrap();
+    let d = dir.path().to_str().unwrap();
+    let out = strata(&["stress", d, "--backend", "cpu", "--precision", "auto"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}");
+    assert!(stdout.contains("auto=f64"), "{stdout}");
+    let rows = stdout.lines().filter(|l| l.starts_with("walls")).count();
+    let passed = stdout
+        .lines()
+        .filter(|l| l.starts_with("walls") && l.contains(" pass "))
+        .count();
+    assert!(rows > 0 && passed == rows, "{stdout}");
+    let out = strata(&["stress", d, "--backend", "cpu", "--precision", "f32"]);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}");
+    assert!(stdout.contains(" limit "), "{stdout}");
 }

@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::backend::{BackendKind, Layout, Pipeline};
+use crate::backend::{BackendKind, Layout, Pipeline, Precision};
 
 /// The algorithm of a row.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -28,7 +28,8 @@ pub struct Config {
     /// How the stages are launched: "split" (one launch per stage) or "fused" (one per
     /// bounce); the CPU-only algorithms' own name.
     pub pipeline: String,
-    /// Arithmetic of the stages: "f32", or "f64" for the reference.
+    /// Arithmetic of the stages: "f32", or "f64" for the reference; for a layered row
+    /// the sphere test's (`--precision f32|f64`).
     pub precision: String,
     pub bounces: u32,
     /// What the timed renders read back: "f32" (the linear floats) or "rgb8" (the 8-bit
@@ -92,6 +93,20 @@ impl Config {
     pub fn rgb8(mut self) -> Config {
         self.output = "rgb8".into();
         self
+    }
+
+    /// This layered configuration with the sphere test in `precision` (f32 or f64).
+    pub fn with_precision(mut self, precision: Precision) -> Config {
+        self.precision = precision.name().into();
+        self
+    }
+
+    /// The sphere-test precision of a layered configuration.
+    pub fn precision_kind(&self) -> Precision {
+        match self.precision.as_str() {
+            "f64" => Precision::F64,
+            _ => Precision::F32,
+        }
     }
 
     /// The pipeline of a layered configuration.
@@ -173,6 +188,15 @@ pub fn all(bounces: u32) -> Vec<Config> {
     v.push(
         Config::layered(BackendKind::Cuda, Layout::Naive, bounces).with_pipeline(Pipeline::Fused),
     );
+    // The f64 sphere test (--precision f64): what it costs against the f32 rows above.
+    for (kind, layout) in [
+        (BackendKind::Cpu, Layout::Naive),
+        (BackendKind::Cuda, Layout::Naive),
+        (BackendKind::Cuda, Layout::Bvh),
+        (BackendKind::Wgpu, Layout::Naive),
+    ] {
+        v.push(Config::layered(kind, layout, bounces).with_precision(Precision::F64));
+    }
     v
 }
 
@@ -189,6 +213,9 @@ mod tests {
         assert_eq!(names[4], "cpu/bvh/split/f32/b3");
         assert_eq!(names[5], "cuda/naive/split/f32/b3");
         assert_eq!(names[9], "cuda/naive/split/f32/rgb8/b3");
+        assert!(names.contains(&"cuda/naive/split/f64/b3".to_string()));
+        let f64 = configs.iter().find(|c| c.name() == "cuda/bvh/split/f64/b3");
+        assert_eq!(f64.map(Config::precision_kind), Some(Precision::F64));
         names.sort();
         names.dedup();
         assert_eq!(names.len(), configs.len());

@@ -344,6 +344,7 @@ pub fn run_job(
                 }
                 b.set_pipeline(config.pipeline_kind())
                     .with_context(|| format!("{label}: the pipeline"))?;
+                let gpu = &config.precision_kind().apply(scene, gpu.clone());
                 let rgb8 = config.output == "rgb8";
                 for i in 0..plan.warmup + plan.renders {
                     let t = Instant::now();

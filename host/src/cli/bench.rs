@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use strata::backend::{BackendKind, Layout, Pipeline};
+use strata::backend::{BackendKind, Layout, Pipeline, Precision};
 use strata::bench::config::{self, Algo, Config};
 use strata::bench::peer::{self, PeerSpec};
 use strata::bench::record::{Machine, SceneInfo, Speedup};
@@ -58,6 +58,9 @@ pub struct BenchArgs {
     /// as `render` does when only a PNG is asked for.
     #[arg(long)]
     pub rgb8: bool,
+    /// Sphere-test precisions of the layered rows (repeatable: f32, f64); default: f32.
+    #[arg(long, value_enum)]
+    pub precision: Vec<Precision>,
     /// A named set of configurations instead of --backend/--layout/--algorithm.
     #[arg(long, value_enum)]
     pub configs: Option<ConfigSet>,
@@ -112,9 +115,13 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
             && a.layout.is_empty()
             && a.algorithm.is_empty()
             && a.pipeline.is_empty()
+            && a.precision.is_empty()
             && !a.rgb8)
     {
         return Ok(config::all(bounces));
+    }
+    if a.precision.contains(&Precision::Auto) {
+        anyhow::bail!("--precision auto means nothing to bench: name f32 or f64");
     }
     if a.backend.contains(&BackendKind::Auto) {
         anyhow::bail!("--backend auto means nothing to bench: name cpu, cuda or wgpu");
@@ -164,6 +171,11 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                 } else {
                     a.pipeline.clone()
                 };
+                let precisions = if a.precision.is_empty() {
+                    vec![Precision::F32]
+                } else {
+                    a.precision.clone()
+                };
                 for kind in backends {
                     // The CPU's one sphere loop serves the paper's three layouts.
                     let cpu: Vec<Layout> = match layouts.contains(&Layout::Bvh) {
@@ -180,8 +192,12 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                         let fused = kind != BackendKind::Wgpu && l == Layout::Naive;
                         let pipelines =
                             pipelines.iter().filter(|&&p| p == Pipeline::Split || fused);
-                        for &p in pipelines {
-                            let c = Config::layered(kind, l, bounces).with_pipeline(p);
+                        for (&p, &precision) in pipelines
+                            .flat_map(|p| precisions.iter().map(move |q| (p, q)))
+                        {
+                            let c = Config::layered(kind, l, bounces)
+                                .with_pipeline(p)
+                                .with_precision(precision);
                             if a.rgb8 {
                                 out.push(c.clone().rgb8());
                             }

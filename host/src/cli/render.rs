@@ -140,13 +140,21 @@ pub fn render_progress(
             }
             b.set_pipeline(how.pipeline)?;
             let gpu = how.intersect.apply(GpuScene::new(scene, bounces));
-            let gpu = how.precision.apply(scene, gpu);
+            let precision = how.precision.resolve(scene, bounces);
+            let gpu = precision.apply(scene, gpu);
             let image = if rgb8 {
                 Rendered::Rgb8(b.render_rgb8_progress(&gpu, progress)?.0)
             } else {
                 Rendered::Float(b.render_progress(&gpu, progress)?.0)
             };
-            (image, b.describe())
+            let chosen = match how.precision {
+                Precision::Auto => " (--precision auto)",
+                _ => "",
+            };
+            (
+                image,
+                format!("{}; sphere test {}{chosen}", b.describe(), precision.name()),
+            )
         }
     })
 }
