@@ -177,7 +177,16 @@ fn the_twins_show_their_lower_index() {
     let b = gpu.bvh();
     let twin_hits = (0..48 * 48)
         .map(|i| camera::primary_ray(&gpu.params, i % 48, i / 48))
-        .map(|r| bvh::closest_hit(PRECISION_F32, &r, &b.nodes, &b.spheres, &b.ids, &gpu.spheres))
+        .map(|r| {
+            bvh::closest_hit(
+                PRECISION_F32,
+                &r,
+                &b.nodes,
+                &b.spheres,
+                &b.ids,
+                &gpu.spheres,
+            )
+        })
         .filter(|h| (200..400).contains(&h.sphere))
         .count();
     assert_eq!(twin_hits, 0);

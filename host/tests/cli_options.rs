@@ -184,5 +184,8 @@ fn precision_with_a_cpu_only_algorithm_or_auto_in_bench_is_refused() {
         "--renders",
         "1",
     ]);
-    assert_refused(&o, "--precision auto means nothing to bench: name f32 or f64");
+    assert_refused(
+        &o,
+        "--precision auto means nothing to bench: name f32 or f64",
+    );
 }

@@ -83,7 +83,8 @@ pub unsafe extern "ptx-kernel" fn intersect_naive(
         return;
     }
     let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
-    *hits.add(i as usize) = intersect::closest_hit_by(SphereTest::of(p), &*rays.add(i as usize), spheres);
+    *hits.add(i as usize) =
+        intersect::closest_hit_by(SphereTest::of(p), &*rays.add(i as usize), spheres);
 }
 
 /// The block's threads copy `count` spheres from `src` into shared memory `dst`, strided
@@ -407,7 +408,14 @@ pub unsafe extern "ptx-kernel" fn intersect_bvh(
     let leaf = slice::from_raw_parts(bvh_spheres, n);
     let ids = slice::from_raw_parts(ids, n);
     let all = slice::from_raw_parts(spheres, n);
-    *hits.add(i as usize) = bvh::closest_hit(p.test_precision, &*rays.add(i as usize), nodes, leaf, ids, all);
+    *hits.add(i as usize) = bvh::closest_hit(
+        p.test_precision,
+        &*rays.add(i as usize),
+        nodes,
+        leaf,
+        ids,
+        all,
+    );
 }
 
 /// Shadow masks through the hierarchy (any hit ends a shadow ray's walk).

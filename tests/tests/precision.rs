@@ -38,7 +38,10 @@ backend_test!(f64_renders_the_walls, |b| {
     let auto = walls_within(b, Precision::Auto);
     let f32_after = walls_within(b, Precision::F32);
     eprintln!("walls_b16 within 1/255: f32 {f32_before}, f64 {f64}, auto {auto}");
-    assert!(f32_before < 0.99, "f32 no longer fails on the walls: {f32_before}");
+    assert!(
+        f32_before < 0.99,
+        "f32 no longer fails on the walls: {f32_before}"
+    );
     assert!(f64 >= 0.999, "f64: {f64}");
     assert_eq!(auto, f64, "auto chose f32 for the walls");
     assert_eq!(f32_after, f32_before, "the session kept the f64 pipelines");
@@ -88,7 +91,12 @@ fn auto_takes_f64_for_the_walls_only() {
         assert!(!need.wants_f64(), "{name}: {}", need.describe());
         assert_eq!(Precision::Auto.resolve(&s, s.max_bounces), Precision::F32);
     }
-    for name in ["far_small_1e5", "translated_1e6", "scaled_1e15", "four_mirrors"] {
+    for name in [
+        "far_small_1e5",
+        "translated_1e6",
+        "scaled_1e15",
+        "four_mirrors",
+    ] {
         let s = case_scene(name);
         assert!(!Need::of(&s, s.max_bounces).wants_f64(), "{name}");
     }

@@ -102,14 +102,21 @@ fn every_stage_module_validates() {
 #[test]
 fn f64_modules_need_float64_and_f32_ones_do_not() {
     use naga::valid::Capabilities;
-    for stage in [Stage::Intersect, Stage::Shadows, Stage::IntersectBvh, Stage::ShadowsBvh] {
+    for stage in [
+        Stage::Intersect,
+        Stage::Shadows,
+        Stage::IntersectBvh,
+        Stage::ShadowsBvh,
+    ] {
         let src = module_source(stage, 1, strata_kernels::PRECISION_F64);
         let module = naga::front::wgsl::parse_str(&src).expect("parses");
-        let without = naga::valid::Validator::new(
-            naga::valid::ValidationFlags::all(),
-            Capabilities::empty(),
-        )
-        .validate(&module);
-        assert!(without.is_err(), "{}: f64 module validates without FLOAT64", stage.name());
+        let without =
+            naga::valid::Validator::new(naga::valid::ValidationFlags::all(), Capabilities::empty())
+                .validate(&module);
+        assert!(
+            without.is_err(),
+            "{}: f64 module validates without FLOAT64",
+            stage.name()
+        );
     }
 }

@@ -192,8 +192,8 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                         let fused = kind != BackendKind::Wgpu && l == Layout::Naive;
                         let pipelines =
                             pipelines.iter().filter(|&&p| p == Pipeline::Split || fused);
-                        for (&p, &precision) in pipelines
-                            .flat_map(|p| precisions.iter().map(move |q| (p, q)))
+                        for (&p, &precision) in
+                            pipelines.flat_map(|p| precisions.iter().map(move |q| (p, q)))
                         {
                             let c = Config::layered(kind, l, bounces)
                                 .with_pipeline(p)

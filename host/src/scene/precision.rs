@@ -61,7 +61,11 @@ impl Need {
             let to_cam = cam - s.center;
             let d = to_cam.length();
             let dt = EPS32 * (s.radius * s.radius + d * d) / (2.0 * s.radius.max(d));
-            let offset = 1e-4 * nearest_point(s.center, s.radius, to_cam).abs().max_element().max(1.0);
+            let offset = 1e-4
+                * nearest_point(s.center, s.radius, to_cam)
+                    .abs()
+                    .max_element()
+                    .max(1.0);
             let ratio = dt * carried / offset;
             // `!(<=)` so that a NaN (an overflowing square) counts as needing f64.
             if need.sphere.is_none() || !(ratio <= need.ratio) {

@@ -91,7 +91,14 @@ pub fn primary_hits_in(gpu: &GpuScene) -> PrimaryHits {
     let count_row = |mut counts: Vec<u64>, py: u32| {
         for px in 0..width {
             let ray = primary_ray(&gpu.params, px, py);
-            let hit = closest_hit(gpu.params.test_precision, &ray, &bvh.nodes, &bvh.spheres, &bvh.ids, &gpu.spheres);
+            let hit = closest_hit(
+                gpu.params.test_precision,
+                &ray,
+                &bvh.nodes,
+                &bvh.spheres,
+                &bvh.ids,
+                &gpu.spheres,
+            );
             let slot = if hit.sphere == NO_HIT {
                 n
             } else {

@@ -101,7 +101,13 @@ pub struct Limit {
 }
 
 impl Limit {
-    pub fn applies(&self, backend: &str, precision: &str, intersect: &str, measure: Measure) -> bool {
+    pub fn applies(
+        &self,
+        backend: &str,
+        precision: &str,
+        intersect: &str,
+        measure: Measure,
+    ) -> bool {
         (self.backend == "*" || self.backend == backend)
             && (self.precision == "*" || self.precision == precision)
             && (self.intersect == "*" || self.intersect == intersect)

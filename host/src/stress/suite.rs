@@ -181,13 +181,7 @@ fn four_mirrors() -> Build {
     b
 }
 
-fn limit(
-    backend: &str,
-    precision: &str,
-    intersect: &str,
-    measure: Measure,
-    reason: &str,
-) -> Limit {
+fn limit(backend: &str, precision: &str, intersect: &str, measure: Measure, reason: &str) -> Limit {
     Limit {
         backend: backend.into(),
         precision: precision.into(),
@@ -436,9 +430,8 @@ fn known_limits(name: &str) -> Vec<Limit> {
     let mut out = Vec::new();
     // (backend, precision, intersect): most limits are f32's, and the f64 sphere test
     // (--precision f64) passes those scenes; the rest hold in either precision.
-    let mut add = |(b, p, i): (&str, &str, &str), m: Measure, why: &str| {
-        out.push(limit(b, p, i, m, why))
-    };
+    let mut add =
+        |(b, p, i): (&str, &str, &str), m: Measure, why: &str| out.push(limit(b, p, i, m, why));
     match name {
         "far_small_2e3" | "far_small_4.1e3" => {
             for m in [HitMask, Acne, Within1] {

@@ -268,7 +268,13 @@ pub fn visibility_word(
     let origin = offset_origin(Vec3::from_array(hit.point), Vec3::from_array(hit.normal));
     let mut word = 0u32;
     for (k, light) in lights.iter().take(32).enumerate() {
-        if !occluded(precision, origin, Vec3::from_array(light.position), nodes, spheres) {
+        if !occluded(
+            precision,
+            origin,
+            Vec3::from_array(light.position),
+            nodes,
+            spheres,
+        ) {
             word |= 1 << k;
         }
     }
