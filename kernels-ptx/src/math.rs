@@ -227,12 +227,16 @@ impl DVec3 {
         self.dot(self)
     }
     #[inline(always)]
-    pub fn sub(self, o: DVec3) -> DVec3 {
-        DVec3::new(self.x - o.x, self.y - o.y, self.z - o.z)
-    }
-    #[inline(always)]
     pub fn scale(self, s: f64) -> DVec3 {
         DVec3::new(self.x * s, self.y * s, self.z * s)
+    }
+}
+
+impl Sub for DVec3 {
+    type Output = DVec3;
+    #[inline(always)]
+    fn sub(self, o: DVec3) -> DVec3 {
+        DVec3::new(self.x - o.x, self.y - o.y, self.z - o.z)
     }
 }
 

@@ -349,11 +349,10 @@ pub fn run_job(
                 for i in 0..plan.warmup + plan.renders {
                     let t = Instant::now();
                     let image = if rgb8 {
-                        b.render_rgb8_timed(&gpu)
+                        b.render_rgb8_timed(gpu)
                             .map(|(image, _)| Rendered::Rgb8(image))
                     } else {
-                        b.render_timed(&gpu)
-                            .map(|(image, _)| Rendered::Float(image))
+                        b.render_timed(gpu).map(|(image, _)| Rendered::Float(image))
                     };
                     let elapsed = t.elapsed();
                     let image = image.with_context(|| format!("rendering {label}"))?;

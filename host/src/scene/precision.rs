@@ -67,8 +67,8 @@ impl Need {
                     .max_element()
                     .max(1.0);
             let ratio = dt * carried / offset;
-            // `!(<=)` so that a NaN (an overflowing square) counts as needing f64.
-            if need.sphere.is_none() || !(ratio <= need.ratio) {
+            // A NaN (an overflowing square) counts as needing f64.
+            if need.sphere.is_none() || ratio.is_nan() || ratio > need.ratio {
                 need = Need {
                     sphere: Some(i),
                     dt,
@@ -82,7 +82,7 @@ impl Need {
     }
 
     pub fn wants_f64(&self) -> bool {
-        !(self.ratio < F64_FROM)
+        self.ratio.is_nan() || self.ratio >= F64_FROM
     }
 
     /// The line `strata info` prints.

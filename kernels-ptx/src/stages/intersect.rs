@@ -237,9 +237,7 @@ pub fn hit_from_f64(ray: &Ray, best: Nearest, s: &Sphere) -> Hit {
     let o = DVec3::from_f32(ray.origin);
     let d = DVec3::from_f32(ray.dir);
     let point = o.mul_add(d, best.t as f64);
-    let mut normal = point
-        .sub(DVec3::from_f32(s.center))
-        .scale(1.0 / s.radius as f64);
+    let mut normal = (point - DVec3::from_f32(s.center)).scale(1.0 / s.radius as f64);
     if normal.dot(d) > 0.0 {
         normal = normal.scale(-1.0);
     }
@@ -372,7 +370,7 @@ struct Setup64 {
 
 #[inline(always)]
 fn setup_f64(o: Vec3, d: DVec3, s: &Sphere) -> Setup64 {
-    let f = DVec3::from_f32(o.to_array()).sub(DVec3::from_f32(s.center));
+    let f = DVec3::from_f32(o.to_array()) - DVec3::from_f32(s.center);
     let r = s.radius as f64;
     let r2 = r * r;
     Setup64 {
@@ -456,7 +454,7 @@ pub fn blocks_f64(o: Vec3, d: Vec3, s: &Sphere, dist: f32) -> bool {
 #[inline(always)]
 pub fn sphere_t_textbook_f64(o: Vec3, d: Vec3, s: &Sphere) -> f32 {
     let d = DVec3::from_f32(d.to_array());
-    let f = DVec3::from_f32(o.to_array()).sub(DVec3::from_f32(s.center));
+    let f = DVec3::from_f32(o.to_array()) - DVec3::from_f32(s.center);
     let a = d.dot(d);
     let b = 2.0 * f.dot(d);
     let r = s.radius as f64;
