@@ -496,3 +496,57 @@ fn progress_bar_on_a_terminal() {
     assert!(seen.contains("rendering scenes/paper51.toml"), "{seen:?}");
     assert!(seen.contains('%'), "{seen:?}");
 }
+
+/// `--plan` prints the plan before the render; `--tolerance` cuts deep bounces and says
+/// the bound it guarantees; a bad tolerance is refused by name.
+#[test]
+fn plan_and_tolerance() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("m.png");
+    let o = render(
+        "scenes/mirrors.toml",
+        &png,
+        &["--backend", "cpu", "--bounces", "100", "--plan"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(err.contains("plan layers         63 of 101"), "{err}");
+    assert!(
+        err.contains("63 of 101 layers traced (tolerance 1.961e-3"),
+        "{err}"
+    );
+    let o = render(
+        "scenes/mirrors.toml",
+        &png,
+        &["--backend", "cpu", "--bounces", "100", "--tolerance", "0"],
+    );
+    assert!(
+        stderr(&o).contains("all 101 layers traced (exact)"),
+        "{}",
+        stderr(&o)
+    );
+    for bad in ["--tolerance=-1", "--tolerance=nan", "--tolerance=x"] {
+        let o = render("scenes/single.toml", &png, &[bad]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+        assert!(stderr(&o).contains("--tolerance"), "{}", stderr(&o));
+    }
+    // The reference algorithms trace every bounce on the CPU: the options are refused.
+    for option in [
+        &["--tolerance", "0.1"][..],
+        &["--specialise", "off"],
+        &["--plan"],
+    ] {
+        let mut args = vec!["--algorithm", "recursive"];
+        args.extend_from_slice(option);
+        let o = render("scenes/single.toml", &png, &args);
+        assert_eq!(o.status.code(), Some(1), "{option:?}");
+        assert!(
+            stderr(&o).contains(&format!(
+                "{} applies to --algorithm layered only",
+                option[0]
+            )),
+            "{}",
+            stderr(&o)
+        );
+    }
+}

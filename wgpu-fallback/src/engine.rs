@@ -97,8 +97,12 @@ struct Pipelines {
     intersect: wgpu::ComputePipeline,
     shadows: wgpu::ComputePipeline,
     lighting: wgpu::ComputePipeline,
+    /// lighting.wgsl with the override constant SPECULAR = false: no highlight term, for
+    /// a scene without a sphere of specular > 0 ([`Engine::specialise`]).
+    lighting_nospec: wgpu::ComputePipeline,
     reflect: wgpu::ComputePipeline,
     lerp: wgpu::ComputePipeline,
+    quantize: wgpu::ComputePipeline,
 }
 
 pub struct Engine {
@@ -134,11 +138,16 @@ pub struct Frame {
     hits: wgpu::Buffer,
     mask: wgpu::Buffer,
     staging: wgpu::Buffer,
+    /// The 8-bit image (a word per pixel) and its readback.
+    rgba8: wgpu::Buffer,
+    staging8: wgpu::Buffer,
     camera: wgpu::BindGroup,
     /// One bind group per sphere range (loops.rs), dispatched in order.
     intersect: Vec<wgpu::BindGroup>,
     shadows: Vec<wgpu::BindGroup>,
     reflect: wgpu::BindGroup,
+    /// Whether lighting runs with the highlight term (see [`Engine::specialise`]).
+    specular: bool,
 }
 
 /// One layer of the stack (or the image being unwound): a texel per tile pixel.
@@ -146,6 +155,10 @@ pub struct Layer {
     texels: wgpu::Buffer,
     /// lighting's bind group writing this layer.
     lighting: wgpu::BindGroup,
+    /// lerp's bind group folding this layer into an image (the session's one image, so
+    /// made once), and quantize's reading this layer as the image.
+    lerp: std::cell::RefCell<Option<(wgpu::Buffer, wgpu::BindGroup)>>,
+    quantize: std::cell::OnceCell<wgpu::BindGroup>,
 }
 
 /// Bytes per pixel of each tile buffer.
@@ -154,6 +167,8 @@ struct PixelBytes {
     hit: u64,
     mask: u64,
     texel: u64,
+    /// The 8-bit image and its readback.
+    rgba8: u64,
 }
 
 impl PixelBytes {
@@ -164,11 +179,12 @@ impl PixelBytes {
             // At least a word: wgpu refuses zero-sized bindings (a scene without lights).
             mask: 4 * mask_words.max(1) as u64,
             texel: size_of::<Texel>() as u64,
+            rgba8: 2 * size_of::<u32>() as u64,
         }
     }
-    /// All of a frame's per-pixel bytes with `layers` layers, the image and the readback.
+    /// All of a frame's per-pixel bytes with `layers` layers, the image and the readbacks.
     fn total(&self, layers: u32) -> u64 {
-        self.ray + self.hit + self.mask + self.texel * (layers as u64 + 2)
+        self.ray + self.hit + self.mask + self.texel * (layers as u64 + 2) + self.rgba8
     }
 }
 
@@ -216,6 +232,14 @@ impl Engine {
     #[doc(hidden)]
     pub fn destroy_device_for_test(&self) {
         self.gpu.device.destroy();
+    }
+
+    /// Writes `texels` into the start of `layer`.
+    pub fn write_layer(&self, layer: &Layer, texels: &[Texel]) -> Result<(), WgpuError> {
+        self.gpu
+            .queue
+            .write_buffer(&layer.texels, 0, bytemuck::cast_slice(texels));
+        self.gpu.check("writing a layer")
     }
 
     pub fn limits(&self) -> &wgpu::Limits {
@@ -391,6 +415,8 @@ impl Engine {
         let hits = g.buffer("hits", n * px.hit, storage)?;
         let mask = g.buffer("shadow mask", n * px.mask, storage)?;
         let staging = g.buffer("image readback", n * px.texel, U::MAP_READ | U::COPY_DST)?;
+        let rgba8 = g.buffer("8-bit image", n * 4, U::STORAGE | U::COPY_SRC)?;
+        let staging8 = g.buffer("8-bit image readback", n * 4, U::MAP_READ | U::COPY_DST)?;
         g.queue
             .write_buffer(&sphere_buf, 0, bytemuck::cast_slice(spheres));
         g.queue
@@ -494,10 +520,13 @@ impl Engine {
             hits,
             mask,
             staging,
+            rgba8,
+            staging8,
             camera,
             intersect,
             shadows,
             reflect,
+            specular: true,
         })
     }
 
@@ -526,6 +555,13 @@ impl Engine {
         self.rendered = true;
     }
 
+    /// Chooses the frame's specialised pipelines, before its layers are made: without
+    /// `specular` lighting leaves out the highlight term (exact where no sphere has
+    /// specular > 0: the branch it removes could not be taken).
+    pub fn specialise(&mut self, frame: &mut Frame, specular: bool) {
+        frame.specular = specular;
+    }
+
     pub fn new_layer(&mut self, frame: &Frame) -> Result<Layer, WgpuError> {
         use wgpu::BufferUsages as U;
         let g = &self.gpu;
@@ -536,7 +572,7 @@ impl Engine {
         )?;
         let lighting = bind(
             g,
-            &self.pipelines.lighting,
+            self.pipelines.lighting_for(frame.specular),
             "lighting",
             &[
                 &frame.params_buf,
@@ -548,7 +584,12 @@ impl Engine {
                 &texels,
             ],
         );
-        Ok(Layer { texels, lighting })
+        Ok(Layer {
+            texels,
+            lighting,
+            lerp: Default::default(),
+            quantize: Default::default(),
+        })
     }
 
     /// Points the frame at a tile: the Params every stage of the tile reads.
@@ -593,9 +634,10 @@ impl Engine {
         Ok(())
     }
     pub fn lighting(&mut self, f: &Frame, layer: &Layer) -> Result<(), WgpuError> {
-        self.dispatch(
+        self.dispatch_spec(
             "lighting",
             Stage::Lighting,
+            f.specular,
             &layer.lighting,
             f.params.tile_pixels(),
         )
@@ -610,13 +652,21 @@ impl Engine {
     }
 
     pub fn lerp(&mut self, f: &Frame, image: &Layer, layer: &Layer) -> Result<(), WgpuError> {
-        let group = bind(
-            &self.gpu,
-            &self.pipelines.lerp,
-            "lerp",
-            &[&f.params_buf, &layer.texels, &image.texels],
-        );
-        self.dispatch("lerp", Stage::Lerp, &group, f.params.tile_pixels())
+        let mut cached = layer.lerp.borrow_mut();
+        if cached
+            .as_ref()
+            .is_none_or(|(into, _)| *into != image.texels)
+        {
+            let group = bind(
+                &self.gpu,
+                &self.pipelines.lerp,
+                "lerp",
+                &[&f.params_buf, &layer.texels, &image.texels],
+            );
+            *cached = Some((image.texels.clone(), group));
+        }
+        let (_, group) = cached.as_ref().expect("set above");
+        self.dispatch("lerp", Stage::Lerp, group, f.params.tile_pixels())
     }
 
     pub fn clear(&mut self, _f: &Frame, image: &Layer) -> Result<(), WgpuError> {
@@ -641,6 +691,37 @@ impl Engine {
         })
     }
 
+    /// [`Engine::read_with`] of the 8-bit image: quantised on the device (r, g, b, 255
+    /// per pixel), so a quarter of the bytes come back.
+    pub fn read_rgba8_with<R>(
+        &mut self,
+        f: &Frame,
+        image: &Layer,
+        use_bytes: impl FnOnce(&[u8]) -> R,
+    ) -> Result<R, WgpuError> {
+        let group = image.quantize.get_or_init(|| {
+            bind(
+                &self.gpu,
+                &self.pipelines.quantize,
+                "quantize",
+                &[&f.params_buf, &image.texels, &f.rgba8],
+            )
+        });
+        let pixels = f.params.tile_pixels();
+        self.dispatch("quantize", Stage::Quantize, group, pixels)?;
+        let bytes = pixels as u64 * 4;
+        self.encoder()
+            .copy_buffer_to_buffer(&f.rgba8, 0, &f.staging8, 0, bytes);
+        self.submit("rendering a tile")?;
+        map_read(
+            &self.gpu,
+            &f.staging8,
+            bytes,
+            "8-bit image readback",
+            use_bytes,
+        )
+    }
+
     fn encoder(&mut self) -> &mut wgpu::CommandEncoder {
         let device = &self.gpu.device;
         self.encoder.get_or_insert_with(|| {
@@ -658,6 +739,18 @@ impl Engine {
         group: &wgpu::BindGroup,
         pixels: u32,
     ) -> Result<(), WgpuError> {
+        self.dispatch_spec(label, stage, true, group, pixels)
+    }
+
+    /// [`Engine::dispatch`] of the stage's pipeline specialised for `specular`.
+    fn dispatch_spec(
+        &mut self,
+        label: &'static str,
+        stage: Stage,
+        specular: bool,
+        group: &wgpu::BindGroup,
+        pixels: u32,
+    ) -> Result<(), WgpuError> {
         if self.timer.full() {
             self.submit(label)?;
         }
@@ -671,7 +764,10 @@ impl Engine {
             label: Some(label),
             timestamp_writes: timer.next_pass(label),
         });
-        pass.set_pipeline(p.get(stage));
+        pass.set_pipeline(match stage {
+            Stage::Lighting => p.lighting_for(specular),
+            _ => p.get(stage),
+        });
         pass.set_bind_group(0, group, &[]);
         pass.dispatch_workgroups(x, y, 1);
         Ok(())
@@ -816,7 +912,10 @@ impl Pipelines {
         shared_capacity: u32,
         precision: u32,
     ) -> Result<Self, WgpuError> {
-        let make = |stage: Stage, entry: &str| -> Result<wgpu::ComputePipeline, WgpuError> {
+        let make_with = |stage: Stage,
+                         entry: &str,
+                         constants: &[(&str, f64)]|
+         -> Result<wgpu::ComputePipeline, WgpuError> {
             let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
             let module = gpu
                 .device
@@ -833,7 +932,10 @@ impl Pipelines {
                     layout: None,
                     module: &module,
                     entry_point: Some(entry),
-                    compilation_options: Default::default(),
+                    compilation_options: wgpu::PipelineCompilationOptions {
+                        constants,
+                        ..Default::default()
+                    },
                     cache: None,
                 });
             match pollster::block_on(scope.pop()) {
@@ -844,6 +946,7 @@ impl Pipelines {
                 None => Ok(pipeline),
             }
         };
+        let make = |stage: Stage, entry: &str| make_with(stage, entry, &[]);
         Ok(Pipelines {
             camera: make(Stage::Camera, "camera")?,
             intersect: match layout {
@@ -855,9 +958,18 @@ impl Pipelines {
                 _ => make(Stage::Shadows, "shadows")?,
             },
             lighting: make(Stage::Lighting, "lighting")?,
+            lighting_nospec: make_with(Stage::Lighting, "lighting", &[("SPECULAR", 0.0)])?,
             reflect: make(Stage::Reflect, "reflect")?,
             lerp: make(Stage::Lerp, "lerp")?,
+            quantize: make(Stage::Quantize, "quantize")?,
         })
+    }
+
+    fn lighting_for(&self, specular: bool) -> &wgpu::ComputePipeline {
+        match specular {
+            true => &self.lighting,
+            false => &self.lighting_nospec,
+        }
     }
 
     fn get(&self, stage: Stage) -> &wgpu::ComputePipeline {
@@ -869,6 +981,7 @@ impl Pipelines {
             Stage::Lighting => &self.lighting,
             Stage::Reflect => &self.reflect,
             Stage::Lerp => &self.lerp,
+            Stage::Quantize => &self.quantize,
         }
     }
 }

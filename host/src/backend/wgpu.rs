@@ -4,7 +4,7 @@
 
 use std::time::Duration;
 
-use strata_kernels::Params;
+use strata_kernels::{Params, Texel};
 use strata_wgpu::{Engine, Frame, Layer, Options, WgpuError};
 
 use super::{Backend, Layout};
@@ -71,23 +71,28 @@ impl Backend for WgpuBackend {
     }
 
     fn begin(&mut self, scene: &GpuScene, tile_pixels: u64) -> Result<Frame, WgpuError> {
-        if self.engine.layout() == strata_wgpu::Layout::Bvh {
+        let mut frame = if self.engine.layout() == strata_wgpu::Layout::Bvh {
             let b = scene.bvh();
             let arrays = strata_wgpu::BvhArrays {
                 nodes: &b.nodes,
                 spheres: &b.spheres,
                 ids: &b.ids,
             };
-            return self.engine.begin_bvh(
+            self.engine.begin_bvh(
                 &scene.spheres,
                 &scene.lights,
                 arrays,
                 &scene.params,
                 tile_pixels,
-            );
-        }
+            )?
+        } else {
+            self.engine
+                .begin(&scene.spheres, &scene.lights, &scene.params, tile_pixels)?
+        };
+        // The session's kernels: those of the scene's plan (before any layer is made).
         self.engine
-            .begin(&scene.spheres, &scene.lights, &scene.params, tile_pixels)
+            .specialise(&mut frame, scene.features().specular);
+        Ok(frame)
     }
     fn update(&mut self, frame: &mut Frame, scene: &GpuScene) -> Result<bool, WgpuError> {
         // The frame's bind groups belong to the pipelines of its precision.
@@ -155,7 +160,16 @@ impl Backend for WgpuBackend {
         out: &mut [[u8; 3]],
     ) -> Result<(), WgpuError> {
         self.engine
-            .read_with(frame, image, |texels| super::quantize_rgb(texels, out))
+            .read_rgba8_with(frame, image, |bytes| super::unpack_rgba8(bytes, out))
+    }
+
+    fn write_layer(
+        &mut self,
+        _frame: &mut Frame,
+        layer: &mut Layer,
+        texels: &[Texel],
+    ) -> Result<(), WgpuError> {
+        self.engine.write_layer(layer, texels)
     }
 
     fn device_time(&self) -> Option<Duration> {

@@ -27,6 +27,9 @@ pub enum SweepKind {
     Resolution,
     /// 8 .. 4096 random spheres at the scene's size and bounces.
     Spheres,
+    /// SPD's sphereflake of sizes 1 .. 6 (10 to 597,871 spheres; `--sweep-values` gives
+    /// the sizes) at the scene's size and bounces, under the name "sphereflake".
+    Balls,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
@@ -61,6 +64,14 @@ pub struct BenchArgs {
     /// Sphere-test precisions of the layered rows (repeatable: f32, f64); default: f32.
     #[arg(long, value_enum)]
     pub precision: Vec<Precision>,
+    /// Tolerances of the bounce cut-off of the layered rows (repeatable, or
+    /// comma-separated; 0: exact, the default); each is one more row per configuration.
+    #[arg(long, value_delimiter = ',', value_parser = super::render::tolerance_parser)]
+    pub tolerance: Vec<f64>,
+    /// Kernels of the layered rows: on (specialised for the scene's plan, the default),
+    /// off (the general kernels), or both (repeatable).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    pub specialise: Vec<super::render::Switch>,
     /// A named set of configurations instead of --backend/--layout/--algorithm.
     #[arg(long, value_enum)]
     pub configs: Option<ConfigSet>,
@@ -116,6 +127,8 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
             && a.algorithm.is_empty()
             && a.pipeline.is_empty()
             && a.precision.is_empty()
+            && a.tolerance.is_empty()
+            && a.specialise.is_empty()
             && !a.rgb8)
     {
         return Ok(config::all(bounces));
@@ -198,10 +211,12 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                             let c = Config::layered(kind, l, bounces)
                                 .with_pipeline(p)
                                 .with_precision(precision);
-                            if a.rgb8 {
-                                out.push(c.clone().rgb8());
+                            for c in plan_variants(a, c) {
+                                if a.rgb8 {
+                                    out.push(c.clone().rgb8());
+                                }
+                                out.push(c);
                             }
-                            out.push(c);
                         }
                     }
                 }
@@ -210,6 +225,31 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
     }
     out.dedup();
     Ok(out)
+}
+
+/// `c` at each of `--tolerance` and `--specialise` (by default: exact, specialised).
+fn plan_variants(a: &BenchArgs, c: Config) -> Vec<Config> {
+    let tolerances = if a.tolerance.is_empty() {
+        vec![0.0]
+    } else {
+        a.tolerance.clone()
+    };
+    let kernels = if a.specialise.is_empty() {
+        vec![super::render::Switch::On]
+    } else {
+        a.specialise.clone()
+    };
+    let mut out = Vec::new();
+    for &t in &tolerances {
+        for &k in &kernels {
+            let v = c.clone().with_tolerance(t);
+            out.push(match k {
+                super::render::Switch::On => v,
+                super::render::Switch::Off => v.general(),
+            });
+        }
+    }
+    out
 }
 
 fn ms(s: Option<Summary>) -> String {
@@ -340,6 +380,16 @@ fn jobs_of(
                     progress_total.push(("random-spheres".into(), s, bounces, Some(sweep), false));
                 }
             }
+            SweepKind::Balls => {
+                for size in values(&sweep::BALLS_SIZES.map(u64::from)) {
+                    let s = sweep::balls(size as u32, scene.width, scene.height, bounces);
+                    let sweep = Sweep {
+                        kind: "spheres".into(),
+                        value: s.spheres.len() as u64,
+                    };
+                    progress_total.push(("sphereflake".into(), s, bounces, Some(sweep), false));
+                }
+            }
         }
     }
 }
@@ -449,6 +499,11 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     );
     for &v in &a.sweep_values {
         anyhow::ensure!(v <= 16384, "--sweep-values {v}: at most 16384");
+        let max = strata::scene::balls::MAX_SIZE as u64;
+        anyhow::ensure!(
+            !a.sweep.contains(&SweepKind::Balls) || (1..=max).contains(&v),
+            "--sweep-values {v}: the sphereflake's sizes are 1 ..= {max}"
+        );
     }
     // Load every scene before any work, so a bad file fails at once.
     let mut loaded = Vec::new();

@@ -10,7 +10,6 @@ use anyhow::{bail, Context};
 use serde::{Deserialize, Serialize};
 use strata::backend::{AnyBackend, Layout};
 use strata::image_io::{self, Format, Image, Outputs};
-use strata::scene::gpu::GpuScene;
 
 use super::render::{load_scene, RenderArgs};
 
@@ -85,6 +84,9 @@ pub struct Settings {
     #[serde(default = "f32_name")]
     pub precision: String,
     pub bounces: u32,
+    /// Layers traced after the bounce cut-off (`--tolerance`); 0 in sidecars from before it.
+    #[serde(default)]
+    pub layers: u32,
 }
 
 fn f32_name() -> String {
@@ -140,7 +142,19 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
     };
     b.set_pipeline(a.pipeline)?;
     let precision = a.precision.resolve(&scene, bounces);
-    let gpu = precision.apply(&scene, a.intersect.apply(GpuScene::new(&scene, bounces)));
+    let how = super::render::Layered {
+        layout,
+        pipeline: a.pipeline,
+        intersect: a.intersect,
+        precision: a.precision,
+        tolerance: a.tolerance(),
+        specialise: a.specialised(),
+        print_plan: a.plan,
+    };
+    let gpu = super::render::planned_scene(&scene, bounces, &how);
+    if a.plan {
+        eprint!("{}", super::render::plan_for(&gpu, &b, &how));
+    }
     let band = rows(tile.index, tile.count, scene.height);
     let bar = super::progress::start(
         &format!(
@@ -181,6 +195,7 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
             intersect: a.intersect.name().into(),
             precision: precision.name().into(),
             bounces,
+            layers: gpu.traced_layers(),
         },
         tile: tile.index,
         tiles: tile.count,
