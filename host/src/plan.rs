@@ -151,7 +151,10 @@ impl Plan {
             specular_spheres: scene.spheres.iter().filter(|s| s.specular > 0.0).count(),
             layout: None,
             pipeline: "split".into(),
-            precision: "f32".into(),
+            precision: match scene.params.test_precision {
+                strata_kernels::PRECISION_F64 => "f64 (sphere test)".into(),
+                _ => "f32".into(),
+            },
             accumulate: "stack".into(),
             intersect: match scene.params.intersect {
                 strata_kernels::INTERSECT_TEXTBOOK => "textbook".into(),

@@ -550,3 +550,38 @@ fn plan_and_tolerance() {
         );
     }
 }
+
+/// `--precision auto` on the walls says it chose f64, in the render line and the plan;
+/// on paper51 it keeps f32.
+#[test]
+fn precision_auto_is_said() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("w.png");
+    let o = render(
+        "scenes/stress/walls_b16.toml",
+        &out,
+        &["--backend", "cpu", "--precision", "auto", "--plan"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("plan precision      f64 (sphere test)"),
+        "{err}"
+    );
+    let said = String::from_utf8_lossy(&o.stdout).to_string() + &err;
+    assert!(
+        said.contains("sphere test f64 (--precision auto)"),
+        "{said}"
+    );
+    let o = render(
+        "scenes/single.toml",
+        &out,
+        &["--backend", "cpu", "--precision", "auto", "--plan"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("plan precision      f32"),
+        "{}",
+        stderr(&o)
+    );
+}
