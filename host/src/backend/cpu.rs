@@ -117,6 +117,10 @@ pub struct CpuFrame {
     mask: Vec<u32>,
     /// The scene's hierarchy, for the bvh layout.
     bvh: Option<Arc<Bvh>>,
+    /// `--compact on`: the work list of each bounce after the first (tile pixels in
+    /// increasing order), and the one the stages run over now.
+    lists: Vec<Vec<u32>>,
+    active: Option<usize>,
     /// What the scene's plan needs: the stage functions are monomorphised for it.
     features: Features,
 }
@@ -124,6 +128,58 @@ pub struct CpuFrame {
 impl CpuFrame {
     fn pixels(&self) -> usize {
         self.params.tile_pixels() as usize
+    }
+}
+
+/// Writes to distinct elements of a slice from rayon's threads: the stages over a work
+/// list, whose entries are distinct pixels, write each pixel's own ray, hit, mask and
+/// texel.
+#[derive(Clone, Copy)]
+struct Scatter<T> {
+    ptr: *mut T,
+    len: usize,
+}
+
+// SAFETY: a Scatter only hands out elements through `at`, whose callers write distinct
+// indices from different threads (see there).
+unsafe impl<T: Send> Send for Scatter<T> {}
+unsafe impl<T: Send> Sync for Scatter<T> {}
+
+impl<T> Scatter<T> {
+    fn new(slice: &mut [T]) -> Self {
+        Scatter {
+            ptr: slice.as_mut_ptr(),
+            len: slice.len(),
+        }
+    }
+
+    /// Element `i`, bounds-checked.
+    ///
+    /// # Safety
+    /// No other reference to element `i` may live while the returned one does: callers
+    /// pass each index of a work list (distinct by construction, [`compact_into`]) once.
+    #[allow(clippy::mut_from_ref)]
+    unsafe fn at(&self, i: usize) -> &mut T {
+        assert!(i < self.len, "work list entry {i} past {} pixels", self.len);
+        &mut *self.ptr.add(i)
+    }
+}
+
+/// `next` = the entries of `work` (all of 0..n for None) whose ray is alive, in the
+/// same (increasing) order, so every entry is a distinct pixel.
+fn compact_into(next: &mut Vec<u32>, work: Option<&[u32]>, rays: &[Ray]) {
+    next.clear();
+    match work {
+        None => next.par_extend(
+            (0..rays.len() as u32)
+                .into_par_iter()
+                .filter(|&i| rays[i as usize].alive != 0),
+        ),
+        Some(list) => next.par_extend(
+            list.par_iter()
+                .copied()
+                .filter(|&i| rays[i as usize].alive != 0),
+        ),
     }
 }
 
@@ -154,6 +210,8 @@ impl Backend for CpuBackend {
             hits: try_vec("hits", n, Hit::default())?,
             mask: try_vec("shadow mask", n * scene.params.mask_words as usize, 0)?,
             bvh: self.bvh.then(|| scene.bvh()),
+            lists: Vec::new(),
+            active: None,
             features: scene.features(),
         })
     }
@@ -187,6 +245,23 @@ impl Backend for CpuBackend {
     }
 
     fn intersect(&mut self, f: &mut CpuFrame) -> Result<(), CpuError> {
+        if let Some(k) = f.active {
+            let (spheres, tree, rays) = (&f.spheres, &f.bvh, &f.rays);
+            let mode = SphereTest::of(&f.params);
+            let hits = Scatter::new(&mut f.hits);
+            f.lists[k].par_iter().for_each(|&i| {
+                let (i, ray) = (i as usize, &rays[i as usize]);
+                // SAFETY: the entries of a work list are distinct pixels.
+                let hit = unsafe { hits.at(i) };
+                *hit = match tree {
+                    Some(b) => {
+                        bvh::closest_hit(mode.precision, ray, &b.nodes, &b.spheres, &b.ids, spheres)
+                    }
+                    None => intersect::closest_hit_by(mode, ray, spheres),
+                };
+            });
+            return Ok(());
+        }
         let n = f.pixels();
         let (spheres, mode) = (&f.spheres, SphereTest::of(&f.params));
         let hits = f.hits[..n].par_iter_mut().zip(&f.rays[..n]);
@@ -205,6 +280,23 @@ impl Backend for CpuBackend {
         let (n, words) = (f.pixels(), f.params.mask_words as usize);
         let (spheres, lights, tree) = (&f.spheres, &f.lights, &f.bvh);
         let mode = SphereTest::of(&f.params);
+        if let Some(k) = f.active {
+            let (hits, mask) = (&f.hits, Scatter::new(&mut f.mask));
+            f.lists[k].par_iter().for_each(|&i| {
+                let (i, hit) = (i as usize, &hits[i as usize]);
+                for (w, chunk) in lights.chunks(32).enumerate().take(words) {
+                    // SAFETY: distinct pixels own distinct mask words.
+                    let word = unsafe { mask.at(i * words + w) };
+                    *word = match tree {
+                        Some(b) => {
+                            bvh::visibility_word(mode.precision, hit, &b.nodes, &b.spheres, chunk)
+                        }
+                        None => shadows::visibility_word_by(mode, hit, spheres, chunk),
+                    };
+                }
+            });
+            return Ok(());
+        }
         f.mask[..n * words]
             .par_chunks_mut(words)
             .zip(&f.hits[..n])
@@ -226,6 +318,21 @@ impl Backend for CpuBackend {
         let (spheres, lights, rays, hits, mask) =
             (&f.spheres, &f.lights, &f.rays, &f.hits, &f.mask);
         let specular = f.features.specular;
+        if let Some(k) = f.active {
+            let texels = Scatter::new(layer);
+            f.lists[k].par_iter().for_each(|&i| {
+                let i = i as usize;
+                let m = &mask[i * words..(i + 1) * words];
+                let (ray, hit) = (&rays[i], &hits[i]);
+                // SAFETY: the entries of a work list are distinct pixels.
+                let texel = unsafe { texels.at(i) };
+                *texel = match specular {
+                    true => lighting::shade_spec::<true>(&p, ray, hit, spheres, lights, m),
+                    false => lighting::shade_spec::<false>(&p, ray, hit, spheres, lights, m),
+                };
+            });
+            return Ok(());
+        }
         layer[..n]
             .par_iter_mut()
             .enumerate()
@@ -243,6 +350,15 @@ impl Backend for CpuBackend {
     fn reflect(&mut self, f: &mut CpuFrame) -> Result<(), CpuError> {
         let n = f.pixels();
         let spheres = &f.spheres;
+        if let Some(k) = f.active {
+            let (hits, rays) = (&f.hits, Scatter::new(&mut f.rays));
+            f.lists[k].par_iter().for_each(|&i| {
+                // SAFETY: the entries of a work list are distinct pixels.
+                let ray = unsafe { rays.at(i as usize) };
+                *ray = reflect::bounce(ray, &hits[i as usize], spheres);
+            });
+            return Ok(());
+        }
         f.rays[..n]
             .par_iter_mut()
             .zip(&f.hits[..n])
@@ -253,6 +369,18 @@ impl Backend for CpuBackend {
     fn fused_bounce(&mut self, f: &mut CpuFrame, layer: &mut Vec<Texel>) -> Result<(), CpuError> {
         let (p, n) = (f.params, f.pixels());
         let (spheres, lights, specular) = (&f.spheres, &f.lights, f.features.specular);
+        if let Some(k) = f.active {
+            let (rays, texels) = (Scatter::new(&mut f.rays), Scatter::new(layer));
+            f.lists[k].par_iter().for_each(|&i| {
+                // SAFETY: the entries of a work list are distinct pixels.
+                let (ray, t) = unsafe { (rays.at(i as usize), texels.at(i as usize)) };
+                *t = match specular {
+                    true => fused::bounce_spec::<true>(&p, ray, spheres, lights),
+                    false => fused::bounce_spec::<false>(&p, ray, spheres, lights),
+                };
+            });
+            return Ok(());
+        }
         f.rays[..n]
             .par_iter_mut()
             .zip(&mut layer[..n])
@@ -272,6 +400,15 @@ impl Backend for CpuBackend {
         layer: &Vec<Texel>,
     ) -> Result<(), CpuError> {
         let n = f.pixels();
+        if let Some(k) = f.active {
+            let px = Scatter::new(image);
+            f.lists[k].par_iter().for_each(|&i| {
+                // SAFETY: the entries of a work list are distinct pixels.
+                let px = unsafe { px.at(i as usize) };
+                *px = lerp::lerp(*px, layer[i as usize]);
+            });
+            return Ok(());
+        }
         image[..n]
             .par_iter_mut()
             .zip(&layer[..n])
@@ -281,6 +418,40 @@ impl Backend for CpuBackend {
 
     fn clear(&mut self, _f: &mut CpuFrame, image: &mut Vec<Texel>) -> Result<(), CpuError> {
         image.fill([0.0; 4]);
+        Ok(())
+    }
+
+    fn open_lists(&mut self, f: &mut CpuFrame, lists: usize) -> Result<(), CpuError> {
+        let n = f.rays.len();
+        f.lists.clear();
+        for _ in 0..lists {
+            // Sized for the whole tile now, so no frame allocates (the plan counted it).
+            let mut list = Vec::new();
+            list.try_reserve_exact(n)
+                .map_err(|_| CpuError::Allocation {
+                    what: "work list",
+                    bytes: 4 * n as u64,
+                })?;
+            f.lists.push(list);
+        }
+        Ok(())
+    }
+
+    fn use_list(&mut self, f: &mut CpuFrame, list: Option<usize>) -> Result<(), CpuError> {
+        assert!(
+            list.is_none_or(|k| k < f.lists.len()),
+            "no work list {list:?}"
+        );
+        f.active = list;
+        Ok(())
+    }
+
+    fn compact(&mut self, f: &mut CpuFrame, list: usize) -> Result<(), CpuError> {
+        let n = f.pixels();
+        let mut next = std::mem::take(&mut f.lists[list]);
+        let work = f.active.map(|k| f.lists[k].as_slice());
+        compact_into(&mut next, work, &f.rays[..n]);
+        f.lists[list] = next;
         Ok(())
     }
 
@@ -312,5 +483,52 @@ impl Backend for CpuBackend {
     ) -> Result<(), CpuError> {
         layer[..texels.len()].copy_from_slice(texels);
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::gpu::GpuScene;
+
+    /// After each bounce the next work list holds exactly the pixels whose ray is alive,
+    /// in increasing order (the Scatter writes rely on it), and each list is a subset of
+    /// the one before.
+    #[test]
+    fn lists_hold_exactly_the_live_rays() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/matte.toml");
+        let mut scene = crate::scene::load(std::path::Path::new(path)).unwrap();
+        (scene.width, scene.height) = (64, 48);
+        let gpu = GpuScene::new(&scene, 4);
+        let mut b = CpuBackend::default();
+        let n = 64 * 48;
+        let mut f = b.begin(&gpu, n).unwrap();
+        b.open_lists(&mut f, 4).unwrap();
+        let mut layer = b.new_layer(&f).unwrap();
+        b.set_tile(&mut f, &gpu.params).unwrap();
+        b.camera(&mut f).unwrap();
+        let mut before: Vec<u32> = (0..n as u32).collect();
+        for bounce in 0..4usize {
+            b.use_list(&mut f, bounce.checked_sub(1)).unwrap();
+            b.intersect(&mut f).unwrap();
+            b.shadows(&mut f).unwrap();
+            b.lighting(&mut f, &mut layer).unwrap();
+            b.reflect(&mut f).unwrap();
+            b.compact(&mut f, bounce).unwrap();
+            let live: Vec<u32> = before
+                .iter()
+                .copied()
+                .filter(|&i| f.rays[i as usize].alive != 0)
+                .collect();
+            assert_eq!(f.lists[bounce], live, "list after bounce {bounce}");
+            before = live;
+        }
+        // Mostly matte: few rays live past the first hit.
+        assert!(
+            f.lists[0].len() < n as usize / 4,
+            "{} live",
+            f.lists[0].len()
+        );
+        assert!(!f.lists[0].is_empty());
     }
 }

@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use strata::backend::{BackendKind, Layout, Pipeline, Precision};
+use strata::backend::{BackendKind, Compact, Layout, Pipeline, Precision};
 use strata::bench::config::{self, Algo, Config};
 use strata::bench::peer::{self, PeerSpec};
 use strata::bench::record::{Machine, SceneInfo, Speedup};
@@ -57,6 +57,10 @@ pub struct BenchArgs {
     /// Pipelines of the layered rows (repeatable); default: split.
     #[arg(long, value_enum)]
     pub pipeline: Vec<Pipeline>,
+    /// Compaction of the layered rows (repeatable: `--compact off --compact on` times
+    /// both); default: off.
+    #[arg(long, value_enum)]
+    pub compact: Vec<Compact>,
     /// Also time each layered row reading back the 8-bit image (quantised on the device),
     /// as `render` does when only a PNG is asked for.
     #[arg(long)]
@@ -127,6 +131,7 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
             && a.algorithm.is_empty()
             && a.pipeline.is_empty()
             && a.precision.is_empty()
+            && a.compact.is_empty()
             && a.tolerance.is_empty()
             && a.specialise.is_empty()
             && !a.rgb8)
@@ -163,6 +168,12 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
         }
         _ => {}
     }
+    if let (false, Some(&compact)) = (layered, a.compact.first()) {
+        anyhow::bail!(
+            "--compact {} applies to --algorithm layered only",
+            compact.name()
+        );
+    }
     let mut out = vec![Config::recursive(bounces)];
     for algo in algorithms {
         match algo {
@@ -189,6 +200,11 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                 } else {
                     a.precision.clone()
                 };
+                let compacts = if a.compact.is_empty() {
+                    vec![Compact::Off]
+                } else {
+                    a.compact.clone()
+                };
                 for kind in backends {
                     // The CPU's one sphere loop serves the paper's three layouts.
                     let cpu: Vec<Layout> = match layouts.contains(&Layout::Bvh) {
@@ -211,7 +227,9 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                             let c = Config::layered(kind, l, bounces)
                                 .with_pipeline(p)
                                 .with_precision(precision);
-                            for c in plan_variants(a, c) {
+                            for c in plan_variants(a, c).into_iter().flat_map(|c| {
+                                compacts.iter().map(move |&x| c.clone().with_compact(x))
+                            }) {
                                 if a.rgb8 {
                                     out.push(c.clone().rgb8());
                                 }

@@ -141,6 +141,8 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
         l => l,
     };
     b.set_pipeline(a.pipeline)?;
+    // Compaction leaves every pixel as it is: tiles with and without it join.
+    b.set_compact(a.compact);
     let precision = a.precision.resolve(&scene, bounces);
     let how = super::render::Layered {
         layout,
@@ -150,6 +152,7 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
         tolerance: a.tolerance(),
         specialise: a.specialised(),
         print_plan: a.plan,
+        compact: a.compact,
     };
     let gpu = super::render::planned_scene(&scene, bounces, &how);
     if a.plan {

@@ -1,7 +1,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use strata::backend::{AnyBackend, BackendKind, Intersect, Layout, Pipeline, Precision};
+use strata::backend::{AnyBackend, BackendKind, Compact, Intersect, Layout, Pipeline, Precision};
 use strata::image_io::{Format, Outputs, Rendered};
 use strata::scene::{self, gpu::GpuScene, Scene, MAX_BOUNCES};
 
@@ -47,6 +47,11 @@ pub struct RenderArgs {
     /// info` prints).
     #[arg(long, value_enum, default_value_t = Precision::F32)]
     pub precision: Precision,
+    /// Trace only the live rays (on: after each bounce the rays that missed or met a
+    /// matte sphere leave a work list kept on the device; the image is the same bit for
+    /// bit).
+    #[arg(long, value_enum, default_value_t = Compact::Off)]
+    pub compact: Compact,
     /// Override the scene's max_bounces.
     #[arg(long, value_parser = bounces_parser())]
     pub bounces: Option<u32>,
@@ -155,6 +160,7 @@ pub struct Layered {
     pub pipeline: Pipeline,
     pub intersect: Intersect,
     pub precision: Precision,
+    pub compact: Compact,
     pub tolerance: f64,
     pub specialise: bool,
     /// Print the plan on stderr first.
@@ -171,6 +177,7 @@ impl Default for Layered {
             tolerance: 0.0,
             specialise: true,
             print_plan: false,
+            compact: Compact::Off,
         }
     }
 }
@@ -225,6 +232,12 @@ pub fn render_progress(
             how.precision.name()
         );
     }
+    if algorithm != Algorithm::Layered && how.compact != Compact::Off {
+        anyhow::bail!(
+            "--compact {} applies to --algorithm layered only",
+            how.compact.name()
+        );
+    }
     super::options::check(algorithm, backend, &[])?;
     Ok(match algorithm {
         Algorithm::Recursive => (
@@ -245,6 +258,7 @@ pub fn render_progress(
                 eprintln!("strata: {chose}");
             }
             b.set_pipeline(how.pipeline)?;
+            b.set_compact(how.compact);
             let gpu = planned_scene(scene, bounces, &how);
             let precision = how.precision.resolve(scene, bounces);
             let plan = plan_for(&gpu, &b, &how);
@@ -314,6 +328,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
             pipeline: a.pipeline,
             intersect: a.intersect,
             precision: a.precision,
+            compact: a.compact,
             tolerance: a.tolerance(),
             specialise: a.specialised(),
             print_plan: a.plan,
