@@ -187,3 +187,36 @@ fn compact_with_a_cpu_only_algorithm_is_refused_by_render_and_bench() {
     ]);
     assert_refused(&o, expected);
 }
+
+#[test]
+fn precision_with_a_cpu_only_algorithm_or_auto_in_bench_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("x.png");
+    let out = out.to_str().unwrap();
+    let o = strata(&[
+        "render",
+        SCENE,
+        "-o",
+        out,
+        "--algorithm",
+        "recursive",
+        "--precision",
+        "f64",
+    ]);
+    assert_refused(&o, "--precision f64 applies to --algorithm layered only");
+    assert!(!std::path::Path::new(out).exists());
+    let o = strata(&[
+        "bench",
+        SCENE,
+        "--backend",
+        "cpu",
+        "--precision",
+        "auto",
+        "--renders",
+        "1",
+    ]);
+    assert_refused(
+        &o,
+        "--precision auto means nothing to bench: name f32 or f64",
+    );
+}

@@ -95,7 +95,11 @@ impl Backend for WgpuBackend {
         Ok(frame)
     }
     fn update(&mut self, frame: &mut Frame, scene: &GpuScene) -> Result<bool, WgpuError> {
-        if self.engine.layout() == strata_wgpu::Layout::Bvh {
+        // The frame's bind groups belong to the pipelines of its precision.
+        let precision = scene.params.test_precision;
+        if self.engine.layout() == strata_wgpu::Layout::Bvh
+            || !self.engine.serves_precision(frame, precision)
+        {
             return Ok(false);
         }
         self.engine.update(frame, &scene.spheres, &scene.lights)?;

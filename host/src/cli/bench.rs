@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use strata::backend::{Accumulate, BackendKind, Compact, Layout, Pipeline};
+use strata::backend::{Accumulate, BackendKind, Compact, Layout, Pipeline, Precision};
 use strata::bench::config::{self, Algo, Config};
 use strata::bench::peer::{self, PeerSpec};
 use strata::bench::record::{Machine, SceneInfo, Speedup};
@@ -69,6 +69,9 @@ pub struct BenchArgs {
     /// as `render` does when only a PNG is asked for.
     #[arg(long)]
     pub rgb8: bool,
+    /// Sphere-test precisions of the layered rows (repeatable: f32, f64); default: f32.
+    #[arg(long, value_enum)]
+    pub precision: Vec<Precision>,
     /// Tolerances of the bounce cut-off of the layered rows (repeatable, or
     /// comma-separated; 0: exact, the default); each is one more row per configuration.
     #[arg(long, value_delimiter = ',', value_parser = super::render::tolerance_parser)]
@@ -132,6 +135,7 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
             && a.algorithm.is_empty()
             && a.pipeline.is_empty()
             && a.accumulate.is_empty()
+            && a.precision.is_empty()
             && a.compact.is_empty()
             && a.tolerance.is_empty()
             && a.specialise.is_empty()
@@ -141,6 +145,9 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
     }
     if a.accumulate.contains(&Accumulate::Auto) {
         anyhow::bail!("--accumulate auto means nothing to bench: name stack or forward");
+    }
+    if a.precision.contains(&Precision::Auto) {
+        anyhow::bail!("--precision auto means nothing to bench: name f32 or f64");
     }
     if a.backend.contains(&BackendKind::Auto) {
         anyhow::bail!("--backend auto means nothing to bench: name cpu, cuda or wgpu");
@@ -201,6 +208,11 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                 } else {
                     a.pipeline.clone()
                 };
+                let precisions = if a.precision.is_empty() {
+                    vec![Precision::F32]
+                } else {
+                    a.precision.clone()
+                };
                 let compacts = if a.compact.is_empty() {
                     vec![Compact::Off]
                 } else {
@@ -226,10 +238,13 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                             Pipeline::Fused => fused,
                             Pipeline::Mega => mega,
                         });
-                        for &p in pipelines {
+                        for (&p, &precision) in
+                            pipelines.flat_map(|p| precisions.iter().map(move |q| (p, q)))
+                        {
                             for &acc in &accumulates {
                                 let c = Config::layered(kind, l, bounces)
                                     .with_pipeline(p)
+                                    .with_precision(precision)
                                     .with_accumulate(acc);
                                 for c in plan_variants(a, c).into_iter().flat_map(|c| {
                                     compacts.iter().map(move |&x| c.clone().with_compact(x))

@@ -80,6 +80,9 @@ pub struct Settings {
     pub layout: String,
     pub pipeline: String,
     pub intersect: String,
+    /// The resolved `--precision` (f32 or f64); absent in sidecars written before it.
+    #[serde(default = "f32_name")]
+    pub precision: String,
     pub bounces: u32,
     /// `--accumulate` as rendered (stack or forward); sidecars from before it was
     /// recorded were rendered with the stack.
@@ -92,6 +95,10 @@ pub struct Settings {
 
 fn stack() -> String {
     "stack".into()
+}
+
+fn f32_name() -> String {
+    "f32".into()
 }
 
 /// Where a tile's sidecar lives: the tile's file name with `.json` appended.
@@ -146,10 +153,12 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
     b.set_accumulate(accumulate);
     // Compaction leaves every pixel as it is: tiles with and without it join.
     b.set_compact(a.compact);
+    let precision = a.precision.resolve(&scene, bounces);
     let how = super::render::Layered {
         layout,
         pipeline: a.pipeline,
         intersect: a.intersect,
+        precision: a.precision,
         tolerance: a.tolerance(),
         specialise: a.specialised(),
         print_plan: a.plan,
@@ -199,6 +208,7 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
             layout: layout.name().into(),
             pipeline: a.pipeline.name().into(),
             intersect: a.intersect.name().into(),
+            precision: precision.name().into(),
             bounces,
             accumulate: b
                 .accumulate_chosen()

@@ -1,7 +1,9 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use strata::backend::{Accumulate, AnyBackend, BackendKind, Compact, Intersect, Layout, Pipeline};
+use strata::backend::{
+    Accumulate, AnyBackend, BackendKind, Compact, Intersect, Layout, Pipeline, Precision,
+};
 use strata::image_io::{Format, Outputs, Rendered};
 use strata::scene::{self, gpu::GpuScene, Scene, MAX_BOUNCES};
 
@@ -48,6 +50,11 @@ pub struct RenderArgs {
     /// How the layered stages find sphere roots (textbook: the naive quadratic, to compare).
     #[arg(long, value_enum, default_value_t = Intersect::Robust)]
     pub intersect: Intersect,
+    /// The layered stages' sphere-test arithmetic (f64: the test and hit record widened
+    /// from the f32 buffers; auto: f64 where the scene needs it, by the rule `strata
+    /// info` prints).
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    pub precision: Precision,
     /// Trace only the live rays (on: after each bounce the rays that missed or met a
     /// matte sphere leave a work list kept on the device; the image is the same bit for
     /// bit).
@@ -160,6 +167,7 @@ pub struct Layered {
     pub layout: Layout,
     pub pipeline: Pipeline,
     pub intersect: Intersect,
+    pub precision: Precision,
     pub compact: Compact,
     pub tolerance: f64,
     pub specialise: bool,
@@ -176,6 +184,7 @@ impl Default for Layered {
             layout: Layout::default(),
             pipeline: Pipeline::default(),
             intersect: Intersect::default(),
+            precision: Precision::default(),
             tolerance: 0.0,
             specialise: true,
             print_plan: false,
@@ -193,7 +202,7 @@ pub fn planned_scene(scene: &Scene, bounces: u32, how: &Layered) -> GpuScene {
         .apply(GpuScene::new(scene, bounces))
         .with_tolerance(how.tolerance);
     gpu.specialise = how.specialise;
-    gpu
+    how.precision.apply(scene, gpu)
 }
 
 /// The plan of `gpu` on the opened backend `b` with `how`'s options.
@@ -271,6 +280,12 @@ pub fn render_progress(
             how.intersect.name()
         );
     }
+    if algorithm != Algorithm::Layered && how.precision != Precision::F32 {
+        anyhow::bail!(
+            "--precision {} applies to --algorithm layered only",
+            how.precision.name()
+        );
+    }
     if algorithm != Algorithm::Layered && how.compact != Compact::Off {
         anyhow::bail!(
             "--compact {} applies to --algorithm layered only",
@@ -300,6 +315,7 @@ pub fn render_progress(
             b.set_accumulate(how.accumulate);
             b.set_compact(how.compact);
             let gpu = planned_scene(scene, bounces, &how);
+            let precision = how.precision.resolve(scene, bounces);
             let plan = plan_for(&gpu, &b, &how);
             if how.print_plan {
                 eprint!("{plan}");
@@ -310,7 +326,15 @@ pub fn render_progress(
                 Rendered::Float(b.render_progress(&gpu, progress)?.0)
             };
             say_accumulate(&b, how.say_memory);
-            (image, b.describe(), Some(plan.cut_summary()))
+            let chosen = match how.precision {
+                Precision::Auto => " (--precision auto)",
+                _ => "",
+            };
+            (
+                image,
+                format!("{}; sphere test {}{chosen}", b.describe(), precision.name()),
+                Some(plan.cut_summary()),
+            )
         }
     })
 }
@@ -365,6 +389,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
             intersect: a.intersect,
             accumulate,
             say_memory: a.accumulate.is_some(),
+            precision: a.precision,
             compact: a.compact,
             tolerance: a.tolerance(),
             specialise: a.specialised(),
