@@ -97,8 +97,11 @@ impl Cut {
             .fold(0.0, f64::max);
         let radiance_max = radiance_bound(&scene.params, &scene.spheres, &scene.lights);
         let bound = |layers: u32| alpha_max.powi(layers as i32) * radiance_max;
+        // Exactly nothing only from a zero factor: alpha_max^L underflowing f64 is not 0,
+        // and what f32 then makes of those layers need not be either.
+        let nothing = alpha_max == 0.0 || radiance_max == 0.0;
         let layers = (1..max_layers)
-            .find(|&l| bound(l) == 0.0 || bound(l) < tolerance)
+            .find(|&l| nothing || bound(l) < tolerance)
             .unwrap_or(max_layers);
         Cut {
             layers,
@@ -333,6 +336,10 @@ mod tests {
         // Every alpha 0: one layer, exact even at tolerance 0.
         let matte = Cut::of(&scene(0.0, 1.0, 1, 5), 0.0);
         assert_eq!((matte.layers, matte.bound), (1, 0.0));
+        // Tolerance 0 deep enough that alpha^L underflows f64: still every layer.
+        let deep = Cut::of(&scene(0.3, 1.0, 1, 1024), 0.0);
+        assert_eq!(0.3f64.powi(1000), 0.0);
+        assert_eq!(deep.layers, 1025);
     }
 
     #[test]
