@@ -3,6 +3,7 @@ pub mod check;
 pub mod compare;
 pub mod devices;
 pub mod export;
+pub mod frames;
 pub mod info;
 pub mod jobs;
 pub mod options;

@@ -53,6 +53,11 @@ pub struct RenderArgs {
     /// them (docs/jobs.md).
     #[arg(long, value_name = "I/N", value_parser = super::jobs::parse_tile)]
     pub tile: Option<super::jobs::Tile>,
+    /// Render frames A through B (both included; K alone is K..K) of the scene's camera
+    /// path ([[camera.key]], docs/spec.md), one file per frame: -o and --float-out name
+    /// them with one %d or %0Nd (out_%04d.png); docs/jobs.md.
+    #[arg(long, value_name = "A..B", value_parser = super::frames::parse_frames)]
+    pub frames: Option<super::frames::Frames>,
 }
 
 /// `--bounces`: a count in SPEC's range, so clap's message states that range.
@@ -139,6 +144,9 @@ pub fn render_progress(
 }
 
 pub fn run(a: RenderArgs) -> anyhow::Result<()> {
+    if let Some(frames) = a.frames {
+        return super::frames::render_frames(&a, frames);
+    }
     if let Some(tile) = a.tile {
         return super::jobs::render_tile(&a, tile);
     }

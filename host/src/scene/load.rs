@@ -9,8 +9,9 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 use super::locate::{key_at, line_col};
+use super::path::CameraPath;
 use super::raw::RawScene;
-use super::validate::validate;
+use super::validate::{validate, validate_with_path};
 use super::Scene;
 
 #[derive(Debug, thiserror::Error)]
@@ -78,6 +79,17 @@ pub fn load(path: &Path) -> Result<Scene, SceneError> {
 pub fn parse(text: &str, name: &str) -> Result<Scene, SceneError> {
     let raw: RawScene = toml::from_str(text).map_err(|e| toml_error(text, name, &e))?;
     validate(&raw, name)
+}
+
+/// [`load`], with the scene's camera path (empty when it has no `[[camera.key]]`).
+pub fn load_with_path(path: &Path) -> Result<(Scene, CameraPath), SceneError> {
+    let text = std::fs::read_to_string(path).map_err(|error| SceneError::Read {
+        path: path.to_path_buf(),
+        error,
+    })?;
+    let name = path.display().to_string();
+    let raw: RawScene = toml::from_str(&text).map_err(|e| toml_error(&text, &name, &e))?;
+    validate_with_path(&raw, &name)
 }
 
 /// Turns toml's error (a message and a span) into one that names the key.

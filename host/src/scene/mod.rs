@@ -7,6 +7,7 @@ pub mod gpu;
 pub mod load;
 mod locate;
 pub mod paper51;
+pub mod path;
 pub mod random;
 mod raw;
 pub mod stats;
@@ -15,5 +16,5 @@ mod validate;
 pub mod write;
 
 pub use camera::CameraBasis;
-pub use load::{load, parse, SceneError};
+pub use load::{load, load_with_path, parse, SceneError};
 pub use types::*;

@@ -32,6 +32,19 @@ pub struct RawCamera {
     pub look_at: Vec<f64>,
     pub up: Vec<f64>,
     pub fov_y_deg: f64,
+    /// `[[camera.key]]`: the camera path of `strata render --frames` (docs/spec.md).
+    #[serde(default)]
+    pub key: Vec<RawCameraKey>,
+}
+
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawCameraKey {
+    pub frame: i64,
+    pub position: Vec<f64>,
+    pub look_at: Vec<f64>,
+    pub up: Option<Vec<f64>>,
+    pub fov_y_deg: Option<f64>,
 }
 
 #[derive(Debug, Deserialize)]

@@ -10,6 +10,7 @@
 
 use glam::DVec3;
 
+use super::path::{CameraKey, CameraPath};
 use super::raw::{RawLight, RawScene, RawSphere};
 use super::{
     Camera, Light, Scene, SceneError, Sphere, DEFAULT_AMBIENT, DEFAULT_SHININESS, MAX_BOUNCES,
@@ -27,10 +28,16 @@ const MIN_UP_SINE: f64 = 1e-6;
 type Result<T> = std::result::Result<T, SceneError>;
 
 pub fn validate(raw: &RawScene, file: &str) -> Result<Scene> {
+    validate_with_path(raw, file).map(|(scene, _)| scene)
+}
+
+/// [`validate`], with the scene's camera path (`[[camera.key]]`, checked after `[camera]`).
+pub fn validate_with_path(raw: &RawScene, file: &str) -> Result<(Scene, CameraPath)> {
     let v = Validator { file };
     let width = v.side("image.width", raw.image.width)?;
     let height = v.side("image.height", raw.image.height)?;
     let camera = v.camera(raw)?;
+    let path = v.camera_path(raw, &camera)?;
     let r = &raw.render;
     let max_bounces = v.int_in("render.max_bounces", r.max_bounces, 0, MAX_BOUNCES)?;
     let background = match &r.background {
@@ -56,7 +63,7 @@ pub fn validate(raw: &RawScene, file: &str) -> Result<Scene> {
         .enumerate()
         .map(|(i, s)| v.sphere(i, s))
         .collect::<Result<Vec<_>>>()?;
-    Ok(Scene {
+    let scene = Scene {
         width,
         height,
         camera,
@@ -65,7 +72,21 @@ pub fn validate(raw: &RawScene, file: &str) -> Result<Scene> {
         ambient,
         lights,
         spheres,
-    })
+    };
+    Ok((scene, path))
+}
+
+/// The interpolated camera of a frame checked by the rules of `[camera]`, its keys named
+/// `prefix.position` and so on (a path's keys can be valid and a frame between them not:
+/// `up` turning through the view direction).
+pub fn check_camera(file: &str, prefix: &str, c: &Camera) -> Result<Camera> {
+    Validator { file }.camera_at(
+        prefix,
+        &c.position.to_array(),
+        &c.look_at.to_array(),
+        &c.up.to_array(),
+        c.fov_y_deg,
+    )
 }
 
 struct Validator<'a> {
@@ -182,21 +203,34 @@ impl Validator<'_> {
 
     fn camera(&self, raw: &RawScene) -> Result<Camera> {
         let c = &raw.camera;
-        let position = self.position("camera.position", &c.position)?;
-        let look_at = self.vec3("camera.look_at", &c.look_at)?;
-        let up = self.vec3("camera.up", &c.up)?;
-        let fov = self.scalar("camera.fov_y_deg", c.fov_y_deg)?;
+        self.camera_at("camera", &c.position, &c.look_at, &c.up, c.fov_y_deg)
+    }
+
+    /// The rules of `[camera]` for the camera whose keys are under `prefix`.
+    fn camera_at(
+        &self,
+        prefix: &str,
+        position: &[f64],
+        look_at: &[f64],
+        up: &[f64],
+        fov: f64,
+    ) -> Result<Camera> {
+        let key = |k: &str| format!("{prefix}.{k}");
+        let position = self.position(&key("position"), position)?;
+        let look_at = self.vec3(&key("look_at"), look_at)?;
+        let up = self.vec3(&key("up"), up)?;
+        let fov = self.scalar(&key("fov_y_deg"), fov)?;
         if position == look_at {
             return Err(self.err(
-                "camera.look_at",
+                &key("look_at"),
                 Some(show3(look_at)),
-                "must differ from camera.position (no view direction)",
+                &format!("must differ from {} (no view direction)", key("position")),
             ));
         }
         let f = (look_at - position).normalize();
         if up == DVec3::ZERO || f.cross(up.normalize()).length() < MIN_UP_SINE {
             return Err(self.err(
-                "camera.up",
+                &key("up"),
                 Some(show3(up)),
                 &format!(
                     "must not be parallel to look_at - position ({})",
@@ -206,7 +240,7 @@ impl Validator<'_> {
         }
         if fov <= 0.0 || fov >= 180.0 {
             return Err(self.err(
-                "camera.fov_y_deg",
+                &key("fov_y_deg"),
                 Some(show(fov)),
                 "must be in 0 < fov < 180",
             ));
@@ -217,6 +251,34 @@ impl Validator<'_> {
             up,
             fov_y_deg: fov,
         })
+    }
+
+    /// `[[camera.key]]`, in file order: frames strictly increasing, each key a camera by
+    /// the rules of `[camera]` (`up` and `fov_y_deg` default to `[camera]`'s).
+    fn camera_path(&self, raw: &RawScene, still: &Camera) -> Result<CameraPath> {
+        let mut keys: Vec<CameraKey> = Vec::with_capacity(raw.camera.key.len());
+        for (i, k) in raw.camera.key.iter().enumerate() {
+            let prefix = format!("camera.key[{i}]");
+            let frame = self.int_in(&format!("{prefix}.frame"), k.frame, 0, u32::MAX)?;
+            if let Some(last) = keys.last() {
+                if frame <= last.frame {
+                    return Err(self.err(
+                        &format!("{prefix}.frame"),
+                        Some(frame.to_string()),
+                        &format!(
+                            "must be greater than camera.key[{}].frame ({}): keys are in frame order",
+                            i - 1,
+                            last.frame
+                        ),
+                    ));
+                }
+            }
+            let up = k.up.clone().unwrap_or_else(|| still.up.to_array().to_vec());
+            let fov = k.fov_y_deg.unwrap_or(still.fov_y_deg);
+            let camera = self.camera_at(&prefix, &k.position, &k.look_at, &up, fov)?;
+            keys.push(CameraKey { frame, camera });
+        }
+        Ok(CameraPath { keys })
     }
 
     fn light(&self, i: usize, l: &RawLight) -> Result<Light> {
