@@ -56,6 +56,9 @@ pub struct AdapterChoice {
     /// Only adapters whose name contains this (case-insensitive); the STRATA_WGPU_ADAPTER
     /// environment variable sets it when this is None.
     pub name_contains: Option<String>,
+    /// The adapter at this index of [`list_adapters`] (as `strata devices` numbers them,
+    /// `--devices`), in place of the filters above.
+    pub index: Option<usize>,
 }
 
 fn instance() -> wgpu::Instance {
@@ -104,6 +107,17 @@ pub struct Gpu {
 
 impl Gpu {
     pub fn open(choice: &AdapterChoice, want_timestamps: bool) -> Result<Gpu, WgpuError> {
+        if let Some(i) = choice.index {
+            let mut all: Vec<wgpu::Adapter> =
+                pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all()));
+            // The order of list_adapters: enumeration order, stably sorted by rank.
+            all.sort_by_key(|a| rank(a.get_info().device_type));
+            let count = all.len();
+            let adapter = all.into_iter().nth(i).ok_or_else(|| {
+                WgpuError::NoAdapter(format!(" at index {i} (there are {count})"))
+            })?;
+            return Self::open_adapter(adapter, want_timestamps);
+        }
         let name = choice
             .name_contains
             .clone()
@@ -137,6 +151,10 @@ impl Gpu {
             }
             return Err(WgpuError::NoAdapter(why));
         };
+        Self::open_adapter(adapter, want_timestamps)
+    }
+
+    fn open_adapter(adapter: wgpu::Adapter, want_timestamps: bool) -> Result<Gpu, WgpuError> {
         let info = AdapterSummary::of(&adapter.get_info());
         let timestamps =
             want_timestamps && adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);

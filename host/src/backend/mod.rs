@@ -5,6 +5,7 @@
 pub mod cpu;
 #[cfg(feature = "cuda")]
 pub mod cuda;
+pub mod devices;
 pub mod memory;
 #[cfg(feature = "wgpu")]
 pub mod wgpu;

@@ -6,6 +6,7 @@ pub mod export;
 pub mod frames;
 pub mod info;
 pub mod jobs;
+pub mod multi_device;
 pub mod options;
 pub mod progress;
 pub mod render;

@@ -58,6 +58,15 @@ pub struct RenderArgs {
     /// them with one %d or %0Nd (out_%04d.png); docs/jobs.md.
     #[arg(long, value_name = "A..B", value_parser = super::frames::parse_frames)]
     pub frames: Option<super::frames::Frames>,
+    /// Render on these devices of --backend (cuda, wgpu; on cpu each one more session of
+    /// the same cores) at once: bands of rows from one shared queue, joined into one image
+    /// equal to a one-device render (docs/jobs.md). `strata devices` lists them.
+    #[arg(long, value_name = "all|0,2,3", value_parser = strata::backend::devices::parse_devices)]
+    pub devices: Option<strata::backend::devices::DeviceList>,
+    /// With --devices: rows per band handed out (default: the image whole on one device,
+    /// about 8 bands per device on several).
+    #[arg(long, value_name = "ROWS", requires = "devices", value_parser = clap::value_parser!(u32).range(1..))]
+    pub band_rows: Option<u32>,
 }
 
 /// `--bounces`: a count in SPEC's range, so clap's message states that range.
@@ -144,6 +153,9 @@ pub fn render_progress(
 }
 
 pub fn run(a: RenderArgs) -> anyhow::Result<()> {
+    if let Some(list) = &a.devices {
+        return super::multi_device::render_devices(&a, list);
+    }
     if let Some(frames) = a.frames {
         return super::frames::render_frames(&a, frames);
     }
