@@ -289,3 +289,18 @@ fn bad_ranges_and_names_are_refused() {
         dir.path(),
     );
 }
+
+#[test]
+fn info_names_the_camera_path() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = animated_scene(dir.path());
+    let o = strata(&["info", p(&scene)]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("camera path         2 keys, frames 0..4 (strata render --frames)"),
+        "{text}"
+    );
+    let o = strata(&["info", "scenes/mirrors.toml"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("camera path         none"), "{text}");
+}

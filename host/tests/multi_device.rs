@@ -288,3 +288,30 @@ fn a_failing_device_stops_the_render_and_is_named() {
     };
     assert!(e.to_string().starts_with("bad: "), "{e}");
 }
+
+#[test]
+fn info_and_devices_say_what_would_be_used() {
+    let o = strata(&[
+        "info",
+        SCENE,
+        "--backend",
+        "cpu",
+        "--devices",
+        "0,1",
+        "--band-rows",
+        "8",
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        text.contains("devices             cpu[0], cpu[1]: bands of 8 rows (of 15 bands)"),
+        "{text}"
+    );
+    let o = strata(&["devices"]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("--backend cpu --devices all: cpu[0]"),
+        "{text}"
+    );
+    assert!(text.contains("--backend cuda --devices all: "), "{text}");
+}

@@ -12,7 +12,25 @@ pub fn run(_a: DevicesArgs) -> anyhow::Result<()> {
         "cpu: {} threads (the layered CPU backend and the f64 reference)",
         rayon::current_num_threads()
     );
+    devices_all();
     Ok(())
+}
+
+/// What `strata render --backend B --devices all` would render on, per backend.
+fn devices_all() {
+    use strata::backend::devices::{self, DeviceList};
+    use strata::backend::BackendKind;
+    for kind in [BackendKind::Cuda, BackendKind::Wgpu, BackendKind::Cpu] {
+        let name = super::options::name(kind);
+        match devices::resolve(kind, &DeviceList::All) {
+            Ok(ordinals) => {
+                let labels: Vec<String> =
+                    ordinals.iter().map(|&n| devices::label(kind, n)).collect();
+                println!("--backend {name} --devices all: {}", labels.join(", "));
+            }
+            Err(e) => println!("--backend {name} --devices all: none ({e})"),
+        }
+    }
 }
 
 #[cfg(feature = "wgpu")]

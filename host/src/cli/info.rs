@@ -14,12 +14,48 @@ use super::plural;
 pub struct InfoArgs {
     /// The scene file (TOML; the format is in docs/spec.md).
     pub scene: PathBuf,
+    /// Also say which devices `strata render --devices LIST` would use, and its bands.
+    #[arg(long, value_name = "all|0,2,3", value_parser = strata::backend::devices::parse_devices)]
+    pub devices: Option<strata::backend::devices::DeviceList>,
+    /// The backend of --devices.
+    #[arg(long, value_enum, requires = "devices", default_value_t = strata::backend::BackendKind::Auto)]
+    pub backend: strata::backend::BackendKind,
+    /// The --band-rows of --devices.
+    #[arg(long, value_name = "ROWS", requires = "devices", value_parser = clap::value_parser!(u32).range(1..))]
+    pub band_rows: Option<u32>,
 }
 
 pub fn run(a: InfoArgs) -> anyhow::Result<()> {
-    let scene = scene::load(&a.scene)?;
-    print!("{}", describe(&a.scene.display().to_string(), &scene));
+    let (scene, path) = scene::load_with_path(&a.scene)?;
+    let mut out = describe(&a.scene.display().to_string(), &scene);
+    out.push_str(&format!("{:<20}{}\n", "camera path", camera_path(&path)));
+    if let Some(list) = &a.devices {
+        let plan = super::multi_device::plan(
+            a.backend,
+            list,
+            None,
+            a.band_rows,
+            scene.spheres.len(),
+            scene.height,
+        )?;
+        let line = super::multi_device::describe(&plan, scene.height);
+        out.push_str(&format!("{:<20}{line}\n", "devices"));
+    }
+    print!("{out}");
     Ok(())
+}
+
+/// "2 keys, frames 0..4 (strata render --frames)", or none.
+fn camera_path(path: &strata::scene::path::CameraPath) -> String {
+    match path.frames() {
+        None => "none ([camera] only)".into(),
+        Some(f) => format!(
+            "{}, frames {}..{} (strata render --frames)",
+            plural(path.keys.len(), "key"),
+            f.start(),
+            f.end()
+        ),
+    }
 }
 
 fn v(p: DVec3) -> String {
