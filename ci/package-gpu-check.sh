@@ -2,9 +2,10 @@
 # Builds the release binary and test binaries and puts what ci/gpu-check.sh needs into
 # one folder, for a GPU machine without cargo:  ci/package-gpu-check.sh DIR
 #   DIR/strata  DIR/tests/<test binaries>  DIR/scenes/*.toml  DIR/gpu-check.sh
-#   DIR/gpu-bench.sh  DIR/peers/ (bench/peers: CUDA C++ sources, the PyTorch peer)
+#   DIR/gpu-bench.sh  DIR/gpu-jobs.sh  DIR/peers/ (bench/peers: CUDA C++ sources, the PyTorch peer)
 #   DIR/fonts/ (a TrueType font for the report's plots, where this machine has one)
-# then, there:  bash DIR/gpu-check.sh LOGDIR;  bash DIR/gpu-bench.sh LOGDIR
+# then, there:  bash DIR/gpu-check.sh LOGDIR;  bash DIR/gpu-bench.sh LOGDIR;
+#   bash DIR/gpu-jobs.sh LOGDIR (tiles, frames, devices and the cost of splitting)
 set -euo pipefail
 [ $# -eq 1 ] || { echo "usage: $0 DIR" >&2; exit 2; }
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -19,7 +20,7 @@ mkdir -p "$out/tests"
 cp target/release/strata "$out/"
 for b in $bins; do cp "$b" "$out/tests/$(basename "$b" | sed 's/-[0-9a-f]\{16\}$//')"; done
 cp -r scenes "$out/" 2>/dev/null || mkdir -p "$out/scenes"
-cp ci/gpu-steps.sh ci/gpu-check.sh ci/gpu-extra.sh ci/gpu-bench.sh ci/gpu-bvh.sh "$out/"
+cp ci/gpu-steps.sh ci/gpu-check.sh ci/gpu-extra.sh ci/gpu-bench.sh ci/gpu-bvh.sh ci/gpu-jobs.sh "$out/"
 cp -r bench/peers "$out/peers"
 for f in /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf /usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf; do
   [ -f "$f" ] && { mkdir -p "$out/fonts"; cp "$f" "$out/fonts/"; break; }
