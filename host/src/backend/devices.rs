@@ -182,7 +182,7 @@ pub struct Share {
 pub struct DeviceError {
     pub label: String,
     #[source]
-    pub source: BackendError,
+    pub source: Box<BackendError>,
 }
 
 /// Bands of `band_rows` rows (the last one shorter) of an image `height` rows high.
@@ -280,7 +280,7 @@ where
                         failed.store(true, Ordering::Relaxed);
                         DeviceError {
                             label: label.clone(),
-                            source,
+                            source: Box::new(source),
                         }
                     };
                     let mut device = open(i).map_err(fail)?;
