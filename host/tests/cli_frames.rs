@@ -276,12 +276,13 @@ fn bad_ranges_and_names_are_refused() {
         &["--float-out", p(&dir.path().join("f.pfm"))],
     );
     assert_fails(&o, "--float-out", dir.path());
-    let o = render(&scene, "0..1", &out, &["--tile", "0/2"]);
-    assert_fails(
-        &o,
-        "--frames and --tile together are not supported",
-        dir.path(),
+    let o = render(
+        &scene,
+        "0..1",
+        &dir.path().join("t.pfm"),
+        &["--tile", "0/2"],
     );
+    assert_fails(&o, "give one frame, --frames K..K (not 0..1)", dir.path());
     let o = render(&scene, "0..1", &out, &["--algorithm", "naive"]);
     assert_fails(
         &o,
@@ -303,4 +304,49 @@ fn info_names_the_camera_path() {
     let o = strata(&["info", "scenes/mirrors.toml"]);
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains("camera path         none"), "{text}");
+}
+
+#[test]
+fn tiles_of_a_frame_assemble_to_that_frame() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = animated_scene(dir.path());
+    let frames = dir.path().join("f%d.pfm");
+    let args = ["render", p(&scene), "--backend", "cpu"];
+    ok(&strata(
+        &[&args[..], &["--frames", "1..2", "-o", p(&frames)]].concat(),
+    ));
+    let tile = |frame: u32, i: u32| {
+        // The frame number in the tile's name through the pattern.
+        let out = dir.path().join(format!("f%d_t{i}.pfm"));
+        let k = format!("{frame}..{frame}");
+        let t = format!("{i}/3");
+        ok(&strata(
+            &[&args[..], &["--frames", &k, "--tile", &t, "-o", p(&out)]].concat(),
+        ));
+        dir.path().join(format!("f{frame}_t{i}.pfm"))
+    };
+    let tiles: Vec<PathBuf> = (0..3).map(|i| tile(2, i)).collect();
+    let out = dir.path().join("out.pfm");
+    let assemble = |tiles: &[PathBuf]| {
+        let mut a = vec!["assemble"];
+        a.extend(tiles.iter().map(|t| p(t)));
+        a.extend_from_slice(&["-o", p(&out)]);
+        strata(&a)
+    };
+    ok(&assemble(&tiles));
+    assert!(
+        std::fs::read(&out).unwrap() == std::fs::read(dir.path().join("f2.pfm")).unwrap(),
+        "frame 2's tiles assembled differ from frame 2"
+    );
+    std::fs::remove_file(&out).unwrap();
+    // A tile of another frame is refused, naming both.
+    let other = tile(1, 2);
+    let o = assemble(&[tiles[0].clone(), tiles[1].clone(), other]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("is of frame 1, but") && err.contains("has frame 2"),
+        "{err}"
+    );
+    assert!(!out.exists());
 }

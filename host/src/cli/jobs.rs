@@ -62,6 +62,10 @@ pub struct Sidecar {
     pub scene_crc32: u32,
     pub scene_bytes: u64,
     pub settings: Settings,
+    /// The frame of the scene's camera path (`--frames K..K --tile I/N`); absent for the
+    /// scene's `[camera]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub frame: Option<u32>,
     /// This tile's index, the number of tiles, the whole image's size, this tile's rows.
     pub tile: u32,
     pub tiles: u32,
@@ -93,22 +97,41 @@ pub fn sidecar_path(tile: &Path) -> PathBuf {
 
 /// `strata render SCENE --tile I/N -o TILE.pfm`.
 pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
+    render_tile_of_frame(a, tile, None)
+}
+
+/// [`render_tile`] of `frame` of the scene's camera path (`--frames K..K --tile I/N`), the
+/// tile written to `output`.
+pub fn render_tile_of_frame(
+    a: &RenderArgs,
+    tile: Tile,
+    frame: Option<(u32, &Path)>,
+) -> anyhow::Result<()> {
+    let output = frame.map_or(a.output.as_path(), |(_, out)| out);
     if a.algorithm != super::render::Algorithm::Layered {
         bail!("--tile renders with --algorithm layered only");
     }
     if a.float_out.is_some() {
         bail!("--tile writes the tile's floats to -o; --float-out applies to `strata assemble`");
     }
-    if Format::from_extension(&a.output)? != Format::Pfm {
+    if Format::from_extension(output)? != Format::Pfm {
         bail!(
             "--tile: {}: a tile is written as PFM; name a .pfm file",
-            a.output.display()
+            output.display()
         );
     }
     super::options::check(a.algorithm, a.backend, a.layout.as_slice())?;
     let scene_bytes =
         std::fs::read(&a.scene).with_context(|| format!("cannot read {}", a.scene.display()))?;
     let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
+    let scene = match frame {
+        Some((k, _)) => {
+            let (_, path) = strata::scene::load_with_path(&a.scene)?;
+            let camera = path.camera_at(k, &a.scene.display().to_string())?;
+            strata::scene::path::with_camera(&scene, camera)
+        }
+        None => scene,
+    };
     if tile.count > scene.height {
         bail!(
             "--tile {}/{}: {} tiles of an image {} rows high; at most {} (a tile is at least one row)",
@@ -119,8 +142,8 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
             scene.height
         );
     }
-    let sidecar = sidecar_path(&a.output);
-    let pending = Outputs::prepare(&[(a.output.as_path(), None)], &[a.scene.as_path()])?;
+    let sidecar = sidecar_path(output);
+    let pending = Outputs::prepare(&[(output, None)], &[a.scene.as_path()])?;
 
     let layout = a.layout.unwrap_or_default();
     let (mut b, chose) = AnyBackend::open_for(a.backend, layout, scene.spheres.len())?;
@@ -136,10 +159,11 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
     let band = rows(tile.index, tile.count, scene.height);
     let bar = super::progress::start(
         &format!(
-            "rendering tile {}/{} of {}",
+            "rendering tile {}/{} of {}{}",
             tile.index,
             tile.count,
-            a.scene.display()
+            a.scene.display(),
+            frame.map_or(String::new(), |(k, _)| format!(", frame {k}"))
         ),
         Some(0),
     );
@@ -173,6 +197,7 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
             intersect: a.intersect.name().into(),
             bounces,
         },
+        frame: frame.map(|(k, _)| k),
         tile: tile.index,
         tiles: tile.count,
         width: scene.width,
@@ -197,7 +222,7 @@ pub fn render_tile(a: &RenderArgs, tile: Tile) -> anyhow::Result<()> {
         scene.height,
         b.describe(),
         elapsed.as_secs_f64() * 1e3,
-        a.output.display(),
+        output.display(),
         sidecar.display()
     );
     Ok(())
@@ -322,6 +347,12 @@ pub fn assemble(a: AssembleArgs) -> anyhow::Result<()> {
                     format!("{} (crc32 {:08x})", record.scene, record.scene_crc32),
                     format!("{} (crc32 {:08x})", f.scene, f.scene_crc32),
                 ));
+            }
+            if record.frame != f.frame {
+                let show = |frame: Option<u32>| {
+                    frame.map_or("the scene's [camera]".to_string(), |k| format!("frame {k}"))
+                };
+                return Err(differs("is of", show(record.frame), show(f.frame)));
             }
             if record.settings != f.settings {
                 return Err(differs(
