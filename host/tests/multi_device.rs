@@ -315,3 +315,42 @@ fn info_and_devices_say_what_would_be_used() {
     );
     assert!(text.contains("--backend cuda --devices all: "), "{text}");
 }
+
+#[test]
+fn a_pool_opens_each_device_once_for_many_renders() {
+    let first = mirrors();
+    // The same shape, the camera moved: the devices' sessions take it in place.
+    let mut scene = strata::scene::load(&root().join(SCENE)).unwrap();
+    scene.camera.position.x += 1.5;
+    let second = std::sync::Arc::new(GpuScene::new(&scene, scene.max_bounces));
+    let first = std::sync::Arc::new(first);
+    let opens = AtomicU32::new(0);
+    let bands = AtomicU32::new(0);
+    let go = || Ok(());
+    let labels = vec!["a".to_string(), "b".to_string()];
+    let open = |_| {
+        opens.fetch_add(1, Ordering::SeqCst);
+        Ok(Stand {
+            backend: cpu(),
+            gate: &go,
+            bands: &bands,
+        })
+    };
+    let images = devices::with_pool(&labels, open, |pool| {
+        [&first, &second, &first].map(|s| match pool.render(s, 9, false, &|_, _| {}) {
+            Ok((Rendered::Float(image), _)) => image,
+            _ => panic!("a pool render failed"),
+        })
+    })
+    .unwrap();
+    assert_eq!(opens.load(Ordering::SeqCst), 2, "each device opened once");
+    let one_first = cpu().render(&first).unwrap();
+    let one_second = cpu().render(&second).unwrap();
+    assert!(images[0].pixels == one_first.pixels);
+    assert!(images[1].pixels == one_second.pixels);
+    assert!(images[2].pixels == one_first.pixels);
+    assert!(
+        one_first.pixels != one_second.pixels,
+        "the camera did not move"
+    );
+}

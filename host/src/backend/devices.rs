@@ -6,7 +6,7 @@
 //! same backend renders (docs/jobs.md "Several devices in one render").
 
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
-use std::sync::Mutex;
+use std::sync::{mpsc, Arc};
 use std::time::{Duration, Instant};
 
 use crate::image_io::{Image, Image8, Rendered};
@@ -228,12 +228,8 @@ impl RenderRows for AnyBackend {
     }
 }
 
-/// Renders `scene` on the devices `labels` names, each opened by `open(i)` (i its index in
-/// `labels`) on a thread of its own, which it never leaves (a CUDA context's graphs are not
-/// `Send`), with a session of its own: bands of `band_rows` rows taken from one shared
-/// queue in image order; the 8-bit image when `rgb8`. `progress(done, total)` counts
-/// bands. The first error, opening or rendering, stops the others (each finishes the band
-/// it is on) and is returned, naming the device.
+/// Renders `scene` once on the devices `labels` names ([`with_pool`] around one
+/// [`Pool::render`]).
 pub fn render<R, F>(
     labels: &[String],
     open: F,
@@ -246,87 +242,289 @@ where
     R: RenderRows,
     F: Fn(usize) -> Result<R, BackendError> + Sync,
 {
-    let (width, height) = (scene.params.width, scene.params.height);
-    let band_rows = band_rows.clamp(1, height.max(1));
-    let total = bands(height, band_rows);
-    let run = (band_rows * width) as usize;
-    let mut float = (!rgb8).then(|| Image::new(width, height));
-    let mut bytes = rgb8.then(|| Image8::new(width, height));
-    // Each band's rows of the output, taken by whichever device takes the band.
-    let slots: Vec<Mutex<Option<Pixels<'_>>>> = match (&mut float, &mut bytes) {
-        (Some(img), _) => img
-            .pixels
-            .chunks_mut(run)
-            .map(|c| Mutex::new(Some(Pixels::Float(c))))
-            .collect(),
-        (_, Some(img)) => img
-            .pixels
-            .chunks_mut(run)
-            .map(|c| Mutex::new(Some(Pixels::Rgb8(c))))
-            .collect(),
-        _ => unreachable!(),
-    };
-    let next = AtomicU32::new(0);
-    let done = AtomicU32::new(0);
-    let failed = AtomicBool::new(false);
-    let results: Vec<Result<Share, DeviceError>> = std::thread::scope(|s| {
-        let handles: Vec<_> = labels
-            .iter()
-            .enumerate()
-            .map(|(i, label)| {
-                let (slots, next, done, failed, open) = (&slots, &next, &done, &failed, &open);
-                s.spawn(move || {
-                    let fail = |source| {
-                        failed.store(true, Ordering::Relaxed);
-                        DeviceError {
-                            label: label.clone(),
-                            source: Box::new(source),
-                        }
-                    };
-                    let mut device = open(i).map_err(fail)?;
-                    let mut share = Share {
-                        label: label.clone(),
-                        describe: device.describe(),
-                        bands: 0,
-                        rows: 0,
-                        busy: Duration::ZERO,
-                    };
-                    while !failed.load(Ordering::Relaxed) {
-                        let band = next.fetch_add(1, Ordering::Relaxed);
-                        if band >= total {
-                            break;
-                        }
-                        let rows = band * band_rows..((band + 1) * band_rows).min(height);
-                        let out = slots[band as usize]
-                            .lock()
-                            .expect("a band's slot")
-                            .take()
-                            .expect("each band is taken once");
-                        let start = Instant::now();
-                        device.render_rows(scene, rows.clone(), out).map_err(fail)?;
-                        share.busy += start.elapsed();
-                        share.bands += 1;
-                        share.rows += rows.end - rows.start;
-                        let d = done.fetch_add(1, Ordering::Relaxed) + 1;
-                        progress(d as u64, total as u64);
+    let scene = Arc::new(scene.clone());
+    with_pool(labels, open, |pool| {
+        pool.render(&scene, band_rows, rgb8, progress)
+    })?
+}
+
+/// A band's pixels, as a device renders them.
+enum Band {
+    Float(Vec<[f32; 3]>),
+    Rgb8(Vec<[u8; 3]>),
+}
+
+/// One render handed to every worker.
+struct Job {
+    scene: Arc<GpuScene>,
+    band_rows: u32,
+    rgb8: bool,
+    next: Arc<AtomicU32>,
+    failed: Arc<AtomicBool>,
+    results: mpsc::Sender<Message>,
+}
+
+enum Message {
+    /// Band `band`, rendered by worker `worker` (who gets the buffer back to reuse).
+    Band {
+        worker: usize,
+        band: u32,
+        pixels: Band,
+    },
+    /// A worker is through with the job: what it did, or why it stopped.
+    Done(Result<Share, DeviceError>),
+}
+
+/// The devices of [`with_pool`], each opened once on a thread of its own and kept for
+/// every render: a session per device, reused from render to render as by one backend.
+pub struct Pool {
+    jobs: Vec<mpsc::Sender<Job>>,
+    /// Each worker's spare band buffers, sent back after their rows are copied.
+    spares: Vec<mpsc::Sender<Band>>,
+    /// `describe()` of each opened device.
+    pub describe: Vec<String>,
+    labels: Vec<String>,
+}
+
+/// Opens every device of `labels` with `open(i)` (i its index in `labels`) on a thread of
+/// its own, which it never leaves (a CUDA context's graphs are not `Send`), and runs
+/// `body` with them; the devices are closed when it returns. An error opening any device
+/// is returned, naming it, before `body` runs.
+pub fn with_pool<R, F, T>(
+    labels: &[String],
+    open: F,
+    body: impl FnOnce(&mut Pool) -> T,
+) -> Result<T, DeviceError>
+where
+    R: RenderRows,
+    F: Fn(usize) -> Result<R, BackendError> + Sync,
+{
+    std::thread::scope(|s| {
+        let (opened_tx, opened_rx) = mpsc::channel::<(usize, Result<String, DeviceError>)>();
+        let mut pool = Pool {
+            jobs: Vec::new(),
+            spares: Vec::new(),
+            describe: vec![String::new(); labels.len()],
+            labels: labels.to_vec(),
+        };
+        for (i, label) in labels.iter().enumerate() {
+            let (job_tx, job_rx) = mpsc::channel::<Job>();
+            let (spare_tx, spare_rx) = mpsc::channel::<Band>();
+            pool.jobs.push(job_tx);
+            pool.spares.push(spare_tx);
+            let (open, opened_tx) = (&open, opened_tx.clone());
+            s.spawn(move || {
+                let fail = |source| DeviceError {
+                    label: label.clone(),
+                    source: Box::new(source),
+                };
+                let mut device = match open(i) {
+                    Ok(d) => d,
+                    Err(e) => {
+                        let _ = opened_tx.send((i, Err(fail(e))));
+                        return;
                     }
-                    Ok(share)
-                })
-            })
-            .collect();
-        handles
-            .into_iter()
-            .map(|h| h.join().expect("a device thread panicked"))
-            .collect()
-    });
-    drop(slots);
-    let shares = results.into_iter().collect::<Result<Vec<_>, _>>()?;
-    let image = match (float, bytes) {
-        (Some(img), _) => Rendered::Float(img),
-        (_, Some(img)) => Rendered::Rgb8(img),
-        _ => unreachable!(),
+                };
+                let _ = opened_tx.send((i, Ok(device.describe())));
+                drop(opened_tx);
+                for job in job_rx {
+                    let done = work(i, label, &mut device, &job, &spare_rx).map_err(|e| {
+                        job.failed.store(true, Ordering::Relaxed);
+                        fail(e)
+                    });
+                    let _ = job.results.send(Message::Done(done));
+                }
+            });
+        }
+        drop(opened_tx);
+        let mut first_error = None;
+        for (i, opened) in opened_rx {
+            match opened {
+                Ok(d) => pool.describe[i] = d,
+                Err(e) => {
+                    first_error.get_or_insert(e);
+                }
+            }
+        }
+        if let Some(e) = first_error {
+            // Dropping the pool's senders ends the workers that did open.
+            return Err(e);
+        }
+        let out = body(&mut pool);
+        drop(pool);
+        Ok(out)
+    })
+}
+
+/// One worker's part of `job`: bands from the shared counter until none is left or
+/// another worker failed.
+fn work<R: RenderRows>(
+    worker: usize,
+    label: &str,
+    device: &mut R,
+    job: &Job,
+    spares: &mpsc::Receiver<Band>,
+) -> Result<Share, BackendError> {
+    let (width, height) = (job.scene.params.width, job.scene.params.height);
+    let total = bands(height, job.band_rows);
+    let mut share = Share {
+        label: label.to_string(),
+        describe: device.describe(),
+        bands: 0,
+        rows: 0,
+        busy: Duration::ZERO,
     };
-    Ok((image, shares))
+    while !job.failed.load(Ordering::Relaxed) {
+        let band = job.next.fetch_add(1, Ordering::Relaxed);
+        if band >= total {
+            break;
+        }
+        let rows = band * job.band_rows..((band + 1) * job.band_rows).min(height);
+        let n = ((rows.end - rows.start) * width) as usize;
+        let start = Instant::now();
+        // A buffer of an earlier band, else a new one.
+        let spare = std::iter::from_fn(|| spares.try_recv().ok())
+            .find(|b| matches!(b, Band::Rgb8(_)) == job.rgb8);
+        let mut pixels = match spare {
+            Some(b) => b,
+            None if job.rgb8 => Band::Rgb8(Vec::new()),
+            None => Band::Float(Vec::new()),
+        };
+        let out = match &mut pixels {
+            Band::Float(v) => {
+                v.resize(n, [0.0; 3]);
+                Pixels::Float(v)
+            }
+            Band::Rgb8(v) => {
+                v.resize(n, [0; 3]);
+                Pixels::Rgb8(v)
+            }
+        };
+        device.render_rows(&job.scene, rows.clone(), out)?;
+        share.busy += start.elapsed();
+        share.bands += 1;
+        share.rows += rows.end - rows.start;
+        let _ = job.results.send(Message::Band {
+            worker,
+            band,
+            pixels,
+        });
+    }
+    Ok(share)
+}
+
+impl Pool {
+    /// Renders `scene` on every device: bands of `band_rows` rows taken from one shared
+    /// queue in image order, each copied into its rows of the image as it comes back; the
+    /// 8-bit image when `rgb8`. `progress(done, total)` counts bands. The first error
+    /// stops the other devices (each finishes the band it is on) and is returned, naming
+    /// the device.
+    pub fn render(
+        &mut self,
+        scene: &Arc<GpuScene>,
+        band_rows: u32,
+        rgb8: bool,
+        progress: &(dyn Fn(u64, u64) + Sync),
+    ) -> Result<(Rendered, Vec<Share>), DeviceError> {
+        let (width, height) = (scene.params.width, scene.params.height);
+        let band_rows = band_rows.clamp(1, height.max(1));
+        let total = bands(height, band_rows);
+        let (results_tx, results_rx) = mpsc::channel();
+        let next = Arc::new(AtomicU32::new(0));
+        let failed = Arc::new(AtomicBool::new(false));
+        for (jobs, label) in self.jobs.iter().zip(&self.labels) {
+            let job = Job {
+                scene: scene.clone(),
+                band_rows,
+                rgb8,
+                next: next.clone(),
+                failed: failed.clone(),
+                results: results_tx.clone(),
+            };
+            jobs.send(job).map_err(|_| DeviceError {
+                label: label.clone(),
+                source: Box::new(BackendError::Unavailable(
+                    "device",
+                    "its thread ended".into(),
+                )),
+            })?;
+        }
+        drop(results_tx);
+        let mut float = (!rgb8).then(Vec::new);
+        let mut bytes = rgb8.then(Vec::new);
+        let size = (width * height) as usize;
+        let (mut done, mut workers_done) = (0, 0);
+        let mut shares: Vec<Share> = Vec::new();
+        let mut first_error = None;
+        for message in results_rx {
+            match message {
+                Message::Band {
+                    worker,
+                    band,
+                    pixels,
+                } => {
+                    let at = (band * band_rows * width) as usize;
+                    // One band is the whole image: taken as it is, not copied.
+                    let pixels = match (pixels, &mut float, &mut bytes) {
+                        (Band::Float(v), Some(out), _) if total == 1 => {
+                            *out = v;
+                            None
+                        }
+                        (Band::Rgb8(v), _, Some(out)) if total == 1 => {
+                            *out = v;
+                            None
+                        }
+                        (Band::Float(v), Some(out), _) => {
+                            out.resize(size, [0.0; 3]);
+                            out[at..at + v.len()].copy_from_slice(&v);
+                            Some(Band::Float(v))
+                        }
+                        (Band::Rgb8(v), _, Some(out)) => {
+                            out.resize(size, [0; 3]);
+                            out[at..at + v.len()].copy_from_slice(&v);
+                            Some(Band::Rgb8(v))
+                        }
+                        _ => unreachable!("a band of the asked-for kind"),
+                    };
+                    if let Some(p) = pixels {
+                        let _ = self.spares[worker].send(p);
+                    }
+                    done += 1;
+                    progress(done, total as u64);
+                }
+                Message::Done(result) => {
+                    workers_done += 1;
+                    match result {
+                        Ok(share) => shares.push(share),
+                        Err(e) => {
+                            first_error.get_or_insert(e);
+                        }
+                    }
+                    if workers_done == self.jobs.len() {
+                        break;
+                    }
+                }
+            }
+        }
+        if let Some(e) = first_error {
+            return Err(e);
+        }
+        shares.sort_by_key(|s| self.labels.iter().position(|l| *l == s.label));
+        let image = match (float, bytes) {
+            (Some(pixels), _) => Rendered::Float(Image {
+                width,
+                height,
+                pixels,
+            }),
+            (_, Some(pixels)) => Rendered::Rgb8(Image8 {
+                width,
+                height,
+                pixels,
+            }),
+            _ => unreachable!(),
+        };
+        Ok((image, shares))
+    }
 }
 
 #[cfg(test)]
