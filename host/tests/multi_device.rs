@@ -354,3 +354,43 @@ fn a_pool_opens_each_device_once_for_many_renders() {
         "the camera did not move"
     );
 }
+
+/// `strata bench --devices`: a devices row beside each one-device row, with the same image
+/// (so the same error against the reference).
+#[test]
+fn bench_times_a_devices_row_of_the_same_image() {
+    let dir = tempfile::tempdir().unwrap();
+    let json = dir.path().join("b.json");
+    let o = strata(&[
+        "bench",
+        SCENE,
+        "--backend",
+        "cpu",
+        "--devices",
+        "0,1",
+        "--band-rows",
+        "8",
+        "--renders",
+        "1",
+        "--json",
+        p(&json),
+    ]);
+    ok(&o);
+    let rows: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let rows = rows.as_array().expect("an array of rows");
+    let row = |name: &str| {
+        rows.iter()
+            .find(|r| r["config"] == name)
+            .unwrap_or_else(|| panic!("no row {name} in {rows:?}"))
+            .clone()
+    };
+    let one = row("cpu/split/f32/b8");
+    let on = row("cpu/split/f32/devices=0,1:8rows/b8");
+    assert_eq!(on["config_detail"]["devices"], "0,1");
+    assert_eq!(on["config_detail"]["band_rows"], 8);
+    assert!(one["error"].is_object(), "{one}");
+    assert_eq!(
+        one["error"], on["error"],
+        "the devices row rendered another image"
+    );
+}

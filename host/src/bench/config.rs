@@ -35,6 +35,13 @@ pub struct Config {
     /// image a PNG holds, quantised on the device by the GPU backends).
     #[serde(default = "f32_output")]
     pub output: String,
+    /// `--devices`: the devices of the backend the row renders on at once ("all",
+    /// "0,2,3"), with bands of `band_rows` rows (None: the default of `render --devices`);
+    /// absent for one device opened as `render` opens it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub devices: Option<String>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub band_rows: Option<u32>,
 }
 
 fn f32_output() -> String {
@@ -51,6 +58,8 @@ impl Config {
             precision: "f64".into(),
             bounces,
             output: f32_output(),
+            devices: None,
+            band_rows: None,
         }
     }
 
@@ -63,6 +72,8 @@ impl Config {
             precision: "f32".into(),
             bounces,
             output: f32_output(),
+            devices: None,
+            band_rows: None,
         }
     }
 
@@ -79,12 +90,22 @@ impl Config {
             precision: "f32".into(),
             bounces,
             output: f32_output(),
+            devices: None,
+            band_rows: None,
         }
     }
 
     /// This layered configuration with the bounces launched as `pipeline`.
     pub fn with_pipeline(mut self, pipeline: Pipeline) -> Config {
         self.pipeline = pipeline.name().into();
+        self
+    }
+
+    /// This layered configuration on the devices `list` (`--devices`), in bands of
+    /// `band_rows` rows.
+    pub fn with_devices(mut self, list: &str, band_rows: Option<u32>) -> Config {
+        self.devices = Some(list.to_string());
+        self.band_rows = band_rows;
         self
     }
 
@@ -118,6 +139,12 @@ impl Config {
         if self.output != "f32" {
             parts.push(&self.output);
         }
+        // "devices=0,1" or "devices=all:128rows".
+        let devices = self.devices.as_ref().map(|list| match self.band_rows {
+            Some(r) => format!("devices={list}:{r}rows"),
+            None => format!("devices={list}"),
+        });
+        parts.extend(devices.as_deref());
         format!("{}/b{}", parts.join("/"), self.bounces)
     }
 
@@ -192,6 +219,8 @@ mod tests {
         names.sort();
         names.dedup();
         assert_eq!(names.len(), configs.len());
+        let d = Config::layered(BackendKind::Cuda, Layout::Naive, 3).with_devices("0", Some(128));
+        assert_eq!(d.name(), "cuda/naive/split/f32/devices=0:128rows/b3");
         let c = Config::layered(BackendKind::Wgpu, Layout::Hybrid, 2);
         assert_eq!(c.backend_kind(), Some((BackendKind::Wgpu, Layout::Hybrid)));
         assert_eq!(Config::naive(1).backend_kind(), None);

@@ -5,6 +5,7 @@
 //! from the rows.
 
 pub mod config;
+pub mod devices;
 pub mod error;
 pub mod peer;
 pub mod peer_scene;

@@ -318,6 +318,41 @@ pub fn run_job(
                     progress.inc(&label);
                 }
             }
+            // `--devices`: every device opened once, the renders through them (devices.rs).
+            Algo::Layered if config.devices.is_some() => {
+                let (kind, layout) = config
+                    .backend_kind()
+                    .with_context(|| format!("{label}: unknown backend"))?;
+                let (w, p) = (plan.warmup, plan.renders);
+                let mut inc = || progress.inc(&label);
+                match super::devices::time(config, kind, layout, &gpu, w, p, &mut inc) {
+                    Ok(t) => {
+                        wall = t.wall;
+                        last = t.last;
+                        if let Some(d) = t
+                            .describe
+                            .first()
+                            .filter(|_| kind != crate::backend::BackendKind::Cpu)
+                        {
+                            machine.driver = driver_of(d);
+                            machine.card = Some(format!("{} x{}", card_of(d), t.describe.len()));
+                        }
+                    }
+                    Err(e) if plan.strict => {
+                        return Err(e.context(format!(
+                            "{label}: the devices were named, so they must open"
+                        )));
+                    }
+                    Err(e) => {
+                        progress.println(&format!("strata bench: {label}: skipped: {e:#}"));
+                        for _ in 0..plan.warmup + plan.renders {
+                            progress.inc(&label);
+                        }
+                        continue;
+                    }
+                }
+                clamp_reference = config.output == "rgb8";
+            }
             Algo::Layered => {
                 let (kind, layout) = config
                     .backend_kind()

@@ -61,6 +61,13 @@ pub struct BenchArgs {
     /// as `render` does when only a PNG is asked for.
     #[arg(long)]
     pub rgb8: bool,
+    /// Also time each layered row on these devices of its backend at once, as
+    /// `render --devices` (a row named devices=LIST beside the one-device row).
+    #[arg(long, value_name = "all|0,2,3", value_parser = devices_list)]
+    pub devices: Option<String>,
+    /// The --band-rows of the --devices rows.
+    #[arg(long, value_name = "ROWS", requires = "devices", value_parser = clap::value_parser!(u32).range(1..))]
+    pub band_rows: Option<u32>,
     /// A named set of configurations instead of --backend/--layout/--algorithm.
     #[arg(long, value_enum)]
     pub configs: Option<ConfigSet>,
@@ -195,8 +202,21 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
             }
         }
     }
+    if let Some(list) = &a.devices {
+        let on_devices: Vec<Config> = out
+            .iter()
+            .filter(|c| c.algo == strata::bench::Algo::Layered)
+            .map(|c| c.clone().with_devices(list, a.band_rows))
+            .collect();
+        out.extend(on_devices);
+    }
     out.dedup();
     Ok(out)
+}
+
+/// `--devices`, checked as `render --devices` checks it, kept as written.
+fn devices_list(s: &str) -> Result<String, String> {
+    strata::backend::devices::parse_devices(s).map(|_| s.trim().to_string())
 }
 
 fn ms(s: Option<Summary>) -> String {
