@@ -13,6 +13,9 @@
 #      rendered whole, as 64 `--tile` jobs run one after another and assembled, and with
 #      `--devices 0 --band-rows 128` (64 bands); the three images must be the same bytes;
 #      LOGDIR/split.txt has the wall times and each split's cost over the whole render
+#   3. bench-devices: `strata bench` of that scene on CUDA (naive layout), one device as
+#      `render` opens it beside `--devices 0 --band-rows 128` (LOGDIR/bench-devices.json;
+#      RENDERS, default 3, after one warm-up)
 # Options by environment: BUDGET_S (540: the seconds all steps may take together; a step
 # past it is killed and noted FAIL, later ones SKIPPED), SIZE (8192), BOUNCES (64),
 # TILES (64), BACKEND (cuda; `BACKEND=cpu SIZE=256 BOUNCES=4 TILES=8` runs the same steps
@@ -145,5 +148,9 @@ else
   skipped split-tiles "the whole render failed"; skipped split-devices "the whole render failed"
 fi
 rm -f "$work"/*.pfm
+rows=$(( (size + tiles - 1) / tiles ))
+layout=(--layout naive); [ "$backend" = cpu ] && layout=()   # the CPU has one sphere loop
+timed bench-devices "$strata" bench "$big" --backend "$backend" "${layout[@]}" --bounces "$bounces" \
+  --devices 0 --band-rows "$rows" --renders "${RENDERS:-3}" --json "$logs/bench-devices.json"
 note "gpu-jobs: $((SECONDS - t_start)) s of the ${budget} s budget"
 exit $status

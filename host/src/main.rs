@@ -34,7 +34,7 @@ enum Command {
     Check(cli::check::CheckArgs),
     /// The paper's table: every configuration timed over repeated renders, its speedup over
     /// the sequential reference and its error against the f64 reference (and sweeps).
-    Bench(cli::bench::BenchArgs),
+    Bench(Box<cli::bench::BenchArgs>),
     /// Run the stress suite (scenes/stress) on every backend against the f64 reference.
     Stress(cli::stress::StressArgs),
     /// Write a scene as the plain text the benchmark's peers read (bench/peers/).
@@ -118,7 +118,7 @@ fn main() -> ExitCode {
         Command::Assemble(a) => cli::jobs::assemble(a),
         Command::Info(a) => cli::info::run(a),
         Command::Check(a) => cli::check::run(a),
-        Command::Bench(a) => cli::bench::run(a),
+        Command::Bench(a) => cli::bench::run(*a),
         Command::Report(a) => cli::report::run(a),
         Command::Export(a) => cli::export::run(a),
         Command::Devices(a) => cli::devices::run(a),

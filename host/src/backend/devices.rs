@@ -1,9 +1,10 @@
 //! Several devices in one render (`--devices all|0,2,3`): one backend, and so one render
 //! session, per device; the image cut into bands of whole rows, handed out one at a time
 //! from a shared counter, so a device that is slower simply comes back for fewer. Each
-//! band is rendered with [`crate::layered::Session::render_rows`] straight into its rows
-//! of the one output image, so the result is, bit for bit, the image one device of the
-//! same backend renders (docs/jobs.md "Several devices in one render").
+//! band is rendered with [`crate::layered::Session::render_rows`] on one device and copied
+//! into its rows of the one output image, so the result is, bit for bit, the image one
+//! device of the same backend renders (docs/jobs.md "Several devices in one render").
+//! A [`Pool`] keeps each device on its own thread, with its session, across renders.
 
 use std::sync::atomic::{AtomicBool, AtomicU32, Ordering};
 use std::sync::{mpsc, Arc};
