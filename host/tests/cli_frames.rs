@@ -350,3 +350,45 @@ fn tiles_of_a_frame_assemble_to_that_frame() {
     );
     assert!(!out.exists());
 }
+
+#[test]
+fn frames_on_several_devices_are_the_one_device_frames() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = animated_scene(dir.path());
+    let args = ["render", p(&scene), "--backend", "cpu", "--frames", "0..3"];
+    let one = dir.path().join("one%d.pfm");
+    ok(&strata(&[&args[..], &["-o", p(&one)]].concat()));
+    let on = dir.path().join("on%d.pfm");
+    let devices = ["--devices", "0,1", "--band-rows", "7", "-o", p(&on)];
+    let log =
+        String::from_utf8_lossy(&strata(&[&args[..], &devices[..]].concat()).stderr).to_string();
+    assert!(log.contains("on cpu[0], cpu[1]: bands of 7 rows"), "{log}");
+    for f in 0..=3 {
+        let a = std::fs::read(dir.path().join(format!("one{f}.pfm"))).unwrap();
+        let b = std::fs::read(dir.path().join(format!("on{f}.pfm"))).unwrap();
+        assert!(a == b, "frame {f} on two devices differs from one device");
+    }
+    // A tile is one device's job.
+    let tiles = dir.path().join("tiles");
+    std::fs::create_dir(&tiles).unwrap();
+    let t = tiles.join("t.pfm");
+    let o = strata(&[
+        "render",
+        p(&scene),
+        "--backend",
+        "cpu",
+        "--frames",
+        "1",
+        "--tile",
+        "0/2",
+        "--devices",
+        "0,1",
+        "-o",
+        p(&t),
+    ]);
+    assert_fails(
+        &o,
+        "--devices renders whole images: it does not combine with --tile",
+        &tiles,
+    );
+}

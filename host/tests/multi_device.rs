@@ -154,7 +154,7 @@ fn bad_device_options_are_refused() {
     );
     fails(
         &["--backend", "cpu", "--devices", "0", "--tile", "0/2"],
-        "does not combine with --tile or --frames",
+        "--devices renders whole images: it does not combine with --tile",
     );
     fails(
         &["--backend", "cpu", "--devices", "0", "--algorithm", "naive"],

@@ -6,8 +6,10 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{bail, Context};
-use strata::backend::AnyBackend;
-use strata::image_io::{Format, Outputs};
+use std::sync::Arc;
+
+use strata::backend::{devices, AnyBackend};
+use strata::image_io::{Format, Outputs, Rendered};
 use strata::scene::{self, gpu::GpuScene, path::with_camera};
 
 use super::render::{Algorithm, RenderArgs};
@@ -133,48 +135,88 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
         .map(|f| path.camera_at(f, &file).map(|c| (f, c)))
         .collect::<Result<Vec<_>, _>>()?;
 
-    let (mut b, chose) =
-        AnyBackend::open_for(a.backend, a.layout.unwrap_or_default(), scene.spheres.len())?;
-    if let Some(chose) = chose {
-        eprintln!("strata: {chose}");
-    }
-    b.set_pipeline(a.pipeline)?;
+    // Renders, writes and logs every frame, each rendered by `render`.
+    let frame_loop = |render: &mut dyn FnMut(&GpuScene) -> anyhow::Result<Rendered>| {
+        for &(frame, camera) in &cameras {
+            let out = output.path(frame);
+            let pfm = float_out.as_ref().map(|p| p.path(frame));
+            let mut outputs = vec![(out.as_path(), None)];
+            if let Some(pfm) = &pfm {
+                outputs.push((pfm.as_path(), None));
+            }
+            // Each frame is one transaction of its own (spec.md "Output").
+            let pending = Outputs::prepare(&outputs, &[a.scene.as_path()])?;
+            let gpu = a
+                .intersect
+                .apply(GpuScene::new(&with_camera(&scene, camera), bounces));
+            let t = Instant::now();
+            match render(&gpu)? {
+                Rendered::Float(image) => pending.commit(&image)?,
+                Rendered::Rgb8(image) => pending.commit_rgb8(&image)?,
+            }
+            let mut written = out.display().to_string();
+            if let Some(pfm) = &pfm {
+                written += &format!(", {}", pfm.display());
+            }
+            eprintln!(
+                "{file}: frame {frame}: {:.1} ms -> {written}",
+                t.elapsed().as_secs_f64() * 1e3
+            );
+        }
+        anyhow::Ok(())
+    };
     let start = Instant::now();
-    for (frame, camera) in cameras {
-        let out = output.path(frame);
-        let pfm = float_out.as_ref().map(|p| p.path(frame));
-        let mut outputs = vec![(out.as_path(), None)];
-        if let Some(pfm) = &pfm {
-            outputs.push((pfm.as_path(), None));
+    let on = match &a.devices {
+        // Every device opened once, its session updated frame to frame.
+        Some(list) => {
+            let plan = super::multi_device::plan(
+                a.backend,
+                list,
+                a.layout,
+                a.band_rows,
+                scene.spheres.len(),
+                scene.height,
+            )?;
+            if let Some(chose) = &plan.chose {
+                eprintln!("strata: {chose}");
+            }
+            let open = |i: usize| {
+                let mut b = devices::open(a.backend, plan.layout, plan.ordinals[i])?;
+                b.set_pipeline(a.pipeline)?;
+                Ok(b)
+            };
+            devices::with_pool(&plan.labels, open, |pool| {
+                frame_loop(&mut |gpu| {
+                    let scene = Arc::new(gpu.clone());
+                    Ok(pool.render(&scene, plan.band_rows, png_only, &|_, _| {})?.0)
+                })
+            })??;
+            super::multi_device::describe(&plan, scene.height)
         }
-        // Each frame is one transaction of its own (spec.md "Output").
-        let pending = Outputs::prepare(&outputs, &[a.scene.as_path()])?;
-        let gpu = a
-            .intersect
-            .apply(GpuScene::new(&with_camera(&scene, camera), bounces));
-        let t = Instant::now();
-        if png_only {
-            pending.commit_rgb8(&b.render_rgb8_progress(&gpu, &|_, _| {})?.0)?;
-        } else {
-            pending.commit(&b.render_progress(&gpu, &|_, _| {})?.0)?;
+        None => {
+            let (mut b, chose) =
+                AnyBackend::open_for(a.backend, a.layout.unwrap_or_default(), scene.spheres.len())?;
+            if let Some(chose) = chose {
+                eprintln!("strata: {chose}");
+            }
+            b.set_pipeline(a.pipeline)?;
+            frame_loop(&mut |gpu| {
+                Ok(if png_only {
+                    Rendered::Rgb8(b.render_rgb8_progress(gpu, &|_, _| {})?.0)
+                } else {
+                    Rendered::Float(b.render_progress(gpu, &|_, _| {})?.0)
+                })
+            })?;
+            b.describe()
         }
-        let mut written = out.display().to_string();
-        if let Some(pfm) = &pfm {
-            written += &format!(", {}", pfm.display());
-        }
-        eprintln!(
-            "{file}: frame {frame}: {:.1} ms -> {written}",
-            t.elapsed().as_secs_f64() * 1e3
-        );
-    }
+    };
     eprintln!(
-        "{file}: frames {}..{} ({}x{}, {} bounces) on {}: {:.1} ms",
+        "{file}: frames {}..{} ({}x{}, {} bounces) on {on}: {:.1} ms",
         frames.first,
         frames.last,
         scene.width,
         scene.height,
         bounces,
-        b.describe(),
         start.elapsed().as_secs_f64() * 1e3
     );
     Ok(())

@@ -111,6 +111,9 @@ pub fn render_tile_of_frame(
     if a.algorithm != super::render::Algorithm::Layered {
         bail!("--tile renders with --algorithm layered only");
     }
+    if a.devices.is_some() {
+        bail!("--devices renders whole images: it does not combine with --tile");
+    }
     if a.float_out.is_some() {
         bail!("--tile writes the tile's floats to -o; --float-out applies to `strata assemble`");
     }

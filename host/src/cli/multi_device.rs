@@ -65,8 +65,8 @@ pub fn describe(plan: &Plan, height: u32) -> String {
 }
 
 pub fn render_devices(a: &RenderArgs, list: &DeviceList) -> anyhow::Result<()> {
-    if a.tile.is_some() || a.frames.is_some() {
-        bail!("--devices renders one whole image: it does not combine with --tile or --frames");
+    if a.tile.is_some() {
+        bail!("--devices renders whole images: it does not combine with --tile");
     }
     if a.algorithm != Algorithm::Layered {
         bail!("--devices renders with --algorithm layered only");

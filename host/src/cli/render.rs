@@ -153,11 +153,11 @@ pub fn render_progress(
 }
 
 pub fn run(a: RenderArgs) -> anyhow::Result<()> {
-    if let Some(list) = &a.devices {
-        return super::multi_device::render_devices(&a, list);
-    }
     if let Some(frames) = a.frames {
         return super::frames::render_frames(&a, frames);
+    }
+    if let Some(list) = &a.devices {
+        return super::multi_device::render_devices(&a, list);
     }
     if let Some(tile) = a.tile {
         return super::jobs::render_tile(&a, tile);
