@@ -7,8 +7,8 @@
 # Steps, each logged to LOGDIR/<step>.log and summed up in LOGDIR/summary.txt:
 #   1. same-*: bit-for-bit checks on CUDA at small sizes: mirrors and paper51 whole vs
 #      `--devices all --band-rows 1|7|64`, vs 7 `--tile` jobs assembled; the frames of a
-#      camera path (one session, the camera updated in place) vs still renders of each
-#      frame's camera
+#      camera path (one session, the camera updated in place; and on `--devices all`) vs
+#      still renders of each frame's camera
 #   2. split-*: the cost of splitting on one GPU: paper51 at 8192x8192 with 64 bounces
 #      rendered whole, as 64 `--tile` jobs run one after another and assembled, and with
 #      `--devices 0 --band-rows 128` (64 bands); the three images must be the same bytes;
@@ -77,6 +77,7 @@ same_frames() {
   local d="$work/frames"; mkdir -p "$d"
   { cat "$scenes_dir/mirrors.toml"; printf '\n[[camera.key]]\nframe = 0\nposition = [0.0, 1.5, -7.0]\nlook_at = [0.0, 0.0, 0.0]\n\n[[camera.key]]\nframe = 4\nposition = [4.0, 1.5, -3.0]\nlook_at = [0.0, 0.0, 0.0]\nfov_y_deg = 53.0\n'; } >"$d/path.toml"
   "$strata" render "$d/path.toml" --backend "$backend" --frames 0..4 -o "$d/f%d.pfm" || return 1
+  "$strata" render "$d/path.toml" --backend "$backend" --frames 0..4 --devices all --band-rows 7 -o "$d/g%d.pfm" || return 1
   for f in 0 1 2 3 4; do
     awk -v f=$f '/^\[camera\]/{c=1} /^\[render\]/{c=0}
       c && /^position/{print "position = [" f ".0, 1.5, " (-7 + f) ".0]"; next}
@@ -84,6 +85,7 @@ same_frames() {
       "$scenes_dir/mirrors.toml" >"$d/still$f.toml"
     "$strata" render "$d/still$f.toml" --backend "$backend" -o "$d/still$f.pfm" || return 1
     cmp "$d/f$f.pfm" "$d/still$f.pfm" || { echo "frame $f differs from its still"; return 1; }
+    cmp "$d/g$f.pfm" "$d/still$f.pfm" || { echo "frame $f on --devices all differs from its still"; return 1; }
   done
   echo SAME
 }
