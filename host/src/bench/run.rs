@@ -335,7 +335,7 @@ pub fn run_job(
                             .filter(|_| kind != crate::backend::BackendKind::Cpu)
                         {
                             machine.driver = driver_of(d);
-                            machine.card = Some(format!("{} x{}", card_of(d), t.describe.len()));
+                            machine.card = Some(card_of(d));
                         }
                     }
                     Err(e) if plan.strict => {
