@@ -110,6 +110,17 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
         bail!("--frames renders with --algorithm layered only");
     }
     super::options::check(a.algorithm, a.backend, a.layout.as_slice())?;
+    if a.plan {
+        bail!("--plan prints the plan of one render; use it without --frames");
+    }
+    let how = super::render::Layered {
+        layout: a.layout.unwrap_or_default(),
+        pipeline: a.pipeline,
+        intersect: a.intersect,
+        tolerance: a.tolerance(),
+        specialise: a.specialised(),
+        print_plan: false,
+    };
     let output = Pattern::parse("-o", &a.output)?;
     // Refuses a bad extension before any render.
     let png_only =
@@ -146,9 +157,7 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
             }
             // Each frame is one transaction of its own (spec.md "Output").
             let pending = Outputs::prepare(&outputs, &[a.scene.as_path()])?;
-            let gpu = a
-                .intersect
-                .apply(GpuScene::new(&with_camera(&scene, camera), bounces));
+            let gpu = super::render::planned_scene(&with_camera(&scene, camera), bounces, &how);
             let t = Instant::now();
             match render(&gpu)? {
                 Rendered::Float(image) => pending.commit(&image)?,

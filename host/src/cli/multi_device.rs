@@ -7,7 +7,6 @@ use anyhow::bail;
 use strata::backend::devices::{self, DeviceList};
 use strata::backend::{BackendKind, Layout};
 use strata::image_io::{Format, Outputs, Rendered};
-use strata::scene::gpu::GpuScene;
 
 use super::plural;
 use super::render::{load_scene, Algorithm, RenderArgs};
@@ -72,6 +71,9 @@ pub fn render_devices(a: &RenderArgs, list: &DeviceList) -> anyhow::Result<()> {
         bail!("--devices renders with --algorithm layered only");
     }
     super::options::check(a.algorithm, a.backend, a.layout.as_slice())?;
+    if a.plan {
+        bail!("--plan prints the plan of one device's render; use it without --devices");
+    }
     let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
     let mut outputs = vec![(a.output.as_path(), None)];
     if let Some(pfm) = &a.float_out {
@@ -95,7 +97,15 @@ pub fn render_devices(a: &RenderArgs, list: &DeviceList) -> anyhow::Result<()> {
     if let Some(chose) = &plan.chose {
         eprintln!("strata: {chose}");
     }
-    let gpu = a.intersect.apply(GpuScene::new(&scene, bounces));
+    let how = super::render::Layered {
+        layout: plan.layout,
+        pipeline: a.pipeline,
+        intersect: a.intersect,
+        tolerance: a.tolerance(),
+        specialise: a.specialised(),
+        print_plan: false,
+    };
+    let gpu = super::render::planned_scene(&scene, bounces, &how);
     let rgb8 = a.float_out.is_none() && Format::from_extension(&a.output)? == Format::Png;
     let bar = super::progress::start(
         &format!(
