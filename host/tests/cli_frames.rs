@@ -392,3 +392,36 @@ fn frames_on_several_devices_are_the_one_device_frames() {
         &tiles,
     );
 }
+
+/// `--tolerance` cuts the bounces of each frame as of a still render.
+#[test]
+fn frames_render_the_planned_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = animated_scene(dir.path());
+    let still = dir.path().join("still.toml");
+    std::fs::write(&still, mirrors_with_camera(&camera_of_frame(2))).unwrap();
+    let frame = dir.path().join("f%d.pfm");
+    let one = dir.path().join("one.pfm");
+    let exact = dir.path().join("exact.pfm");
+    let args = ["--backend", "cpu", "--tolerance"];
+    ok(&strata(
+        &[
+            &["render", p(&scene), "--frames", "2", "-o", p(&frame)][..],
+            &args,
+            &["1"],
+        ]
+        .concat(),
+    ));
+    ok(&strata(
+        &[&["render", p(&still), "-o", p(&one)][..], &args, &["1"]].concat(),
+    ));
+    ok(&strata(
+        &[&["render", p(&still), "-o", p(&exact)][..], &args, &["0"]].concat(),
+    ));
+    let read = |p: &Path| std::fs::read(p).unwrap();
+    assert!(read(&one) != read(&exact), "--tolerance 1 cut nothing here");
+    assert!(
+        read(&dir.path().join("f2.pfm")) == read(&one),
+        "--frames ignored --tolerance"
+    );
+}

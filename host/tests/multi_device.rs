@@ -394,3 +394,19 @@ fn bench_times_a_devices_row_of_the_same_image() {
         "the devices row rendered another image"
     );
 }
+
+/// `--tolerance` cuts the bounces of a `--devices` render as of a one-device one.
+#[test]
+fn devices_render_the_planned_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let cut = dir.path().join("cut.pfm");
+    let exact = dir.path().join("exact.pfm");
+    let on = dir.path().join("on.pfm");
+    render(&cut, &["--backend", "cpu", "--tolerance", "1"]);
+    render(&exact, &["--backend", "cpu", "--tolerance", "0"]);
+    let devices = ["--backend", "cpu", "--devices", "0,1", "--band-rows", "9"];
+    render(&on, &[&devices[..], &["--tolerance", "1"]].concat());
+    let read = |p: &Path| std::fs::read(p).unwrap();
+    assert!(read(&cut) != read(&exact), "--tolerance 1 cut nothing here");
+    assert!(read(&on) == read(&cut), "--devices ignored --tolerance");
+}
