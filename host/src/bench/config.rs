@@ -4,7 +4,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::backend::{BackendKind, Layout, Pipeline};
+use crate::backend::{BackendKind, Compact, Layout, Pipeline};
 
 /// The algorithm of a row.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -42,6 +42,10 @@ pub struct Config {
     pub devices: Option<String>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub band_rows: Option<u32>,
+    /// `--compact`: "on" where the bounces after the first trace the live rays only
+    /// (the same image bit for bit), else "off".
+    #[serde(default = "compact_off")]
+    pub compact: String,
     /// `--tolerance` of the bounce cut-off (crate::plan::Cut); None: exact, every bounce
     /// (rows from before the cut-off existed).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -64,6 +68,10 @@ fn f32_output() -> String {
     "f32".into()
 }
 
+fn compact_off() -> String {
+    Compact::Off.name().into()
+}
+
 impl Config {
     pub fn recursive(bounces: u32) -> Config {
         Config {
@@ -76,6 +84,7 @@ impl Config {
             output: f32_output(),
             devices: None,
             band_rows: None,
+            compact: compact_off(),
             tolerance: None,
             specialise: true,
         }
@@ -92,6 +101,7 @@ impl Config {
             output: f32_output(),
             devices: None,
             band_rows: None,
+            compact: compact_off(),
             tolerance: None,
             specialise: true,
         }
@@ -112,6 +122,7 @@ impl Config {
             output: f32_output(),
             devices: None,
             band_rows: None,
+            compact: compact_off(),
             tolerance: None,
             specialise: true,
         }
@@ -129,6 +140,20 @@ impl Config {
         self.devices = Some(list.to_string());
         self.band_rows = band_rows;
         self
+    }
+
+    /// This layered configuration with `--compact`.
+    pub fn with_compact(mut self, compact: Compact) -> Config {
+        self.compact = compact.name().into();
+        self
+    }
+
+    /// The compaction of a layered configuration.
+    pub fn compact_kind(&self) -> Compact {
+        Compact::ALL
+            .into_iter()
+            .find(|c| c.name() == self.compact)
+            .unwrap_or_default()
     }
 
     /// This layered configuration reading back the 8-bit image.
@@ -164,7 +189,8 @@ impl Config {
             .unwrap_or_default()
     }
 
-    /// The row's label: "cuda/hybrid/split/f32/b3", "recursive/f64/b3".
+    /// The row's label: "cuda/hybrid/split/f32/b3", "cuda/naive/split/compact/f32/b3",
+    /// "recursive/f64/b3".
     pub fn name(&self) -> String {
         let mut parts: Vec<&str> = Vec::new();
         match self.algo {
@@ -174,6 +200,9 @@ impl Config {
                 parts.push(&self.backend);
                 parts.extend(self.layout.as_deref());
                 parts.push(&self.pipeline);
+                if self.compact_kind() == Compact::On {
+                    parts.push("compact");
+                }
             }
         }
         parts.push(&self.precision);
@@ -246,6 +275,13 @@ pub fn all(bounces: u32) -> Vec<Config> {
     v.push(
         Config::layered(BackendKind::Cuda, Layout::Naive, bounces).with_pipeline(Pipeline::Fused),
     );
+    // Only the live rays traced: beside the rows above of the same layout.
+    v.push(Config::layered(BackendKind::Cpu, Layout::Naive, bounces).with_compact(Compact::On));
+    for kind in [BackendKind::Cuda, BackendKind::Wgpu] {
+        for layout in [Layout::Naive, Layout::Hybrid, Layout::Bvh] {
+            v.push(Config::layered(kind, layout, bounces).with_compact(Compact::On));
+        }
+    }
     // The plan's savings against their absence: the bounce cut-off at render's default
     // tolerance, and the general kernels beside the specialised ones.
     for kind in [BackendKind::Cpu, BackendKind::Cuda, BackendKind::Wgpu] {
@@ -269,6 +305,10 @@ mod tests {
         assert_eq!(names[4], "cpu/bvh/split/f32/b3");
         assert_eq!(names[5], "cuda/naive/split/f32/b3");
         assert_eq!(names[9], "cuda/naive/split/f32/rgb8/b3");
+        assert!(names.contains(&"cuda/hybrid/split/compact/f32/b3".to_string()));
+        let on = Config::layered(BackendKind::Cuda, Layout::Naive, 3).with_compact(Compact::On);
+        assert_eq!(on.compact_kind(), Compact::On);
+        assert_eq!(configs[5].compact_kind(), Compact::Off);
         assert_eq!(
             Config::layered(BackendKind::Cuda, Layout::Naive, 3)
                 .with_tolerance(0.5 / 255.0)

@@ -42,9 +42,11 @@ pub fn time(
         .band_rows
         .unwrap_or_else(|| devices::default_band_rows(height, ordinals.len()));
     let pipeline = config.pipeline_kind();
+    let compact = config.compact_kind();
     let open = |i: usize| {
         let mut b = devices::open(kind, layout, ordinals[i])?;
         b.set_pipeline(pipeline)?;
+        b.set_compact(compact);
         Ok(b)
     };
     let rgb8 = config.output == "rgb8";

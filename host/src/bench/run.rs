@@ -380,6 +380,7 @@ pub fn run_job(
                 }
                 b.set_pipeline(config.pipeline_kind())
                     .with_context(|| format!("{label}: the pipeline"))?;
+                b.set_compact(config.compact_kind());
                 let rgb8 = config.output == "rgb8";
                 let gpu = config.apply(&gpu);
                 for i in 0..plan.warmup + plan.renders {

@@ -119,6 +119,7 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
         intersect: a.intersect,
         tolerance: a.tolerance(),
         specialise: a.specialised(),
+        compact: a.compact,
         print_plan: false,
     };
     let output = Pattern::parse("-o", &a.output)?;
@@ -192,6 +193,7 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
             let open = |i: usize| {
                 let mut b = devices::open(a.backend, plan.layout, plan.ordinals[i])?;
                 b.set_pipeline(a.pipeline)?;
+                b.set_compact(a.compact);
                 Ok(b)
             };
             devices::with_pool(&plan.labels, open, |pool| {
@@ -209,6 +211,7 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
                 eprintln!("strata: {chose}");
             }
             b.set_pipeline(a.pipeline)?;
+            b.set_compact(a.compact);
             frame_loop(&mut |gpu| {
                 Ok(if png_only {
                     Rendered::Rgb8(b.render_rgb8_progress(gpu, &|_, _| {})?.0)

@@ -160,6 +160,8 @@ pub fn render_tile_of_frame(
         l => l,
     };
     b.set_pipeline(a.pipeline)?;
+    // Compaction leaves every pixel as it is: tiles with and without it join.
+    b.set_compact(a.compact);
     let how = super::render::Layered {
         layout,
         pipeline: a.pipeline,
@@ -167,6 +169,7 @@ pub fn render_tile_of_frame(
         tolerance: a.tolerance(),
         specialise: a.specialised(),
         print_plan: a.plan,
+        compact: a.compact,
     };
     let gpu = super::render::planned_scene(&scene, bounces, &how);
     if a.plan {

@@ -103,6 +103,7 @@ pub fn render_devices(a: &RenderArgs, list: &DeviceList) -> anyhow::Result<()> {
         intersect: a.intersect,
         tolerance: a.tolerance(),
         specialise: a.specialised(),
+        compact: a.compact,
         print_plan: false,
     };
     let gpu = super::render::planned_scene(&scene, bounces, &how);
@@ -124,6 +125,7 @@ pub fn render_devices(a: &RenderArgs, list: &DeviceList) -> anyhow::Result<()> {
     let open = |i: usize| {
         let mut b = devices::open(a.backend, plan.layout, plan.ordinals[i])?;
         b.set_pipeline(a.pipeline)?;
+        b.set_compact(a.compact);
         Ok(b)
     };
     let start = Instant::now();

@@ -1,7 +1,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use strata::backend::{AnyBackend, BackendKind, Intersect, Layout, Pipeline};
+use strata::backend::{AnyBackend, BackendKind, Compact, Intersect, Layout, Pipeline};
 use strata::image_io::{Format, Outputs, Rendered};
 use strata::scene::{self, gpu::GpuScene, Scene, MAX_BOUNCES};
 
@@ -42,6 +42,11 @@ pub struct RenderArgs {
     /// How the layered stages find sphere roots (textbook: the naive quadratic, to compare).
     #[arg(long, value_enum, default_value_t = Intersect::Robust)]
     pub intersect: Intersect,
+    /// Trace only the live rays (on: after each bounce the rays that missed or met a
+    /// matte sphere leave a work list kept on the device; the image is the same bit for
+    /// bit).
+    #[arg(long, value_enum, default_value_t = Compact::Off)]
+    pub compact: Compact,
     /// Override the scene's max_bounces.
     #[arg(long, value_parser = bounces_parser())]
     pub bounces: Option<u32>,
@@ -163,6 +168,7 @@ pub struct Layered {
     pub layout: Layout,
     pub pipeline: Pipeline,
     pub intersect: Intersect,
+    pub compact: Compact,
     pub tolerance: f64,
     pub specialise: bool,
     /// Print the plan on stderr first.
@@ -178,6 +184,7 @@ impl Default for Layered {
             tolerance: 0.0,
             specialise: true,
             print_plan: false,
+            compact: Compact::Off,
         }
     }
 }
@@ -226,6 +233,12 @@ pub fn render_progress(
             how.intersect.name()
         );
     }
+    if algorithm != Algorithm::Layered && how.compact != Compact::Off {
+        anyhow::bail!(
+            "--compact {} applies to --algorithm layered only",
+            how.compact.name()
+        );
+    }
     super::options::check(algorithm, backend, &[])?;
     Ok(match algorithm {
         Algorithm::Recursive => (
@@ -246,6 +259,7 @@ pub fn render_progress(
                 eprintln!("strata: {chose}");
             }
             b.set_pipeline(how.pipeline)?;
+            b.set_compact(how.compact);
             let gpu = planned_scene(scene, bounces, &how);
             let plan = plan_for(&gpu, &b, &how);
             if how.print_plan {
@@ -311,6 +325,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
             layout: a.layout.unwrap_or_default(),
             pipeline: a.pipeline,
             intersect: a.intersect,
+            compact: a.compact,
             tolerance: a.tolerance(),
             specialise: a.specialised(),
             print_plan: a.plan,
