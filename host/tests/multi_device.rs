@@ -409,4 +409,19 @@ fn devices_render_the_planned_scene() {
     let read = |p: &Path| std::fs::read(p).unwrap();
     assert!(read(&cut) != read(&exact), "--tolerance 1 cut nothing here");
     assert!(read(&on) == read(&cut), "--devices ignored --tolerance");
+    // And --precision: the sphere test in f64.
+    let f64_one = dir.path().join("f64.pfm");
+    let f64_on = dir.path().join("f64on.pfm");
+    let f32_one = dir.path().join("f32.pfm");
+    render(&f32_one, &["--backend", "cpu", "--precision", "f32"]);
+    render(&f64_one, &["--backend", "cpu", "--precision", "f64"]);
+    render(&f64_on, &[&devices[..], &["--precision", "f64"]].concat());
+    assert!(
+        read(&f64_one) != read(&exact),
+        "--precision f64 changed nothing here"
+    );
+    assert!(
+        read(&f64_on) == read(&f64_one),
+        "--devices ignored --precision"
+    );
 }

@@ -35,7 +35,7 @@ use core::arch::nvptx::{_block_dim_x, _block_idx_x, _syncthreads, _thread_idx_x}
 use core::intrinsics::gpu::gpu_launch_sized_workgroup_mem;
 use core::slice;
 
-use crate::intersect::{finish, nearest_in_by, Nearest, NO_HIT_RECORD};
+use crate::intersect::{finish, nearest_in_by, Nearest, SphereTest, NO_HIT_RECORD};
 use crate::types::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere, Texel};
 use crate::{bvh, camera, compact, fused, intersect, lerp, lighting, quantize, reflect, shadows};
 
@@ -92,7 +92,8 @@ pub unsafe extern "ptx-kernel" fn intersect_naive(
         return;
     }
     let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
-    *hits.add(i as usize) = intersect::closest_hit_by(p.intersect, &*rays.add(i as usize), spheres);
+    *hits.add(i as usize) =
+        intersect::closest_hit_by(SphereTest::of(p), &*rays.add(i as usize), spheres);
 }
 
 /// The block's threads copy `count` spheres from `src` into shared memory `dst`, strided
@@ -150,7 +151,7 @@ pub unsafe extern "ptx-kernel" fn intersect_incremental(
         _syncthreads();
         if ray.alive != 0 {
             nearest_in_by(
-                p.intersect,
+                SphereTest::of(p),
                 &ray,
                 slice::from_raw_parts(shared, count as usize),
                 base,
@@ -164,7 +165,7 @@ pub unsafe extern "ptx-kernel" fn intersect_incremental(
     if i < p.tile_pixels() {
         let all = slice::from_raw_parts(spheres, n as usize);
         *hits.add(i as usize) = if ray.alive != 0 {
-            finish(&ray, best, all)
+            finish(SphereTest::of(p), &ray, best, all)
         } else {
             NO_HIT_RECORD
         };
@@ -208,20 +209,20 @@ pub unsafe extern "ptx-kernel" fn intersect_hybrid(
     *hits.add(i as usize) = if ray.alive != 0 {
         let mut best = Nearest::NONE;
         nearest_in_by(
-            p.intersect,
+            SphereTest::of(p),
             &ray,
             slice::from_raw_parts(shared, prefix as usize),
             0,
             &mut best,
         );
         nearest_in_by(
-            p.intersect,
+            SphereTest::of(p),
             &ray,
             &all[prefix as usize..],
             prefix,
             &mut best,
         );
-        finish(&ray, best, all)
+        finish(SphereTest::of(p), &ray, best, all)
     } else {
         NO_HIT_RECORD
     };
@@ -253,7 +254,7 @@ pub unsafe extern "ptx-kernel" fn shadows(
     let words = p.mask_words as usize;
     let out = mask.add(i as usize * words);
     for (w, chunk) in lights.chunks(32).enumerate().take(words) {
-        *out.add(w) = shadows::visibility_word_by(p.intersect, hit, spheres, chunk);
+        *out.add(w) = shadows::visibility_word_by(SphereTest::of(p), hit, spheres, chunk);
     }
 }
 
@@ -477,7 +478,14 @@ pub unsafe extern "ptx-kernel" fn intersect_bvh(
     let leaf = slice::from_raw_parts(bvh_spheres, n);
     let ids = slice::from_raw_parts(ids, n);
     let all = slice::from_raw_parts(spheres, n);
-    *hits.add(i as usize) = bvh::closest_hit(&*rays.add(i as usize), nodes, leaf, ids, all);
+    *hits.add(i as usize) = bvh::closest_hit(
+        p.test_precision,
+        &*rays.add(i as usize),
+        nodes,
+        leaf,
+        ids,
+        all,
+    );
 }
 
 /// Shadow masks through the hierarchy (any hit ends a shadow ray's walk).
@@ -510,7 +518,7 @@ pub unsafe extern "ptx-kernel" fn shadows_bvh(
     let words = p.mask_words as usize;
     let out = mask.add(i as usize * words);
     for (w, chunk) in lights.chunks(32).enumerate().take(words) {
-        *out.add(w) = bvh::visibility_word(hit, nodes, leaf, chunk);
+        *out.add(w) = bvh::visibility_word(p.test_precision, hit, nodes, leaf, chunk);
     }
 }
 
@@ -634,7 +642,8 @@ pub unsafe extern "ptx-kernel" fn intersect_naive_listed(
         return;
     }
     let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
-    *hits.add(i as usize) = intersect::closest_hit_by(p.intersect, &*rays.add(i as usize), spheres);
+    *hits.add(i as usize) =
+        intersect::closest_hit_by(SphereTest::of(p), &*rays.add(i as usize), spheres);
 }
 
 /// [`intersect_incremental`] over a work list.
@@ -670,7 +679,7 @@ pub unsafe extern "ptx-kernel" fn intersect_incremental_listed(
         _syncthreads();
         if ray.alive != 0 {
             nearest_in_by(
-                p.intersect,
+                SphereTest::of(p),
                 &ray,
                 slice::from_raw_parts(shared, count as usize),
                 base,
@@ -683,7 +692,7 @@ pub unsafe extern "ptx-kernel" fn intersect_incremental_listed(
     if i < p.tile_pixels() {
         let all = slice::from_raw_parts(spheres, n as usize);
         *hits.add(i as usize) = if ray.alive != 0 {
-            finish(&ray, best, all)
+            finish(SphereTest::of(p), &ray, best, all)
         } else {
             NO_HIT_RECORD
         };
@@ -727,15 +736,15 @@ pub unsafe extern "ptx-kernel" fn intersect_hybrid_listed(
     *hits.add(i as usize) = if ray.alive != 0 {
         let mut best = Nearest::NONE;
         let cached = slice::from_raw_parts(shared, prefix as usize);
-        nearest_in_by(p.intersect, &ray, cached, 0, &mut best);
+        nearest_in_by(SphereTest::of(p), &ray, cached, 0, &mut best);
         nearest_in_by(
-            p.intersect,
+            SphereTest::of(p),
             &ray,
             &all[prefix as usize..],
             prefix,
             &mut best,
         );
-        finish(&ray, best, all)
+        finish(SphereTest::of(p), &ray, best, all)
     } else {
         NO_HIT_RECORD
     };
@@ -770,7 +779,14 @@ pub unsafe extern "ptx-kernel" fn intersect_bvh_listed(
     let leaf = slice::from_raw_parts(bvh_spheres, n);
     let ids = slice::from_raw_parts(ids, n);
     let all = slice::from_raw_parts(spheres, n);
-    *hits.add(i as usize) = bvh::closest_hit(&*rays.add(i as usize), nodes, leaf, ids, all);
+    *hits.add(i as usize) = bvh::closest_hit(
+        p.test_precision,
+        &*rays.add(i as usize),
+        nodes,
+        leaf,
+        ids,
+        all,
+    );
 }
 
 /// [`shadows`] over a work list.
@@ -800,7 +816,7 @@ pub unsafe extern "ptx-kernel" fn shadows_listed(
     let words = p.mask_words as usize;
     let out = mask.add(i as usize * words);
     for (w, chunk) in lights.chunks(32).enumerate().take(words) {
-        *out.add(w) = shadows::visibility_word_by(p.intersect, hit, spheres, chunk);
+        *out.add(w) = shadows::visibility_word_by(SphereTest::of(p), hit, spheres, chunk);
     }
 }
 
@@ -834,7 +850,7 @@ pub unsafe extern "ptx-kernel" fn shadows_bvh_listed(
     let words = p.mask_words as usize;
     let out = mask.add(i as usize * words);
     for (w, chunk) in lights.chunks(32).enumerate().take(words) {
-        *out.add(w) = bvh::visibility_word(hit, nodes, leaf, chunk);
+        *out.add(w) = bvh::visibility_word(p.test_precision, hit, nodes, leaf, chunk);
     }
 }
 

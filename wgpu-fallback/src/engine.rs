@@ -110,7 +110,11 @@ pub struct Engine {
     layout: Layout,
     /// Spheres the workgroup cache holds (SHARED_CAPACITY of intersect.wgsl).
     shared_capacity: u32,
+    /// The pipelines of `precision` (`Params::test_precision`), and those of the other
+    /// precision once a frame has asked for it.
     pipelines: Pipelines,
+    precision: u32,
+    other_pipelines: Option<Pipelines>,
     timer: Timer,
     max_tile_override: Option<u64>,
     memory_budget: u64,
@@ -165,6 +169,8 @@ enum Size<'a> {
 /// these.
 pub struct Frame {
     params: Params,
+    /// `Params::test_precision` of the pipelines its bind groups were made for.
+    precision: u32,
     capacity: u64,
     params_buf: wgpu::Buffer,
     spheres: wgpu::Buffer,
@@ -320,7 +326,8 @@ impl Engine {
         let shared_capacity = (gpu.limits.max_compute_workgroup_storage_size / sphere_bytes)
             .clamp(1, MAX_SHARED_SPHERES)
             .min(options.max_shared_spheres.unwrap_or(u32::MAX).max(1));
-        let pipelines = Pipelines::new(&gpu, options.layout, shared_capacity)?;
+        let precision = strata_kernels::PRECISION_F32;
+        let pipelines = Pipelines::new(&gpu, options.layout, shared_capacity, precision)?;
         let timer = Timer::new(&gpu)?;
         let max_tile_override = options.max_tile_pixels.or_else(|| {
             std::env::var("STRATA_WGPU_MAX_TILE_PIXELS")
@@ -336,6 +343,8 @@ impl Engine {
             layout: options.layout,
             shared_capacity,
             pipelines,
+            precision,
+            other_pipelines: None,
             timer,
             max_tile_override,
             memory_budget: options.memory_budget,
@@ -513,6 +522,7 @@ impl Engine {
                 message: "the bvh layout needs the hierarchy (begin_bvh), and only it".into(),
             });
         }
+        self.use_precision(params.test_precision)?;
         use wgpu::BufferUsages as U;
         let g = &self.gpu;
         let n = tile_pixels.max(1);
@@ -602,6 +612,7 @@ impl Engine {
         g.check("allocating the frame")?;
         Ok(Frame {
             params: *params,
+            precision: params.test_precision,
             capacity: n,
             params_buf,
             spheres: sphere_buf,
@@ -635,6 +646,12 @@ impl Engine {
         q.write_buffer(&frame.spheres, 0, bytemuck::cast_slice(spheres));
         q.write_buffer(&frame.lights, 0, bytemuck::cast_slice(lights));
         self.gpu.check("uploading the scene")
+    }
+
+    /// Whether `frame` was made for the pipelines of `precision` (`Params::test_precision`):
+    /// a scene in the other precision needs a new frame.
+    pub fn serves_precision(&self, frame: &Frame, precision: u32) -> bool {
+        frame.precision == precision
     }
 
     /// Forgets the last frame's timings: a new frame of a session begins.
@@ -696,6 +713,12 @@ impl Engine {
     pub fn set_tile(&mut self, frame: &mut Frame, params: &Params) -> Result<(), WgpuError> {
         // The previous tile's commands must run with the previous Params.
         self.submit("finishing the previous tile")?;
+        if params.test_precision != frame.precision {
+            return Err(WgpuError::Pipeline {
+                stage: "set_tile",
+                message: "a frame renders in the precision it began with (begin a new one)".into(),
+            });
+        }
         let mut p = *params;
         p.shared_spheres = match self.layout {
             Layout::Naive | Layout::Bvh => 0,
@@ -749,6 +772,7 @@ impl Engine {
                 &self.gpu,
                 self.layout,
                 self.shared_capacity,
+                self.precision,
             )?));
         }
         let (g, p) = (&self.gpu, self.listed.as_ref().expect("made above"));
@@ -1149,6 +1173,29 @@ pub(crate) fn map_read<R>(
     Ok(out)
 }
 
+impl Engine {
+    /// Makes the pipelines of `precision` current (built on first use; f64 needs the
+    /// adapter's SHADER_F64). A frame's bind groups belong to the pipelines current when
+    /// it began.
+    fn use_precision(&mut self, precision: u32) -> Result<(), WgpuError> {
+        if precision == self.precision {
+            return Ok(());
+        }
+        if precision == strata_kernels::PRECISION_F64 && !self.gpu.shader_f64 {
+            return Err(WgpuError::NoShaderF64(self.gpu.info.to_string()));
+        }
+        let other = match self.other_pipelines.take() {
+            Some(p) => p,
+            None => Pipelines::new(&self.gpu, self.layout, self.shared_capacity, precision)?,
+        };
+        self.other_pipelines = Some(std::mem::replace(&mut self.pipelines, other));
+        self.precision = precision;
+        // The listed pipelines are made again in this precision when a frame opens lists.
+        self.listed = None;
+        Ok(())
+    }
+}
+
 /// The compute pipeline of `entry` in `stage`'s module (over the work list at group 1
 /// when `listed`), or the validation error that refused it.
 fn make_pipeline(
@@ -1158,9 +1205,10 @@ fn make_pipeline(
     stage: Stage,
     entry: &str,
     constants: &[(&str, f64)],
+    precision: u32,
 ) -> Result<wgpu::ComputePipeline, WgpuError> {
     let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let source = module_source_for(stage, shared_capacity, listed);
+    let source = module_source_for(stage, shared_capacity, listed, precision);
     let module = gpu
         .device
         .create_shader_module(wgpu::ShaderModuleDescriptor {
@@ -1209,9 +1257,15 @@ impl Frame {
 }
 
 impl Listed {
-    fn new(gpu: &Gpu, layout: Layout, shared_capacity: u32) -> Result<Self, WgpuError> {
-        let make =
-            |listed, stage, entry| make_pipeline(gpu, shared_capacity, listed, stage, entry, &[]);
+    fn new(
+        gpu: &Gpu,
+        layout: Layout,
+        shared_capacity: u32,
+        precision: u32,
+    ) -> Result<Self, WgpuError> {
+        let make = |listed, stage, entry| {
+            make_pipeline(gpu, shared_capacity, listed, stage, entry, &[], precision)
+        };
         Ok(Listed {
             intersect: match layout {
                 Layout::Bvh => make(true, Stage::IntersectBvh, "intersect_bvh")?,
@@ -1229,6 +1283,7 @@ impl Listed {
                 Stage::Lighting,
                 "lighting",
                 &[("SPECULAR", 0.0)],
+                precision,
             )?,
             reflect: make(true, Stage::Reflect, "reflect")?,
             lerp: make(true, Stage::Lerp, "lerp")?,
@@ -1240,7 +1295,12 @@ impl Listed {
 }
 
 impl Pipelines {
-    fn new(gpu: &Gpu, layout: Layout, shared_capacity: u32) -> Result<Self, WgpuError> {
+    fn new(
+        gpu: &Gpu,
+        layout: Layout,
+        shared_capacity: u32,
+        precision: u32,
+    ) -> Result<Self, WgpuError> {
         let make_with = |stage: Stage,
                          entry: &str,
                          constants: &[(&str, f64)]|
@@ -1251,7 +1311,7 @@ impl Pipelines {
                 .create_shader_module(wgpu::ShaderModuleDescriptor {
                     label: Some(stage.name()),
                     source: wgpu::ShaderSource::Wgsl(
-                        module_source_for(stage, shared_capacity, false).into(),
+                        module_source_for(stage, shared_capacity, false, precision).into(),
                     ),
                 });
             let pipeline = gpu

@@ -13,6 +13,7 @@ use std::mem::size_of;
 use std::sync::Arc;
 
 use rayon::prelude::*;
+use strata_kernels::intersect::SphereTest;
 use strata_kernels::{
     bvh, camera, fused, intersect, lerp, lighting, reflect, shadows, Hit, Light, Params, Ray,
     Sphere, Texel,
@@ -245,25 +246,28 @@ impl Backend for CpuBackend {
 
     fn intersect(&mut self, f: &mut CpuFrame) -> Result<(), CpuError> {
         if let Some(k) = f.active {
-            let (spheres, mode, tree, rays) = (&f.spheres, f.params.intersect, &f.bvh, &f.rays);
+            let (spheres, tree, rays) = (&f.spheres, &f.bvh, &f.rays);
+            let mode = SphereTest::of(&f.params);
             let hits = Scatter::new(&mut f.hits);
             f.lists[k].par_iter().for_each(|&i| {
                 let (i, ray) = (i as usize, &rays[i as usize]);
                 // SAFETY: the entries of a work list are distinct pixels.
                 let hit = unsafe { hits.at(i) };
                 *hit = match tree {
-                    Some(b) => bvh::closest_hit(ray, &b.nodes, &b.spheres, &b.ids, spheres),
+                    Some(b) => {
+                        bvh::closest_hit(mode.precision, ray, &b.nodes, &b.spheres, &b.ids, spheres)
+                    }
                     None => intersect::closest_hit_by(mode, ray, spheres),
                 };
             });
             return Ok(());
         }
         let n = f.pixels();
-        let (spheres, mode) = (&f.spheres, f.params.intersect);
+        let (spheres, mode) = (&f.spheres, SphereTest::of(&f.params));
         let hits = f.hits[..n].par_iter_mut().zip(&f.rays[..n]);
         match &f.bvh {
             Some(b) => hits.for_each(|(hit, ray)| {
-                *hit = bvh::closest_hit(ray, &b.nodes, &b.spheres, &b.ids, spheres)
+                *hit = bvh::closest_hit(mode.precision, ray, &b.nodes, &b.spheres, &b.ids, spheres)
             }),
             None => {
                 hits.for_each(|(hit, ray)| *hit = intersect::closest_hit_by(mode, ray, spheres))
@@ -274,7 +278,8 @@ impl Backend for CpuBackend {
 
     fn shadows(&mut self, f: &mut CpuFrame) -> Result<(), CpuError> {
         let (n, words) = (f.pixels(), f.params.mask_words as usize);
-        let (spheres, lights, mode, tree) = (&f.spheres, &f.lights, f.params.intersect, &f.bvh);
+        let (spheres, lights, tree) = (&f.spheres, &f.lights, &f.bvh);
+        let mode = SphereTest::of(&f.params);
         if let Some(k) = f.active {
             let (hits, mask) = (&f.hits, Scatter::new(&mut f.mask));
             f.lists[k].par_iter().for_each(|&i| {
@@ -283,7 +288,9 @@ impl Backend for CpuBackend {
                     // SAFETY: distinct pixels own distinct mask words.
                     let word = unsafe { mask.at(i * words + w) };
                     *word = match tree {
-                        Some(b) => bvh::visibility_word(hit, &b.nodes, &b.spheres, chunk),
+                        Some(b) => {
+                            bvh::visibility_word(mode.precision, hit, &b.nodes, &b.spheres, chunk)
+                        }
                         None => shadows::visibility_word_by(mode, hit, spheres, chunk),
                     };
                 }
@@ -296,7 +303,9 @@ impl Backend for CpuBackend {
             .for_each(|(mask, hit)| {
                 for (word, chunk) in mask.iter_mut().zip(lights.chunks(32)) {
                     *word = match tree {
-                        Some(b) => bvh::visibility_word(hit, &b.nodes, &b.spheres, chunk),
+                        Some(b) => {
+                            bvh::visibility_word(mode.precision, hit, &b.nodes, &b.spheres, chunk)
+                        }
                         None => shadows::visibility_word_by(mode, hit, spheres, chunk),
                     };
                 }

@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use strata::backend::{BackendKind, Compact, Layout, Pipeline};
+use strata::backend::{BackendKind, Compact, Layout, Pipeline, Precision};
 use strata::bench::config::{self, Algo, Config};
 use strata::bench::peer::{self, PeerSpec};
 use strata::bench::record::{Machine, SceneInfo, Speedup};
@@ -72,6 +72,9 @@ pub struct BenchArgs {
     /// The --band-rows of the --devices rows.
     #[arg(long, value_name = "ROWS", requires = "devices", value_parser = clap::value_parser!(u32).range(1..))]
     pub band_rows: Option<u32>,
+    /// Sphere-test precisions of the layered rows (repeatable: f32, f64); default: f32.
+    #[arg(long, value_enum)]
+    pub precision: Vec<Precision>,
     /// Tolerances of the bounce cut-off of the layered rows (repeatable, or
     /// comma-separated; 0: exact, the default); each is one more row per configuration.
     #[arg(long, value_delimiter = ',', value_parser = super::render::tolerance_parser)]
@@ -134,12 +137,16 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
             && a.layout.is_empty()
             && a.algorithm.is_empty()
             && a.pipeline.is_empty()
+            && a.precision.is_empty()
             && a.compact.is_empty()
             && a.tolerance.is_empty()
             && a.specialise.is_empty()
             && !a.rgb8)
     {
         return Ok(config::all(bounces));
+    }
+    if a.precision.contains(&Precision::Auto) {
+        anyhow::bail!("--precision auto means nothing to bench: name f32 or f64");
     }
     if a.backend.contains(&BackendKind::Auto) {
         anyhow::bail!("--backend auto means nothing to bench: name cpu, cuda or wgpu");
@@ -195,6 +202,11 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                 } else {
                     a.pipeline.clone()
                 };
+                let precisions = if a.precision.is_empty() {
+                    vec![Precision::F32]
+                } else {
+                    a.precision.clone()
+                };
                 let compacts = if a.compact.is_empty() {
                     vec![Compact::Off]
                 } else {
@@ -216,14 +228,15 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                         let fused = kind != BackendKind::Wgpu && l == Layout::Naive;
                         let pipelines =
                             pipelines.iter().filter(|&&p| p == Pipeline::Split || fused);
-                        for &p in pipelines {
-                            for c in
-                                plan_variants(a, Config::layered(kind, l, bounces).with_pipeline(p))
-                                    .into_iter()
-                                    .flat_map(|c| {
-                                        compacts.iter().map(move |&x| c.clone().with_compact(x))
-                                    })
-                            {
+                        for (&p, &precision) in
+                            pipelines.flat_map(|p| precisions.iter().map(move |q| (p, q)))
+                        {
+                            let c = Config::layered(kind, l, bounces)
+                                .with_pipeline(p)
+                                .with_precision(precision);
+                            for c in plan_variants(a, c).into_iter().flat_map(|c| {
+                                compacts.iter().map(move |&x| c.clone().with_compact(x))
+                            }) {
                                 if a.rgb8 {
                                     out.push(c.clone().rgb8());
                                 }

@@ -120,6 +120,7 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
         tolerance: a.tolerance(),
         specialise: a.specialised(),
         compact: a.compact,
+        precision: a.precision,
         print_plan: false,
     };
     let output = Pattern::parse("-o", &a.output)?;

@@ -84,10 +84,17 @@ pub struct Settings {
     pub layout: String,
     pub pipeline: String,
     pub intersect: String,
+    /// The resolved `--precision` (f32 or f64); absent in sidecars written before it.
+    #[serde(default = "f32_name")]
+    pub precision: String,
     pub bounces: u32,
     /// Layers traced after the bounce cut-off (`--tolerance`); 0 in sidecars from before it.
     #[serde(default)]
     pub layers: u32,
+}
+
+fn f32_name() -> String {
+    "f32".into()
 }
 
 /// Where a tile's sidecar lives: the tile's file name with `.json` appended.
@@ -162,10 +169,12 @@ pub fn render_tile_of_frame(
     b.set_pipeline(a.pipeline)?;
     // Compaction leaves every pixel as it is: tiles with and without it join.
     b.set_compact(a.compact);
+    let precision = a.precision.resolve(&scene, bounces);
     let how = super::render::Layered {
         layout,
         pipeline: a.pipeline,
         intersect: a.intersect,
+        precision: a.precision,
         tolerance: a.tolerance(),
         specialise: a.specialised(),
         print_plan: a.plan,
@@ -214,6 +223,7 @@ pub fn render_tile_of_frame(
             layout: layout.name().into(),
             pipeline: a.pipeline.name().into(),
             intersect: a.intersect.name().into(),
+            precision: precision.name().into(),
             bounces,
             layers: gpu.traced_layers(),
         },

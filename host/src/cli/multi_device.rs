@@ -104,6 +104,7 @@ pub fn render_devices(a: &RenderArgs, list: &DeviceList) -> anyhow::Result<()> {
         tolerance: a.tolerance(),
         specialise: a.specialised(),
         compact: a.compact,
+        precision: a.precision,
         print_plan: false,
     };
     let gpu = super::render::planned_scene(&scene, bounces, &how);

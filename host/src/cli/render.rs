@@ -1,7 +1,7 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use strata::backend::{AnyBackend, BackendKind, Compact, Intersect, Layout, Pipeline};
+use strata::backend::{AnyBackend, BackendKind, Compact, Intersect, Layout, Pipeline, Precision};
 use strata::image_io::{Format, Outputs, Rendered};
 use strata::scene::{self, gpu::GpuScene, Scene, MAX_BOUNCES};
 
@@ -42,6 +42,11 @@ pub struct RenderArgs {
     /// How the layered stages find sphere roots (textbook: the naive quadratic, to compare).
     #[arg(long, value_enum, default_value_t = Intersect::Robust)]
     pub intersect: Intersect,
+    /// The layered stages' sphere-test arithmetic (f64: the test and hit record widened
+    /// from the f32 buffers; auto: f64 where the scene needs it, by the rule `strata
+    /// info` prints).
+    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    pub precision: Precision,
     /// Trace only the live rays (on: after each bounce the rays that missed or met a
     /// matte sphere leave a work list kept on the device; the image is the same bit for
     /// bit).
@@ -168,6 +173,7 @@ pub struct Layered {
     pub layout: Layout,
     pub pipeline: Pipeline,
     pub intersect: Intersect,
+    pub precision: Precision,
     pub compact: Compact,
     pub tolerance: f64,
     pub specialise: bool,
@@ -181,6 +187,7 @@ impl Default for Layered {
             layout: Layout::default(),
             pipeline: Pipeline::default(),
             intersect: Intersect::default(),
+            precision: Precision::default(),
             tolerance: 0.0,
             specialise: true,
             print_plan: false,
@@ -196,7 +203,7 @@ pub fn planned_scene(scene: &Scene, bounces: u32, how: &Layered) -> GpuScene {
         .apply(GpuScene::new(scene, bounces))
         .with_tolerance(how.tolerance);
     gpu.specialise = how.specialise;
-    gpu
+    how.precision.apply(scene, gpu)
 }
 
 /// The plan of `gpu` on the opened backend `b` with `how`'s options.
@@ -233,6 +240,12 @@ pub fn render_progress(
             how.intersect.name()
         );
     }
+    if algorithm != Algorithm::Layered && how.precision != Precision::F32 {
+        anyhow::bail!(
+            "--precision {} applies to --algorithm layered only",
+            how.precision.name()
+        );
+    }
     if algorithm != Algorithm::Layered && how.compact != Compact::Off {
         anyhow::bail!(
             "--compact {} applies to --algorithm layered only",
@@ -261,6 +274,7 @@ pub fn render_progress(
             b.set_pipeline(how.pipeline)?;
             b.set_compact(how.compact);
             let gpu = planned_scene(scene, bounces, &how);
+            let precision = how.precision.resolve(scene, bounces);
             let plan = plan_for(&gpu, &b, &how);
             if how.print_plan {
                 eprint!("{plan}");
@@ -270,7 +284,15 @@ pub fn render_progress(
             } else {
                 Rendered::Float(b.render_progress(&gpu, progress)?.0)
             };
-            (image, b.describe(), Some(plan.cut_summary()))
+            let chosen = match how.precision {
+                Precision::Auto => " (--precision auto)",
+                _ => "",
+            };
+            (
+                image,
+                format!("{}; sphere test {}{chosen}", b.describe(), precision.name()),
+                Some(plan.cut_summary()),
+            )
         }
     })
 }
@@ -325,6 +347,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
             layout: a.layout.unwrap_or_default(),
             pipeline: a.pipeline,
             intersect: a.intersect,
+            precision: a.precision,
             compact: a.compact,
             tolerance: a.tolerance(),
             specialise: a.specialised(),

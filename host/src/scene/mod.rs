@@ -8,6 +8,7 @@ pub mod load;
 mod locate;
 pub mod paper51;
 pub mod path;
+pub mod precision;
 pub mod random;
 mod raw;
 pub mod stats;

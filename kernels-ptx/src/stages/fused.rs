@@ -3,7 +3,7 @@
 //! bounce, unwound by lerp as in the split pipeline; only the hit record and the shadow
 //! mask stay in registers instead of going through memory between four launches.
 
-use crate::intersect::closest_hit_by;
+use crate::intersect::{closest_hit_by, SphereTest};
 use crate::lighting::shade_with_spec;
 use crate::math::Vec3;
 use crate::reflect;
@@ -24,15 +24,11 @@ pub fn bounce_spec<const SPECULAR: bool>(
     spheres: &[Sphere],
     lights: &[Light],
 ) -> Texel {
-    let hit = closest_hit_by(p.intersect, ray, spheres);
+    let test = SphereTest::of(p);
+    let hit = closest_hit_by(test, ray, spheres);
     let origin = offset_origin(Vec3::from_array(hit.point), Vec3::from_array(hit.normal));
     let texel = shade_with_spec::<SPECULAR>(p, ray, &hit, spheres, lights, |k| {
-        !occluded_by(
-            p.intersect,
-            origin,
-            Vec3::from_array(lights[k].position),
-            spheres,
-        )
+        !occluded_by(test, origin, Vec3::from_array(lights[k].position), spheres)
     });
     *ray = reflect::bounce(ray, &hit, spheres);
     texel
