@@ -63,6 +63,20 @@ pub struct RenderArgs {
     /// them (docs/jobs.md).
     #[arg(long, value_name = "I/N", value_parser = super::jobs::parse_tile)]
     pub tile: Option<super::jobs::Tile>,
+    /// Render frames A through B (both included; K alone is K..K) of the scene's camera
+    /// path ([[camera.key]], docs/spec.md), one file per frame: -o and --float-out name
+    /// them with one %d or %0Nd (out_%04d.png); docs/jobs.md.
+    #[arg(long, value_name = "A..B", value_parser = super::frames::parse_frames)]
+    pub frames: Option<super::frames::Frames>,
+    /// Render on these devices of --backend (cuda, wgpu; on cpu each one more session of
+    /// the same cores) at once: bands of rows from one shared queue, joined into one image
+    /// equal to a one-device render (docs/jobs.md). `strata devices` lists them.
+    #[arg(long, value_name = "all|0,2,3", value_parser = strata::backend::devices::parse_devices)]
+    pub devices: Option<strata::backend::devices::DeviceList>,
+    /// With --devices: rows per band handed out (default: the image whole on one device,
+    /// about 8 bands per device on several).
+    #[arg(long, value_name = "ROWS", requires = "devices", value_parser = clap::value_parser!(u32).range(1..))]
+    pub band_rows: Option<u32>,
     /// Leave out the layers that cannot move any channel of a pixel by this much (linear;
     /// default half an 8-bit level, 0.5/255; 0: every bounce). The bound it guarantees is
     /// printed (docs/spec.md, "Bounce cut-off").
@@ -284,6 +298,12 @@ pub fn render_progress(
 }
 
 pub fn run(a: RenderArgs) -> anyhow::Result<()> {
+    if let Some(frames) = a.frames {
+        return super::frames::render_frames(&a, frames);
+    }
+    if let Some(list) = &a.devices {
+        return super::multi_device::render_devices(&a, list);
+    }
     if let Some(tile) = a.tile {
         return super::jobs::render_tile(&a, tile);
     }

@@ -7,6 +7,7 @@ pub mod gpu;
 pub mod load;
 mod locate;
 pub mod paper51;
+pub mod path;
 pub mod precision;
 pub mod random;
 mod raw;
@@ -16,5 +17,5 @@ mod validate;
 pub mod write;
 
 pub use camera::CameraBasis;
-pub use load::{load, parse, SceneError};
+pub use load::{load, load_with_path, parse, SceneError};
 pub use types::*;
