@@ -9,20 +9,20 @@
 #   1. device: nvidia-smi, nvcc --version, python3/torch versions
 #   2. peers: nvcc -O3 -arch=sm_90 of peers/cuda/megakernel.cu and peers/cuda/floor.cu;
 #      floor measures the GPU's FP32 rate and bandwidth (LOGDIR/floor.json)
-#   3. bench: `strata bench` of every configuration (30 renders) of paper51 with the floor counts,
-#      the floor and the peers (CUDA megakernel, PyTorch wavefront), then of every other
-#      scene; each to LOGDIR/bench/<scene>.json. paper51 also runs the pipelines split,
-#      fused and mega by accumulation stack and forward (mega is forward only; fused on
-#      CUDA and the CPU, split and mega everywhere).
-#   3b. the plan's savings: --tolerance and --specialise rows (LOGDIR/bench/plan-*.json)
+#   3. bench: `strata bench` of every configuration (RENDERS renders) of paper51, every
+#      pipeline and accumulation, with the floor counts, the floor and the peers (CUDA
+#      megakernel, PyTorch wavefront); then the savings, each with its image check: the
+#      plan's (--tolerance, --specialise), --compact, --precision
 #   4. sweeps on paper51: bounces, resolution, spheres, and SPD's sphereflake at 1024x1024
 #      (LOGDIR/bench/sweep-*.json)
-#   5. report: `strata report LOGDIR/bench/*.json -o LOGDIR/report` (markdown + plots);
+#   5. every other scene in scenes/, every configuration, with the peers
+#   6. report: `strata report LOGDIR/bench/*.json -o LOGDIR/report` (markdown + plots);
 #      to update the docs, copy LOGDIR/bench/*.json to docs/bench/ and run
 #      `strata report docs/bench/*.json -o docs --plots bench/plots`.
-# Options by environment: RENDERS (30), SWEEP_RENDERS (10), ARCH (sm_90), NO_WGPU=1,
-# SKIP_SWEEPS=1, ONLY_SWEEPS=1 (steps 4-5 alone: the two fit the device's 10-minute calls
-# apart). Exit status 1 when any step failed.
+# Options by environment: RENDERS (30), OTHER_RENDERS (RENDERS: every row but paper51's
+# table), SWEEP_RENDERS (10), ARCH (sm_90), NO_WGPU=1, SKIP_SWEEPS=1, ONLY_SWEEPS=1 (steps
+# 4 and 6 alone), STEP_BUDGET_S (the seconds steps 1-5 may take together; steps past it
+# are SKIPPED, the report still runs). Exit status 1 when any step failed.
 set -uo pipefail
 
 [ $# -ge 1 ] || { echo "usage: $0 LOGDIR" >&2; exit 2; }
@@ -37,6 +37,7 @@ else
 fi
 scenes_dir="$root/scenes"
 renders="${RENDERS:-30}"
+other_renders="${OTHER_RENDERS:-$renders}"
 sweep_renders="${SWEEP_RENDERS:-10}"
 arch="${ARCH:-sm_90}"
 . "$here/gpu-steps.sh"
@@ -83,12 +84,6 @@ if [ -f "$paper" ] && [ "${ONLY_SWEEPS:-0}" != 1 ]; then
   step bench-paper51 "$strata" bench "$paper" "${paper_sel[@]}" --renders "$renders" --count \
     "${floor_args[@]}" "${peer_args[@]}" --json "$logs/bench/paper51.json"
 fi
-for s in "$scenes_dir"/*.toml; do
-  n="$(basename "$s" .toml)"
-  [ "$n" = paper51 ] || [ "${ONLY_SWEEPS:-0}" = 1 ] && continue
-  step "bench-$n" "$strata" bench "$s" "${all_sel[@]}" --renders "$renders" --count \
-    "${floor_args[@]}" "${peer_args[@]}" --json "$logs/bench/$n.json"
-done
 
 # 3b. the plan's savings (issue 10.1), each with its image check: the bounce cut-off
 # (--tolerance 0 = exact vs render's default) where it cuts (mirrors at 100 bounces), and
@@ -98,11 +93,11 @@ if [ "${ONLY_SWEEPS:-0}" != 1 ]; then
   plan_sel=(--backend cpu --backend cuda --layout naive --layout hybrid --pipeline split --pipeline fused)
   [ "${NO_WGPU:-0}" != 1 ] && plan_sel+=(--backend wgpu)
   [ -f "$scenes_dir/mirrors.toml" ] && step bench-plan-cut "$strata" bench "$scenes_dir/mirrors.toml" \
-    "${plan_sel[@]}" --bounces 100 --tolerance 0,0.00196078431372549 --renders "$renders" \
+    "${plan_sel[@]}" --bounces 100 --tolerance 0,0.00196078431372549 --renders "$other_renders" \
     --json "$logs/bench/plan-cut.json"
   for n in single no_lights; do
     [ -f "$scenes_dir/$n.toml" ] && step "bench-plan-specialise-$n" "$strata" bench "$scenes_dir/$n.toml" \
-      "${plan_sel[@]}" --specialise on,off --renders "$renders" --json "$logs/bench/plan-specialise-$n.json"
+      "${plan_sel[@]}" --specialise on,off --renders "$other_renders" --json "$logs/bench/plan-specialise-$n.json"
   done
 fi
 
@@ -111,11 +106,22 @@ fi
 compact_sel=(--backend cpu --backend cuda --layout naive --layout hybrid --layout bvh --compact off --compact on)
 [ "${NO_WGPU:-0}" != 1 ] && compact_sel+=(--backend wgpu)
 for n in sparse matte paper51 mirrors; do
+  [ "${ONLY_SWEEPS:-0}" = 1 ] && break
   s="$scenes_dir/$n.toml"
   [ -f "$s" ] || { note "SKIPPED bench-compact-$n: no $s"; status=1; continue; }
-  step "bench-compact-$n" "$strata" bench "$s" "${compact_sel[@]}" --renders "$renders" \
+  step "bench-compact-$n" "$strata" bench "$s" "${compact_sel[@]}" --renders "$other_renders" \
     --json "$logs/bench/compact-$n.json"
 done
+
+# 3d. --precision f32 against f64 (the sphere test in f64) where f32 suffices (paper51)
+# and where it does not (the radius-1e4 walls): the cost of f64 and what it buys.
+walls="$scenes_dir/stress/walls_b16.toml"
+if [ "${ONLY_SWEEPS:-0}" != 1 ] && [ -f "$walls" ]; then
+  precision_sel=(--backend cuda --layout naive --layout bvh --precision f32 --precision f64)
+  [ "${NO_WGPU:-0}" != 1 ] && precision_sel+=(--backend wgpu)
+  step bench-precision "$strata" bench "$paper" "$walls" "${precision_sel[@]}" --renders "$other_renders" \
+    --json "$logs/bench/precision.json"
+fi
 
 # 4. sweeps on paper51 (the GPU backends and the layered CPU; the reference where it fits)
 if [ -f "$paper" ] && [ "${SKIP_SWEEPS:-0}" != 1 ]; then
@@ -143,7 +149,16 @@ if [ -f "$paper" ] && [ "${SKIP_SWEEPS:-0}" != 1 ]; then
     --sweep balls --sweep-values 6 --json "$logs/bench/sweep-balls6.json"
 fi
 
-# 5. report
+# 5. the other scenes, every configuration, with the peers
+for s in "$scenes_dir"/*.toml; do
+  n="$(basename "$s" .toml)"
+  [ "$n" = paper51 ] || [ "${ONLY_SWEEPS:-0}" = 1 ] && continue
+  step "bench-$n" "$strata" bench "$s" "${all_sel[@]}" --renders "$other_renders" --count \
+    "${floor_args[@]}" "${peer_args[@]}" --json "$logs/bench/$n.json"
+done
+
+# 6. report (outside the step budget: it turns whatever JSON was written into tables)
+step_budget=0
 if ls "$logs"/bench/*.json >/dev/null 2>&1; then
   step report "$strata" report "$logs"/bench/*.json -o "$logs/report"
 else
