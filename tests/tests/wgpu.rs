@@ -304,8 +304,8 @@ fn mega_past_the_loop_budget_is_a_clear_error() {
     let scene = strata_tests::scenes::random_spheres(4, 4, 40, 10, 2);
     let gpu = GpuScene::new(&scene, scene.max_bounces);
     let mut b = open(Layout::Naive, |o| o.max_loop_iterations = Some(1_000));
-    let mut session =
-        strata::layered::Session::open(&mut b, &gpu, strata::backend::Pipeline::Mega).unwrap();
+    let mega = strata::layered::Launch::of(strata::backend::Pipeline::Mega);
+    let mut session = strata::layered::Session::open(&mut b, &gpu, mega).unwrap();
     let mut out = vec![[0.0f32; 3]; 16];
     let err = session
         .render(

@@ -13,7 +13,7 @@ pub mod wgpu;
 use strata_kernels::{Params, Texel};
 
 use crate::image_io::{Image, Image8};
-use crate::layered::{HostTimes, Pixels, Session};
+use crate::layered::{HostTimes, Launch, Pixels, Session};
 use crate::scene::gpu::GpuScene;
 
 /// `--backend`: where the layered algorithm runs.
@@ -300,9 +300,7 @@ pub enum BackendError {
 /// render of a scene of the same shape (steady-state frames: no allocation, no plan).
 pub struct Served<B: Backend> {
     pub backend: B,
-    pipeline: Pipeline,
-    accumulate: Accumulate,
-    compact: Compact,
+    launch: Launch,
     /// Boxed: a session holds its frame and layers inline.
     session: Option<Box<Session<B>>>,
 }
@@ -311,9 +309,7 @@ impl<B: Backend> Served<B> {
     fn new(backend: B) -> Self {
         Served {
             backend,
-            pipeline: Pipeline::Split,
-            accumulate: Accumulate::Stack,
-            compact: Compact::Off,
+            launch: Launch::default(),
             session: None,
         }
     }
@@ -334,19 +330,14 @@ impl<B: Backend> Served<B> {
     ) -> Result<HostTimes, B::Error> {
         let start = std::time::Instant::now();
         let session = match &mut self.session {
-            Some(s) if s.fits_accumulating(scene, self.pipeline, self.compact, self.accumulate) => {
-                s
-            }
+            Some(s) if s.fits(scene, self.launch) => s,
             slot => {
                 // The old session's buffers go before the new ones are allocated.
                 *slot = None;
-                let (p, c, a) = (self.pipeline, self.compact, self.accumulate);
-                slot.insert(Box::new(Session::open_accumulating(
+                slot.insert(Box::new(Session::open(
                     &mut self.backend,
                     scene,
-                    p,
-                    c,
-                    a,
+                    self.launch,
                 )?))
             }
         };
@@ -477,9 +468,9 @@ impl AnyBackend {
     /// this backend does not have it.
     pub fn set_pipeline(&mut self, pipeline: Pipeline) -> Result<(), BackendError> {
         match self {
-            AnyBackend::Cpu(b) => b.pipeline = pipeline,
+            AnyBackend::Cpu(b) => b.launch.pipeline = pipeline,
             #[cfg(feature = "cuda")]
-            AnyBackend::Cuda(b) => b.pipeline = pipeline,
+            AnyBackend::Cuda(b) => b.launch.pipeline = pipeline,
             #[cfg(feature = "wgpu")]
             AnyBackend::Wgpu(b) => {
                 if pipeline == Pipeline::Fused {
@@ -488,7 +479,7 @@ impl AnyBackend {
                         backend: "wgpu",
                     });
                 }
-                b.pipeline = pipeline
+                b.launch.pipeline = pipeline
             }
         }
         Ok(())
@@ -498,11 +489,11 @@ impl AnyBackend {
     /// resolved when the session opens: [`Self::accumulate_chosen`]).
     pub fn set_accumulate(&mut self, accumulate: Accumulate) {
         match self {
-            AnyBackend::Cpu(b) => b.accumulate = accumulate,
+            AnyBackend::Cpu(b) => b.launch.accumulate = accumulate,
             #[cfg(feature = "cuda")]
-            AnyBackend::Cuda(b) => b.accumulate = accumulate,
+            AnyBackend::Cuda(b) => b.launch.accumulate = accumulate,
             #[cfg(feature = "wgpu")]
-            AnyBackend::Wgpu(b) => b.accumulate = accumulate,
+            AnyBackend::Wgpu(b) => b.launch.accumulate = accumulate,
         }
     }
 
@@ -541,11 +532,11 @@ impl AnyBackend {
     /// the next render on; every backend has both.
     pub fn set_compact(&mut self, compact: Compact) {
         match self {
-            AnyBackend::Cpu(b) => b.compact = compact,
+            AnyBackend::Cpu(b) => b.launch.compact = compact,
             #[cfg(feature = "cuda")]
-            AnyBackend::Cuda(b) => b.compact = compact,
+            AnyBackend::Cuda(b) => b.launch.compact = compact,
             #[cfg(feature = "wgpu")]
-            AnyBackend::Wgpu(b) => b.compact = compact,
+            AnyBackend::Wgpu(b) => b.launch.compact = compact,
         }
     }
 

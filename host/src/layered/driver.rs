@@ -71,6 +71,37 @@ pub enum Pixels<'a> {
     Rgb8(&'a mut [[u8; 3]]),
 }
 
+/// How a session launches and composites the bounces: `--pipeline`, `--compact` and
+/// `--accumulate`, as asked.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Launch {
+    pub pipeline: Pipeline,
+    pub compact: Compact,
+    pub accumulate: Accumulate,
+}
+
+impl Launch {
+    /// `pipeline`, every pixel traced at every bounce, composited as it is by default:
+    /// the layer stack, forward for mega.
+    pub fn of(pipeline: Pipeline) -> Launch {
+        let accumulate = match pipeline {
+            Pipeline::Mega => Accumulate::Forward,
+            _ => Accumulate::Stack,
+        };
+        Launch {
+            pipeline,
+            compact: Compact::Off,
+            accumulate,
+        }
+    }
+}
+
+impl Default for Launch {
+    fn default() -> Self {
+        Launch::of(Pipeline::Split)
+    }
+}
+
 /// What a session's buffers are sized for: a scene of another shape needs a new session,
 /// one of the same shape (a moved camera, other colours) only a new upload.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -89,7 +120,12 @@ struct Shape {
 }
 
 impl Shape {
-    fn of(scene: &GpuScene, pipeline: Pipeline, compact: Compact, accumulate: Accumulate) -> Shape {
+    fn of(scene: &GpuScene, launch: Launch) -> Shape {
+        let Launch {
+            pipeline,
+            compact,
+            accumulate,
+        } = launch;
         Shape {
             width: scene.params.width,
             height: scene.params.height,
@@ -141,42 +177,21 @@ pub struct Session<B: Backend> {
 }
 
 impl<B: Backend> Session<B> {
-    /// Plans the tiles, uploads `scene` and allocates the frame and the layer stack, for
-    /// bounces launched as `pipeline`.
-    pub fn open(backend: &mut B, scene: &GpuScene, pipeline: Pipeline) -> Result<Self, B::Error> {
-        Self::open_with(backend, scene, pipeline, Compact::Off)
-    }
-
-    /// [`Session::open`], tracing only the live rays after the first bounce when
-    /// `compact` is on (the frame then holds one work list per later bounce).
-    pub fn open_with(
-        backend: &mut B,
-        scene: &GpuScene,
-        pipeline: Pipeline,
-        compact: Compact,
-    ) -> Result<Self, B::Error> {
-        Self::open_accumulating(
-            backend,
-            scene,
+    /// Plans the tiles, uploads `scene` and allocates the frame and the layer stack (or,
+    /// composited forward, one scratch layer), for bounces launched as `launch` says.
+    /// `--compact on` traces only the live rays after the first bounce (the frame then
+    /// holds one work list per later bounce). `--pipeline mega` composites forward
+    /// whatever is asked (the CLI refuses mega with stack before); `auto` takes forward
+    /// when the stack's tile plan would split the image, else the stack. Forward
+    /// accumulation traces every pixel at every bounce: compaction applies to the stack
+    /// only (the CLI refuses the two together).
+    pub fn open(backend: &mut B, scene: &GpuScene, launch: Launch) -> Result<Self, B::Error> {
+        let Launch {
             pipeline,
-            compact,
-            default_accumulate(pipeline),
-        )
-    }
-
-    /// [`Session::open_with`] compositing the bounces as `accumulate`; `--pipeline mega`
-    /// composites forward whatever is asked (the CLI refuses mega with stack before).
-    /// `auto` takes forward when the stack's tile plan would split the image, else the
-    /// stack. Forward accumulation traces every pixel at every bounce: compaction applies
-    /// to the stack only (the CLI refuses the two together).
-    pub fn open_accumulating(
-        backend: &mut B,
-        scene: &GpuScene,
-        pipeline: Pipeline,
-        compact: Compact,
-        accumulate: Accumulate,
-    ) -> Result<Self, B::Error> {
-        let shape = Shape::of(scene, pipeline, compact, accumulate);
+            accumulate,
+            ..
+        } = launch;
+        let shape = Shape::of(scene, launch);
         let total = shape.width as u64 * shape.height as u64;
         let mut reason = None;
         let chosen = match (pipeline, accumulate) {
@@ -234,27 +249,10 @@ impl<B: Backend> Session<B> {
         })
     }
 
-    /// Whether this session's buffers serve `scene` launched as `pipeline`.
-    pub fn fits(&self, scene: &GpuScene, pipeline: Pipeline) -> bool {
-        self.fits_with(scene, pipeline, Compact::Off)
-    }
-
-    /// Whether this session's buffers serve `scene` launched as `pipeline` with `compact`
-    /// (and the accumulation [`Session::open_with`] gives it).
-    pub fn fits_with(&self, scene: &GpuScene, pipeline: Pipeline, compact: Compact) -> bool {
-        self.fits_accumulating(scene, pipeline, compact, default_accumulate(pipeline))
-    }
-
-    /// Whether this session's buffers serve `scene` launched as `pipeline` with `compact`
-    /// and composited as `accumulate` (as asked: `auto` is served by a session opened so).
-    pub fn fits_accumulating(
-        &self,
-        scene: &GpuScene,
-        pipeline: Pipeline,
-        compact: Compact,
-        accumulate: Accumulate,
-    ) -> bool {
-        self.shape == Shape::of(scene, pipeline, compact, accumulate)
+    /// Whether this session's buffers serve `scene` launched as `launch` says (as asked:
+    /// `auto` is served by a session opened for auto).
+    pub fn fits(&self, scene: &GpuScene, launch: Launch) -> bool {
+        self.shape == Shape::of(scene, launch)
     }
 
     /// How this session composites the bounces: stack or forward.
@@ -321,16 +319,20 @@ impl<B: Backend> Session<B> {
             clock = now;
         };
         let shape = self.shape;
-        let (pipeline, compact, accumulate) = (shape.pipeline, shape.compact, shape.accumulate);
+        let launch = Launch {
+            pipeline: shape.pipeline,
+            compact: shape.compact,
+            accumulate: shape.accumulate,
+        };
         assert!(
-            self.fits_accumulating(scene, pipeline, compact, accumulate),
+            self.fits(scene, launch),
             "a session renders scenes of its own shape"
         );
         if !same_scene(&self.uploaded, scene) {
             if backend.update(&mut self.frame, scene)? {
                 self.uploaded = scene.clone();
             } else {
-                *self = Session::open_accumulating(backend, scene, pipeline, compact, accumulate)?;
+                *self = Session::open(backend, scene, launch)?;
             }
         }
         backend.start_frame(&mut self.frame)?;
@@ -507,14 +509,6 @@ impl<B: Backend> Session<B> {
     }
 }
 
-/// The accumulation a session takes unless asked: the stack, forward for mega.
-fn default_accumulate(pipeline: Pipeline) -> Accumulate {
-    match pipeline {
-        Pipeline::Mega => Accumulate::Forward,
-        _ => Accumulate::Stack,
-    }
-}
-
 /// Whether two scenes upload the same bytes.
 fn same_scene(a: &GpuScene, b: &GpuScene) -> bool {
     bytemuck::bytes_of(&a.params) == bytemuck::bytes_of(&b.params)
@@ -535,7 +529,7 @@ pub fn render_progress<B: Backend>(
     progress: &dyn Fn(u64, u64),
 ) -> Result<(Image, HostTimes), B::Error> {
     let start = Instant::now();
-    let mut session = Session::open(backend, scene, Pipeline::Split)?;
+    let mut session = Session::open(backend, scene, Launch::default())?;
     let opened = start.elapsed();
     let mut out = Image::new(scene.params.width, scene.params.height);
     let mut times = session.render(backend, scene, Pixels::Float(&mut out.pixels), progress)?;
