@@ -89,8 +89,19 @@ pub unsafe extern "ptx-kernel" fn intersect_naive(
     spheres: *const Sphere,
     hits: *mut Hit,
 ) {
-    let p = &*params;
-    let i = pixel_index();
+    intersect_naive_at(&*params, pixel_index(), rays, spheres, hits)
+}
+
+/// [`intersect_naive`] for tile pixel `i`, shared with its work-list twin (which passes `u32::MAX`
+/// past the list's count: no work, though the shared-memory layouts meet their barriers).
+#[inline(always)]
+unsafe fn intersect_naive_at(
+    p: &Params,
+    i: u32,
+    rays: *const Ray,
+    spheres: *const Sphere,
+    hits: *mut Hit,
+) {
     if i >= p.tile_pixels() {
         return;
     }
@@ -140,9 +151,20 @@ pub unsafe extern "ptx-kernel" fn intersect_incremental(
     spheres: *const Sphere,
     hits: *mut Hit,
 ) {
-    let p = &*params;
+    intersect_incremental_at(&*params, pixel_index(), rays, spheres, hits)
+}
+
+/// [`intersect_incremental`] for tile pixel `i`, shared with its work-list twin (which passes `u32::MAX`
+/// past the list's count: no work, though the shared-memory layouts meet their barriers).
+#[inline(always)]
+unsafe fn intersect_incremental_at(
+    p: &Params,
+    i: u32,
+    rays: *const Ray,
+    spheres: *const Sphere,
+    hits: *mut Hit,
+) {
     let shared = gpu_launch_sized_workgroup_mem::<Sphere>();
-    let i = pixel_index();
     let ray = ray_or_dead(p, rays, i);
     let n = p.num_spheres;
     let batch = p.shared_spheres;
@@ -193,9 +215,20 @@ pub unsafe extern "ptx-kernel" fn intersect_hybrid(
     spheres: *const Sphere,
     hits: *mut Hit,
 ) {
-    let p = &*params;
+    intersect_hybrid_at(&*params, pixel_index(), rays, spheres, hits)
+}
+
+/// [`intersect_hybrid`] for tile pixel `i`, shared with its work-list twin (which passes `u32::MAX`
+/// past the list's count: no work, though the shared-memory layouts meet their barriers).
+#[inline(always)]
+unsafe fn intersect_hybrid_at(
+    p: &Params,
+    i: u32,
+    rays: *const Ray,
+    spheres: *const Sphere,
+    hits: *mut Hit,
+) {
     let shared = gpu_launch_sized_workgroup_mem::<Sphere>();
-    let i = pixel_index();
     let n = p.num_spheres;
     let prefix = if p.shared_spheres < n {
         p.shared_spheres
@@ -246,8 +279,20 @@ pub unsafe extern "ptx-kernel" fn shadows(
     lights: *const Light,
     mask: *mut u32,
 ) {
-    let p = &*params;
-    let i = pixel_index();
+    shadows_at(&*params, pixel_index(), hits, spheres, lights, mask)
+}
+
+/// [`shadows`] for tile pixel `i`, shared with its work-list twin (which passes `u32::MAX`
+/// past the list's count: no work, though the shared-memory layouts meet their barriers).
+#[inline(always)]
+unsafe fn shadows_at(
+    p: &Params,
+    i: u32,
+    hits: *const Hit,
+    spheres: *const Sphere,
+    lights: *const Light,
+    mask: *mut u32,
+) {
     if i >= p.tile_pixels() {
         return;
     }
@@ -278,8 +323,31 @@ unsafe fn lighting_spec<const SPECULAR: bool>(
     mask: *const u32,
     layer: *mut Texel,
 ) {
-    let p = &*params;
-    let i = pixel_index();
+    lighting_at::<SPECULAR>(
+        &*params,
+        pixel_index(),
+        rays,
+        hits,
+        spheres,
+        lights,
+        mask,
+        layer,
+    )
+}
+
+/// [`lighting_spec`] for tile pixel `i`, shared with its work-list twin (which passes `u32::MAX`
+/// past the list's count: no work, though the shared-memory layouts meet their barriers).
+#[inline(always)]
+unsafe fn lighting_at<const SPECULAR: bool>(
+    p: &Params,
+    i: u32,
+    rays: *const Ray,
+    hits: *const Hit,
+    spheres: *const Sphere,
+    lights: *const Light,
+    mask: *const u32,
+    layer: *mut Texel,
+) {
     if i >= p.tile_pixels() {
         return;
     }
@@ -346,8 +414,13 @@ pub unsafe extern "ptx-kernel" fn reflect(
     hits: *const Hit,
     spheres: *const Sphere,
 ) {
-    let p = &*params;
-    let i = pixel_index();
+    reflect_at(&*params, pixel_index(), rays, hits, spheres)
+}
+
+/// [`reflect`] for tile pixel `i`, shared with its work-list twin (which passes `u32::MAX`
+/// past the list's count: no work, though the shared-memory layouts meet their barriers).
+#[inline(always)]
+unsafe fn reflect_at(p: &Params, i: u32, rays: *mut Ray, hits: *const Hit, spheres: *const Sphere) {
     if i >= p.tile_pixels() {
         return;
     }
@@ -369,8 +442,13 @@ pub unsafe extern "ptx-kernel" fn lerp(
     image: *mut Texel,
     layer: *const Texel,
 ) {
-    let p = &*params;
-    let i = pixel_index();
+    lerp_at(&*params, pixel_index(), image, layer)
+}
+
+/// [`lerp`] for tile pixel `i`, shared with its work-list twin (which passes `u32::MAX`
+/// past the list's count: no work, though the shared-memory layouts meet their barriers).
+#[inline(always)]
+unsafe fn lerp_at(p: &Params, i: u32, image: *mut Texel, layer: *const Texel) {
     if i >= p.tile_pixels() {
         return;
     }
@@ -416,8 +494,20 @@ unsafe fn bounce_fused_spec<const SPECULAR: bool>(
     lights: *const Light,
     layer: *mut Texel,
 ) {
-    let p = &*params;
-    let i = pixel_index();
+    bounce_fused_at::<SPECULAR>(&*params, pixel_index(), rays, spheres, lights, layer)
+}
+
+/// [`bounce_fused_spec`] for tile pixel `i`, shared with its work-list twin (which passes `u32::MAX`
+/// past the list's count: no work, though the shared-memory layouts meet their barriers).
+#[inline(always)]
+unsafe fn bounce_fused_at<const SPECULAR: bool>(
+    p: &Params,
+    i: u32,
+    rays: *mut Ray,
+    spheres: *const Sphere,
+    lights: *const Light,
+    layer: *mut Texel,
+) {
     if i >= p.tile_pixels() {
         return;
     }
@@ -471,8 +561,33 @@ pub unsafe extern "ptx-kernel" fn intersect_bvh(
     spheres: *const Sphere,
     hits: *mut Hit,
 ) {
-    let p = &*params;
-    let i = pixel_index();
+    intersect_bvh_at(
+        &*params,
+        pixel_index(),
+        rays,
+        nodes,
+        node_count,
+        bvh_spheres,
+        ids,
+        spheres,
+        hits,
+    )
+}
+
+/// [`intersect_bvh`] for tile pixel `i`, shared with its work-list twin (which passes `u32::MAX`
+/// past the list's count: no work, though the shared-memory layouts meet their barriers).
+#[inline(always)]
+unsafe fn intersect_bvh_at(
+    p: &Params,
+    i: u32,
+    rays: *const Ray,
+    nodes: *const BvhNode,
+    node_count: *const u32,
+    bvh_spheres: *const BvhSphere,
+    ids: *const u32,
+    spheres: *const Sphere,
+    hits: *mut Hit,
+) {
     if i >= p.tile_pixels() {
         return;
     }
@@ -509,8 +624,31 @@ pub unsafe extern "ptx-kernel" fn shadows_bvh(
     lights: *const Light,
     mask: *mut u32,
 ) {
-    let p = &*params;
-    let i = pixel_index();
+    shadows_bvh_at(
+        &*params,
+        pixel_index(),
+        hits,
+        nodes,
+        node_count,
+        bvh_spheres,
+        lights,
+        mask,
+    )
+}
+
+/// [`shadows_bvh`] for tile pixel `i`, shared with its work-list twin (which passes `u32::MAX`
+/// past the list's count: no work, though the shared-memory layouts meet their barriers).
+#[inline(always)]
+unsafe fn shadows_bvh_at(
+    p: &Params,
+    i: u32,
+    hits: *const Hit,
+    nodes: *const BvhNode,
+    node_count: *const u32,
+    bvh_spheres: *const BvhSphere,
+    lights: *const Light,
+    mask: *mut u32,
+) {
     if i >= p.tile_pixels() {
         return;
     }
@@ -639,14 +777,7 @@ pub unsafe extern "ptx-kernel" fn intersect_naive_listed(
     spheres: *const Sphere,
     hits: *mut Hit,
 ) {
-    let p = &*params;
-    let i = listed_pixel(list);
-    if i >= p.tile_pixels() {
-        return;
-    }
-    let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
-    *hits.add(i as usize) =
-        intersect::closest_hit_by(SphereTest::of(p), &*rays.add(i as usize), spheres);
+    intersect_naive_at(&*params, listed_pixel(list), rays, spheres, hits)
 }
 
 /// [`intersect_incremental`] over a work list.
@@ -668,38 +799,7 @@ pub unsafe extern "ptx-kernel" fn intersect_incremental_listed(
     if block_past(list) {
         return;
     }
-    let p = &*params;
-    let shared = gpu_launch_sized_workgroup_mem::<Sphere>();
-    let i = listed_pixel(list);
-    let ray = ray_or_dead(p, rays, i);
-    let n = p.num_spheres;
-    let batch = p.shared_spheres;
-    let mut best = Nearest::NONE;
-    let mut base = 0u32;
-    while base < n {
-        let count = if n - base < batch { n - base } else { batch };
-        load_block(shared, spheres.add(base as usize), count);
-        _syncthreads();
-        if ray.alive != 0 {
-            nearest_in_by(
-                SphereTest::of(p),
-                &ray,
-                slice::from_raw_parts(shared, count as usize),
-                base,
-                &mut best,
-            );
-        }
-        _syncthreads();
-        base += count;
-    }
-    if i < p.tile_pixels() {
-        let all = slice::from_raw_parts(spheres, n as usize);
-        *hits.add(i as usize) = if ray.alive != 0 {
-            finish(SphereTest::of(p), &ray, best, all)
-        } else {
-            NO_HIT_RECORD
-        };
-    }
+    intersect_incremental_at(&*params, listed_pixel(list), rays, spheres, hits)
 }
 
 /// [`intersect_hybrid`] over a work list.
@@ -720,37 +820,7 @@ pub unsafe extern "ptx-kernel" fn intersect_hybrid_listed(
     if block_past(list) {
         return;
     }
-    let p = &*params;
-    let shared = gpu_launch_sized_workgroup_mem::<Sphere>();
-    let i = listed_pixel(list);
-    let n = p.num_spheres;
-    let prefix = if p.shared_spheres < n {
-        p.shared_spheres
-    } else {
-        n
-    };
-    load_block(shared, spheres, prefix);
-    _syncthreads();
-    if i >= p.tile_pixels() {
-        return;
-    }
-    let ray = *rays.add(i as usize);
-    let all = slice::from_raw_parts(spheres, n as usize);
-    *hits.add(i as usize) = if ray.alive != 0 {
-        let mut best = Nearest::NONE;
-        let cached = slice::from_raw_parts(shared, prefix as usize);
-        nearest_in_by(SphereTest::of(p), &ray, cached, 0, &mut best);
-        nearest_in_by(
-            SphereTest::of(p),
-            &ray,
-            &all[prefix as usize..],
-            prefix,
-            &mut best,
-        );
-        finish(SphereTest::of(p), &ray, best, all)
-    } else {
-        NO_HIT_RECORD
-    };
+    intersect_hybrid_at(&*params, listed_pixel(list), rays, spheres, hits)
 }
 
 /// [`intersect_bvh`] over a work list.
@@ -772,24 +842,17 @@ pub unsafe extern "ptx-kernel" fn intersect_bvh_listed(
     spheres: *const Sphere,
     hits: *mut Hit,
 ) {
-    let p = &*params;
-    let i = listed_pixel(list);
-    if i >= p.tile_pixels() {
-        return;
-    }
-    let n = p.num_spheres as usize;
-    let nodes = slice::from_raw_parts(nodes, *node_count as usize);
-    let leaf = slice::from_raw_parts(bvh_spheres, n);
-    let ids = slice::from_raw_parts(ids, n);
-    let all = slice::from_raw_parts(spheres, n);
-    *hits.add(i as usize) = bvh::closest_hit(
-        p.test_precision,
-        &*rays.add(i as usize),
+    intersect_bvh_at(
+        &*params,
+        listed_pixel(list),
+        rays,
         nodes,
-        leaf,
+        node_count,
+        bvh_spheres,
         ids,
-        all,
-    );
+        spheres,
+        hits,
+    )
 }
 
 /// [`shadows`] over a work list.
@@ -808,19 +871,7 @@ pub unsafe extern "ptx-kernel" fn shadows_listed(
     lights: *const Light,
     mask: *mut u32,
 ) {
-    let p = &*params;
-    let i = listed_pixel(list);
-    if i >= p.tile_pixels() {
-        return;
-    }
-    let hit = &*hits.add(i as usize);
-    let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
-    let lights = slice::from_raw_parts(lights, p.num_lights as usize);
-    let words = p.mask_words as usize;
-    let out = mask.add(i as usize * words);
-    for (w, chunk) in lights.chunks(32).enumerate().take(words) {
-        *out.add(w) = shadows::visibility_word_by(SphereTest::of(p), hit, spheres, chunk);
-    }
+    shadows_at(&*params, listed_pixel(list), hits, spheres, lights, mask)
 }
 
 /// [`shadows_bvh`] over a work list.
@@ -841,20 +892,16 @@ pub unsafe extern "ptx-kernel" fn shadows_bvh_listed(
     lights: *const Light,
     mask: *mut u32,
 ) {
-    let p = &*params;
-    let i = listed_pixel(list);
-    if i >= p.tile_pixels() {
-        return;
-    }
-    let hit = &*hits.add(i as usize);
-    let nodes = slice::from_raw_parts(nodes, *node_count as usize);
-    let leaf = slice::from_raw_parts(bvh_spheres, p.num_spheres as usize);
-    let lights = slice::from_raw_parts(lights, p.num_lights as usize);
-    let words = p.mask_words as usize;
-    let out = mask.add(i as usize * words);
-    for (w, chunk) in lights.chunks(32).enumerate().take(words) {
-        *out.add(w) = bvh::visibility_word(p.test_precision, hit, nodes, leaf, chunk);
-    }
+    shadows_bvh_at(
+        &*params,
+        listed_pixel(list),
+        hits,
+        nodes,
+        node_count,
+        bvh_spheres,
+        lights,
+        mask,
+    )
 }
 
 /// [`lighting_spec`] over a work list: writes the layer texels of the listed pixels only.
@@ -875,17 +922,16 @@ unsafe fn lighting_listed_spec<const SPECULAR: bool>(
     mask: *const u32,
     layer: *mut Texel,
 ) {
-    let p = &*params;
-    let i = listed_pixel(list);
-    if i >= p.tile_pixels() {
-        return;
-    }
-    let words = p.mask_words as usize;
-    let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
-    let lights = slice::from_raw_parts(lights, p.num_lights as usize);
-    let m = slice::from_raw_parts(mask.add(i as usize * words), words);
-    let (ray, hit) = (&*rays.add(i as usize), &*hits.add(i as usize));
-    *layer.add(i as usize) = lighting::shade_spec::<SPECULAR>(p, ray, hit, spheres, lights, m);
+    lighting_at::<SPECULAR>(
+        &*params,
+        listed_pixel(list),
+        rays,
+        hits,
+        spheres,
+        lights,
+        mask,
+        layer,
+    )
 }
 
 specialised_entry!(
@@ -930,14 +976,7 @@ pub unsafe extern "ptx-kernel" fn reflect_listed(
     hits: *const Hit,
     spheres: *const Sphere,
 ) {
-    let p = &*params;
-    let i = listed_pixel(list);
-    if i >= p.tile_pixels() {
-        return;
-    }
-    let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
-    let ray = rays.add(i as usize);
-    *ray = reflect::bounce(&*ray, &*hits.add(i as usize), spheres);
+    reflect_at(&*params, listed_pixel(list), rays, hits, spheres)
 }
 
 /// [`lerp`] over a work list: the unwind of a layer touches only the texels its bounce
@@ -955,13 +994,7 @@ pub unsafe extern "ptx-kernel" fn lerp_listed(
     image: *mut Texel,
     layer: *const Texel,
 ) {
-    let p = &*params;
-    let i = listed_pixel(list);
-    if i >= p.tile_pixels() {
-        return;
-    }
-    let px = image.add(i as usize);
-    *px = lerp::lerp(*px, *layer.add(i as usize));
+    lerp_at(&*params, listed_pixel(list), image, layer)
 }
 
 /// [`bounce_fused_spec`] over a work list.
@@ -980,15 +1013,7 @@ unsafe fn bounce_fused_listed_spec<const SPECULAR: bool>(
     lights: *const Light,
     layer: *mut Texel,
 ) {
-    let p = &*params;
-    let i = listed_pixel(list);
-    if i >= p.tile_pixels() {
-        return;
-    }
-    let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
-    let lights = slice::from_raw_parts(lights, p.num_lights as usize);
-    let ray = &mut *rays.add(i as usize);
-    *layer.add(i as usize) = fused::bounce_spec::<SPECULAR>(p, ray, spheres, lights);
+    bounce_fused_at::<SPECULAR>(&*params, listed_pixel(list), rays, spheres, lights, layer)
 }
 
 specialised_entry!(
