@@ -1417,39 +1417,8 @@ impl Pipelines {
         shared_capacity: u32,
         precision: u32,
     ) -> Result<Self, WgpuError> {
-        let make_with = |stage: Stage,
-                         entry: &str,
-                         constants: &[(&str, f64)]|
-         -> Result<wgpu::ComputePipeline, WgpuError> {
-            let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
-            let module = gpu
-                .device
-                .create_shader_module(wgpu::ShaderModuleDescriptor {
-                    label: Some(stage.name()),
-                    source: wgpu::ShaderSource::Wgsl(
-                        module_source_for(stage, shared_capacity, false, precision).into(),
-                    ),
-                });
-            let pipeline = gpu
-                .device
-                .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                    label: Some(stage.name()),
-                    layout: None,
-                    module: &module,
-                    entry_point: Some(entry),
-                    compilation_options: wgpu::PipelineCompilationOptions {
-                        constants,
-                        ..Default::default()
-                    },
-                    cache: None,
-                });
-            match pollster::block_on(scope.pop()) {
-                Some(e) => Err(WgpuError::Pipeline {
-                    stage: stage.name(),
-                    message: e.to_string(),
-                }),
-                None => Ok(pipeline),
-            }
+        let make_with = |stage: Stage, entry: &str, constants: &[(&str, f64)]| {
+            Self::make(gpu, stage, entry, shared_capacity, precision, constants)
         };
         let make = |stage: Stage, entry: &str| make_with(stage, entry, &[]);
         Ok(Pipelines {
