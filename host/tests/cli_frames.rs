@@ -6,29 +6,8 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
-fn root() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-}
-
-fn strata(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_strata"))
-        .args(args)
-        .current_dir(root())
-        .output()
-        .unwrap()
-}
-
-fn p(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
-
-fn ok(o: &Output) {
-    assert!(
-        o.status.success(),
-        "strata failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-}
+mod common;
+use common::cli::{ok, p, root, strata};
 
 /// Exit 1, a `strata: error:` naming `cause`, no panic, nothing in `dir` but the scene.
 fn assert_fails(o: &Output, cause: &str, dir: &Path) {

@@ -4,8 +4,10 @@
 //! sessions stand in for the devices (each `--devices` entry on the CPU backend is one
 //! more session on the same cores); the CUDA form is in `cuda_devices_equal_one_device`.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::path::Path;
+
+mod common;
+use common::cli::{ok, p, root, strata};
 use std::sync::atomic::{AtomicU32, Ordering};
 use std::time::{Duration, Instant};
 
@@ -16,29 +18,6 @@ use strata::layered::Pixels;
 use strata::scene::gpu::GpuScene;
 
 const SCENE: &str = "scenes/mirrors.toml";
-
-fn root() -> PathBuf {
-    PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-}
-
-fn strata(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_strata"))
-        .args(args)
-        .current_dir(root())
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
-        .output()
-        .unwrap()
-}
-
-fn p(path: &Path) -> &str {
-    path.to_str().unwrap()
-}
-
-fn ok(o: &Output) -> String {
-    let err = String::from_utf8_lossy(&o.stderr).to_string();
-    assert!(o.status.success(), "strata failed: {err}");
-    err
-}
 
 fn render(out: &Path, extra: &[&str]) -> String {
     let args = ["render", SCENE, "-o", p(out)];

@@ -1,6 +1,8 @@
 //! Scenes built in code for the tests (the TOML loader is tested on its own).
 #![allow(dead_code)]
 
+pub mod cli;
+
 use glam::DVec3;
 use strata::scene::{Camera, Light, Scene, Sphere};
 
