@@ -657,12 +657,6 @@ impl Engine {
         self.gpu.check("uploading the scene")
     }
 
-    /// Whether `frame` was made for the pipelines of `precision` (`Params::test_precision`):
-    /// a scene in the other precision needs a new frame.
-    pub fn serves_precision(&self, frame: &Frame, precision: u32) -> bool {
-        frame.precision == precision
-    }
-
     /// Forgets the last frame's timings: a new frame of a session begins.
     pub fn start_frame(&mut self) {
         self.timer.reset();

@@ -95,11 +95,9 @@ impl Backend for WgpuBackend {
         Ok(frame)
     }
     fn update(&mut self, frame: &mut Frame, scene: &GpuScene) -> Result<bool, WgpuError> {
-        // The frame's bind groups belong to the pipelines of its precision.
-        let precision = scene.params.test_precision;
-        if self.engine.layout() == strata_wgpu::Layout::Bvh
-            || !self.engine.serves_precision(frame, precision)
-        {
+        // A scene of another precision is another session's shape (layered::Session), so
+        // the frame's bind groups always belong to the pipelines of its precision.
+        if self.engine.layout() == strata_wgpu::Layout::Bvh {
             return Ok(false);
         }
         self.engine.update(frame, &scene.spheres, &scene.lights)?;

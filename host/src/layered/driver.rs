@@ -115,8 +115,10 @@ struct Shape {
     compact: Compact,
     /// As asked (`auto` included): a session opened for auto serves auto again.
     accumulate: Accumulate,
-    /// The kernels a backend chose for the session are those of these features.
+    /// The kernels a backend chose for the session are those of these features, and of
+    /// this sphere-test precision (`Params::test_precision`).
     features: Features,
+    precision: u32,
 }
 
 impl Shape {
@@ -136,6 +138,7 @@ impl Shape {
             compact,
             accumulate,
             features: scene.features(),
+            precision: scene.params.test_precision,
         }
     }
 
