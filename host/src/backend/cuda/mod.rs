@@ -564,37 +564,37 @@ impl Backend for CudaBackend {
         }
         let sphere = size_of::<Sphere>() as u32;
         let n = f.params_host.num_spheres;
-        let (name, k, shared) = match self.layout {
-            // Bvh returned above; Auto is resolved before a backend opens.
-            Layout::Naive | Layout::Bvh | Layout::Auto => {
-                ("intersect_naive", &self.kernels.intersect_naive, 0)
-            }
-            Layout::Incremental => (
+        let (all, listed_k) = (&self.kernels, &self.kernels.listed);
+        let (name, k, shared) = match (self.layout, listed) {
+            (Layout::Incremental, false) => (
                 "intersect_incremental",
-                &self.kernels.intersect_incremental,
+                &all.intersect_incremental,
                 f.shared_spheres * sphere,
             ),
-            Layout::Hybrid => (
+            (Layout::Incremental, true) => (
+                "intersect_incremental_listed",
+                &listed_k.intersect_incremental,
+                f.shared_spheres * sphere,
+            ),
+            (Layout::Hybrid, false) => (
                 "intersect_hybrid",
-                &self.kernels.intersect_hybrid,
+                &all.intersect_hybrid,
                 f.shared_spheres.min(n) * sphere,
             ),
-        };
-        let (name, k) = match (listed, self.layout) {
-            (false, _) => (name, k.clone()),
-            (true, Layout::Incremental) => (
-                "intersect_incremental_listed",
-                self.kernels.listed.intersect_incremental.clone(),
-            ),
-            (true, Layout::Hybrid) => (
+            (Layout::Hybrid, true) => (
                 "intersect_hybrid_listed",
-                self.kernels.listed.intersect_hybrid.clone(),
+                &listed_k.intersect_hybrid,
+                f.shared_spheres.min(n) * sphere,
             ),
-            (true, _) => (
-                "intersect_naive_listed",
-                self.kernels.listed.intersect_naive.clone(),
-            ),
+            // Bvh returned above; Auto is resolved before a backend opens.
+            (Layout::Naive | Layout::Bvh | Layout::Auto, false) => {
+                ("intersect_naive", &all.intersect_naive, 0)
+            }
+            (Layout::Naive | Layout::Bvh | Layout::Auto, true) => {
+                ("intersect_naive_listed", &listed_k.intersect_naive, 0)
+            }
         };
+        let k = k.clone();
         let px = f.params_host.tile_pixels() as u64;
         let args = [
             &f.params.bytes,
