@@ -422,3 +422,57 @@ fn missed_ray_dies_in_reflect() {
     assert_eq!(kh.sphere, NO_HIT);
     assert_eq!(reflect::reflect(&kr, &kh).alive, 0);
 }
+
+#[test]
+fn likely_occluder_first_leaves_every_visibility_bit_unchanged() {
+    // The shadow stage tests the hit's own sphere first where the light is behind it; an
+    // any-hit answer does not depend on the order, so every bit of every bounce must be
+    // the plain scan's. The scenes have lights behind most spheres' far sides.
+    let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/");
+    let (mut tested, mut first_used) = (0usize, 0usize);
+    for name in ["paper51", "mirrors", "specular", "inside"] {
+        let scene =
+            strata::scene::load(std::path::Path::new(&format!("{root}{name}.toml"))).unwrap();
+        let gpu = GpuScene::new(&scene, 0);
+        let p = gpu.params;
+        for py in (0..p.height).step_by(3) {
+            for px in (0..p.width).step_by(3) {
+                let mut ray = camera::primary_ray(&p, px, py);
+                for _ in 0..gpu.traced_layers() {
+                    let hit = intersect::closest_hit(&ray, &gpu.spheres);
+                    if hit.sphere == NO_HIT {
+                        break;
+                    }
+                    let o = shadows::offset_origin(
+                        Vec3::from_array(hit.point),
+                        Vec3::from_array(hit.normal),
+                    );
+                    let mut plain = 0u32;
+                    for (k, l) in gpu.lights.iter().enumerate() {
+                        let target = Vec3::from_array(l.position);
+                        first_used += shadows::likely_occluder(&hit, o, target, &gpu.spheres)
+                            .is_some() as usize;
+                        if !shadows::occluded(o, target, &gpu.spheres) {
+                            plain |= 1 << k;
+                        }
+                    }
+                    tested += gpu.lights.len();
+                    assert_eq!(
+                        shadows::visibility_word(&hit, &gpu.spheres, &gpu.lights),
+                        plain,
+                        "{name} pixel ({px}, {py})"
+                    );
+                    ray = reflect::reflect(&ray, &hit);
+                    if ray.alive == 0 {
+                        break;
+                    }
+                }
+            }
+        }
+    }
+    // The test means something only if the first-tested path was taken often.
+    assert!(
+        first_used * 10 > tested,
+        "likely occluder used {first_used} of {tested}"
+    );
+}

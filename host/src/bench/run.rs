@@ -109,8 +109,9 @@ pub fn planned_renders(configs: &[Config], plan: &Plan) -> u64 {
 
 /// The work of one frame of the layered pipeline, counted by a pass that runs the very
 /// stage functions the backends run, pixel by pixel: every alive ray of every traced
-/// layer tests every sphere, and each shadow ray tests spheres until the first that
-/// blocks it (`shadows::occluded` stops there).
+/// layer tests every sphere, and each shadow ray tests its likely occluder (the hit's own
+/// sphere when the light is behind it), then spheres until the first that blocks it
+/// (`shadows::occluded_first_by` stops there).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Counts {
     pub rays: u64,
@@ -145,15 +146,24 @@ impl Counts {
                         );
                         for l in &scene.lights {
                             c.shadow_rays += 1;
-                            let to = Vec3::from_array(l.position) - o;
+                            let target = Vec3::from_array(l.position);
+                            let to = target - o;
                             let dist = to.length();
                             let d = to * (1.0 / dist);
-                            let tested = scene
-                                .spheres
-                                .iter()
-                                .position(|s| intersect::sphere_t(o, d, s) < dist)
-                                .map_or(scene.spheres.len(), |i| i + 1);
-                            c.shadow_tests += tested as u64;
+                            let blocks =
+                                |s: &strata_kernels::Sphere| intersect::sphere_t(o, d, s) < dist;
+                            let first = shadows::likely_occluder(&hit, o, target, &scene.spheres);
+                            c.shadow_tests += match first {
+                                Some(s) if blocks(s) => 1,
+                                _ => {
+                                    let scanned = scene
+                                        .spheres
+                                        .iter()
+                                        .position(blocks)
+                                        .map_or(scene.spheres.len(), |i| i + 1);
+                                    (scanned + first.is_some() as usize) as u64
+                                }
+                            };
                         }
                         ray = reflect::bounce(&ray, &hit, &scene.spheres);
                     }

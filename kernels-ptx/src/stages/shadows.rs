@@ -22,9 +22,46 @@ pub fn occluded(o: Vec3, target: Vec3, spheres: &[Sphere]) -> bool {
 /// `test`.
 #[inline(always)]
 pub fn occluded_by(test: SphereTest, o: Vec3, target: Vec3, spheres: &[Sphere]) -> bool {
+    occluded_first_by(test, o, target, None, spheres)
+}
+
+/// The sphere a shadow ray from `hit` (leaving at `origin`) towards `target` is likely to
+/// meet first: the hit's own sphere when the target lies behind its tangent plane, where
+/// the segment dives into that sphere; otherwise none.
+#[inline(always)]
+pub fn likely_occluder<'a>(
+    hit: &Hit,
+    origin: Vec3,
+    target: Vec3,
+    spheres: &'a [Sphere],
+) -> Option<&'a Sphere> {
+    if Vec3::from_array(hit.normal).dot(target - origin) < 0.0 {
+        spheres.get(hit.sphere as usize)
+    } else {
+        None
+    }
+}
+
+/// [`occluded_by`], testing `first` (a [`likely_occluder`]) before the list. Whether any
+/// sphere blocks does not depend on the order the spheres are tested in, so the answer is
+/// the same bit as without it; a self-shadowed point is settled by one test instead of a
+/// scan up to its own sphere.
+#[inline(always)]
+pub fn occluded_first_by(
+    test: SphereTest,
+    o: Vec3,
+    target: Vec3,
+    first: Option<&Sphere>,
+    spheres: &[Sphere],
+) -> bool {
     let to = target - o;
     let dist = to.length();
     let d = to * (1.0 / dist);
+    if let Some(s) = first {
+        if blocks_by(test, o, d, s, dist) {
+            return true;
+        }
+    }
     spheres.iter().any(|s| blocks_by(test, o, d, s, dist))
 }
 
@@ -49,7 +86,9 @@ pub fn visibility_word_by(
     let origin = offset_origin(Vec3::from_array(hit.point), Vec3::from_array(hit.normal));
     let mut word = 0u32;
     for (k, light) in lights.iter().take(32).enumerate() {
-        if !occluded_by(test, origin, Vec3::from_array(light.position), spheres) {
+        let target = Vec3::from_array(light.position);
+        let first = likely_occluder(hit, origin, target, spheres);
+        if !occluded_first_by(test, origin, target, first, spheres) {
             word |= 1 << k;
         }
     }
