@@ -21,6 +21,8 @@ rm -rf "$out"
 mkdir -p "$out/tests"
 cp target/release/strata "$out/"
 for b in $bins; do cp "$b" "$out/tests/$(basename "$b" | sed 's/-[0-9a-f]\{16\}$//')"; done
+# Symbols off: the package must travel to the GPU machine in one carry.
+command -v strip >/dev/null && strip "$out/strata" "$out"/tests/*
 cp -r scenes "$out/" 2>/dev/null || mkdir -p "$out/scenes"
 cp ci/gpu-steps.sh ci/gpu-check.sh ci/gpu-extra.sh ci/gpu-bench.sh ci/gpu-bvh.sh ci/gpu-jobs.sh ci/gpu-deep.sh "$out/"
 cp kernels-ptx/ptx/strata_kernels.ptx "$out/"

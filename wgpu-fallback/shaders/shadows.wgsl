@@ -14,11 +14,17 @@
 @group(0) @binding(4) var<storage, read_write> mask: array<u32>;
 @group(0) @binding(5) var<uniform> range: SphereRange;
 
-// shadows::occluded: whether a sphere of the range blocks the segment from o to target.
-fn occluded(o: vec3<f32>, target_point: vec3<f32>) -> bool {
+// shadows::occluded_first_by: whether a sphere of the range blocks the segment from o to
+// target, the hit's own sphere tested first where the target lies behind its tangent plane
+// (shadows::likely_occluder; the first range only). The answer does not depend on the order.
+fn occluded(o: vec3<f32>, target_point: vec3<f32>, hit: Hit) -> bool {
     let to = target_point - o;
     let dist = sqrt(dot(to, to));
     let d = to * (1.0 / dist);
+    if range.begin == 0u && dot(hit.normal, to) < 0.0
+        && blocks_by(params.intersect, o, d, spheres[hit.sphere], dist) {
+        return true;
+    }
     for (var k = range.begin; k < range.end; k++) {
         if blocks_by(params.intersect, o, d, spheres[k], dist) {
             return true;
@@ -52,7 +58,7 @@ fn shadows(
         }
         for (var k = first; k < end; k++) {
             let bit = 1u << (k - first);
-            if (word & bit) != 0u && occluded(origin, lights[k].position) {
+            if (word & bit) != 0u && occluded(origin, lights[k].position, hit) {
                 word &= ~bit;
             }
         }
