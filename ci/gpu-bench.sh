@@ -87,15 +87,16 @@ fi
 
 # 3b. the plan's savings (issue 10.1), each with its image check: the bounce cut-off
 # (--tolerance 0 = exact vs render's default) where it cuts (mirrors at 100 bounces), and
-# the specialised kernels against the general ones where they leave the highlight out
-# (single: no specular sphere; no_lights: no lights).
+# the specialised kernels against the general ones where they leave something out
+# (single: no specular sphere, its light's shadow rays test the own sphere only; no_lights:
+# no lights; specular: one of its lights is proved blocked only by the hit's own sphere).
 if [ "${ONLY_SWEEPS:-0}" != 1 ]; then
   plan_sel=(--backend cpu --backend cuda --layout naive --layout hybrid --pipeline split --pipeline fused)
   [ "${NO_WGPU:-0}" != 1 ] && plan_sel+=(--backend wgpu)
   [ -f "$scenes_dir/mirrors.toml" ] && step bench-plan-cut "$strata" bench "$scenes_dir/mirrors.toml" \
     "${plan_sel[@]}" --bounces 100 --tolerance 0,0.00196078431372549 --renders "$other_renders" \
     --json "$logs/bench/plan-cut.json"
-  for n in single no_lights; do
+  for n in single no_lights specular; do
     [ -f "$scenes_dir/$n.toml" ] && step "bench-plan-specialise-$n" "$strata" bench "$scenes_dir/$n.toml" \
       "${plan_sel[@]}" --specialise on,off --renders "$other_renders" --json "$logs/bench/plan-specialise-$n.json"
   done

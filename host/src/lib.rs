@@ -12,6 +12,7 @@ pub mod bvh;
 pub mod image_io;
 pub mod layered;
 pub mod metrics;
+pub mod occluders;
 pub mod plan;
 pub mod reference;
 pub mod scene;

@@ -15,6 +15,7 @@ use std::fmt;
 
 use strata_kernels::{Light, Params, Sphere};
 
+use crate::occluders::{self, Occluders};
 use crate::scene::gpu::GpuScene;
 
 /// `--tolerance`'s default: half an 8-bit level, the most a linear value may move and
@@ -140,6 +141,9 @@ pub struct Plan {
     /// Whether the backends take the kernels specialised for [`Plan::features`]
     /// (`--specialise`), or the general ones.
     pub specialise: bool,
+    /// Per light, whether no sphere but the hit one can block it (crate::occluders): its
+    /// shadow rays test that sphere only, in the specialised kernels.
+    pub occluders: Occluders,
 }
 
 impl Plan {
@@ -164,6 +168,7 @@ impl Plan {
                 _ => "robust".into(),
             },
             specialise: scene.specialise,
+            occluders: (*scene.occluders()).clone(),
         }
     }
 
@@ -182,6 +187,41 @@ impl Plan {
             )
         } else {
             format!("all {} layers traced (exact)", c.max_layers)
+        }
+    }
+}
+
+impl Plan {
+    /// The `plan occluders` value: which lights' shadow rays test the hit's own sphere
+    /// only.
+    fn occluders_line(&self) -> String {
+        let own = self.occluders.own_only_count();
+        let uses = match self.specialise {
+            true => "",
+            false => ", unused: --specialise off",
+        };
+        match &self.occluders {
+            Occluders::TooManySpheres(n) => format!(
+                "all spheres (not proved: too many spheres, {n} > {})",
+                occluders::MAX_SPHERES
+            ),
+            Occluders::Proved(lights) if own == 0 => format!(
+                "all spheres (no light proved clear of every other sphere, of {})",
+                count(lights.len(), "light")
+            ),
+            Occluders::Proved(lights) => {
+                let which: Vec<String> = (0..lights.len())
+                    .filter(|&k| lights[k])
+                    .map(|k| k.to_string())
+                    .collect();
+                format!(
+                    "own sphere only for {} of {} ({} {}: no other sphere within margin{uses})",
+                    own,
+                    count(lights.len(), "light"),
+                    if own == 1 { "light" } else { "lights" },
+                    which.join(", ")
+                )
+            }
         }
     }
 }
@@ -225,6 +265,9 @@ impl fmt::Display for Plan {
                 (false, false) => "no (no lights: no highlight term)".into(),
             },
         )?;
+        if k.shadows {
+            line("occluders", self.occluders_line())?;
+        }
         line(
             "reflect",
             match k.reflect {

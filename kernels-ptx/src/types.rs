@@ -59,10 +59,19 @@ pub struct Sphere {
 #[cfg_attr(not(target_os = "cuda"), derive(Pod, Zeroable))]
 pub struct Light {
     pub position: [f32; 3],
-    pub _pad0: f32,
+    /// Which spheres its shadow rays test: [`OCCLUDERS_ALL`], or [`OCCLUDERS_OWN`] where
+    /// the plan proved that no sphere but the hit one can block it (host/src/plan.rs).
+    pub occluders: u32,
     pub color: [f32; 3],
     pub _pad1: f32,
 }
+
+/// `Light::occluders`: every sphere (the general kernels, and any light not proved).
+pub const OCCLUDERS_ALL: u32 = 0;
+/// `Light::occluders`: the hit's own sphere only. The plan sets it where no other sphere
+/// comes within its margin of a segment from any sphere to the light, so the other tests
+/// could only say "not blocked"; any-hit does not depend on what it skips.
+pub const OCCLUDERS_OWN: u32 = 1;
 
 /// A node of the bounding volume hierarchy of the bvh layout (built on the host,
 /// host/src/bvh.rs), stored depth first: an interior node's first child is the node right

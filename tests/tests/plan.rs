@@ -4,6 +4,7 @@
 
 use strata::backend::Pipeline;
 use strata::image_io::Image;
+use strata::occluders::Occluders;
 use strata::plan::{Plan, DEFAULT_TOLERANCE};
 use strata::reference::recursive;
 use strata::scene::{self, gpu::GpuScene, Scene};
@@ -123,4 +124,92 @@ backend_test!(a_scene_needing_more_kernels_gets_them, |backend| {
     backend.render(&matte).unwrap();
     let again = backend.render(&shiny).unwrap();
     assert!(bits(&first) == bits(&again), "{}", backend.describe());
+});
+
+/// A ring of reflective, shiny spheres far apart with lights at its centre and above it,
+/// each proved blocked only by the hit's own sphere, and one light on the ring's axis
+/// through two spheres, which is not.
+fn spread() -> Scene {
+    use glam::DVec3;
+    use strata::scene::{Camera, Light, Sphere};
+    let spheres = (0..6)
+        .map(|k| {
+            let a = k as f64 * std::f64::consts::TAU / 6.0;
+            Sphere {
+                center: DVec3::new(5.0 * a.cos(), 0.0, 5.0 * a.sin()),
+                radius: 1.0 + 0.1 * k as f64,
+                color: DVec3::new(0.3 + 0.1 * k as f64, 0.6, 0.9 - 0.1 * k as f64),
+                alpha: 0.5,
+                specular: 0.8,
+                shininess: 24.0,
+            }
+        })
+        .collect();
+    let light = |x, y, z| Light {
+        position: DVec3::new(x, y, z),
+        color: DVec3::splat(0.4),
+    };
+    Scene {
+        width: 48,
+        height: 36,
+        camera: Camera {
+            position: DVec3::new(0.0, 9.0, -9.0),
+            look_at: DVec3::ZERO,
+            up: DVec3::Y,
+            fov_y_deg: 60.0,
+        },
+        max_bounces: 3,
+        background: DVec3::new(0.2, 0.3, 0.5),
+        ambient: DVec3::splat(0.1),
+        lights: vec![
+            light(0.0, 0.0, 0.0),
+            light(0.0, 7.0, 0.0),
+            light(12.0, 0.0, 0.0),
+        ],
+        spheres,
+    }
+}
+
+backend_test!(own_sphere_shadows_equal_the_full_scan, |backend| {
+    for (s, proved) in [
+        (spread(), vec![true, true, false]),
+        (load("specular.toml"), vec![false, false, true]),
+    ] {
+        let gpu = GpuScene::new(&s, s.max_bounces);
+        let plan = Plan::of(&gpu);
+        assert_eq!(plan.occluders, Occluders::Proved(proved), "{plan}");
+        let mut pipelines = vec![Pipeline::Split];
+        if backend.kind() != BackendKind::Wgpu {
+            pipelines.push(Pipeline::Fused);
+        }
+        for pipeline in pipelines {
+            backend.set_pipeline(pipeline).unwrap();
+            let own = backend.render(&with_specialise(gpu.clone(), true)).unwrap();
+            let all = backend
+                .render(&with_specialise(gpu.clone(), false))
+                .unwrap();
+            assert!(
+                bits(&own) == bits(&all),
+                "{}: {pipeline:?}: testing the own sphere only changed the image",
+                backend.describe()
+            );
+        }
+        backend.set_pipeline(Pipeline::Split).unwrap();
+    }
+});
+
+backend_test!(the_occluder_flag_is_honoured, |backend| {
+    // The flag forced on the light the ring's spheres shadow for one another: the image
+    // changes, so the identity above compares kernels that did skip the other spheres.
+    let s = spread();
+    let gpu = with_specialise(GpuScene::new(&s, s.max_bounces), false);
+    let mut forced = gpu.clone();
+    forced.lights[2].occluders = strata_kernels::OCCLUDERS_OWN;
+    let honest = backend.render(&gpu).unwrap();
+    let skipped = backend.render(&forced).unwrap();
+    assert!(
+        bits(&honest) != bits(&skipped),
+        "{}: the forced flag changed nothing",
+        backend.describe()
+    );
 });

@@ -14,13 +14,18 @@
 @group(0) @binding(4) var<storage, read_write> mask: array<u32>;
 @group(0) @binding(5) var<uniform> range: SphereRange;
 
-// shadows::occluded_first_by: whether a sphere of the range blocks the segment from o to
-// target, the hit's own sphere tested first where the target lies behind its tangent plane
-// (shadows::likely_occluder; the first range only). The answer does not depend on the order.
-fn occluded(o: vec3<f32>, target_point: vec3<f32>, hit: Hit) -> bool {
-    let to = target_point - o;
+// shadows::light_occluded_by: whether a sphere of the range blocks the segment from o to
+// the light, the hit's own sphere tested first where the light lies behind its tangent
+// plane (shadows::likely_occluder; the first range only). The answer does not depend on
+// the order. A light the plan proved blocked only by the hit's own sphere (OCCLUDERS_OWN)
+// has that sphere tested, in the first range, and no other.
+fn occluded(o: vec3<f32>, light: Light, hit: Hit) -> bool {
+    let to = light.position - o;
     let dist = sqrt(dot(to, to));
     let d = to * (1.0 / dist);
+    if light.occluders == OCCLUDERS_OWN {
+        return range.begin == 0u && blocks_by(params.intersect, o, d, spheres[hit.sphere], dist);
+    }
     if range.begin == 0u && dot(hit.normal, to) < 0.0
         && blocks_by(params.intersect, o, d, spheres[hit.sphere], dist) {
         return true;
@@ -58,7 +63,7 @@ fn shadows(
         }
         for (var k = first; k < end; k++) {
             let bit = 1u << (k - first);
-            if (word & bit) != 0u && occluded(origin, lights[k].position, hit) {
+            if (word & bit) != 0u && occluded(origin, lights[k], hit) {
                 word &= ~bit;
             }
         }

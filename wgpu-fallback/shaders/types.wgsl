@@ -47,7 +47,9 @@ struct BvhSphere {
 
 struct Light {
     position: vec3<f32>,
-    _pad0: f32,
+    // OCCLUDERS_ALL (0): its shadow rays test every sphere; OCCLUDERS_OWN (1): only the
+    // hit's own sphere, where the plan proved no other can block it.
+    occluders: u32,
     color: vec3<f32>,
     _pad1: f32,
 }
@@ -97,6 +99,10 @@ const PRECISION_F32: u32 = 0u;
 const PRECISION_F64: u32 = 1u;
 
 const NO_HIT: u32 = 0xffffffffu;
+
+// Light::occluders (kernels-ptx OCCLUDERS_ALL / OCCLUDERS_OWN).
+const OCCLUDERS_ALL: u32 = 0u;
+const OCCLUDERS_OWN: u32 = 1u;
 
 // The largest finite f32 stands for kernels-ptx's +inf ("no root"): WGSL has no infinity
 // literal, and every real root compares below it as every real root compares below inf.

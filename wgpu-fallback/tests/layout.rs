@@ -23,7 +23,7 @@ fn rust_structs() -> Vec<RustStruct> {
         members!(Ray: origin, alive, dir, _pad),
         members!(Hit: point, t, normal, sphere),
         members!(Sphere: center, radius, color, alpha, specular, shininess, _pad),
-        members!(Light: position, _pad0, color, _pad1),
+        members!(Light: position, occluders, color, _pad1),
         members!(BvhNode: min, index, max, count),
         members!(BvhSphere: center, radius),
         members!(Params: cam_origin, tan_half_fov, cam_forward, aspect, cam_right, width,

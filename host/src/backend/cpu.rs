@@ -205,7 +205,7 @@ impl Backend for CpuBackend {
         Ok(CpuFrame {
             params: scene.params,
             spheres: scene.spheres.clone(),
-            lights: scene.lights.clone(),
+            lights: scene.kernel_lights(),
             rays: try_vec("rays", n, Ray::default())?,
             hits: try_vec("hits", n, Hit::default())?,
             mask: try_vec("shadow mask", n * scene.params.mask_words as usize, 0)?,
@@ -219,7 +219,7 @@ impl Backend for CpuBackend {
     fn update(&mut self, frame: &mut CpuFrame, scene: &GpuScene) -> Result<bool, CpuError> {
         frame.params = scene.params;
         frame.spheres.copy_from_slice(&scene.spheres);
-        frame.lights.copy_from_slice(&scene.lights);
+        frame.lights.copy_from_slice(&scene.kernel_lights());
         if self.bvh {
             frame.bvh = Some(scene.bvh());
         }

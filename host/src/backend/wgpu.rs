@@ -71,6 +71,7 @@ impl Backend for WgpuBackend {
     }
 
     fn begin(&mut self, scene: &GpuScene, tile_pixels: u64) -> Result<Frame, WgpuError> {
+        let lights = scene.kernel_lights();
         let mut frame = if self.engine.layout() == strata_wgpu::Layout::Bvh {
             let b = scene.bvh();
             let arrays = strata_wgpu::BvhArrays {
@@ -78,16 +79,11 @@ impl Backend for WgpuBackend {
                 spheres: &b.spheres,
                 ids: &b.ids,
             };
-            self.engine.begin_bvh(
-                &scene.spheres,
-                &scene.lights,
-                arrays,
-                &scene.params,
-                tile_pixels,
-            )?
+            self.engine
+                .begin_bvh(&scene.spheres, &lights, arrays, &scene.params, tile_pixels)?
         } else {
             self.engine
-                .begin(&scene.spheres, &scene.lights, &scene.params, tile_pixels)?
+                .begin(&scene.spheres, &lights, &scene.params, tile_pixels)?
         };
         // The session's kernels: those of the scene's plan (before any layer is made).
         self.engine
@@ -100,7 +96,8 @@ impl Backend for WgpuBackend {
         if self.engine.layout() == strata_wgpu::Layout::Bvh {
             return Ok(false);
         }
-        self.engine.update(frame, &scene.spheres, &scene.lights)?;
+        self.engine
+            .update(frame, &scene.spheres, &scene.kernel_lights())?;
         Ok(true)
     }
     fn start_frame(&mut self, _frame: &mut Frame) -> Result<(), WgpuError> {

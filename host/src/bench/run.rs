@@ -111,7 +111,8 @@ pub fn planned_renders(configs: &[Config], plan: &Plan) -> u64 {
 /// stage functions the backends run, pixel by pixel: every alive ray of every traced
 /// layer tests every sphere, and each shadow ray tests its likely occluder (the hit's own
 /// sphere when the light is behind it), then spheres until the first that blocks it
-/// (`shadows::occluded_first_by` stops there).
+/// (`shadows::occluded_first_by` stops there); a light the plan proved blocked only by
+/// the hit's own sphere tests that one (`shadows::light_occluded_by`) when specialised.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Counts {
     pub rays: u64,
@@ -124,6 +125,7 @@ impl Counts {
     pub fn of(scene: &GpuScene) -> Counts {
         let p = scene.params;
         let layers = scene.traced_layers();
+        let lights = scene.kernel_lights();
         (0..p.height)
             .into_par_iter()
             .map(|py| {
@@ -144,8 +146,13 @@ impl Counts {
                             Vec3::from_array(hit.point),
                             Vec3::from_array(hit.normal),
                         );
-                        for l in &scene.lights {
+                        for l in &lights {
                             c.shadow_rays += 1;
+                            // A light proved blocked only by the hit's own sphere: one test.
+                            if l.occluders == strata_kernels::OCCLUDERS_OWN {
+                                c.shadow_tests += 1;
+                                continue;
+                            }
                             let target = Vec3::from_array(l.position);
                             let to = target - o;
                             let dist = to.length();

@@ -653,12 +653,23 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         let configs = select(&a, *bounces)?;
         let mut rows = run::run_job(&job, &configs, &plan, &mut progress)?;
         if a.count && sweep.is_none() {
-            let counts = Counts::of(&GpuScene::new(scene, *bounces));
-            for r in rows.iter_mut().filter(|r| {
-                r.config_detail
-                    .as_ref()
-                    .is_some_and(|c| c.algo == Algo::Layered)
-            }) {
+            // Per `--specialise`: the specialised kernels skip the spheres the plan proved
+            // unable to block a light (GpuScene::kernel_lights).
+            let mut counted: Vec<(bool, Counts)> = Vec::new();
+            for r in rows.iter_mut() {
+                let Some(c) = r.config_detail.as_ref().filter(|c| c.algo == Algo::Layered) else {
+                    continue;
+                };
+                let counts = match counted.iter().find(|(s, _)| *s == c.specialise) {
+                    Some((_, counts)) => *counts,
+                    None => {
+                        let mut gpu = GpuScene::new(scene, *bounces);
+                        gpu.specialise = c.specialise;
+                        let counts = Counts::of(&gpu);
+                        counted.push((c.specialise, counts));
+                        counts
+                    }
+                };
                 r.counts = Some(counts);
             }
         }

@@ -512,11 +512,12 @@ impl<B: Backend> Session<B> {
     }
 }
 
-/// Whether two scenes upload the same bytes.
+/// Whether two scenes upload the same bytes (the lights with their occluder flags).
 fn same_scene(a: &GpuScene, b: &GpuScene) -> bool {
     bytemuck::bytes_of(&a.params) == bytemuck::bytes_of(&b.params)
         && bytemuck::cast_slice::<_, u8>(&a.spheres) == bytemuck::cast_slice::<_, u8>(&b.spheres)
         && bytemuck::cast_slice::<_, u8>(&a.lights) == bytemuck::cast_slice::<_, u8>(&b.lights)
+        && a.specialise == b.specialise
 }
 
 /// Renders `scene` with Algorithm 3 on `backend`, in a session of its own.

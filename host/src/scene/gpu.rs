@@ -5,6 +5,7 @@ use std::sync::{Arc, OnceLock};
 use strata_kernels::{mask_words, Light, Params, Sphere};
 
 use crate::bvh::Bvh;
+use crate::occluders::Occluders;
 
 use super::{CameraBasis, Scene};
 
@@ -25,6 +26,9 @@ pub struct GpuScene {
     /// The bvh layout's hierarchy, built on first use ([`GpuScene::bvh`]) and shared by
     /// clones; a caller that edits `spheres` afterwards must make a new GpuScene.
     bvh: OnceLock<Arc<Bvh>>,
+    /// The plan's occluder proof ([`GpuScene::occluders`]), made on first use and shared
+    /// by clones, under the same rule as `bvh`.
+    occluders: OnceLock<Arc<Occluders>>,
 }
 
 fn f32x3(v: glam::DVec3) -> [f32; 3] {
@@ -53,7 +57,7 @@ impl GpuScene {
             .iter()
             .map(|l| Light {
                 position: f32x3(l.position),
-                _pad0: 0.0,
+                occluders: strata_kernels::OCCLUDERS_ALL,
                 color: f32x3(l.color),
                 _pad1: 0.0,
             })
@@ -88,6 +92,7 @@ impl GpuScene {
             tolerance: 0.0,
             specialise: true,
             bvh: OnceLock::new(),
+            occluders: OnceLock::new(),
         }
     }
 
@@ -96,6 +101,36 @@ impl GpuScene {
         self.bvh
             .get_or_init(|| Arc::new(Bvh::build(&self.spheres, self.params.cam_origin)))
             .clone()
+    }
+
+    /// Per light, whether the plan proved it blocked only by the hit's own sphere
+    /// (crate::occluders).
+    pub fn occluders(&self) -> Arc<Occluders> {
+        self.occluders
+            .get_or_init(|| {
+                Arc::new(Occluders::of(
+                    &self.spheres,
+                    &self.lights,
+                    self.params.cam_origin,
+                ))
+            })
+            .clone()
+    }
+
+    /// The lights as the backends upload them: with `Light::occluders` set to
+    /// `OCCLUDERS_OWN` where the plan proved it, when the kernels are specialised; the
+    /// general kernels (`--specialise off`) scan every sphere for every light.
+    pub fn kernel_lights(&self) -> Vec<Light> {
+        let mut lights = self.lights.clone();
+        if self.specialise && !lights.is_empty() {
+            let proof = self.occluders();
+            for (k, l) in lights.iter_mut().enumerate() {
+                if proof.own_only(k) {
+                    l.occluders = strata_kernels::OCCLUDERS_OWN;
+                }
+            }
+        }
+        lights
     }
 
     /// Layers on the stack of one render: the primary hit and one per bounce.

@@ -7,7 +7,7 @@ use crate::intersect::{closest_hit_by, SphereTest};
 use crate::lighting::shade_with_spec;
 use crate::math::Vec3;
 use crate::reflect;
-use crate::shadows::{likely_occluder, occluded_first_by, offset_origin};
+use crate::shadows::{light_occluded_by, offset_origin};
 use crate::types::{Light, Params, Ray, Sphere, Texel};
 
 /// The bounce's layer texel of `ray`, which becomes the next bounce's ray.
@@ -28,9 +28,7 @@ pub fn bounce_spec<const SPECULAR: bool>(
     let hit = closest_hit_by(test, ray, spheres);
     let origin = offset_origin(Vec3::from_array(hit.point), Vec3::from_array(hit.normal));
     let texel = shade_with_spec::<SPECULAR>(p, ray, &hit, spheres, lights, |k| {
-        let target = Vec3::from_array(lights[k].position);
-        let first = likely_occluder(&hit, origin, target, spheres);
-        !occluded_first_by(test, origin, target, first, spheres)
+        !light_occluded_by(test, &hit, origin, &lights[k], spheres)
     });
     *ray = reflect::bounce(ray, &hit, spheres);
     texel

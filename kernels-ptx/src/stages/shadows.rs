@@ -2,7 +2,7 @@
 
 use crate::intersect::{blocks_by, SphereTest};
 use crate::math::{fmax, Vec3};
-use crate::types::{Hit, Light, Sphere, NO_HIT};
+use crate::types::{Hit, Light, Sphere, NO_HIT, OCCLUDERS_OWN};
 
 /// Where a secondary ray starts: p + n eps, eps relative to the point's magnitude so the
 /// offset stays above f32 rounding of p far from the origin.
@@ -65,6 +65,30 @@ pub fn occluded_first_by(
     spheres.iter().any(|s| blocks_by(test, o, d, s, dist))
 }
 
+/// Whether `light` is blocked from `hit` (its shadow ray leaving at `origin`): by the hit's
+/// own sphere alone where the plan proved that no other sphere can block the light
+/// (`Light::occluders` = [`OCCLUDERS_OWN`]), else by any sphere ([`occluded_first_by`]
+/// from the [`likely_occluder`]). The own sphere is tested whatever side the light is on,
+/// as the full scan would, so the answer is the full scan's bit.
+#[inline(always)]
+pub fn light_occluded_by(
+    test: SphereTest,
+    hit: &Hit,
+    origin: Vec3,
+    light: &Light,
+    spheres: &[Sphere],
+) -> bool {
+    let target = Vec3::from_array(light.position);
+    if light.occluders == OCCLUDERS_OWN {
+        return match spheres.get(hit.sphere as usize) {
+            Some(own) => occluded_first_by(test, origin, target, None, core::slice::from_ref(own)),
+            None => false,
+        };
+    }
+    let first = likely_occluder(hit, origin, target, spheres);
+    occluded_first_by(test, origin, target, first, spheres)
+}
+
 /// [`visibility_word_by`] with the robust roots.
 #[inline(always)]
 pub fn visibility_word(hit: &Hit, spheres: &[Sphere], lights: &[Light]) -> u32 {
@@ -86,9 +110,7 @@ pub fn visibility_word_by(
     let origin = offset_origin(Vec3::from_array(hit.point), Vec3::from_array(hit.normal));
     let mut word = 0u32;
     for (k, light) in lights.iter().take(32).enumerate() {
-        let target = Vec3::from_array(light.position);
-        let first = likely_occluder(hit, origin, target, spheres);
-        if !occluded_first_by(test, origin, target, first, spheres) {
+        if !light_occluded_by(test, hit, origin, light, spheres) {
             word |= 1 << k;
         }
     }

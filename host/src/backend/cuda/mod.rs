@@ -455,7 +455,7 @@ impl Backend for CudaBackend {
         Ok(CudaFrame {
             params: DeviceBuffer::from_slice(s, "params", &[params_host])?,
             spheres: DeviceBuffer::from_slice(s, "spheres", &scene.spheres)?,
-            lights: DeviceBuffer::from_slice(s, "lights", &scene.lights)?,
+            lights: DeviceBuffer::from_slice(s, "lights", &scene.kernel_lights())?,
             rays: DeviceBuffer::zeroed(s, "rays", pixels)?,
             hits: DeviceBuffer::zeroed(s, "hits", pixels)?,
             mask: DeviceBuffer::zeroed(s, "shadow masks", pixels * words)?,
@@ -494,7 +494,7 @@ impl Backend for CudaBackend {
         }
         // Params are uploaded per tile (set_tile); the counts are the frame's own.
         frame.spheres.upload(&self.stream, &scene.spheres)?;
-        frame.lights.upload(&self.stream, &scene.lights)?;
+        frame.lights.upload(&self.stream, &scene.kernel_lights())?;
         Ok(true)
     }
 
