@@ -398,4 +398,29 @@ mod tests {
         general.specialise = false;
         assert_eq!(general.features(), Features::ALL);
     }
+
+    #[test]
+    fn occluders_line_names_the_proved_lights() {
+        // One sphere, two lights outside it: nothing else can block either.
+        let mut g = scene(0.5, 1.0, 2, 2);
+        let own = "plan occluders      own sphere only for 2 of 2 lights (lights 0, 1:";
+        assert!(Plan::of(&g).to_string().contains(own), "{}", Plan::of(&g));
+        assert!(g
+            .kernel_lights()
+            .iter()
+            .all(|l| l.occluders == strata_kernels::OCCLUDERS_OWN));
+        // The general kernels keep scanning: the proof is printed, marked unused.
+        g.specialise = false;
+        assert!(Plan::of(&g)
+            .to_string()
+            .contains("unused: --specialise off"));
+        assert!(g
+            .kernel_lights()
+            .iter()
+            .all(|l| l.occluders == strata_kernels::OCCLUDERS_ALL));
+        // No lights: no line.
+        assert!(!Plan::of(&scene(0.5, 1.0, 0, 2))
+            .to_string()
+            .contains("occluders"));
+    }
 }

@@ -122,7 +122,14 @@ fn traversal_finds_the_hits_and_shadows_of_the_sphere_loop() {
                 assert_eq!(got, want, "{name} precision {precision}: {ray:?}");
                 hits += (want.sphere != strata_kernels::NO_HIT) as usize;
                 let want = shadows::visibility_word_by(test, &want, &gpu.spheres, &gpu.lights);
-                let got = bvh::visibility_word(precision, &got, &b.nodes, &b.spheres, &gpu.lights);
+                let got = bvh::visibility_word(
+                    precision,
+                    &got,
+                    &b.nodes,
+                    &b.spheres,
+                    &gpu.spheres,
+                    &gpu.lights,
+                );
                 assert_eq!(got, want, "{name} precision {precision}: {ray:?}");
             }
         }

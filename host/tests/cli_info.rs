@@ -189,4 +189,20 @@ fn plan_of_every_scene() {
     );
     assert!(text.contains("plan layers         1 of 2"), "{text}");
     assert!(text.contains("specular no, reflect no"), "{text}");
+    assert!(
+        text.contains("plan occluders      own sphere only for 1 of 1 light (light 0:"),
+        "{text}"
+    );
+    // Two spheres side by side: the light below them is clear of the other sphere from
+    // each, the two above are not.
+    let text = String::from_utf8(info("scenes/specular.toml").stdout).unwrap();
+    assert!(
+        text.contains("plan occluders      own sphere only for 1 of 3 lights (light 2:"),
+        "{text}"
+    );
+    let text = String::from_utf8(info("scenes/paper51.toml").stdout).unwrap();
+    assert!(
+        text.contains("plan occluders      all spheres (no light proved"),
+        "{text}"
+    );
 }

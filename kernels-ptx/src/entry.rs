@@ -622,6 +622,7 @@ pub unsafe extern "ptx-kernel" fn shadows_bvh(
     node_count: *const u32,
     bvh_spheres: *const BvhSphere,
     lights: *const Light,
+    spheres: *const Sphere,
     mask: *mut u32,
 ) {
     shadows_bvh_at(
@@ -632,6 +633,7 @@ pub unsafe extern "ptx-kernel" fn shadows_bvh(
         node_count,
         bvh_spheres,
         lights,
+        spheres,
         mask,
     )
 }
@@ -647,6 +649,7 @@ unsafe fn shadows_bvh_at(
     node_count: *const u32,
     bvh_spheres: *const BvhSphere,
     lights: *const Light,
+    spheres: *const Sphere,
     mask: *mut u32,
 ) {
     if i >= p.tile_pixels() {
@@ -655,11 +658,12 @@ unsafe fn shadows_bvh_at(
     let hit = &*hits.add(i as usize);
     let nodes = slice::from_raw_parts(nodes, *node_count as usize);
     let leaf = slice::from_raw_parts(bvh_spheres, p.num_spheres as usize);
+    let all = slice::from_raw_parts(spheres, p.num_spheres as usize);
     let lights = slice::from_raw_parts(lights, p.num_lights as usize);
     let words = p.mask_words as usize;
     let out = mask.add(i as usize * words);
     for (w, chunk) in lights.chunks(32).enumerate().take(words) {
-        *out.add(w) = bvh::visibility_word(p.test_precision, hit, nodes, leaf, chunk);
+        *out.add(w) = bvh::visibility_word(p.test_precision, hit, nodes, leaf, all, chunk);
     }
 }
 
@@ -890,6 +894,7 @@ pub unsafe extern "ptx-kernel" fn shadows_bvh_listed(
     node_count: *const u32,
     bvh_spheres: *const BvhSphere,
     lights: *const Light,
+    spheres: *const Sphere,
     mask: *mut u32,
 ) {
     shadows_bvh_at(
@@ -900,6 +905,7 @@ pub unsafe extern "ptx-kernel" fn shadows_bvh_listed(
         node_count,
         bvh_spheres,
         lights,
+        spheres,
         mask,
     )
 }

@@ -2,7 +2,7 @@
 //! general kernels' image bit for bit, and the bounce cut-off stays within the bound it
 //! states, of the full render and of the f64 reference.
 
-use strata::backend::Pipeline;
+use strata::backend::{AnyBackend, BackendKind, Pipeline};
 use strata::image_io::Image;
 use strata::occluders::Occluders;
 use strata::plan::{Plan, DEFAULT_TOLERANCE};
@@ -170,7 +170,8 @@ fn spread() -> Scene {
     }
 }
 
-backend_test!(own_sphere_shadows_equal_the_full_scan, |backend| {
+/// Every light the plan proved gets the full scan's image with its own sphere tested alone.
+fn own_sphere_case(backend: &mut AnyBackend) {
     for (s, proved) in [
         (spread(), vec![true, true, false]),
         (load("specular.toml"), vec![false, false, true]),
@@ -196,11 +197,15 @@ backend_test!(own_sphere_shadows_equal_the_full_scan, |backend| {
         }
         backend.set_pipeline(Pipeline::Split).unwrap();
     }
+}
+
+backend_test!(own_sphere_shadows_equal_the_full_scan, |backend| {
+    own_sphere_case(backend)
 });
 
-backend_test!(the_occluder_flag_is_honoured, |backend| {
-    // The flag forced on the light the ring's spheres shadow for one another: the image
-    // changes, so the identity above compares kernels that did skip the other spheres.
+/// The flag forced on the light the ring's spheres shadow for one another changes the
+/// image, so the identity above compares kernels that did skip the other spheres.
+fn flag_case(backend: &mut AnyBackend) {
     let s = spread();
     let gpu = with_specialise(GpuScene::new(&s, s.max_bounces), false);
     let mut forced = gpu.clone();
@@ -212,4 +217,33 @@ backend_test!(the_occluder_flag_is_honoured, |backend| {
         "{}: the forced flag changed nothing",
         backend.describe()
     );
+}
+
+backend_test!(the_occluder_flag_is_honoured, |backend| {
+    flag_case(backend)
 });
+
+/// The bvh layout's shadow walk, whose own sphere comes from the original list.
+mod bvh_layout {
+    use super::*;
+    use strata::backend::{BackendKind, Layout};
+
+    fn both(kind: BackendKind) {
+        let mut backend = strata_tests::open(kind, Layout::Bvh);
+        own_sphere_case(&mut backend);
+        flag_case(&mut backend);
+    }
+    #[test]
+    fn cpu() {
+        both(BackendKind::Cpu)
+    }
+    #[test]
+    #[ignore = "needs a CUDA GPU: ci/gpu-check.sh runs it with --include-ignored"]
+    fn cuda() {
+        both(BackendKind::Cuda)
+    }
+    #[test]
+    fn wgpu() {
+        both(BackendKind::Wgpu)
+    }
+}

@@ -1,5 +1,7 @@
 // Shadow rays through the bounding volume hierarchy (the bvh layout), as kernels-ptx
-// bvh::occluded / visibility_word: any hit ends the walk. Thread mapping as shadows.wgsl.
+// bvh::occluded / visibility_word: any hit ends the walk; a light the plan proved blocked
+// only by the hit's own sphere (OCCLUDERS_OWN) tests that sphere of the original list
+// alone (bvh::own_blocks). Thread mapping as shadows.wgsl.
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> lights: array<Light>;
@@ -7,6 +9,15 @@
 @group(0) @binding(3) var<storage, read_write> mask: array<u32>;
 @group(0) @binding(4) var<storage, read> nodes: array<BvhNode>;
 @group(0) @binding(5) var<storage, read> leaf_spheres: array<BvhSphere>;
+@group(0) @binding(6) var<storage, read> spheres: array<Sphere>;
+
+// bvh::own_blocks: the walk's direction, length and sphere test, on the own sphere only.
+fn own_blocks(o: vec3<f32>, target_point: vec3<f32>, own: u32) -> bool {
+    let to = target_point - o;
+    let dist = sqrt(dot(to, to));
+    let d = to * (1.0 / dist);
+    return sphere_t(o, d, spheres[own]) < dist;
+}
 
 fn occluded(o: vec3<f32>, target_point: vec3<f32>) -> bool {
     let to = target_point - o;
@@ -74,7 +85,13 @@ fn shadows_bvh(
             let first = w * 32u;
             let end = min(first + 32u, params.num_lights);
             for (var k = first; k < end; k++) {
-                if !occluded(origin, lights[k].position) {
+                var blocked: bool;
+                if lights[k].occluders == OCCLUDERS_OWN {
+                    blocked = own_blocks(origin, lights[k].position, hit.sphere);
+                } else {
+                    blocked = occluded(origin, lights[k].position);
+                }
+                if !blocked {
                     word |= 1u << (k - first);
                 }
             }

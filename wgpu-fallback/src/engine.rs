@@ -273,7 +273,7 @@ impl GroupSources {
                     g,
                     shadows,
                     "shadows_bvh",
-                    &[params, lights, hits, mask, nodes, leaf],
+                    &[params, lights, hits, mask, nodes, leaf, spheres],
                 )],
             ),
         };

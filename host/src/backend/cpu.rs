@@ -288,9 +288,14 @@ impl Backend for CpuBackend {
                     // SAFETY: distinct pixels own distinct mask words.
                     let word = unsafe { mask.at(i * words + w) };
                     *word = match tree {
-                        Some(b) => {
-                            bvh::visibility_word(mode.precision, hit, &b.nodes, &b.spheres, chunk)
-                        }
+                        Some(b) => bvh::visibility_word(
+                            mode.precision,
+                            hit,
+                            &b.nodes,
+                            &b.spheres,
+                            spheres,
+                            chunk,
+                        ),
                         None => shadows::visibility_word_by(mode, hit, spheres, chunk),
                     };
                 }
@@ -303,9 +308,14 @@ impl Backend for CpuBackend {
             .for_each(|(mask, hit)| {
                 for (word, chunk) in mask.iter_mut().zip(lights.chunks(32)) {
                     *word = match tree {
-                        Some(b) => {
-                            bvh::visibility_word(mode.precision, hit, &b.nodes, &b.spheres, chunk)
-                        }
+                        Some(b) => bvh::visibility_word(
+                            mode.precision,
+                            hit,
+                            &b.nodes,
+                            &b.spheres,
+                            spheres,
+                            chunk,
+                        ),
                         None => shadows::visibility_word_by(mode, hit, spheres, chunk),
                     };
                 }

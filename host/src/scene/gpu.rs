@@ -119,7 +119,9 @@ impl GpuScene {
 
     /// The lights as the backends upload them: with `Light::occluders` set to
     /// `OCCLUDERS_OWN` where the plan proved it, when the kernels are specialised; the
-    /// general kernels (`--specialise off`) scan every sphere for every light.
+    /// general kernels (`--specialise off`) scan every sphere for every light. A flag
+    /// already in `lights` is kept (`GpuScene::new` sets none; tests force one to show
+    /// that the backends honour it).
     pub fn kernel_lights(&self) -> Vec<Light> {
         let mut lights = self.lights.clone();
         if self.specialise && !lights.is_empty() {

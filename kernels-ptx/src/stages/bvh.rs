@@ -13,7 +13,7 @@ use core::mem::MaybeUninit;
 use crate::intersect::{hit_from_by, sphere_t_by, Nearest, SphereTest, NO_HIT_RECORD};
 use crate::math::{fmax, fmin, Vec3};
 use crate::shadows::offset_origin;
-use crate::types::{BvhNode, BvhSphere, Hit, Light, Ray, Sphere, NO_HIT};
+use crate::types::{BvhNode, BvhSphere, Hit, Light, Ray, Sphere, NO_HIT, OCCLUDERS_OWN};
 
 /// Entries of the traversal stack; the host caps the tree's depth to fit it.
 pub const BVH_STACK: usize = 32;
@@ -253,13 +253,31 @@ pub fn occluded(
     false
 }
 
-/// [`crate::shadows::visibility_word`] through the hierarchy.
+/// Whether the hit's own sphere `own` (of the original list) blocks the segment from `o`
+/// to `target`: the one test of a light the plan proved blocked by no other sphere
+/// (`Light::occluders`), with the walk's direction, length and sphere test. The walk
+/// would reach that sphere where it blocks (the padded boxes cull no sphere the test
+/// reports), so the answer is the walk's.
+#[inline(always)]
+pub fn own_blocks(precision: u32, o: Vec3, target: Vec3, own: Option<&Sphere>) -> bool {
+    let to = target - o;
+    let dist = to.length();
+    let d = to * (1.0 / dist);
+    match own {
+        Some(s) => sphere_t_by(robust_in(precision), o, d, s) < dist,
+        None => false,
+    }
+}
+
+/// [`crate::shadows::visibility_word`] through the hierarchy; `all` is the original
+/// sphere list, where a light proved blocked only by the hit's own sphere finds it.
 #[inline(always)]
 pub fn visibility_word(
     precision: u32,
     hit: &Hit,
     nodes: &[BvhNode],
     spheres: &[BvhSphere],
+    all: &[Sphere],
     lights: &[Light],
 ) -> u32 {
     if hit.sphere == NO_HIT {
@@ -268,13 +286,12 @@ pub fn visibility_word(
     let origin = offset_origin(Vec3::from_array(hit.point), Vec3::from_array(hit.normal));
     let mut word = 0u32;
     for (k, light) in lights.iter().take(32).enumerate() {
-        if !occluded(
-            precision,
-            origin,
-            Vec3::from_array(light.position),
-            nodes,
-            spheres,
-        ) {
+        let target = Vec3::from_array(light.position);
+        let blocked = match light.occluders == OCCLUDERS_OWN {
+            true => own_blocks(precision, origin, target, all.get(hit.sphere as usize)),
+            false => occluded(precision, origin, target, nodes, spheres),
+        };
+        if !blocked {
             word |= 1 << k;
         }
     }

@@ -623,6 +623,7 @@ impl Backend for CudaBackend {
                 &b.node_count.bytes,
                 &b.spheres.bytes,
                 &f.lights.bytes,
+                &f.spheres.bytes,
                 &f.mask.bytes,
             ];
             return self.launch("shadows", name, &k, px, 0, &f.work_args(&args));
