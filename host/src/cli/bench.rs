@@ -334,7 +334,13 @@ fn sci(x: Option<f64>) -> String {
 
 /// The table of `rows` on stdout.
 fn print_rows(rows: &[Row]) {
-    let mut floor_printed = false;
+    // One floor for every layered row, unless they differ (`--specialise off` scans the
+    // spheres a specialised row skips): then each row's that differs from the last shown.
+    let mut floors = rows.iter().filter_map(|r| r.counts);
+    let one_floor = floors
+        .next()
+        .is_some_and(|first| floors.all(|c| c == first));
+    let mut floor_shown: Option<Counts> = None;
     println!(
         "{:<32} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>9} {:>7} {:>7} {:>9} {:>9} {:>7} {:>9} {:>9}",
         "configuration", "wall med", "mean", "min", "max", "dev med", "mean", "min", "max",
@@ -365,12 +371,18 @@ fn print_rows(rows: &[Row]) {
         if let Some(n) = &r.note {
             println!("  ({n})");
         }
-        if let Some(c) = r.counts.filter(|_| !floor_printed) {
-            floor_printed = true;
-            println!(
-                "  floor (every layered row): {} rays, {} sphere tests, {} shadow rays, {} shadow tests per frame",
-                c.rays, c.sphere_tests, c.shadow_rays, c.shadow_tests
-            );
+        if let Some(c) = r.counts.filter(|&c| floor_shown != Some(c)) {
+            if !(one_floor && floor_shown.is_some()) {
+                println!(
+                    "  floor ({}): {} rays, {} sphere tests, {} shadow rays, {} shadow tests per frame",
+                    if one_floor { "every layered row" } else { "from this row" },
+                    c.rays,
+                    c.sphere_tests,
+                    c.shadow_rays,
+                    c.shadow_tests
+                );
+            }
+            floor_shown = Some(c);
         }
     }
 }
