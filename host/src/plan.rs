@@ -126,7 +126,7 @@ pub struct Plan {
     /// Lights and spheres, for the report.
     pub lights: usize,
     pub specular_spheres: usize,
-    /// The sphere layout (`Layout::choose` under auto), and why; None where no backend
+    /// The sphere layout (`choose_layout` under auto), and why; None where no backend
     /// was chosen (`strata info` lists each backend's).
     pub layout: Option<String>,
     /// `--pipeline`.

@@ -194,7 +194,10 @@ fn the_twins_show_their_lower_index() {
 
 #[test]
 fn auto_takes_bvh_from_each_backends_threshold() {
-    use strata::backend::{CPU_BVH_MIN_SPHERES, CUDA_BVH_MIN_SPHERES, WGPU_BVH_MIN_SPHERES};
+    use strata::backend::{
+        choose_layout, LayoutChoice, CPU_BVH_MIN_SPHERES, CUDA_BVH_MIN_SPHERES,
+        WGPU_BVH_MIN_SPHERES,
+    };
     for (kind, min) in [
         (BackendKind::Cpu, CPU_BVH_MIN_SPHERES),
         (BackendKind::Cuda, CUDA_BVH_MIN_SPHERES),
@@ -204,9 +207,8 @@ fn auto_takes_bvh_from_each_backends_threshold() {
             BackendKind::Cuda => Layout::Hybrid,
             _ => Layout::Naive,
         };
-        assert_eq!(Layout::choose(kind, min - 1).0, below, "{kind:?}");
-        assert_eq!(Layout::choose(kind, min).0, Layout::Bvh, "{kind:?}");
+        assert_eq!(choose_layout(kind, min - 1).0, below, "{kind:?}");
+        assert_eq!(choose_layout(kind, min).0, Layout::Bvh, "{kind:?}");
+        assert_eq!(LayoutChoice::Auto.resolve(kind, min).name(), "bvh");
     }
-    // A layout must be chosen against a scene, never opened as such.
-    assert!(AnyBackend::open(BackendKind::Cpu, Layout::Auto).is_err());
 }

@@ -25,6 +25,8 @@ extern crate std;
 #[cfg(target_os = "cuda")]
 pub mod entry;
 pub mod math;
+#[cfg(not(target_os = "cuda"))]
+pub mod registry;
 pub mod stages;
 pub mod types;
 

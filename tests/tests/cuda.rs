@@ -25,14 +25,14 @@ mod gpu {
             ("field 1100 spheres", field(64, 48, 2, 1100, 2)),
         ] {
             let g = GpuScene::new(&scene, scene.max_bounces);
-            let images: Vec<_> = Layout::ALL
+            let images: Vec<_> = Layout::PAPER
                 .iter()
                 .map(|&l| {
                     let mut b = cuda(l, CudaOptions::default());
                     strata::layered::render(&mut b, &g).unwrap()
                 })
                 .collect();
-            for (l, img) in Layout::ALL.iter().zip(&images).skip(1) {
+            for (l, img) in Layout::PAPER.iter().zip(&images).skip(1) {
                 let c = Comparison::new(img, &images[0]).unwrap();
                 eprintln!("{name}: {} vs naive: {c}", l.name());
                 assert_eq!(c.within_1, 1.0, "{name}: {} vs naive: {c}", l.name());
@@ -51,7 +51,7 @@ mod gpu {
             let scene = strata_tests::scenes::random_spheres(12, 10, 1, n, 2);
             let reference = strata_tests::cpu_render(&scene);
             let g = GpuScene::new(&scene, scene.max_bounces);
-            for layout in Layout::ALL {
+            for layout in Layout::PAPER {
                 let img =
                     strata::layered::render(&mut cuda(layout, CudaOptions::default()), &g).unwrap();
                 strata_tests::assert_close(
@@ -101,7 +101,7 @@ mod gpu {
         // its own launches and read-back, against the same image in one tile.
         let scene = field(100, 37, 3, 12, 2);
         let g = GpuScene::new(&scene, scene.max_bounces);
-        for layout in Layout::ALL {
+        for layout in Layout::PAPER {
             let one =
                 strata::layered::render(&mut cuda(layout, CudaOptions::default()), &g).unwrap();
             let mut capped = cuda(

@@ -78,7 +78,7 @@ fn render(b: &mut WgpuBackend, scene: &Scene) -> Result<Image, WgpuError> {
 #[test]
 fn tile_split_equals_unsplit() {
     let scene = busy_scene();
-    for layout in Layout::ALL {
+    for layout in Layout::PAPER {
         let whole = render(&mut open(layout, |_| {}), &scene).unwrap();
         for tile in [37, 3 * 61] {
             let split = render(
@@ -235,7 +235,7 @@ fn scenes_past_65535_spheres_equal_the_cpu() {
     for (n, lights) in [(70_000, 2), (200_000, 2), (3_000, 30)] {
         let scene = strata_tests::scenes::random_spheres(12, 10, 1, n, lights);
         let cpu = strata_tests::cpu_render(&scene);
-        for layout in Layout::ALL {
+        for layout in Layout::PAPER {
             let image = render(&mut open(layout, |_| {}), &scene).unwrap();
             strata_tests::assert_close(
                 &format!("{n} spheres, {}", layout.name()),
@@ -256,7 +256,7 @@ fn scenes_past_65535_spheres_equal_the_cpu() {
 #[test]
 fn forced_sphere_split_equals_unsplit() {
     let scene = strata_tests::scenes::random_spheres(16, 12, 2, 3_000, 3);
-    for layout in Layout::ALL {
+    for layout in Layout::PAPER {
         let whole = render(&mut open(layout, |_| {}), &scene).unwrap();
         for cache in [None, Some(7)] {
             let mut b = open(layout, |o| {

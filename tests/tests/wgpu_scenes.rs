@@ -17,7 +17,7 @@ use strata_tests::scene_files;
 
 #[test]
 fn every_layout_matches_the_cpu_on_every_scene() {
-    let mut backends: Vec<_> = Layout::ALL
+    let mut backends: Vec<_> = Layout::PAPER
         .iter()
         .map(|&layout| {
             WgpuBackend::open(&WgpuBackend::options(layout)).unwrap_or_else(|e| {
@@ -30,7 +30,7 @@ fn every_layout_matches_the_cpu_on_every_scene() {
         let scene = strata::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
         let gpu_scene = GpuScene::new(&scene, scene.max_bounces);
         let cpu = strata::layered::render(&mut CpuBackend::default(), &gpu_scene).unwrap();
-        for (layout, b) in Layout::ALL.iter().zip(&mut backends) {
+        for (layout, b) in Layout::PAPER.iter().zip(&mut backends) {
             let what = format!("{}, wgpu {} vs layered cpu", path.display(), layout.name());
             let image =
                 strata::layered::render(b, &gpu_scene).unwrap_or_else(|e| panic!("{what}: {e}"));

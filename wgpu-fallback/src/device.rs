@@ -53,8 +53,8 @@ pub struct AdapterChoice {
     /// Only discrete or integrated GPUs (`--backend auto`: a CPU adapter such as lavapipe is
     /// no better than the CPU backend).
     pub gpu_only: bool,
-    /// Only adapters whose name contains this (case-insensitive); the STRATA_WGPU_ADAPTER
-    /// environment variable sets it when this is None.
+    /// Only adapters whose name contains this (case-insensitive; the host sets it from
+    /// STRATA_WGPU_ADAPTER).
     pub name_contains: Option<String>,
     /// The adapter at this index of [`list_adapters`] (as `strata devices` numbers them,
     /// `--devices`), in place of the filters above.
@@ -128,11 +128,7 @@ impl Gpu {
             })?;
             return Self::open_adapter(adapter, want_timestamps);
         }
-        let name = choice
-            .name_contains
-            .clone()
-            .or_else(|| std::env::var("STRATA_WGPU_ADAPTER").ok())
-            .map(|s| s.to_lowercase());
+        let name = choice.name_contains.as_ref().map(|s| s.to_lowercase());
         let mut adapters: Vec<wgpu::Adapter> =
             pollster::block_on(instance().enumerate_adapters(wgpu::Backends::all()))
                 .into_iter()

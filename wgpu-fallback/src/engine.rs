@@ -10,6 +10,7 @@
 
 use std::time::{Duration, Instant};
 
+use strata_kernels::registry;
 use strata_kernels::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere, Texel};
 
 use crate::device::{AdapterChoice, Gpu};
@@ -20,24 +21,18 @@ use crate::timing::Timer;
 
 /// How intersect holds the sphere list (the paper's three layouts), or the bvh layout
 /// (intersect and shadows through the host's hierarchy: [`Engine::begin_bvh`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Layout {
-    #[default]
-    Naive,
-    Incremental,
-    Hybrid,
-    Bvh,
-}
+pub use strata_kernels::registry::Layout;
 
-impl Layout {
-    fn entry_point(self) -> &'static str {
-        match self {
-            Layout::Naive => "intersect_naive",
-            Layout::Incremental => "intersect_incremental",
-            Layout::Hybrid => "intersect_hybrid",
-            Layout::Bvh => "intersect_bvh",
-        }
-    }
+/// The module and entry point of the registry's intersect or shadows on `layout`: its
+/// file ([`Stage::of`]) and the name of its CUDA kernel over every pixel
+/// (`intersect_hybrid`, `shadows_bvh`, ...).
+fn on_layout(stage: registry::Stage, layout: Layout) -> (Stage, &'static str) {
+    let module = Stage::of(stage, layout).expect("intersect and shadows have WGSL files");
+    let kernel = registry::kernel(stage, registry::Variant::of(layout));
+    (
+        module,
+        kernel.expect("in the registry on every layout").name,
+    )
 }
 
 /// The bvh layout's arrays (built on the host; see kernels-ptx's BvhNode).
@@ -65,8 +60,8 @@ pub struct Options {
     pub adapter: AdapterChoice,
     /// Use timestamp queries where the adapter has them (else wall time).
     pub timestamps: bool,
-    /// Caps the tile size (tests of the tile split); when None, the environment variable
-    /// STRATA_WGPU_MAX_TILE_PIXELS does.
+    /// Caps the tile size (tests of the tile split; the host sets it from
+    /// STRATA_WGPU_MAX_TILE_PIXELS).
     pub max_tile_pixels: Option<u64>,
     pub memory_budget: u64,
     /// Caps the workgroup sphere cache below what the adapter allows (tests of the
@@ -337,11 +332,7 @@ impl Engine {
         let precision = strata_kernels::PRECISION_F32;
         let pipelines = Pipelines::new(&gpu, options.layout, shared_capacity, precision)?;
         let timer = Timer::new(&gpu)?;
-        let max_tile_override = options.max_tile_pixels.or_else(|| {
-            std::env::var("STRATA_WGPU_MAX_TILE_PIXELS")
-                .ok()
-                .and_then(|v| v.parse().ok())
-        });
+        let max_tile_override = options.max_tile_pixels;
         let loop_budget = match (options.max_loop_iterations, loops::budget_of(&gpu.info)) {
             (Some(a), Some(b)) => Some(a.min(b)),
             (a, b) => a.or(b),
@@ -1336,13 +1327,13 @@ impl Listed {
             make_pipeline(gpu, shared_capacity, listed, stage, entry, &[], precision)
         };
         Ok(Listed {
-            intersect: match layout {
-                Layout::Bvh => make(true, Stage::IntersectBvh, "intersect_bvh")?,
-                _ => make(true, Stage::Intersect, layout.entry_point())?,
+            intersect: {
+                let (module, entry) = on_layout(registry::Stage::Intersect, layout);
+                make(true, module, entry)?
             },
-            shadows: match layout {
-                Layout::Bvh => make(true, Stage::ShadowsBvh, "shadows_bvh")?,
-                _ => make(true, Stage::Shadows, "shadows")?,
+            shadows: {
+                let (module, entry) = on_layout(registry::Stage::Shadows, layout);
+                make(true, module, entry)?
             },
             lighting: make(true, Stage::Lighting, "lighting")?,
             lighting_nospec: make_pipeline(
@@ -1417,13 +1408,13 @@ impl Pipelines {
         let make = |stage: Stage, entry: &str| make_with(stage, entry, &[]);
         Ok(Pipelines {
             camera: make(Stage::Camera, "camera")?,
-            intersect: match layout {
-                Layout::Bvh => make(Stage::IntersectBvh, "intersect_bvh")?,
-                _ => make(Stage::Intersect, layout.entry_point())?,
+            intersect: {
+                let (module, entry) = on_layout(registry::Stage::Intersect, layout);
+                make(module, entry)?
             },
-            shadows: match layout {
-                Layout::Bvh => make(Stage::ShadowsBvh, "shadows_bvh")?,
-                _ => make(Stage::Shadows, "shadows")?,
+            shadows: {
+                let (module, entry) = on_layout(registry::Stage::Shadows, layout);
+                make(module, entry)?
             },
             lighting: make(Stage::Lighting, "lighting")?,
             lighting_nospec: make_with(Stage::Lighting, "lighting", &[("SPECULAR", 0.0)])?,

@@ -12,7 +12,10 @@ pub const SPHERE_F32: &str = include_str!("../shaders/sphere.wgsl");
 /// needs SHADER_F64).
 pub const SPHERE_F64: &str = include_str!("../shaders/sphere_f64.wgsl");
 
-/// A compute stage: its file and its entry points.
+use strata_kernels::registry::{self, Layout};
+
+/// A WGSL module: the file of a stage of the registry (`registry::Stage`, [`Stage::of`]),
+/// one per stage, and the bvh layout's own intersect and shadows (their own bindings).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stage {
     Camera,
@@ -54,20 +57,52 @@ impl Stage {
         Stage::Compact,
     ];
 
-    pub fn name(self) -> &'static str {
+    /// The registry's stage this module runs.
+    pub const fn stage(self) -> registry::Stage {
         match self {
-            Stage::Camera => "camera",
-            Stage::Intersect => "intersect",
-            Stage::Shadows => "shadows",
-            Stage::Lighting => "lighting",
-            Stage::Reflect => "reflect",
-            Stage::Lerp => "lerp",
-            Stage::Accumulate => "accumulate",
-            Stage::Mega => "mega",
-            Stage::Quantize => "quantize",
-            Stage::IntersectBvh => "intersect_bvh",
-            Stage::ShadowsBvh => "shadows_bvh",
-            Stage::Compact => "compact",
+            Stage::Camera => registry::Stage::Camera,
+            Stage::Intersect | Stage::IntersectBvh => registry::Stage::Intersect,
+            Stage::Shadows | Stage::ShadowsBvh => registry::Stage::Shadows,
+            Stage::Lighting => registry::Stage::Lighting,
+            Stage::Reflect => registry::Stage::Reflect,
+            Stage::Lerp => registry::Stage::Lerp,
+            Stage::Accumulate => registry::Stage::Accumulate,
+            Stage::Mega => registry::Stage::Mega,
+            Stage::Quantize => registry::Stage::Quantize,
+            Stage::Compact => registry::Stage::Compact,
+        }
+    }
+
+    /// Whether this is the bvh layout's module of its stage.
+    pub const fn bvh(self) -> bool {
+        matches!(self, Stage::IntersectBvh | Stage::ShadowsBvh)
+    }
+
+    /// The module of the registry's `stage` on `layout` (the bvh layout's own where it
+    /// has one); None for a stage with no WGSL file yet.
+    pub fn of(stage: registry::Stage, layout: Layout) -> Option<Stage> {
+        Stage::ALL
+            .into_iter()
+            .find(|m| m.stage() == stage && (m.bvh() == layout.hierarchy() || !m.has_bvh_twin()))
+    }
+
+    /// Whether the bvh layout has its own module of this one's stage.
+    fn has_bvh_twin(self) -> bool {
+        Stage::ALL
+            .into_iter()
+            .any(|m| m.bvh() && m.stage() == self.stage())
+    }
+
+    /// The file's name (without .wgsl): the stage's name, and for the bvh layout's own
+    /// modules the name of its kernel (`intersect_bvh`, `shadows_bvh`).
+    pub fn name(self) -> &'static str {
+        match self.bvh() {
+            false => self.stage().name(),
+            true => {
+                registry::kernel(self.stage(), registry::Variant::of(Layout::Bvh))
+                    .expect("the bvh layout's kernels are in the registry")
+                    .name
+            }
         }
     }
 
@@ -139,4 +174,42 @@ pub fn module_source_for(
         "const SHARED_CAPACITY: u32 = {shared_capacity}u;\n{TYPES}\n{MATH}\n{sphere}\n{work}\n{bvh}\n{}",
         stage.source()
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every module serves one stage of the registry on the layouts it maps from, and
+    /// every stage with a WGSL file is found on every layout.
+    #[test]
+    fn modules_map_from_the_registry() {
+        for m in Stage::ALL {
+            let layouts: Vec<_> = Layout::ALL
+                .into_iter()
+                .filter(|&l| Stage::of(m.stage(), l) == Some(m))
+                .collect();
+            assert!(!layouts.is_empty(), "{m:?} is no stage's module");
+            assert!(layouts
+                .iter()
+                .all(|l| l.hierarchy() == m.bvh() || !m.has_bvh_twin()));
+        }
+        for stage in registry::Stage::ALL {
+            let found: Vec<_> = Layout::ALL.map(|l| Stage::of(stage, l)).into();
+            assert!(
+                found.iter().all(Option::is_some) || found.iter().all(Option::is_none),
+                "{stage:?}: {found:?}"
+            );
+        }
+        assert_eq!(
+            Stage::of(registry::Stage::Intersect, Layout::Bvh),
+            Some(Stage::IntersectBvh)
+        );
+        assert_eq!(
+            Stage::of(registry::Stage::Shadows, Layout::Hybrid),
+            Some(Stage::Shadows)
+        );
+        assert_eq!(Stage::IntersectBvh.name(), "intersect_bvh");
+        assert_eq!(Stage::Lighting.name(), "lighting");
+    }
 }

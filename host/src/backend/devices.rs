@@ -121,7 +121,7 @@ fn wgpu_count() -> Result<usize, BackendError> {
 }
 
 /// Opens device `ordinal` of `kind` with `layout` (not auto: resolve it against the scene
-/// first, [`Layout::choose`]).
+/// first, [`super::choose_layout`]).
 pub fn open(kind: BackendKind, layout: Layout, ordinal: usize) -> Result<AnyBackend, BackendError> {
     match kind {
         BackendKind::Cpu => AnyBackend::open(BackendKind::Cpu, layout),

@@ -27,22 +27,72 @@ pub enum BackendKind {
     Wgpu,
 }
 
-/// `--layout`: how the GPU intersect kernel holds the sphere list (the paper's three).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
-pub enum Layout {
-    /// Every thread reads the sphere list from global memory.
-    #[default]
-    Naive,
-    /// Spheres staged through shared memory in fixed-size batches.
-    Incremental,
-    /// A prefix of the spheres held in shared memory, the rest read from global memory.
-    Hybrid,
-    /// A bounding volume hierarchy built on the host (host/src/bvh.rs): each ray tests
-    /// only the spheres whose boxes it enters (the paper's future work).
-    Bvh,
-    /// One of the others, chosen by the scene's sphere count and the backend
-    /// ([`Layout::choose`]); the command says which.
+/// A sphere layout: defined once, in kernels-ptx's registry, for every backend.
+pub use strata_kernels::registry::Layout;
+
+/// `--layout`: one of the [`Layout`]s, or `auto`: one chosen by the scene's sphere count
+/// and the backend ([`choose_layout`]); the command says which.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum LayoutChoice {
     Auto,
+    Given(Layout),
+}
+
+impl Default for LayoutChoice {
+    fn default() -> Self {
+        LayoutChoice::Given(Layout::default())
+    }
+}
+
+impl From<Layout> for LayoutChoice {
+    fn from(l: Layout) -> Self {
+        LayoutChoice::Given(l)
+    }
+}
+
+impl LayoutChoice {
+    /// Every layout, then auto: the values of `--layout`.
+    const VALUES: [LayoutChoice; Layout::ALL.len() + 1] = {
+        let mut v = [LayoutChoice::Auto; Layout::ALL.len() + 1];
+        let mut i = 0;
+        while i < Layout::ALL.len() {
+            v[i] = LayoutChoice::Given(Layout::ALL[i]);
+            i += 1;
+        }
+        v
+    };
+
+    pub fn name(self) -> &'static str {
+        match self {
+            LayoutChoice::Auto => "auto",
+            LayoutChoice::Given(l) => l.name(),
+        }
+    }
+
+    /// The layout given, or (auto) the one [`choose_layout`] takes on `backend`.
+    pub fn resolve(self, backend: BackendKind, spheres: usize) -> Layout {
+        match self {
+            LayoutChoice::Auto => choose_layout(backend, spheres).0,
+            LayoutChoice::Given(l) => l,
+        }
+    }
+}
+
+impl clap::ValueEnum for LayoutChoice {
+    fn value_variants<'a>() -> &'a [Self] {
+        &Self::VALUES
+    }
+
+    fn to_possible_value(&self) -> Option<clap::builder::PossibleValue> {
+        let help = match self {
+            LayoutChoice::Auto => {
+                "One of the others, chosen by the scene's sphere count and the backend; the \
+                 command says which"
+            }
+            LayoutChoice::Given(l) => l.about(),
+        };
+        Some(clap::builder::PossibleValue::new(self.name()).help(help))
+    }
 }
 
 /// Fewest spheres at which the CPU takes the bvh layout under `--layout auto`: measured
@@ -56,52 +106,38 @@ pub const CUDA_BVH_MIN_SPHERES: usize = 256;
 /// 91), not yet on a GPU adapter; docs/bvh.md.
 pub const WGPU_BVH_MIN_SPHERES: usize = 64;
 
-impl Layout {
-    /// The paper's three layouts.
-    pub const ALL: [Layout; 3] = [Layout::Naive, Layout::Incremental, Layout::Hybrid];
-    pub fn name(self) -> &'static str {
-        match self {
-            Layout::Naive => "naive",
-            Layout::Incremental => "incremental",
-            Layout::Hybrid => "hybrid",
-            Layout::Bvh => "bvh",
-            Layout::Auto => "auto",
-        }
-    }
-
-    /// The layout `--layout auto` takes for `spheres` spheres on `backend` (an opened
-    /// backend's kind), and why. Below the bvh thresholds: on CUDA the hybrid layout
-    /// (the fastest of the paper's three or within 2% of it from 8 to 256 spheres and at
-    /// paper51 on the H100, docs/benchmarks.md), elsewhere the naive one (on wgpu the
-    /// shared-memory layouts are slower; the CPU has one sphere loop).
-    pub fn choose(backend: BackendKind, spheres: usize) -> (Layout, String) {
-        match backend {
-            BackendKind::Cuda if spheres >= CUDA_BVH_MIN_SPHERES => (
-                Layout::Bvh,
-                format!("{spheres} spheres >= {CUDA_BVH_MIN_SPHERES} on CUDA"),
-            ),
-            BackendKind::Cuda => (
-                Layout::Hybrid,
-                format!("{spheres} spheres < {CUDA_BVH_MIN_SPHERES} on CUDA"),
-            ),
-            BackendKind::Wgpu if spheres >= WGPU_BVH_MIN_SPHERES => (
-                Layout::Bvh,
-                format!("{spheres} spheres >= {WGPU_BVH_MIN_SPHERES} on wgpu"),
-            ),
-            BackendKind::Wgpu => (
-                Layout::Naive,
-                format!("{spheres} spheres < {WGPU_BVH_MIN_SPHERES} on wgpu"),
-            ),
-            BackendKind::Cpu if spheres >= CPU_BVH_MIN_SPHERES => (
-                Layout::Bvh,
-                format!("{spheres} spheres >= {CPU_BVH_MIN_SPHERES} on the CPU"),
-            ),
-            BackendKind::Cpu => (
-                Layout::Naive,
-                format!("{spheres} spheres < {CPU_BVH_MIN_SPHERES} on the CPU"),
-            ),
-            BackendKind::Auto => (Layout::Naive, "no backend opened".to_string()),
-        }
+/// The layout `--layout auto` takes for `spheres` spheres on `backend` (an opened
+/// backend's kind), and why. Below the bvh thresholds: on CUDA the hybrid layout
+/// (the fastest of the paper's three or within 2% of it from 8 to 256 spheres and at
+/// paper51 on the H100, docs/benchmarks.md), elsewhere the naive one (on wgpu the
+/// shared-memory layouts are slower; the CPU has one sphere loop).
+pub fn choose_layout(backend: BackendKind, spheres: usize) -> (Layout, String) {
+    match backend {
+        BackendKind::Cuda if spheres >= CUDA_BVH_MIN_SPHERES => (
+            Layout::Bvh,
+            format!("{spheres} spheres >= {CUDA_BVH_MIN_SPHERES} on CUDA"),
+        ),
+        BackendKind::Cuda => (
+            Layout::Hybrid,
+            format!("{spheres} spheres < {CUDA_BVH_MIN_SPHERES} on CUDA"),
+        ),
+        BackendKind::Wgpu if spheres >= WGPU_BVH_MIN_SPHERES => (
+            Layout::Bvh,
+            format!("{spheres} spheres >= {WGPU_BVH_MIN_SPHERES} on wgpu"),
+        ),
+        BackendKind::Wgpu => (
+            Layout::Naive,
+            format!("{spheres} spheres < {WGPU_BVH_MIN_SPHERES} on wgpu"),
+        ),
+        BackendKind::Cpu if spheres >= CPU_BVH_MIN_SPHERES => (
+            Layout::Bvh,
+            format!("{spheres} spheres >= {CPU_BVH_MIN_SPHERES} on the CPU"),
+        ),
+        BackendKind::Cpu => (
+            Layout::Naive,
+            format!("{spheres} spheres < {CPU_BVH_MIN_SPHERES} on the CPU"),
+        ),
+        BackendKind::Auto => (Layout::Naive, "no backend opened".to_string()),
     }
 }
 
@@ -376,12 +412,6 @@ impl AnyBackend {
     /// lavapipe is no faster than the CPU backend), then the CPU, saying on stderr why it
     /// passed over each.
     pub fn open(kind: BackendKind, layout: Layout) -> Result<AnyBackend, BackendError> {
-        if layout == Layout::Auto {
-            return Err(BackendError::Unavailable(
-                "any",
-                "--layout auto is resolved against a scene: use AnyBackend::open_for".into(),
-            ));
-        }
         match kind {
             BackendKind::Cpu => Ok(Self::cpu(layout)),
             BackendKind::Cuda => Self::open_cuda(layout),
@@ -402,18 +432,18 @@ impl AnyBackend {
     }
 
     /// [`AnyBackend::open`] for a scene of `spheres` spheres, resolving `--layout auto`
-    /// ([`Layout::choose`]) on the backend that opened; returns the backend and, for auto,
+    /// ([`choose_layout`]) on the backend that opened; returns the backend and, for auto,
     /// what it chose and why.
     pub fn open_for(
         kind: BackendKind,
-        layout: Layout,
+        layout: LayoutChoice,
         spheres: usize,
     ) -> Result<(AnyBackend, Option<String>), BackendError> {
-        if layout != Layout::Auto {
-            return Ok((Self::open(kind, layout)?, None));
-        }
+        let LayoutChoice::Auto = layout else {
+            return Ok((Self::open(kind, layout.resolve(kind, spheres))?, None));
+        };
         let b = Self::open(kind, Layout::Naive)?;
-        let (chosen, why) = Layout::choose(b.kind(), spheres);
+        let (chosen, why) = choose_layout(b.kind(), spheres);
         let b = if chosen == Layout::Naive {
             b
         } else {
@@ -444,12 +474,6 @@ impl AnyBackend {
     /// STRATA_WGPU_ADAPTER and STRATA_WGPU_MAX_TILE_PIXELS read from the environment.
     #[cfg(feature = "wgpu")]
     pub fn open_wgpu(layout: Layout, gpu_only: bool) -> Result<AnyBackend, BackendError> {
-        if layout == Layout::Auto {
-            return Err(BackendError::Unavailable(
-                "wgpu",
-                "--layout auto is resolved against a scene: use AnyBackend::open_for".into(),
-            ));
-        }
         let mut options = wgpu::WgpuBackend::options(layout);
         options.adapter.gpu_only = gpu_only;
         let backend = wgpu::WgpuBackend::open(&options)?;

@@ -23,19 +23,20 @@ impl WgpuBackend {
         })
     }
 
-    /// The default options for `layout`.
+    /// The default options for `layout`, with the environment's switches (read here, at
+    /// the edge, as the CUDA backend's are in `CudaOptions::from_env`): the adapter by
+    /// name (STRATA_WGPU_ADAPTER=substring) and a cap on the tile size
+    /// (STRATA_WGPU_MAX_TILE_PIXELS=N, tests of the tile split).
     pub fn options(layout: Layout) -> Options {
-        Options {
-            layout: match layout {
-                Layout::Naive => strata_wgpu::Layout::Naive,
-                Layout::Incremental => strata_wgpu::Layout::Incremental,
-                Layout::Hybrid => strata_wgpu::Layout::Hybrid,
-                Layout::Bvh => strata_wgpu::Layout::Bvh,
-                // Refused before this is reached (AnyBackend::open_wgpu).
-                Layout::Auto => strata_wgpu::Layout::Naive,
-            },
+        let mut options = Options {
+            layout,
+            max_tile_pixels: std::env::var("STRATA_WGPU_MAX_TILE_PIXELS")
+                .ok()
+                .and_then(|v| v.trim().parse().ok()),
             ..Options::default()
-        }
+        };
+        options.adapter.name_contains = std::env::var("STRATA_WGPU_ADAPTER").ok();
+        options
     }
 
     pub fn adapter(&self) -> &strata_wgpu::AdapterSummary {
@@ -71,7 +72,7 @@ impl Backend for WgpuBackend {
     }
 
     fn begin(&mut self, scene: &GpuScene, tile_pixels: u64) -> Result<Frame, WgpuError> {
-        let mut frame = if self.engine.layout() == strata_wgpu::Layout::Bvh {
+        let mut frame = if self.engine.layout() == Layout::Bvh {
             let b = scene.bvh();
             let arrays = strata_wgpu::BvhArrays {
                 nodes: &b.nodes,
@@ -97,7 +98,7 @@ impl Backend for WgpuBackend {
     fn update(&mut self, frame: &mut Frame, scene: &GpuScene) -> Result<bool, WgpuError> {
         // A scene of another precision is another session's shape (layered::Session), so
         // the frame's bind groups always belong to the pipelines of its precision.
-        if self.engine.layout() == strata_wgpu::Layout::Bvh {
+        if self.engine.layout() == Layout::Bvh {
             return Ok(false);
         }
         self.engine.update(frame, &scene.spheres, &scene.lights)?;

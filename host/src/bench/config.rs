@@ -285,12 +285,11 @@ impl Config {
             "wgpu" => BackendKind::Wgpu,
             _ => return None,
         };
-        let layout = match self.layout.as_deref() {
-            Some("incremental") => Layout::Incremental,
-            Some("hybrid") => Layout::Hybrid,
-            Some("bvh") => Layout::Bvh,
-            _ => Layout::Naive,
-        };
+        let layout = self
+            .layout
+            .as_deref()
+            .and_then(Layout::from_name)
+            .unwrap_or_default();
         Some((kind, layout))
     }
 }
@@ -316,7 +315,7 @@ pub fn all(bounces: u32) -> Vec<Config> {
         Config::layered(BackendKind::Cpu, Layout::Bvh, bounces),
     ];
     for kind in [BackendKind::Cuda, BackendKind::Wgpu] {
-        for layout in Layout::ALL.into_iter().chain([Layout::Bvh]) {
+        for layout in Layout::ALL {
             v.push(Config::layered(kind, layout, bounces));
         }
         // The naive layout's image read back as 8 bits: what `render` does for a PNG.

@@ -7,7 +7,9 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::Context;
-use strata::backend::{Accumulate, BackendKind, Compact, Layout, Pipeline, Precision};
+use strata::backend::{
+    Accumulate, BackendKind, Compact, Layout, LayoutChoice, Pipeline, Precision,
+};
 use strata::bench::config::{self, Algo, Config};
 use strata::bench::peer::{self, PeerSpec};
 use strata::bench::record::{Machine, SceneInfo, Speedup};
@@ -53,7 +55,7 @@ pub struct BenchArgs {
     pub algorithm: Vec<Algorithm>,
     /// Sphere layouts of the GPU rows (repeatable); default: all three.
     #[arg(long, value_enum)]
-    pub layout: Vec<Layout>,
+    pub layout: Vec<LayoutChoice>,
     /// Pipelines of the layered rows (repeatable); default: split.
     #[arg(long, value_enum)]
     pub pipeline: Vec<Pipeline>,
@@ -159,6 +161,11 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
     if a.backend.contains(&BackendKind::Auto) {
         anyhow::bail!("--backend auto means nothing to bench: name cpu, cuda or wgpu");
     }
+    if a.layout.contains(&LayoutChoice::Auto) {
+        anyhow::bail!(
+            "--layout auto means nothing to bench: name naive, incremental, hybrid or bvh"
+        );
+    }
     let algorithms = if a.algorithm.is_empty() {
         vec![Algorithm::Layered]
     } else {
@@ -200,10 +207,13 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                 } else {
                     a.backend.clone()
                 };
-                let layouts = if a.layout.is_empty() {
-                    Layout::ALL.to_vec()
+                let layouts: Vec<Layout> = if a.layout.is_empty() {
+                    Layout::PAPER.to_vec()
                 } else {
-                    a.layout.clone()
+                    a.layout
+                        .iter()
+                        .map(|l| l.resolve(BackendKind::Auto, 0))
+                        .collect()
                 };
                 let accumulates = if a.accumulate.is_empty() {
                     vec![Accumulate::Stack]

@@ -113,7 +113,7 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     ] {
         let name = super::options::name(kind);
         let mut images: Vec<(String, Image)> = Vec::new();
-        for layout in Layout::ALL.into_iter().chain([Layout::Bvh]) {
+        for layout in Layout::ALL {
             let label = format!("{name} {}", layout.name());
             match AnyBackend::open(kind, layout) {
                 Ok(mut b) => {

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use glam::DVec3;
-use strata::backend::{BackendKind, Layout};
+use strata::backend::{choose_layout, BackendKind};
 use strata::plan::{Plan, DEFAULT_TOLERANCE};
 use strata::scene::stats::{
     light_bounds, primary_hits_in, sphere_bounds, spheres_containing, Aabb,
@@ -194,7 +194,7 @@ fn describe(name: &str, s: &Scene) -> String {
     plan.layout = Some(
         [BackendKind::Cpu, BackendKind::Cuda, BackendKind::Wgpu]
             .map(|k| {
-                let (l, _) = Layout::choose(k, s.spheres.len());
+                let (l, _) = choose_layout(k, s.spheres.len());
                 format!("{} on {}", l.name(), strata::bench::config::backend_name(k))
             })
             .join(", ")

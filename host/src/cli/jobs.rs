@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context};
 use serde::{Deserialize, Serialize};
-use strata::backend::{AnyBackend, Layout};
+use strata::backend::AnyBackend;
 use strata::image_io::{self, Format, Image, Outputs};
 
 use super::render::{load_scene, RenderArgs};
@@ -171,17 +171,14 @@ pub fn render_tile_of_frame(
     if let Some(chose) = chose {
         eprintln!("strata: {chose}");
     }
-    let layout = match layout {
-        Layout::Auto => Layout::choose(b.kind(), scene.spheres.len()).0,
-        l => l,
-    };
+    let layout = layout.resolve(b.kind(), scene.spheres.len());
     b.set_pipeline(a.pipeline)?;
     b.set_accumulate(accumulate);
     // Compaction leaves every pixel as it is: tiles with and without it join.
     b.set_compact(a.compact);
     let precision = a.precision.resolve(&scene, bounces);
     let how = super::render::Layered {
-        layout,
+        layout: layout.into(),
         pipeline: a.pipeline,
         intersect: a.intersect,
         precision: a.precision,

@@ -5,7 +5,7 @@ use std::time::Instant;
 
 use anyhow::bail;
 use strata::backend::devices::{self, DeviceList};
-use strata::backend::{BackendKind, Layout};
+use strata::backend::{choose_layout, BackendKind, Layout, LayoutChoice};
 use strata::image_io::{Format, Outputs, Rendered};
 
 use super::plural;
@@ -24,7 +24,7 @@ pub struct Plan {
 pub fn plan(
     backend: BackendKind,
     list: &DeviceList,
-    layout: Option<Layout>,
+    layout: Option<LayoutChoice>,
     band_rows: Option<u32>,
     spheres: usize,
     height: u32,
@@ -35,11 +35,11 @@ pub fn plan(
         .map(|&n| devices::label(backend, n))
         .collect();
     let (layout, chose) = match layout.unwrap_or_default() {
-        Layout::Auto => {
-            let (l, why) = Layout::choose(backend, spheres);
+        LayoutChoice::Auto => {
+            let (l, why) = choose_layout(backend, spheres);
             (l, Some(format!("--layout auto: {} ({why})", l.name())))
         }
-        l => (l, None),
+        LayoutChoice::Given(l) => (l, None),
     };
     let band_rows = band_rows
         .unwrap_or_else(|| devices::default_band_rows(height, ordinals.len()))
@@ -98,7 +98,7 @@ pub fn render_devices(a: &RenderArgs, list: &DeviceList) -> anyhow::Result<()> {
         eprintln!("strata: {chose}");
     }
     let how = super::render::Layered {
-        layout: plan.layout,
+        layout: plan.layout.into(),
         pipeline: a.pipeline,
         intersect: a.intersect,
         tolerance: a.tolerance(),

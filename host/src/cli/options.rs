@@ -3,7 +3,7 @@
 //! naming both in their command-line spellings. (`--backend auto` choosing the CPU is the
 //! exception: the user left the choice to strata, which says where it rendered.)
 
-use strata::backend::{BackendKind, Layout};
+use strata::backend::{BackendKind, LayoutChoice};
 
 use super::render::Algorithm;
 
@@ -17,7 +17,11 @@ pub fn name<T: clap::ValueEnum>(value: T) -> String {
 
 /// Refuses `--backend` and `--layout` values (`layouts`: the ones given explicitly) that
 /// `algorithm` on `backend` would ignore.
-pub fn check(algorithm: Algorithm, backend: BackendKind, layouts: &[Layout]) -> anyhow::Result<()> {
+pub fn check(
+    algorithm: Algorithm,
+    backend: BackendKind,
+    layouts: &[LayoutChoice],
+) -> anyhow::Result<()> {
     let cpu_only = algorithm != Algorithm::Layered;
     if cpu_only && !matches!(backend, BackendKind::Auto | BackendKind::Cpu) {
         anyhow::bail!(
@@ -36,7 +40,7 @@ pub fn check(algorithm: Algorithm, backend: BackendKind, layouts: &[Layout]) -> 
             );
         }
         // The CPU's one sphere loop serves the paper's three layouts; it has the hierarchy.
-        let paper = !matches!(layout, Layout::Bvh | Layout::Auto);
+        let paper = matches!(layout, LayoutChoice::Given(l) if l.is_paper());
         if backend == BackendKind::Cpu && paper {
             anyhow::bail!(
                 "--layout {} applies to the GPU backends (cuda, wgpu); the cpu backend has \

@@ -2,7 +2,8 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use strata::backend::{
-    Accumulate, AnyBackend, BackendKind, Compact, Intersect, Layout, Pipeline, Precision,
+    choose_layout, Accumulate, AnyBackend, BackendKind, Compact, Intersect, LayoutChoice, Pipeline,
+    Precision,
 };
 use strata::image_io::{Format, Outputs, Rendered};
 use strata::scene::{self, gpu::GpuScene, Scene, MAX_BOUNCES};
@@ -36,7 +37,7 @@ pub struct RenderArgs {
     /// chosen by the sphere count and the backend, and said on stderr; refused with the
     /// CPU-only algorithms).
     #[arg(long, value_enum)]
-    pub layout: Option<Layout>,
+    pub layout: Option<LayoutChoice>,
     /// How the stages of a bounce are launched (split: the paper's kernels; fused: one
     /// kernel per bounce, CPU and CUDA; mega: one kernel per frame, composited forward).
     #[arg(long, value_enum, default_value_t = Pipeline::Split)]
@@ -178,7 +179,7 @@ pub fn scene_summary(scene: &Scene, bounces: u32) -> String {
 /// the bounce cut-off's tolerance and whether its kernels are specialised.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Layered {
-    pub layout: Layout,
+    pub layout: LayoutChoice,
     pub pipeline: Pipeline,
     pub intersect: Intersect,
     pub precision: Precision,
@@ -195,7 +196,7 @@ pub struct Layered {
 impl Default for Layered {
     fn default() -> Self {
         Layered {
-            layout: Layout::default(),
+            layout: LayoutChoice::default(),
             pipeline: Pipeline::default(),
             intersect: Intersect::default(),
             precision: Precision::default(),
@@ -224,11 +225,11 @@ pub fn plan_for(gpu: &GpuScene, b: &AnyBackend, how: &Layered) -> strata::plan::
     let mut plan = strata::plan::Plan::of(gpu);
     let spheres = gpu.spheres.len();
     plan.layout = Some(match how.layout {
-        Layout::Auto => {
-            let (l, why) = Layout::choose(b.kind(), spheres);
+        LayoutChoice::Auto => {
+            let (l, why) = choose_layout(b.kind(), spheres);
             format!("{} (auto: {why})", l.name())
         }
-        l => l.name().to_string(),
+        LayoutChoice::Given(l) => l.name().to_string(),
     });
     plan.pipeline = how.pipeline.name().into();
     plan

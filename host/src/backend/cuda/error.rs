@@ -115,6 +115,11 @@ pub enum CudaError {
         passed: usize,
         expected: Option<usize>,
     },
+    #[error("cuda: the registry has no {stage} kernel for {variant}")]
+    NoKernel {
+        stage: &'static str,
+        variant: String,
+    },
     #[error("cuda: tile of {0} pixels is larger than the frame allocated for {1}")]
     TileTooLarge(u64, u64),
 }

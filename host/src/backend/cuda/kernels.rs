@@ -1,12 +1,14 @@
-//! The kernel registry: the shipped PTX is loaded once per backend and every kernel is
-//! looked up at start into [`Kernels`], so a missing or renamed entry point fails when
-//! the backend opens, not in the middle of a render (candle's cuda_backend habit).
+//! The kernels of the registry (kernels-ptx's `registry::KERNELS`): the shipped PTX is
+//! loaded once per backend and every kernel is looked up at start into [`Kernels`], so a
+//! missing or renamed entry point fails when the backend opens, not in the middle of a
+//! render (candle's cuda_backend habit).
 
 use std::sync::Arc;
 
 use cudarc::driver::sys::CUresult;
 use cudarc::driver::{CudaContext, CudaFunction, CudaModule};
 use cudarc::nvrtc::Ptx;
+use strata_kernels::registry::{self, Kernel, Layout, Stage, Variant, KERNELS};
 
 use super::error::CudaError;
 
@@ -52,88 +54,12 @@ pub fn ptx_arity(kernel: &str) -> Option<usize> {
     Some(sig.matches(".param").count())
 }
 
-/// The buffers the host passes to each kernel (mod.rs), checked against the PTX's own
-/// parameter lists when the module loads and by a test without a GPU.
-pub const ARITY: [(&str, usize); 30] = [
-    ("camera", 2),
-    ("intersect_naive", 4),
-    ("intersect_incremental", 4),
-    ("intersect_hybrid", 4),
-    ("shadows", 5),
-    ("lighting", 7),
-    ("lighting_nospec", 7),
-    ("reflect", 4),
-    ("lerp", 3),
-    ("quantize", 3),
-    ("bounce_fused", 5),
-    ("bounce_fused_nospec", 5),
-    ("intersect_bvh", 8),
-    ("shadows_bvh", 7),
-    ("accumulate", 3),
-    ("mega", 5),
-    ("compact_all", 3),
-    ("compact_listed", 4),
-    ("intersect_naive_listed", 5),
-    ("intersect_incremental_listed", 5),
-    ("intersect_hybrid_listed", 5),
-    ("intersect_bvh_listed", 9),
-    ("shadows_listed", 6),
-    ("shadows_bvh_listed", 8),
-    ("lighting_listed", 8),
-    ("lighting_listed_nospec", 8),
-    ("reflect_listed", 5),
-    ("lerp_listed", 4),
-    ("bounce_fused_listed", 6),
-    ("bounce_fused_listed_nospec", 6),
-];
-
-/// The host's parameter count of `kernel`.
-pub fn host_arity(kernel: &str) -> Option<usize> {
-    ARITY.iter().find(|(k, _)| *k == kernel).map(|(_, n)| *n)
-}
-
-/// Every entry point of kernels-ptx/src/entry.rs.
+/// Every entry point of kernels-ptx/src/entry.rs, in the order of the registry's
+/// [`KERNELS`]: a launch asks for a stage and its [`Variant`], never a name.
 pub struct Kernels {
-    pub camera: CudaFunction,
-    pub intersect_naive: CudaFunction,
-    pub intersect_incremental: CudaFunction,
-    pub intersect_hybrid: CudaFunction,
-    pub shadows: CudaFunction,
-    pub lighting: CudaFunction,
-    /// `lighting` without the highlight term, for a plan without specular.
-    pub lighting_nospec: CudaFunction,
-    pub reflect: CudaFunction,
-    pub lerp: CudaFunction,
-    pub quantize: CudaFunction,
-    pub bounce_fused: CudaFunction,
-    /// `bounce_fused` without the highlight term.
-    pub bounce_fused_nospec: CudaFunction,
-    pub intersect_bvh: CudaFunction,
-    pub shadows_bvh: CudaFunction,
-    pub accumulate: CudaFunction,
-    pub mega: CudaFunction,
-    /// `--compact on`: the compaction and the stages over a work list.
-    pub listed: Listed,
+    functions: Vec<CudaFunction>,
     /// Kept so the functions stay valid (cudarc also holds it through each function).
     _module: Arc<CudaModule>,
-}
-
-/// The `*_listed` entry points and the two compactions (`compact_listed` is `compact`).
-pub struct Listed {
-    pub compact_all: CudaFunction,
-    pub compact: CudaFunction,
-    pub intersect_naive: CudaFunction,
-    pub intersect_incremental: CudaFunction,
-    pub intersect_hybrid: CudaFunction,
-    pub intersect_bvh: CudaFunction,
-    pub shadows: CudaFunction,
-    pub shadows_bvh: CudaFunction,
-    pub lighting: CudaFunction,
-    pub lighting_nospec: CudaFunction,
-    pub reflect: CudaFunction,
-    pub lerp: CudaFunction,
-    pub bounce_fused: CudaFunction,
-    pub bounce_fused_nospec: CudaFunction,
 }
 
 impl Kernels {
@@ -151,55 +77,53 @@ impl Kernels {
                 CudaError::PtxLoad { source }
             }
         })?;
-        for (kernel, n) in ARITY {
-            if ptx_arity(kernel) != Some(n) {
+        let mut functions = Vec::with_capacity(KERNELS.len());
+        for k in &KERNELS {
+            if ptx_arity(k.name) != Some(k.params) {
                 return Err(CudaError::Arity {
-                    kernel,
-                    passed: n,
-                    expected: ptx_arity(kernel),
+                    kernel: k.name,
+                    passed: k.params,
+                    expected: ptx_arity(k.name),
                 });
             }
+            let f = module
+                .load_function(k.name)
+                .map_err(|source| CudaError::MissingKernel {
+                    kernel: k.name,
+                    source,
+                })?;
+            functions.push(f);
         }
-        let f = |kernel: &'static str| {
-            module
-                .load_function(kernel)
-                .map_err(|source| CudaError::MissingKernel { kernel, source })
-        };
         Ok(Kernels {
-            camera: f("camera")?,
-            intersect_naive: f("intersect_naive")?,
-            intersect_incremental: f("intersect_incremental")?,
-            intersect_hybrid: f("intersect_hybrid")?,
-            shadows: f("shadows")?,
-            lighting: f("lighting")?,
-            lighting_nospec: f("lighting_nospec")?,
-            reflect: f("reflect")?,
-            lerp: f("lerp")?,
-            quantize: f("quantize")?,
-            bounce_fused: f("bounce_fused")?,
-            bounce_fused_nospec: f("bounce_fused_nospec")?,
-            intersect_bvh: f("intersect_bvh")?,
-            shadows_bvh: f("shadows_bvh")?,
-            accumulate: f("accumulate")?,
-            mega: f("mega")?,
-            listed: Listed {
-                compact_all: f("compact_all")?,
-                compact: f("compact_listed")?,
-                intersect_naive: f("intersect_naive_listed")?,
-                intersect_incremental: f("intersect_incremental_listed")?,
-                intersect_hybrid: f("intersect_hybrid_listed")?,
-                intersect_bvh: f("intersect_bvh_listed")?,
-                shadows: f("shadows_listed")?,
-                shadows_bvh: f("shadows_bvh_listed")?,
-                lighting: f("lighting_listed")?,
-                lighting_nospec: f("lighting_listed_nospec")?,
-                reflect: f("reflect_listed")?,
-                lerp: f("lerp_listed")?,
-                bounce_fused: f("bounce_fused_listed")?,
-                bounce_fused_nospec: f("bounce_fused_listed_nospec")?,
-            },
+            functions,
             _module: module,
         })
+    }
+
+    /// `stage`'s kernel for `v` ([`registry::kernel`]) and its function.
+    pub fn get(
+        &self,
+        stage: Stage,
+        v: Variant,
+    ) -> Result<(&'static Kernel, CudaFunction), CudaError> {
+        let i = registry::kernel_index(stage, v).ok_or(CudaError::NoKernel {
+            stage: stage.name(),
+            variant: format!("{v:?}"),
+        })?;
+        Ok((&KERNELS[i], self.functions[i].clone()))
+    }
+
+    /// Every kernel of `stage` on `layout` (over every pixel or a list, with or without
+    /// the highlight term), with its function.
+    pub fn of_layout(
+        &self,
+        stage: Stage,
+        layout: Layout,
+    ) -> impl Iterator<Item = (&'static Kernel, &CudaFunction)> {
+        KERNELS
+            .iter()
+            .zip(&self.functions)
+            .filter(move |(k, _)| k.stage == stage && k.layouts.has(layout))
     }
 }
 
@@ -207,12 +131,13 @@ impl Kernels {
 mod tests {
     use super::*;
 
-    /// The host's launches (mod.rs) pass these many buffers; a kernel whose signature
-    /// changed in kernels-ptx without the host following fails here, without a GPU.
+    /// The host's launches (mod.rs) pass the registry's buffers; a kernel whose signature
+    /// changed in kernels-ptx without the registry following fails here, without a GPU
+    /// (kernels-ptx's own test also checks that every PTX entry is in the registry).
     #[test]
     fn shipped_ptx_has_every_kernel_with_the_host_arity() {
-        for (k, n) in ARITY {
-            assert_eq!(ptx_arity(k), Some(n), "kernel {k}");
+        for k in KERNELS {
+            assert_eq!(ptx_arity(k.name), Some(k.params), "kernel {}", k.name);
         }
         assert_eq!(ptx_arity("nonexistent"), None);
         assert!(PTX.contains(".target sm_70"));

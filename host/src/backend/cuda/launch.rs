@@ -6,6 +6,7 @@ use std::time::Duration;
 
 use cudarc::driver::sys::{CUdevice_attribute, CUevent_flags};
 use cudarc::driver::{CudaContext, CudaEvent, CudaStream, LaunchConfig};
+use strata_kernels::registry::SharedSpheres;
 use strata_kernels::Sphere;
 
 use super::error::{Context, CudaError};
@@ -58,10 +59,10 @@ impl DeviceLimits {
     /// bound, so small scenes can exercise several batches.
     pub fn shared_spheres(&self, layout: Layout, spheres: u32, forced: Option<u32>) -> u32 {
         let per = size_of::<Sphere>() as u32;
-        let cap = match layout {
-            Layout::Naive | Layout::Bvh | Layout::Auto => return 0,
-            Layout::Incremental => self.shared_per_block / per,
-            Layout::Hybrid => self.shared_per_block_optin / per,
+        let cap = match layout.shared_spheres() {
+            SharedSpheres::None => return 0,
+            SharedSpheres::Batches => self.shared_per_block / per,
+            SharedSpheres::Prefix => self.shared_per_block_optin / per,
         };
         let want = forced.unwrap_or(spheres).min(cap).min(spheres.max(1));
         want.max(1)

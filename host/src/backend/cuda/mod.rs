@@ -19,6 +19,7 @@ use cudarc::driver::sys::{self, CUfunction_attribute};
 use cudarc::driver::{
     CudaContext, CudaFunction, CudaGraph, CudaSlice, CudaStream, PinnedHostSlice, PushKernelArg,
 };
+use strata_kernels::registry::{Kernel, SharedSpheres, Stage, Variant};
 use strata_kernels::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere, Texel};
 
 use error::Context;
@@ -305,12 +306,37 @@ impl CudaBackend {
         Ok(())
     }
 
+    /// Launches `stage`'s kernel for the frame's variant (the layout, the active work list,
+    /// the plan's features: the registry's choice) over the tile's pixels with `args`
+    /// (device pointers in the order of the kernel's parameters; a listed kernel gets the
+    /// work list after the params), timed under the stage's label.
+    fn run(
+        &mut self,
+        stage: Stage,
+        f: &CudaFrame,
+        shared: u32,
+        args: &[&CudaSlice<u8>],
+    ) -> Result<(), CudaError> {
+        let v = Variant {
+            layout: self.layout,
+            listed: f.active.is_some(),
+            specular: f.features.specular,
+        };
+        let (kernel, function) = self.kernels.get(stage, v)?;
+        let args = match kernel.listed {
+            true => f.work_args(args),
+            false => args.to_vec(),
+        };
+        let px = f.params_host.tile_pixels() as u64;
+        self.launch(stage.label(), kernel, &function, px, shared, &args)
+    }
+
     /// Launches `f` over `pixels` threads with `args` (device pointers, in the order of
     /// the kernel's parameters), timed as `stage`; syncs after it in debug mode.
     fn launch(
         &mut self,
         stage: &'static str,
-        kernel: &'static str,
+        kernel: &'static Kernel,
         f: &CudaFunction,
         pixels: u64,
         shared: u32,
@@ -319,13 +345,14 @@ impl CudaBackend {
         // The driver cannot see a kernel's parameter list: a host that passes too few
         // buffers would let the kernel read garbage pointers.
         // (The PTX was checked against the same table when the module loaded.)
-        if kernels::host_arity(kernel) != Some(args.len()) {
+        if kernel.params != args.len() {
             return Err(CudaError::Arity {
-                kernel,
+                kernel: kernel.name,
                 passed: args.len(),
-                expected: kernels::host_arity(kernel),
+                expected: Some(kernel.params),
             });
         }
+        let kernel = kernel.name;
         let cfg = launch::config(pixels, shared);
         // A recorded launch is timed as part of its replay.
         let slot = match self.recording {
@@ -427,15 +454,12 @@ impl Backend for CudaBackend {
         let shared_spheres = self
             .limits
             .shared_spheres(self.layout, n, self.opts.shared_spheres);
-        if self.layout == Layout::Hybrid {
+        if self.layout.shared_spheres() == SharedSpheres::Prefix {
             // Above 48 KB a kernel must opt in to its dynamic shared memory.
             let bytes = shared_spheres.min(n) * size_of::<Sphere>() as u32;
             if bytes > self.limits.shared_per_block {
-                let k = &self.kernels;
-                for (name, f) in [
-                    ("intersect_hybrid", &k.intersect_hybrid),
-                    ("intersect_hybrid_listed", &k.listed.intersect_hybrid),
-                ] {
+                for (k, f) in self.kernels.of_layout(Stage::Intersect, Layout::Hybrid) {
+                    let name = k.name;
                     f.set_attribute(
                         CUfunction_attribute::CU_FUNC_ATTRIBUTE_MAX_DYNAMIC_SHARED_SIZE_BYTES,
                         bytes as i32,
@@ -527,29 +551,11 @@ impl Backend for CudaBackend {
     }
 
     fn camera(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
-        let k = self.kernels.camera.clone();
-        let px = f.params_host.tile_pixels() as u64;
-        self.launch(
-            "camera",
-            "camera",
-            &k,
-            px,
-            0,
-            &[&f.params.bytes, &f.rays.bytes],
-        )
+        self.run(Stage::Camera, f, 0, &[&f.params.bytes, &f.rays.bytes])
     }
 
     fn intersect(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
-        let listed = f.active.is_some();
         if let Some(b) = &f.bvh {
-            let (name, k) = match listed {
-                false => ("intersect_bvh", self.kernels.intersect_bvh.clone()),
-                true => (
-                    "intersect_bvh_listed",
-                    self.kernels.listed.intersect_bvh.clone(),
-                ),
-            };
-            let px = f.params_host.tile_pixels() as u64;
             let args = [
                 &f.params.bytes,
                 &f.rays.bytes,
@@ -560,62 +566,25 @@ impl Backend for CudaBackend {
                 &f.spheres.bytes,
                 &f.hits.bytes,
             ];
-            return self.launch("intersect", name, &k, px, 0, &f.work_args(&args));
+            return self.run(Stage::Intersect, f, 0, &args);
         }
         let sphere = size_of::<Sphere>() as u32;
-        let n = f.params_host.num_spheres;
-        let (all, listed_k) = (&self.kernels, &self.kernels.listed);
-        let (name, k, shared) = match (self.layout, listed) {
-            (Layout::Incremental, false) => (
-                "intersect_incremental",
-                &all.intersect_incremental,
-                f.shared_spheres * sphere,
-            ),
-            (Layout::Incremental, true) => (
-                "intersect_incremental_listed",
-                &listed_k.intersect_incremental,
-                f.shared_spheres * sphere,
-            ),
-            (Layout::Hybrid, false) => (
-                "intersect_hybrid",
-                &all.intersect_hybrid,
-                f.shared_spheres.min(n) * sphere,
-            ),
-            (Layout::Hybrid, true) => (
-                "intersect_hybrid_listed",
-                &listed_k.intersect_hybrid,
-                f.shared_spheres.min(n) * sphere,
-            ),
-            // Bvh returned above; Auto is resolved before a backend opens.
-            (Layout::Naive | Layout::Bvh | Layout::Auto, false) => {
-                ("intersect_naive", &all.intersect_naive, 0)
-            }
-            (Layout::Naive | Layout::Bvh | Layout::Auto, true) => {
-                ("intersect_naive_listed", &listed_k.intersect_naive, 0)
-            }
+        let shared = match self.layout.shared_spheres() {
+            SharedSpheres::None => 0,
+            SharedSpheres::Batches => f.shared_spheres * sphere,
+            SharedSpheres::Prefix => f.shared_spheres.min(f.params_host.num_spheres) * sphere,
         };
-        let k = k.clone();
-        let px = f.params_host.tile_pixels() as u64;
         let args = [
             &f.params.bytes,
             &f.rays.bytes,
             &f.spheres.bytes,
             &f.hits.bytes,
         ];
-        self.launch("intersect", name, &k, px, shared, &f.work_args(&args))
+        self.run(Stage::Intersect, f, shared, &args)
     }
 
     fn shadows(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
-        let listed = f.active.is_some();
         if let Some(b) = &f.bvh {
-            let (name, k) = match listed {
-                false => ("shadows_bvh", self.kernels.shadows_bvh.clone()),
-                true => (
-                    "shadows_bvh_listed",
-                    self.kernels.listed.shadows_bvh.clone(),
-                ),
-            };
-            let px = f.params_host.tile_pixels() as u64;
             let args = [
                 &f.params.bytes,
                 &f.hits.bytes,
@@ -625,13 +594,8 @@ impl Backend for CudaBackend {
                 &f.lights.bytes,
                 &f.mask.bytes,
             ];
-            return self.launch("shadows", name, &k, px, 0, &f.work_args(&args));
+            return self.run(Stage::Shadows, f, 0, &args);
         }
-        let (name, k) = match listed {
-            false => ("shadows", self.kernels.shadows.clone()),
-            true => ("shadows_listed", self.kernels.listed.shadows.clone()),
-        };
-        let px = f.params_host.tile_pixels() as u64;
         let args = [
             &f.params.bytes,
             &f.hits.bytes,
@@ -639,18 +603,10 @@ impl Backend for CudaBackend {
             &f.lights.bytes,
             &f.mask.bytes,
         ];
-        self.launch("shadows", name, &k, px, 0, &f.work_args(&args))
+        self.run(Stage::Shadows, f, 0, &args)
     }
 
     fn lighting(&mut self, f: &mut CudaFrame, layer: &mut CudaLayer) -> Result<(), CudaError> {
-        let k = &self.kernels;
-        let (name, k) = match (f.active, f.features.specular) {
-            (None, true) => ("lighting", k.lighting.clone()),
-            (None, false) => ("lighting_nospec", k.lighting_nospec.clone()),
-            (Some(_), true) => ("lighting_listed", k.listed.lighting.clone()),
-            (Some(_), false) => ("lighting_listed_nospec", k.listed.lighting_nospec.clone()),
-        };
-        let px = f.params_host.tile_pixels() as u64;
         let args = [
             &f.params.bytes,
             &f.rays.bytes,
@@ -660,36 +616,20 @@ impl Backend for CudaBackend {
             &f.mask.bytes,
             &layer.texels.bytes,
         ];
-        self.launch("lighting", name, &k, px, 0, &f.work_args(&args))
+        self.run(Stage::Lighting, f, 0, &args)
     }
 
     fn reflect(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
-        let (name, k) = match f.active {
-            None => ("reflect", self.kernels.reflect.clone()),
-            Some(_) => ("reflect_listed", self.kernels.listed.reflect.clone()),
-        };
-        let px = f.params_host.tile_pixels() as u64;
         let args = [
             &f.params.bytes,
             &f.rays.bytes,
             &f.hits.bytes,
             &f.spheres.bytes,
         ];
-        self.launch("reflect", name, &k, px, 0, &f.work_args(&args))
+        self.run(Stage::Reflect, f, 0, &args)
     }
 
     fn fused_bounce(&mut self, f: &mut CudaFrame, layer: &mut CudaLayer) -> Result<(), CudaError> {
-        let k = &self.kernels;
-        let (name, k) = match (f.active, f.features.specular) {
-            (None, true) => ("bounce_fused", k.bounce_fused.clone()),
-            (None, false) => ("bounce_fused_nospec", k.bounce_fused_nospec.clone()),
-            (Some(_), true) => ("bounce_fused_listed", k.listed.bounce_fused.clone()),
-            (Some(_), false) => (
-                "bounce_fused_listed_nospec",
-                k.listed.bounce_fused_nospec.clone(),
-            ),
-        };
-        let px = f.params_host.tile_pixels() as u64;
         let args = [
             &f.params.bytes,
             &f.rays.bytes,
@@ -697,7 +637,7 @@ impl Backend for CudaBackend {
             &f.lights.bytes,
             &layer.texels.bytes,
         ];
-        self.launch("fused bounce", name, &k, px, 0, &f.work_args(&args))
+        self.run(Stage::FusedBounce, f, 0, &args)
     }
 
     fn lerp(
@@ -706,13 +646,8 @@ impl Backend for CudaBackend {
         image: &mut CudaLayer,
         layer: &CudaLayer,
     ) -> Result<(), CudaError> {
-        let (name, k) = match f.active {
-            None => ("lerp", self.kernels.lerp.clone()),
-            Some(_) => ("lerp_listed", self.kernels.listed.lerp.clone()),
-        };
-        let px = f.params_host.tile_pixels() as u64;
         let args = [&f.params.bytes, &image.texels.bytes, &layer.texels.bytes];
-        self.launch("lerp", name, &k, px, 0, &f.work_args(&args))
+        self.run(Stage::Lerp, f, 0, &args)
     }
 
     fn accumulate(
@@ -721,10 +656,8 @@ impl Backend for CudaBackend {
         image: &mut CudaLayer,
         layer: &CudaLayer,
     ) -> Result<(), CudaError> {
-        let k = self.kernels.accumulate.clone();
-        let px = f.params_host.tile_pixels() as u64;
         let args = [&f.params.bytes, &image.texels.bytes, &layer.texels.bytes];
-        self.launch("accumulate", "accumulate", &k, px, 0, &args)
+        self.run(Stage::Accumulate, f, 0, &args)
     }
 
     fn mega(
@@ -737,8 +670,6 @@ impl Backend for CudaBackend {
             f.bounces.upload(&self.stream, &[bounces])?;
             f.bounces_host = bounces;
         }
-        let k = self.kernels.mega.clone();
-        let px = f.params_host.tile_pixels() as u64;
         let args = [
             &f.params.bytes,
             &f.bounces.bytes,
@@ -746,7 +677,7 @@ impl Backend for CudaBackend {
             &f.lights.bytes,
             &image.texels.bytes,
         ];
-        self.launch("mega", "mega", &k, px, 0, &args)
+        self.run(Stage::Mega, f, 0, &args)
     }
 
     fn frame_bytes(&self, f: &CudaFrame) -> Option<u64> {
@@ -812,22 +743,11 @@ impl Backend for CudaBackend {
         if let Some(slot) = slot {
             self.timer.end(slot, &self.stream)?;
         }
-        let px = f.params_host.tile_pixels() as u64;
         // The block scan's flags and the block's run start.
         let shared = (launch::BLOCK_THREADS + 1) * 4;
-        let next = &f.lists[list].bytes;
-        match f.active {
-            None => {
-                let k = self.kernels.listed.compact_all.clone();
-                let args = [&f.params.bytes, &f.rays.bytes, next];
-                self.launch("compact", "compact_all", &k, px, shared, &args)
-            }
-            Some(k) => {
-                let kernel = self.kernels.listed.compact.clone();
-                let args = [&f.params.bytes, &f.lists[k].bytes, &f.rays.bytes, next];
-                self.launch("compact", "compact_listed", &kernel, px, shared, &args)
-            }
-        }
+        let args = [&f.params.bytes, &f.rays.bytes, &f.lists[list].bytes];
+        // Over every pixel (compact_all) or the active list (compact_listed).
+        self.run(Stage::Compact, f, shared, &args)
     }
 
     fn start_recording(&mut self, f: &mut CudaFrame) -> Result<bool, CudaError> {
@@ -894,9 +814,8 @@ impl Backend for CudaBackend {
             )?);
         }
         let rgba8 = f.rgba8.take().expect("allocated above");
-        let k = self.kernels.quantize.clone();
         let args = [&f.params.bytes, &image.texels.bytes, &rgba8.bytes];
-        let launched = self.launch("quantize", "quantize", &k, px as u64, 0, &args);
+        let launched = self.run(Stage::Quantize, f, 0, &args);
         let result = launched.and_then(|()| {
             self.read_back(&rgba8.bytes, px * 4, "8-bit image", |bytes| {
                 super::unpack_rgba8(bytes, out)
