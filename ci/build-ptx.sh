@@ -17,7 +17,10 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 shipped="$root/kernels-ptx/ptx/strata_kernels.ptx"
 # sm_70 PTX: the driver JIT-compiles it for every GPU from Volta to Hopper (and later).
 arch="sm_70"
-kernels=(camera intersect_naive intersect_incremental intersect_hybrid shadows lighting lighting_nospec reflect lerp quantize bounce_fused bounce_fused_nospec intersect_bvh shadows_bvh compact_all compact_listed intersect_naive_listed intersect_incremental_listed intersect_hybrid_listed intersect_bvh_listed shadows_listed shadows_bvh_listed lighting_listed lighting_listed_nospec reflect_listed lerp_listed bounce_fused_listed bounce_fused_listed_nospec accumulate mega)
+# Every entry point, from the registry the host launches them by (its `k("NAME", ...)` rows;
+# kernels-ptx's test checks the table against the shipped PTX both ways).
+mapfile -t kernels < <(grep -oE '^\s*k\("[a-z0-9_]+"' "$root/kernels-ptx/src/registry.rs" | grep -oE '[a-z0-9_]+"$' | tr -d '"')
+[ "${#kernels[@]}" -gt 0 ] || { echo "build-ptx: FAILED: no kernels found in kernels-ptx/src/registry.rs" >&2; exit 1; }
 
 mode=build
 case "${1:-}" in

@@ -220,3 +220,31 @@ fn precision_with_a_cpu_only_algorithm_or_auto_in_bench_is_refused() {
         "--precision auto means nothing to bench: name f32 or f64",
     );
 }
+
+/// `bench --layout auto` would name its rows "auto" while opening some layout: refused,
+/// as the other autos are. `render --layout` lists every layout and auto.
+#[test]
+fn layout_auto_in_bench_is_refused_and_render_lists_every_layout() {
+    let o = strata(&[
+        "bench",
+        SCENE,
+        "--backend",
+        "wgpu",
+        "--layout",
+        "auto",
+        "--renders",
+        "1",
+    ]);
+    assert_refused(
+        &o,
+        "--layout auto means nothing to bench: name naive, incremental, hybrid or bvh",
+    );
+    let o = strata(&["render", "--help"]);
+    let help = String::from_utf8_lossy(&o.stdout);
+    for name in ["naive", "incremental", "hybrid", "bvh", "auto"] {
+        assert!(
+            help.contains(&format!("{name}:")),
+            "--layout {name}: {help}"
+        );
+    }
+}
