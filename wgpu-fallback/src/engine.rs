@@ -382,11 +382,15 @@ impl Engine {
     }
 
     pub fn describe(&self) -> String {
-        let layout = match self.layout {
-            Layout::Naive => "naive".to_string(),
-            Layout::Incremental => format!("incremental, batches of {}", self.shared_capacity),
-            Layout::Hybrid => format!("hybrid, prefix of {}", self.shared_capacity),
-            Layout::Bvh => "bvh".to_string(),
+        let name = self.layout.name();
+        let layout = match self.layout.shared_spheres() {
+            registry::SharedSpheres::None => name.to_string(),
+            registry::SharedSpheres::Batches => {
+                format!("{name}, batches of {}", self.shared_capacity)
+            }
+            registry::SharedSpheres::Prefix => {
+                format!("{name}, prefix of {}", self.shared_capacity)
+            }
         };
         let loops = match self.loop_budget {
             Some(n) => format!("; loops bounded at {n} per invocation"),
