@@ -4,11 +4,13 @@
 //! - [`reference`]: the recursive f64 oracle (Algorithm 1) and the naive loop (Algorithm 2).
 //! - [`layered`]: Algorithm 3, the host loop and layer stack, written once over [`backend`].
 //! - [`backend`]: where the stages run: CPU (rayon), CUDA (cudarc), wgpu.
-//! - [`metrics`], [`image_io`]: image comparison and files.
+//! - [`metrics`], [`image_io`]: image comparison and files; [`conditioning`]: the f64
+//!   reference's own sensitivity, the yardstick for chaotic scenes.
 
 pub mod backend;
 pub mod bench;
 pub mod bvh;
+pub mod conditioning;
 pub mod image_io;
 pub mod layered;
 pub mod metrics;

@@ -159,6 +159,26 @@ impl Tolerance {
     }
 }
 
+/// Per pixel, whether every channel of `a` is within 1/255 of `b`'s, as
+/// [`Comparison::within_1`] counts them (a NaN or infinite channel never is).
+pub fn within_1_mask(a: &Image, b: &Image) -> Result<Vec<bool>, MetricsError> {
+    if (a.width, a.height) != (b.width, b.height) || a.pixels.len() != b.pixels.len() {
+        return Err(MetricsError::SizeMismatch {
+            a: (a.width, a.height),
+            b: (b.width, b.height),
+        });
+    }
+    if a.pixels.is_empty() {
+        return Err(MetricsError::Empty);
+    }
+    let one = 1.0 / 255.0;
+    Ok(a.pixels
+        .iter()
+        .zip(&b.pixels)
+        .map(|(pa, pb)| (0..3).all(|c| (pa[c] as f64 - pb[c] as f64).abs() <= one))
+        .collect())
+}
+
 /// `image` in display space: every channel clamped to [0, 1], as an 8-bit file stores it
 /// before rounding. A NaN stays NaN (so a comparison still sees it).
 pub fn clamp01(image: &Image) -> Image {

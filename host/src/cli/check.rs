@@ -3,12 +3,18 @@
 //! layouts against each other, and wgpu against CUDA. Fails when any falls below the
 //! tolerance, or when `--require-cuda` / `--require-wgpu` is given and that backend cannot
 //! be opened (so a GPU check never passes by skipping).
+//!
+//! A row that misses the plain tolerance may still pass by the conditioned criterion
+//! (host/src/conditioning.rs): the f64 reference rendered again with the camera moved one
+//! f32 ulp tells which pixels are ill-conditioned (chaotic mirror chains), and the row is
+//! judged on the others, with no more pixels beyond 1/255 than that perturbation makes.
 
 use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::Context;
 use strata::backend::{Accumulate, AnyBackend, BackendKind, Layout, Pipeline, Precision};
+use strata::conditioning::{self, Rule, Sensitivity};
 use strata::image_io::Image;
 use strata::metrics::{Comparison, Tolerance};
 use strata::reference::recursive;
@@ -42,19 +48,29 @@ pub struct CheckArgs {
     /// rule says the scene needs it).
     #[arg(long, value_enum, default_value_t = Precision::F32)]
     pub precision: Precision,
+    /// Render the perturbed f64 reference (the camera moved one f32 ulp) up front and
+    /// print every row's conditioned figures; by default it is rendered only once a row
+    /// misses the plain tolerance.
+    #[arg(long)]
+    pub conditioning: bool,
 }
 
 pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     let (scene, bounces) = super::render::load_scene(&a.scene, a.bounces)?;
     let precision = a.precision.resolve(&scene, bounces);
     let gpu = precision.apply(&scene, GpuScene::new(&scene, bounces));
+    let rule = Rule::check(a.min_within);
     println!(
-        "check {}: {}, precision {}{}; pass: >= {:.2}% of pixels within 1/255 of the reference, none NaN or infinite",
+        "check {}: {}, precision {}{}; pass: >= {:.2}% of pixels within 1/255 of the reference, none NaN or infinite \
+         (else conditioned: >= {:.2}% of the well-conditioned pixels within, at most {} x the fraction one move of the camera puts beyond + {}%)",
         a.scene.display(),
         super::render::scene_summary(&scene, bounces),
         precision.name(),
         if a.precision == Precision::Auto { " (auto)" } else { "" },
-        a.min_within * 100.0
+        a.min_within * 100.0,
+        a.min_within * 100.0,
+        rule.factor,
+        rule.slack * 100.0,
     );
     let t = Instant::now();
     let reference = recursive::render(&scene, bounces);
@@ -62,20 +78,80 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
         "  reference: recursive f64 ({:.2} s)",
         t.elapsed().as_secs_f64()
     );
+    // The reference's sensitivity costs a second reference render: made when a row
+    // first needs it, or up front with --conditioning.
+    let mut sensitivity: Option<Sensitivity> = None;
+    let sensitivity_of = |sensitivity: &mut Option<Sensitivity>| -> anyhow::Result<()> {
+        if sensitivity.is_none() {
+            let t = Instant::now();
+            let s = Sensitivity::of(&scene, bounces, &reference, conditioning::CHECK_ULPS)
+                .context("the perturbed reference")?;
+            println!(
+                "  conditioning: the reference with the camera moved {} f32 ulps to each of 8 corners: {:.4}% of pixels beyond 1/255 \
+                 in one move, {:.4}% in some (ill-conditioned); allowed beyond: {:.4}% ({:.2} s)",
+                conditioning::CHECK_ULPS,
+                s.one_move * 100.0,
+                s.fraction * 100.0,
+                rule.allowed_beyond(&s) * 100.0,
+                t.elapsed().as_secs_f64()
+            );
+            if s.fraction > rule.max_ill {
+                println!(
+                    "  conditioning: more than {}% ill-conditioned: too chaotic for the conditioned criterion",
+                    rule.max_ill * 100.0
+                );
+            }
+            *sensitivity = Some(s);
+        }
+        Ok(())
+    };
+    if a.conditioning {
+        sensitivity_of(&mut sensitivity)?;
+    }
 
     let mut failed = Vec::new();
+    let mut by_conditioning = Vec::new();
     let tolerance = Tolerance {
         min_within: Some(a.min_within),
         max_abs: None,
     };
     let mut row = |label: &str, image: &Image, against: &Image, what: &str| -> anyhow::Result<()> {
         let c = Comparison::new(image, against).context("comparing images")?;
-        let ok = tolerance.failures(&c).is_empty();
-        println!(
-            "  {label:<18} vs {what:<10} {}  {c}",
-            if ok { "PASS" } else { "FAIL" }
-        );
-        if !ok {
+        let plain = tolerance.failures(&c).is_empty();
+        if !plain {
+            sensitivity_of(&mut sensitivity)?;
+        }
+        let judged = sensitivity
+            .as_ref()
+            .map(|s| conditioning::judge(image, against, s, &rule))
+            .transpose()
+            .context("judging the image")?;
+        let conditioned = judged.is_some_and(|j| j.passes);
+        let verdict = match (plain, conditioned) {
+            (true, _) => "PASS",
+            (false, true) => "PASS",
+            (false, false) => "FAIL",
+        };
+        let tail = judged.map_or(String::new(), |j| {
+            format!(
+                "  | conditioned {}: well-conditioned {:.4}% within, beyond {:.4}% (allowed {:.4}%), ill {:.4}%; passed by {}",
+                if j.passes { "pass" } else { "fail" },
+                j.well_within * 100.0,
+                j.beyond * 100.0,
+                j.allowed_beyond * 100.0,
+                j.ill * 100.0,
+                match (plain, conditioned) {
+                    (true, _) => "plain",
+                    (false, true) => "conditioned",
+                    (false, false) => "neither",
+                }
+            )
+        });
+        println!("  {label:<18} vs {what:<10} {verdict}  {c}{tail}");
+        if !plain && conditioned {
+            by_conditioning.push(format!("{label} vs {what}"));
+        }
+        if !plain && !conditioned {
             failed.push(format!("{label} vs {what}"));
         }
         Ok(())
@@ -149,6 +225,13 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     }
     if let [(la, a), (lb, b)] = firsts.as_slice() {
         row(lb, b, a, la)?;
+    }
+    if !by_conditioning.is_empty() {
+        println!(
+            "check {}: passed by the conditioned criterion only (chaotic pixels): {}",
+            a.scene.display(),
+            by_conditioning.join(", ")
+        );
     }
     if failed.is_empty() && skipped.is_empty() {
         println!("check {}: all passed", a.scene.display());

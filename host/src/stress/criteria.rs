@@ -4,7 +4,6 @@
 
 use std::fmt;
 
-use glam::DVec3;
 use strata_kernels::intersect::SphereTest;
 use strata_kernels::{camera, intersect, shadows, NO_HIT};
 
@@ -308,16 +307,6 @@ pub fn within_1(image: &Image, reference: &Image) -> f64 {
         })
         .count();
     close as f64 / reference.pixels.len().max(1) as f64
-}
-
-/// `scene` with the camera moved by one f32 ulp (of max(|x|, 1)) in each coordinate: the
-/// perturbation that rounding the scene to f32 makes, for the chaos yardstick.
-pub fn camera_moved_one_ulp(scene: &Scene) -> Scene {
-    let mut moved = scene.clone();
-    let ulp = |x: f64| x.abs().max(1.0) * f32::EPSILON as f64;
-    let p = moved.camera.position;
-    moved.camera.position = p + DVec3::new(ulp(p.x), ulp(p.y), ulp(p.z));
-    moved
 }
 
 #[cfg(test)]

@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use crate::backend::{AnyBackend, Intersect, Precision};
+use crate::conditioning;
 use crate::image_io::Image;
 use crate::reference::recursive;
 use crate::scene::{self, gpu::GpuScene, Scene};
@@ -114,8 +115,8 @@ impl Reference {
             .iter()
             .any(|c| c.measure == Measure::Chaos)
             .then(|| {
-                let moved = criteria::camera_moved_one_ulp(s);
-                1.0 - criteria::within_1(&recursive::render(&moved, s.max_bounces), &image)
+                let moved = conditioning::perturbed_reference(s, s.max_bounces);
+                1.0 - criteria::within_1(&moved, &image)
             });
         Reference {
             hits: criteria::reference_hits(s),
