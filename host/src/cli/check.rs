@@ -5,9 +5,10 @@
 //! be opened (so a GPU check never passes by skipping).
 //!
 //! A row that misses the plain tolerance may still pass by the conditioned criterion
-//! (host/src/conditioning.rs): the f64 reference rendered again with the camera moved one
-//! f32 ulp tells which pixels are ill-conditioned (chaotic mirror chains), and the row is
-//! judged on the others, with no more pixels beyond 1/255 than that perturbation makes.
+//! (host/src/conditioning.rs): the f64 reference rendered again with the camera moved a
+//! few f32 ulps, to each corner of a box, tells which pixels are ill-conditioned (chaotic
+//! mirror chains); the row is judged on the others, with no more pixels beyond 1/255 than
+//! one such move makes.
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -53,9 +54,25 @@ pub struct CheckArgs {
     /// misses the plain tolerance.
     #[arg(long)]
     pub conditioning: bool,
+    /// Check only these layouts (repeatable; default all four). The CPU's sphere loop,
+    /// with its fused, accumulation and megakernel rows, stands for naive, incremental
+    /// and hybrid; `auto` is not a layout to check.
+    #[arg(long, value_enum)]
+    pub layout: Vec<Layout>,
 }
 
 pub fn run(a: CheckArgs) -> anyhow::Result<()> {
+    if a.layout.contains(&Layout::Auto) {
+        anyhow::bail!(
+            "--layout auto: check compares the layouts it names (naive, incremental, hybrid, bvh); \
+             auto is one of them chosen per backend"
+        );
+    }
+    let layouts: Vec<Layout> = Layout::ALL
+        .into_iter()
+        .chain([Layout::Bvh])
+        .filter(|l| a.layout.is_empty() || a.layout.contains(l))
+        .collect();
     let (scene, bounces) = super::render::load_scene(&a.scene, a.bounces)?;
     let precision = a.precision.resolve(&scene, bounces);
     let gpu = precision.apply(&scene, GpuScene::new(&scene, bounces));
@@ -158,22 +175,30 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     };
 
     let acc = a.accumulate;
-    let mut cpu_bvh = AnyBackend::open(BackendKind::Cpu, Layout::Bvh)?;
-    cpu_bvh.set_accumulate(acc);
-    let tree = timed(&mut cpu_bvh, &gpu, "cpu bvh")?;
-    row("cpu bvh", &tree, &reference, "reference")?;
+    let tree = if layouts.contains(&Layout::Bvh) {
+        let mut cpu_bvh = AnyBackend::open(BackendKind::Cpu, Layout::Bvh)?;
+        cpu_bvh.set_accumulate(acc);
+        let tree = timed(&mut cpu_bvh, &gpu, "cpu bvh")?;
+        row("cpu bvh", &tree, &reference, "reference")?;
+        Some(tree)
+    } else {
+        None
+    };
+    let sphere_loop = layouts.iter().any(|l| Layout::ALL.contains(l));
     // The sphere loop on the CPU tests every sphere for every ray: left out where that
     // would take minutes (the bvh row above is the same image, bit for bit, when run).
-    if scene.spheres.len() <= CPU_SPHERE_LOOP_MAX {
+    if sphere_loop && scene.spheres.len() <= CPU_SPHERE_LOOP_MAX {
         let mut cpu = AnyBackend::open(BackendKind::Cpu, Layout::Naive)?;
         cpu.set_accumulate(acc);
         let image = timed(&mut cpu, &gpu, "cpu")?;
         row("cpu layered", &image, &reference, "reference")?;
-        row("cpu bvh", &tree, &image, "cpu layered")?;
+        if let Some(tree) = &tree {
+            row("cpu bvh", tree, &image, "cpu layered")?;
+        }
         let fused = other_pipelines(&mut cpu, &gpu, "cpu", &image, &mut row)?;
         row("cpu fused", &fused, &reference, "reference")?;
         accumulations(&mut cpu, &gpu, "cpu", acc, &image, &reference, &mut row)?;
-    } else {
+    } else if sphere_loop {
         println!(
             "  cpu layered        left out: {} spheres > {CPU_SPHERE_LOOP_MAX} (the sphere loop would take minutes)",
             scene.spheres.len()
@@ -189,7 +214,7 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     ] {
         let name = super::options::name(kind);
         let mut images: Vec<(String, Image)> = Vec::new();
-        for layout in Layout::ALL.into_iter().chain([Layout::Bvh]) {
+        for &layout in &layouts {
             let label = format!("{name} {}", layout.name());
             match AnyBackend::open(kind, layout) {
                 Ok(mut b) => {
