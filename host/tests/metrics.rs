@@ -2,7 +2,7 @@
 use std::process::Command;
 
 use strata::image_io::{self, Image};
-use strata::metrics::{clamp01, Comparison, MetricsError, Tolerance};
+use strata::metrics::{clamp01, within_1_mask, Comparison, MetricsError, Tolerance};
 
 fn flat(w: u32, h: u32, c: f32) -> Image {
     Image {
@@ -21,6 +21,22 @@ fn identical_images() {
     assert!(cmp.psnr.is_infinite() && cmp.psnr > 0.0);
     assert_eq!((cmp.within_1, cmp.within_2), (1.0, 1.0));
     assert!(cmp.to_string().contains("psnr inf dB"), "{cmp}");
+}
+
+#[test]
+fn the_within_mask_counts_as_the_comparison_does() {
+    let a = flat(3, 2, 0.5);
+    let mut b = a.clone();
+    b.pixels[0][1] += 0.1;
+    b.pixels[2] = [0.5 + 1.0 / 255.0; 3];
+    b.pixels[4][2] = f32::NAN;
+    b.pixels[5][0] = f32::INFINITY;
+    let mask = within_1_mask(&a, &b).unwrap();
+    assert_eq!(mask, [false, true, true, true, false, false]);
+    let share = mask.iter().filter(|&&w| w).count() as f64 / 6.0;
+    assert_eq!(share, Comparison::new(&a, &b).unwrap().within_1);
+    assert!(within_1_mask(&a, &flat(2, 3, 0.5)).is_err());
+    assert_eq!(within_1_mask(&flat(0, 0, 0.0), &flat(0, 0, 0.0)), Err(MetricsError::Empty));
 }
 
 #[test]
