@@ -17,9 +17,9 @@ for n in 1 2 3 4 5 6; do
   f="$out/balls$n.toml"
   $S scene balls --size $n -o "$f"
   echo "\$ strata info $f | tail -1"; $S info "$f" | tail -1
-  echo "\$ strata check $f --require-cuda --require-wgpu"; $S check "$f" --require-cuda --require-wgpu
   # The naive layout tests every sphere for every ray: left out at 597,871 spheres.
-  L=(--layout naive --layout bvh); [ $n = 6 ] && L=(--layout bvh)
+  L=(--layout naive --layout bvh); C=(); [ $n = 6 ] && L=(--layout bvh) && C=(--layout bvh)
+  echo "\$ strata check $f --require-cuda --require-wgpu ${C[*]}"; $S check "$f" --require-cuda --require-wgpu "${C[@]}"
   for b in cuda wgpu; do
     echo "\$ strata bench $f --backend $b ${L[*]} --renders 10"
     $S bench "$f" --backend $b "${L[@]}" --renders 10 2>/dev/null

@@ -1,11 +1,13 @@
 //! The bvh layout on CUDA: the same image as the naive layout (bit for bit: the PTX has
 //! no contracted arithmetic, and both layouts call the same sphere test), and SPD's
-//! sphereflake at sizes 1 to 3 against the f64 reference.
+//! sphereflake at sizes 1 to 3 against the f64 reference; sizes 4 to 6, chaotic in f32,
+//! by the conditioned criterion (host/src/conditioning.rs).
 
 #[cfg(feature = "cuda")]
 mod gpu {
     use strata::backend::cuda::{CudaBackend, CudaOptions};
     use strata::backend::Layout;
+    use strata::conditioning::{judge, Rule, Sensitivity, CHECK_ULPS};
     use strata::metrics::Comparison;
     use strata::reference::recursive;
     use strata::scene::gpu::GpuScene;
@@ -44,7 +46,8 @@ mod gpu {
     #[test]
     #[ignore = "needs a CUDA GPU: ci/gpu-check.sh runs it with --include-ignored"]
     fn sphereflake_sizes_1_to_3_match_the_reference() {
-        // Size 4 and up fall below 99.9% in f32 on the CPU too, bvh or not (docs/bvh.md).
+        // Size 4 and up fall below 99.9% in f32 on the CPU too, bvh or not (docs/bvh.md);
+        // they are judged by the conditioned criterion below.
         for size in 1..=3 {
             let scene = small(balls::generate(size, false), 128);
             let g = GpuScene::new(&scene, scene.max_bounces);
@@ -53,6 +56,22 @@ mod gpu {
             let c = Comparison::new(&image, &reference).unwrap();
             eprintln!("balls {size}: cuda bvh vs reference: {c}");
             assert!(c.within_1 >= 0.999, "balls {size}: {c}");
+        }
+    }
+
+    #[test]
+    #[ignore = "needs a CUDA GPU: ci/gpu-check.sh runs it with --include-ignored"]
+    fn sphereflake_sizes_4_to_6_pass_the_conditioned_criterion() {
+        for size in 4..=6 {
+            let scene = small(balls::generate(size, false), 128);
+            let b = scene.max_bounces;
+            let g = GpuScene::new(&scene, b);
+            let image = strata::layered::render(&mut cuda(Layout::Bvh), &g).unwrap();
+            let reference = recursive::render(&scene, b);
+            let s = Sensitivity::of(&scene, b, &reference, CHECK_ULPS).unwrap();
+            let j = judge(&image, &reference, &s, &Rule::check(0.999)).unwrap();
+            eprintln!("balls {size}: cuda bvh, conditioned: {j:?}");
+            assert!(j.passes, "balls {size}: {j:?}");
         }
     }
 }

@@ -1,8 +1,9 @@
 //! The bvh layout on wgpu (lavapipe in CI): the same image as the naive layout, bit for
 //! bit (both call math.wgsl's sphere_t), and SPD's sphereflake at sizes 1 to 3 against
-//! the f64 reference.
+//! the f64 reference; sizes 4 and 5, chaotic in f32, by the conditioned criterion.
 
 use strata::backend::{AnyBackend, BackendKind, Layout};
+use strata::conditioning::{judge, Rule, Sensitivity, CHECK_ULPS};
 use strata::metrics::Comparison;
 use strata::reference::recursive;
 use strata::scene::gpu::GpuScene;
@@ -46,5 +47,19 @@ fn sphereflake_sizes_1_to_3_match_the_reference_on_wgpu() {
         let reference = recursive::render(&scene, scene.max_bounces);
         let c = Comparison::new(&image, &reference).unwrap();
         assert!(c.within_1 >= 0.999, "balls {size}: {c}");
+    }
+}
+
+#[test]
+fn sphereflake_sizes_4_and_5_pass_the_conditioned_criterion_on_wgpu() {
+    let mut tree = open(BackendKind::Wgpu, Layout::Bvh);
+    for size in 4..=5 {
+        let scene = small(balls::generate(size, false), 128);
+        let b = scene.max_bounces;
+        let image = render(&mut tree, &GpuScene::new(&scene, b));
+        let reference = recursive::render(&scene, b);
+        let s = Sensitivity::of(&scene, b, &reference, CHECK_ULPS).unwrap();
+        let j = judge(&image, &reference, &s, &Rule::check(0.999)).unwrap();
+        assert!(j.passes, "balls {size}: {j:?}");
     }
 }
