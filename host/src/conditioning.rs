@@ -110,10 +110,10 @@ impl Sensitivity {
 }
 
 /// The conditioned criterion: an image passes when at least `min_within` of the
-/// well-conditioned pixels are within 1/255, at most `factor` x [`Sensitivity::one_move`]
-/// + `slack` of all pixels are beyond 1/255, no pixel is NaN or infinite, and at most
-/// `max_ill` of the pixels are ill-conditioned (beyond that the scene is too chaotic for
-/// the yardstick to say anything).
+/// well-conditioned pixels are within 1/255, the fraction of all pixels beyond 1/255 is at
+/// most `factor` x [`Sensitivity::one_move`] plus `slack`, no pixel is NaN or infinite,
+/// and at most `max_ill` of the pixels are ill-conditioned (beyond that the scene is too
+/// chaotic for the yardstick to say anything).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rule {
     pub min_within: f64,
@@ -278,7 +278,7 @@ mod tests {
             !j.passes,
             "6% ill-conditioned is beyond the rule's 5%: {j:?}"
         );
-        let s = Sensitivity::new(&reference, &[reference.clone()]).unwrap();
+        let s = Sensitivity::new(&reference, std::slice::from_ref(&reference)).unwrap();
         let mut nan = off_at(&[]);
         nan.pixels[7][1] = f32::NAN;
         let j = judge(&nan, &reference, &s, &Rule::check(0.0)).unwrap();

@@ -36,7 +36,10 @@ fn the_within_mask_counts_as_the_comparison_does() {
     let share = mask.iter().filter(|&&w| w).count() as f64 / 6.0;
     assert_eq!(share, Comparison::new(&a, &b).unwrap().within_1);
     assert!(within_1_mask(&a, &flat(2, 3, 0.5)).is_err());
-    assert_eq!(within_1_mask(&flat(0, 0, 0.0), &flat(0, 0, 0.0)), Err(MetricsError::Empty));
+    assert_eq!(
+        within_1_mask(&flat(0, 0, 0.0), &flat(0, 0, 0.0)),
+        Err(MetricsError::Empty)
+    );
 }
 
 #[test]
