@@ -78,16 +78,13 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     let gpu = precision.apply(&scene, GpuScene::new(&scene, bounces));
     let rule = Rule::check(a.min_within);
     println!(
-        "check {}: {}, precision {}{}; pass: >= {:.2}% of pixels within 1/255 of the reference, none NaN or infinite \
-         (else conditioned: >= {:.2}% of the well-conditioned pixels within, at most {} x the fraction one move of the camera puts beyond + {}%)",
+        "check {}: {}, precision {}{}; pass: >= {:.2}% of pixels within 1/255 of the reference, none NaN or infinite, \
+         or else the conditioned criterion for chaotic scenes (docs/spec.md)",
         a.scene.display(),
         super::render::scene_summary(&scene, bounces),
         precision.name(),
         if a.precision == Precision::Auto { " (auto)" } else { "" },
         a.min_within * 100.0,
-        a.min_within * 100.0,
-        rule.factor,
-        rule.slack * 100.0,
     );
     let t = Instant::now();
     let reference = recursive::render(&scene, bounces);
