@@ -155,13 +155,17 @@ impl Stage {
         }
     }
 
-    /// Whether the stage has kernels over a work list (`--compact on`); the others always
-    /// run over every tile pixel.
+    /// Whether the stage has kernels over a work list (`--compact on`: a listed row of
+    /// [`KERNELS`]); the others always run over every tile pixel.
     pub const fn listed(self) -> bool {
-        !matches!(
-            self,
-            Stage::Camera | Stage::Accumulate | Stage::Mega | Stage::Quantize
-        )
+        let mut i = 0;
+        while i < KERNELS.len() {
+            if KERNELS[i].stage as u8 == self as u8 && KERNELS[i].listed {
+                return true;
+            }
+            i += 1;
+        }
+        false
     }
 }
 
@@ -411,6 +415,22 @@ mod tests {
         );
         let f = format!("{:?}", kernel(Stage::Shadows, Variant::of(Layout::Bvh)));
         assert!(f.contains("shadows_bvh"), "{f}");
+    }
+
+    /// The stages a work list never reaches: the camera makes every ray, and the forward,
+    /// megakernel and 8-bit passes run over every pixel.
+    #[test]
+    fn listed_stages_are_the_bounce_stages() {
+        let unlisted: Vec<_> = Stage::ALL.into_iter().filter(|s| !s.listed()).collect();
+        assert_eq!(
+            unlisted,
+            [
+                Stage::Camera,
+                Stage::Accumulate,
+                Stage::Mega,
+                Stage::Quantize
+            ]
+        );
     }
 
     #[test]
