@@ -1,5 +1,6 @@
 // Shadow rays through the bounding volume hierarchy (the bvh layout), as kernels-ptx
-// bvh::occluded / visibility_word: any hit ends the walk. Thread mapping as shadows.wgsl.
+// bvh::occluded / visibility_word: bvh.wgsl's bvh_occluded, where any hit ends the walk.
+// Thread mapping as shadows.wgsl.
 
 @group(0) @binding(0) var<uniform> params: Params;
 @group(0) @binding(1) var<storage, read> lights: array<Light>;
@@ -7,54 +8,9 @@
 @group(0) @binding(3) var<storage, read_write> mask: array<u32>;
 @group(0) @binding(4) var<storage, read> nodes: array<BvhNode>;
 @group(0) @binding(5) var<storage, read> leaf_spheres: array<BvhSphere>;
-
-fn occluded(o: vec3<f32>, target_point: vec3<f32>) -> bool {
-    let to = target_point - o;
-    let dist = sqrt(dot(to, to));
-    let d = to * (1.0 / dist);
-    let inv = vec3<f32>(1.0) / d;
-    var stack: array<u32, BVH_STACK>;
-    var top = 0u;
-    if arrayLength(&nodes) == 0u || !(box_entry(nodes[0], o, inv) <= dist) {
-        return false;
-    }
-    var current = 0u;
-    loop {
-        let node = nodes[current];
-        if node.count > 0u {
-            for (var k = node.index; k < node.index + node.count; k++) {
-                if sphere_t(o, d, bvh_geometry(leaf_spheres[k])) < dist {
-                    return true;
-                }
-            }
-        } else {
-            let a = current + 1u;
-            let b = node.index;
-            let hit_a = box_entry(nodes[a], o, inv) <= dist;
-            let hit_b = box_entry(nodes[b], o, inv) <= dist;
-            if hit_a && hit_b && top < BVH_STACK {
-                stack[top] = b;
-                top++;
-                current = a;
-                continue;
-            }
-            if hit_a {
-                current = a;
-                continue;
-            }
-            if hit_b {
-                current = b;
-                continue;
-            }
-        }
-        if top == 0u {
-            return false;
-        }
-        top--;
-        current = stack[top];
-    }
-    return false;
-}
+// Read by bvh.wgsl's bvh_closest only, which this entry point does not call (so the ids
+// are not in its layout).
+@group(0) @binding(6) var<storage, read> ids: array<u32>;
 
 @compute @workgroup_size(WG_SIZE)
 fn shadows_bvh(
@@ -74,7 +30,7 @@ fn shadows_bvh(
             let first = w * 32u;
             let end = min(first + 32u, params.num_lights);
             for (var k = first; k < end; k++) {
-                if !occluded(origin, lights[k].position) {
+                if !bvh_occluded(origin, lights[k].position) {
                     word |= 1u << (k - first);
                 }
             }

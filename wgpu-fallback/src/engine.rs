@@ -38,6 +38,17 @@ impl Layout {
             Layout::Bvh => "intersect_bvh",
         }
     }
+
+    /// The fused stage's entry point and its file (bounce_fused.wgsl has one entry per
+    /// layout of the sphere list).
+    fn fused_stage(self) -> (Stage, &'static str) {
+        match self {
+            Layout::Naive => (Stage::BounceFused, "bounce_fused_naive"),
+            Layout::Incremental => (Stage::BounceFused, "bounce_fused_incremental"),
+            Layout::Hybrid => (Stage::BounceFused, "bounce_fused_hybrid"),
+            Layout::Bvh => (Stage::BounceFusedBvh, "bounce_fused_bvh"),
+        }
+    }
 }
 
 /// The bvh layout's arrays (built on the host; see kernels-ptx's BvhNode).
@@ -105,6 +116,9 @@ struct Pipelines {
     accumulate: wgpu::ComputePipeline,
     /// Made on the first `--pipeline mega` frame (most engines never run it).
     mega: Option<wgpu::ComputePipeline>,
+    /// The fused stage of the engine's layout without and with the highlight term
+    /// (indexed by `specular`), each made on the first fused bounce that needs it.
+    fused: [Option<wgpu::ComputePipeline>; 2],
     quantize: wgpu::ComputePipeline,
 }
 
@@ -144,6 +158,8 @@ struct Listed {
     /// A later bounce's, over a work list.
     compact: wgpu::ComputePipeline,
     list_dispatch: wgpu::ComputePipeline,
+    /// As `Pipelines::fused`, over a work list.
+    fused: [Option<wgpu::ComputePipeline>; 2],
 }
 
 /// One bounce's work list: the count and the tile pixels (written by compact), the
@@ -159,6 +175,8 @@ pub struct WorkList {
     into: [wgpu::BindGroup; 2],
     /// Group 0 of list_dispatch for this list.
     dispatch: wgpu::BindGroup,
+    /// Group 1 of the listed fused stage, made with its first dispatch over this list.
+    fused: std::cell::OnceCell<wgpu::BindGroup>,
 }
 
 /// How many threads a dispatch has: `pixels` of them, or what a work list's indirect
@@ -298,6 +316,10 @@ pub struct Layer {
     accumulate: std::cell::RefCell<Option<(wgpu::Buffer, wgpu::BindGroup)>>,
     /// lerp's bind group for the listed pipeline, made once likewise.
     lerp_listed: std::cell::RefCell<Option<(wgpu::Buffer, wgpu::BindGroup)>>,
+    /// The fused stage's bind group writing this layer, over every pixel and over a work
+    /// list, made with its first fused bounce.
+    fused: std::cell::OnceCell<wgpu::BindGroup>,
+    fused_listed: std::cell::OnceCell<wgpu::BindGroup>,
 }
 
 /// Bytes per pixel of each tile buffer.
@@ -710,6 +732,8 @@ impl Engine {
             lerp_listed: Default::default(),
             quantize: Default::default(),
             accumulate: Default::default(),
+            fused: Default::default(),
+            fused_listed: Default::default(),
         })
     }
 
@@ -830,6 +854,7 @@ impl Engine {
                 ],
                 into: [into(&p.compact_all), into(&p.compact)],
                 dispatch,
+                fused: Default::default(),
                 entries,
                 args,
             });
@@ -903,9 +928,13 @@ impl Engine {
             Stage::Lighting => (p.lighting_for(f.specular), 2),
             Stage::Reflect => (&p.reflect, 3),
             Stage::Lerp => (&p.lerp, 4),
-            Stage::Camera | Stage::Quantize | Stage::Compact | Stage::Accumulate | Stage::Mega => {
-                unreachable!("{label} has no listed pipeline")
-            }
+            Stage::Camera
+            | Stage::Quantize
+            | Stage::Compact
+            | Stage::Accumulate
+            | Stage::Mega
+            | Stage::BounceFused
+            | Stage::BounceFusedBvh => unreachable!("{label} is not dispatched here"),
         };
         let pipeline = pipeline.clone();
         self.pass(
@@ -972,7 +1001,11 @@ impl Engine {
             let p = &f.params;
             let iterations = loops::mega_iterations(p.num_spheres, p.num_lights, bounces);
             if iterations > budget as u64 {
-                return Err(WgpuError::MegaLoopBudget { iterations, budget });
+                return Err(WgpuError::PipelineLoopBudget {
+                    pipeline: "mega",
+                    iterations,
+                    budget,
+                });
             }
         }
         if self.pipelines.mega.is_none() {
@@ -1004,6 +1037,85 @@ impl Engine {
             &[&f.params_buf, &f.spheres, &f.lights, &image.texels, count],
         );
         self.dispatch("mega", Stage::Mega, &group, f.params.tile_pixels())
+    }
+
+    /// The fused pipeline's bounce (bounce_fused.wgsl, or bounce_fused_bvh.wgsl): the
+    /// closest hit, the shadow rays, the texel into `layer` and the next ray of the
+    /// active work in one dispatch, writing what intersect, shadows, lighting and reflect
+    /// write of the layer and the rays.
+    pub fn fused_bounce(&mut self, f: &Frame, layer: &Layer) -> Result<(), WgpuError> {
+        if let Some(budget) = self.loop_budget {
+            let p = &f.params;
+            let iterations =
+                loops::fused_iterations(self.layout, p.shared_spheres, p.num_spheres, p.num_lights);
+            if iterations > budget as u64 {
+                return Err(WgpuError::PipelineLoopBudget {
+                    pipeline: "fused",
+                    iterations,
+                    budget,
+                });
+            }
+        }
+        let (stage, entry) = self.layout.fused_stage();
+        let listed = f.active.is_some();
+        let slot = match listed {
+            false => &mut self.pipelines.fused[f.specular as usize],
+            true => {
+                let p = self.listed.as_mut().expect("open_lists made the pipelines");
+                &mut p.fused[f.specular as usize]
+            }
+        };
+        if slot.is_none() {
+            let constants: &[(&str, f64)] = match f.specular {
+                true => &[],
+                false => &[("SPECULAR", 0.0)],
+            };
+            *slot = Some(make_pipeline(
+                &self.gpu,
+                self.shared_capacity,
+                listed,
+                stage,
+                entry,
+                constants,
+                self.precision,
+            )?);
+        }
+        let pipeline = slot.clone().expect("made above");
+        let cell = match listed {
+            false => &layer.fused,
+            true => &layer.fused_listed,
+        };
+        let group = cell.get_or_init(|| {
+            let s = &f.sources;
+            let mut buffers = vec![&s.params, &s.spheres, &s.lights, &s.rays, &layer.texels];
+            if let Some(bvh) = &s.bvh {
+                buffers.extend(bvh);
+            }
+            bind(&self.gpu, &pipeline, "fused bounce", &buffers)
+        });
+        let Some(k) = f.active else {
+            let pixels = f.params.tile_pixels();
+            return self.pass("fused bounce", &pipeline, &[group], Size::Direct(pixels));
+        };
+        let list = &f.lists[k];
+        let work = list.fused.get_or_init(|| {
+            self.gpu
+                .device
+                .create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("work list"),
+                    layout: &pipeline.get_bind_group_layout(1),
+                    entries: &[wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: list.entries.as_entire_binding(),
+                    }],
+                })
+        });
+        self.pass(
+            "fused bounce",
+            &pipeline,
+            &[group, work],
+            Size::Indirect(&list.args),
+        )
     }
 
     pub fn clear(&mut self, _f: &Frame, image: &Layer) -> Result<(), WgpuError> {
@@ -1359,6 +1471,7 @@ impl Listed {
             compact_all: make(false, Stage::Compact, "compact")?,
             compact: make(true, Stage::Compact, "compact")?,
             list_dispatch: make(false, Stage::Compact, "list_dispatch")?,
+            fused: [None, None],
         })
     }
 }
@@ -1431,6 +1544,7 @@ impl Pipelines {
             lerp: make(Stage::Lerp, "lerp")?,
             accumulate: make(Stage::Accumulate, "accumulate")?,
             mega: None,
+            fused: [None, None],
             quantize: make(Stage::Quantize, "quantize")?,
         })
     }
@@ -1455,6 +1569,9 @@ impl Pipelines {
             Stage::Mega => self.mega.as_ref().expect("made before its first dispatch"),
             Stage::Quantize => &self.quantize,
             Stage::Compact => unreachable!("compact's pipelines are the listed ones"),
+            Stage::BounceFused | Stage::BounceFusedBvh => {
+                unreachable!("the fused stage is dispatched by fused_bounce")
+            }
         }
     }
 }

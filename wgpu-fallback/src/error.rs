@@ -8,9 +8,6 @@ pub enum WgpuError {
     #[error("no wgpu adapter found{0}")]
     NoAdapter(String),
 
-    #[error("{0} is not implemented on wgpu")]
-    Unsupported(&'static str),
-
     #[error("--precision f64 needs f64 in shaders (SHADER_F64), which adapter {0} lacks; use --precision f32, or the CPU or CUDA backend")]
     NoShaderF64(String),
 
@@ -53,12 +50,18 @@ pub enum WgpuError {
     )]
     LoopBudget { lights: u32, budget: u32, most: u32 },
 
+    /// A stage that cannot split its sphere loops into ranges (the megakernel, the fused
+    /// bounce) past the driver's loop budget.
     #[error(
-        "--pipeline mega: one invocation would run {iterations} loop iterations, and this \
-         adapter's driver stops every shader loop after {budget} (llvmpipe's limit); use \
-         --pipeline split"
+        "--pipeline {pipeline}: one invocation would run {iterations} loop iterations, and \
+         this adapter's driver stops every shader loop after {budget} (llvmpipe's limit); \
+         use --pipeline split"
     )]
-    MegaLoopBudget { iterations: u64, budget: u32 },
+    PipelineLoopBudget {
+        pipeline: &'static str,
+        iterations: u64,
+        budget: u32,
+    },
 
     #[error("creating buffer {buffer} ({bytes} bytes) failed: {message}")]
     Allocation {

@@ -72,6 +72,30 @@ pub fn mega_iterations(spheres: u32, lights: u32, bounces: u32) -> u64 {
     bounces as u64 * (1 + (s + 1) + (l + 1) + l * (s + 1)) + 1 + MARGIN as u64
 }
 
+/// Loop iterations of one fused-bounce invocation (bounce_fused.wgsl, which cannot split
+/// its sphere loops either), counted as [`split`] counts: the closest hit's loops in
+/// `layout` with workgroup batches (or the hybrid prefix) of `batch` spheres, the light
+/// loop and each light's occlusion loop. The bvh layout's walks are not counted, as its
+/// split stages' are not: a walk visits a few nodes per level.
+pub fn fused_iterations(layout: Layout, batch: u32, spheres: u32, lights: u32) -> u64 {
+    let (s, l) = (spheres as u64, lights as u64);
+    let b = (batch as u64).clamp(1, s.max(1));
+    let loads = b.div_ceil(WORKGROUP_SIZE as u64);
+    let closest = match layout {
+        Layout::Naive => s + 1,
+        Layout::Incremental => {
+            let batches = s.div_ceil(b);
+            batches + 1 + batches * (loads + 1 + b + 1)
+        }
+        Layout::Hybrid => {
+            let p = b.min(s);
+            p.div_ceil(WORKGROUP_SIZE as u64) + 1 + p + 1 + (s - p) + 1
+        }
+        Layout::Bvh => return l + 1 + MARGIN as u64,
+    };
+    closest + (l + 1) + l * (s + 1) + MARGIN as u64
+}
+
 /// Splits `spheres` for `lights` lights under `budget` (None: no bound, one range each).
 pub fn split(
     layout: Layout,
@@ -163,6 +187,30 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// The fused bounce's count grows with the scene in every layout and stays below the
+    /// megakernel's for one bounce plus its bounce loop.
+    #[test]
+    fn fused_iterations_count_every_loop() {
+        for layout in [Layout::Naive, Layout::Incremental, Layout::Hybrid] {
+            let small = fused_iterations(layout, 7, 10, 2);
+            let large = fused_iterations(layout, 7, 1000, 2);
+            assert!(small < large, "{layout:?}: {small} {large}");
+            assert!(
+                fused_iterations(layout, 7, 10, 3) > small,
+                "{layout:?}: lights"
+            );
+        }
+        // Naive: the closest-hit loop, the light loop, each light's occlusion loop.
+        assert_eq!(
+            fused_iterations(Layout::Naive, 0, 10, 2),
+            11 + 3 + 2 * 11 + MARGIN as u64
+        );
+        assert_eq!(
+            fused_iterations(Layout::Naive, 0, 10, 2),
+            mega_iterations(10, 2, 1) - 2
+        );
     }
 
     #[test]

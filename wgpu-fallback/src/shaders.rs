@@ -33,13 +33,21 @@ pub enum Stage {
     /// `--compact on`: the live rays into the next bounce's work list, and the indirect
     /// dispatch of a list.
     Compact,
+    /// The fused pipeline (`--pipeline fused`): a whole bounce per dispatch, one entry
+    /// point per sphere layout of the list.
+    BounceFused,
+    /// The same through the bvh layout's hierarchy.
+    BounceFusedBvh,
 }
 
-/// Helpers of the two bvh stages, prepended to their modules only.
+/// The bvh layout's walks, prepended to the modules of its stages only.
 pub const BVH: &str = include_str!("../shaders/bvh.wgsl");
+/// One bounce of one pixel (closest hit, shadow rays, the texel, the next ray), prepended
+/// to the fused stages' and the megakernel's modules only.
+pub const BOUNCE: &str = include_str!("../shaders/bounce.wgsl");
 
 impl Stage {
-    pub const ALL: [Stage; 12] = [
+    pub const ALL: [Stage; 14] = [
         Stage::Camera,
         Stage::Intersect,
         Stage::Shadows,
@@ -52,6 +60,8 @@ impl Stage {
         Stage::IntersectBvh,
         Stage::ShadowsBvh,
         Stage::Compact,
+        Stage::BounceFused,
+        Stage::BounceFusedBvh,
     ];
 
     pub fn name(self) -> &'static str {
@@ -68,6 +78,8 @@ impl Stage {
             Stage::IntersectBvh => "intersect_bvh",
             Stage::ShadowsBvh => "shadows_bvh",
             Stage::Compact => "compact",
+            Stage::BounceFused => "bounce_fused",
+            Stage::BounceFusedBvh => "bounce_fused_bvh",
         }
     }
 
@@ -86,6 +98,8 @@ impl Stage {
             Stage::IntersectBvh => include_str!("../shaders/intersect_bvh.wgsl"),
             Stage::ShadowsBvh => include_str!("../shaders/shadows_bvh.wgsl"),
             Stage::Compact => include_str!("../shaders/compact.wgsl"),
+            Stage::BounceFused => include_str!("../shaders/bounce_fused.wgsl"),
+            Stage::BounceFusedBvh => include_str!("../shaders/bounce_fused_bvh.wgsl"),
         }
     }
 }
@@ -113,7 +127,8 @@ fn pixel_index(wg: vec3<u32>, groups: vec3<u32>, lid: u32) -> u32 {
 
 /// The complete module of `stage`: the workgroup array's capacity (a const, since WGSL
 /// sizes workgroup arrays at shader creation), types.wgsl, math.wgsl, the sphere test of
-/// `precision` (`Params::test_precision`: the one place it is switched on), the stage.
+/// `precision` (`Params::test_precision`: the one place it is switched on), the thread's
+/// pixel, the bvh walks and the bounce body where the stage uses them, the stage.
 pub fn module_source(stage: Stage, shared_capacity: u32, precision: u32) -> String {
     module_source_for(stage, shared_capacity, false, precision)
 }
@@ -127,7 +142,11 @@ pub fn module_source_for(
 ) -> String {
     let work = if listed { LISTED } else { EVERY_PIXEL };
     let bvh = match stage {
-        Stage::IntersectBvh | Stage::ShadowsBvh => BVH,
+        Stage::IntersectBvh | Stage::ShadowsBvh | Stage::BounceFusedBvh => BVH,
+        _ => "",
+    };
+    let bounce = match stage {
+        Stage::Mega | Stage::BounceFused | Stage::BounceFusedBvh => BOUNCE,
         _ => "",
     };
     let sphere = if precision == strata_kernels::PRECISION_F64 {
@@ -136,7 +155,7 @@ pub fn module_source_for(
         SPHERE_F32
     };
     format!(
-        "const SHARED_CAPACITY: u32 = {shared_capacity}u;\n{TYPES}\n{MATH}\n{sphere}\n{work}\n{bvh}\n{}",
+        "const SHARED_CAPACITY: u32 = {shared_capacity}u;\n{TYPES}\n{MATH}\n{sphere}\n{work}\n{bvh}\n{bounce}\n{}",
         stage.source()
     )
 }

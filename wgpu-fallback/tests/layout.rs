@@ -114,6 +114,9 @@ fn f64_modules_need_float64_and_f32_ones_do_not() {
         Stage::Shadows,
         Stage::IntersectBvh,
         Stage::ShadowsBvh,
+        Stage::BounceFused,
+        Stage::BounceFusedBvh,
+        Stage::Mega,
     ] {
         let src = module_source(stage, 1, strata_kernels::PRECISION_F64);
         let module = naga::front::wgsl::parse_str(&src).expect("parses");

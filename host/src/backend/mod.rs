@@ -277,13 +277,6 @@ pub enum BackendError {
     #[error(transparent)]
     Cpu(#[from] cpu::CpuError),
     #[error(
-        "--pipeline {pipeline} is not implemented on the {backend} backend (use --pipeline split)"
-    )]
-    NoPipeline {
-        pipeline: &'static str,
-        backend: &'static str,
-    },
-    #[error(
         "--pipeline mega cannot use --accumulate stack: the megakernel composites every \
          bounce forward and keeps no layers (use --accumulate forward or auto)"
     )]
@@ -464,23 +457,15 @@ impl AnyBackend {
         ))
     }
 
-    /// Launches the bounces with `pipeline` from the next render on; a clear error where
-    /// this backend does not have it.
+    /// Launches the bounces with `pipeline` from the next render on (every backend has
+    /// every pipeline; kept fallible for a backend that would not).
     pub fn set_pipeline(&mut self, pipeline: Pipeline) -> Result<(), BackendError> {
         match self {
             AnyBackend::Cpu(b) => b.launch.pipeline = pipeline,
             #[cfg(feature = "cuda")]
             AnyBackend::Cuda(b) => b.launch.pipeline = pipeline,
             #[cfg(feature = "wgpu")]
-            AnyBackend::Wgpu(b) => {
-                if pipeline == Pipeline::Fused {
-                    return Err(BackendError::NoPipeline {
-                        pipeline: pipeline.name(),
-                        backend: "wgpu",
-                    });
-                }
-                b.launch.pipeline = pipeline
-            }
+            AnyBackend::Wgpu(b) => b.launch.pipeline = pipeline,
         }
         Ok(())
     }

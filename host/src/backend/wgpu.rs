@@ -128,8 +128,8 @@ impl Backend for WgpuBackend {
     fn reflect(&mut self, frame: &mut Frame) -> Result<(), WgpuError> {
         self.engine.reflect(frame)
     }
-    fn fused_bounce(&mut self, _frame: &mut Frame, _layer: &mut Layer) -> Result<(), WgpuError> {
-        Err(WgpuError::Unsupported("the fused pipeline"))
+    fn fused_bounce(&mut self, frame: &mut Frame, layer: &mut Layer) -> Result<(), WgpuError> {
+        self.engine.fused_bounce(frame, layer)
     }
     fn lerp(
         &mut self,
