@@ -14,7 +14,7 @@
 #      against the f64 reference: forward, stack and mega rows.
 #   3. deep-4096-*: extra/deep_4096_b1000.toml (4096x4096, 1000 bounces; its stack would
 #      be 1001 layers x 256 MiB) rendered with --accumulate forward on CUDA (split, fused,
-#      mega) and wgpu (split, mega), every bounce traced (--tolerance 0): wall time, the session's bytes (strata's stderr) and the
+#      mega) and wgpu (split, fused, mega), every bounce traced (--tolerance 0): wall time, the session's bytes (strata's stderr) and the
 #      peak of nvidia-smi's memory.used sampled every 100 ms, in LOGDIR/deep.txt; the
 #      images compared with each other (LOGDIR/deep-*.pfm are removed after).
 #   4. deep-auto: --accumulate auto on CUDA must choose forward for it.
@@ -76,12 +76,12 @@ for p in split fused mega; do
     -o "$logs/deep-cuda-$p.png" --float-out "$logs/deep-cuda-$p.pfm"
 done
 if [ -n "$wgpu_flag" ]; then
-  for p in split mega; do
+  for p in split fused mega; do
     peak_during "deep-4096-wgpu-$p" "$strata" render "$deep" --backend wgpu --accumulate forward --tolerance 0 --pipeline "$p" \
       -o "$logs/deep-wgpu-$p.png" --float-out "$logs/deep-wgpu-$p.pfm"
   done
 fi
-for other in cuda-fused cuda-mega wgpu-split wgpu-mega; do
+for other in cuda-fused cuda-mega wgpu-split wgpu-fused wgpu-mega; do
   [ -f "$logs/deep-$other.pfm" ] && [ -f "$logs/deep-cuda-split.pfm" ] \
     && step "compare-deep-$other" "$strata" compare --min-within 0.999 "$logs/deep-$other.pfm" "$logs/deep-cuda-split.pfm"
 done

@@ -117,6 +117,42 @@ fn bench_writes_the_paper_table_as_json_and_the_report_draws_it() {
     assert_eq!(&png[1..4], b"PNG");
 }
 
+/// `--backend wgpu --pipeline fused` rows in every layout asked (wgpu's fused bounce finds
+/// the closest hit as the layout's intersect does), each checked against the reference.
+#[test]
+fn bench_has_wgpu_fused_rows_in_every_layout() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = tiny_scene(dir.path());
+    let json = dir.path().join("out.json");
+    let mut args = vec![
+        "bench",
+        scene.to_str().unwrap(),
+        "--backend",
+        "wgpu",
+        "--pipeline",
+        "split",
+        "--pipeline",
+        "fused",
+    ];
+    for layout in ["naive", "incremental", "hybrid", "bvh"] {
+        args.extend(["--layout", layout]);
+    }
+    args.extend(["--renders", "1", "--warmup", "0", "--reference-renders", "1"]);
+    args.extend(["--json", json.to_str().unwrap()]);
+    let o = strata(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rows = rows(&json);
+    for layout in ["naive", "incremental", "hybrid", "bvh"] {
+        let fused = row(&rows, &format!("wgpu/{layout}/fused/f32/b2"));
+        assert_eq!(fused["config_detail"]["pipeline"], "fused");
+        assert!(
+            fused["error"]["within_1_255"].as_f64().unwrap() >= 0.999,
+            "{fused}"
+        );
+        row(&rows, &format!("wgpu/{layout}/split/f32/b2"));
+    }
+}
+
 #[test]
 fn the_bounce_sweep_measures_against_the_converged_image() {
     let dir = tempfile::tempdir().unwrap();

@@ -1,6 +1,6 @@
 //! Options that would not apply are refused alike by `render` and `bench`, in the
-//! command-line spellings; `check`'s lines suggest no option it lacks; a run without
-//! XDG_RUNTIME_DIR prints no Mesa noise.
+//! command-line spellings; `check`'s lines suggest no option it lacks, and it has a fused
+//! row per wgpu layout; a run without XDG_RUNTIME_DIR prints no Mesa noise.
 
 use std::process::{Command, Output};
 
@@ -133,6 +133,29 @@ fn check_suggests_no_option_it_lacks() {
     assert!(o.status.success(), "{text}");
     assert!(!text.contains("--backend"), "{text}");
     assert!(!text.contains("Cuda") && !text.contains("Wgpu"), "{text}");
+}
+
+/// `check` judges wgpu's fused pipeline in every layout against that layout's split image
+/// and the reference (wgpu must open: lavapipe where there is no GPU).
+#[test]
+fn check_has_a_fused_row_per_wgpu_layout() {
+    let o = strata(&["check", SCENE, "--require-wgpu"]);
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(o.status.success(), "{out}{}", String::from_utf8_lossy(&o.stderr));
+    for (label, against) in [
+        ("wgpu fused", "wgpu split"),
+        ("wgpu incremental fused", "wgpu incremental split"),
+        ("wgpu hybrid fused", "wgpu hybrid split"),
+        ("wgpu bvh fused", "wgpu bvh split"),
+    ] {
+        for what in [against, "reference"] {
+            let line = out
+                .lines()
+                .find(|l| l.trim_start().starts_with(&format!("{label} ")) && l.contains(what))
+                .unwrap_or_else(|| panic!("no row {label} vs {what}: {out}"));
+            assert!(line.contains("PASS"), "{line}");
+        }
+    }
 }
 
 /// Mesa's "XDG_RUNTIME_DIR is invalid or not set" (printed per wgpu adapter opened) does

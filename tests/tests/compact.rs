@@ -102,6 +102,19 @@ fn cpu_fused_and_bvh() {
     );
 }
 
+/// wgpu's fused bounce over work lists: naive, the workgroup layouts (whose barriers
+/// threads past a list's count still reach) and the hierarchy.
+#[test]
+fn wgpu_fused() {
+    use strata::backend::{BackendKind, Layout};
+    for layout in [Layout::Naive, Layout::Incremental, Layout::Hybrid, Layout::Bvh] {
+        check(
+            &mut strata_tests::open(BackendKind::Wgpu, layout),
+            Pipeline::Fused,
+        );
+    }
+}
+
 #[test]
 fn wgpu_bvh() {
     use strata::backend::{BackendKind, Layout};

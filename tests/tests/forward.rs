@@ -42,20 +42,15 @@ fn render(b: &mut AnyBackend, gpu: &GpuScene, pipeline: Pipeline, acc: Accumulat
     image
 }
 
-/// Forward and the megakernel (and on the CPU and CUDA the fused pipeline composited
-/// forward) within rounding of the stack, all within 1/255 of the reference on >= 99.9%
-/// of the pixels.
+/// Forward, the fused pipeline composited forward and the megakernel within rounding of
+/// the stack, all within 1/255 of the reference on >= 99.9% of the pixels.
 fn agree(b: &mut AnyBackend, name: &str, s: &Scene, reference: &Image) -> Vec<String> {
     let gpu = GpuScene::new(s, s.max_bounces);
     let stack = render(b, &gpu, Pipeline::Split, Accumulate::Stack);
     let forward = render(b, &gpu, Pipeline::Split, Accumulate::Forward);
     let mega = render(b, &gpu, Pipeline::Mega, Accumulate::Forward);
-    let mut runs = vec![("forward", forward), ("mega", mega)];
-    // The fused pipeline: CPU and CUDA.
-    if b.kind() != BackendKind::Wgpu {
-        let fused = render(b, &gpu, Pipeline::Fused, Accumulate::Forward);
-        runs.push(("fused forward", fused));
-    }
+    let fused = render(b, &gpu, Pipeline::Fused, Accumulate::Forward);
+    let runs = vec![("forward", forward), ("mega", mega), ("fused forward", fused)];
     let mut failures = Vec::new();
     let bound = rounding(gpu.traced_layers());
     let to_stack = |image: &Image| Comparison::new(image, &stack).unwrap();

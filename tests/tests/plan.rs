@@ -41,11 +41,7 @@ backend_test!(specialised_kernels_equal_the_general_ones, |backend| {
     let gpu = GpuScene::new(&s, s.max_bounces);
     let plan = Plan::of(&gpu);
     assert!(plan.features.shadows && !plan.features.specular && plan.features.reflect);
-    let mut pipelines = vec![Pipeline::Split];
-    if backend.kind() != BackendKind::Wgpu {
-        pipelines.push(Pipeline::Fused);
-    }
-    for pipeline in pipelines {
+    for pipeline in [Pipeline::Split, Pipeline::Fused] {
         backend.set_pipeline(pipeline).unwrap();
         let special = backend.render(&with_specialise(gpu.clone(), true)).unwrap();
         let general = backend

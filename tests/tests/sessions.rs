@@ -49,6 +49,9 @@ fn cpu() {
 fn wgpu() {
     check(BackendKind::Wgpu, Layout::Naive, Pipeline::Split);
     check(BackendKind::Wgpu, Layout::Bvh, Pipeline::Split);
+    for layout in [Layout::Naive, Layout::Hybrid, Layout::Bvh] {
+        check(BackendKind::Wgpu, layout, Pipeline::Fused);
+    }
 }
 
 #[test]
@@ -96,8 +99,9 @@ fn cpu_forward() {
 
 #[test]
 fn wgpu_forward() {
-    check_forward(BackendKind::Wgpu, Layout::Naive, Pipeline::Split);
-    check_forward(BackendKind::Wgpu, Layout::Naive, Pipeline::Mega);
+    for pipeline in [Pipeline::Split, Pipeline::Fused, Pipeline::Mega] {
+        check_forward(BackendKind::Wgpu, Layout::Naive, pipeline);
+    }
 }
 
 #[test]

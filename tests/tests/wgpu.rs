@@ -5,7 +5,7 @@
 
 use glam::DVec3;
 use strata::backend::wgpu::WgpuBackend;
-use strata::backend::Layout;
+use strata::backend::{Layout, Pipeline};
 use strata::image_io::Image;
 use strata::scene::gpu::GpuScene;
 use strata::scene::{Camera, Light, Scene, Sphere};
@@ -316,9 +316,124 @@ fn mega_past_the_loop_budget_is_a_clear_error() {
         )
         .expect_err("past the budget");
     assert!(
-        matches!(err, WgpuError::MegaLoopBudget { budget: 1_000, .. }),
-        "expected MegaLoopBudget, got {err}"
+        matches!(
+            err,
+            WgpuError::PipelineLoopBudget {
+                pipeline: "mega",
+                budget: 1_000,
+                ..
+            }
+        ),
+        "expected PipelineLoopBudget, got {err}"
     );
     assert!(err.to_string().contains("--pipeline mega"), "{err}");
     render(&mut b, &scene).unwrap();
+}
+
+/// `scene` rendered by `b` with `pipeline`, in one session of its own: the bits of every
+/// channel of every pixel.
+fn render_bits(b: &mut WgpuBackend, scene: &Scene, pipeline: Pipeline) -> Vec<u32> {
+    let gpu = GpuScene::new(scene, scene.max_bounces);
+    let launch = strata::layered::Launch::of(pipeline);
+    let mut session = strata::layered::Session::open(b, &gpu, launch).unwrap();
+    let mut out = vec![[0.0f32; 3]; (scene.width * scene.height) as usize];
+    session
+        .render(b, &gpu, strata::layered::Pixels::Float(&mut out), &|_, _| {})
+        .unwrap_or_else(|e| panic!("{pipeline:?}: {e}"));
+    out.iter().flatten().map(|c| c.to_bits()).collect()
+}
+
+/// A scene file of scenes/ at `width` x `height`.
+fn scene_file(name: &str, width: u32, height: u32) -> Scene {
+    let path = strata_tests::scene_files()
+        .into_iter()
+        .find(|p| p.file_name().is_some_and(|f| f == name))
+        .unwrap_or_else(|| panic!("scenes/{name} is missing"));
+    let mut scene = strata::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+    scene.width = width;
+    scene.height = height;
+    scene
+}
+
+/// The fused pipeline (one dispatch per bounce: bounce_fused.wgsl) gives the split
+/// pipeline's image bit for bit in every layout: bounce.wgsl is the split stages'
+/// arithmetic in their order, only the hit and the shadow bits stay in registers. On
+/// paper51, on scenes without lights, without highlights (the SPECULAR = false
+/// pipelines) and with mirrors, with workgroup caches smaller than the scene (many
+/// batches; a prefix and a rest) and in tiles of pieces of rows.
+#[test]
+fn fused_equals_split_bit_for_bit() {
+    let busy = busy_scene();
+    let mut dark = busy.clone();
+    dark.lights.clear();
+    let mut dull = busy.clone();
+    dull.spheres.iter_mut().for_each(|s| s.specular = 0.0);
+    let scenes = [
+        ("busy", busy),
+        ("no lights", dark),
+        ("no highlights", dull),
+        ("paper51", scene_file("paper51.toml", 64, 64)),
+        ("mirrors", scene_file("mirrors.toml", 80, 60)),
+        ("no_lights.toml", scene_file("no_lights.toml", 48, 48)),
+    ];
+    type Tweak = fn(&mut Options);
+    let tweaks: [(&str, Tweak); 3] = [
+        ("", |_| {}),
+        (", cache of 7", |o| o.max_shared_spheres = Some(7)),
+        (", tiles of 37", |o| o.max_tile_pixels = Some(37)),
+    ];
+    for layout in Layout::ALL.into_iter().chain([Layout::Bvh]) {
+        for (what, tweak) in tweaks {
+            let mut b = open(layout, tweak);
+            for (name, scene) in &scenes {
+                let split = render_bits(&mut b, scene, Pipeline::Split);
+                let fused = render_bits(&mut b, scene, Pipeline::Fused);
+                let differ = split.iter().zip(&fused).filter(|(a, b)| a != b).count();
+                assert!(
+                    differ == 0,
+                    "{name}, {}{what}: {differ} of {} channels of the fused image differ \
+                     from the split one",
+                    layout.name(),
+                    split.len()
+                );
+            }
+        }
+    }
+}
+
+/// A fused bounce whose one invocation would loop past a bounded driver's budget (its
+/// sphere loops cannot be split into ranges): refused before any work, naming the
+/// pipeline; the split pipeline renders the same scene.
+#[test]
+fn fused_past_the_loop_budget_is_a_clear_error() {
+    let scene = strata_tests::scenes::random_spheres(4, 4, 2, 40, 30);
+    let gpu = GpuScene::new(&scene, scene.max_bounces);
+    for layout in Layout::ALL {
+        let mut b = open(layout, |o| o.max_loop_iterations = Some(1_000));
+        let fused = strata::layered::Launch::of(Pipeline::Fused);
+        let mut session = strata::layered::Session::open(&mut b, &gpu, fused).unwrap();
+        let mut out = vec![[0.0f32; 3]; 16];
+        let err = session
+            .render(
+                &mut b,
+                &gpu,
+                strata::layered::Pixels::Float(&mut out),
+                &|_, _| {},
+            )
+            .expect_err("past the budget");
+        assert!(
+            matches!(
+                err,
+                WgpuError::PipelineLoopBudget {
+                    pipeline: "fused",
+                    budget: 1_000,
+                    ..
+                }
+            ),
+            "{}: expected PipelineLoopBudget, got {err}",
+            layout.name()
+        );
+        assert!(err.to_string().contains("--pipeline fused"), "{err}");
+        render(&mut b, &scene).unwrap();
+    }
 }

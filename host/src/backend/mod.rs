@@ -112,7 +112,7 @@ pub enum Pipeline {
     #[default]
     Split,
     /// One kernel per bounce doing all four (the hit and the shadow mask stay in
-    /// registers); still one layer per bounce, unwound by lerp. CPU and CUDA.
+    /// registers); still one layer per bounce, unwound by lerp. CPU, CUDA and wgpu.
     Fused,
     /// One kernel per frame: the camera and every bounce of a pixel, composited forward
     /// (implies `--accumulate forward`). The design the paper argues against, kept as a

@@ -322,23 +322,25 @@ pub fn all(bounces: u32) -> Vec<Config> {
         // The naive layout's image read back as 8 bits: what `render` does for a PNG.
         v.push(Config::layered(kind, Layout::Naive, bounces).rgb8());
     }
-    // The fused pipeline reads the spheres as the naive layout does (CPU and CUDA).
+    // The fused pipeline reads the spheres as the naive layout does on CUDA; on wgpu it
+    // finds the closest hit in each layout, as wgpu's intersect does.
     v.push(
         Config::layered(BackendKind::Cuda, Layout::Naive, bounces).with_pipeline(Pipeline::Fused),
     );
+    for layout in Layout::ALL.into_iter().chain([Layout::Bvh]) {
+        v.push(Config::layered(BackendKind::Wgpu, layout, bounces).with_pipeline(Pipeline::Fused));
+    }
     // Forward accumulation and the megakernel, on the naive layout's sphere loop.
     let forward = Accumulate::Forward;
     for kind in [BackendKind::Cpu, BackendKind::Cuda, BackendKind::Wgpu] {
         let naive = Config::layered(kind, Layout::Naive, bounces);
         v.push(naive.clone().with_accumulate(forward));
-        if kind != BackendKind::Wgpu {
-            v.push(
-                naive
-                    .clone()
-                    .with_pipeline(Pipeline::Fused)
-                    .with_accumulate(forward),
-            );
-        }
+        v.push(
+            naive
+                .clone()
+                .with_pipeline(Pipeline::Fused)
+                .with_accumulate(forward),
+        );
         v.push(naive.with_pipeline(Pipeline::Mega));
     }
     // Only the live rays traced: beside the rows above of the same layout.
@@ -382,6 +384,9 @@ mod tests {
         assert_eq!(names[9], "cuda/naive/split/f32/rgb8/b3");
         assert!(names.contains(&"cuda/naive/mega/forward/f32/b3".to_string()));
         assert!(names.contains(&"wgpu/naive/split/forward/f32/b3".to_string()));
+        assert!(names.contains(&"wgpu/hybrid/fused/f32/b3".to_string()));
+        assert!(names.contains(&"wgpu/bvh/fused/f32/b3".to_string()));
+        assert!(names.contains(&"wgpu/naive/fused/forward/f32/b3".to_string()));
         assert!(names.contains(&"cuda/naive/split/f64/b3".to_string()));
         let f64 = configs.iter().find(|c| c.name() == "cuda/bvh/split/f64/b3");
         assert_eq!(f64.map(Config::precision_kind), Some(Precision::F64));

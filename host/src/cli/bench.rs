@@ -236,9 +236,10 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                         _ => &layouts,
                     };
                     for &l in layouts {
-                        // The fused pipeline exists on the CPU and CUDA only; fused and mega
-                        // read the spheres as the naive layout does (the CPU's loop).
-                        let fused = kind != BackendKind::Wgpu && l == Layout::Naive;
+                        // Mega, and the fused pipeline on the CPU and CUDA, read the spheres
+                        // as the naive layout does (the CPU's loop); wgpu's fused bounce
+                        // finds the closest hit in each layout, as its intersect does.
+                        let fused = kind == BackendKind::Wgpu || l == Layout::Naive;
                         let mega = l == Layout::Naive;
                         let pipelines = pipelines.iter().filter(|&&p| match p {
                             Pipeline::Split => true,

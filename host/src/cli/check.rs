@@ -120,10 +120,14 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
                     b.set_accumulate(acc);
                     let image = timed(&mut b, &gpu, &label)?;
                     row(&label, &image, &reference, "reference")?;
-                    // The fused pipeline reads the spheres as the naive layout does.
-                    if layout == Layout::Naive && kind == BackendKind::Cuda {
+                    if layout == Layout::Naive {
                         let fused = other_pipelines(&mut b, &gpu, &name, &image, &mut row)?;
                         row(&format!("{name} fused"), &fused, &reference, "reference")?;
+                    } else if kind == BackendKind::Wgpu {
+                        // CUDA's fused bounce reads the spheres as the naive layout does;
+                        // wgpu's finds the closest hit as the layout's intersect does.
+                        let fused = fused_vs_split(&mut b, &gpu, &label, &image, &mut row)?;
+                        row(&format!("{label} fused"), &fused, &reference, "reference")?;
                     }
                     if layout == Layout::Naive {
                         accumulations(&mut b, &gpu, &name, acc, &image, &reference, &mut row)?;
@@ -191,6 +195,18 @@ fn other_pipelines(
         differ == 0,
         "{name}: the 8-bit read-back differs from the quantised floats"
     );
+    fused_vs_split(b, gpu, name, split, row)
+}
+
+/// The fused pipeline's image on `b` (labelled `name` fused), with its row against the
+/// split pipeline's image `split`.
+fn fused_vs_split(
+    b: &mut AnyBackend,
+    gpu: &GpuScene,
+    name: &str,
+    split: &Image,
+    row: &mut impl FnMut(&str, &Image, &Image, &str) -> anyhow::Result<()>,
+) -> anyhow::Result<Image> {
     b.set_pipeline(Pipeline::Fused)?;
     let fused = timed(b, gpu, &format!("{name} fused"))?;
     b.set_pipeline(Pipeline::Split)?;

@@ -38,7 +38,7 @@ pub struct RenderArgs {
     #[arg(long, value_enum)]
     pub layout: Option<Layout>,
     /// How the stages of a bounce are launched (split: the paper's kernels; fused: one
-    /// kernel per bounce, CPU and CUDA; mega: one kernel per frame, composited forward).
+    /// kernel per bounce; mega: one kernel per frame, composited forward).
     #[arg(long, value_enum, default_value_t = Pipeline::Split)]
     pub pipeline: Pipeline,
     /// How the bounces become the image (stack: the paper's layers, unwound by lerp;
