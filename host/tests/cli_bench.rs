@@ -137,7 +137,14 @@ fn bench_has_wgpu_fused_rows_in_every_layout() {
     for layout in ["naive", "incremental", "hybrid", "bvh"] {
         args.extend(["--layout", layout]);
     }
-    args.extend(["--renders", "1", "--warmup", "0", "--reference-renders", "1"]);
+    args.extend([
+        "--renders",
+        "1",
+        "--warmup",
+        "0",
+        "--reference-renders",
+        "1",
+    ]);
     args.extend(["--json", json.to_str().unwrap()]);
     let o = strata(&args);
     assert!(o.status.success(), "{}", stderr(&o));

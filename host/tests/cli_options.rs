@@ -141,7 +141,11 @@ fn check_suggests_no_option_it_lacks() {
 fn check_has_a_fused_row_per_wgpu_layout() {
     let o = strata(&["check", SCENE, "--require-wgpu"]);
     let out = String::from_utf8_lossy(&o.stdout);
-    assert!(o.status.success(), "{out}{}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "{out}{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     for (label, against) in [
         ("wgpu fused", "wgpu split"),
         ("wgpu incremental fused", "wgpu incremental split"),

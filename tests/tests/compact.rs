@@ -107,7 +107,12 @@ fn cpu_fused_and_bvh() {
 #[test]
 fn wgpu_fused() {
     use strata::backend::{BackendKind, Layout};
-    for layout in [Layout::Naive, Layout::Incremental, Layout::Hybrid, Layout::Bvh] {
+    for layout in [
+        Layout::Naive,
+        Layout::Incremental,
+        Layout::Hybrid,
+        Layout::Bvh,
+    ] {
         check(
             &mut strata_tests::open(BackendKind::Wgpu, layout),
             Pipeline::Fused,

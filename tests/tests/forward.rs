@@ -50,7 +50,11 @@ fn agree(b: &mut AnyBackend, name: &str, s: &Scene, reference: &Image) -> Vec<St
     let forward = render(b, &gpu, Pipeline::Split, Accumulate::Forward);
     let mega = render(b, &gpu, Pipeline::Mega, Accumulate::Forward);
     let fused = render(b, &gpu, Pipeline::Fused, Accumulate::Forward);
-    let runs = vec![("forward", forward), ("mega", mega), ("fused forward", fused)];
+    let runs = vec![
+        ("forward", forward),
+        ("mega", mega),
+        ("fused forward", fused),
+    ];
     let mut failures = Vec::new();
     let bound = rounding(gpu.traced_layers());
     let to_stack = |image: &Image| Comparison::new(image, &stack).unwrap();

@@ -338,7 +338,12 @@ fn render_bits(b: &mut WgpuBackend, scene: &Scene, pipeline: Pipeline) -> Vec<u3
     let mut session = strata::layered::Session::open(b, &gpu, launch).unwrap();
     let mut out = vec![[0.0f32; 3]; (scene.width * scene.height) as usize];
     session
-        .render(b, &gpu, strata::layered::Pixels::Float(&mut out), &|_, _| {})
+        .render(
+            b,
+            &gpu,
+            strata::layered::Pixels::Float(&mut out),
+            &|_, _| {},
+        )
         .unwrap_or_else(|e| panic!("{pipeline:?}: {e}"));
     out.iter().flatten().map(|c| c.to_bits()).collect()
 }
