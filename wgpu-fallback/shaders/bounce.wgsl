@@ -2,8 +2,8 @@
 // shadows.rs, lighting.rs and reflect.rs: written once for the fused stage
 // (bounce_fused.wgsl, bounce_fused_bvh.wgsl) and the megakernel (mega.wgsl), and
 // prepended to those modules only. Each of them declares `params`, `spheres` and
-// `lights`, and `occluded(o, target_point)`: the sphere list's walk (list_occluded) or
-// the hierarchy's. Every function here is the split stage's arithmetic, in its order,
+// `lights`, and `occluded(o, target_point, hit)`: the sphere list's walk (list_occluded)
+// or the hierarchy's. Every function here is the split stage's arithmetic, in its order,
 // so a fused bounce computes what intersect, shadows, lighting and reflect compute.
 
 // false leaves the highlight term out, as lighting.wgsl's SPECULAR (set where the engine
@@ -38,11 +38,17 @@ fn list_closest(ray: Ray) -> Hit {
     return hit_of(ray, best_t, best);
 }
 
-// shadows.wgsl's occlusion test over the whole list, read from storage.
-fn list_occluded(o: vec3<f32>, target_point: vec3<f32>) -> bool {
+// shadows.wgsl's occlusion test over the whole list, read from storage: the hit's own
+// sphere first where the target lies behind its tangent plane (shadows::likely_occluder).
+// The answer does not depend on the order.
+fn list_occluded(o: vec3<f32>, target_point: vec3<f32>, hit: Hit) -> bool {
     let to = target_point - o;
     let dist = sqrt(dot(to, to));
     let d = to * (1.0 / dist);
+    if dot(hit.normal, to) < 0.0
+        && blocks_by(params.intersect, o, d, spheres[hit.sphere], dist) {
+        return true;
+    }
     for (var k = 0u; k < params.num_spheres; k++) {
         if blocks_by(params.intersect, o, d, spheres[k], dist) {
             return true;
@@ -64,7 +70,7 @@ fn shade(ray: Ray, hit: Hit) -> vec4<f32> {
     var local = s.color * params.ambient;
     for (var k = 0u; k < params.num_lights; k++) {
         let light = lights[k];
-        if occluded(origin, light.position) {
+        if occluded(origin, light.position, hit) {
             continue;
         }
         let l = unit(light.position - hit.point);

@@ -13,8 +13,8 @@
 @group(0) @binding(6) var<storage, read> leaf_spheres: array<BvhSphere>;
 @group(0) @binding(7) var<storage, read> ids: array<u32>;
 
-// bounce.wgsl's shadow rays walk the hierarchy.
-fn occluded(o: vec3<f32>, target_point: vec3<f32>) -> bool {
+// bounce.wgsl's shadow rays walk the hierarchy (as shadows_bvh.wgsl, in its order).
+fn occluded(o: vec3<f32>, target_point: vec3<f32>, hit: Hit) -> bool {
     return bvh_occluded(o, target_point);
 }
 
