@@ -36,13 +36,21 @@ pub enum Stage {
     /// `--compact on`: the live rays into the next bounce's work list, and the indirect
     /// dispatch of a list.
     Compact,
+    /// The fused pipeline (`--pipeline fused`): a whole bounce per dispatch, one entry
+    /// point per sphere layout of the list.
+    BounceFused,
+    /// The same through the bvh layout's hierarchy.
+    BounceFusedBvh,
 }
 
-/// Helpers of the two bvh stages, prepended to their modules only.
+/// The bvh layout's walks, prepended to the modules of its stages only.
 pub const BVH: &str = include_str!("../shaders/bvh.wgsl");
+/// One bounce of one pixel (closest hit, shadow rays, the texel, the next ray), prepended
+/// to the fused stages' and the megakernel's modules only.
+pub const BOUNCE: &str = include_str!("../shaders/bounce.wgsl");
 
 impl Stage {
-    pub const ALL: [Stage; 12] = [
+    pub const ALL: [Stage; 14] = [
         Stage::Camera,
         Stage::Intersect,
         Stage::Shadows,
@@ -55,6 +63,8 @@ impl Stage {
         Stage::IntersectBvh,
         Stage::ShadowsBvh,
         Stage::Compact,
+        Stage::BounceFused,
+        Stage::BounceFusedBvh,
     ];
 
     /// The registry's stage this module runs.
@@ -70,16 +80,20 @@ impl Stage {
             Stage::Mega => registry::Stage::Mega,
             Stage::Quantize => registry::Stage::Quantize,
             Stage::Compact => registry::Stage::Compact,
+            Stage::BounceFused | Stage::BounceFusedBvh => registry::Stage::FusedBounce,
         }
     }
 
     /// Whether this is the bvh layout's module of its stage.
     pub const fn bvh(self) -> bool {
-        matches!(self, Stage::IntersectBvh | Stage::ShadowsBvh)
+        matches!(
+            self,
+            Stage::IntersectBvh | Stage::ShadowsBvh | Stage::BounceFusedBvh
+        )
     }
 
     /// The module of the registry's `stage` on `layout` (the bvh layout's own where it
-    /// has one); None for a stage with no WGSL file yet.
+    /// has one); None for a stage with no WGSL file.
     pub fn of(stage: registry::Stage, layout: Layout) -> Option<Stage> {
         Stage::ALL
             .into_iter()
@@ -93,16 +107,14 @@ impl Stage {
             .any(|m| m.bvh() && m.stage() == self.stage())
     }
 
-    /// The file's name (without .wgsl): the stage's name, and for the bvh layout's own
-    /// modules the name of its kernel (`intersect_bvh`, `shadows_bvh`).
+    /// The file's name (without .wgsl): the stage's name, with `_bvh` for the bvh
+    /// layout's own modules.
     pub fn name(self) -> &'static str {
-        match self.bvh() {
-            false => self.stage().name(),
-            true => {
-                registry::kernel(self.stage(), registry::Variant::of(Layout::Bvh))
-                    .expect("the bvh layout's kernels are in the registry")
-                    .name
-            }
+        match self {
+            Stage::IntersectBvh => "intersect_bvh",
+            Stage::ShadowsBvh => "shadows_bvh",
+            Stage::BounceFusedBvh => "bounce_fused_bvh",
+            s => s.stage().name(),
         }
     }
 
@@ -121,6 +133,8 @@ impl Stage {
             Stage::IntersectBvh => include_str!("../shaders/intersect_bvh.wgsl"),
             Stage::ShadowsBvh => include_str!("../shaders/shadows_bvh.wgsl"),
             Stage::Compact => include_str!("../shaders/compact.wgsl"),
+            Stage::BounceFused => include_str!("../shaders/bounce_fused.wgsl"),
+            Stage::BounceFusedBvh => include_str!("../shaders/bounce_fused_bvh.wgsl"),
         }
     }
 }
@@ -148,7 +162,8 @@ fn pixel_index(wg: vec3<u32>, groups: vec3<u32>, lid: u32) -> u32 {
 
 /// The complete module of `stage`: the workgroup array's capacity (a const, since WGSL
 /// sizes workgroup arrays at shader creation), types.wgsl, math.wgsl, the sphere test of
-/// `precision` (`Params::test_precision`: the one place it is switched on), the stage.
+/// `precision` (`Params::test_precision`: the one place it is switched on), the thread's
+/// pixel, the bvh walks and the bounce body where the stage uses them, the stage.
 pub fn module_source(stage: Stage, shared_capacity: u32, precision: u32) -> String {
     module_source_for(stage, shared_capacity, false, precision)
 }
@@ -162,7 +177,11 @@ pub fn module_source_for(
 ) -> String {
     let work = if listed { LISTED } else { EVERY_PIXEL };
     let bvh = match stage {
-        Stage::IntersectBvh | Stage::ShadowsBvh => BVH,
+        Stage::IntersectBvh | Stage::ShadowsBvh | Stage::BounceFusedBvh => BVH,
+        _ => "",
+    };
+    let bounce = match stage {
+        Stage::Mega | Stage::BounceFused | Stage::BounceFusedBvh => BOUNCE,
         _ => "",
     };
     let sphere = if precision == strata_kernels::PRECISION_F64 {
@@ -171,7 +190,7 @@ pub fn module_source_for(
         SPHERE_F32
     };
     format!(
-        "const SHARED_CAPACITY: u32 = {shared_capacity}u;\n{TYPES}\n{MATH}\n{sphere}\n{work}\n{bvh}\n{}",
+        "const SHARED_CAPACITY: u32 = {shared_capacity}u;\n{TYPES}\n{MATH}\n{sphere}\n{work}\n{bvh}\n{bounce}\n{}",
         stage.source()
     )
 }
@@ -209,7 +228,16 @@ mod tests {
             Stage::of(registry::Stage::Shadows, Layout::Hybrid),
             Some(Stage::Shadows)
         );
-        assert_eq!(Stage::IntersectBvh.name(), "intersect_bvh");
-        assert_eq!(Stage::Lighting.name(), "lighting");
+        assert_eq!(
+            Stage::of(registry::Stage::FusedBounce, Layout::Bvh),
+            Some(Stage::BounceFusedBvh)
+        );
+        for m in Stage::ALL {
+            let file = match m.bvh() {
+                true => format!("{}_bvh", m.stage().name()),
+                false => m.stage().name().to_string(),
+            };
+            assert_eq!(m.name(), file, "{m:?}");
+        }
     }
 }

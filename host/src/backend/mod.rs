@@ -148,7 +148,7 @@ pub enum Pipeline {
     #[default]
     Split,
     /// One kernel per bounce doing all four (the hit and the shadow mask stay in
-    /// registers); still one layer per bounce, unwound by lerp. CPU and CUDA.
+    /// registers); still one layer per bounce, unwound by lerp. CPU, CUDA and wgpu.
     Fused,
     /// One kernel per frame: the camera and every bounce of a pixel, composited forward
     /// (implies `--accumulate forward`). The design the paper argues against, kept as a
@@ -312,13 +312,6 @@ pub enum BackendError {
     Unavailable(&'static str, String),
     #[error(transparent)]
     Cpu(#[from] cpu::CpuError),
-    #[error(
-        "--pipeline {pipeline} is not implemented on the {backend} backend (use --pipeline split)"
-    )]
-    NoPipeline {
-        pipeline: &'static str,
-        backend: &'static str,
-    },
     #[error(
         "--pipeline mega cannot use --accumulate stack: the megakernel composites every \
          bounce forward and keeps no layers (use --accumulate forward or auto)"
@@ -488,23 +481,15 @@ impl AnyBackend {
         ))
     }
 
-    /// Launches the bounces with `pipeline` from the next render on; a clear error where
-    /// this backend does not have it.
+    /// Launches the bounces with `pipeline` from the next render on (every backend has
+    /// every pipeline; kept fallible for a backend that would not).
     pub fn set_pipeline(&mut self, pipeline: Pipeline) -> Result<(), BackendError> {
         match self {
             AnyBackend::Cpu(b) => b.launch.pipeline = pipeline,
             #[cfg(feature = "cuda")]
             AnyBackend::Cuda(b) => b.launch.pipeline = pipeline,
             #[cfg(feature = "wgpu")]
-            AnyBackend::Wgpu(b) => {
-                if pipeline == Pipeline::Fused {
-                    return Err(BackendError::NoPipeline {
-                        pipeline: pipeline.name(),
-                        backend: "wgpu",
-                    });
-                }
-                b.launch.pipeline = pipeline
-            }
+            AnyBackend::Wgpu(b) => b.launch.pipeline = pipeline,
         }
         Ok(())
     }
