@@ -10,6 +10,7 @@
 
 use std::time::{Duration, Instant};
 
+use strata_kernels::registry;
 use strata_kernels::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere, Texel};
 
 use crate::device::{AdapterChoice, Gpu};
@@ -20,24 +21,31 @@ use crate::timing::Timer;
 
 /// How intersect holds the sphere list (the paper's three layouts), or the bvh layout
 /// (intersect and shadows through the host's hierarchy: [`Engine::begin_bvh`]).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Layout {
-    #[default]
-    Naive,
-    Incremental,
-    Hybrid,
-    Bvh,
+pub use strata_kernels::registry::Layout;
+
+/// The module and entry point of the registry's intersect or shadows on `layout`: its
+/// file ([`Stage::of`]) and the name of its CUDA kernel over every pixel
+/// (`intersect_hybrid`, `shadows_bvh`, ...).
+fn on_layout(stage: registry::Stage, layout: Layout) -> (Stage, &'static str) {
+    let module = Stage::of(stage, layout).expect("intersect and shadows have WGSL files");
+    let kernel = registry::kernel(stage, registry::Variant::of(layout));
+    (
+        module,
+        kernel.expect("in the registry on every layout").name,
+    )
 }
 
-impl Layout {
-    fn entry_point(self) -> &'static str {
-        match self {
-            Layout::Naive => "intersect_naive",
-            Layout::Incremental => "intersect_incremental",
-            Layout::Hybrid => "intersect_hybrid",
-            Layout::Bvh => "intersect_bvh",
-        }
-    }
+/// The fused stage's file ([`Stage::of`]) and entry point (bounce_fused.wgsl has one
+/// entry per layout of the sphere list; CUDA's one kernel serves them all).
+fn fused_stage(layout: Layout) -> (Stage, &'static str) {
+    let module = Stage::of(registry::Stage::FusedBounce, layout).expect("a WGSL file");
+    let entry = match layout {
+        Layout::Naive => "bounce_fused_naive",
+        Layout::Incremental => "bounce_fused_incremental",
+        Layout::Hybrid => "bounce_fused_hybrid",
+        Layout::Bvh => "bounce_fused_bvh",
+    };
+    (module, entry)
 }
 
 /// The bvh layout's arrays (built on the host; see kernels-ptx's BvhNode).
@@ -65,8 +73,8 @@ pub struct Options {
     pub adapter: AdapterChoice,
     /// Use timestamp queries where the adapter has them (else wall time).
     pub timestamps: bool,
-    /// Caps the tile size (tests of the tile split); when None, the environment variable
-    /// STRATA_WGPU_MAX_TILE_PIXELS does.
+    /// Caps the tile size (tests of the tile split; the host sets it from
+    /// STRATA_WGPU_MAX_TILE_PIXELS).
     pub max_tile_pixels: Option<u64>,
     pub memory_budget: u64,
     /// Caps the workgroup sphere cache below what the adapter allows (tests of the
@@ -105,6 +113,9 @@ struct Pipelines {
     accumulate: wgpu::ComputePipeline,
     /// Made on the first `--pipeline mega` frame (most engines never run it).
     mega: Option<wgpu::ComputePipeline>,
+    /// The fused stage of the engine's layout without and with the highlight term
+    /// (indexed by `specular`), each made on the first fused bounce that needs it.
+    fused: [Option<wgpu::ComputePipeline>; 2],
     quantize: wgpu::ComputePipeline,
 }
 
@@ -144,6 +155,8 @@ struct Listed {
     /// A later bounce's, over a work list.
     compact: wgpu::ComputePipeline,
     list_dispatch: wgpu::ComputePipeline,
+    /// As `Pipelines::fused`, over a work list.
+    fused: [Option<wgpu::ComputePipeline>; 2],
 }
 
 /// One bounce's work list: the count and the tile pixels (written by compact), the
@@ -159,6 +172,8 @@ pub struct WorkList {
     into: [wgpu::BindGroup; 2],
     /// Group 0 of list_dispatch for this list.
     dispatch: wgpu::BindGroup,
+    /// Group 1 of the listed fused stage, made with its first dispatch over this list.
+    fused: std::cell::OnceCell<wgpu::BindGroup>,
 }
 
 /// How many threads a dispatch has: `pixels` of them, or what a work list's indirect
@@ -298,6 +313,10 @@ pub struct Layer {
     accumulate: std::cell::RefCell<Option<(wgpu::Buffer, wgpu::BindGroup)>>,
     /// lerp's bind group for the listed pipeline, made once likewise.
     lerp_listed: std::cell::RefCell<Option<(wgpu::Buffer, wgpu::BindGroup)>>,
+    /// The fused stage's bind group writing this layer, over every pixel and over a work
+    /// list, made with its first fused bounce.
+    fused: std::cell::OnceCell<wgpu::BindGroup>,
+    fused_listed: std::cell::OnceCell<wgpu::BindGroup>,
 }
 
 /// Bytes per pixel of each tile buffer.
@@ -337,11 +356,7 @@ impl Engine {
         let precision = strata_kernels::PRECISION_F32;
         let pipelines = Pipelines::new(&gpu, options.layout, shared_capacity, precision)?;
         let timer = Timer::new(&gpu)?;
-        let max_tile_override = options.max_tile_pixels.or_else(|| {
-            std::env::var("STRATA_WGPU_MAX_TILE_PIXELS")
-                .ok()
-                .and_then(|v| v.parse().ok())
-        });
+        let max_tile_override = options.max_tile_pixels;
         let loop_budget = match (options.max_loop_iterations, loops::budget_of(&gpu.info)) {
             (Some(a), Some(b)) => Some(a.min(b)),
             (a, b) => a.or(b),
@@ -391,11 +406,15 @@ impl Engine {
     }
 
     pub fn describe(&self) -> String {
-        let layout = match self.layout {
-            Layout::Naive => "naive".to_string(),
-            Layout::Incremental => format!("incremental, batches of {}", self.shared_capacity),
-            Layout::Hybrid => format!("hybrid, prefix of {}", self.shared_capacity),
-            Layout::Bvh => "bvh".to_string(),
+        let name = self.layout.name();
+        let layout = match self.layout.shared_spheres() {
+            registry::SharedSpheres::None => name.to_string(),
+            registry::SharedSpheres::Batches => {
+                format!("{name}, batches of {}", self.shared_capacity)
+            }
+            registry::SharedSpheres::Prefix => {
+                format!("{name}, prefix of {}", self.shared_capacity)
+            }
         };
         let loops = match self.loop_budget {
             Some(n) => format!("; loops bounded at {n} per invocation"),
@@ -710,6 +729,8 @@ impl Engine {
             lerp_listed: Default::default(),
             quantize: Default::default(),
             accumulate: Default::default(),
+            fused: Default::default(),
+            fused_listed: Default::default(),
         })
     }
 
@@ -830,6 +851,7 @@ impl Engine {
                 ],
                 into: [into(&p.compact_all), into(&p.compact)],
                 dispatch,
+                fused: Default::default(),
                 entries,
                 args,
             });
@@ -903,9 +925,13 @@ impl Engine {
             Stage::Lighting => (p.lighting_for(f.specular), 2),
             Stage::Reflect => (&p.reflect, 3),
             Stage::Lerp => (&p.lerp, 4),
-            Stage::Camera | Stage::Quantize | Stage::Compact | Stage::Accumulate | Stage::Mega => {
-                unreachable!("{label} has no listed pipeline")
-            }
+            Stage::Camera
+            | Stage::Quantize
+            | Stage::Compact
+            | Stage::Accumulate
+            | Stage::Mega
+            | Stage::BounceFused
+            | Stage::BounceFusedBvh => unreachable!("{label} is not dispatched here"),
         };
         let pipeline = pipeline.clone();
         self.pass(
@@ -972,7 +998,11 @@ impl Engine {
             let p = &f.params;
             let iterations = loops::mega_iterations(p.num_spheres, p.num_lights, bounces);
             if iterations > budget as u64 {
-                return Err(WgpuError::MegaLoopBudget { iterations, budget });
+                return Err(WgpuError::PipelineLoopBudget {
+                    pipeline: "mega",
+                    iterations,
+                    budget,
+                });
             }
         }
         if self.pipelines.mega.is_none() {
@@ -1004,6 +1034,85 @@ impl Engine {
             &[&f.params_buf, &f.spheres, &f.lights, &image.texels, count],
         );
         self.dispatch("mega", Stage::Mega, &group, f.params.tile_pixels())
+    }
+
+    /// The fused pipeline's bounce (bounce_fused.wgsl, or bounce_fused_bvh.wgsl): the
+    /// closest hit, the shadow rays, the texel into `layer` and the next ray of the
+    /// active work in one dispatch, writing what intersect, shadows, lighting and reflect
+    /// write of the layer and the rays.
+    pub fn fused_bounce(&mut self, f: &Frame, layer: &Layer) -> Result<(), WgpuError> {
+        if let Some(budget) = self.loop_budget {
+            let p = &f.params;
+            let iterations =
+                loops::fused_iterations(self.layout, p.shared_spheres, p.num_spheres, p.num_lights);
+            if iterations > budget as u64 {
+                return Err(WgpuError::PipelineLoopBudget {
+                    pipeline: "fused",
+                    iterations,
+                    budget,
+                });
+            }
+        }
+        let (stage, entry) = fused_stage(self.layout);
+        let listed = f.active.is_some();
+        let slot = match listed {
+            false => &mut self.pipelines.fused[f.specular as usize],
+            true => {
+                let p = self.listed.as_mut().expect("open_lists made the pipelines");
+                &mut p.fused[f.specular as usize]
+            }
+        };
+        if slot.is_none() {
+            let constants: &[(&str, f64)] = match f.specular {
+                true => &[],
+                false => &[("SPECULAR", 0.0)],
+            };
+            *slot = Some(make_pipeline(
+                &self.gpu,
+                self.shared_capacity,
+                listed,
+                stage,
+                entry,
+                constants,
+                self.precision,
+            )?);
+        }
+        let pipeline = slot.clone().expect("made above");
+        let cell = match listed {
+            false => &layer.fused,
+            true => &layer.fused_listed,
+        };
+        let group = cell.get_or_init(|| {
+            let s = &f.sources;
+            let mut buffers = vec![&s.params, &s.spheres, &s.lights, &s.rays, &layer.texels];
+            if let Some(bvh) = &s.bvh {
+                buffers.extend(bvh);
+            }
+            bind(&self.gpu, &pipeline, "fused bounce", &buffers)
+        });
+        let Some(k) = f.active else {
+            let pixels = f.params.tile_pixels();
+            return self.pass("fused bounce", &pipeline, &[group], Size::Direct(pixels));
+        };
+        let list = &f.lists[k];
+        let work = list.fused.get_or_init(|| {
+            self.gpu
+                .device
+                .create_bind_group(&wgpu::BindGroupDescriptor {
+                    label: Some("work list"),
+                    layout: &pipeline.get_bind_group_layout(1),
+                    entries: &[wgpu::BindGroupEntry {
+                        binding: 0,
+                        resource: list.entries.as_entire_binding(),
+                    }],
+                })
+        });
+        self.pass(
+            "fused bounce",
+            &pipeline,
+            &[group, work],
+            Size::Indirect(&list.args),
+        )
     }
 
     pub fn clear(&mut self, _f: &Frame, image: &Layer) -> Result<(), WgpuError> {
@@ -1336,13 +1445,13 @@ impl Listed {
             make_pipeline(gpu, shared_capacity, listed, stage, entry, &[], precision)
         };
         Ok(Listed {
-            intersect: match layout {
-                Layout::Bvh => make(true, Stage::IntersectBvh, "intersect_bvh")?,
-                _ => make(true, Stage::Intersect, layout.entry_point())?,
+            intersect: {
+                let (module, entry) = on_layout(registry::Stage::Intersect, layout);
+                make(true, module, entry)?
             },
-            shadows: match layout {
-                Layout::Bvh => make(true, Stage::ShadowsBvh, "shadows_bvh")?,
-                _ => make(true, Stage::Shadows, "shadows")?,
+            shadows: {
+                let (module, entry) = on_layout(registry::Stage::Shadows, layout);
+                make(true, module, entry)?
             },
             lighting: make(true, Stage::Lighting, "lighting")?,
             lighting_nospec: make_pipeline(
@@ -1359,6 +1468,7 @@ impl Listed {
             compact_all: make(false, Stage::Compact, "compact")?,
             compact: make(true, Stage::Compact, "compact")?,
             list_dispatch: make(false, Stage::Compact, "list_dispatch")?,
+            fused: [None, None],
         })
     }
 }
@@ -1417,13 +1527,13 @@ impl Pipelines {
         let make = |stage: Stage, entry: &str| make_with(stage, entry, &[]);
         Ok(Pipelines {
             camera: make(Stage::Camera, "camera")?,
-            intersect: match layout {
-                Layout::Bvh => make(Stage::IntersectBvh, "intersect_bvh")?,
-                _ => make(Stage::Intersect, layout.entry_point())?,
+            intersect: {
+                let (module, entry) = on_layout(registry::Stage::Intersect, layout);
+                make(module, entry)?
             },
-            shadows: match layout {
-                Layout::Bvh => make(Stage::ShadowsBvh, "shadows_bvh")?,
-                _ => make(Stage::Shadows, "shadows")?,
+            shadows: {
+                let (module, entry) = on_layout(registry::Stage::Shadows, layout);
+                make(module, entry)?
             },
             lighting: make(Stage::Lighting, "lighting")?,
             lighting_nospec: make_with(Stage::Lighting, "lighting", &[("SPECULAR", 0.0)])?,
@@ -1431,6 +1541,7 @@ impl Pipelines {
             lerp: make(Stage::Lerp, "lerp")?,
             accumulate: make(Stage::Accumulate, "accumulate")?,
             mega: None,
+            fused: [None, None],
             quantize: make(Stage::Quantize, "quantize")?,
         })
     }
@@ -1455,6 +1566,9 @@ impl Pipelines {
             Stage::Mega => self.mega.as_ref().expect("made before its first dispatch"),
             Stage::Quantize => &self.quantize,
             Stage::Compact => unreachable!("compact's pipelines are the listed ones"),
+            Stage::BounceFused | Stage::BounceFusedBvh => {
+                unreachable!("the fused stage is dispatched by fused_bounce")
+            }
         }
     }
 }

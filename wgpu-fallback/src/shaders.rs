@@ -12,7 +12,10 @@ pub const SPHERE_F32: &str = include_str!("../shaders/sphere.wgsl");
 /// needs SHADER_F64).
 pub const SPHERE_F64: &str = include_str!("../shaders/sphere_f64.wgsl");
 
-/// A compute stage: its file and its entry points.
+use strata_kernels::registry::{self, Layout};
+
+/// A WGSL module: the file of a stage of the registry (`registry::Stage`, [`Stage::of`]),
+/// one per stage, and the bvh layout's own intersect and shadows (their own bindings).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Stage {
     Camera,
@@ -33,13 +36,21 @@ pub enum Stage {
     /// `--compact on`: the live rays into the next bounce's work list, and the indirect
     /// dispatch of a list.
     Compact,
+    /// The fused pipeline (`--pipeline fused`): a whole bounce per dispatch, one entry
+    /// point per sphere layout of the list.
+    BounceFused,
+    /// The same through the bvh layout's hierarchy.
+    BounceFusedBvh,
 }
 
-/// Helpers of the two bvh stages, prepended to their modules only.
+/// The bvh layout's walks, prepended to the modules of its stages only.
 pub const BVH: &str = include_str!("../shaders/bvh.wgsl");
+/// One bounce of one pixel (closest hit, shadow rays, the texel, the next ray), prepended
+/// to the fused stages' and the megakernel's modules only.
+pub const BOUNCE: &str = include_str!("../shaders/bounce.wgsl");
 
 impl Stage {
-    pub const ALL: [Stage; 12] = [
+    pub const ALL: [Stage; 14] = [
         Stage::Camera,
         Stage::Intersect,
         Stage::Shadows,
@@ -52,22 +63,58 @@ impl Stage {
         Stage::IntersectBvh,
         Stage::ShadowsBvh,
         Stage::Compact,
+        Stage::BounceFused,
+        Stage::BounceFusedBvh,
     ];
 
+    /// The registry's stage this module runs.
+    pub const fn stage(self) -> registry::Stage {
+        match self {
+            Stage::Camera => registry::Stage::Camera,
+            Stage::Intersect | Stage::IntersectBvh => registry::Stage::Intersect,
+            Stage::Shadows | Stage::ShadowsBvh => registry::Stage::Shadows,
+            Stage::Lighting => registry::Stage::Lighting,
+            Stage::Reflect => registry::Stage::Reflect,
+            Stage::Lerp => registry::Stage::Lerp,
+            Stage::Accumulate => registry::Stage::Accumulate,
+            Stage::Mega => registry::Stage::Mega,
+            Stage::Quantize => registry::Stage::Quantize,
+            Stage::Compact => registry::Stage::Compact,
+            Stage::BounceFused | Stage::BounceFusedBvh => registry::Stage::FusedBounce,
+        }
+    }
+
+    /// Whether this is the bvh layout's module of its stage.
+    pub const fn bvh(self) -> bool {
+        matches!(
+            self,
+            Stage::IntersectBvh | Stage::ShadowsBvh | Stage::BounceFusedBvh
+        )
+    }
+
+    /// The module of the registry's `stage` on `layout` (the bvh layout's own where it
+    /// has one); None for a stage with no WGSL file.
+    pub fn of(stage: registry::Stage, layout: Layout) -> Option<Stage> {
+        Stage::ALL
+            .into_iter()
+            .find(|m| m.stage() == stage && (m.bvh() == layout.hierarchy() || !m.has_bvh_twin()))
+    }
+
+    /// Whether the bvh layout has its own module of this one's stage.
+    fn has_bvh_twin(self) -> bool {
+        Stage::ALL
+            .into_iter()
+            .any(|m| m.bvh() && m.stage() == self.stage())
+    }
+
+    /// The file's name (without .wgsl): the stage's name, with `_bvh` for the bvh
+    /// layout's own modules.
     pub fn name(self) -> &'static str {
         match self {
-            Stage::Camera => "camera",
-            Stage::Intersect => "intersect",
-            Stage::Shadows => "shadows",
-            Stage::Lighting => "lighting",
-            Stage::Reflect => "reflect",
-            Stage::Lerp => "lerp",
-            Stage::Accumulate => "accumulate",
-            Stage::Mega => "mega",
-            Stage::Quantize => "quantize",
             Stage::IntersectBvh => "intersect_bvh",
             Stage::ShadowsBvh => "shadows_bvh",
-            Stage::Compact => "compact",
+            Stage::BounceFusedBvh => "bounce_fused_bvh",
+            s => s.stage().name(),
         }
     }
 
@@ -86,6 +133,8 @@ impl Stage {
             Stage::IntersectBvh => include_str!("../shaders/intersect_bvh.wgsl"),
             Stage::ShadowsBvh => include_str!("../shaders/shadows_bvh.wgsl"),
             Stage::Compact => include_str!("../shaders/compact.wgsl"),
+            Stage::BounceFused => include_str!("../shaders/bounce_fused.wgsl"),
+            Stage::BounceFusedBvh => include_str!("../shaders/bounce_fused_bvh.wgsl"),
         }
     }
 }
@@ -113,7 +162,8 @@ fn pixel_index(wg: vec3<u32>, groups: vec3<u32>, lid: u32) -> u32 {
 
 /// The complete module of `stage`: the workgroup array's capacity (a const, since WGSL
 /// sizes workgroup arrays at shader creation), types.wgsl, math.wgsl, the sphere test of
-/// `precision` (`Params::test_precision`: the one place it is switched on), the stage.
+/// `precision` (`Params::test_precision`: the one place it is switched on), the thread's
+/// pixel, the bvh walks and the bounce body where the stage uses them, the stage.
 pub fn module_source(stage: Stage, shared_capacity: u32, precision: u32) -> String {
     module_source_for(stage, shared_capacity, false, precision)
 }
@@ -127,7 +177,11 @@ pub fn module_source_for(
 ) -> String {
     let work = if listed { LISTED } else { EVERY_PIXEL };
     let bvh = match stage {
-        Stage::IntersectBvh | Stage::ShadowsBvh => BVH,
+        Stage::IntersectBvh | Stage::ShadowsBvh | Stage::BounceFusedBvh => BVH,
+        _ => "",
+    };
+    let bounce = match stage {
+        Stage::Mega | Stage::BounceFused | Stage::BounceFusedBvh => BOUNCE,
         _ => "",
     };
     let sphere = if precision == strata_kernels::PRECISION_F64 {
@@ -136,7 +190,54 @@ pub fn module_source_for(
         SPHERE_F32
     };
     format!(
-        "const SHARED_CAPACITY: u32 = {shared_capacity}u;\n{TYPES}\n{MATH}\n{sphere}\n{work}\n{bvh}\n{}",
+        "const SHARED_CAPACITY: u32 = {shared_capacity}u;\n{TYPES}\n{MATH}\n{sphere}\n{work}\n{bvh}\n{bounce}\n{}",
         stage.source()
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every module serves one stage of the registry on the layouts it maps from, and
+    /// every stage with a WGSL file is found on every layout.
+    #[test]
+    fn modules_map_from_the_registry() {
+        for m in Stage::ALL {
+            let layouts: Vec<_> = Layout::ALL
+                .into_iter()
+                .filter(|&l| Stage::of(m.stage(), l) == Some(m))
+                .collect();
+            assert!(!layouts.is_empty(), "{m:?} is no stage's module");
+            assert!(layouts
+                .iter()
+                .all(|l| l.hierarchy() == m.bvh() || !m.has_bvh_twin()));
+        }
+        for stage in registry::Stage::ALL {
+            let found: Vec<_> = Layout::ALL.map(|l| Stage::of(stage, l)).into();
+            assert!(
+                found.iter().all(Option::is_some) || found.iter().all(Option::is_none),
+                "{stage:?}: {found:?}"
+            );
+        }
+        assert_eq!(
+            Stage::of(registry::Stage::Intersect, Layout::Bvh),
+            Some(Stage::IntersectBvh)
+        );
+        assert_eq!(
+            Stage::of(registry::Stage::Shadows, Layout::Hybrid),
+            Some(Stage::Shadows)
+        );
+        assert_eq!(
+            Stage::of(registry::Stage::FusedBounce, Layout::Bvh),
+            Some(Stage::BounceFusedBvh)
+        );
+        for m in Stage::ALL {
+            let file = match m.bvh() {
+                true => format!("{}_bvh", m.stage().name()),
+                false => m.stage().name().to_string(),
+            };
+            assert_eq!(m.name(), file, "{m:?}");
+        }
+    }
 }
