@@ -2,7 +2,7 @@
 //! general kernels' image bit for bit, and the bounce cut-off stays within the bound it
 //! states, of the full render and of the f64 reference.
 
-use strata::backend::{AnyBackend, BackendKind, Pipeline};
+use strata::backend::{Accumulate, AnyBackend, BackendKind, Pipeline};
 use strata::image_io::Image;
 use strata::occluders::Occluders;
 use strata::plan::{Plan, DEFAULT_TOLERANCE};
@@ -175,11 +175,13 @@ fn own_sphere_case(backend: &mut AnyBackend) {
         let gpu = GpuScene::new(&s, s.max_bounces);
         let plan = Plan::of(&gpu);
         assert_eq!(plan.occluders, Occluders::Proved(proved), "{plan}");
-        let mut pipelines = vec![Pipeline::Split];
-        if backend.kind() != BackendKind::Wgpu {
-            pipelines.push(Pipeline::Fused);
-        }
-        for pipeline in pipelines {
+        for pipeline in Pipeline::ALL {
+            // The megakernel composites forward only.
+            let accumulate = match pipeline {
+                Pipeline::Mega => Accumulate::Forward,
+                _ => Accumulate::Stack,
+            };
+            backend.set_accumulate(accumulate);
             backend.set_pipeline(pipeline).unwrap();
             let own = backend.render(&with_specialise(gpu.clone(), true)).unwrap();
             let all = backend
@@ -192,6 +194,7 @@ fn own_sphere_case(backend: &mut AnyBackend) {
             );
         }
         backend.set_pipeline(Pipeline::Split).unwrap();
+        backend.set_accumulate(Accumulate::Stack);
     }
 }
 
@@ -206,13 +209,22 @@ fn flag_case(backend: &mut AnyBackend) {
     let gpu = with_specialise(GpuScene::new(&s, s.max_bounces), false);
     let mut forced = gpu.clone();
     forced.lights[2].occluders = strata_kernels::OCCLUDERS_OWN;
-    let honest = backend.render(&gpu).unwrap();
-    let skipped = backend.render(&forced).unwrap();
-    assert!(
-        bits(&honest) != bits(&skipped),
-        "{}: the forced flag changed nothing",
-        backend.describe()
-    );
+    for pipeline in Pipeline::ALL {
+        backend.set_pipeline(pipeline).unwrap();
+        backend.set_accumulate(match pipeline {
+            Pipeline::Mega => Accumulate::Forward,
+            _ => Accumulate::Stack,
+        });
+        let honest = backend.render(&gpu).unwrap();
+        let skipped = backend.render(&forced).unwrap();
+        assert!(
+            bits(&honest) != bits(&skipped),
+            "{}: {pipeline:?}: the forced flag changed nothing",
+            backend.describe()
+        );
+    }
+    backend.set_pipeline(Pipeline::Split).unwrap();
+    backend.set_accumulate(Accumulate::Stack);
 }
 
 backend_test!(the_occluder_flag_is_honoured, |backend| {

@@ -2,8 +2,9 @@
 // shadows.rs, lighting.rs and reflect.rs: written once for the fused stage
 // (bounce_fused.wgsl, bounce_fused_bvh.wgsl) and the megakernel (mega.wgsl), and
 // prepended to those modules only. Each of them declares `params`, `spheres` and
-// `lights`, and `occluded(o, target_point, hit)`: the sphere list's walk (list_occluded)
-// or the hierarchy's. Every function here is the split stage's arithmetic, in its order,
+// `lights`, and `occluded(o, light, hit)`: the sphere list's walk (list_occluded) or the
+// hierarchy's, each testing the hit's own sphere alone for a light the plan proved
+// blocked by no other (Light::occluders = OCCLUDERS_OWN). Every function here is the split stage's arithmetic, in its order,
 // so a fused bounce computes what intersect, shadows, lighting and reflect compute.
 
 // false leaves the highlight term out, as lighting.wgsl's SPECULAR (set where the engine
@@ -39,12 +40,16 @@ fn list_closest(ray: Ray) -> Hit {
 }
 
 // shadows.wgsl's occlusion test over the whole list, read from storage: the hit's own
-// sphere first where the target lies behind its tangent plane (shadows::likely_occluder).
-// The answer does not depend on the order.
-fn list_occluded(o: vec3<f32>, target_point: vec3<f32>, hit: Hit) -> bool {
-    let to = target_point - o;
+// sphere first where the light lies behind its tangent plane (shadows::likely_occluder),
+// or alone for a proved light (shadows::light_occluded_by). The answer does not depend on
+// the order.
+fn list_occluded(o: vec3<f32>, light: Light, hit: Hit) -> bool {
+    let to = light.position - o;
     let dist = sqrt(dot(to, to));
     let d = to * (1.0 / dist);
+    if light.occluders == OCCLUDERS_OWN {
+        return blocks_by(params.intersect, o, d, spheres[hit.sphere], dist);
+    }
     if dot(hit.normal, to) < 0.0
         && blocks_by(params.intersect, o, d, spheres[hit.sphere], dist) {
         return true;
@@ -70,7 +75,7 @@ fn shade(ray: Ray, hit: Hit) -> vec4<f32> {
     var local = s.color * params.ambient;
     for (var k = 0u; k < params.num_lights; k++) {
         let light = lights[k];
-        if occluded(origin, light.position, hit) {
+        if occluded(origin, light, hit) {
             continue;
         }
         let l = unit(light.position - hit.point);

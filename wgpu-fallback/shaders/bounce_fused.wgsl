@@ -24,8 +24,8 @@
 var<workgroup> cache: array<Sphere, SHARED_CAPACITY>;
 
 // bounce.wgsl's shadow rays walk the sphere list.
-fn occluded(o: vec3<f32>, target_point: vec3<f32>, hit: Hit) -> bool {
-    return list_occluded(o, target_point, hit);
+fn occluded(o: vec3<f32>, light: Light, hit: Hit) -> bool {
+    return list_occluded(o, light, hit);
 }
 
 // The ray of thread i, or a dead one for threads past the tile.

@@ -13,9 +13,13 @@
 @group(0) @binding(6) var<storage, read> leaf_spheres: array<BvhSphere>;
 @group(0) @binding(7) var<storage, read> ids: array<u32>;
 
-// bounce.wgsl's shadow rays walk the hierarchy (as shadows_bvh.wgsl, in its order).
-fn occluded(o: vec3<f32>, target_point: vec3<f32>, hit: Hit) -> bool {
-    return bvh_occluded(o, target_point);
+// bounce.wgsl's shadow rays walk the hierarchy (as shadows_bvh.wgsl, in its order), or
+// test the hit's own sphere alone for a proved light.
+fn occluded(o: vec3<f32>, light: Light, hit: Hit) -> bool {
+    if light.occluders == OCCLUDERS_OWN {
+        return bvh_own_blocks(o, light.position, hit.sphere);
+    }
+    return bvh_occluded(o, light.position);
 }
 
 @compute @workgroup_size(WG_SIZE)

@@ -14,8 +14,8 @@
 @group(0) @binding(4) var<storage, read> bounces: array<u32>;
 
 // bounce.wgsl's shadow rays walk the sphere list.
-fn occluded(o: vec3<f32>, target_point: vec3<f32>, hit: Hit) -> bool {
-    return list_occluded(o, target_point, hit);
+fn occluded(o: vec3<f32>, light: Light, hit: Hit) -> bool {
+    return list_occluded(o, light, hit);
 }
 
 @compute @workgroup_size(WG_SIZE)
