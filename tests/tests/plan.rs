@@ -2,7 +2,7 @@
 //! general kernels' image bit for bit, and the bounce cut-off stays within the bound it
 //! states, of the full render and of the f64 reference.
 
-use strata::backend::{Accumulate, AnyBackend, BackendKind, Pipeline};
+use strata::backend::{Accumulate, AnyBackend, Pipeline};
 use strata::image_io::Image;
 use strata::occluders::Occluders;
 use strata::plan::{Plan, DEFAULT_TOLERANCE};
