@@ -172,10 +172,16 @@ fn own_sphere_case(backend: &mut AnyBackend) {
         (spread(), vec![true, true, false]),
         (load("specular.toml"), vec![false, false, true]),
     ] {
-        let gpu = GpuScene::new(&s, s.max_bounces);
-        let plan = Plan::of(&gpu);
+        let robust = GpuScene::new(&s, s.max_bounces);
+        let plan = Plan::of(&robust);
         assert_eq!(plan.occluders, Occluders::Proved(proved), "{plan}");
-        for pipeline in Pipeline::ALL {
+        // The textbook roots round worst; the margin covers them too.
+        let mut textbook = robust.clone();
+        textbook.params.intersect = strata_kernels::INTERSECT_TEXTBOOK;
+        for (gpu, pipeline) in [robust, textbook]
+            .iter()
+            .flat_map(|g| Pipeline::ALL.map(|p| (g, p)))
+        {
             // The megakernel composites forward only.
             let accumulate = match pipeline {
                 Pipeline::Mega => Accumulate::Forward,
