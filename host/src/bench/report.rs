@@ -177,6 +177,58 @@ pub fn picks(rows: &[&Row]) -> String {
     out
 }
 
+/// strata against each peer of the same run: per GPU backend, its fastest layered row by
+/// median device time and its fastest by median wall time (of the rows whose image is
+/// right: 99% of pixels within 1/255), each as a ratio to the peer's (below 1: strata is
+/// faster).
+pub fn peer_table(rows: &[&Row]) -> String {
+    let peers: Vec<&Row> = rows.iter().copied().filter(|r| r.peer).collect();
+    let right = |r: &Row| r.error.is_some_and(|e| e.within_1_255 >= 0.99);
+    let fastest = |backend: &str, by: fn(&Row) -> Option<Summary>| {
+        rows.iter()
+            .copied()
+            .filter(|r| !r.peer && right(r))
+            .filter(|r| {
+                r.config_detail
+                    .as_ref()
+                    .is_some_and(|c| c.backend == backend)
+            })
+            .filter_map(|r| Some((r, by(r)?.median)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+    };
+    let mut out = String::new();
+    for peer in &peers {
+        for backend in ["cuda", "wgpu"] {
+            for (what, by) in [
+                (
+                    "device",
+                    (|r: &Row| r.device_ms) as fn(&Row) -> Option<Summary>,
+                ),
+                ("wall", |r: &Row| r.wall_ms),
+            ] {
+                let (Some((r, t)), Some(pt)) = (fastest(backend, by), by(peer).map(|s| s.median))
+                else {
+                    continue;
+                };
+                if out.is_empty() {
+                    let _ = writeln!(
+                        out,
+                        "| peer | strata's fastest | by | strata ms | peer ms | strata / peer |\n|---|---|---|---|---|---|"
+                    );
+                }
+                let _ = writeln!(
+                    out,
+                    "| {} | {} | {what} | {t:.3} | {pt:.3} | {:.2} |",
+                    peer.config,
+                    r.config,
+                    t / pt
+                );
+            }
+        }
+    }
+    out
+}
+
 /// A sweep's table: one line per point and configuration.
 pub fn sweep_table(rows: &[&Row]) -> String {
     let mut out = String::new();
@@ -363,6 +415,12 @@ pub fn markdown(rows: &[Row], plots: Option<&str>, machine_note: Option<&str>) -
             out.push('\n');
             out.push_str(&picks(&main));
             out.push_str(&img(&plot_stem(&scene, "error-time")));
+            let against = peer_table(&main);
+            if !against.is_empty() {
+                let _ = writeln!(out, "### {scene}: strata against the peers\n");
+                out.push_str(&against);
+                out.push('\n');
+            }
             let floor = floor_table(&main);
             if !floor.is_empty() {
                 let _ = writeln!(out, "### {scene}: the work of one frame\n");
@@ -396,6 +454,51 @@ mod tests {
     fn the_front_keeps_the_points_nothing_beats() {
         let pts = [(1.0, 5.0), (2.0, 1.0), (3.0, 3.0), (1.0, 5.0), (0.5, 9.0)];
         assert_eq!(pareto(&pts), [true, true, false, true, true]);
+    }
+
+    /// A row of `config` on `backend` (None: a peer) with median device and wall times.
+    fn timed(config: &str, backend: Option<&str>, device: f64, wall: f64, within: f64) -> Row {
+        let detail = backend.map_or("null".to_string(), |b| {
+            format!(
+                r#"{{"algo":"layered","backend":"{b}","layout":"naive","pipeline":"split","precision":"f32","bounces":3}}"#
+            )
+        });
+        let summary = |m: f64| format!(r#"{{"median":{m},"mean":{m},"min":{m},"max":{m},"n":1}}"#);
+        let text = format!(
+            r#"{{"scene":"s","scene_info":{{"width":1,"height":1,"spheres":1,"lights":1}},
+            "config":"{config}","config_detail":{detail},"peer":{},"renders":1,"warmup":0,
+            "device_ms":{},"wall_ms":{},"speedup":{{"wall":null,"device":null}},
+            "error":{{"rmse":1e-4,"max_abs":1e-2,"psnr":80.0,"within_1_255":{within},"flip_mean":null}},
+            "error_against":null,"machine":{{"card":null,"driver":null,"cores":1}},"sweep":null,
+            "note":null}}"#,
+            backend.is_none(),
+            summary(device),
+            summary(wall)
+        );
+        serde_json::from_str(&text).unwrap()
+    }
+
+    #[test]
+    fn strata_is_set_against_each_peer_by_its_fastest_right_rows() {
+        let rows = [
+            timed("cuda/a", Some("cuda"), 0.4, 0.8, 1.0),
+            timed("cuda/b", Some("cuda"), 0.5, 0.7, 1.0),
+            // Faster, but its image is wrong: never the one compared.
+            timed("cuda/wrong", Some("cuda"), 0.1, 0.1, 0.5),
+            timed("peer", None, 0.2, 0.35, 1.0),
+        ];
+        let refs: Vec<&Row> = rows.iter().collect();
+        let t = peer_table(&refs);
+        assert!(
+            t.contains("| peer | cuda/a | device | 0.400 | 0.200 | 2.00 |"),
+            "{t}"
+        );
+        assert!(
+            t.contains("| peer | cuda/b | wall | 0.700 | 0.350 | 2.00 |"),
+            "{t}"
+        );
+        assert!(!t.contains("wrong") && !t.contains("wgpu"), "{t}");
+        assert_eq!(peer_table(&refs[..3]), "", "no peer, no table");
     }
 
     #[test]
