@@ -275,3 +275,23 @@ fn layout_auto_in_bench_is_refused_and_render_lists_every_layout() {
         );
     }
 }
+
+/// `bench --pipeline auto` would name its rows "auto" while timing split or fused:
+/// refused, as the other autos are.
+#[test]
+fn pipeline_auto_in_bench_is_refused() {
+    let o = strata(&[
+        "bench",
+        SCENE,
+        "--backend",
+        "cpu",
+        "--pipeline",
+        "auto",
+        "--renders",
+        "1",
+    ]);
+    assert_refused(
+        &o,
+        "--pipeline auto means nothing to bench: name split, fused or mega",
+    );
+}

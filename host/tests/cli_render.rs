@@ -372,8 +372,10 @@ fn success_line_names_every_output() {
         "{err}"
     );
     assert!(line.contains("1 bounce,"), "{line}");
-    // Not a terminal: no progress bar, only the result line.
-    assert_eq!(err.lines().count(), 1, "{err}");
+    // Not a terminal: no progress bar, only the result line after what auto chose.
+    let chose = err.lines().next().unwrap();
+    assert!(chose.starts_with("strata: --pipeline auto: "), "{err}");
+    assert_eq!(err.lines().count(), 2, "{err}");
 }
 
 /// A scene that renders for many seconds with the single-threaded recursive reference.
@@ -581,6 +583,61 @@ fn precision_auto_is_said() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("plan precision      f32"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+/// The default `--pipeline auto` on a scene where it takes fused: said on stderr, and the
+/// image is split's bit for bit (the fused bounce runs the same stage functions on the CPU
+/// and the same WGSL on wgpu).
+#[test]
+fn the_default_pipeline_is_auto_and_renders_what_split_renders() {
+    let dir = tempfile::tempdir().unwrap();
+    for backend in ["cpu", "wgpu"] {
+        let (auto, split) = (dir.path().join("auto.pfm"), dir.path().join("split.pfm"));
+        let a = render("scenes/mirrors.toml", &auto, &["--backend", backend]);
+        let err = stderr(&a);
+        assert!(a.status.success(), "{backend} (lavapipe for wgpu): {err}");
+        assert!(
+            err.contains("strata: --pipeline auto: fused ("),
+            "{backend}: {err}"
+        );
+        let s = render(
+            "scenes/mirrors.toml",
+            &split,
+            &["--backend", backend, "--pipeline", "split"],
+        );
+        assert!(s.status.success(), "{}", stderr(&s));
+        assert!(!stderr(&s).contains("--pipeline auto"), "{}", stderr(&s));
+        assert!(
+            std::fs::read(&auto).unwrap() == std::fs::read(&split).unwrap(),
+            "{backend}: the auto (fused) image differs from split's"
+        );
+    }
+}
+
+/// With the bvh layout the CPU's auto keeps split (its fused bounce has no hierarchy
+/// walk), and `--plan` names the choice and why.
+#[test]
+fn auto_pipeline_keeps_split_for_the_cpu_bvh_and_the_plan_says_so() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("a.pfm");
+    let o = render(
+        "scenes/mirrors.toml",
+        &out,
+        &["--backend", "cpu", "--layout", "bvh", "--plan"],
+    );
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("strata: --pipeline auto: split (the bvh layout on cpu"),
+        "{err}"
+    );
+    assert!(err.contains("plan pipeline       split (auto: "), "{err}");
+    let o = render("scenes/mirrors.toml", &out, &["--backend", "cpu", "--plan"]);
+    assert!(
+        stderr(&o).contains("plan pipeline       fused (auto: "),
         "{}",
         stderr(&o)
     );

@@ -7,9 +7,11 @@ pub mod cpu;
 pub mod cuda;
 pub mod devices;
 pub mod memory;
+mod pipeline_choice;
 #[cfg(feature = "wgpu")]
 pub mod wgpu;
 
+pub use pipeline_choice::{choose_pipeline, PipelineChoice, FUSED_MAX_WORK};
 use strata_kernels::{Params, Texel};
 
 use crate::image_io::{Image, Image8};

@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use strata::backend::{
-    Accumulate, BackendKind, Compact, Layout, LayoutChoice, Pipeline, Precision,
+    Accumulate, BackendKind, Compact, Layout, LayoutChoice, Pipeline, PipelineChoice, Precision,
 };
 use strata::bench::config::{self, Algo, Config};
 use strata::bench::peer::{self, PeerSpec};
@@ -56,9 +56,10 @@ pub struct BenchArgs {
     /// Sphere layouts of the GPU rows (repeatable); default: all three.
     #[arg(long, value_enum)]
     pub layout: Vec<LayoutChoice>,
-    /// Pipelines of the layered rows (repeatable); default: split.
+    /// Pipelines of the layered rows (repeatable); default: split (auto is refused: a
+    /// row names what it times).
     #[arg(long, value_enum)]
-    pub pipeline: Vec<Pipeline>,
+    pub pipeline: Vec<PipelineChoice>,
     /// Accumulations of the layered rows (repeatable: stack, forward); default: stack.
     /// The mega pipeline's rows are always forward.
     #[arg(long, value_enum)]
@@ -166,6 +167,9 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
             "--layout auto means nothing to bench: name naive, incremental, hybrid or bvh"
         );
     }
+    if a.pipeline.contains(&PipelineChoice::Auto) {
+        anyhow::bail!("--pipeline auto means nothing to bench: name split, fused or mega");
+    }
     let algorithms = if a.algorithm.is_empty() {
         vec![Algorithm::Layered]
     } else {
@@ -223,7 +227,13 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                 let pipelines = if a.pipeline.is_empty() {
                     vec![Pipeline::Split]
                 } else {
-                    a.pipeline.clone()
+                    a.pipeline
+                        .iter()
+                        .filter_map(|p| match p {
+                            PipelineChoice::Given(p) => Some(*p),
+                            PipelineChoice::Auto => None,
+                        })
+                        .collect()
                 };
                 let precisions = if a.precision.is_empty() {
                     vec![Precision::F32]

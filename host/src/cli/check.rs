@@ -15,7 +15,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use strata::backend::{
-    Accumulate, AnyBackend, BackendKind, Layout, LayoutChoice, Pipeline, Precision,
+    Accumulate, AnyBackend, BackendKind, Layout, LayoutChoice, Pipeline, PipelineChoice, Precision,
 };
 use strata::conditioning::{self, Rule, Sensitivity};
 use strata::image_io::Image;
@@ -301,7 +301,21 @@ fn other_pipelines(
         differ == 0,
         "{name}: the 8-bit read-back differs from the quantised floats"
     );
-    fused_vs_split(b, gpu, name, split, row)
+    let fused = fused_vs_split(b, gpu, name, split, row)?;
+    say_auto_pipeline(b, gpu, name);
+    Ok(fused)
+}
+
+/// What `render --pipeline auto` takes on `b` (its layout) for `gpu`, whose rows are
+/// those above: the default is one of the pipelines `check` has just judged.
+fn say_auto_pipeline(b: &AnyBackend, gpu: &GpuScene, name: &str) {
+    let (p, why) = PipelineChoice::Auto.on(b, gpu.spheres.len(), gpu.lights.len());
+    println!(
+        "  {:<18} takes {} ({})",
+        format!("{name} auto"),
+        p.name(),
+        why.unwrap_or_default()
+    );
 }
 
 /// The fused pipeline's image on `b` (labelled `name` fused), with its row against the

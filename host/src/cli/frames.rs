@@ -195,7 +195,11 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
             }
             let open = |i: usize| {
                 let mut b = devices::open(a.backend, plan.layout, plan.ordinals[i])?;
-                b.set_pipeline(a.pipeline)?;
+                let chose =
+                    b.set_pipeline_for(a.pipeline, scene.spheres.len(), scene.lights.len())?;
+                if i == 0 {
+                    super::render::say_pipeline(chose);
+                }
                 b.set_compact(a.compact);
                 b.set_accumulate(how.accumulate);
                 Ok(b)
@@ -214,7 +218,11 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
             if let Some(chose) = chose {
                 eprintln!("strata: {chose}");
             }
-            b.set_pipeline(a.pipeline)?;
+            super::render::say_pipeline(b.set_pipeline_for(
+                a.pipeline,
+                scene.spheres.len(),
+                scene.lights.len(),
+            )?);
             b.set_compact(a.compact);
             b.set_accumulate(how.accumulate);
             frame_loop(&mut |gpu| {

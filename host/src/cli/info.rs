@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use glam::DVec3;
-use strata::backend::{choose_layout, BackendKind};
+use strata::backend::{choose_layout, choose_pipeline, BackendKind, LayoutChoice};
 use strata::plan::{Plan, DEFAULT_TOLERANCE};
 use strata::scene::stats::{
     light_bounds, primary_hits_in, sphere_bounds, spheres_containing, Aabb,
@@ -188,8 +188,8 @@ fn describe(name: &str, s: &Scene) -> String {
             rayon::current_num_threads()
         ),
     );
-    // The plan `strata render` makes by default (its --tolerance, split pipeline, auto
-    // layout per backend, since no backend is opened here).
+    // The plan `strata render` makes by default (its --tolerance), with the auto layout
+    // and pipeline per backend, since no backend is opened here.
     let mut plan = Plan::of(&gpu.clone().with_tolerance(DEFAULT_TOLERANCE));
     plan.layout = Some(
         [BackendKind::Cpu, BackendKind::Cuda, BackendKind::Wgpu]
@@ -200,6 +200,15 @@ fn describe(name: &str, s: &Scene) -> String {
             .join(", ")
             + " (auto)",
     );
+    // `--pipeline auto` with render's default layout.
+    plan.pipeline = [BackendKind::Cpu, BackendKind::Cuda, BackendKind::Wgpu]
+        .map(|k| {
+            let layout = LayoutChoice::default().resolve(k, s.spheres.len());
+            let (p, _) = choose_pipeline(k, layout, s.spheres.len(), s.lights.len());
+            format!("{} on {}", p.name(), strata::bench::config::backend_name(k))
+        })
+        .join(", ")
+        + " (auto)";
     out.push_str(&plan.to_string());
     out
 }

@@ -172,7 +172,9 @@ pub fn render_tile_of_frame(
         eprintln!("strata: {chose}");
     }
     let layout = layout.resolve(b.kind(), scene.spheres.len());
-    b.set_pipeline(a.pipeline)?;
+    let chose = b.set_pipeline_for(a.pipeline, scene.spheres.len(), scene.lights.len())?;
+    super::render::say_pipeline(chose);
+    let (pipeline, _) = a.pipeline.on(&b, scene.spheres.len(), scene.lights.len());
     b.set_accumulate(accumulate);
     // Compaction leaves every pixel as it is: tiles with and without it join.
     b.set_compact(a.compact);
@@ -230,7 +232,7 @@ pub fn render_tile_of_frame(
             backend: format!("{:?}", b.kind()).to_lowercase(),
             algorithm: "layered".into(),
             layout: layout.name().into(),
-            pipeline: a.pipeline.name().into(),
+            pipeline: pipeline.name().into(),
             intersect: a.intersect.name().into(),
             precision: precision.name().into(),
             bounces,

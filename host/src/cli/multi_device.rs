@@ -127,7 +127,10 @@ pub fn render_devices(a: &RenderArgs, list: &DeviceList) -> anyhow::Result<()> {
     };
     let open = |i: usize| {
         let mut b = devices::open(a.backend, plan.layout, plan.ordinals[i])?;
-        b.set_pipeline(a.pipeline)?;
+        let chose = b.set_pipeline_for(a.pipeline, scene.spheres.len(), scene.lights.len())?;
+        if i == 0 {
+            super::render::say_pipeline(chose);
+        }
         b.set_compact(a.compact);
         b.set_accumulate(how.accumulate);
         Ok(b)

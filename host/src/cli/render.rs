@@ -3,7 +3,7 @@ use std::time::Instant;
 
 use strata::backend::{
     choose_layout, Accumulate, AnyBackend, BackendKind, Compact, Intersect, LayoutChoice, Pipeline,
-    Precision,
+    PipelineChoice, Precision,
 };
 use strata::image_io::{Format, Outputs, Rendered};
 use strata::scene::{self, gpu::GpuScene, Scene, MAX_BOUNCES};
@@ -39,9 +39,10 @@ pub struct RenderArgs {
     #[arg(long, value_enum)]
     pub layout: Option<LayoutChoice>,
     /// How the stages of a bounce are launched (split: the paper's kernels; fused: one
-    /// kernel per bounce; mega: one kernel per frame, composited forward).
-    #[arg(long, value_enum, default_value_t = Pipeline::Split)]
-    pub pipeline: Pipeline,
+    /// kernel per bounce; mega: one kernel per frame, composited forward; auto, the
+    /// default: split or fused, the faster on the backend for the scene, said on stderr).
+    #[arg(long, value_enum, default_value_t = PipelineChoice::Auto)]
+    pub pipeline: PipelineChoice,
     /// How the bounces become the image (stack: the paper's layers, unwound by lerp;
     /// forward: composited as they come, memory that does not grow with the bounces;
     /// auto: forward where the stack would not fit whole, said on stderr). Default
@@ -180,7 +181,7 @@ pub fn scene_summary(scene: &Scene, bounces: u32) -> String {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Layered {
     pub layout: LayoutChoice,
-    pub pipeline: Pipeline,
+    pub pipeline: PipelineChoice,
     pub intersect: Intersect,
     pub precision: Precision,
     pub compact: Compact,
@@ -197,7 +198,7 @@ impl Default for Layered {
     fn default() -> Self {
         Layered {
             layout: LayoutChoice::default(),
-            pipeline: Pipeline::default(),
+            pipeline: PipelineChoice::default(),
             intersect: Intersect::default(),
             precision: Precision::default(),
             tolerance: 0.0,
@@ -231,7 +232,10 @@ pub fn plan_for(gpu: &GpuScene, b: &AnyBackend, how: &Layered) -> strata::plan::
         }
         LayoutChoice::Given(l) => l.name().to_string(),
     });
-    plan.pipeline = how.pipeline.name().into();
+    plan.pipeline = match how.pipeline.on(b, spheres, gpu.lights.len()) {
+        (p, Some(why)) => format!("{} (auto: {why})", p.name()),
+        (p, None) => p.name().to_string(),
+    };
     plan
 }
 
@@ -239,15 +243,17 @@ pub fn plan_for(gpu: &GpuScene, b: &AnyBackend, how: &Layered) -> strata::plan::
 /// `--pipeline mega --accumulate stack`, and `--compact on` with anything but the stack
 /// (forward accumulation traces every pixel at every bounce).
 pub fn accumulate_for(
-    pipeline: Pipeline,
+    pipeline: PipelineChoice,
     accumulate: Option<Accumulate>,
     compact: Compact,
 ) -> anyhow::Result<Accumulate> {
-    let a = accumulate.unwrap_or(match pipeline {
-        Pipeline::Mega => Accumulate::Forward,
-        _ => Accumulate::Stack,
+    let a = accumulate.unwrap_or(match pipeline.is_mega() {
+        true => Accumulate::Forward,
+        false => Accumulate::Stack,
     });
-    strata::backend::check_modes(pipeline, a)?;
+    if pipeline.is_mega() {
+        strata::backend::check_modes(Pipeline::Mega, a)?;
+    }
     if compact == Compact::On && a != Accumulate::Stack {
         anyhow::bail!(
             "--compact on applies to --accumulate stack only, not to --accumulate {} or \
@@ -256,6 +262,14 @@ pub fn accumulate_for(
         );
     }
     Ok(a)
+}
+
+/// Says on stderr what `--pipeline auto` chose and why
+/// ([`AnyBackend::set_pipeline_for`]'s answer).
+pub fn say_pipeline(chose: Option<String>) {
+    if let Some(chose) = chose {
+        eprintln!("strata: {chose}");
+    }
 }
 
 /// Says on stderr what `--accumulate auto` chose for the last render of `b`, and why,
@@ -326,7 +340,11 @@ pub fn render_progress(
             if let Some(chose) = chose {
                 eprintln!("strata: {chose}");
             }
-            b.set_pipeline(how.pipeline)?;
+            say_pipeline(b.set_pipeline_for(
+                how.pipeline,
+                scene.spheres.len(),
+                scene.lights.len(),
+            )?);
             b.set_accumulate(how.accumulate);
             b.set_compact(how.compact);
             let gpu = planned_scene(scene, bounces, &how);
