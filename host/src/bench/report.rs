@@ -229,6 +229,68 @@ pub fn peer_table(rows: &[&Row]) -> String {
     out
 }
 
+/// The fast-frames targets (docs/performance.md) read off paper51's rows of one run: the
+/// fastest right CUDA row's device time against the CUDA megakernel peer's (at most 0.5),
+/// the fastest 8-bit wall time of each GPU backend (at most 0.150 ms on CUDA, 0.500 ms
+/// on wgpu) and wgpu's fastest device time against CUDA's (at most 1.5). Empty where
+/// the rows lack what a target needs.
+pub fn targets(rows: &[&Row]) -> String {
+    let right = |r: &Row| r.error.is_some_and(|e| e.within_1_255 >= 0.99);
+    let best = |backend: &str, rgb8: bool, by: fn(&Row) -> Option<Summary>| {
+        rows.iter()
+            .copied()
+            .filter(|r| !r.peer && right(r))
+            .filter(|r| {
+                r.config_detail
+                    .as_ref()
+                    .is_some_and(|c| c.backend == backend && (!rgb8 || c.output == "rgb8"))
+            })
+            .filter_map(|r| Some((r, by(r)?.median)))
+            .min_by(|a, b| a.1.total_cmp(&b.1))
+    };
+    let device = |r: &Row| r.device_ms;
+    let wall = |r: &Row| r.wall_ms;
+    let peer = rows
+        .iter()
+        .find(|r| r.peer && r.config.starts_with("cuda-megakernel"))
+        .and_then(|r| r.device_ms)
+        .map(|s| s.median);
+    let mut lines = Vec::new();
+    let mut line = |what: &str, row: &Row, value: f64, unit: &str, target: f64| {
+        let verdict = if value <= target { "met" } else { "missed" };
+        lines.push(format!(
+            "| {what} | {} | {value:.3}{unit} | <= {target}{unit} | {verdict} |",
+            row.config
+        ));
+    };
+    if let (Some((r, t)), Some(p)) = (best("cuda", false, device), peer) {
+        line(
+            "CUDA device time / CUDA megakernel peer's",
+            r,
+            t / p,
+            "x",
+            0.5,
+        );
+    }
+    if let Some((r, t)) = best("cuda", true, wall) {
+        line("CUDA wall, 8-bit image", r, t, " ms", 0.150);
+    }
+    if let (Some((r, t)), Some((_, c))) = (best("wgpu", false, device), best("cuda", false, device))
+    {
+        line("wgpu device time / CUDA's", r, t / c, "x", 1.5);
+    }
+    if let Some((r, t)) = best("wgpu", true, wall) {
+        line("wgpu wall, 8-bit image", r, t, " ms", 0.500);
+    }
+    if lines.is_empty() {
+        return String::new();
+    }
+    format!(
+        "| target | fastest configuration | measured | target | |\n|---|---|---|---|---|\n{}\n\nWhat stands in the way of the missed ones: [performance.md](performance.md).\n",
+        lines.join("\n")
+    )
+}
+
 /// A sweep's table: one line per point and configuration.
 pub fn sweep_table(rows: &[&Row]) -> String {
     let mut out = String::new();
@@ -421,6 +483,16 @@ pub fn markdown(rows: &[Row], plots: Option<&str>, machine_note: Option<&str>) -
                 out.push_str(&against);
                 out.push('\n');
             }
+            let goals = if scene == "paper51" {
+                targets(&main)
+            } else {
+                String::new()
+            };
+            if !goals.is_empty() {
+                let _ = writeln!(out, "### {scene}: the fast-frames targets\n");
+                out.push_str(&goals);
+                out.push('\n');
+            }
             let floor = floor_table(&main);
             if !floor.is_empty() {
                 let _ = writeln!(out, "### {scene}: the work of one frame\n");
@@ -499,6 +571,34 @@ mod tests {
         );
         assert!(!t.contains("wrong") && !t.contains("wgpu"), "{t}");
         assert_eq!(peer_table(&refs[..3]), "", "no peer, no table");
+    }
+
+    #[test]
+    fn the_targets_are_judged_from_the_rows() {
+        let rows = [
+            timed("cuda/a", Some("cuda"), 0.09, 0.8, 1.0),
+            timed("wgpu/a", Some("wgpu"), 0.2, 0.4, 1.0),
+            timed("cuda-megakernel/b3", None, 0.2, 0.35, 1.0),
+        ];
+        let refs: Vec<&Row> = rows.iter().collect();
+        let t = targets(&refs);
+        assert!(
+            t.contains(
+                "| CUDA device time / CUDA megakernel peer's | cuda/a | 0.450x | <= 0.5x | met |"
+            ),
+            "{t}"
+        );
+        assert!(
+            t.contains("| wgpu device time / CUDA's | wgpu/a | 2.222x | <= 1.5x | missed |"),
+            "{t}"
+        );
+        // No 8-bit rows: no wall targets.
+        assert!(!t.contains("wall"), "{t}");
+        assert_eq!(
+            targets(&refs[..1]),
+            "",
+            "no peer, no wgpu: nothing to judge"
+        );
     }
 
     #[test]
