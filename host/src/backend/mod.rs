@@ -99,16 +99,17 @@ impl clap::ValueEnum for LayoutChoice {
 /// between 10 (naive faster) and 51 spheres (bvh faster) on SPD's sphereflake and
 /// paper51, see docs/bvh.md.
 pub const CPU_BVH_MIN_SPHERES: usize = 32;
-/// The same for CUDA: measured on the H100 between 128 spheres (hybrid faster) and 256
-/// (bvh faster) in the sphere sweep of docs/benchmarks.md.
-pub const CUDA_BVH_MIN_SPHERES: usize = 256;
-/// The same for wgpu: measured on lavapipe (even with naive at 51 spheres, bvh faster at
-/// 91), not yet on a GPU adapter; docs/bvh.md.
-pub const WGPU_BVH_MIN_SPHERES: usize = 64;
+/// The same for CUDA: measured on the H100 between 64 spheres (hybrid faster) and 128
+/// (bvh faster) in the sphere sweep of docs/benchmarks.md (docs/bench/sweep-spheres.json).
+pub const CUDA_BVH_MIN_SPHERES: usize = 128;
+/// The same for wgpu: measured on the H100's Vulkan between 64 spheres (naive faster) and
+/// 128 (bvh faster) in the same sweep. On lavapipe bvh is already faster at 91 spheres;
+/// a GPU adapter is what the threshold serves.
+pub const WGPU_BVH_MIN_SPHERES: usize = 128;
 
 /// The layout `--layout auto` takes for `spheres` spheres on `backend` (an opened
 /// backend's kind), and why. Below the bvh thresholds: on CUDA the hybrid layout
-/// (the fastest of the paper's three or within 2% of it from 8 to 256 spheres and at
+/// (the fastest of the paper's three or within 2% of it from 8 to 128 spheres and at
 /// paper51 on the H100, docs/benchmarks.md), elsewhere the naive one (on wgpu the
 /// shared-memory layouts are slower; the CPU has one sphere loop).
 pub fn choose_layout(backend: BackendKind, spheres: usize) -> (Layout, String) {
