@@ -132,6 +132,9 @@ pub struct Plan {
     pub layout: Option<String>,
     /// `--pipeline`.
     pub pipeline: String,
+    /// `--compact` (`choose_compact` under auto), and why; None where no backend was
+    /// chosen (`strata info` lists each backend's).
+    pub compact: Option<String>,
     /// The arithmetic of the stages (`--precision` where it exists).
     pub precision: String,
     /// How the layers are combined (the layer stack; `--accumulate` where it exists).
@@ -157,6 +160,7 @@ impl Plan {
             lights: scene.lights.len(),
             specular_spheres: scene.spheres.iter().filter(|s| s.specular > 0.0).count(),
             layout: None,
+            compact: None,
             pipeline: "split".into(),
             precision: match scene.params.test_precision {
                 strata_kernels::PRECISION_F64 => "f64 (sphere test)".into(),
@@ -320,6 +324,9 @@ impl fmt::Display for Plan {
         line("intersect", self.intersect.clone())?;
         line("precision", self.precision.clone())?;
         line("accumulate", self.accumulate.clone())?;
+        if let Some(compact) = &self.compact {
+            line("compact", compact.clone())?;
+        }
         Ok(())
     }
 }

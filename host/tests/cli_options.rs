@@ -216,6 +216,12 @@ fn compact_with_a_cpu_only_algorithm_is_refused_by_render_and_bench() {
 }
 
 #[test]
+fn compact_auto_in_bench_is_refused() {
+    let o = strata(&["bench", SCENE, "--compact", "auto", "--renders", "1"]);
+    assert_refused(&o, "--compact auto means nothing to bench: name off or on");
+}
+
+#[test]
 fn precision_with_a_cpu_only_algorithm_or_auto_in_bench_is_refused() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("x.png");

@@ -585,3 +585,58 @@ fn precision_auto_is_said() {
         stderr(&o)
     );
 }
+
+/// `--compact auto` is the default: on the CPU it picks on for matte (9 layers), the plan
+/// says so, and the image is the one of `--compact off`, bit for bit; named, it is said
+/// on stderr, and it picks off for paper51 (4 layers).
+#[test]
+fn compact_auto_is_the_default_said_and_exact() {
+    let dir = tempfile::tempdir().unwrap();
+    let auto = dir.path().join("auto.pfm");
+    let off = dir.path().join("off.pfm");
+    let o = render("scenes/matte.toml", &auto, &["--backend", "cpu", "--plan"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("plan compact        on (auto: 9 layers >= 9 on the CPU)"),
+        "{err}"
+    );
+    let o = render(
+        "scenes/matte.toml",
+        &off,
+        &["--backend", "cpu", "--compact", "off"],
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("--compact auto"), "{}", stderr(&o));
+    assert_eq!(std::fs::read(&auto).unwrap(), std::fs::read(&off).unwrap());
+    let o = render("scenes/matte.toml", &auto, &["--backend", "cpu", "--compact", "auto"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("strata: --compact auto: on (9 layers >= 9 on the CPU)"),
+        "{}",
+        stderr(&o)
+    );
+    let args = ["--backend", "cpu", "--compact", "auto"];
+    let o = render("scenes/paper51.toml", &auto, &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("strata: --compact auto: off (4 layers < 9 on the CPU)"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+/// On wgpu (lavapipe here) `--compact auto` is off, and says so.
+#[test]
+fn compact_auto_is_off_on_wgpu() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("w.png");
+    let args = ["--backend", "wgpu", "--compact", "auto"];
+    let o = render("scenes/mirrors.toml", &out, &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("strata: --compact auto: off (measured slower on wgpu)"),
+        "{}",
+        stderr(&o)
+    );
+}

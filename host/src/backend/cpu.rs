@@ -20,7 +20,7 @@ use strata_kernels::{
 };
 
 use super::memory::{self, Available};
-use super::Backend;
+use super::{Backend, BackendKind};
 use crate::bvh::Bvh;
 use crate::plan::Features;
 use crate::scene::gpu::GpuScene;
@@ -187,6 +187,7 @@ impl Backend for CpuBackend {
     type Frame = CpuFrame;
     type Layer = Vec<Texel>;
     type Error = CpuError;
+    const KIND: BackendKind = BackendKind::Cpu;
 
     fn describe(&self) -> String {
         format!(

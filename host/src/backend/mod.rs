@@ -204,6 +204,9 @@ pub enum Compact {
     Off,
     /// Bounces after the first run over the work list of the live rays.
     On,
+    /// On or off by the backend, the tile and the layers ([`choose_compact`]), resolved
+    /// when the session opens; the command says which.
+    Auto,
 }
 
 impl Compact {
@@ -212,7 +215,48 @@ impl Compact {
         match self {
             Compact::Off => "off",
             Compact::On => "on",
+            Compact::Auto => "auto",
         }
+    }
+}
+
+/// `--compact auto` on CUDA: on from this many pixels in a tile. Measured on the H100
+/// (docs/bench/compact-*.json, device time, every paper layout): at 512x512 (2^18
+/// pixels) compaction was faster on paper51, matte and sparse, at mirrors' 160x120
+/// slower; between the two nothing is measured, so the threshold is the smallest size
+/// measured faster.
+pub const CUDA_COMPACT_MIN_TILE_PIXELS: u64 = 1 << 18;
+/// `--compact auto` on the CPU: on from this many traced layers. Measured with 16
+/// threads (docs/bench/compact-*.json, wall time): faster on matte, sparse and mirrors
+/// (9 layers each, whether most rays die or few), slower on paper51 (4 layers), at
+/// 512x512 and 160x120 alike; the fraction of matte spheres separates none of them
+/// (sparse and mirrors have none). Between 4 and 9 layers nothing is measured, so the
+/// threshold is the smallest count measured faster.
+pub const CPU_COMPACT_MIN_LAYERS: u32 = 9;
+
+/// What `--compact auto` takes on `backend` for a tile of `tile_pixels` pixels tracing
+/// `layers` layers on the stack, and why. wgpu: off (compaction measured slower on every
+/// scene on the H100's Vulkan driver, docs/bench/compact-*.json).
+pub fn choose_compact(backend: BackendKind, tile_pixels: u64, layers: u32) -> (Compact, String) {
+    match backend {
+        BackendKind::Cuda if tile_pixels >= CUDA_COMPACT_MIN_TILE_PIXELS => (
+            Compact::On,
+            format!("a tile of {tile_pixels} pixels >= {CUDA_COMPACT_MIN_TILE_PIXELS} on CUDA"),
+        ),
+        BackendKind::Cuda => (
+            Compact::Off,
+            format!("a tile of {tile_pixels} pixels < {CUDA_COMPACT_MIN_TILE_PIXELS} on CUDA"),
+        ),
+        BackendKind::Cpu if layers >= CPU_COMPACT_MIN_LAYERS => (
+            Compact::On,
+            format!("{layers} layers >= {CPU_COMPACT_MIN_LAYERS} on the CPU"),
+        ),
+        BackendKind::Cpu => (
+            Compact::Off,
+            format!("{layers} layers < {CPU_COMPACT_MIN_LAYERS} on the CPU"),
+        ),
+        BackendKind::Wgpu => (Compact::Off, "measured slower on wgpu".to_string()),
+        BackendKind::Auto => (Compact::Off, "no backend opened".to_string()),
     }
 }
 
@@ -522,6 +566,37 @@ impl AnyBackend {
         }
     }
 
+    /// Whether the last render traced only the live rays (never `auto`), and why where
+    /// `auto` chose it; None before any render.
+    pub fn compact_chosen(&self) -> Option<(Compact, Option<String>)> {
+        fn of<B: Backend>(b: &Served<B>) -> Option<(Compact, Option<String>)> {
+            b.session()
+                .map(|s| (s.compact(), s.compact_reason().map(str::to_string)))
+        }
+        match self {
+            AnyBackend::Cpu(b) => of(b),
+            #[cfg(feature = "cuda")]
+            AnyBackend::Cuda(b) => of(b),
+            #[cfg(feature = "wgpu")]
+            AnyBackend::Wgpu(b) => of(b),
+        }
+    }
+
+    /// What a render of `scene` would take for `--compact` (never `auto`), and why where
+    /// `auto` chooses it, by the rule the session follows when it opens (for the plan).
+    pub fn compact_for(&self, scene: &GpuScene) -> (Compact, Option<String>) {
+        fn of<B: Backend>(b: &Served<B>, scene: &GpuScene) -> (Compact, Option<String>) {
+            crate::layered::resolve(&b.backend, scene, b.launch).compact
+        }
+        match self {
+            AnyBackend::Cpu(b) => of(b, scene),
+            #[cfg(feature = "cuda")]
+            AnyBackend::Cuda(b) => of(b, scene),
+            #[cfg(feature = "wgpu")]
+            AnyBackend::Wgpu(b) => of(b, scene),
+        }
+    }
+
     /// Bytes the kept session allocated (frame and layers), where the backend counts
     /// them (the CPU and CUDA backends do).
     pub fn session_bytes(&self) -> Option<u64> {
@@ -702,6 +777,8 @@ pub trait Backend {
     type Frame;
     type Layer;
     type Error: std::error::Error + Send + Sync + 'static;
+    /// Which backend this is (the auto rules differ by backend).
+    const KIND: BackendKind;
 
     /// A short description of the device, for logs and `strata check`.
     fn describe(&self) -> String;

@@ -7,7 +7,7 @@ use std::time::Duration;
 use strata_kernels::{Params, Texel};
 use strata_wgpu::{Engine, Frame, Layer, Options, WgpuError};
 
-use super::{Backend, Layout};
+use super::{Backend, BackendKind, Layout};
 use crate::scene::gpu::GpuScene;
 
 pub struct WgpuBackend {
@@ -57,6 +57,7 @@ impl Backend for WgpuBackend {
     type Frame = Frame;
     type Layer = Layer;
     type Error = WgpuError;
+    const KIND: BackendKind = BackendKind::Wgpu;
 
     fn describe(&self) -> String {
         self.engine.describe()

@@ -155,6 +155,9 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
     if a.accumulate.contains(&Accumulate::Auto) {
         anyhow::bail!("--accumulate auto means nothing to bench: name stack or forward");
     }
+    if a.compact.contains(&Compact::Auto) {
+        anyhow::bail!("--compact auto means nothing to bench: name off or on");
+    }
     if a.precision.contains(&Precision::Auto) {
         anyhow::bail!("--precision auto means nothing to bench: name f32 or f64");
     }

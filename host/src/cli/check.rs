@@ -15,7 +15,7 @@ use std::time::Instant;
 
 use anyhow::Context;
 use strata::backend::{
-    Accumulate, AnyBackend, BackendKind, Layout, LayoutChoice, Pipeline, Precision,
+    Accumulate, AnyBackend, BackendKind, Compact, Layout, LayoutChoice, Pipeline, Precision,
 };
 use strata::conditioning::{self, Rule, Sensitivity};
 use strata::image_io::Image;
@@ -47,6 +47,10 @@ pub struct CheckArgs {
     /// accumulation and the megakernel are checked beside them on the naive layout.
     #[arg(long, value_enum, default_value_t = Accumulate::Stack)]
     pub accumulate: Accumulate,
+    /// Whether every backend's rows trace only the live rays (auto, the default: as
+    /// `render --compact auto` chooses per backend; the image is the same bit for bit).
+    #[arg(long, value_enum, default_value_t = Compact::Auto)]
+    pub compact: Compact,
     /// The sphere test's arithmetic on every backend (auto: f64 where `strata info`'s
     /// rule says the scene needs it).
     #[arg(long, value_enum, default_value_t = Precision::F32)]
@@ -173,9 +177,11 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     };
 
     let acc = a.accumulate;
+    super::render::accumulate_for(Pipeline::Split, Some(acc), a.compact)?;
     let tree = if layouts.contains(&Layout::Bvh) {
         let mut cpu_bvh = AnyBackend::open(BackendKind::Cpu, Layout::Bvh)?;
         cpu_bvh.set_accumulate(acc);
+        cpu_bvh.set_compact(a.compact);
         let tree = timed(&mut cpu_bvh, &gpu, "cpu bvh")?;
         row("cpu bvh", &tree, &reference, "reference")?;
         Some(tree)
@@ -188,6 +194,7 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     if sphere_loop && scene.spheres.len() <= CPU_SPHERE_LOOP_MAX {
         let mut cpu = AnyBackend::open(BackendKind::Cpu, Layout::Naive)?;
         cpu.set_accumulate(acc);
+        cpu.set_compact(a.compact);
         let image = timed(&mut cpu, &gpu, "cpu")?;
         row("cpu layered", &image, &reference, "reference")?;
         if let Some(tree) = &tree {
@@ -217,6 +224,7 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
             match AnyBackend::open(kind, layout) {
                 Ok(mut b) => {
                     b.set_accumulate(acc);
+                    b.set_compact(a.compact);
                     let image = timed(&mut b, &gpu, &label)?;
                     row(&label, &image, &reference, "reference")?;
                     if layout == Layout::Naive {

@@ -119,11 +119,12 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
         intersect: a.intersect,
         tolerance: a.tolerance(),
         specialise: a.specialised(),
-        compact: a.compact,
+        compact: a.compact(),
         precision: a.precision,
         print_plan: false,
-        accumulate: super::render::accumulate_for(a.pipeline, a.accumulate, a.compact)?,
+        accumulate: super::render::accumulate_for(a.pipeline, a.accumulate, a.compact())?,
         say_memory: false,
+        say_compact: false,
     };
     let output = Pattern::parse("-o", &a.output)?;
     // Refuses a bad extension before any render.
@@ -196,7 +197,7 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
             let open = |i: usize| {
                 let mut b = devices::open(a.backend, plan.layout, plan.ordinals[i])?;
                 b.set_pipeline(a.pipeline)?;
-                b.set_compact(a.compact);
+                b.set_compact(a.compact());
                 b.set_accumulate(how.accumulate);
                 Ok(b)
             };
@@ -215,7 +216,7 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
                 eprintln!("strata: {chose}");
             }
             b.set_pipeline(a.pipeline)?;
-            b.set_compact(a.compact);
+            b.set_compact(a.compact());
             b.set_accumulate(how.accumulate);
             frame_loop(&mut |gpu| {
                 Ok(if png_only {

@@ -3,7 +3,7 @@
 use std::path::PathBuf;
 
 use glam::DVec3;
-use strata::backend::{choose_layout, BackendKind};
+use strata::backend::{choose_compact, choose_layout, BackendKind};
 use strata::plan::{Plan, DEFAULT_TOLERANCE};
 use strata::scene::stats::{
     light_bounds, primary_hits_in, sphere_bounds, spheres_containing, Aabb,
@@ -196,6 +196,19 @@ fn describe(name: &str, s: &Scene) -> String {
             .map(|k| {
                 let (l, _) = choose_layout(k, s.spheres.len());
                 format!("{} on {}", l.name(), strata::bench::config::backend_name(k))
+            })
+            .join(", ")
+            + " (auto)",
+    );
+    // --compact auto per backend, for the image as one tile (a device that must split
+    // it compacts by its tile, which `render --plan` shows).
+    let pixels = s.width as u64 * s.height as u64;
+    let layers = plan.cut.layers;
+    plan.compact = Some(
+        [BackendKind::Cpu, BackendKind::Cuda, BackendKind::Wgpu]
+            .map(|k| {
+                let (c, why) = choose_compact(k, pixels, layers);
+                format!("{} on {} ({why})", c.name(), strata::bench::config::backend_name(k))
             })
             .join(", ")
             + " (auto)",

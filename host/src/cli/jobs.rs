@@ -141,7 +141,7 @@ pub fn render_tile_of_frame(
         );
     }
     super::options::check(a.algorithm, a.backend, a.layout.as_slice())?;
-    let accumulate = super::render::accumulate_for(a.pipeline, a.accumulate, a.compact)?;
+    let accumulate = super::render::accumulate_for(a.pipeline, a.accumulate, a.compact())?;
     let scene_bytes =
         std::fs::read(&a.scene).with_context(|| format!("cannot read {}", a.scene.display()))?;
     let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
@@ -175,7 +175,7 @@ pub fn render_tile_of_frame(
     b.set_pipeline(a.pipeline)?;
     b.set_accumulate(accumulate);
     // Compaction leaves every pixel as it is: tiles with and without it join.
-    b.set_compact(a.compact);
+    b.set_compact(a.compact());
     let precision = a.precision.resolve(&scene, bounces);
     let how = super::render::Layered {
         layout: layout.into(),
@@ -187,7 +187,8 @@ pub fn render_tile_of_frame(
         print_plan: a.plan,
         accumulate,
         say_memory: a.accumulate.is_some(),
-        compact: a.compact,
+        say_compact: false,
+        compact: a.compact(),
     };
     let gpu = super::render::planned_scene(&scene, bounces, &how);
     if a.plan {

@@ -103,11 +103,12 @@ pub fn render_devices(a: &RenderArgs, list: &DeviceList) -> anyhow::Result<()> {
         intersect: a.intersect,
         tolerance: a.tolerance(),
         specialise: a.specialised(),
-        compact: a.compact,
+        compact: a.compact(),
         precision: a.precision,
         print_plan: false,
-        accumulate: super::render::accumulate_for(a.pipeline, a.accumulate, a.compact)?,
+        accumulate: super::render::accumulate_for(a.pipeline, a.accumulate, a.compact())?,
         say_memory: false,
+        say_compact: false,
     };
     let gpu = super::render::planned_scene(&scene, bounces, &how);
     let rgb8 = a.float_out.is_none() && Format::from_extension(&a.output)? == Format::Png;
@@ -128,7 +129,7 @@ pub fn render_devices(a: &RenderArgs, list: &DeviceList) -> anyhow::Result<()> {
     let open = |i: usize| {
         let mut b = devices::open(a.backend, plan.layout, plan.ordinals[i])?;
         b.set_pipeline(a.pipeline)?;
-        b.set_compact(a.compact);
+        b.set_compact(a.compact());
         b.set_accumulate(how.accumulate);
         Ok(b)
     };

@@ -58,9 +58,11 @@ pub struct RenderArgs {
     pub precision: Precision,
     /// Trace only the live rays (on: after each bounce the rays that missed or met a
     /// matte sphere leave a work list kept on the device; the image is the same bit for
-    /// bit).
-    #[arg(long, value_enum, default_value_t = Compact::Off)]
-    pub compact: Compact,
+    /// bit). Default auto: on where it was measured faster (CUDA from 2^18 pixels a
+    /// tile, the CPU from 9 layers, never wgpu; docs/architecture.md), shown by --plan
+    /// and, named, said on stderr.
+    #[arg(long, value_enum)]
+    pub compact: Option<Compact>,
     /// Override the scene's max_bounces.
     #[arg(long, value_parser = bounces_parser())]
     pub bounces: Option<u32>,
@@ -101,6 +103,15 @@ pub struct RenderArgs {
 }
 
 impl RenderArgs {
+    /// `--compact`, or its default: auto for the layered algorithm, off for the others
+    /// (which refuse any other).
+    pub fn compact(&self) -> Compact {
+        self.compact.unwrap_or(match self.algorithm {
+            Algorithm::Layered => Compact::Auto,
+            _ => Compact::Off,
+        })
+    }
+
     /// `--tolerance`, or its default.
     pub fn tolerance(&self) -> f64 {
         self.tolerance.unwrap_or(strata::plan::DEFAULT_TOLERANCE)
@@ -191,6 +202,9 @@ pub struct Layered {
     pub accumulate: Accumulate,
     /// Say the session's bytes on stderr (when `--accumulate` was named).
     pub say_memory: bool,
+    /// Say what `--compact auto` chose on stderr (when it was named; the default's
+    /// choice is in the plan).
+    pub say_compact: bool,
 }
 
 impl Default for Layered {
@@ -205,6 +219,7 @@ impl Default for Layered {
             print_plan: false,
             accumulate: Accumulate::Stack,
             say_memory: false,
+            say_compact: false,
             compact: Compact::Off,
         }
     }
@@ -232,6 +247,10 @@ pub fn plan_for(gpu: &GpuScene, b: &AnyBackend, how: &Layered) -> strata::plan::
         LayoutChoice::Given(l) => l.name().to_string(),
     });
     plan.pipeline = how.pipeline.name().into();
+    plan.compact = Some(match b.compact_for(gpu) {
+        (c, Some(why)) => format!("{} (auto: {why})", c.name()),
+        (c, None) => c.name().to_string(),
+    });
     plan
 }
 
@@ -273,6 +292,13 @@ pub fn say_accumulate(b: &AnyBackend, memory: bool) {
                 chosen.name()
             );
         }
+    }
+}
+
+/// Says on stderr what `--compact auto` chose for the last render of `b`, and why.
+pub fn say_compact(b: &AnyBackend) {
+    if let Some((chosen, Some(why))) = b.compact_chosen() {
+        eprintln!("strata: --compact auto: {} ({why})", chosen.name());
     }
 }
 
@@ -341,6 +367,9 @@ pub fn render_progress(
                 Rendered::Float(b.render_progress(&gpu, progress)?.0)
             };
             say_accumulate(&b, how.say_memory);
+            if how.say_compact {
+                say_compact(&b);
+            }
             let chosen = match how.precision {
                 Precision::Auto => " (--precision auto)",
                 _ => "",
@@ -365,7 +394,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
         return super::jobs::render_tile(&a, tile);
     }
     super::options::check(a.algorithm, a.backend, a.layout.as_slice())?;
-    let accumulate = accumulate_for(a.pipeline, a.accumulate, a.compact)?;
+    let accumulate = accumulate_for(a.pipeline, a.accumulate, a.compact())?;
     if a.algorithm != Algorithm::Layered && a.accumulate.is_some() {
         anyhow::bail!("--accumulate applies to --algorithm layered only");
     }
@@ -410,8 +439,9 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
             intersect: a.intersect,
             accumulate,
             say_memory: a.accumulate.is_some(),
+            say_compact: a.compact.is_some(),
             precision: a.precision,
-            compact: a.compact,
+            compact: a.compact(),
             tolerance: a.tolerance(),
             specialise: a.specialised(),
             print_plan: a.plan,

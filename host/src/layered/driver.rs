@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use strata_kernels::Params;
 
-use crate::backend::{Accumulate, Backend, Compact, Pipeline};
+use crate::backend::{choose_compact, Accumulate, Backend, Compact, Pipeline};
 use crate::image_io::Image;
 use crate::plan::Features;
 use crate::scene::gpu::GpuScene;
@@ -142,19 +142,96 @@ impl Shape {
         }
     }
 
-    /// The work lists of `--compact on`: one per bounce after the first (the first runs
-    /// over every pixel).
-    fn lists(&self) -> usize {
-        match self.compact {
-            Compact::Off => 0,
-            Compact::On => self.layers.saturating_sub(1) as usize,
+    /// The work lists of compaction over `layers` layers: one per bounce after the
+    /// first (the first runs over every pixel).
+    fn lists(compact: Compact, layers: u32) -> usize {
+        match compact {
+            Compact::On => layers.saturating_sub(1) as usize,
+            Compact::Off | Compact::Auto => 0,
         }
     }
 
     /// What the tile plan sizes per pixel, in layers: the stack, and the work lists at a
     /// quarter of a layer each (a 4-byte pixel index against a 16-byte texel), rounded up.
-    fn planned_layers(&self) -> u32 {
-        self.layers + (self.lists() as u32).div_ceil(4)
+    fn planned_layers(&self, compact: Compact) -> u32 {
+        self.layers + (Shape::lists(compact, self.layers) as u32).div_ceil(4)
+    }
+}
+
+/// What a session opened for a scene takes for `--accumulate` and `--compact`, `auto`
+/// resolved, each with why where `auto` chose it.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Resolved {
+    pub accumulate: (Accumulate, Option<String>),
+    pub compact: (Compact, Option<String>),
+}
+
+/// The `auto`s of `launch` for `scene` on `backend`. `--pipeline mega` composites
+/// forward whatever is asked (the CLI refuses mega with stack before); `--accumulate
+/// auto` takes forward when the stack's tile plan would split the image, else the stack
+/// (the work lists of `--compact auto` are not counted: compaction never pushes the stack
+/// out). Forward accumulation traces every pixel at every bounce, so compaction applies
+/// to the stack only (the CLI refuses `on` with anything else; `auto` is off there).
+/// `--compact auto` follows [`choose_compact`] for the tile the stack and its work lists
+/// get, and stays off where the lists would split the image into more tiles than the
+/// stack alone (the measured gains are of whole tiles).
+pub fn resolve<B: Backend>(backend: &B, scene: &GpuScene, launch: Launch) -> Resolved {
+    let shape = Shape::of(scene, launch);
+    let total = shape.width as u64 * shape.height as u64;
+    let counted = match launch.compact {
+        Compact::On => Compact::On,
+        Compact::Off | Compact::Auto => Compact::Off,
+    };
+    let accumulate = match (launch.pipeline, launch.accumulate) {
+        (Pipeline::Mega, _) => (Accumulate::Forward, None),
+        (_, Accumulate::Auto) => {
+            let layers = shape.layers;
+            match backend.max_tile_pixels(scene, shape.planned_layers(counted)) {
+                Ok(tile) if tile >= total => (
+                    Accumulate::Stack,
+                    Some(format!("the stack of {layers} layers fits")),
+                ),
+                Ok(tile) => (
+                    Accumulate::Forward,
+                    Some(format!(
+                        "the stack of {layers} layers would split the image into tiles of {tile} pixels"
+                    )),
+                ),
+                Err(_) => (
+                    Accumulate::Forward,
+                    Some(format!("the stack of {layers} layers does not fit at all")),
+                ),
+            }
+        }
+        (_, a) => (a, None),
+    };
+    let compact = match launch.compact {
+        Compact::Auto if accumulate.0 == Accumulate::Forward => (
+            Compact::Off,
+            Some("forward accumulation traces every pixel".to_string()),
+        ),
+        Compact::Auto => {
+            let tile = |compact| {
+                backend
+                    .max_tile_pixels(scene, shape.planned_layers(compact))
+                    .map(|t| t.min(total))
+            };
+            match (tile(Compact::Off), tile(Compact::On)) {
+                (Ok(off), Ok(on)) if on >= off => {
+                    let (c, why) = choose_compact(B::KIND, on, shape.layers);
+                    (c, Some(why))
+                }
+                _ => (
+                    Compact::Off,
+                    Some("the work lists would split the image into more tiles".to_string()),
+                ),
+            }
+        }
+        c => (c, None),
+    };
+    Resolved {
+        accumulate,
+        compact,
     }
 }
 
@@ -172,6 +249,10 @@ pub struct Session<B: Backend> {
     accumulate: Accumulate,
     /// Why `auto` chose `accumulate`.
     reason: Option<String>,
+    /// Whether the bounces after the first trace the live rays only (`auto` resolved).
+    compact: Compact,
+    /// Why `auto` chose `compact`.
+    compact_reason: Option<String>,
     /// One layer per bounce (the stack); one scratch layer reused by every bounce
     /// (forward); none (mega).
     stack: Vec<B::Layer>,
@@ -183,52 +264,24 @@ impl<B: Backend> Session<B> {
     /// Plans the tiles, uploads `scene` and allocates the frame and the layer stack (or,
     /// composited forward, one scratch layer), for bounces launched as `launch` says.
     /// `--compact on` traces only the live rays after the first bounce (the frame then
-    /// holds one work list per later bounce). `--pipeline mega` composites forward
-    /// whatever is asked (the CLI refuses mega with stack before); `auto` takes forward
-    /// when the stack's tile plan would split the image, else the stack. Forward
-    /// accumulation traces every pixel at every bounce: compaction applies to the stack
-    /// only (the CLI refuses the two together).
+    /// holds one work list per later bounce). The `auto`s are resolved by [`resolve`].
     pub fn open(backend: &mut B, scene: &GpuScene, launch: Launch) -> Result<Self, B::Error> {
-        let Launch {
-            pipeline,
-            accumulate,
-            ..
-        } = launch;
         let shape = Shape::of(scene, launch);
         let total = shape.width as u64 * shape.height as u64;
-        let mut reason = None;
-        let chosen = match (pipeline, accumulate) {
-            (Pipeline::Mega, _) => Accumulate::Forward,
-            (_, Accumulate::Auto) => {
-                let stack = backend.max_tile_pixels(scene, shape.planned_layers());
-                match stack {
-                    Ok(tile) if tile >= total => {
-                        reason = Some(format!("the stack of {} layers fits", shape.layers));
-                        Accumulate::Stack
-                    }
-                    Ok(tile) => {
-                        reason = Some(format!(
-                            "the stack of {} layers would split the image into tiles of {tile} pixels",
-                            shape.layers
-                        ));
-                        Accumulate::Forward
-                    }
-                    Err(_) => {
-                        reason = Some(format!(
-                            "the stack of {} layers does not fit at all",
-                            shape.layers
-                        ));
-                        Accumulate::Forward
-                    }
-                }
-            }
-            (_, a) => a,
-        };
+        let Resolved {
+            accumulate: (chosen, reason),
+            compact: (compact, compact_reason),
+        } = resolve(backend, scene, launch);
+        let pipeline = launch.pipeline;
         // Forward keeps one scratch layer for every bounce; mega none.
         let (layers, planned, lists) = match (pipeline, chosen) {
             (Pipeline::Mega, _) => (0, 0, 0),
             (_, Accumulate::Forward) => (1, 1, 0),
-            _ => (shape.layers, shape.planned_layers(), shape.lists()),
+            _ => (
+                shape.layers,
+                shape.planned_layers(compact),
+                Shape::lists(compact, shape.layers),
+            ),
         };
         let tile_pixels = backend.max_tile_pixels(scene, planned)?.min(total);
         let mut frame = backend.begin(scene, tile_pixels)?;
@@ -247,6 +300,8 @@ impl<B: Backend> Session<B> {
             frame,
             accumulate: chosen,
             reason,
+            compact,
+            compact_reason,
             stack,
             image,
         })
@@ -266,6 +321,16 @@ impl<B: Backend> Session<B> {
     /// Why `--accumulate auto` chose [`Session::accumulate`]; None where it was asked.
     pub fn accumulate_reason(&self) -> Option<&str> {
         self.reason.as_deref()
+    }
+
+    /// Whether this session traces only the live rays: on or off.
+    pub fn compact(&self) -> Compact {
+        self.compact
+    }
+
+    /// Why `--compact auto` chose [`Session::compact`]; None where it was asked.
+    pub fn compact_reason(&self) -> Option<&str> {
+        self.compact_reason.as_deref()
     }
 
     /// The pixels of one tile (the whole image when it fits).
@@ -416,7 +481,7 @@ impl<B: Backend> Session<B> {
         }
         let frame = &mut self.frame;
         let layers = self.stack.len();
-        let compact = self.shape.lists() > 0;
+        let compact = self.compact == Compact::On && layers > 1;
         // The work of bounce b: every pixel for the first, else list b - 1.
         let work = |b: usize| (compact && b > 0).then(|| b - 1);
         backend.camera(frame)?;

@@ -2,4 +2,4 @@
 
 mod driver;
 
-pub use driver::{render, render_progress, tiles, HostTimes, Launch, Pixels, Session};
+pub use driver::{render, render_progress, resolve, tiles, HostTimes, Launch, Pixels, Resolved, Session};

@@ -30,7 +30,7 @@ use launch::{DeviceLimits, StageTimer};
 use memory::DeviceBuffer;
 pub use memory::MemoryPlan;
 
-use super::{Backend, Layout};
+use super::{Backend, BackendKind, Layout};
 use crate::plan::Features;
 use crate::scene::gpu::GpuScene;
 
@@ -390,6 +390,7 @@ impl Backend for CudaBackend {
     type Frame = CudaFrame;
     type Layer = CudaLayer;
     type Error = CudaError;
+    const KIND: BackendKind = BackendKind::Cuda;
 
     fn describe(&self) -> String {
         format!(
