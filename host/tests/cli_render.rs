@@ -609,7 +609,11 @@ fn compact_auto_is_the_default_said_and_exact() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(!stderr(&o).contains("--compact auto"), "{}", stderr(&o));
     assert_eq!(std::fs::read(&auto).unwrap(), std::fs::read(&off).unwrap());
-    let o = render("scenes/matte.toml", &auto, &["--backend", "cpu", "--compact", "auto"]);
+    let o = render(
+        "scenes/matte.toml",
+        &auto,
+        &["--backend", "cpu", "--compact", "auto"],
+    );
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("strata: --compact auto: on (9 layers >= 9 on the CPU)"),

@@ -17,7 +17,10 @@ fn the_rule_per_backend_and_size() {
     assert_eq!(cuda(4096 * 4096), Compact::On);
     assert_eq!(cuda(160 * 120), Compact::Off);
     assert_eq!(cuda(CUDA_COMPACT_MIN_TILE_PIXELS - 1), Compact::Off);
-    assert_eq!(choose_compact(BackendKind::Cuda, 160 * 120, 9).0, Compact::Off);
+    assert_eq!(
+        choose_compact(BackendKind::Cuda, 160 * 120, 9).0,
+        Compact::Off
+    );
     // The CPU by layers: matte, sparse and mirrors (9) on, paper51 (4) off, any size.
     let cpu = |pixels, layers| choose_compact(BackendKind::Cpu, pixels, layers).0;
     assert_eq!(cpu(512 * 512, 9), Compact::On);
@@ -26,10 +29,16 @@ fn the_rule_per_backend_and_size() {
     assert_eq!(cpu(512 * 512, CPU_COMPACT_MIN_LAYERS - 1), Compact::Off);
     // wgpu: off everywhere.
     for (pixels, layers) in [(160 * 120, 9), (512 * 512, 4), (4096 * 4096, 9)] {
-        assert_eq!(choose_compact(BackendKind::Wgpu, pixels, layers).0, Compact::Off);
+        assert_eq!(
+            choose_compact(BackendKind::Wgpu, pixels, layers).0,
+            Compact::Off
+        );
     }
     let (_, why) = choose_compact(BackendKind::Cuda, 160 * 120, 9);
-    assert!(why.contains("19200 pixels") && why.contains("CUDA"), "{why}");
+    assert!(
+        why.contains("19200 pixels") && why.contains("CUDA"),
+        "{why}"
+    );
 }
 
 fn scene(name: &str) -> GpuScene {
@@ -61,5 +70,8 @@ fn a_cpu_session_resolves_auto_by_the_traced_layers() {
     assert!(why.unwrap().contains("forward"));
     // Asked, it is kept and no reason is given.
     let off = launch(Accumulate::Stack, Compact::Off);
-    assert_eq!(resolve(&b, &scene("matte"), off).compact, (Compact::Off, None));
+    assert_eq!(
+        resolve(&b, &scene("matte"), off).compact,
+        (Compact::Off, None)
+    );
 }

@@ -142,3 +142,31 @@ fn cuda_fused_and_bvh() {
         Pipeline::Split,
     );
 }
+
+// `--compact auto` on each backend: what the session takes (CUDA on for matte's 512x512
+// tile, off for mirrors' 160x120; the CPU on for both, 9 layers each; wgpu off) and the
+// image of `--compact off`, bit for bit. On the GPU machine this also checks that the
+// CUDA tile planned for 512x512 with the work lists is whole.
+backend_test!(compact_auto_follows_the_rule, |b| {
+    use strata::backend::BackendKind;
+    for (name, on_cuda) in [("matte.toml", true), ("mirrors.toml", false)] {
+        let scene = match name {
+            "matte.toml" => scene_file(name, 512, 512),
+            _ => scene_file(name, 160, 120),
+        };
+        let g = GpuScene::new(&scene, scene.max_bounces);
+        b.set_compact(Compact::Auto);
+        let got = b.render(&g).unwrap_or_else(|e| panic!("{name}: {e}"));
+        let (chosen, why) = b.compact_chosen().unwrap();
+        let want = match b.kind() {
+            BackendKind::Cuda if on_cuda => Compact::On,
+            BackendKind::Cpu => Compact::On,
+            _ => Compact::Off,
+        };
+        assert_eq!(chosen, want, "{name} on {}: {why:?}", b.describe());
+        assert!(why.is_some(), "{name}: auto gives its reason");
+        b.set_compact(Compact::Off);
+        let off = b.render(&g).unwrap_or_else(|e| panic!("{name}: {e}"));
+        assert!(same_bits(&got, &off), "{name}: auto's image differs");
+    }
+});

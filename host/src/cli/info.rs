@@ -208,7 +208,11 @@ fn describe(name: &str, s: &Scene) -> String {
         [BackendKind::Cpu, BackendKind::Cuda, BackendKind::Wgpu]
             .map(|k| {
                 let (c, why) = choose_compact(k, pixels, layers);
-                format!("{} on {} ({why})", c.name(), strata::bench::config::backend_name(k))
+                format!(
+                    "{} on {} ({why})",
+                    c.name(),
+                    strata::bench::config::backend_name(k)
+                )
             })
             .join(", ")
             + " (auto)",

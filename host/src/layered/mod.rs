@@ -2,4 +2,6 @@
 
 mod driver;
 
-pub use driver::{render, render_progress, resolve, tiles, HostTimes, Launch, Pixels, Resolved, Session};
+pub use driver::{
+    render, render_progress, resolve, tiles, HostTimes, Launch, Pixels, Resolved, Session,
+};
