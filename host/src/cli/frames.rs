@@ -119,11 +119,12 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
         intersect: a.intersect,
         tolerance: a.tolerance(),
         specialise: a.specialised(),
-        compact: a.compact,
+        compact: a.compact(),
         precision: a.precision,
         print_plan: false,
-        accumulate: super::render::accumulate_for(a.pipeline, a.accumulate, a.compact)?,
+        accumulate: super::render::accumulate_for(a.pipeline, a.accumulate, a.compact())?,
         say_memory: false,
+        say_compact: false,
     };
     let output = Pattern::parse("-o", &a.output)?;
     // Refuses a bad extension before any render.
@@ -200,7 +201,7 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
                 if i == 0 {
                     super::render::say_pipeline(chose);
                 }
-                b.set_compact(a.compact);
+                b.set_compact(a.compact());
                 b.set_accumulate(how.accumulate);
                 Ok(b)
             };
@@ -223,7 +224,7 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
                 scene.spheres.len(),
                 scene.lights.len(),
             )?);
-            b.set_compact(a.compact);
+            b.set_compact(a.compact());
             b.set_accumulate(how.accumulate);
             frame_loop(&mut |gpu| {
                 Ok(if png_only {

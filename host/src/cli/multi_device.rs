@@ -103,11 +103,12 @@ pub fn render_devices(a: &RenderArgs, list: &DeviceList) -> anyhow::Result<()> {
         intersect: a.intersect,
         tolerance: a.tolerance(),
         specialise: a.specialised(),
-        compact: a.compact,
+        compact: a.compact(),
         precision: a.precision,
         print_plan: false,
-        accumulate: super::render::accumulate_for(a.pipeline, a.accumulate, a.compact)?,
+        accumulate: super::render::accumulate_for(a.pipeline, a.accumulate, a.compact())?,
         say_memory: false,
+        say_compact: false,
     };
     let gpu = super::render::planned_scene(&scene, bounces, &how);
     let rgb8 = a.float_out.is_none() && Format::from_extension(&a.output)? == Format::Png;
@@ -131,7 +132,7 @@ pub fn render_devices(a: &RenderArgs, list: &DeviceList) -> anyhow::Result<()> {
         if i == 0 {
             super::render::say_pipeline(chose);
         }
-        b.set_compact(a.compact);
+        b.set_compact(a.compact());
         b.set_accumulate(how.accumulate);
         Ok(b)
     };
