@@ -84,6 +84,23 @@ fn bounds(values: impl Iterator<Item = f64>) -> (f64, f64) {
     (lo / 1.6, hi * 1.6)
 }
 
+/// The plot area's size; the legend is drawn beside it, in as many columns as it needs.
+const CHART: (u32, u32) = (760, 640);
+/// One legend entry's height and one legend column's width, in pixels.
+const LEGEND_ROW: u32 = 16;
+const LEGEND_COLUMN: u32 = 330;
+
+fn legend_rows() -> u32 {
+    (CHART.1 - 2 * LEGEND_ROW) / LEGEND_ROW
+}
+
+/// The image size for `c`: the plot and its legend's columns beside it, so that no entry
+/// hides a point however many configurations there are.
+fn size(c: &Chart) -> (u32, u32) {
+    let columns = (c.series.len() as u32).div_ceil(legend_rows()).max(1);
+    (CHART.0 + columns * LEGEND_COLUMN, CHART.1)
+}
+
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     c: &Chart,
@@ -92,6 +109,8 @@ where
     DB::ErrorType: 'static,
 {
     root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let (plot, legend) = root.split_horizontally(CHART.0);
+    let root = plot;
     let xs = bounds(c.series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
     let ys = bounds(c.series.iter().flat_map(|s| s.points.iter().map(|p| p.1)));
     let mut chart = ChartBuilder::on(&root)
@@ -118,24 +137,39 @@ where
             .copied()
             .filter(|p| p.0 > 0.0 && p.1 > 0.0 && p.0.is_finite() && p.1.is_finite())
             .collect();
+        let (column, row) = (i as u32 / legend_rows(), i as u32 % legend_rows());
+        let (lx, ly) = (
+            (column * LEGEND_COLUMN + 8) as i32,
+            ((row + 2) * LEGEND_ROW) as i32,
+        );
         if s.line {
             chart
                 .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
-                .map_err(|e| anyhow::anyhow!("{e}"))?
-                .label(&s.label)
-                .legend(move |(x, y)| {
-                    PathElement::new([(x, y), (x + 16, y)], color.stroke_width(2))
-                });
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
             chart
                 .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
+            legend
+                .draw(&PathElement::new(
+                    [(lx, ly), (lx + 16, ly)],
+                    color.stroke_width(2),
+                ))
                 .map_err(|e| anyhow::anyhow!("{e}"))?;
         } else {
             chart
                 .draw_series(pts.iter().map(|&p| Circle::new(p, 5, color.filled())))
-                .map_err(|e| anyhow::anyhow!("{e}"))?
-                .label(&s.label)
-                .legend(move |(x, y)| Circle::new((x + 8, y), 5, color.filled()));
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
+            legend
+                .draw(&Circle::new((lx + 8, ly), 5, color.filled()))
+                .map_err(|e| anyhow::anyhow!("{e}"))?;
         }
+        legend
+            .draw(&Text::new(
+                s.label.clone(),
+                (lx + 22, ly - 7),
+                ("sans-serif", 12).into_font().color(&BLACK),
+            ))
+            .map_err(|e| anyhow::anyhow!("{e}"))?;
         for (p, l) in s.points.iter().zip(&s.point_labels) {
             if p.0 > 0.0 && p.1 > 0.0 {
                 chart
@@ -148,19 +182,9 @@ where
             }
         }
     }
-    chart
-        .configure_series_labels()
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .position(SeriesLabelPosition::UpperRight)
-        .label_font(("sans-serif", 12))
-        .draw()
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
     root.present().map_err(|e| anyhow::anyhow!("{e}"))?;
     Ok(())
 }
-
-const SIZE: (u32, u32) = (960, 640);
 
 /// Writes `stem`.svg and `stem`.png in `dir`, each through a temporary file renamed into
 /// place.
@@ -182,10 +206,13 @@ pub fn write(dir: &Path, stem: &str, chart: &Chart) -> anyhow::Result<Vec<PathBu
             .tempfile_in(dir)
             .with_context(|| format!("creating a temporary file in {}", dir.display()))?;
         if ext == "svg" {
-            draw(SVGBackend::new(tmp.path(), SIZE).into_drawing_area(), chart)
+            draw(
+                SVGBackend::new(tmp.path(), size(chart)).into_drawing_area(),
+                chart,
+            )
         } else {
             draw(
-                BitMapBackend::new(tmp.path(), SIZE).into_drawing_area(),
+                BitMapBackend::new(tmp.path(), size(chart)).into_drawing_area(),
                 chart,
             )
         }

@@ -106,6 +106,39 @@ pub struct Row {
     pub note: Option<String>,
 }
 
+/// `rows` with each configuration of a scene (and sweep point) once: where several bench
+/// steps measured the same one (paper51's table and its savings steps, say), the row of
+/// the most renders stays, in the place of the first. Returns the rows and how many were
+/// left out.
+pub fn merge_repeats(rows: Vec<Row>) -> (Vec<Row>, usize) {
+    let key = |r: &Row| {
+        (
+            r.scene.clone(),
+            r.config.clone(),
+            r.sweep.as_ref().map(|s| (s.kind.clone(), s.value)),
+            (
+                r.scene_info.width,
+                r.scene_info.height,
+                r.scene_info.spheres,
+            ),
+        )
+    };
+    let mut kept: Vec<Row> = Vec::with_capacity(rows.len());
+    let mut left_out = 0;
+    for r in rows {
+        match kept.iter_mut().find(|k| key(k) == key(&r)) {
+            Some(k) => {
+                left_out += 1;
+                if r.renders > k.renders {
+                    *k = r;
+                }
+            }
+            None => kept.push(r),
+        }
+    }
+    (kept, left_out)
+}
+
 /// Writes `rows` to `path` as a JSON array, atomically (temp file + rename).
 pub fn write(path: &Path, rows: &[Row]) -> anyhow::Result<()> {
     let text = serde_json::to_string_pretty(rows)?;

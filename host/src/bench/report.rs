@@ -574,6 +574,25 @@ mod tests {
     }
 
     #[test]
+    fn a_configuration_measured_in_two_steps_is_kept_once_with_its_most_renders() {
+        let mut thirty = timed("cuda/a", Some("cuda"), 0.4, 0.8, 1.0);
+        thirty.renders = 30;
+        let rows = vec![
+            timed("cuda/a", Some("cuda"), 0.5, 0.9, 1.0),
+            timed("cuda/b", Some("cuda"), 0.6, 0.9, 1.0),
+            thirty,
+        ];
+        let (kept, left_out) = crate::bench::record::merge_repeats(rows);
+        assert_eq!(left_out, 1);
+        let names: Vec<&str> = kept.iter().map(|r| r.config.as_str()).collect();
+        assert_eq!(names, ["cuda/a", "cuda/b"]);
+        assert_eq!(
+            kept[0].renders, 30,
+            "the row of the most renders, in the first's place"
+        );
+    }
+
+    #[test]
     fn the_targets_are_judged_from_the_rows() {
         let rows = [
             timed("cuda/a", Some("cuda"), 0.09, 0.8, 1.0),

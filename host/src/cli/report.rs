@@ -95,6 +95,12 @@ pub fn run(a: ReportArgs) -> anyhow::Result<()> {
     for path in &a.json {
         rows.extend(record::read(path)?);
     }
+    let (rows, repeats) = record::merge_repeats(rows);
+    if repeats > 0 {
+        eprintln!(
+            "strata report: {repeats} rows repeat a configuration measured in another step: the one of the most renders is kept"
+        );
+    }
     anyhow::ensure!(
         !rows.is_empty(),
         "no rows in {}",
