@@ -125,7 +125,14 @@ where
         .light_line_style(RGBColor(238, 238, 238))
         .x_desc(c.x_label)
         .y_desc(c.y_label)
-        .x_label_formatter(&|v| format!("{v:.3}"))
+        .x_label_formatter(&|v| {
+            // Sphere counts and widths as integers, times with the digits they need.
+            if *v >= 100.0 {
+                format!("{v:.0}")
+            } else {
+                format!("{v:.3}")
+            }
+        })
         .y_label_formatter(&|v| format!("{v:.1e}"))
         .draw()
         .map_err(|e| anyhow::anyhow!("{e}"))?;
