@@ -1484,35 +1484,15 @@ impl Pipelines {
         precision: u32,
         constants: &[(&str, f64)],
     ) -> Result<wgpu::ComputePipeline, WgpuError> {
-        let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
-        let module = gpu
-            .device
-            .create_shader_module(wgpu::ShaderModuleDescriptor {
-                label: Some(stage.name()),
-                source: wgpu::ShaderSource::Wgsl(
-                    module_source_for(stage, shared_capacity, false, precision).into(),
-                ),
-            });
-        let pipeline = gpu
-            .device
-            .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-                label: Some(stage.name()),
-                layout: None,
-                module: &module,
-                entry_point: Some(entry),
-                compilation_options: wgpu::PipelineCompilationOptions {
-                    constants,
-                    ..Default::default()
-                },
-                cache: None,
-            });
-        match pollster::block_on(scope.pop()) {
-            Some(e) => Err(WgpuError::Pipeline {
-                stage: stage.name(),
-                message: e.to_string(),
-            }),
-            None => Ok(pipeline),
-        }
+        make_pipeline(
+            gpu,
+            shared_capacity,
+            false,
+            stage,
+            entry,
+            constants,
+            precision,
+        )
     }
 
     fn new(
