@@ -113,19 +113,8 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
     if a.plan {
         bail!("--plan prints the plan of one render; use it without --frames");
     }
-    let how = super::render::Layered {
-        layout: a.layout.unwrap_or_default(),
-        pipeline: a.pipeline,
-        intersect: a.intersect,
-        tolerance: a.tolerance(),
-        specialise: a.specialised(),
-        compact: a.compact(),
-        precision: a.precision,
-        print_plan: false,
-        accumulate: super::render::accumulate_for(a.pipeline, a.accumulate, a.compact())?,
-        say_memory: false,
-        say_compact: false,
-    };
+    let accumulate = super::render::accumulate_for(a.pipeline, a.accumulate, a.compact())?;
+    let how = super::render::Layered::of(a, a.layout.unwrap_or_default(), accumulate);
     let output = Pattern::parse("-o", &a.output)?;
     // Refuses a bad extension before any render.
     let png_only =

@@ -180,17 +180,9 @@ pub fn render_tile_of_frame(
     b.set_compact(a.compact());
     let precision = a.precision.resolve(&scene, bounces);
     let how = super::render::Layered {
-        layout: layout.into(),
-        pipeline: a.pipeline,
-        intersect: a.intersect,
-        precision: a.precision,
-        tolerance: a.tolerance(),
-        specialise: a.specialised(),
         print_plan: a.plan,
-        accumulate,
         say_memory: a.accumulate.is_some(),
-        say_compact: false,
-        compact: a.compact(),
+        ..super::render::Layered::of(a, layout.into(), accumulate)
     };
     let gpu = super::render::planned_scene(&scene, bounces, &how);
     if a.plan {

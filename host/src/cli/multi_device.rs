@@ -97,19 +97,8 @@ pub fn render_devices(a: &RenderArgs, list: &DeviceList) -> anyhow::Result<()> {
     if let Some(chose) = &plan.chose {
         eprintln!("strata: {chose}");
     }
-    let how = super::render::Layered {
-        layout: plan.layout.into(),
-        pipeline: a.pipeline,
-        intersect: a.intersect,
-        tolerance: a.tolerance(),
-        specialise: a.specialised(),
-        compact: a.compact(),
-        precision: a.precision,
-        print_plan: false,
-        accumulate: super::render::accumulate_for(a.pipeline, a.accumulate, a.compact())?,
-        say_memory: false,
-        say_compact: false,
-    };
+    let accumulate = super::render::accumulate_for(a.pipeline, a.accumulate, a.compact())?;
+    let how = super::render::Layered::of(a, plan.layout.into(), accumulate);
     let gpu = super::render::planned_scene(&scene, bounces, &how);
     let rgb8 = a.float_out.is_none() && Format::from_extension(&a.output)? == Format::Png;
     let bar = super::progress::start(

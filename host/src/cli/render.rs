@@ -226,6 +226,26 @@ impl Default for Layered {
     }
 }
 
+impl Layered {
+    /// The options of `a` with the sphere layout `layout` and the resolved
+    /// `accumulate`; nothing said on stderr (the callers that say more set those fields).
+    pub fn of(a: &RenderArgs, layout: LayoutChoice, accumulate: Accumulate) -> Layered {
+        Layered {
+            layout,
+            pipeline: a.pipeline,
+            intersect: a.intersect,
+            precision: a.precision,
+            compact: a.compact(),
+            tolerance: a.tolerance(),
+            specialise: a.specialised(),
+            print_plan: false,
+            accumulate,
+            say_memory: false,
+            say_compact: false,
+        }
+    }
+}
+
 /// The scene in kernel form as `how` renders it.
 pub fn planned_scene(scene: &Scene, bounces: u32, how: &Layered) -> GpuScene {
     let mut gpu = how
@@ -452,17 +472,10 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
         a.algorithm,
         a.backend,
         Layered {
-            layout: a.layout.unwrap_or_default(),
-            pipeline: a.pipeline,
-            intersect: a.intersect,
-            accumulate,
             say_memory: a.accumulate.is_some(),
             say_compact: a.compact.is_some(),
-            precision: a.precision,
-            compact: a.compact(),
-            tolerance: a.tolerance(),
-            specialise: a.specialised(),
             print_plan: a.plan,
+            ..Layered::of(&a, a.layout.unwrap_or_default(), accumulate)
         },
         // Only a PNG is asked for: the GPU backends quantise on the device.
         a.float_out.is_none() && Format::from_extension(&a.output)? == Format::Png,
