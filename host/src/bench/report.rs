@@ -177,25 +177,33 @@ pub fn picks(rows: &[&Row]) -> String {
     out
 }
 
+/// The fastest layered row of `backend` by the median of `by`, of those whose image is
+/// right (99% of pixels within 1/255) and, with `rgb8`, that read back the 8-bit image.
+fn fastest_right<'a>(
+    rows: &[&'a Row],
+    backend: &str,
+    rgb8: bool,
+    by: fn(&Row) -> Option<Summary>,
+) -> Option<(&'a Row, f64)> {
+    rows.iter()
+        .copied()
+        .filter(|r| !r.peer && r.error.is_some_and(|e| e.within_1_255 >= 0.99))
+        .filter(|r| {
+            r.config_detail
+                .as_ref()
+                .is_some_and(|c| c.backend == backend && (!rgb8 || c.output == "rgb8"))
+        })
+        .filter_map(|r| Some((r, by(r)?.median)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+}
+
 /// strata against each peer of the same run: per GPU backend, its fastest layered row by
 /// median device time and its fastest by median wall time (of the rows whose image is
 /// right: 99% of pixels within 1/255), each as a ratio to the peer's (below 1: strata is
 /// faster).
 pub fn peer_table(rows: &[&Row]) -> String {
     let peers: Vec<&Row> = rows.iter().copied().filter(|r| r.peer).collect();
-    let right = |r: &Row| r.error.is_some_and(|e| e.within_1_255 >= 0.99);
-    let fastest = |backend: &str, by: fn(&Row) -> Option<Summary>| {
-        rows.iter()
-            .copied()
-            .filter(|r| !r.peer && right(r))
-            .filter(|r| {
-                r.config_detail
-                    .as_ref()
-                    .is_some_and(|c| c.backend == backend)
-            })
-            .filter_map(|r| Some((r, by(r)?.median)))
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-    };
+    let fastest = |backend: &str, by| fastest_right(rows, backend, false, by);
     let mut out = String::new();
     for peer in &peers {
         for backend in ["cuda", "wgpu"] {
@@ -235,19 +243,7 @@ pub fn peer_table(rows: &[&Row]) -> String {
 /// on wgpu) and wgpu's fastest device time against CUDA's (at most 1.5). Empty where
 /// the rows lack what a target needs.
 pub fn targets(rows: &[&Row]) -> String {
-    let right = |r: &Row| r.error.is_some_and(|e| e.within_1_255 >= 0.99);
-    let best = |backend: &str, rgb8: bool, by: fn(&Row) -> Option<Summary>| {
-        rows.iter()
-            .copied()
-            .filter(|r| !r.peer && right(r))
-            .filter(|r| {
-                r.config_detail
-                    .as_ref()
-                    .is_some_and(|c| c.backend == backend && (!rgb8 || c.output == "rgb8"))
-            })
-            .filter_map(|r| Some((r, by(r)?.median)))
-            .min_by(|a, b| a.1.total_cmp(&b.1))
-    };
+    let best = |backend: &str, rgb8: bool, by| fastest_right(rows, backend, rgb8, by);
     let device = |r: &Row| r.device_ms;
     let wall = |r: &Row| r.wall_ms;
     let peer = rows
