@@ -124,16 +124,21 @@ pub fn merge_repeats(rows: Vec<Row>) -> (Vec<Row>, usize) {
         )
     };
     let mut kept: Vec<Row> = Vec::with_capacity(rows.len());
+    let mut at = std::collections::HashMap::new();
     let mut left_out = 0;
     for r in rows {
-        match kept.iter_mut().find(|k| key(k) == key(&r)) {
-            Some(k) => {
+        match at.entry(key(&r)) {
+            std::collections::hash_map::Entry::Occupied(e) => {
                 left_out += 1;
+                let k: &mut Row = &mut kept[*e.get()];
                 if r.renders > k.renders {
                     *k = r;
                 }
             }
-            None => kept.push(r),
+            std::collections::hash_map::Entry::Vacant(e) => {
+                e.insert(kept.len());
+                kept.push(r);
+            }
         }
     }
     (kept, left_out)
