@@ -19,7 +19,7 @@
 //! elements (masks: `tile_pixels * mask_words` words); `spheres` of `params.num_spheres`
 //! and `lights` of `params.num_lights` elements. Buffers written by a kernel must not
 //! alias buffers it reads (the image and layer of `lerp` are distinct). The incremental
-//! and hybrid intersect kernels need `params.shared_spheres >= 1` (incremental) and
+//! and hybrid intersect and shadows kernels need `params.shared_spheres >= 1` (incremental) and
 //! `params.shared_spheres * size_of::<Sphere>()` bytes of dynamic shared memory.
 //!
 //! # Work lists (`--compact on`)
@@ -264,7 +264,8 @@ unsafe fn intersect_hybrid_at(
     };
 }
 
-/// Shadow masks: bit k of word w of pixel i is set when light 32 w + k is visible.
+/// Shadow masks: bit k of word w of pixel i is set when light 32 w + k is visible, every
+/// sphere read from global memory (the paper's naive layout).
 ///
 /// # Safety
 /// See the module docs; writes `mask[i * mask_words .. (i + 1) * mask_words]`.
@@ -272,20 +273,20 @@ unsafe fn intersect_hybrid_at(
 /// # Thread Mapping
 /// One thread per tile pixel; the thread writes all of its pixel's mask words.
 #[no_mangle]
-pub unsafe extern "ptx-kernel" fn shadows(
+pub unsafe extern "ptx-kernel" fn shadows_naive(
     params: *const Params,
     hits: *const Hit,
     spheres: *const Sphere,
     lights: *const Light,
     mask: *mut u32,
 ) {
-    shadows_at(&*params, pixel_index(), hits, spheres, lights, mask)
+    shadows_naive_at(&*params, pixel_index(), hits, spheres, lights, mask)
 }
 
-/// [`shadows`] for tile pixel `i`, shared with its work-list twin (which passes `u32::MAX`
+/// [`shadows_naive`] for tile pixel `i`, shared with its work-list twin (which passes `u32::MAX`
 /// past the list's count: no work, though the shared-memory layouts meet their barriers).
 #[inline(always)]
-unsafe fn shadows_at(
+unsafe fn shadows_naive_at(
     p: &Params,
     i: u32,
     hits: *const Hit,
@@ -303,6 +304,140 @@ unsafe fn shadows_at(
     let out = mask.add(i as usize * words);
     for (w, chunk) in lights.chunks(32).enumerate().take(words) {
         *out.add(w) = shadows::visibility_word_by(SphereTest::of(p), hit, spheres, chunk);
+    }
+}
+
+/// This thread's hit, or None past the end of the tile.
+#[inline(always)]
+unsafe fn hit_in_tile<'a>(p: &Params, hits: *const Hit, i: u32) -> Option<&'a Hit> {
+    match i < p.tile_pixels() {
+        true => Some(&*hits.add(i as usize)),
+        false => None,
+    }
+}
+
+/// Shadow masks with the spheres staged through shared memory in batches of
+/// `params.shared_spheres` (the paper's incremental layout, as [`intersect_incremental`]).
+/// The pixel's mask words in global memory carry each light's answer from batch to
+/// batch: first the tests before any list ([`shadows::first_word_by`]), then each batch
+/// clears the bits of the lights it blocks; the any-hit answer is the full scan's.
+///
+/// # Safety
+/// See the module docs; as [`intersect_incremental`]; writes
+/// `mask[i * mask_words .. (i + 1) * mask_words]`.
+///
+/// # Thread Mapping
+/// One thread per tile pixel. Every thread of the block, in range or not, takes part in
+/// each batch's load and both barriers; only threads in range test the batch.
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn shadows_incremental(
+    params: *const Params,
+    hits: *const Hit,
+    spheres: *const Sphere,
+    lights: *const Light,
+    mask: *mut u32,
+) {
+    shadows_incremental_at(&*params, pixel_index(), hits, spheres, lights, mask)
+}
+
+/// [`shadows_incremental`] for tile pixel `i`, shared with its work-list twin (which passes
+/// `u32::MAX` past the list's count: no work, though it meets the barriers).
+#[inline(always)]
+unsafe fn shadows_incremental_at(
+    p: &Params,
+    i: u32,
+    hits: *const Hit,
+    spheres: *const Sphere,
+    lights: *const Light,
+    mask: *mut u32,
+) {
+    let shared = gpu_launch_sized_workgroup_mem::<Sphere>();
+    let hit = hit_in_tile(p, hits, i);
+    let n = p.num_spheres;
+    let all = slice::from_raw_parts(spheres, n as usize);
+    let lights = slice::from_raw_parts(lights, p.num_lights as usize);
+    let words = p.mask_words as usize;
+    let out = mask.wrapping_add(i as usize * words);
+    let test = SphereTest::of(p);
+    if let Some(hit) = hit {
+        for (w, chunk) in lights.chunks(32).enumerate().take(words) {
+            *out.add(w) = shadows::first_word_by(test, hit, all, chunk);
+        }
+    }
+    let batch = p.shared_spheres;
+    let mut base = 0u32;
+    while base < n {
+        let count = if n - base < batch { n - base } else { batch };
+        load_block(shared, spheres.add(base as usize), count);
+        _syncthreads();
+        if let Some(hit) = hit {
+            let part = slice::from_raw_parts(shared, count as usize);
+            for (w, chunk) in lights.chunks(32).enumerate().take(words) {
+                *out.add(w) = shadows::clear_blocked_by(test, hit, part, chunk, *out.add(w));
+            }
+        }
+        // The next batch overwrites shared memory: wait until every thread is done here.
+        _syncthreads();
+        base += count;
+    }
+}
+
+/// Shadow masks with the first `min(params.shared_spheres, num_spheres)` spheres held in
+/// shared memory and the rest read from global memory (the paper's hybrid layout, as
+/// [`intersect_hybrid`]); the any-hit answer over both parts is the full scan's.
+///
+/// # Safety
+/// See the module docs; as [`intersect_hybrid`]; writes
+/// `mask[i * mask_words .. (i + 1) * mask_words]`.
+///
+/// # Thread Mapping
+/// One thread per tile pixel; all threads of the block load the prefix and meet the
+/// barrier, then threads in range test the prefix (shared) and the rest (global).
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn shadows_hybrid(
+    params: *const Params,
+    hits: *const Hit,
+    spheres: *const Sphere,
+    lights: *const Light,
+    mask: *mut u32,
+) {
+    shadows_hybrid_at(&*params, pixel_index(), hits, spheres, lights, mask)
+}
+
+/// [`shadows_hybrid`] for tile pixel `i`, shared with its work-list twin (which passes
+/// `u32::MAX` past the list's count: no work, though it meets the barrier).
+#[inline(always)]
+unsafe fn shadows_hybrid_at(
+    p: &Params,
+    i: u32,
+    hits: *const Hit,
+    spheres: *const Sphere,
+    lights: *const Light,
+    mask: *mut u32,
+) {
+    let shared = gpu_launch_sized_workgroup_mem::<Sphere>();
+    let n = p.num_spheres;
+    let prefix = if p.shared_spheres < n {
+        p.shared_spheres
+    } else {
+        n
+    };
+    load_block(shared, spheres, prefix);
+    _syncthreads();
+    if i >= p.tile_pixels() {
+        return;
+    }
+    let hit = &*hits.add(i as usize);
+    let all = slice::from_raw_parts(spheres, n as usize);
+    let held = slice::from_raw_parts(shared, prefix as usize);
+    let lights = slice::from_raw_parts(lights, p.num_lights as usize);
+    let words = p.mask_words as usize;
+    let out = mask.add(i as usize * words);
+    let test = SphereTest::of(p);
+    for (w, chunk) in lights.chunks(32).enumerate().take(words) {
+        let word = shadows::first_word_by(test, hit, all, chunk);
+        let word = shadows::clear_blocked_by(test, hit, held, chunk, word);
+        *out.add(w) = shadows::clear_blocked_by(test, hit, &all[prefix as usize..], chunk, word);
     }
 }
 
@@ -859,15 +994,15 @@ pub unsafe extern "ptx-kernel" fn intersect_bvh_listed(
     )
 }
 
-/// [`shadows`] over a work list.
+/// [`shadows_naive`] over a work list.
 ///
 /// # Safety
-/// See the module docs and [`shadows`].
+/// See the module docs and [`shadows_naive`].
 ///
 /// # Thread Mapping
 /// One thread per list entry.
 #[no_mangle]
-pub unsafe extern "ptx-kernel" fn shadows_listed(
+pub unsafe extern "ptx-kernel" fn shadows_naive_listed(
     params: *const Params,
     list: *const u32,
     hits: *const Hit,
@@ -875,7 +1010,52 @@ pub unsafe extern "ptx-kernel" fn shadows_listed(
     lights: *const Light,
     mask: *mut u32,
 ) {
-    shadows_at(&*params, listed_pixel(list), hits, spheres, lights, mask)
+    shadows_naive_at(&*params, listed_pixel(list), hits, spheres, lights, mask)
+}
+
+/// [`shadows_incremental`] over a work list.
+///
+/// # Safety
+/// See the module docs and [`shadows_incremental`].
+///
+/// # Thread Mapping
+/// One thread per list entry; a block wholly past the count returns before the batch
+/// loop (uniformly), the others meet every barrier as in [`shadows_incremental`].
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn shadows_incremental_listed(
+    params: *const Params,
+    list: *const u32,
+    hits: *const Hit,
+    spheres: *const Sphere,
+    lights: *const Light,
+    mask: *mut u32,
+) {
+    if block_past(list) {
+        return;
+    }
+    shadows_incremental_at(&*params, listed_pixel(list), hits, spheres, lights, mask)
+}
+
+/// [`shadows_hybrid`] over a work list.
+///
+/// # Safety
+/// See the module docs and [`shadows_hybrid`].
+///
+/// # Thread Mapping
+/// One thread per list entry; a block wholly past the count returns before the barrier.
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn shadows_hybrid_listed(
+    params: *const Params,
+    list: *const u32,
+    hits: *const Hit,
+    spheres: *const Sphere,
+    lights: *const Light,
+    mask: *mut u32,
+) {
+    if block_past(list) {
+        return;
+    }
+    shadows_hybrid_at(&*params, listed_pixel(list), hits, spheres, lights, mask)
 }
 
 /// [`shadows_bvh`] over a work list.

@@ -255,20 +255,22 @@ const fn k(
     }
 }
 
-use Layouts::{Every, Flat, Only};
+use Layouts::{Every, Only};
 
 /// Every PTX entry point. The names follow one rule (tested): the stage's name, the
 /// layout's for a kernel of one layout, `_listed` over a work list, `_nospec` without the
 /// highlight term; compact over every pixel is `compact_all`.
 #[rustfmt::skip]
-pub const KERNELS: [Kernel; 30] = [
+pub const KERNELS: [Kernel; 34] = [
     //  name                            stage               layouts                    listed specular     buffers
     k("camera",                         Stage::Camera,      Every,                     false, None,        2),
     k("intersect_naive",                Stage::Intersect,   Only(Layout::Naive),       false, None,        4),
     k("intersect_incremental",          Stage::Intersect,   Only(Layout::Incremental), false, None,        4),
     k("intersect_hybrid",               Stage::Intersect,   Only(Layout::Hybrid),      false, None,        4),
     k("intersect_bvh",                  Stage::Intersect,   Only(Layout::Bvh),         false, None,        8),
-    k("shadows",                        Stage::Shadows,     Flat,                      false, None,        5),
+    k("shadows_naive",                  Stage::Shadows,     Only(Layout::Naive),       false, None,        5),
+    k("shadows_incremental",            Stage::Shadows,     Only(Layout::Incremental), false, None,        5),
+    k("shadows_hybrid",                 Stage::Shadows,     Only(Layout::Hybrid),      false, None,        5),
     k("shadows_bvh",                    Stage::Shadows,     Only(Layout::Bvh),         false, None,        8),
     k("lighting",                       Stage::Lighting,    Every,                     false, Some(true),  7),
     k("lighting_nospec",                Stage::Lighting,    Every,                     false, Some(false), 7),
@@ -285,7 +287,9 @@ pub const KERNELS: [Kernel; 30] = [
     k("intersect_incremental_listed",   Stage::Intersect,   Only(Layout::Incremental), true,  None,        5),
     k("intersect_hybrid_listed",        Stage::Intersect,   Only(Layout::Hybrid),      true,  None,        5),
     k("intersect_bvh_listed",           Stage::Intersect,   Only(Layout::Bvh),         true,  None,        9),
-    k("shadows_listed",                 Stage::Shadows,     Flat,                      true,  None,        6),
+    k("shadows_naive_listed",           Stage::Shadows,     Only(Layout::Naive),       true,  None,        6),
+    k("shadows_incremental_listed",     Stage::Shadows,     Only(Layout::Incremental), true,  None,        6),
+    k("shadows_hybrid_listed",          Stage::Shadows,     Only(Layout::Hybrid),      true,  None,        6),
     k("shadows_bvh_listed",             Stage::Shadows,     Only(Layout::Bvh),         true,  None,        9),
     k("lighting_listed",                Stage::Lighting,    Every,                     true,  Some(true),  8),
     k("lighting_listed_nospec",         Stage::Lighting,    Every,                     true,  Some(false), 8),
@@ -415,6 +419,21 @@ mod tests {
         );
         let f = format!("{:?}", kernel(Stage::Shadows, Variant::of(Layout::Bvh)));
         assert!(f.contains("shadows_bvh"), "{f}");
+        // The paper's layouts hold the shadow stage's spheres as intersect's.
+        for l in Layout::PAPER {
+            for listed in [false, true] {
+                let v = Variant {
+                    listed,
+                    ..Variant::of(l)
+                };
+                let want = format!(
+                    "shadows_{}{}",
+                    l.name(),
+                    if listed { "_listed" } else { "" }
+                );
+                assert_eq!(kernel(Stage::Shadows, v).map(|k| k.name), Some(&*want));
+            }
+        }
     }
 
     /// The stages a work list never reaches: the camera makes every ray, and the forward,

@@ -54,3 +54,83 @@ backend_test!(odd_sizes, |backend| {
     check(backend, "field 37x23", &field(37, 23, 3, 8, 2));
     check(backend, "field 1x1", &field(1, 1, 3, 8, 2));
 });
+
+/// The shadow stage of the paper's shared-memory layouts (spheres in shared batches, or a
+/// shared prefix and the rest from global memory) gives naive's masks: the any-hit answer
+/// does not depend on where or in what groups the spheres are tested. Their intersect is
+/// exact too (ties to the lower index, the hit rebuilt from the global list), so the whole
+/// image must be naive's bit for bit, over every pixel and over work lists.
+#[cfg(feature = "cuda")]
+mod cuda_shadows {
+    use strata::backend::cuda::{CudaBackend, CudaOptions};
+    use strata::backend::{AnyBackend, Compact, Layout};
+    use strata::image_io::Image;
+    use strata::scene::gpu::GpuScene;
+    use strata::scene::Scene;
+    use strata_tests::scenes::random_spheres;
+
+    fn open(layout: Layout, shared_spheres: Option<u32>) -> AnyBackend {
+        let opts = CudaOptions {
+            shared_spheres,
+            ..CudaOptions::default()
+        };
+        AnyBackend::from_cuda(CudaBackend::open(layout, opts).expect("this test needs a CUDA GPU"))
+    }
+
+    fn same_bits(a: &Image, b: &Image) -> bool {
+        a.width == b.width
+            && a.height == b.height
+            && a.pixels
+                .iter()
+                .flatten()
+                .zip(b.pixels.iter().flatten())
+                .all(|(x, y)| x.to_bits() == y.to_bits())
+    }
+
+    fn paper51() -> Scene {
+        let path = strata_tests::scene_files()
+            .into_iter()
+            .find(|p| p.file_name().is_some_and(|f| f == "paper51.toml"))
+            .expect("scenes/paper51.toml");
+        let mut scene = strata::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
+        (scene.width, scene.height) = (192, 192);
+        scene
+    }
+
+    /// `scene` on incremental and hybrid, with the default shared size and with `small`
+    /// spheres per batch / prefix (several batches, a partial last one), compacted and
+    /// not: each image equals naive's (uncompacted) bit for bit.
+    fn check(name: &str, scene: &Scene, small: u32) {
+        let g = GpuScene::new(scene, scene.max_bounces);
+        let naive = open(Layout::Naive, None).render(&g).unwrap();
+        for layout in [Layout::Incremental, Layout::Hybrid] {
+            for forced in [None, Some(small)] {
+                let mut b = open(layout, forced);
+                for compact in [Compact::Off, Compact::On] {
+                    b.set_compact(compact);
+                    let img = b.render(&g).unwrap_or_else(|e| panic!("{name}: {e}"));
+                    assert!(
+                        same_bits(&img, &naive),
+                        "{name}: {} with {forced:?} shared spheres, compact {}, differs from naive",
+                        layout.name(),
+                        compact.name()
+                    );
+                }
+            }
+        }
+    }
+
+    #[test]
+    #[ignore = "needs a CUDA GPU: ci/gpu-check.sh runs it with --include-ignored"]
+    fn paper51_shadow_layouts_equal_naive() {
+        check("paper51", &paper51(), 7);
+    }
+
+    // More spheres than one small batch many times over, and two mask words per pixel.
+    #[test]
+    #[ignore = "needs a CUDA GPU: ci/gpu-check.sh runs it with --include-ignored"]
+    fn many_spheres_shadow_layouts_equal_naive() {
+        check("300 spheres", &random_spheres(96, 72, 3, 300, 3), 64);
+        check("40 lights", &random_spheres(64, 48, 2, 300, 40), 50);
+    }
+}

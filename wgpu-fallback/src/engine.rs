@@ -25,9 +25,14 @@ pub use strata_kernels::registry::Layout;
 
 /// The module and entry point of the registry's intersect or shadows on `layout`: its
 /// file ([`Stage::of`]) and the name of its CUDA kernel over every pixel
-/// (`intersect_hybrid`, `shadows_bvh`, ...).
+/// (`intersect_hybrid`, `shadows_bvh`, ...), but for shadows over the flat list:
+/// shadows.wgsl has one entry, `shadows`, for the paper's three layouts (the engine
+/// dispatches it over sphere ranges), where CUDA has one kernel per layout.
 fn on_layout(stage: registry::Stage, layout: Layout) -> (Stage, &'static str) {
     let module = Stage::of(stage, layout).expect("intersect and shadows have WGSL files");
+    if stage == registry::Stage::Shadows && layout.is_paper() {
+        return (module, "shadows");
+    }
     let kernel = registry::kernel(stage, registry::Variant::of(layout));
     (
         module,

@@ -502,6 +502,12 @@ impl AnyBackend {
         Ok(AnyBackend::Cuda(Box::new(Served::new(backend))))
     }
 
+    /// A CUDA backend opened with options of its own (tests: a forced shared-memory size).
+    #[cfg(feature = "cuda")]
+    pub fn from_cuda(backend: cuda::CudaBackend) -> AnyBackend {
+        AnyBackend::Cuda(Box::new(Served::new(backend)))
+    }
+
     #[cfg(not(feature = "cuda"))]
     pub fn open_cuda(_layout: Layout) -> Result<AnyBackend, BackendError> {
         Err(BackendError::Unavailable(

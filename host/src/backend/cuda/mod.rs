@@ -306,6 +306,17 @@ impl CudaBackend {
         Ok(())
     }
 
+    /// The dynamic shared memory of the layout's intersect and shadows kernels over the flat
+    /// sphere list: one incremental batch, or the hybrid prefix (none for naive).
+    fn sphere_shared_bytes(&self, f: &CudaFrame) -> u32 {
+        let sphere = size_of::<Sphere>() as u32;
+        match self.layout.shared_spheres() {
+            SharedSpheres::None => 0,
+            SharedSpheres::Batches => f.shared_spheres * sphere,
+            SharedSpheres::Prefix => f.shared_spheres.min(f.params_host.num_spheres) * sphere,
+        }
+    }
+
     /// Launches `stage`'s kernel for the frame's variant (the layout, the active work list,
     /// the plan's features: the registry's choice) over the tile's pixels with `args`
     /// (device pointers in the order of the kernel's parameters; a listed kernel gets the
@@ -459,7 +470,11 @@ impl Backend for CudaBackend {
             // Above 48 KB a kernel must opt in to its dynamic shared memory.
             let bytes = shared_spheres.min(n) * size_of::<Sphere>() as u32;
             if bytes > self.limits.shared_per_block {
-                for (k, f) in self.kernels.of_layout(Stage::Intersect, Layout::Hybrid) {
+                let stages = [Stage::Intersect, Stage::Shadows];
+                let hybrid = stages
+                    .into_iter()
+                    .flat_map(|stage| self.kernels.of_layout(stage, Layout::Hybrid));
+                for (k, f) in hybrid {
                     let name = k.name;
                     f.set_attribute(
                         CUfunction_attribute::CU_FUNC_ATTRIBUTE_MAX_DYNAMIC_SHARED_SIZE_BYTES,
@@ -569,12 +584,7 @@ impl Backend for CudaBackend {
             ];
             return self.run(Stage::Intersect, f, 0, &args);
         }
-        let sphere = size_of::<Sphere>() as u32;
-        let shared = match self.layout.shared_spheres() {
-            SharedSpheres::None => 0,
-            SharedSpheres::Batches => f.shared_spheres * sphere,
-            SharedSpheres::Prefix => f.shared_spheres.min(f.params_host.num_spheres) * sphere,
-        };
+        let shared = self.sphere_shared_bytes(f);
         let args = [
             &f.params.bytes,
             &f.rays.bytes,
@@ -605,7 +615,8 @@ impl Backend for CudaBackend {
             &f.lights.bytes,
             &f.mask.bytes,
         ];
-        self.run(Stage::Shadows, f, 0, &args)
+        let shared = self.sphere_shared_bytes(f);
+        self.run(Stage::Shadows, f, shared, &args)
     }
 
     fn lighting(&mut self, f: &mut CudaFrame, layer: &mut CudaLayer) -> Result<(), CudaError> {
