@@ -17,9 +17,9 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 shipped="$root/kernels-ptx/ptx/strata_kernels.ptx"
 # sm_70 PTX: the driver JIT-compiles it for every GPU from Volta to Hopper (and later).
 arch="sm_70"
-# Every entry point, from the registry the host launches them by (its `k("NAME", ...)` rows;
+# Every entry point, from the registry the host launches them by (its `k("NAME", ...)` and `w(...)` rows;
 # kernels-ptx's test checks the table against the shipped PTX both ways).
-mapfile -t kernels < <(grep -oE '^\s*k\("[a-z0-9_]+"' "$root/kernels-ptx/src/registry.rs" | grep -oE '[a-z0-9_]+"$' | tr -d '"')
+mapfile -t kernels < <(grep -oE '^\s*[kw]\("[a-z0-9_]+"' "$root/kernels-ptx/src/registry.rs" | grep -oE '[a-z0-9_]+"$' | tr -d '"')
 [ "${#kernels[@]}" -gt 0 ] || { echo "build-ptx: FAILED: no kernels found in kernels-ptx/src/registry.rs" >&2; exit 1; }
 
 mode=build
@@ -70,7 +70,8 @@ done
 # that did not get optimised as expected. Allowed on purpose in the bvh layout's kernels
 # only: their traversal stack (kernels-ptx/src/stages/bvh.rs, 2 x 32 words per thread,
 # never zeroed) is indexed at run time, which registers cannot be; anywhere else local
-# memory is still a failure.
+# memory is still a failure, the stackless walk's kernels (*_bvh_stackless*) included:
+# they exist to need none.
 local_ok="intersect_bvh shadows_bvh intersect_bvh_listed shadows_bvh_listed"
 if awk -v ok=" $local_ok " '
   /^\.visible \.entry / { name = $3; sub(/\(.*/, "", name) }

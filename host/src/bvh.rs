@@ -12,7 +12,7 @@
 use std::time::{Duration, Instant};
 
 use rayon::prelude::*;
-use strata_kernels::bvh::BVH_STACK;
+use strata_kernels::bvh::{BVH_END, BVH_STACK};
 use strata_kernels::{BvhNode, BvhSphere, Sphere};
 
 /// Box padding relative to the scene's scale (about 80 ulps of f32).
@@ -37,6 +37,9 @@ pub struct Bvh {
     pub spheres: Vec<BvhSphere>,
     /// The original index (in the scene) of each leaf-ordered sphere.
     pub ids: Vec<u32>,
+    /// Each node's escape index for the stackless walk ([`escapes`]); uploaded only where
+    /// that walk runs, so not in [`Bvh::bytes`].
+    pub escape: Vec<u32>,
     pub build_time: Duration,
     /// The padding added to every box (PAD times the scene's scale).
     pub pad: f32,
@@ -278,6 +281,21 @@ fn flatten(b: &Build, out: &mut Vec<BvhNode>) {
     }
 }
 
+/// The escape index of every node of a depth-first tree: the node to visit when its box
+/// is missed or its subtree is done. A first child escapes to its sibling, a second child
+/// to its parent's escape, the root to [`BVH_END`]. Parents precede their children, so
+/// one pass in index order sets each node's after its parent's.
+pub fn escapes(nodes: &[BvhNode]) -> Vec<u32> {
+    let mut escape = vec![BVH_END; nodes.len()];
+    for (i, n) in nodes.iter().enumerate() {
+        if n.count == 0 {
+            escape[i + 1] = n.index;
+            escape[n.index as usize] = escape[i];
+        }
+    }
+    escape
+}
+
 impl Bvh {
     /// The hierarchy over `spheres`, for rays from `eye` or from the spheres' surfaces.
     pub fn build(spheres: &[Sphere], eye: [f32; 3]) -> Bvh {
@@ -322,8 +340,10 @@ impl Bvh {
                 }
             })
             .collect();
+        let escape = escapes(&nodes);
         Bvh {
             nodes,
+            escape,
             spheres: leaf_spheres,
             ids,
             build_time: start.elapsed(),

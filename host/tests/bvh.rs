@@ -78,6 +78,31 @@ fn every_sphere_is_in_exactly_one_leaf_inside_its_box() {
     }
 }
 
+/// The escape index of each node is the node after its subtree in depth-first order (or
+/// the end past the root's), so the stackless walk that follows it visits every node of
+/// a box it enters.
+#[test]
+fn every_escape_is_the_node_after_its_subtree() {
+    fn size(nodes: &[strata_kernels::BvhNode], i: usize) -> usize {
+        match nodes[i].count {
+            0 => 1 + size(nodes, i + 1) + size(nodes, nodes[i].index as usize),
+            _ => 1,
+        }
+    }
+    for (name, scene) in scenes() {
+        let b = GpuScene::new(&scene, 3).bvh();
+        assert_eq!(b.escape.len(), b.nodes.len(), "{name}");
+        for i in 0..b.nodes.len() {
+            let after = i + size(&b.nodes, i);
+            let want = match after < b.nodes.len() {
+                true => after as u32,
+                false => bvh::BVH_END,
+            };
+            assert_eq!(b.escape[i], want, "{name}: node {i}");
+        }
+    }
+}
+
 #[test]
 fn bvh_stays_within_the_memory_target() {
     let scene = balls::generate(4, false);
@@ -120,6 +145,16 @@ fn traversal_finds_the_hits_and_shadows_of_the_sphere_loop() {
                 let got =
                     bvh::closest_hit(precision, &ray, &b.nodes, &b.spheres, &b.ids, &gpu.spheres);
                 assert_eq!(got, want, "{name} precision {precision}: {ray:?}");
+                let stackless = bvh::closest_hit_stackless(
+                    precision,
+                    &ray,
+                    &b.nodes,
+                    &b.escape,
+                    &b.spheres,
+                    &b.ids,
+                    &gpu.spheres,
+                );
+                assert_eq!(stackless, want, "{name} precision {precision} stackless: {ray:?}");
                 hits += (want.sphere != strata_kernels::NO_HIT) as usize;
                 let want = shadows::visibility_word_by(test, &want, &gpu.spheres, &gpu.lights);
                 let got = bvh::visibility_word(
@@ -131,6 +166,16 @@ fn traversal_finds_the_hits_and_shadows_of_the_sphere_loop() {
                     &gpu.lights,
                 );
                 assert_eq!(got, want, "{name} precision {precision}: {ray:?}");
+                let stackless = bvh::visibility_word_stackless(
+                    precision,
+                    &stackless,
+                    &b.nodes,
+                    &b.escape,
+                    &b.spheres,
+                    &gpu.spheres,
+                    &gpu.lights,
+                );
+                assert_eq!(stackless, want, "{name} precision {precision} stackless: {ray:?}");
             }
         }
         assert!(hits > 0, "{name}: no ray hit anything");

@@ -1093,3 +1093,183 @@ pub unsafe extern "ptx-kernel" fn mega(
     let lights = slice::from_raw_parts(lights, p.num_lights as usize);
     *image.add(i as usize) = mega::pixel(p, i, *bounces, spheres, lights);
 }
+
+// ---- The bvh layout's stackless walk (STRATA_CUDA_BVH_WALK=stackless) -------------------
+
+/// [`intersect_bvh`] by the stackless walk: `escape` (`*node_count` entries, built on the
+/// host with the nodes) is each node's escape index (`bvh::closest_hit_stackless`).
+///
+/// # Safety
+/// See the module docs and [`intersect_bvh`].
+///
+/// # Thread Mapping
+/// One thread per tile pixel; no per-thread stack (no local memory).
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn intersect_bvh_stackless(
+    params: *const Params,
+    rays: *const Ray,
+    nodes: *const BvhNode,
+    node_count: *const u32,
+    escape: *const u32,
+    bvh_spheres: *const BvhSphere,
+    ids: *const u32,
+    spheres: *const Sphere,
+    hits: *mut Hit,
+) {
+    let (p, i) = (&*params, pixel_index());
+    let tree = (nodes, node_count, escape, bvh_spheres);
+    intersect_stackless_at(p, i, rays, tree, ids, spheres, hits)
+}
+
+/// [`intersect_bvh_stackless`] over a work list.
+///
+/// # Safety
+/// See the module docs and [`intersect_bvh`].
+///
+/// # Thread Mapping
+/// One thread per list entry.
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn intersect_bvh_stackless_listed(
+    params: *const Params,
+    list: *const u32,
+    rays: *const Ray,
+    nodes: *const BvhNode,
+    node_count: *const u32,
+    escape: *const u32,
+    bvh_spheres: *const BvhSphere,
+    ids: *const u32,
+    spheres: *const Sphere,
+    hits: *mut Hit,
+) {
+    let (p, i) = (&*params, listed_pixel(list));
+    let tree = (nodes, node_count, escape, bvh_spheres);
+    intersect_stackless_at(p, i, rays, tree, ids, spheres, hits)
+}
+
+/// The hierarchy as the stackless kernels take it: nodes, node count, escape, spheres.
+type StacklessTree = (*const BvhNode, *const u32, *const u32, *const BvhSphere);
+
+/// The stackless kernels' slices of `tree` over `n` leaf spheres.
+#[inline(always)]
+unsafe fn stackless_tree<'a>(
+    tree: StacklessTree,
+    n: usize,
+) -> (&'a [BvhNode], &'a [u32], &'a [BvhSphere]) {
+    let (nodes, count, escape, spheres) = tree;
+    let count = *count as usize;
+    (
+        slice::from_raw_parts(nodes, count),
+        slice::from_raw_parts(escape, count),
+        slice::from_raw_parts(spheres, n),
+    )
+}
+
+/// [`intersect_bvh_stackless`] for tile pixel `i` (`u32::MAX`: past a work list's count).
+#[inline(always)]
+unsafe fn intersect_stackless_at(
+    p: &Params,
+    i: u32,
+    rays: *const Ray,
+    tree: StacklessTree,
+    ids: *const u32,
+    spheres: *const Sphere,
+    hits: *mut Hit,
+) {
+    if i >= p.tile_pixels() {
+        return;
+    }
+    let n = p.num_spheres as usize;
+    let (nodes, escape, leaf) = stackless_tree(tree, n);
+    *hits.add(i as usize) = bvh::closest_hit_stackless(
+        p.test_precision,
+        &*rays.add(i as usize),
+        nodes,
+        escape,
+        leaf,
+        slice::from_raw_parts(ids, n),
+        slice::from_raw_parts(spheres, n),
+    );
+}
+
+/// [`shadows_bvh`] by the stackless walk (`escape` as [`intersect_bvh_stackless`]'s).
+///
+/// # Safety
+/// See the module docs and [`shadows_bvh`].
+///
+/// # Thread Mapping
+/// One thread per tile pixel; no per-thread stack (no local memory).
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn shadows_bvh_stackless(
+    params: *const Params,
+    hits: *const Hit,
+    nodes: *const BvhNode,
+    node_count: *const u32,
+    escape: *const u32,
+    bvh_spheres: *const BvhSphere,
+    lights: *const Light,
+    spheres: *const Sphere,
+    mask: *mut u32,
+) {
+    let (p, i) = (&*params, pixel_index());
+    let tree = (nodes, node_count, escape, bvh_spheres);
+    shadows_stackless_at(p, i, hits, tree, lights, spheres, mask)
+}
+
+/// [`shadows_bvh_stackless`] over a work list.
+///
+/// # Safety
+/// See the module docs and [`shadows_bvh`].
+///
+/// # Thread Mapping
+/// One thread per list entry.
+#[no_mangle]
+pub unsafe extern "ptx-kernel" fn shadows_bvh_stackless_listed(
+    params: *const Params,
+    list: *const u32,
+    hits: *const Hit,
+    nodes: *const BvhNode,
+    node_count: *const u32,
+    escape: *const u32,
+    bvh_spheres: *const BvhSphere,
+    lights: *const Light,
+    spheres: *const Sphere,
+    mask: *mut u32,
+) {
+    let (p, i) = (&*params, listed_pixel(list));
+    let tree = (nodes, node_count, escape, bvh_spheres);
+    shadows_stackless_at(p, i, hits, tree, lights, spheres, mask)
+}
+
+/// [`shadows_bvh_stackless`] for tile pixel `i` (`u32::MAX`: past a work list's count).
+#[inline(always)]
+unsafe fn shadows_stackless_at(
+    p: &Params,
+    i: u32,
+    hits: *const Hit,
+    tree: StacklessTree,
+    lights: *const Light,
+    spheres: *const Sphere,
+    mask: *mut u32,
+) {
+    if i >= p.tile_pixels() {
+        return;
+    }
+    let hit = &*hits.add(i as usize);
+    let n = p.num_spheres as usize;
+    let (nodes, escape, leaf) = stackless_tree(tree, n);
+    let all = slice::from_raw_parts(spheres, n);
+    let lights = slice::from_raw_parts(lights, p.num_lights as usize);
+    let words = p.mask_words as usize;
+    let out = mask.add(i as usize * words);
+    for (w, chunk) in lights.chunks(32).enumerate().take(words) {
+        *out.add(w) = bvh::visibility_word_stackless(
+            p.test_precision,
+            hit,
+            nodes,
+            escape,
+            leaf,
+            all,
+            chunk,
+        );
+    }
+}

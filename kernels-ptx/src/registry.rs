@@ -93,6 +93,32 @@ impl Layout {
     }
 }
 
+/// How the bvh layout's intersect and shadows kernels walk the hierarchy
+/// (kernels-ptx/src/stages/bvh.rs): with a per-thread stack, nearer child first (local
+/// memory on the GPU), or stackless by each node's escape index (none).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Walk {
+    #[default]
+    Stack,
+    Stackless,
+}
+
+impl Walk {
+    pub const ALL: [Walk; 2] = [Walk::Stack, Walk::Stackless];
+
+    /// The name in STRATA_CUDA_BVH_WALK and in kernel names (`_stackless`).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Walk::Stack => "stack",
+            Walk::Stackless => "stackless",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Walk> {
+        Walk::ALL.into_iter().find(|w| w.name() == name)
+    }
+}
+
 /// A stage of a frame: a kernel launch in every backend (a `Backend` method, a PTX
 /// entry, a WGSL file).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -178,6 +204,8 @@ pub struct Variant {
     /// With the highlight term; false takes the plan's specialised kernel (`*_nospec`)
     /// where the stage has one.
     pub specular: bool,
+    /// The hierarchy's walk, for the kernels that walk it (the others serve both).
+    pub walk: Walk,
 }
 
 impl Variant {
@@ -187,6 +215,7 @@ impl Variant {
             layout,
             listed: false,
             specular: true,
+            walk: Walk::Stack,
         }
     }
 }
@@ -223,6 +252,8 @@ pub struct Kernel {
     /// The buffers the host passes (the work list included), checked against the PTX's
     /// parameter list when the module loads and before every launch.
     pub params: usize,
+    /// Some: a kernel that walks the hierarchy this way; None: walks none.
+    pub walk: Option<Walk>,
 }
 
 impl Kernel {
@@ -233,6 +264,10 @@ impl Kernel {
             && match self.specular {
                 None => true,
                 Some(s) => s == v.specular,
+            }
+            && match self.walk {
+                None => true,
+                Some(w) => w as u8 == v.walk as u8,
             }
     }
 }
@@ -252,24 +287,36 @@ const fn k(
         listed,
         specular,
         params,
+        walk: None,
+    }
+}
+
+/// A bvh layout kernel of `stage` that walks the hierarchy by `walk`.
+const fn w(name: &'static str, stage: Stage, walk: Walk, listed: bool, params: usize) -> Kernel {
+    Kernel {
+        walk: Some(walk),
+        ..k(name, stage, Only(Layout::Bvh), listed, None, params)
     }
 }
 
 use Layouts::{Every, Flat, Only};
 
 /// Every PTX entry point. The names follow one rule (tested): the stage's name, the
-/// layout's for a kernel of one layout, `_listed` over a work list, `_nospec` without the
-/// highlight term; compact over every pixel is `compact_all`.
+/// layout's for a kernel of one layout, `_stackless` for the hierarchy's stackless walk,
+/// `_listed` over a work list, `_nospec` without the highlight term; compact over every
+/// pixel is `compact_all`.
 #[rustfmt::skip]
-pub const KERNELS: [Kernel; 30] = [
+pub const KERNELS: [Kernel; 34] = [
     //  name                            stage               layouts                    listed specular     buffers
     k("camera",                         Stage::Camera,      Every,                     false, None,        2),
     k("intersect_naive",                Stage::Intersect,   Only(Layout::Naive),       false, None,        4),
     k("intersect_incremental",          Stage::Intersect,   Only(Layout::Incremental), false, None,        4),
     k("intersect_hybrid",               Stage::Intersect,   Only(Layout::Hybrid),      false, None,        4),
-    k("intersect_bvh",                  Stage::Intersect,   Only(Layout::Bvh),         false, None,        8),
+    w("intersect_bvh",                 Stage::Intersect,   Walk::Stack,               false, 8),
+    w("intersect_bvh_stackless",       Stage::Intersect,   Walk::Stackless,           false, 9),
     k("shadows",                        Stage::Shadows,     Flat,                      false, None,        5),
-    k("shadows_bvh",                    Stage::Shadows,     Only(Layout::Bvh),         false, None,        8),
+    w("shadows_bvh",                   Stage::Shadows,     Walk::Stack,               false, 8),
+    w("shadows_bvh_stackless",         Stage::Shadows,     Walk::Stackless,           false, 9),
     k("lighting",                       Stage::Lighting,    Every,                     false, Some(true),  7),
     k("lighting_nospec",                Stage::Lighting,    Every,                     false, Some(false), 7),
     k("reflect",                        Stage::Reflect,     Every,                     false, None,        4),
@@ -284,9 +331,11 @@ pub const KERNELS: [Kernel; 30] = [
     k("intersect_naive_listed",         Stage::Intersect,   Only(Layout::Naive),       true,  None,        5),
     k("intersect_incremental_listed",   Stage::Intersect,   Only(Layout::Incremental), true,  None,        5),
     k("intersect_hybrid_listed",        Stage::Intersect,   Only(Layout::Hybrid),      true,  None,        5),
-    k("intersect_bvh_listed",           Stage::Intersect,   Only(Layout::Bvh),         true,  None,        9),
+    w("intersect_bvh_listed",          Stage::Intersect,   Walk::Stack,               true,  9),
+    w("intersect_bvh_stackless_listed",Stage::Intersect,   Walk::Stackless,           true,  10),
     k("shadows_listed",                 Stage::Shadows,     Flat,                      true,  None,        6),
-    k("shadows_bvh_listed",             Stage::Shadows,     Only(Layout::Bvh),         true,  None,        9),
+    w("shadows_bvh_listed",            Stage::Shadows,     Walk::Stack,               true,  9),
+    w("shadows_bvh_stackless_listed",  Stage::Shadows,     Walk::Stackless,           true,  10),
     k("lighting_listed",                Stage::Lighting,    Every,                     true,  Some(true),  8),
     k("lighting_listed_nospec",         Stage::Lighting,    Every,                     true,  Some(false), 8),
     k("reflect_listed",                 Stage::Reflect,     Every,                     true,  None,        5),
@@ -372,6 +421,9 @@ mod tests {
                 want += "_";
                 want += l.name();
             }
+            if k.walk == Some(Walk::Stackless) {
+                want += "_stackless";
+            }
             match (k.stage, k.listed) {
                 (Stage::Compact, false) => want += "_all",
                 (_, true) => want += "_listed",
@@ -392,19 +444,22 @@ mod tests {
             for layout in Layout::ALL {
                 for listed in [false, true] {
                     for specular in [false, true] {
-                        let v = Variant {
-                            layout,
-                            listed,
-                            specular,
-                        };
-                        let want = Variant {
-                            listed: listed && stage.listed(),
-                            ..v
-                        };
-                        let serving: Vec<_> =
-                            KERNELS.iter().filter(|k| k.serves(stage, want)).collect();
-                        assert_eq!(serving.len(), 1, "{stage:?} {v:?}: {serving:?}");
-                        assert_eq!(kernel(stage, v), Some(serving[0]));
+                        for walk in Walk::ALL {
+                            let v = Variant {
+                                layout,
+                                listed,
+                                specular,
+                                walk,
+                            };
+                            let want = Variant {
+                                listed: listed && stage.listed(),
+                                ..v
+                            };
+                            let serving: Vec<_> =
+                                KERNELS.iter().filter(|k| k.serves(stage, want)).collect();
+                            assert_eq!(serving.len(), 1, "{stage:?} {v:?}: {serving:?}");
+                            assert_eq!(kernel(stage, v), Some(serving[0]));
+                        }
                     }
                 }
             }
@@ -415,6 +470,18 @@ mod tests {
         );
         let f = format!("{:?}", kernel(Stage::Shadows, Variant::of(Layout::Bvh)));
         assert!(f.contains("shadows_bvh"), "{f}");
+        let stackless = Variant {
+            walk: Walk::Stackless,
+            ..Variant::of(Layout::Bvh)
+        };
+        assert_eq!(
+            kernel(Stage::Intersect, stackless).map(|k| k.name),
+            Some("intersect_bvh_stackless")
+        );
+        assert_eq!(
+            kernel(Stage::Shadows, stackless).map(|k| k.name),
+            Some("shadows_bvh_stackless")
+        );
     }
 
     /// The stages a work list never reaches: the camera makes every ray, and the forward,
@@ -440,5 +507,9 @@ mod tests {
         }
         assert_eq!(Layout::from_name("auto"), None);
         assert!(Layout::PAPER.iter().all(|l| l.is_paper()));
+        for w in Walk::ALL {
+            assert_eq!(Walk::from_name(w.name()), Some(w));
+        }
+        assert_eq!(Walk::from_name("stackles"), None);
     }
 }

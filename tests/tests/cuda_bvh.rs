@@ -1,17 +1,35 @@
 //! The bvh layout on CUDA: the same image as the naive layout (bit for bit: the PTX has
 //! no contracted arithmetic, and both layouts call the same sphere test), and SPD's
 //! sphereflake at sizes 1 to 3 against the f64 reference; sizes 4 to 6, chaotic in f32,
-//! by the conditioned criterion (host/src/conditioning.rs).
+//! by the conditioned criterion (host/src/conditioning.rs). The stackless walk
+//! (STRATA_CUDA_BVH_WALK=stackless) against the stack walk, bit for bit.
+
+/// A walk that is neither `stack` nor `stackless` is refused by name before any driver
+/// call (so this runs without a GPU too).
+#[cfg(feature = "cuda")]
+#[test]
+fn a_bad_walk_is_refused_by_name() {
+    use strata::backend::cuda::{CudaBackend, CudaOptions};
+    use strata::backend::Layout;
+    let opts = CudaOptions {
+        bvh_walk: Err("stackles".into()),
+        ..CudaOptions::default()
+    };
+    let e = CudaBackend::open(Layout::Bvh, opts).err().expect("a bad walk opens no backend");
+    let text = e.to_string();
+    assert!(text.contains("STRATA_CUDA_BVH_WALK") && text.contains("stackles"), "{text}");
+}
 
 #[cfg(feature = "cuda")]
 mod gpu {
     use strata::backend::cuda::{CudaBackend, CudaOptions};
-    use strata::backend::Layout;
+    use strata::backend::{AnyBackend, Compact, Layout};
     use strata::conditioning::{judge, Rule, Sensitivity, CHECK_ULPS};
     use strata::metrics::Comparison;
     use strata::reference::recursive;
     use strata::scene::gpu::GpuScene;
     use strata::scene::{balls, random, Scene};
+    use strata_kernels::registry::Walk;
     use strata_tests::scenes::field;
 
     fn cuda(layout: Layout) -> CudaBackend {
@@ -40,6 +58,45 @@ mod gpu {
             let c = Comparison::new(&tree, &naive).unwrap();
             eprintln!("{name}: bvh vs naive: {c}");
             assert!(c.max_abs == 0.0, "{name}: bvh vs naive: {c}");
+        }
+    }
+
+    /// The bvh layout on CUDA with `walk`, as `render` opens it but for the walk.
+    fn walking(walk: Walk) -> AnyBackend {
+        let opts = CudaOptions {
+            bvh_walk: Ok(walk),
+            ..CudaOptions::default()
+        };
+        AnyBackend::open_cuda_with(Layout::Bvh, opts).expect("this test needs a CUDA GPU")
+    }
+
+    #[test]
+    #[ignore = "needs a CUDA GPU: ci/gpu-check.sh runs it with --include-ignored"]
+    fn stackless_walk_equals_the_stack_walk_on_cuda() {
+        let mut stack = walking(Walk::Stack);
+        let mut stackless = walking(Walk::Stackless);
+        assert!(stackless.describe().contains("stackless"), "{}", stackless.describe());
+        let mut scenes: Vec<(String, Scene)> = (1..=4)
+            .map(|n| (format!("balls {n}"), small(balls::generate(n, false), 96)))
+            .collect();
+        scenes.push(("balls 2 + floor".into(), small(balls::generate(2, true), 96)));
+        scenes.push(("random 5000".into(), small(random::generate(5000, 3), 96)));
+        scenes.push(("field b5".into(), field(160, 120, 5, 40, 3)));
+        for (name, scene) in scenes {
+            let g = GpuScene::new(&scene, scene.max_bounces);
+            let naive = strata::layered::render(&mut cuda(Layout::Naive), &g).unwrap();
+            // Every pixel, then the work lists' kernels (`_listed`).
+            for compact in [Compact::Off, Compact::On] {
+                stack.set_compact(compact);
+                stackless.set_compact(compact);
+                let a = stack.render(&g).unwrap();
+                let b = stackless.render(&g).unwrap();
+                let c = Comparison::new(&b, &a).unwrap();
+                eprintln!("{name} {compact:?}: stackless vs stack: {c}");
+                assert!(c.max_abs == 0.0, "{name} {compact:?}: stackless vs stack: {c}");
+                let c = Comparison::new(&b, &naive).unwrap();
+                assert!(c.max_abs == 0.0, "{name} {compact:?}: stackless vs naive: {c}");
+            }
         }
     }
 

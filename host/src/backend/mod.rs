@@ -497,7 +497,15 @@ impl AnyBackend {
     /// The CUDA backend with the options of the environment (STRATA_CUDA_SYNC=1, ...).
     #[cfg(feature = "cuda")]
     pub fn open_cuda(layout: Layout) -> Result<AnyBackend, BackendError> {
-        let opts = cuda::CudaOptions::from_env();
+        Self::open_cuda_with(layout, cuda::CudaOptions::from_env())
+    }
+
+    /// The CUDA backend with `opts` (tests of one switch whatever the environment says).
+    #[cfg(feature = "cuda")]
+    pub fn open_cuda_with(
+        layout: Layout,
+        opts: cuda::CudaOptions,
+    ) -> Result<AnyBackend, BackendError> {
         let backend = cuda::CudaBackend::open(layout, opts)?;
         Ok(AnyBackend::Cuda(Box::new(Served::new(backend))))
     }

@@ -7,6 +7,16 @@
 //! best when (t, original index) is lexicographically smaller, and a box is culled only
 //! when it starts strictly beyond the best t. The result is the very sphere and t of the
 //! naive loop, hence the same image bit for bit.
+//!
+//! Two walks of the same tree: the ordered one with a stack ([`closest_hit`],
+//! [`visibility_word`]), and a stackless one ([`closest_hit_stackless`],
+//! [`visibility_word_stackless`]) that follows each node's escape index (built on the
+//! host with the nodes): where to go when a node's box is missed or its subtree is done.
+//! It visits in depth-first order, never nearer child first, and keeps no per-thread
+//! array (no local memory on the GPU). Ties need no order: the leaf fold is the
+//! lexicographic minimum and a box is culled only when it starts strictly beyond the best
+//! t, so the leaf holding the answer is always visited and both walks find the same
+//! sphere and t.
 
 use core::mem::MaybeUninit;
 
@@ -14,6 +24,9 @@ use crate::intersect::{hit_from_by, sphere_t_by, Nearest, SphereTest, NO_HIT_REC
 use crate::math::{fmax, fmin, Vec3};
 use crate::shadows::offset_origin;
 use crate::types::{BvhNode, BvhSphere, Hit, Light, Ray, Sphere, NO_HIT, OCCLUDERS_OWN};
+
+/// The escape index of the root: the walk is over.
+pub const BVH_END: u32 = u32::MAX;
 
 /// Entries of the traversal stack; the host caps the tree's depth to fit it.
 pub const BVH_STACK: usize = 32;
@@ -253,6 +266,87 @@ pub fn occluded(
     false
 }
 
+/// [`closest_hit`] by the stackless walk: `escape[i]` is the node after node `i`'s
+/// subtree (the host's `escapes`), [`BVH_END`] past the root's.
+#[inline(always)]
+pub fn closest_hit_stackless(
+    precision: u32,
+    ray: &Ray,
+    nodes: &[BvhNode],
+    escape: &[u32],
+    spheres: &[BvhSphere],
+    ids: &[u32],
+    all: &[Sphere],
+) -> Hit {
+    if ray.alive == 0 {
+        return NO_HIT_RECORD;
+    }
+    let test = robust_in(precision);
+    let o = Vec3::from_array(ray.origin);
+    let d = Vec3::from_array(ray.dir);
+    let inv = reciprocal(d);
+    let mut best = Nearest::NONE;
+    let mut i = 0usize;
+    while let Some(node) = nodes.get(i) {
+        let t = box_entry(node, o, inv);
+        // A missed box enters at +inf, which is no visit even before any hit.
+        if t < f32::INFINITY && t <= best.t {
+            if node.count == 0 {
+                i += 1;
+                continue;
+            }
+            nearest_in_leaf(test, o, d, node, spheres, ids, &mut best);
+        }
+        i = match escape.get(i) {
+            Some(&e) => e as usize,
+            None => break,
+        };
+    }
+    match all.get(best.sphere as usize) {
+        Some(s) => hit_from_by(test, ray, best, s),
+        None => NO_HIT_RECORD,
+    }
+}
+
+/// [`occluded`] by the stackless walk (any hit needs no order).
+#[inline(always)]
+pub fn occluded_stackless(
+    precision: u32,
+    o: Vec3,
+    target: Vec3,
+    nodes: &[BvhNode],
+    escape: &[u32],
+    spheres: &[BvhSphere],
+) -> bool {
+    let test = robust_in(precision);
+    let to = target - o;
+    let dist = to.length();
+    let d = to * (1.0 / dist);
+    let inv = reciprocal(d);
+    let mut i = 0usize;
+    while let Some(node) = nodes.get(i) {
+        if box_entry(node, o, inv) <= dist {
+            if node.count == 0 {
+                i += 1;
+                continue;
+            }
+            let first = node.index as usize;
+            let last = first + node.count as usize;
+            for k in first..last {
+                match spheres.get(k) {
+                    Some(s) if sphere_t_by(test, o, d, &geometry(s)) < dist => return true,
+                    _ => {}
+                }
+            }
+        }
+        i = match escape.get(i) {
+            Some(&e) => e as usize,
+            None => break,
+        };
+    }
+    false
+}
+
 /// Whether the hit's own sphere `own` (of the original list) blocks the segment from `o`
 /// to `target`: the one test of a light the plan proved blocked by no other sphere
 /// (`Light::occluders`), with the walk's direction, length and sphere test. The walk
@@ -280,6 +374,36 @@ pub fn visibility_word(
     all: &[Sphere],
     lights: &[Light],
 ) -> u32 {
+    word_by(precision, hit, all, lights, |o, target| {
+        occluded(precision, o, target, nodes, spheres)
+    })
+}
+
+/// [`visibility_word`] by the stackless walk (`escape` as [`closest_hit_stackless`]'s).
+#[inline(always)]
+pub fn visibility_word_stackless(
+    precision: u32,
+    hit: &Hit,
+    nodes: &[BvhNode],
+    escape: &[u32],
+    spheres: &[BvhSphere],
+    all: &[Sphere],
+    lights: &[Light],
+) -> u32 {
+    word_by(precision, hit, all, lights, |o, target| {
+        occluded_stackless(precision, o, target, nodes, escape, spheres)
+    })
+}
+
+/// The mask word of `lights` with `blocked(origin, light)` the walk's answer.
+#[inline(always)]
+fn word_by(
+    precision: u32,
+    hit: &Hit,
+    all: &[Sphere],
+    lights: &[Light],
+    blocked: impl Fn(Vec3, Vec3) -> bool,
+) -> u32 {
     if hit.sphere == NO_HIT {
         return 0;
     }
@@ -289,7 +413,7 @@ pub fn visibility_word(
         let target = Vec3::from_array(light.position);
         let blocked = match light.occluders == OCCLUDERS_OWN {
             true => own_blocks(precision, origin, target, all.get(hit.sphere as usize)),
-            false => occluded(precision, origin, target, nodes, spheres),
+            false => blocked(origin, target),
         };
         if !blocked {
             word |= 1 << k;

@@ -12,6 +12,8 @@ pub enum CudaError {
     NoDriver,
     #[error("cuda: the driver found no CUDA GPU ({0})")]
     NoDevice(String),
+    #[error("cuda: STRATA_CUDA_BVH_WALK={0:?} is neither `stack` nor `stackless`")]
+    BadWalk(String),
     #[error("cuda: {what}: {source}")]
     Driver {
         what: String,

@@ -19,7 +19,7 @@ use cudarc::driver::sys::{self, CUfunction_attribute};
 use cudarc::driver::{
     CudaContext, CudaFunction, CudaGraph, CudaSlice, CudaStream, PinnedHostSlice, PushKernelArg,
 };
-use strata_kernels::registry::{Kernel, SharedSpheres, Stage, Variant};
+use strata_kernels::registry::{Kernel, SharedSpheres, Stage, Variant, Walk};
 use strata_kernels::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere, Texel};
 
 use error::Context;
@@ -49,6 +49,9 @@ pub struct CudaOptions {
     /// Record a one-tile frame's launches once as a CUDA graph and replay it (default);
     /// STRATA_CUDA_GRAPH=0 launches every stage from the host, timed per stage.
     pub graph: bool,
+    /// How the bvh layout's kernels walk the hierarchy (STRATA_CUDA_BVH_WALK=stack, the
+    /// default, or stackless); Err holds a value that is neither, refused by `open`.
+    pub bvh_walk: Result<Walk, String>,
 }
 
 impl Default for CudaOptions {
@@ -59,6 +62,7 @@ impl Default for CudaOptions {
             memory_limit: None,
             shared_spheres: None,
             graph: true,
+            bvh_walk: Ok(Walk::Stack),
         }
     }
 }
@@ -76,6 +80,10 @@ impl CudaOptions {
             memory_limit: num("STRATA_CUDA_MEMORY_LIMIT"),
             shared_spheres: num("STRATA_CUDA_SHARED_SPHERES").map(|n| n as u32),
             graph: std::env::var("STRATA_CUDA_GRAPH").map_or(true, |v| v != "0"),
+            bvh_walk: match std::env::var("STRATA_CUDA_BVH_WALK") {
+                Ok(v) => Walk::from_name(v.trim()).ok_or(v),
+                Err(_) => Ok(Walk::Stack),
+            },
         }
     }
 }
@@ -162,6 +170,8 @@ pub struct CudaBvh {
     node_count: DeviceBuffer<u32>,
     spheres: DeviceBuffer<BvhSphere>,
     ids: DeviceBuffer<u32>,
+    /// Each node's escape index, for the stackless walk only.
+    escape: Option<DeviceBuffer<u32>>,
 }
 
 /// One layer of the stack (or the image being unwound), in device memory.
@@ -180,10 +190,18 @@ fn driver_version() -> Result<String, CudaError> {
 }
 
 impl CudaBackend {
+    /// The bvh layout's walk (`open` refused a bad STRATA_CUDA_BVH_WALK).
+    fn walk(&self) -> Walk {
+        self.opts.bvh_walk.clone().unwrap_or_default()
+    }
+
     /// Opens GPU `opts.device`: finds libcuda, loads the PTX module and every kernel.
     /// Fails with a clear [`CudaError`] (never a panic) when there is no driver, no GPU, a
     /// GPU older than Volta, or a driver too old for the PTX.
     pub fn open(layout: Layout, opts: CudaOptions) -> Result<CudaBackend, CudaError> {
+        if let Err(v) = &opts.bvh_walk {
+            return Err(CudaError::BadWalk(v.clone()));
+        }
         // cudarc panics on the first driver call when libcuda is missing: look first.
         // SAFETY: only tries to dlopen the library (and closes it again).
         if !unsafe { sys::is_culib_present() } {
@@ -321,6 +339,7 @@ impl CudaBackend {
             layout: self.layout,
             listed: f.active.is_some(),
             specular: f.features.specular,
+            walk: self.walk(),
         };
         let (kernel, function) = self.kernels.get(stage, v)?;
         let args = match kernel.listed {
@@ -394,8 +413,12 @@ impl Backend for CudaBackend {
 
     fn describe(&self) -> String {
         format!(
-            "cuda {} layout on {} (sm_{}{}, driver CUDA {}, PTX ISA {}, {} KB shared per block, {} KB opt-in){}",
+            "cuda {} layout{} on {} (sm_{}{}, driver CUDA {}, PTX ISA {}, {} KB shared per block, {} KB opt-in){}",
             self.layout.name(),
+            match (self.layout.hierarchy(), self.walk()) {
+                (true, Walk::Stackless) => " (stackless walk)",
+                _ => "",
+            },
             self.name,
             self.compute.0,
             self.compute.1,
@@ -410,7 +433,11 @@ impl Backend for CudaBackend {
     fn max_tile_pixels(&self, scene: &GpuScene, layers: u32) -> Result<u64, CudaError> {
         let mut plan = MemoryPlan::new(scene, layers);
         if self.layout == Layout::Bvh {
-            plan.fixed += scene.bvh().bytes() as u64 + 4;
+            let b = scene.bvh();
+            plan.fixed += b.bytes() as u64 + 4;
+            if self.walk() == Walk::Stackless {
+                plan.fixed += size_of_val(b.escape.as_slice()) as u64;
+            }
         }
         let (free, total) = self.ctx.mem_get_info().ctx("cuMemGetInfo")?;
         let (free, total) = (free as u64, total as u64);
@@ -506,6 +533,12 @@ impl Backend for CudaBackend {
                         )?,
                         spheres: DeviceBuffer::from_slice(s, "bvh spheres", &b.spheres)?,
                         ids: DeviceBuffer::from_slice(s, "bvh ids", &b.ids)?,
+                        escape: match self.walk() {
+                            Walk::Stack => None,
+                            Walk::Stackless => {
+                                Some(DeviceBuffer::from_slice(s, "bvh escape", &b.escape)?)
+                            }
+                        },
                     })
                 }
                 _ => None,
@@ -557,16 +590,14 @@ impl Backend for CudaBackend {
 
     fn intersect(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
         if let Some(b) = &f.bvh {
-            let args = [
+            let mut args = vec![
                 &f.params.bytes,
                 &f.rays.bytes,
                 &b.nodes.bytes,
                 &b.node_count.bytes,
-                &b.spheres.bytes,
-                &b.ids.bytes,
-                &f.spheres.bytes,
-                &f.hits.bytes,
             ];
+            args.extend(b.escape.as_ref().map(|e| &e.bytes));
+            args.extend([&b.spheres.bytes, &b.ids.bytes, &f.spheres.bytes, &f.hits.bytes]);
             return self.run(Stage::Intersect, f, 0, &args);
         }
         let sphere = size_of::<Sphere>() as u32;
@@ -586,16 +617,14 @@ impl Backend for CudaBackend {
 
     fn shadows(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
         if let Some(b) = &f.bvh {
-            let args = [
+            let mut args = vec![
                 &f.params.bytes,
                 &f.hits.bytes,
                 &b.nodes.bytes,
                 &b.node_count.bytes,
-                &b.spheres.bytes,
-                &f.lights.bytes,
-                &f.spheres.bytes,
-                &f.mask.bytes,
             ];
+            args.extend(b.escape.as_ref().map(|e| &e.bytes));
+            args.extend([&b.spheres.bytes, &f.lights.bytes, &f.spheres.bytes, &f.mask.bytes]);
             return self.run(Stage::Shadows, f, 0, &args);
         }
         let args = [
@@ -698,6 +727,9 @@ impl Backend for CudaBackend {
         }
         if let Some(t) = &f.bvh {
             bytes += b(&t.nodes) + b(&t.node_count) + b(&t.spheres) + b(&t.ids);
+            if let Some(e) = &t.escape {
+                bytes += b(e);
+            }
         }
         Some(bytes)
     }
