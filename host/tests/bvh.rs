@@ -154,7 +154,10 @@ fn traversal_finds_the_hits_and_shadows_of_the_sphere_loop() {
                     &b.ids,
                     &gpu.spheres,
                 );
-                assert_eq!(stackless, want, "{name} precision {precision} stackless: {ray:?}");
+                assert_eq!(
+                    stackless, want,
+                    "{name} precision {precision} stackless: {ray:?}"
+                );
                 hits += (want.sphere != strata_kernels::NO_HIT) as usize;
                 let want = shadows::visibility_word_by(test, &want, &gpu.spheres, &gpu.lights);
                 let got = bvh::visibility_word(
@@ -175,7 +178,10 @@ fn traversal_finds_the_hits_and_shadows_of_the_sphere_loop() {
                     &gpu.spheres,
                     &gpu.lights,
                 );
-                assert_eq!(stackless, want, "{name} precision {precision} stackless: {ray:?}");
+                assert_eq!(
+                    stackless, want,
+                    "{name} precision {precision} stackless: {ray:?}"
+                );
             }
         }
         assert!(hits > 0, "{name}: no ray hit anything");

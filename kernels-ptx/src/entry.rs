@@ -1262,14 +1262,7 @@ unsafe fn shadows_stackless_at(
     let words = p.mask_words as usize;
     let out = mask.add(i as usize * words);
     for (w, chunk) in lights.chunks(32).enumerate().take(words) {
-        *out.add(w) = bvh::visibility_word_stackless(
-            p.test_precision,
-            hit,
-            nodes,
-            escape,
-            leaf,
-            all,
-            chunk,
-        );
+        *out.add(w) =
+            bvh::visibility_word_stackless(p.test_precision, hit, nodes, escape, leaf, all, chunk);
     }
 }

@@ -15,9 +15,14 @@ fn a_bad_walk_is_refused_by_name() {
         bvh_walk: Err("stackles".into()),
         ..CudaOptions::default()
     };
-    let e = CudaBackend::open(Layout::Bvh, opts).err().expect("a bad walk opens no backend");
+    let e = CudaBackend::open(Layout::Bvh, opts)
+        .err()
+        .expect("a bad walk opens no backend");
     let text = e.to_string();
-    assert!(text.contains("STRATA_CUDA_BVH_WALK") && text.contains("stackles"), "{text}");
+    assert!(
+        text.contains("STRATA_CUDA_BVH_WALK") && text.contains("stackles"),
+        "{text}"
+    );
 }
 
 #[cfg(feature = "cuda")]
@@ -75,11 +80,18 @@ mod gpu {
     fn stackless_walk_equals_the_stack_walk_on_cuda() {
         let mut stack = walking(Walk::Stack);
         let mut stackless = walking(Walk::Stackless);
-        assert!(stackless.describe().contains("stackless"), "{}", stackless.describe());
+        assert!(
+            stackless.describe().contains("stackless"),
+            "{}",
+            stackless.describe()
+        );
         let mut scenes: Vec<(String, Scene)> = (1..=4)
             .map(|n| (format!("balls {n}"), small(balls::generate(n, false), 96)))
             .collect();
-        scenes.push(("balls 2 + floor".into(), small(balls::generate(2, true), 96)));
+        scenes.push((
+            "balls 2 + floor".into(),
+            small(balls::generate(2, true), 96),
+        ));
         scenes.push(("random 5000".into(), small(random::generate(5000, 3), 96)));
         scenes.push(("field b5".into(), field(160, 120, 5, 40, 3)));
         for (name, scene) in scenes {
@@ -93,9 +105,15 @@ mod gpu {
                 let b = stackless.render(&g).unwrap();
                 let c = Comparison::new(&b, &a).unwrap();
                 eprintln!("{name} {compact:?}: stackless vs stack: {c}");
-                assert!(c.max_abs == 0.0, "{name} {compact:?}: stackless vs stack: {c}");
+                assert!(
+                    c.max_abs == 0.0,
+                    "{name} {compact:?}: stackless vs stack: {c}"
+                );
                 let c = Comparison::new(&b, &naive).unwrap();
-                assert!(c.max_abs == 0.0, "{name} {compact:?}: stackless vs naive: {c}");
+                assert!(
+                    c.max_abs == 0.0,
+                    "{name} {compact:?}: stackless vs naive: {c}"
+                );
             }
         }
     }

@@ -374,12 +374,27 @@ pub fn visibility_word(
     all: &[Sphere],
     lights: &[Light],
 ) -> u32 {
-    word_by(precision, hit, all, lights, |o, target| {
-        occluded(precision, o, target, nodes, spheres)
-    })
+    if hit.sphere == NO_HIT {
+        return 0;
+    }
+    let origin = offset_origin(Vec3::from_array(hit.point), Vec3::from_array(hit.normal));
+    let mut word = 0u32;
+    for (k, light) in lights.iter().take(32).enumerate() {
+        let target = Vec3::from_array(light.position);
+        let blocked = match light.occluders == OCCLUDERS_OWN {
+            true => own_blocks(precision, origin, target, all.get(hit.sphere as usize)),
+            false => occluded(precision, origin, target, nodes, spheres),
+        };
+        if !blocked {
+            word |= 1 << k;
+        }
+    }
+    word
 }
 
-/// [`visibility_word`] by the stackless walk (`escape` as [`closest_hit_stackless`]'s).
+/// [`visibility_word`] by the stackless walk (`escape` as [`closest_hit_stackless`]'s);
+/// a copy of its loop rather than a shared one over a closure, which would change the
+/// stack walk's PTX that the A/B compares against.
 #[inline(always)]
 pub fn visibility_word_stackless(
     precision: u32,
@@ -390,20 +405,6 @@ pub fn visibility_word_stackless(
     all: &[Sphere],
     lights: &[Light],
 ) -> u32 {
-    word_by(precision, hit, all, lights, |o, target| {
-        occluded_stackless(precision, o, target, nodes, escape, spheres)
-    })
-}
-
-/// The mask word of `lights` with `blocked(origin, light)` the walk's answer.
-#[inline(always)]
-fn word_by(
-    precision: u32,
-    hit: &Hit,
-    all: &[Sphere],
-    lights: &[Light],
-    blocked: impl Fn(Vec3, Vec3) -> bool,
-) -> u32 {
     if hit.sphere == NO_HIT {
         return 0;
     }
@@ -413,7 +414,7 @@ fn word_by(
         let target = Vec3::from_array(light.position);
         let blocked = match light.occluders == OCCLUDERS_OWN {
             true => own_blocks(precision, origin, target, all.get(hit.sphere as usize)),
-            false => blocked(origin, target),
+            false => occluded_stackless(precision, origin, target, nodes, escape, spheres),
         };
         if !blocked {
             word |= 1 << k;

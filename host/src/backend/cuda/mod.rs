@@ -597,7 +597,12 @@ impl Backend for CudaBackend {
                 &b.node_count.bytes,
             ];
             args.extend(b.escape.as_ref().map(|e| &e.bytes));
-            args.extend([&b.spheres.bytes, &b.ids.bytes, &f.spheres.bytes, &f.hits.bytes]);
+            args.extend([
+                &b.spheres.bytes,
+                &b.ids.bytes,
+                &f.spheres.bytes,
+                &f.hits.bytes,
+            ]);
             return self.run(Stage::Intersect, f, 0, &args);
         }
         let sphere = size_of::<Sphere>() as u32;
@@ -624,7 +629,12 @@ impl Backend for CudaBackend {
                 &b.node_count.bytes,
             ];
             args.extend(b.escape.as_ref().map(|e| &e.bytes));
-            args.extend([&b.spheres.bytes, &f.lights.bytes, &f.spheres.bytes, &f.mask.bytes]);
+            args.extend([
+                &b.spheres.bytes,
+                &f.lights.bytes,
+                &f.spheres.bytes,
+                &f.mask.bytes,
+            ]);
             return self.run(Stage::Shadows, f, 0, &args);
         }
         let args = [
