@@ -93,6 +93,32 @@ impl Layout {
     }
 }
 
+/// How the bvh layout's intersect and shadows kernels walk the hierarchy
+/// (kernels-ptx/src/stages/bvh.rs): with a per-thread stack, nearer child first (local
+/// memory on the GPU), or stackless by each node's escape index (none).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum Walk {
+    #[default]
+    Stack,
+    Stackless,
+}
+
+impl Walk {
+    pub const ALL: [Walk; 2] = [Walk::Stack, Walk::Stackless];
+
+    /// The name in STRATA_CUDA_BVH_WALK and in kernel names (`_stackless`).
+    pub const fn name(self) -> &'static str {
+        match self {
+            Walk::Stack => "stack",
+            Walk::Stackless => "stackless",
+        }
+    }
+
+    pub fn from_name(name: &str) -> Option<Walk> {
+        Walk::ALL.into_iter().find(|w| w.name() == name)
+    }
+}
+
 /// A stage of a frame: a kernel launch in every backend (a `Backend` method, a PTX
 /// entry, a WGSL file).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
@@ -178,6 +204,8 @@ pub struct Variant {
     /// With the highlight term; false takes the plan's specialised kernel (`*_nospec`)
     /// where the stage has one.
     pub specular: bool,
+    /// The hierarchy's walk, for the kernels that walk it (the others serve both).
+    pub walk: Walk,
 }
 
 impl Variant {
@@ -187,6 +215,7 @@ impl Variant {
             layout,
             listed: false,
             specular: true,
+            walk: Walk::Stack,
         }
     }
 }
@@ -195,8 +224,6 @@ impl Variant {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Layouts {
     Every,
-    /// Every layout over the flat sphere list (all but the hierarchy's).
-    Flat,
     Only(Layout),
 }
 
@@ -204,7 +231,6 @@ impl Layouts {
     pub const fn has(self, layout: Layout) -> bool {
         match self {
             Layouts::Every => true,
-            Layouts::Flat => !layout.hierarchy(),
             Layouts::Only(l) => l as u8 == layout as u8,
         }
     }
@@ -223,6 +249,8 @@ pub struct Kernel {
     /// The buffers the host passes (the work list included), checked against the PTX's
     /// parameter list when the module loads and before every launch.
     pub params: usize,
+    /// Some: a kernel that walks the hierarchy this way; None: walks none.
+    pub walk: Option<Walk>,
 }
 
 impl Kernel {
@@ -233,6 +261,10 @@ impl Kernel {
             && match self.specular {
                 None => true,
                 Some(s) => s == v.specular,
+            }
+            && match self.walk {
+                None => true,
+                Some(w) => w as u8 == v.walk as u8,
             }
     }
 }
@@ -252,26 +284,38 @@ const fn k(
         listed,
         specular,
         params,
+        walk: None,
+    }
+}
+
+/// A bvh layout kernel of `stage` that walks the hierarchy by `walk`.
+const fn w(name: &'static str, stage: Stage, walk: Walk, listed: bool, params: usize) -> Kernel {
+    Kernel {
+        walk: Some(walk),
+        ..k(name, stage, Only(Layout::Bvh), listed, None, params)
     }
 }
 
 use Layouts::{Every, Only};
 
 /// Every PTX entry point. The names follow one rule (tested): the stage's name, the
-/// layout's for a kernel of one layout, `_listed` over a work list, `_nospec` without the
-/// highlight term; compact over every pixel is `compact_all`.
+/// layout's for a kernel of one layout, `_stackless` for the hierarchy's stackless walk,
+/// `_listed` over a work list, `_nospec` without the highlight term; compact over every
+/// pixel is `compact_all`.
 #[rustfmt::skip]
-pub const KERNELS: [Kernel; 34] = [
+pub const KERNELS: [Kernel; 38] = [
     //  name                            stage               layouts                    listed specular     buffers
     k("camera",                         Stage::Camera,      Every,                     false, None,        2),
     k("intersect_naive",                Stage::Intersect,   Only(Layout::Naive),       false, None,        4),
     k("intersect_incremental",          Stage::Intersect,   Only(Layout::Incremental), false, None,        4),
     k("intersect_hybrid",               Stage::Intersect,   Only(Layout::Hybrid),      false, None,        4),
-    k("intersect_bvh",                  Stage::Intersect,   Only(Layout::Bvh),         false, None,        8),
+    w("intersect_bvh",                 Stage::Intersect,   Walk::Stack,               false, 8),
+    w("intersect_bvh_stackless",       Stage::Intersect,   Walk::Stackless,           false, 9),
     k("shadows_naive",                  Stage::Shadows,     Only(Layout::Naive),       false, None,        5),
     k("shadows_incremental",            Stage::Shadows,     Only(Layout::Incremental), false, None,        5),
     k("shadows_hybrid",                 Stage::Shadows,     Only(Layout::Hybrid),      false, None,        5),
-    k("shadows_bvh",                    Stage::Shadows,     Only(Layout::Bvh),         false, None,        8),
+    w("shadows_bvh",                   Stage::Shadows,     Walk::Stack,               false, 8),
+    w("shadows_bvh_stackless",         Stage::Shadows,     Walk::Stackless,           false, 9),
     k("lighting",                       Stage::Lighting,    Every,                     false, Some(true),  7),
     k("lighting_nospec",                Stage::Lighting,    Every,                     false, Some(false), 7),
     k("reflect",                        Stage::Reflect,     Every,                     false, None,        4),
@@ -286,11 +330,13 @@ pub const KERNELS: [Kernel; 34] = [
     k("intersect_naive_listed",         Stage::Intersect,   Only(Layout::Naive),       true,  None,        5),
     k("intersect_incremental_listed",   Stage::Intersect,   Only(Layout::Incremental), true,  None,        5),
     k("intersect_hybrid_listed",        Stage::Intersect,   Only(Layout::Hybrid),      true,  None,        5),
-    k("intersect_bvh_listed",           Stage::Intersect,   Only(Layout::Bvh),         true,  None,        9),
+    w("intersect_bvh_listed",          Stage::Intersect,   Walk::Stack,               true,  9),
+    w("intersect_bvh_stackless_listed",Stage::Intersect,   Walk::Stackless,           true,  10),
     k("shadows_naive_listed",           Stage::Shadows,     Only(Layout::Naive),       true,  None,        6),
     k("shadows_incremental_listed",     Stage::Shadows,     Only(Layout::Incremental), true,  None,        6),
     k("shadows_hybrid_listed",          Stage::Shadows,     Only(Layout::Hybrid),      true,  None,        6),
-    k("shadows_bvh_listed",             Stage::Shadows,     Only(Layout::Bvh),         true,  None,        9),
+    w("shadows_bvh_listed",            Stage::Shadows,     Walk::Stack,               true,  9),
+    w("shadows_bvh_stackless_listed",  Stage::Shadows,     Walk::Stackless,           true,  10),
     k("lighting_listed",                Stage::Lighting,    Every,                     true,  Some(true),  8),
     k("lighting_listed_nospec",         Stage::Lighting,    Every,                     true,  Some(false), 8),
     k("reflect_listed",                 Stage::Reflect,     Every,                     true,  None,        5),
@@ -376,6 +422,9 @@ mod tests {
                 want += "_";
                 want += l.name();
             }
+            if k.walk == Some(Walk::Stackless) {
+                want += "_stackless";
+            }
             match (k.stage, k.listed) {
                 (Stage::Compact, false) => want += "_all",
                 (_, true) => want += "_listed",
@@ -396,19 +445,22 @@ mod tests {
             for layout in Layout::ALL {
                 for listed in [false, true] {
                     for specular in [false, true] {
-                        let v = Variant {
-                            layout,
-                            listed,
-                            specular,
-                        };
-                        let want = Variant {
-                            listed: listed && stage.listed(),
-                            ..v
-                        };
-                        let serving: Vec<_> =
-                            KERNELS.iter().filter(|k| k.serves(stage, want)).collect();
-                        assert_eq!(serving.len(), 1, "{stage:?} {v:?}: {serving:?}");
-                        assert_eq!(kernel(stage, v), Some(serving[0]));
+                        for walk in Walk::ALL {
+                            let v = Variant {
+                                layout,
+                                listed,
+                                specular,
+                                walk,
+                            };
+                            let want = Variant {
+                                listed: listed && stage.listed(),
+                                ..v
+                            };
+                            let serving: Vec<_> =
+                                KERNELS.iter().filter(|k| k.serves(stage, want)).collect();
+                            assert_eq!(serving.len(), 1, "{stage:?} {v:?}: {serving:?}");
+                            assert_eq!(kernel(stage, v), Some(serving[0]));
+                        }
                     }
                 }
             }
@@ -459,5 +511,9 @@ mod tests {
         }
         assert_eq!(Layout::from_name("auto"), None);
         assert!(Layout::PAPER.iter().all(|l| l.is_paper()));
+        for w in Walk::ALL {
+            assert_eq!(Walk::from_name(w.name()), Some(w));
+        }
+        assert_eq!(Walk::from_name("stackles"), None);
     }
 }
