@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The bvh layout's two CUDA walks A/B on the GPU machine (docs/bvh.md "Traversal"): the
 # test that the stackless walk's images equal the stack walk's, then SPD's sphereflake at
-# sizes 2 and 6 benched with STRATA_CUDA_BVH_WALK=stack and =stackless from one binary
-# (the JSON of each walk in its own file). Runs from a folder made by
+# sizes 2 and 6, at 1024x1024 (issue 12's size), benched with STRATA_CUDA_BVH_WALK=stack
+# and =stackless from one binary (the JSON of each walk in its own file). Runs from a folder made by
 # ci/package-gpu-check.sh:   bash DIR/gpu-bvh-walk.sh [LOGDIR]   (default /tmp/bvh-walk)
 set -uo pipefail
 cd "$(dirname "$0")"
@@ -20,7 +20,10 @@ else
 fi
 for n in 2 6; do
   f="$out/balls$n.toml"
-  [ -e "$f" ] || $S scene balls --size $n -o "$f" || fail=1
+  if [ ! -e "$f" ]; then
+    $S scene balls --size $n -o "$f.512" || fail=1
+    sed -e 's/^width = .*/width = 1024/' -e 's/^height = .*/height = 1024/' "$f.512" >"$f" && rm -f "$f.512"
+  fi
   for w in stack stackless; do
     echo "\$ STRATA_CUDA_BVH_WALK=$w strata bench $f --backend cuda --layout bvh --renders 10"
     STRATA_CUDA_BVH_WALK=$w $S bench "$f" --backend cuda --layout bvh --renders 10 \

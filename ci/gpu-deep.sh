@@ -5,10 +5,13 @@
 #   bash gpu-deep.sh LOGDIR
 #
 # Steps, each logged to LOGDIR/<step>.log and summed up in LOGDIR/summary.txt:
-#   1. ptxas: `ptxas -arch=$ARCH -v` of the shipped PTX (strata_kernels.ptx): registers,
-#      spills and shared memory of every kernel (camera, intersect_*, shadows, lighting,
-#      bounce_fused, mega, ...), tabled in LOGDIR/registers.txt. The driver JIT-compiles
-#      the same PTX at run time; ptxas of the installed CUDA gives its allocation.
+#   1. ptxas: `ptxas -arch=$ARCH -v` of the two shipped modules: registers, spills and
+#      stack of every kernel (camera, intersect_*, shadows_*, lighting, bounce_fused, mega,
+#      ...), tabled in LOGDIR/registers.txt (strata_kernels.ptx, the robust f32 sphere
+#      test of every default render) and LOGDIR/registers_any_test.txt
+#      (strata_kernels_any_test.ptx: --intersect textbook, --precision f64). The driver
+#      JIT-compiles the same PTX at run time; ptxas of the installed CUDA gives its
+#      allocation.
 #   2. check-deep-256: `strata check --accumulate forward` of extra/deep_256_b1000.toml
 #      (a closed mirror room, 1000 bounces, every ray traced to the end) on CUDA and wgpu
 #      against the f64 reference: forward, stack and mega rows.
@@ -27,10 +30,10 @@ mkdir -p "$logs"
 logs="$(cd "$logs" && pwd)"
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 if [ -x "$here/strata" ]; then
-  root="$here"; strata="${STRATA_BIN:-$here/strata}"; extra="$here/extra"; ptx="$here/strata_kernels.ptx"
+  root="$here"; strata="${STRATA_BIN:-$here/strata}"; extra="$here/extra"; ptx="$here"
 else
   root="$(cd "$here/.." && pwd)"; strata="${STRATA_BIN:-$root/target/release/strata}"
-  extra="$root/docs/h100/extra"; ptx="$root/kernels-ptx/ptx/strata_kernels.ptx"
+  extra="$root/docs/h100/extra"; ptx="$root/kernels-ptx/ptx"
 fi
 arch="${ARCH:-sm_90}"
 . "$here/gpu-steps.sh"
@@ -42,13 +45,17 @@ if [ "${NO_WGPU:-0}" = 1 ]; then wgpu_flag=""; else vulkan_loader; fi
 ptxas="$(command -v ptxas || ls /usr/local/cuda/bin/ptxas 2>/dev/null || true)"
 if [ -z "$ptxas" ]; then
   skipped ptxas "no ptxas (CUDA toolkit) on this machine"
-elif step ptxas "$ptxas" -arch="$arch" -v "$ptx" -o /dev/null; then
-  awk '/Compiling entry function/ { k = $0; sub(/.*function .?/, "", k); sub(/.? for .*/, "", k) }
-       /bytes stack frame/ && k != "" { frame = $1; spill = $5 }
-       /Used [0-9]+ registers/ && k != "" { r = $0; sub(/.*Used /, "", r); sub(/ registers.*/, "", r);
-         printf "%-22s %4s registers  %s bytes stack  %s bytes spill stores\n", k, r, frame, spill; k = "" }' \
-    "$logs/ptxas.log" | sort >"$logs/registers.txt"
-  cat "$logs/registers.txt" >>"$summary"
+else
+  for module in strata_kernels strata_kernels_any_test; do
+    table="$logs/registers${module#strata_kernels}.txt"
+    step "ptxas-$module" "$ptxas" -arch="$arch" -v "$ptx/$module.ptx" -o /dev/null || continue
+    awk '/Compiling entry function/ { k = $0; sub(/.*function .?/, "", k); sub(/.? for .*/, "", k) }
+         /bytes stack frame/ && k != "" { frame = $1; spill = $5 }
+         /Used [0-9]+ registers/ && k != "" { r = $0; sub(/.*Used /, "", r); sub(/ registers.*/, "", r);
+           printf "%-32s %4s registers  %s bytes stack  %s bytes spill stores\n", k, r, frame, spill; k = "" }' \
+      "$logs/ptxas-$module.log" | sort >"$table"
+    { echo "== $module"; cat "$table"; } >>"$summary"
+  done
 fi
 
 # 2. 1000 bounces against the f64 reference, at a size it can afford

@@ -2,7 +2,7 @@
 # Builds the release binary and test binaries and puts what ci/gpu-check.sh needs into
 # one folder, for a GPU machine without cargo:  ci/package-gpu-check.sh DIR
 #   DIR/strata  DIR/tests/<test binaries>  DIR/scenes/*.toml  DIR/gpu-check.sh
-#   DIR/gpu-bench.sh  DIR/gpu-jobs.sh  DIR/gpu-deep.sh  DIR/strata_kernels.ptx (for ptxas)
+#   DIR/gpu-bench.sh  DIR/gpu-jobs.sh  DIR/gpu-deep.sh  DIR/strata_kernels*.ptx (for ptxas)
 #   DIR/peers/ (bench/peers: CUDA C++ sources, the PyTorch peer)
 #   DIR/fonts/ (a TrueType font for the report's plots, where this machine has one)
 # then, there:  bash DIR/gpu-check.sh LOGDIR;  bash DIR/gpu-bench.sh LOGDIR;
@@ -25,7 +25,7 @@ for b in $bins; do cp "$b" "$out/tests/$(basename "$b" | sed 's/-[0-9a-f]\{16\}$
 command -v strip >/dev/null && strip "$out/strata" "$out"/tests/*
 cp -r scenes "$out/" 2>/dev/null || mkdir -p "$out/scenes"
 cp ci/gpu-steps.sh ci/gpu-check.sh ci/gpu-extra.sh ci/gpu-bench.sh ci/gpu-bvh.sh ci/gpu-bvh-walk.sh ci/gpu-jobs.sh ci/gpu-deep.sh "$out/"
-cp kernels-ptx/ptx/strata_kernels.ptx "$out/"
+cp kernels-ptx/ptx/strata_kernels.ptx kernels-ptx/ptx/strata_kernels_any_test.ptx "$out/"
 cp -r bench/peers "$out/peers"
 for f in /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf /usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf; do
   [ -f "$f" ] && { mkdir -p "$out/fonts"; cp "$f" "$out/fonts/"; break; }

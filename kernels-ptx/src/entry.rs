@@ -42,6 +42,20 @@ use crate::{
     shadows,
 };
 
+/// The sphere test of this launch (the root formulation and the arithmetic). The default
+/// module is built for the robust roots in f32 alone, so that its kernels carry none of the
+/// registers of the textbook and f64 forms, which they never run; the module built with the
+/// `any-sphere-test` feature reads the test from `Params` (`--intersect textbook`,
+/// `--precision f64`) and is loaded only for a scene that asks for one of those.
+#[inline(always)]
+fn sphere_test(p: &Params) -> SphereTest {
+    if cfg!(feature = "any-sphere-test") {
+        SphereTest::of(p)
+    } else {
+        SphereTest::ROBUST
+    }
+}
+
 /// The tile pixel of this thread.
 #[inline(always)]
 unsafe fn pixel_index() -> u32 {
@@ -107,7 +121,7 @@ unsafe fn intersect_naive_at(
     }
     let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
     *hits.add(i as usize) =
-        intersect::closest_hit_by(SphereTest::of(p), &*rays.add(i as usize), spheres);
+        intersect::closest_hit_by(sphere_test(p), &*rays.add(i as usize), spheres);
 }
 
 /// The block's threads copy `count` spheres from `src` into shared memory `dst`, strided
@@ -176,7 +190,7 @@ unsafe fn intersect_incremental_at(
         _syncthreads();
         if ray.alive != 0 {
             nearest_in_by(
-                SphereTest::of(p),
+                sphere_test(p),
                 &ray,
                 slice::from_raw_parts(shared, count as usize),
                 base,
@@ -190,7 +204,7 @@ unsafe fn intersect_incremental_at(
     if i < p.tile_pixels() {
         let all = slice::from_raw_parts(spheres, n as usize);
         *hits.add(i as usize) = if ray.alive != 0 {
-            finish(SphereTest::of(p), &ray, best, all)
+            finish(sphere_test(p), &ray, best, all)
         } else {
             NO_HIT_RECORD
         };
@@ -245,20 +259,20 @@ unsafe fn intersect_hybrid_at(
     *hits.add(i as usize) = if ray.alive != 0 {
         let mut best = Nearest::NONE;
         nearest_in_by(
-            SphereTest::of(p),
+            sphere_test(p),
             &ray,
             slice::from_raw_parts(shared, prefix as usize),
             0,
             &mut best,
         );
         nearest_in_by(
-            SphereTest::of(p),
+            sphere_test(p),
             &ray,
             &all[prefix as usize..],
             prefix,
             &mut best,
         );
-        finish(SphereTest::of(p), &ray, best, all)
+        finish(sphere_test(p), &ray, best, all)
     } else {
         NO_HIT_RECORD
     };
@@ -303,7 +317,7 @@ unsafe fn shadows_naive_at(
     let words = p.mask_words as usize;
     let out = mask.add(i as usize * words);
     for (w, chunk) in lights.chunks(32).enumerate().take(words) {
-        *out.add(w) = shadows::visibility_word_by(SphereTest::of(p), hit, spheres, chunk);
+        *out.add(w) = shadows::visibility_word_by(sphere_test(p), hit, spheres, chunk);
     }
 }
 
@@ -358,7 +372,7 @@ unsafe fn shadows_incremental_at(
     let lights = slice::from_raw_parts(lights, p.num_lights as usize);
     let words = p.mask_words as usize;
     let out = mask.wrapping_add(i as usize * words);
-    let test = SphereTest::of(p);
+    let test = sphere_test(p);
     if let Some(hit) = hit {
         for (w, chunk) in lights.chunks(32).enumerate().take(words) {
             *out.add(w) = shadows::first_word_by(test, hit, all, chunk);
@@ -433,7 +447,7 @@ unsafe fn shadows_hybrid_at(
     let lights = slice::from_raw_parts(lights, p.num_lights as usize);
     let words = p.mask_words as usize;
     let out = mask.add(i as usize * words);
-    let test = SphereTest::of(p);
+    let test = sphere_test(p);
     for (w, chunk) in lights.chunks(32).enumerate().take(words) {
         let word = shadows::first_word_by(test, hit, all, chunk);
         let word = shadows::clear_blocked_by(test, hit, held, chunk, word);
@@ -649,7 +663,8 @@ unsafe fn bounce_fused_at<const SPECULAR: bool>(
     let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
     let lights = slice::from_raw_parts(lights, p.num_lights as usize);
     let ray = &mut *rays.add(i as usize);
-    *layer.add(i as usize) = fused::bounce_spec::<SPECULAR>(p, ray, spheres, lights);
+    *layer.add(i as usize) =
+        fused::bounce_spec::<SPECULAR>(sphere_test(p), p, ray, spheres, lights);
 }
 
 specialised_entry!(
@@ -732,7 +747,7 @@ unsafe fn intersect_bvh_at(
     let ids = slice::from_raw_parts(ids, n);
     let all = slice::from_raw_parts(spheres, n);
     *hits.add(i as usize) = bvh::closest_hit(
-        p.test_precision,
+        sphere_test(p).precision,
         &*rays.add(i as usize),
         nodes,
         leaf,
@@ -798,7 +813,7 @@ unsafe fn shadows_bvh_at(
     let words = p.mask_words as usize;
     let out = mask.add(i as usize * words);
     for (w, chunk) in lights.chunks(32).enumerate().take(words) {
-        *out.add(w) = bvh::visibility_word(p.test_precision, hit, nodes, leaf, all, chunk);
+        *out.add(w) = bvh::visibility_word(sphere_test(p).precision, hit, nodes, leaf, all, chunk);
     }
 }
 
@@ -1271,7 +1286,7 @@ pub unsafe extern "ptx-kernel" fn mega(
     }
     let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
     let lights = slice::from_raw_parts(lights, p.num_lights as usize);
-    *image.add(i as usize) = mega::pixel(p, i, *bounces, spheres, lights);
+    *image.add(i as usize) = mega::pixel(sphere_test(p), p, i, *bounces, spheres, lights);
 }
 
 // ---- The bvh layout's stackless walk (STRATA_CUDA_BVH_WALK=stackless) -------------------
@@ -1361,7 +1376,7 @@ unsafe fn intersect_stackless_at(
     let n = p.num_spheres as usize;
     let (nodes, escape, leaf) = stackless_tree(tree, n);
     *hits.add(i as usize) = bvh::closest_hit_stackless(
-        p.test_precision,
+        sphere_test(p).precision,
         &*rays.add(i as usize),
         nodes,
         escape,
@@ -1442,7 +1457,14 @@ unsafe fn shadows_stackless_at(
     let words = p.mask_words as usize;
     let out = mask.add(i as usize * words);
     for (w, chunk) in lights.chunks(32).enumerate().take(words) {
-        *out.add(w) =
-            bvh::visibility_word_stackless(p.test_precision, hit, nodes, escape, leaf, all, chunk);
+        *out.add(w) = bvh::visibility_word_stackless(
+            sphere_test(p).precision,
+            hit,
+            nodes,
+            escape,
+            leaf,
+            all,
+            chunk,
+        );
     }
 }

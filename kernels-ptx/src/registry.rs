@@ -373,13 +373,17 @@ mod tests {
     use std::string::String;
     use std::vec::Vec;
 
-    /// kernels-ptx/src/entry.rs compiled (ci/build-ptx.sh keeps it current).
-    const PTX: &str = include_str!("../ptx/strata_kernels.ptx");
+    /// kernels-ptx/src/entry.rs compiled, without and with the any-sphere-test feature
+    /// (ci/build-ptx.sh keeps both current): the same entry points.
+    const MODULES: [&str; 2] = [
+        include_str!("../ptx/strata_kernels.ptx"),
+        include_str!("../ptx/strata_kernels_any_test.ptx"),
+    ];
 
-    /// The `.entry NAME(` of the shipped PTX, with their parameter counts.
-    fn ptx_entries() -> Vec<(String, usize)> {
+    /// The `.entry NAME(` of a shipped module, with their parameter counts.
+    fn ptx_entries(ptx: &str) -> Vec<(String, usize)> {
         let mut out = Vec::new();
-        let mut rest = PTX;
+        let mut rest = ptx;
         while let Some(at) = rest.find(".entry ") {
             let after = &rest[at + ".entry ".len()..];
             let open = after.find('(').expect("an entry's parameter list");
@@ -393,21 +397,23 @@ mod tests {
         out
     }
 
-    /// Every kernel the registry names is in the PTX with the parameters the host passes,
-    /// and every PTX entry is in the registry.
+    /// Every kernel the registry names is in both modules with the parameters the host
+    /// passes, and every PTX entry is in the registry.
     #[test]
     fn the_registry_is_the_shipped_ptx() {
-        let entries = ptx_entries();
-        assert!(!entries.is_empty());
-        for k in KERNELS {
-            let found = entries.iter().find(|(n, _)| n == k.name);
-            assert_eq!(found.map(|e| e.1), Some(k.params), "kernel {}", k.name);
-        }
-        for (name, _) in &entries {
-            assert!(
-                kernel_named(name).is_some(),
-                "PTX entry {name} is not in KERNELS"
-            );
+        for ptx in MODULES {
+            let entries = ptx_entries(ptx);
+            assert!(!entries.is_empty());
+            for k in KERNELS {
+                let found = entries.iter().find(|(n, _)| n == k.name);
+                assert_eq!(found.map(|e| e.1), Some(k.params), "kernel {}", k.name);
+            }
+            for (name, _) in &entries {
+                assert!(
+                    kernel_named(name).is_some(),
+                    "PTX entry {name} is not in KERNELS"
+                );
+            }
         }
         let names: BTreeSet<_> = KERNELS.iter().map(|k| k.name).collect();
         assert_eq!(names.len(), KERNELS.len(), "a kernel named twice");

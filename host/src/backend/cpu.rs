@@ -378,7 +378,7 @@ impl Backend for CpuBackend {
     }
 
     fn fused_bounce(&mut self, f: &mut CpuFrame, layer: &mut Vec<Texel>) -> Result<(), CpuError> {
-        let (p, n) = (f.params, f.pixels());
+        let (p, n, test) = (f.params, f.pixels(), SphereTest::of(&f.params));
         let (spheres, lights, specular) = (&f.spheres, &f.lights, f.features.specular);
         if let Some(k) = f.active {
             let (rays, texels) = (Scatter::new(&mut f.rays), Scatter::new(layer));
@@ -386,8 +386,8 @@ impl Backend for CpuBackend {
                 // SAFETY: the entries of a work list are distinct pixels.
                 let (ray, t) = unsafe { (rays.at(i as usize), texels.at(i as usize)) };
                 *t = match specular {
-                    true => fused::bounce_spec::<true>(&p, ray, spheres, lights),
-                    false => fused::bounce_spec::<false>(&p, ray, spheres, lights),
+                    true => fused::bounce_spec::<true>(test, &p, ray, spheres, lights),
+                    false => fused::bounce_spec::<false>(test, &p, ray, spheres, lights),
                 };
             });
             return Ok(());
@@ -397,8 +397,8 @@ impl Backend for CpuBackend {
             .zip(&mut layer[..n])
             .for_each(|(ray, t)| {
                 *t = match specular {
-                    true => fused::bounce_spec::<true>(&p, ray, spheres, lights),
-                    false => fused::bounce_spec::<false>(&p, ray, spheres, lights),
+                    true => fused::bounce_spec::<true>(test, &p, ray, spheres, lights),
+                    false => fused::bounce_spec::<false>(test, &p, ray, spheres, lights),
                 }
             });
         Ok(())
@@ -447,12 +447,12 @@ impl Backend for CpuBackend {
         image: &mut Vec<Texel>,
         bounces: u32,
     ) -> Result<(), CpuError> {
-        let (p, n) = (f.params, f.pixels());
+        let (p, n, test) = (f.params, f.pixels(), SphereTest::of(&f.params));
         let (spheres, lights) = (&f.spheres, &f.lights);
         image[..n]
             .par_iter_mut()
             .enumerate()
-            .for_each(|(i, px)| *px = mega::pixel(&p, i as u32, bounces, spheres, lights));
+            .for_each(|(i, px)| *px = mega::pixel(test, &p, i as u32, bounces, spheres, lights));
         Ok(())
     }
 

@@ -116,8 +116,9 @@ struct Shape {
     /// As asked (`auto` included): a session opened for auto serves auto again.
     accumulate: Accumulate,
     /// The kernels a backend chose for the session are those of these features, and of
-    /// this sphere-test precision (`Params::test_precision`).
+    /// this sphere test (`Params::intersect`, `Params::test_precision`).
     features: Features,
+    intersect: u32,
     precision: u32,
 }
 
@@ -138,6 +139,7 @@ impl Shape {
             compact,
             accumulate,
             features: scene.features(),
+            intersect: scene.params.intersect,
             precision: scene.params.test_precision,
         }
     }

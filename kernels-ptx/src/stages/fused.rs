@@ -10,21 +10,28 @@ use crate::reflect;
 use crate::shadows::{light_occluded_by, offset_origin};
 use crate::types::{Light, Params, Ray, Sphere, Texel};
 
-/// The bounce's layer texel of `ray`, which becomes the next bounce's ray.
+/// The bounce's layer texel of `ray`, which becomes the next bounce's ray, with the sphere
+/// test `test`.
 #[inline(always)]
-pub fn bounce(p: &Params, ray: &mut Ray, spheres: &[Sphere], lights: &[Light]) -> Texel {
-    bounce_spec::<true>(p, ray, spheres, lights)
-}
-
-/// [`bounce`] with the highlight term only where `SPECULAR` (`lighting::shade_spec`).
-#[inline(always)]
-pub fn bounce_spec<const SPECULAR: bool>(
+pub fn bounce(
+    test: SphereTest,
     p: &Params,
     ray: &mut Ray,
     spheres: &[Sphere],
     lights: &[Light],
 ) -> Texel {
-    let test = SphereTest::of(p);
+    bounce_spec::<true>(test, p, ray, spheres, lights)
+}
+
+/// [`bounce`] with the highlight term only where `SPECULAR` (`lighting::shade_spec`).
+#[inline(always)]
+pub fn bounce_spec<const SPECULAR: bool>(
+    test: SphereTest,
+    p: &Params,
+    ray: &mut Ray,
+    spheres: &[Sphere],
+    lights: &[Light],
+) -> Texel {
     let hit = closest_hit_by(test, ray, spheres);
     let origin = offset_origin(Vec3::from_array(hit.point), Vec3::from_array(hit.normal));
     let texel = shade_with_spec::<SPECULAR>(p, ray, &hit, spheres, lights, |k| {

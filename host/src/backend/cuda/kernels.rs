@@ -1,19 +1,58 @@
-//! The kernels of the registry (kernels-ptx's `registry::KERNELS`): the shipped PTX is
-//! loaded once per backend and every kernel is looked up at start into [`Kernels`], so a
-//! missing or renamed entry point fails when the backend opens, not in the middle of a
+//! The kernels of the registry (kernels-ptx's `registry::KERNELS`): a shipped PTX module is
+//! loaded once per backend and every kernel is looked up at load into [`Kernels`], so a
+//! missing or renamed entry point fails when the module loads, not in the middle of a
 //! render (candle's cuda_backend habit).
+//!
+//! Two modules hold the same entry points ([`Module`]): one built for the robust roots in
+//! f32, the sphere test of every scene by default, and one that reads the test from
+//! `Params`. A kernel's registers are the most that any path through it needs, so the
+//! textbook and f64 forms would cost every default launch occupancy even though it never
+//! runs them.
 
 use std::sync::Arc;
 
 use cudarc::driver::sys::CUresult;
 use cudarc::driver::{CudaContext, CudaFunction, CudaModule};
 use cudarc::nvrtc::Ptx;
+use strata_kernels::intersect::SphereTest;
 use strata_kernels::registry::{self, Kernel, Layout, Stage, Variant, KERNELS};
+use strata_kernels::Params;
 
 use super::error::CudaError;
 
-/// kernels-ptx/src/entry.rs compiled by ci/build-ptx.sh (which checks it is current).
+/// kernels-ptx/src/entry.rs compiled by ci/build-ptx.sh (which checks it is current), for
+/// the robust roots in f32.
 pub const PTX: &str = include_str!("../../../../kernels-ptx/ptx/strata_kernels.ptx");
+
+/// The same entry points with the sphere test read from `Params` (feature any-sphere-test).
+pub const PTX_ANY_TEST: &str =
+    include_str!("../../../../kernels-ptx/ptx/strata_kernels_any_test.ptx");
+
+/// Which shipped module a launch takes its kernels from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Module {
+    /// [`PTX`]: the sphere test fixed to [`SphereTest::ROBUST`].
+    Robust,
+    /// [`PTX_ANY_TEST`]: `--intersect textbook`, `--precision f64`.
+    AnyTest,
+}
+
+impl Module {
+    /// The module whose kernels run the sphere test `p` asks for.
+    pub fn for_params(p: &Params) -> Module {
+        match SphereTest::of(p) == SphereTest::ROBUST {
+            true => Module::Robust,
+            false => Module::AnyTest,
+        }
+    }
+
+    pub const fn ptx(self) -> &'static str {
+        match self {
+            Module::Robust => PTX,
+            Module::AnyTest => PTX_ANY_TEST,
+        }
+    }
+}
 
 /// The `.version` line of the shipped PTX, e.g. "7.0".
 pub fn ptx_isa() -> &'static str {
@@ -45,12 +84,12 @@ fn driver_for_isa(isa: &str) -> &'static str {
     }
 }
 
-/// Parameters of `kernel`'s `.entry` in the shipped PTX (None when it is not there): the
-/// launches check it against the buffers they pass, since the driver cannot.
-pub fn ptx_arity(kernel: &str) -> Option<usize> {
+/// Parameters of `kernel`'s `.entry` in the PTX text `ptx` (None when it is not there):
+/// the launches check it against the buffers they pass, since the driver cannot.
+pub fn ptx_arity(ptx: &str, kernel: &str) -> Option<usize> {
     let head = format!(".entry {kernel}(");
-    let start = PTX.find(&head)? + head.len();
-    let sig = &PTX[start..start + PTX[start..].find(')')?];
+    let start = ptx.find(&head)? + head.len();
+    let sig = &ptx[start..start + ptx[start..].find(')')?];
     Some(sig.matches(".param").count())
 }
 
@@ -63,9 +102,14 @@ pub struct Kernels {
 }
 
 impl Kernels {
-    /// Loads the PTX (the driver JIT-compiles it for this GPU) and looks up every kernel.
-    pub fn load(ctx: &Arc<CudaContext>, driver_version: &str) -> Result<Kernels, CudaError> {
-        let module = ctx.load_module(Ptx::from_src(PTX)).map_err(|source| {
+    /// Loads `module` (the driver JIT-compiles it for this GPU) and looks up every kernel.
+    pub fn load(
+        ctx: &Arc<CudaContext>,
+        driver_version: &str,
+        module: Module,
+    ) -> Result<Kernels, CudaError> {
+        let ptx = module.ptx();
+        let module = ctx.load_module(Ptx::from_src(ptx)).map_err(|source| {
             if source.0 == CUresult::CUDA_ERROR_UNSUPPORTED_PTX_VERSION {
                 CudaError::DriverTooOld {
                     driver: driver_version.to_string(),
@@ -79,11 +123,11 @@ impl Kernels {
         })?;
         let mut functions = Vec::with_capacity(KERNELS.len());
         for k in &KERNELS {
-            if ptx_arity(k.name) != Some(k.params) {
+            if ptx_arity(ptx, k.name) != Some(k.params) {
                 return Err(CudaError::Arity {
                     kernel: k.name,
                     passed: k.params,
-                    expected: ptx_arity(k.name),
+                    expected: ptx_arity(ptx, k.name),
                 });
             }
             let f = module
@@ -136,10 +180,45 @@ mod tests {
     /// (kernels-ptx's own test also checks that every PTX entry is in the registry).
     #[test]
     fn shipped_ptx_has_every_kernel_with_the_host_arity() {
-        for k in KERNELS {
-            assert_eq!(ptx_arity(k.name), Some(k.params), "kernel {}", k.name);
+        for m in [Module::Robust, Module::AnyTest] {
+            let ptx = m.ptx();
+            for k in KERNELS {
+                assert_eq!(
+                    ptx_arity(ptx, k.name),
+                    Some(k.params),
+                    "{m:?} kernel {}",
+                    k.name
+                );
+            }
+            assert_eq!(ptx_arity(ptx, "nonexistent"), None);
+            assert!(ptx.contains(".target sm_70"));
+            assert_eq!(
+                ptx.lines()
+                    .find(|l| l.starts_with(".version "))
+                    .map(|l| &l[9..]),
+                Some(ptx_isa())
+            );
         }
-        assert_eq!(ptx_arity("nonexistent"), None);
-        assert!(PTX.contains(".target sm_70"));
+    }
+
+    /// The default module runs the robust f32 test alone; the other reads Params (the
+    /// root formulation and the arithmetic), which the f64 instructions in it show.
+    #[test]
+    fn modules_follow_the_sphere_test() {
+        use strata_kernels::{INTERSECT_TEXTBOOK, PRECISION_F64};
+        let p = Params::default();
+        assert_eq!(Module::for_params(&p), Module::Robust);
+        let textbook = Params {
+            intersect: INTERSECT_TEXTBOOK,
+            ..p
+        };
+        assert_eq!(Module::for_params(&textbook), Module::AnyTest);
+        let wide = Params {
+            test_precision: PRECISION_F64,
+            ..p
+        };
+        assert_eq!(Module::for_params(&wide), Module::AnyTest);
+        assert!(!PTX.contains("sqrt.rn.f64"));
+        assert!(PTX_ANY_TEST.contains("sqrt.rn.f64"));
     }
 }

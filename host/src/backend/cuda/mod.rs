@@ -24,8 +24,8 @@ use strata_kernels::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere, Texel}
 
 use error::Context;
 pub use error::CudaError;
-use kernels::Kernels;
 pub use kernels::{ptx_isa, PTX};
+use kernels::{Kernels, Module};
 use launch::{DeviceLimits, StageTimer};
 use memory::DeviceBuffer;
 pub use memory::MemoryPlan;
@@ -101,7 +101,11 @@ const MAX_TILE_PIXELS: u64 = 1 << 30;
 pub struct CudaBackend {
     ctx: Arc<CudaContext>,
     stream: Arc<CudaStream>,
+    /// The default module's kernels (robust roots in f32), loaded when the backend opens.
     kernels: Kernels,
+    /// The any-test module's, loaded for the first session whose scene asks for another
+    /// sphere test.
+    any_test: Option<Kernels>,
     limits: DeviceLimits,
     layout: Layout,
     opts: CudaOptions,
@@ -145,6 +149,8 @@ pub struct CudaFrame {
     /// What the scene's plan needs: the kernels specialised for it are chosen by these
     /// (a scene needing more opens a new session, layered::Session).
     features: Features,
+    /// The module of the scene's sphere test (likewise fixed for the session).
+    module: Module,
     /// `--compact on`: one work list per bounce after the first (count, then up to
     /// `capacity` tile pixels), and the one the stages run over now.
     lists: Vec<DeviceBuffer<u32>>,
@@ -232,7 +238,7 @@ impl CudaBackend {
                 minor: compute.1,
             });
         }
-        let kernels = Kernels::load(&ctx, &driver)?;
+        let kernels = Kernels::load(&ctx, &driver, Module::Robust)?;
         let limits = DeviceLimits::query(&ctx)?;
         let stream = ctx.new_stream().ctx("creating a stream")?;
         let timer = StageTimer::new(&ctx);
@@ -240,6 +246,7 @@ impl CudaBackend {
             ctx,
             stream,
             kernels,
+            any_test: None,
             limits,
             layout,
             opts,
@@ -335,6 +342,21 @@ impl CudaBackend {
         }
     }
 
+    /// The kernels of `module`, loading (JIT-compiling) the any-test module on its first
+    /// use, which is a session's `begin`: never inside a graph's capture.
+    fn kernels(&mut self, module: Module) -> Result<&Kernels, CudaError> {
+        match module {
+            Module::Robust => Ok(&self.kernels),
+            Module::AnyTest => {
+                let k = match self.any_test.take() {
+                    Some(k) => k,
+                    None => Kernels::load(&self.ctx, &self.driver, Module::AnyTest)?,
+                };
+                Ok(self.any_test.insert(k))
+            }
+        }
+    }
+
     /// Launches `stage`'s kernel for the frame's variant (the layout, the active work list,
     /// the plan's features: the registry's choice) over the tile's pixels with `args`
     /// (device pointers in the order of the kernel's parameters; a listed kernel gets the
@@ -352,7 +374,7 @@ impl CudaBackend {
             specular: f.features.specular,
             walk: self.walk(),
         };
-        let (kernel, function) = self.kernels.get(stage, v)?;
+        let (kernel, function) = self.kernels(f.module)?.get(stage, v)?;
         let args = match kernel.listed {
             true => f.work_args(args),
             false => args.to_vec(),
@@ -488,7 +510,7 @@ impl Backend for CudaBackend {
     }
 
     fn begin(&mut self, scene: &GpuScene, tile_pixels: u64) -> Result<CudaFrame, CudaError> {
-        let s = &self.stream;
+        let module = Module::for_params(&scene.params);
         let n = scene.spheres.len() as u32;
         let shared_spheres = self
             .limits
@@ -497,10 +519,11 @@ impl Backend for CudaBackend {
             // Above 48 KB a kernel must opt in to its dynamic shared memory.
             let bytes = shared_spheres.min(n) * size_of::<Sphere>() as u32;
             if bytes > self.limits.shared_per_block {
+                let kernels = self.kernels(module)?;
                 let stages = [Stage::Intersect, Stage::Shadows];
                 let hybrid = stages
                     .into_iter()
-                    .flat_map(|stage| self.kernels.of_layout(stage, Layout::Hybrid));
+                    .flat_map(|stage| kernels.of_layout(stage, Layout::Hybrid));
                 for (k, f) in hybrid {
                     let name = k.name;
                     f.set_attribute(
@@ -513,6 +536,9 @@ impl Backend for CudaBackend {
                 }
             }
         }
+        // Loaded here, before any frame is recorded.
+        self.kernels(module)?;
+        let s = &self.stream;
         let pixels = tile_pixels as usize;
         let words = scene.params.mask_words as usize;
         let params_host = Params {
@@ -536,6 +562,7 @@ impl Backend for CudaBackend {
             lists: Vec::new(),
             active: None,
             features: scene.features(),
+            module,
             bvh: match self.layout {
                 Layout::Bvh => {
                     let b = scene.bvh();
