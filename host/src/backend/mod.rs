@@ -732,9 +732,25 @@ impl AnyBackend {
         progress: &dyn Fn(u64, u64),
     ) -> Result<(Image8, HostTimes), BackendError> {
         let mut out = Image8::new(scene.params.width, scene.params.height);
-        let rows = 0..scene.params.height;
-        let times = self.render_into(scene, rows, Pixels::Rgb8(&mut out.pixels), progress)?;
+        let times = self.render_rgb8_reusing(scene, &mut out, progress)?;
         Ok((out, times))
+    }
+
+    /// [`Self::render_rgb8_progress`] into `out`, an image the caller keeps from frame to
+    /// frame (resized where the scene's size differs): steady-state frames then touch no
+    /// fresh host memory, whose first touch of each page costs more than the conversion
+    /// into it.
+    pub fn render_rgb8_reusing(
+        &mut self,
+        scene: &GpuScene,
+        out: &mut Image8,
+        progress: &dyn Fn(u64, u64),
+    ) -> Result<HostTimes, BackendError> {
+        let (width, height) = (scene.params.width, scene.params.height);
+        if (out.width, out.height) != (width, height) {
+            *out = Image8::new(width, height);
+        }
+        self.render_into(scene, 0..height, Pixels::Rgb8(&mut out.pixels), progress)
     }
 
     fn render_into(

@@ -14,7 +14,7 @@ use super::record::{Machine, Row, SceneInfo, Speedup, Sweep};
 use super::{Algo, Config, ErrorStats, Summary};
 use crate::backend::AnyBackend;
 use crate::image_io::Image;
-use crate::image_io::Rendered;
+use crate::image_io::Image8;
 use crate::reference::{naive, recursive};
 use crate::scene::gpu::GpuScene;
 use crate::scene::Scene;
@@ -401,17 +401,19 @@ pub fn run_job(
                 b.set_compact(config.compact_kind());
                 let rgb8 = config.output == "rgb8";
                 let gpu = config.apply(&gpu);
+                // The 8-bit frames go into one image kept across the renders, as a frame
+                // loop would keep it.
+                let mut frame8 = Image8::new(gpu.params.width, gpu.params.height);
                 for i in 0..plan.warmup + plan.renders {
                     let t = Instant::now();
-                    let image = if rgb8 {
-                        b.render_rgb8_timed(&gpu)
-                            .map(|(image, _)| Rendered::Rgb8(image))
-                    } else {
-                        b.render_timed(&gpu)
-                            .map(|(image, _)| Rendered::Float(image))
+                    let float = match rgb8 {
+                        true => b
+                            .render_rgb8_reusing(&gpu, &mut frame8, &|_, _| {})
+                            .map(|_| None),
+                        false => b.render_timed(&gpu).map(|(image, _)| Some(image)),
                     };
                     let elapsed = t.elapsed();
-                    let image = image.with_context(|| format!("rendering {label}"))?;
+                    let float = float.with_context(|| format!("rendering {label}"))?;
                     if i >= plan.warmup {
                         wall.push(elapsed);
                         device.extend(b.device_time());
@@ -424,10 +426,9 @@ pub fn run_job(
                     }
                     // An 8-bit row's error is that of the image it delivers, against the
                     // reference as a PNG would hold it: clamped.
-                    last = Some(match image {
-                        Rendered::Float(image) => image,
-                        Rendered::Rgb8(image) => image.to_float(),
-                    });
+                    if i + 1 == plan.warmup + plan.renders {
+                        last = Some(float.unwrap_or_else(|| frame8.to_float()));
+                    }
                     progress.inc(&label);
                 }
                 if rgb8 {
