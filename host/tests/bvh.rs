@@ -261,11 +261,7 @@ fn auto_takes_bvh_from_each_backends_threshold() {
         (BackendKind::Cuda, CUDA_BVH_MIN_SPHERES),
         (BackendKind::Wgpu, WGPU_BVH_MIN_SPHERES),
     ] {
-        let below = match kind {
-            BackendKind::Cuda => Layout::Hybrid,
-            _ => Layout::Naive,
-        };
-        assert_eq!(choose_layout(kind, min - 1).0, below, "{kind:?}");
+        assert_eq!(choose_layout(kind, min - 1).0, Layout::Naive, "{kind:?}");
         assert_eq!(choose_layout(kind, min).0, Layout::Bvh, "{kind:?}");
         assert_eq!(LayoutChoice::Auto.resolve(kind, min).name(), "bvh");
     }

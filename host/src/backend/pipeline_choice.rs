@@ -9,9 +9,10 @@ use super::{AnyBackend, BackendError, BackendKind, Layout, Pipeline};
 /// Most per-ray work, spheres x (lights + 1), at which CUDA's fused bounce beats split.
 /// It rests on two points of docs/bench/*.json: matte (41 spheres, 2 lights: 123) is
 /// faster fused, paper51 (51 spheres, 3 lights: 204) faster split (the fused kernel's
-/// register count costs it occupancy); the threshold lies between them. The same bound
-/// splits wgpu's shared-memory layouts (incremental, hybrid), whose fused bounce is slower
-/// than their split kernels on paper51 only.
+/// warps diverge at every early exit of a pixel's shadow loops, docs/performance.md); the
+/// threshold lies between them, and the robust-f32 module's run on an H200 orders both
+/// scenes the same way. The same bound splits wgpu's shared-memory layouts (incremental,
+/// hybrid), whose fused bounce is slower than their split kernels on paper51 only.
 pub const FUSED_MAX_WORK: usize = 128;
 
 /// `--pipeline`: one of the [`Pipeline`]s, or `auto` ([`choose_pipeline`]); the command
