@@ -15,7 +15,6 @@ set -uo pipefail
 [ $# -ge 3 ] || { echo "usage: $0 BASE NEW LOGDIR [SCENE...]" >&2; exit 2; }
 base="$1" new="$2" logs="$3"; shift 3
 scenes=("${@:-paper51}")
-[ ${#scenes[@]} -gt 0 ] || scenes=(paper51)
 here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 mkdir -p "$logs"
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
