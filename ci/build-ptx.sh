@@ -69,7 +69,7 @@ build_module() {
   built="$(ls -t "$out_dir"/strata_kernels-*.s 2>/dev/null | head -n1)"
   [ -n "$built" ] || { echo "build-ptx: FAILED: no PTX was written under $out_dir" >&2; return 1; }
 
-  fail=0
+  local fail=0
   bad() { echo "build-ptx: FAILED: $*" >&2; fail=1; }
   grep -q "^\.target $arch" "$built" || bad "PTX does not target $arch"
   for k in "${kernels[@]}"; do
@@ -81,7 +81,7 @@ build_module() {
   # never zeroed) is indexed at run time, which registers cannot be; anywhere else local
   # memory is still a failure, the stackless walk's kernels (*_bvh_stackless*) included:
   # they exist to need none.
-  local_ok="intersect_bvh shadows_bvh intersect_bvh_listed shadows_bvh_listed"
+  local local_ok="intersect_bvh shadows_bvh intersect_bvh_listed shadows_bvh_listed"
   if awk -v ok=" $local_ok " '
     /^\.visible \.entry / { name = $3; sub(/\(.*/, "", name) }
     /\.local\b|ld\.local|st\.local|__local_depot/ && index(ok, " " name " ") == 0 {
