@@ -11,7 +11,8 @@
 #      floor measures the GPU's FP32 rate and bandwidth (LOGDIR/floor.json)
 #   3. bench: `strata bench` of every configuration (RENDERS renders) of paper51, every
 #      pipeline and accumulation, with the floor counts, the floor and the peers (CUDA
-#      megakernel, PyTorch wavefront); then the savings, each with its image check: the
+#      megakernel, PyTorch wavefront), and paper51 at 2048x2048 with 8 bounces (the
+#      large-frame target: wall against device); then the savings, each with its image check: the
 #      plan's (--tolerance, --specialise), --compact, --precision
 #   4. sweeps on paper51: bounces, resolution, spheres, and SPD's sphereflake at 1024x1024
 #      (LOGDIR/bench/sweep-*.json)
@@ -83,6 +84,13 @@ paper_sel=("${all_sel[@]}" --pipeline mega --accumulate stack --accumulate forwa
 if [ -f "$paper" ] && [ "${ONLY_SWEEPS:-0}" != 1 ]; then
   step bench-paper51 "$strata" bench "$paper" "${paper_sel[@]}" --renders "$renders" --count \
     "${floor_args[@]}" "${peer_args[@]}" --json "$logs/bench/paper51.json"
+  # The fast-frames target of a large frame: 2048x2048 with 8 bounces, wall against device
+  # (float and 8-bit, split and fused, each GPU backend; no reference at that size).
+  big_sel=(--backend cuda --layout naive --pipeline split --pipeline fused --rgb8)
+  [ "${NO_WGPU:-0}" != 1 ] && big_sel+=(--backend wgpu)
+  step bench-paper51-2048-b8 "$strata" bench "$paper" "${big_sel[@]}" --bounces 8 \
+    --sweep resolution --sweep-values 2048 --renders "$other_renders" \
+    --json "$logs/bench/paper51-2048-b8.json"
 fi
 
 # 3b. the plan's savings (issue 10.1), each with its image check: the bounce cut-off

@@ -237,12 +237,32 @@ pub fn peer_table(rows: &[&Row]) -> String {
     out
 }
 
+/// The row of `backend` at 2048x2048 with 8 bounces (a resolution sweep's point) whose
+/// median wall time is the shortest, with its wall / device ratio.
+fn big_frame_ratio<'a>(rows: &[&'a Row], backend: &str) -> Option<(&'a Row, f64)> {
+    rows.iter()
+        .copied()
+        .filter(|r| !r.peer && (r.scene_info.width, r.scene_info.height) == (2048, 2048))
+        .filter(|r| {
+            r.config_detail
+                .as_ref()
+                .is_some_and(|c| c.backend == backend && c.bounces == 8)
+        })
+        .filter_map(|r| Some((r, r.wall_ms?.median, r.device_ms?.median)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))
+        .map(|(r, wall, device)| (r, wall / device))
+}
+
 /// The fast-frames targets (docs/performance.md) read off paper51's rows of one run: the
 /// fastest right CUDA row's device time against the CUDA megakernel peer's (at most 0.5),
 /// the fastest 8-bit wall time of each GPU backend (at most 0.150 ms on CUDA, 0.500 ms
-/// on wgpu) and wgpu's fastest device time against CUDA's (at most 1.5). Empty where
-/// the rows lack what a target needs.
-pub fn targets(rows: &[&Row]) -> String {
+/// on wgpu), wgpu's fastest device time against CUDA's (at most 1.5), and the wall /
+/// device ratio of each GPU backend's fastest 2048x2048 frame with 8 bounces (at most
+/// 1.3; from the sweep rows, which have no reference at that size). Empty where the rows
+/// lack what a target needs.
+pub fn targets(all: &[&Row]) -> String {
+    let rows: Vec<&Row> = all.iter().copied().filter(|r| r.sweep.is_none()).collect();
+    let rows = &rows[..];
     let best = |backend: &str, rgb8: bool, by| fastest_right(rows, backend, rgb8, by);
     let device = |r: &Row| r.device_ms;
     let wall = |r: &Row| r.wall_ms;
@@ -277,6 +297,14 @@ pub fn targets(rows: &[&Row]) -> String {
     }
     if let Some((r, t)) = best("wgpu", true, wall) {
         line("wgpu wall, 8-bit image", r, t, " ms", 0.500);
+    }
+    for (backend, what) in [
+        ("cuda", "CUDA wall / device, 2048^2, 8 bounces"),
+        ("wgpu", "wgpu wall / device, 2048^2, 8 bounces"),
+    ] {
+        if let Some((r, ratio)) = big_frame_ratio(all, backend) {
+            line(what, r, ratio, "x", 1.3);
+        }
     }
     if lines.is_empty() {
         return String::new();
@@ -480,7 +508,8 @@ pub fn markdown(rows: &[Row], plots: Option<&str>, machine_note: Option<&str>) -
                 out.push('\n');
             }
             let goals = if scene == "paper51" {
-                targets(&main)
+                let all: Vec<&Row> = rows.iter().filter(|r| r.scene == scene).collect();
+                targets(&all)
             } else {
                 String::new()
             };
@@ -614,6 +643,47 @@ mod tests {
             "",
             "no peer, no wgpu: nothing to judge"
         );
+    }
+
+    /// The large-frame target: the fastest-wall row of each backend at 2048x2048 with 8
+    /// bounces, from the sweep rows; a row of other bounces or size never counts.
+    #[test]
+    fn the_large_frame_target_takes_the_2048_rows_of_8_bounces() {
+        let big = |config: &str, backend: &str, device: f64, wall: f64, bounces: u32| {
+            let mut r = timed(config, Some(backend), device, wall, 1.0);
+            (r.scene_info.width, r.scene_info.height) = (2048, 2048);
+            r.config_detail.as_mut().unwrap().bounces = bounces;
+            r.sweep = Some(crate::bench::record::Sweep {
+                kind: "resolution".into(),
+                value: 2048,
+            });
+            r.error = None;
+            r
+        };
+        let rows = [
+            big("cuda/split/b8", "cuda", 10.0, 12.0, 8),
+            big("cuda/fused/b8", "cuda", 11.0, 11.5, 8),
+            // Shorter wall, but 3 bounces: not the target's frame.
+            big("cuda/split/b3", "cuda", 1.0, 2.0, 3),
+            big("wgpu/split/b8", "wgpu", 10.0, 20.0, 8),
+            // Not a sweep row, not 2048: ignored by this target.
+            timed("cuda/small", Some("cuda"), 0.1, 0.2, 1.0),
+        ];
+        let refs: Vec<&Row> = rows.iter().collect();
+        let t = targets(&refs);
+        assert!(
+            t.contains(
+                "| CUDA wall / device, 2048^2, 8 bounces | cuda/fused/b8 | 1.045x | <= 1.3x | met |"
+            ),
+            "{t}"
+        );
+        assert!(
+            t.contains(
+                "| wgpu wall / device, 2048^2, 8 bounces | wgpu/split/b8 | 2.000x | <= 1.3x | missed |"
+            ),
+            "{t}"
+        );
+        assert!(!t.contains("b3"), "{t}");
     }
 
     #[test]
