@@ -22,7 +22,7 @@ use core::mem::MaybeUninit;
 
 use crate::intersect::{hit_from_by, sphere_t_by, Nearest, SphereTest, NO_HIT_RECORD};
 use crate::math::{fmax, fmin, Vec3};
-use crate::shadows::offset_origin;
+use crate::shadows::{offset_origin, segment};
 use crate::types::{BvhNode, BvhSphere, Hit, Light, Ray, Sphere, NO_HIT, OCCLUDERS_OWN};
 
 /// The escape index of the root: the walk is over.
@@ -222,9 +222,7 @@ pub fn occluded(
     spheres: &[BvhSphere],
 ) -> bool {
     let test = robust_in(precision);
-    let to = target - o;
-    let dist = to.length();
-    let d = to * (1.0 / dist);
+    let (d, dist) = segment(o, target);
     let inv = reciprocal(d);
     let mut stack = Stack::new();
     let mut current = match nodes.first() {
@@ -319,9 +317,7 @@ pub fn occluded_stackless(
     spheres: &[BvhSphere],
 ) -> bool {
     let test = robust_in(precision);
-    let to = target - o;
-    let dist = to.length();
-    let d = to * (1.0 / dist);
+    let (d, dist) = segment(o, target);
     let inv = reciprocal(d);
     let mut i = 0usize;
     while let Some(node) = nodes.get(i) {
@@ -354,9 +350,7 @@ pub fn occluded_stackless(
 /// reports), so the answer is the walk's.
 #[inline(always)]
 pub fn own_blocks(precision: u32, o: Vec3, target: Vec3, own: Option<&Sphere>) -> bool {
-    let to = target - o;
-    let dist = to.length();
-    let d = to * (1.0 / dist);
+    let (d, dist) = segment(o, target);
     match own {
         Some(s) => sphere_t_by(robust_in(precision), o, d, s) < dist,
         None => false,
@@ -392,9 +386,10 @@ pub fn visibility_word(
     word
 }
 
-/// [`visibility_word`] by the stackless walk (`escape` as [`closest_hit_stackless`]'s);
-/// a copy of its loop rather than a shared one over a closure, which would change the
-/// stack walk's PTX that the A/B compares against.
+/// [`visibility_word`] by the stackless walk (`escape` as [`closest_hit_stackless`]'s).
+/// Its loop, like the leaf loops of the two walks, is a copy: folding the shadow loops
+/// into one function over a closure compiles every shadow kernel differently (other
+/// register counts) from the PTX that was measured and checked on the GPU.
 #[inline(always)]
 pub fn visibility_word_stackless(
     precision: u32,

@@ -12,6 +12,15 @@ pub fn offset_origin(p: Vec3, n: Vec3) -> Vec3 {
     p + n * eps
 }
 
+/// The shadow ray from `o` towards `target`: its unit direction and the distance to
+/// cover, as every shadow test (flat list, hierarchy, own sphere) computes them.
+#[inline(always)]
+pub fn segment(o: Vec3, target: Vec3) -> (Vec3, f32) {
+    let to = target - o;
+    let dist = to.length();
+    (to * (1.0 / dist), dist)
+}
+
 /// [`occluded_by`] with the robust roots.
 #[inline(always)]
 pub fn occluded(o: Vec3, target: Vec3, spheres: &[Sphere]) -> bool {
@@ -54,9 +63,7 @@ pub fn occluded_first_by(
     first: Option<&Sphere>,
     spheres: &[Sphere],
 ) -> bool {
-    let to = target - o;
-    let dist = to.length();
-    let d = to * (1.0 / dist);
+    let (d, dist) = segment(o, target);
     if let Some(s) = first {
         if blocks_by(test, o, d, s, dist) {
             return true;
