@@ -302,19 +302,8 @@ fn lights_past_the_loop_budget_are_a_clear_error() {
 #[test]
 fn mega_past_the_loop_budget_is_a_clear_error() {
     let scene = strata_tests::scenes::random_spheres(4, 4, 40, 10, 2);
-    let gpu = GpuScene::new(&scene, scene.max_bounces);
     let mut b = open(Layout::Naive, |o| o.max_loop_iterations = Some(1_000));
-    let mega = strata::layered::Launch::of(strata::backend::Pipeline::Mega);
-    let mut session = strata::layered::Session::open(&mut b, &gpu, mega).unwrap();
-    let mut out = vec![[0.0f32; 3]; 16];
-    let err = session
-        .render(
-            &mut b,
-            &gpu,
-            strata::layered::Pixels::Float(&mut out),
-            &|_, _| {},
-        )
-        .expect_err("past the budget");
+    let err = render_pipeline(&mut b, &scene, Pipeline::Mega).expect_err("past the budget");
     assert!(
         matches!(
             err,
@@ -330,21 +319,28 @@ fn mega_past_the_loop_budget_is_a_clear_error() {
     render(&mut b, &scene).unwrap();
 }
 
-/// `scene` rendered by `b` with `pipeline`, in one session of its own: the bits of every
-/// channel of every pixel.
-fn render_bits(b: &mut WgpuBackend, scene: &Scene, pipeline: Pipeline) -> Vec<u32> {
+/// `scene` rendered by `b` with `pipeline`, in one session of its own.
+fn render_pipeline(
+    b: &mut WgpuBackend,
+    scene: &Scene,
+    pipeline: Pipeline,
+) -> Result<Vec<[f32; 3]>, WgpuError> {
     let gpu = GpuScene::new(scene, scene.max_bounces);
     let launch = strata::layered::Launch::of(pipeline);
     let mut session = strata::layered::Session::open(b, &gpu, launch).unwrap();
     let mut out = vec![[0.0f32; 3]; (scene.width * scene.height) as usize];
-    session
-        .render(
-            b,
-            &gpu,
-            strata::layered::Pixels::Float(&mut out),
-            &|_, _| {},
-        )
-        .unwrap_or_else(|e| panic!("{pipeline:?}: {e}"));
+    session.render(
+        b,
+        &gpu,
+        strata::layered::Pixels::Float(&mut out),
+        &|_, _| {},
+    )?;
+    Ok(out)
+}
+
+/// [`render_pipeline`]'s image as the bits of every channel of every pixel.
+fn render_bits(b: &mut WgpuBackend, scene: &Scene, pipeline: Pipeline) -> Vec<u32> {
+    let out = render_pipeline(b, scene, pipeline).unwrap_or_else(|e| panic!("{pipeline:?}: {e}"));
     out.iter().flatten().map(|c| c.to_bits()).collect()
 }
 
@@ -412,20 +408,9 @@ fn fused_equals_split_bit_for_bit() {
 #[test]
 fn fused_past_the_loop_budget_is_a_clear_error() {
     let scene = strata_tests::scenes::random_spheres(4, 4, 2, 40, 30);
-    let gpu = GpuScene::new(&scene, scene.max_bounces);
     for layout in Layout::PAPER {
         let mut b = open(layout, |o| o.max_loop_iterations = Some(1_000));
-        let fused = strata::layered::Launch::of(Pipeline::Fused);
-        let mut session = strata::layered::Session::open(&mut b, &gpu, fused).unwrap();
-        let mut out = vec![[0.0f32; 3]; 16];
-        let err = session
-            .render(
-                &mut b,
-                &gpu,
-                strata::layered::Pixels::Float(&mut out),
-                &|_, _| {},
-            )
-            .expect_err("past the budget");
+        let err = render_pipeline(&mut b, &scene, Pipeline::Fused).expect_err("past the budget");
         assert!(
             matches!(
                 err,
