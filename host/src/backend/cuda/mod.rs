@@ -510,7 +510,9 @@ impl Backend for CudaBackend {
     }
 
     fn begin(&mut self, scene: &GpuScene, tile_pixels: u64) -> Result<CudaFrame, CudaError> {
+        // The module is loaded here, before any frame is recorded.
         let module = Module::for_params(&scene.params);
+        self.kernels(module)?;
         let n = scene.spheres.len() as u32;
         let shared_spheres = self
             .limits
@@ -536,8 +538,6 @@ impl Backend for CudaBackend {
                 }
             }
         }
-        // Loaded here, before any frame is recorded.
-        self.kernels(module)?;
         let s = &self.stream;
         let pixels = tile_pixels as usize;
         let words = scene.params.mask_words as usize;
