@@ -42,11 +42,11 @@ impl Features {
         reflect: true,
     };
 
-    pub fn of(spheres: &[Sphere], lights: &[Light], layers: u32) -> Features {
-        let shadows = !lights.is_empty();
+    pub fn of(scene: &GpuScene, layers: u32) -> Features {
+        let shadows = !scene.lights.is_empty();
         Features {
             shadows,
-            specular: shadows && spheres.iter().any(|s| s.specular > 0.0),
+            specular: shadows && scene.any_specular(),
             reflect: layers > 1,
         }
     }
@@ -152,9 +152,9 @@ pub struct Plan {
 impl Plan {
     /// The plan of `scene` as it will be rendered (its tolerance and bounces applied).
     pub fn of(scene: &GpuScene) -> Plan {
-        let cut = Cut::of(scene, scene.tolerance);
+        let cut = scene.cut();
         Plan {
-            features: Features::of(&scene.spheres, &scene.lights, cut.layers),
+            features: Features::of(scene, cut.layers),
             cut,
             tolerance: scene.tolerance,
             lights: scene.lights.len(),
@@ -390,6 +390,29 @@ mod tests {
         let deep = Cut::of(&scene(0.3, 1.0, 1, 1024), 0.0);
         assert_eq!(0.3f64.powi(1000), 0.0);
         assert_eq!(deep.layers, 1025);
+    }
+
+    /// The scene's kept cut follows every input but an in-place edit of its spheres, and a
+    /// clone (whose spheres may then be edited) makes its own.
+    #[test]
+    fn the_kept_cut_follows_the_scene() {
+        let mut g = scene(0.5, 1.0, 1, 20);
+        assert_eq!(g.cut(), Cut::of(&g, 0.0));
+        g.tolerance = 0.01;
+        assert_eq!(g.cut().layers, 7);
+        g.bounces = 3;
+        assert_eq!(g.cut().layers, 4);
+        g.lights[0].color = [0.0; 3];
+        g.params.ambient = [0.0; 3];
+        assert_eq!(g.cut(), Cut::of(&g, 0.01));
+        assert_eq!(g.cut().radiance_max, 0.0);
+        let mut matte = g.clone();
+        matte.params.ambient = [0.5; 3];
+        matte.spheres[0].alpha = 0.0;
+        matte.spheres[0].specular = 0.0;
+        assert_eq!(matte.cut().layers, 1);
+        assert!(g.any_specular() && !matte.any_specular());
+        assert_eq!(g.cut().layers, 1, "radiance 0: nothing to cut for");
     }
 
     #[test]

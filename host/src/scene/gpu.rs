@@ -1,6 +1,6 @@
 //! A scene in the shared kernel structs (f32), ready to upload to any backend.
 
-use std::sync::{Arc, OnceLock};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use strata_kernels::{mask_words, Light, Params, Sphere};
 
@@ -29,6 +29,38 @@ pub struct GpuScene {
     /// The plan's occluder proof ([`GpuScene::occluders`]), made on first use and shared
     /// by clones, under the same rule as `bvh`.
     occluders: OnceLock<Arc<Occluders>>,
+    /// The last [`GpuScene::cut`] and what it read besides the spheres. The driver asks
+    /// for the cut several times a frame and it reads every sphere, which with hundreds of
+    /// thousands of spheres costs more than the frame on the GPU.
+    cut: Memo<Mutex<Option<(CutKey, crate::plan::Cut)>>>,
+    /// Whether some sphere has a highlight ([`GpuScene::any_specular`]).
+    specular: Memo<OnceLock<bool>>,
+}
+
+/// A value made from the spheres on first use and kept for this GpuScene only, under the
+/// rule of `bvh`: a clone starts without it, so a clone whose spheres are then edited
+/// never sees the original's.
+#[derive(Debug, Default)]
+struct Memo<T>(T);
+
+impl<T: Default> Clone for Memo<T> {
+    fn clone(&self) -> Self {
+        Memo::default()
+    }
+}
+
+/// What [`crate::plan::Cut::of`] reads besides the spheres, bit for bit.
+#[derive(Clone, Debug, PartialEq)]
+struct CutKey {
+    bounces: u32,
+    tolerance: u64,
+    ambient: [u32; 3],
+    background: [u32; 3],
+    lights: Vec<[u32; 3]>,
+}
+
+fn bits(v: [f32; 3]) -> [u32; 3] {
+    v.map(f32::to_bits)
 }
 
 fn f32x3(v: glam::DVec3) -> [f32; 3] {
@@ -93,6 +125,8 @@ impl GpuScene {
             specialise: true,
             bvh: OnceLock::new(),
             occluders: OnceLock::new(),
+            cut: Memo::default(),
+            specular: Memo::default(),
         }
     }
 
@@ -145,7 +179,37 @@ impl GpuScene {
     /// they are left out; with a tolerance, so are the layers that cannot move a channel
     /// by as much.
     pub fn traced_layers(&self) -> u32 {
-        crate::plan::Cut::of(self, self.tolerance).layers
+        self.cut().layers
+    }
+
+    /// [`crate::plan::Cut::of`] this scene at its tolerance, computed again only when the
+    /// bounces, the tolerance, the shading constants or the lights' colours changed.
+    pub fn cut(&self) -> crate::plan::Cut {
+        let key = CutKey {
+            bounces: self.bounces,
+            tolerance: self.tolerance.to_bits(),
+            ambient: bits(self.params.ambient),
+            background: bits(self.params.background),
+            lights: self.lights.iter().map(|l| bits(l.color)).collect(),
+        };
+        // A poisoned memo only means a panic elsewhere mid-update: the value is recomputed.
+        let mut memo = self.cut.0.lock().unwrap_or_else(|e| e.into_inner());
+        match &*memo {
+            Some((k, cut)) if *k == key => *cut,
+            _ => {
+                let cut = crate::plan::Cut::of(self, self.tolerance);
+                *memo = Some((key, cut));
+                cut
+            }
+        }
+    }
+
+    /// Whether some sphere has specular > 0.
+    pub fn any_specular(&self) -> bool {
+        *self
+            .specular
+            .0
+            .get_or_init(|| self.spheres.iter().any(|s| s.specular > 0.0))
     }
 
     /// This scene rendered with `--tolerance tolerance`.
@@ -158,7 +222,7 @@ impl GpuScene {
     /// specialisation is off.
     pub fn features(&self) -> crate::plan::Features {
         if self.specialise {
-            crate::plan::Features::of(&self.spheres, &self.lights, self.traced_layers())
+            crate::plan::Features::of(self, self.traced_layers())
         } else {
             crate::plan::Features::ALL
         }
