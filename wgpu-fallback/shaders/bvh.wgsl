@@ -111,7 +111,7 @@ fn bvh_occluded(o: vec3<f32>, target_point: vec3<f32>) -> bool {
         let node = nodes[current];
         if node.count > 0u {
             for (var k = node.index; k < node.index + node.count; k++) {
-                if sphere_t(o, d, bvh_geometry(leaf_spheres[k])) < dist {
+                if blocks(o, d, bvh_geometry(leaf_spheres[k]), dist) {
                     return true;
                 }
             }
@@ -150,5 +150,5 @@ fn bvh_own_blocks(o: vec3<f32>, target_point: vec3<f32>, own: u32) -> bool {
     let to = target_point - o;
     let dist = sqrt(dot(to, to));
     let d = to * (1.0 / dist);
-    return sphere_t(o, d, spheres[own]) < dist;
+    return blocks(o, d, spheres[own], dist);
 }

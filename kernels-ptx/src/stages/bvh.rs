@@ -1,5 +1,6 @@
-//! The bvh layout's closest hit and shadow rays: the same sphere test as the other
-//! layouts ([`sphere_t_by`]: the robust roots, in the launch's precision), over only the spheres whose boxes a ray enters. Iterative, with
+//! The bvh layout's closest hit and shadow rays: the same sphere tests as the other
+//! layouts ([`sphere_t_by`] and, for shadow rays, [`blocks_by`]: the robust roots, in the
+//! launch's precision), over only the spheres whose boxes a ray enters. Iterative, with
 //! a fixed stack of [`BVH_STACK`] entries (the host builds no deeper tree).
 //!
 //! Ties: the other layouts visit spheres in index order and keep the strictly closer, so
@@ -20,7 +21,7 @@
 
 use core::mem::MaybeUninit;
 
-use crate::intersect::{hit_from_by, sphere_t_by, Nearest, SphereTest, NO_HIT_RECORD};
+use crate::intersect::{blocks_by, hit_from_by, sphere_t_by, Nearest, SphereTest, NO_HIT_RECORD};
 use crate::math::{fmax, fmin, Vec3};
 use crate::shadows::{offset_origin, segment};
 use crate::types::{BvhNode, BvhSphere, Hit, Light, Ray, Sphere, NO_HIT, OCCLUDERS_OWN};
@@ -236,7 +237,7 @@ pub fn occluded(
             let last = first + node.count as usize;
             for k in first..last {
                 match spheres.get(k) {
-                    Some(s) if sphere_t_by(test, o, d, &geometry(s)) < dist => return true,
+                    Some(s) if blocks_by(test, o, d, &geometry(s), dist) => return true,
                     _ => {}
                 }
             }
@@ -330,7 +331,7 @@ pub fn occluded_stackless(
             let last = first + node.count as usize;
             for k in first..last {
                 match spheres.get(k) {
-                    Some(s) if sphere_t_by(test, o, d, &geometry(s)) < dist => return true,
+                    Some(s) if blocks_by(test, o, d, &geometry(s), dist) => return true,
                     _ => {}
                 }
             }
@@ -352,7 +353,7 @@ pub fn occluded_stackless(
 pub fn own_blocks(precision: u32, o: Vec3, target: Vec3, own: Option<&Sphere>) -> bool {
     let (d, dist) = segment(o, target);
     match own {
-        Some(s) => sphere_t_by(robust_in(precision), o, d, s) < dist,
+        Some(s) => blocks_by(robust_in(precision), o, d, s, dist),
         None => false,
     }
 }
