@@ -7,7 +7,7 @@ use crate::intersect::{closest_hit_by, SphereTest};
 use crate::lighting::shade_with_spec;
 use crate::math::Vec3;
 use crate::reflect;
-use crate::shadows::{light_occluded_by, offset_origin};
+use crate::shadows::{light_occluded_by, offset_origin, visibility_word_by};
 use crate::types::{Light, Params, Ray, Sphere, Texel};
 
 /// The bounce's layer texel of `ray`, which becomes the next bounce's ray, with the sphere
@@ -33,9 +33,17 @@ pub fn bounce_spec<const SPECULAR: bool>(
     lights: &[Light],
 ) -> Texel {
     let hit = closest_hit_by(test, ray, spheres);
+    // The first 32 lights' shadow rays all run before any shading, as the split
+    // pipeline's shadows kernel runs them, so that the lanes of a warp part at the
+    // early exits of one stretch of shadow loops and meet again before the shading,
+    // instead of parting again in every light's shading. The bits are those the light's
+    // own test would give (the same function); a light past the 32nd is traced when
+    // shaded.
+    let word = visibility_word_by(test, &hit, spheres, lights);
     let origin = offset_origin(Vec3::from_array(hit.point), Vec3::from_array(hit.normal));
-    let texel = shade_with_spec::<SPECULAR>(p, ray, &hit, spheres, lights, |k| {
-        !light_occluded_by(test, &hit, origin, &lights[k], spheres)
+    let texel = shade_with_spec::<SPECULAR>(p, ray, &hit, spheres, lights, |k| match k < 32 {
+        true => word >> k & 1 == 1,
+        false => !light_occluded_by(test, &hit, origin, &lights[k], spheres),
     });
     *ray = reflect::bounce(ray, &hit, spheres);
     texel
