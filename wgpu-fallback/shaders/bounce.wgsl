@@ -63,7 +63,11 @@ fn list_occluded(o: vec3<f32>, light: Light, hit: Hit) -> bool {
 }
 
 // lighting.wgsl's texel of a live ray's hit, each light's visibility bit (shadows.wgsl)
-// found here by its shadow ray instead of read from the mask.
+// found here by its shadow ray instead of read from the mask. The first 32 lights' shadow
+// rays all run before any shading, as the split pipeline's shadows stage runs them
+// (kernels-ptx fused.rs), so that the invocations of a subgroup part at the early exits
+// of one stretch of shadow loops instead of again in every light's shading; a light past
+// the 32nd is traced when shaded.
 fn shade(ray: Ray, hit: Hit) -> vec4<f32> {
     if hit.sphere >= params.num_spheres {
         return vec4<f32>(params.background, 0.0);
@@ -72,10 +76,20 @@ fn shade(ray: Ray, hit: Hit) -> vec4<f32> {
     let n = hit.normal;
     let v = -ray.dir;
     let origin = offset_origin(hit.point, n);
+    var word = 0u;
+    for (var k = 0u; k < min(params.num_lights, 32u); k++) {
+        if !occluded(origin, lights[k], hit) {
+            word |= 1u << k;
+        }
+    }
     var local = s.color * params.ambient;
     for (var k = 0u; k < params.num_lights; k++) {
         let light = lights[k];
-        if occluded(origin, light, hit) {
+        if k < 32u {
+            if ((word >> k) & 1u) == 0u {
+                continue;
+            }
+        } else if occluded(origin, light, hit) {
             continue;
         }
         let l = unit(light.position - hit.point);
