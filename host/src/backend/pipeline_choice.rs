@@ -6,13 +6,10 @@
 
 use super::{AnyBackend, BackendError, BackendKind, Layout, Pipeline};
 
-/// Most per-ray work, spheres x (lights + 1), at which CUDA's fused bounce beats split.
-/// It rests on two points of docs/bench/*.json: matte (41 spheres, 2 lights: 123) is
-/// faster fused, paper51 (51 spheres, 3 lights: 204) faster split (the fused kernel's
-/// warps diverge at every early exit of a pixel's shadow loops, docs/performance.md); the
-/// threshold lies between them, and the robust-f32 module's run on an H200 orders both
-/// scenes the same way. The same bound splits wgpu's shared-memory layouts (incremental,
-/// hybrid), whose fused bounce is slower than their split kernels on paper51 only.
+/// Most per-ray work, spheres x (lights + 1), at which wgpu's fused bounce beats split
+/// with its shared-memory layouts (incremental, hybrid). It rests on two points of
+/// docs/bench/*.json: matte (41 spheres, 2 lights: 123) is faster fused there, paper51 (51
+/// spheres, 3 lights: 204) faster split, so the threshold lies between them.
 pub const FUSED_MAX_WORK: usize = 128;
 
 /// `--pipeline`: one of the [`Pipeline`]s, or `auto` ([`choose_pipeline`]); the command
@@ -90,8 +87,10 @@ impl clap::ValueEnum for PipelineChoice {
 
 /// The pipeline `--pipeline auto` takes on `backend` (an opened backend's kind) with
 /// `layout` for `spheres` spheres and `lights` lights, and why. From docs/bench/*.json:
-/// on the CPU and on wgpu fused is faster than split on every scene with the naive
-/// layout; on CUDA on every scene but paper51 ([`FUSED_MAX_WORK`]). The CPU's and CUDA's
+/// on the CPU, on CUDA and on wgpu fused is faster than split on every scene with the
+/// naive layout (on CUDA since its fused bounce traces a pixel's shadow rays before
+/// shading, docs/performance.md); wgpu's shared-memory layouts keep split above
+/// [`FUSED_MAX_WORK`]. The CPU's and CUDA's
 /// fused bounce walk the flat sphere list (no hierarchy), so with the bvh layout they
 /// keep split, which walks it. Fused supports `--compact on` and `--accumulate forward`
 /// on every backend, so neither changes the choice.
@@ -127,7 +126,7 @@ pub fn choose_pipeline(
             ),
         ),
         BackendKind::Cpu => (Pipeline::Fused, "the sphere loop on the CPU".to_string()),
-        BackendKind::Cuda => bound("CUDA"),
+        BackendKind::Cuda => (Pipeline::Fused, "the flat sphere list on CUDA".to_string()),
         BackendKind::Wgpu if matches!(layout, Layout::Incremental | Layout::Hybrid) => {
             bound(&format!("wgpu, {} layout", layout.name()))
         }
@@ -190,33 +189,14 @@ mod tests {
     }
 
     #[test]
-    fn cuda_takes_fused_below_the_work_bound_and_split_above() {
+    fn cuda_takes_fused_over_the_flat_list() {
         let [paper51, matte, sparse, mirrors] =
             ["paper51", "matte", "sparse", "mirrors"].map(counts);
-        assert_eq!(
-            pick(BackendKind::Cuda, Layout::Naive, paper51),
-            Pipeline::Split
-        );
-        for s in [matte, sparse, mirrors, (1, 0)] {
-            assert_eq!(pick(BackendKind::Cuda, Layout::Naive, s), Pipeline::Fused);
-            assert_eq!(pick(BackendKind::Cuda, Layout::Hybrid, s), Pipeline::Fused);
+        for s in [paper51, matte, sparse, mirrors, (1, 0), (10_000, 8)] {
+            for l in [Layout::Naive, Layout::Incremental, Layout::Hybrid] {
+                assert_eq!(pick(BackendKind::Cuda, l, s), Pipeline::Fused);
+            }
         }
-        assert_eq!(
-            pick(BackendKind::Cuda, Layout::Naive, (128, 0)),
-            Pipeline::Fused
-        );
-        assert_eq!(
-            pick(BackendKind::Cuda, Layout::Naive, (129, 0)),
-            Pipeline::Split
-        );
-        assert_eq!(
-            pick(BackendKind::Cuda, Layout::Naive, (64, 1)),
-            Pipeline::Fused
-        );
-        assert_eq!(
-            pick(BackendKind::Cuda, Layout::Naive, (43, 2)),
-            Pipeline::Split
-        );
     }
 
     #[test]
