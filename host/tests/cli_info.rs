@@ -26,8 +26,8 @@ fn describes_paper51() {
         "needs shadows       yes",
         "needs reflections   yes",
         "precision auto      f32: ",
-        // 51 spheres x 4 is past CUDA's fused bound; the CPU and wgpu take fused.
-        "plan pipeline       fused on cpu, split on cuda, fused on wgpu (auto)",
+        // Every backend takes fused over the flat sphere list.
+        "plan pipeline       fused on cpu, fused on cuda, fused on wgpu (auto)",
     ] {
         assert!(text.contains(line), "missing {line:?} in\n{text}");
     }
