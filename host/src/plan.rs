@@ -412,7 +412,11 @@ mod tests {
         matte.spheres[0].specular = 0.0;
         assert_eq!(matte.cut().layers, 1);
         assert!(g.any_specular() && !matte.any_specular());
-        assert_eq!(g.cut().layers, 1, "radiance 0: nothing to cut for");
+        assert_eq!(
+            g.cut().layers,
+            1,
+            "radiance 0: the first layer is the image"
+        );
     }
 
     #[test]
