@@ -111,8 +111,10 @@ if [ "${ONLY_SWEEPS:-0}" != 1 ]; then
 fi
 
 # 3c. --compact off against on where most rays die (sparse, matte) and where few do
-# (paper51, mirrors): the same image, so the rows differ in time only.
-compact_sel=(--backend cpu --backend cuda --layout naive --layout hybrid --layout bvh --compact off --compact on)
+# (paper51, mirrors), split and fused (what `render` runs by default on CUDA): the same
+# image, so the rows differ in time only.
+compact_sel=(--backend cpu --backend cuda --layout naive --layout hybrid --layout bvh --pipeline split
+  --pipeline fused --compact off --compact on)
 [ "${NO_WGPU:-0}" != 1 ] && compact_sel+=(--backend wgpu)
 for n in sparse matte paper51 mirrors; do
   [ "${ONLY_SWEEPS:-0}" = 1 ] && break
