@@ -199,6 +199,33 @@ pub fn scene_files() -> Vec<std::path::PathBuf> {
     files
 }
 
+/// The scene file `name` of scenes/ (found as [`scene_files`] finds them), loaded.
+pub fn scene_named(name: &str) -> strata::scene::Scene {
+    let path = scene_files()
+        .into_iter()
+        .find(|p| p.file_name().is_some_and(|f| f == name))
+        .unwrap_or_else(|| panic!("scenes/{name} is missing"));
+    strata::scene::load(&path).unwrap_or_else(|e| panic!("{e}"))
+}
+
+/// [`scene_named`] at `width` x `height`: the same view, fewer pixels (quick on lavapipe
+/// and the CPU).
+pub fn scene_file(name: &str, width: u32, height: u32) -> strata::scene::Scene {
+    let mut scene = scene_named(name);
+    (scene.width, scene.height) = (width, height);
+    scene
+}
+
+/// Every channel of every pixel of `image` as its bits (== would take -0 for 0).
+pub fn image_bits(image: &strata::image_io::Image) -> Vec<u32> {
+    image.pixels.iter().flatten().map(|c| c.to_bits()).collect()
+}
+
+/// Whether two images are the same size and hold the same bits.
+pub fn same_bits(a: &strata::image_io::Image, b: &strata::image_io::Image) -> bool {
+    (a.width, a.height) == (b.width, b.height) && image_bits(a) == image_bits(b)
+}
+
 /// Renders `scene` (at its max_bounces) on the CPU layered backend.
 pub fn cpu_render(scene: &strata::scene::Scene) -> strata::image_io::Image {
     let gpu = strata::scene::gpu::GpuScene::new(scene, scene.max_bounces);

@@ -8,21 +8,8 @@ use strata::backend::{AnyBackend, Compact, Pipeline};
 use strata::image_io::Image;
 use strata::scene::gpu::GpuScene;
 use strata::scene::Scene;
-use strata_tests::backend_test;
 use strata_tests::scenes::{field, random_spheres};
-
-/// A scene of scenes/ at `width` x `height` (the same view, fewer pixels: quick on
-/// lavapipe and the CPU).
-fn scene_file(name: &str, width: u32, height: u32) -> Scene {
-    let path = strata_tests::scene_files()
-        .into_iter()
-        .find(|p| p.file_name().is_some_and(|f| f == name))
-        .unwrap_or_else(|| panic!("scenes/{name} is missing"));
-    let mut scene = strata::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
-    scene.width = width;
-    scene.height = height;
-    scene
-}
+use strata_tests::{backend_test, same_bits, scene_file};
 
 /// The scenes: most rays die (sparse, matte, random mostly-matte spheres) or few do
 /// (paper51, mirrors, the mirror-floored field); one without highlights.
@@ -39,17 +26,6 @@ pub fn scenes() -> Vec<(&'static str, Scene)> {
         ("field", field(72, 56, 5, 14, 2)),
         ("random matte", random_spheres(64, 48, 4, 60, 2)),
     ]
-}
-
-/// Whether two images hold the same bits (== would take -0 for 0).
-pub fn same_bits(a: &Image, b: &Image) -> bool {
-    a.width == b.width
-        && a.height == b.height
-        && a.pixels
-            .iter()
-            .flatten()
-            .zip(b.pixels.iter().flatten())
-            .all(|(x, y)| x.to_bits() == y.to_bits())
 }
 
 /// Every scene rendered with and without compaction on `b`, with `pipeline`: twice each

@@ -37,11 +37,7 @@ fn check(kind: BackendKind, layout: Layout) {
         steps.get()
     );
     assert!(
-        got.pixels
-            .iter()
-            .flatten()
-            .zip(want.pixels.iter().flatten())
-            .all(|(x, y)| x.to_bits() == y.to_bits()),
+        strata_tests::same_bits(&got, &want),
         "the compacted image over {} steps differs",
         steps.get()
     );

@@ -12,8 +12,7 @@ use strata_tests::scenes::field;
 
 fn bits(b: &mut AnyBackend, scene: &Scene, pipeline: Pipeline) -> Vec<u32> {
     b.set_pipeline(pipeline).unwrap();
-    let image = b.render(&GpuScene::new(scene, scene.max_bounces)).unwrap();
-    image.pixels.iter().flatten().map(|c| c.to_bits()).collect()
+    strata_tests::image_bits(&b.render(&GpuScene::new(scene, scene.max_bounces)).unwrap())
 }
 
 backend_test!(fused_equals_split_bit_for_bit, |b| {

@@ -64,9 +64,9 @@ backend_test!(odd_sizes, |backend| {
 mod cuda_shadows {
     use strata::backend::cuda::{CudaBackend, CudaOptions};
     use strata::backend::{AnyBackend, Compact, Layout};
-    use strata::image_io::Image;
     use strata::scene::gpu::GpuScene;
     use strata::scene::Scene;
+    use strata_tests::same_bits;
     use strata_tests::scenes::random_spheres;
 
     fn open(layout: Layout, shared_spheres: Option<u32>) -> AnyBackend {
@@ -77,24 +77,8 @@ mod cuda_shadows {
         AnyBackend::from_cuda(CudaBackend::open(layout, opts).expect("this test needs a CUDA GPU"))
     }
 
-    fn same_bits(a: &Image, b: &Image) -> bool {
-        a.width == b.width
-            && a.height == b.height
-            && a.pixels
-                .iter()
-                .flatten()
-                .zip(b.pixels.iter().flatten())
-                .all(|(x, y)| x.to_bits() == y.to_bits())
-    }
-
     fn paper51() -> Scene {
-        let path = strata_tests::scene_files()
-            .into_iter()
-            .find(|p| p.file_name().is_some_and(|f| f == "paper51.toml"))
-            .expect("scenes/paper51.toml");
-        let mut scene = strata::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
-        (scene.width, scene.height) = (192, 192);
-        scene
+        strata_tests::scene_file("paper51.toml", 192, 192)
     }
 
     /// `scene` on incremental and hybrid, with the default shared size and with `small`

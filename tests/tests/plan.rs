@@ -3,29 +3,15 @@
 //! states, of the full render and of the f64 reference.
 
 use strata::backend::{Accumulate, AnyBackend, Pipeline};
-use strata::image_io::Image;
 use strata::occluders::Occluders;
 use strata::plan::{Plan, DEFAULT_TOLERANCE};
 use strata::reference::recursive;
-use strata::scene::{self, gpu::GpuScene, Scene};
-use strata_tests::{backend_test, scene_files};
-
-/// A scene of scenes/ (found as `scene_files` finds them: STRATA_SCENES on the GPU machine).
-fn load(name: &str) -> Scene {
-    let path = scene_files()
-        .into_iter()
-        .find(|p| p.file_name().is_some_and(|f| f == name))
-        .unwrap_or_else(|| panic!("{name} not in scenes/"));
-    scene::load(&path).unwrap()
-}
-
-fn bits(image: &Image) -> Vec<u32> {
-    image.pixels.iter().flatten().map(|c| c.to_bits()).collect()
-}
+use strata::scene::{gpu::GpuScene, Scene};
+use strata_tests::{backend_test, image_bits, scene_named};
 
 /// mirrors.toml with no highlight anywhere: lights and reflections, but no specular term.
 fn matte_mirrors() -> Scene {
-    let mut s = load("mirrors.toml");
+    let mut s = scene_named("mirrors.toml");
     for sphere in &mut s.spheres {
         sphere.specular = 0.0;
     }
@@ -49,7 +35,7 @@ backend_test!(specialised_kernels_equal_the_general_ones, |backend| {
             .render(&with_specialise(gpu.clone(), false))
             .unwrap();
         assert!(
-            bits(&special) == bits(&general),
+            image_bits(&special) == image_bits(&general),
             "{}: {pipeline:?}: the specialised kernels changed the image",
             backend.describe()
         );
@@ -59,7 +45,7 @@ backend_test!(specialised_kernels_equal_the_general_ones, |backend| {
 
 backend_test!(cut_stays_within_its_bound, |backend| {
     // 100 bounces between two mirrors of alpha 0.9: the cut leaves out the deepest layers.
-    let s = load("mirrors.toml");
+    let s = scene_named("mirrors.toml");
     let bounces = 100;
     let cut_scene = GpuScene::new(&s, bounces).with_tolerance(DEFAULT_TOLERANCE);
     let plan = Plan::of(&cut_scene);
@@ -98,19 +84,19 @@ backend_test!(cut_stays_within_its_bound, |backend| {
 });
 
 backend_test!(nothing_cut_is_bit_identical, |backend| {
-    let s = load("paper51.toml");
+    let s = scene_named("paper51.toml");
     let exact = GpuScene::new(&s, s.max_bounces);
     let default = exact.clone().with_tolerance(DEFAULT_TOLERANCE);
     assert_eq!(Plan::of(&default).cut.layers, exact.layers());
     let a = backend.render(&exact).unwrap();
     let b = backend.render(&default).unwrap();
-    assert!(bits(&a) == bits(&b), "{}", backend.describe());
+    assert!(image_bits(&a) == image_bits(&b), "{}", backend.describe());
 });
 
 backend_test!(a_scene_needing_more_kernels_gets_them, |backend| {
     // The same shape (size, layers, counts) but a highlight: the session of the matte
     // scene, whose kernels leave the highlight out, must not serve it.
-    let s = load("mirrors.toml");
+    let s = scene_named("mirrors.toml");
     let shiny = GpuScene::new(&s, s.max_bounces);
     let matte = matte_mirrors();
     let matte = GpuScene::new(&matte, matte.max_bounces);
@@ -119,7 +105,11 @@ backend_test!(a_scene_needing_more_kernels_gets_them, |backend| {
     backend.render(&GpuScene::new(&s, 1)).unwrap();
     backend.render(&matte).unwrap();
     let again = backend.render(&shiny).unwrap();
-    assert!(bits(&first) == bits(&again), "{}", backend.describe());
+    assert!(
+        image_bits(&first) == image_bits(&again),
+        "{}",
+        backend.describe()
+    );
 });
 
 /// A ring of reflective, shiny spheres far apart with lights at its centre and above it,
@@ -170,7 +160,7 @@ fn spread() -> Scene {
 fn own_sphere_case(backend: &mut AnyBackend) {
     for (s, proved) in [
         (spread(), vec![true, true, false]),
-        (load("specular.toml"), vec![false, false, true]),
+        (scene_named("specular.toml"), vec![false, false, true]),
     ] {
         let robust = GpuScene::new(&s, s.max_bounces);
         let plan = Plan::of(&robust);
@@ -194,7 +184,7 @@ fn own_sphere_case(backend: &mut AnyBackend) {
                 .render(&with_specialise(gpu.clone(), false))
                 .unwrap();
             assert!(
-                bits(&own) == bits(&all),
+                image_bits(&own) == image_bits(&all),
                 "{}: {pipeline:?}: testing the own sphere only changed the image",
                 backend.describe()
             );
@@ -224,7 +214,7 @@ fn flag_case(backend: &mut AnyBackend) {
         let honest = backend.render(&gpu).unwrap();
         let skipped = backend.render(&forced).unwrap();
         assert!(
-            bits(&honest) != bits(&skipped),
+            image_bits(&honest) != image_bits(&skipped),
             "{}: {pipeline:?}: the forced flag changed nothing",
             backend.describe()
         );

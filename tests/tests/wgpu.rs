@@ -9,6 +9,7 @@ use strata::backend::{Layout, Pipeline};
 use strata::image_io::Image;
 use strata::scene::gpu::GpuScene;
 use strata::scene::{Camera, Light, Scene, Sphere};
+use strata_tests::scene_file;
 use strata_wgpu::{Options, WgpuError};
 
 /// A small scene that uses every feature: reflections over several bounces, specular
@@ -342,18 +343,6 @@ fn render_pipeline(
 fn render_bits(b: &mut WgpuBackend, scene: &Scene, pipeline: Pipeline) -> Vec<u32> {
     let out = render_pipeline(b, scene, pipeline).unwrap_or_else(|e| panic!("{pipeline:?}: {e}"));
     out.iter().flatten().map(|c| c.to_bits()).collect()
-}
-
-/// A scene file of scenes/ at `width` x `height`.
-fn scene_file(name: &str, width: u32, height: u32) -> Scene {
-    let path = strata_tests::scene_files()
-        .into_iter()
-        .find(|p| p.file_name().is_some_and(|f| f == name))
-        .unwrap_or_else(|| panic!("scenes/{name} is missing"));
-    let mut scene = strata::scene::load(&path).unwrap_or_else(|e| panic!("{e}"));
-    scene.width = width;
-    scene.height = height;
-    scene
 }
 
 /// The fused pipeline (one dispatch per bounce: bounce_fused.wgsl) gives the split
