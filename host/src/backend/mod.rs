@@ -509,8 +509,7 @@ impl AnyBackend {
         layout: Layout,
         opts: cuda::CudaOptions,
     ) -> Result<AnyBackend, BackendError> {
-        let backend = cuda::CudaBackend::open(layout, opts)?;
-        Ok(AnyBackend::Cuda(Box::new(Served::new(backend))))
+        Ok(Self::from_cuda(cuda::CudaBackend::open(layout, opts)?))
     }
 
     /// A CUDA backend opened with options of its own (tests: a forced shared-memory size).

@@ -198,7 +198,7 @@ fn driver_version() -> Result<String, CudaError> {
 impl CudaBackend {
     /// The bvh layout's walk (`open` refused a bad STRATA_CUDA_BVH_WALK).
     fn walk(&self) -> Walk {
-        self.opts.bvh_walk.clone().unwrap_or_default()
+        self.opts.bvh_walk.as_ref().copied().unwrap_or_default()
     }
 
     /// Opens GPU `opts.device`: finds libcuda, loads the PTX module and every kernel.
