@@ -38,9 +38,10 @@ use core::slice;
 use crate::intersect::{finish, nearest_in_by, Nearest, SphereTest, NO_HIT_RECORD};
 use crate::types::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere, Texel};
 use crate::{
-    accumulate, bvh, camera, compact, fused, intersect, lerp, lighting, mega, quantize, reflect,
-    shadows,
+    accumulate, bvh, camera, compact, fused, intersect, lerp, lighting, mega, packet, quantize,
+    reflect, shadows,
 };
+use packet::Warp;
 
 /// The sphere test of this launch (the root formulation and the arithmetic). The default
 /// module is built for the robust roots in f32 alone, so that its kernels carry none of the
@@ -627,14 +628,17 @@ pub unsafe extern "ptx-kernel" fn quantize(
 }
 
 /// One bounce of the fused pipeline: closest hit, shadow rays, the layer texel and the
-/// next ray, with the spheres read from global memory.
+/// next ray, with the spheres read from global memory and culled per warp
+/// (stages/packet.rs).
 ///
 /// # Safety
 /// See the module docs; reads and rewrites `rays[0..tile_pixels]`, writes
 /// `layer[0..tile_pixels]`.
 ///
 /// # Thread Mapping
-/// One thread per tile pixel.
+/// One thread per tile pixel, the pixels in packet order (`packet::packet_pixel`: a warp
+/// takes an 8x4 block of the tile). No thread returns before the warp's last collective
+/// call: a thread past the tile carries a dead ray through them.
 #[inline(always)]
 unsafe fn bounce_fused_spec<const SPECULAR: bool>(
     params: *const Params,
@@ -643,11 +647,19 @@ unsafe fn bounce_fused_spec<const SPECULAR: bool>(
     lights: *const Light,
     layer: *mut Texel,
 ) {
-    bounce_fused_at::<SPECULAR>(&*params, pixel_index(), rays, spheres, lights, layer)
+    let p = &*params;
+    bounce_fused_at::<SPECULAR>(
+        p,
+        packet::packet_pixel(p, pixel_index()),
+        rays,
+        spheres,
+        lights,
+        layer,
+    )
 }
 
-/// [`bounce_fused_spec`] for tile pixel `i`, shared with its work-list twin (which passes `u32::MAX`
-/// past the list's count: no work, though the shared-memory layouts meet their barriers).
+/// [`bounce_fused_spec`] for tile pixel `i`, shared with its work-list twin (which passes
+/// `u32::MAX` past the list's count: a dead ray through the warp's collective calls).
 #[inline(always)]
 unsafe fn bounce_fused_at<const SPECULAR: bool>(
     p: &Params,
@@ -657,14 +669,25 @@ unsafe fn bounce_fused_at<const SPECULAR: bool>(
     lights: *const Light,
     layer: *mut Texel,
 ) {
-    if i >= p.tile_pixels() {
-        return;
-    }
+    let mine = i < p.tile_pixels();
     let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
     let lights = slice::from_raw_parts(lights, p.num_lights as usize);
-    let ray = &mut *rays.add(i as usize);
-    *layer.add(i as usize) =
-        fused::bounce_spec::<SPECULAR>(sphere_test(p), p, ray, spheres, lights);
+    let mut ray = match mine {
+        true => *rays.add(i as usize),
+        false => DEAD_RAY,
+    };
+    let texel = fused::bounce_packet_spec::<SPECULAR, _>(
+        Warp,
+        sphere_test(p),
+        p,
+        &mut ray,
+        spheres,
+        lights,
+    );
+    if mine {
+        *rays.add(i as usize) = ray;
+        *layer.add(i as usize) = texel;
+    }
 }
 
 specialised_entry!(
@@ -886,14 +909,17 @@ unsafe fn append_live(p: &Params, rays: *const Ray, i: u32, next: *mut u32) {
 /// `(blockDim.x + 1) * 4` bytes of dynamic shared memory.
 ///
 /// # Thread Mapping
-/// One thread per tile pixel; every thread of a block meets its barriers.
+/// One thread per tile pixel, the pixels in packet order (`packet::packet_pixel`), so
+/// that the list's runs of 32 entries hold neighbouring pixels, as the fused bounce's
+/// packets over every pixel do; every thread of a block meets its barriers.
 #[no_mangle]
 pub unsafe extern "ptx-kernel" fn compact_all(
     params: *const Params,
     rays: *const Ray,
     next: *mut u32,
 ) {
-    append_live(&*params, rays, pixel_index(), next);
+    let p = &*params;
+    append_live(p, rays, packet::packet_pixel(p, pixel_index()), next);
 }
 
 /// A later bounce's compaction: list `next` gets the entries of `list` whose ray lives.

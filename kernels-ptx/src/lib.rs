@@ -31,8 +31,8 @@ pub mod stages;
 pub mod types;
 
 pub use stages::{
-    accumulate, bvh, camera, compact, fused, intersect, lerp, lighting, mega, quantize, reflect,
-    shadows,
+    accumulate, bvh, camera, compact, fused, intersect, lerp, lighting, mega, packet, quantize,
+    reflect, shadows,
 };
 
 pub use types::*;

@@ -180,12 +180,18 @@ pub mod scenes {
     }
 }
 
+/// The scenes folder: `STRATA_SCENES` where set (the GPU machine's package), else the
+/// repository's scenes/.
+pub fn scene_dir() -> std::path::PathBuf {
+    std::env::var_os("STRATA_SCENES")
+        .map(std::path::PathBuf::from)
+        .unwrap_or_else(|| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes"))
+}
+
 /// Every scene file of scenes/ (paper51 among them), sorted. STRATA_SCENES overrides the
 /// folder: ci/gpu-check.sh runs prebuilt test binaries away from their checkout.
 pub fn scene_files() -> Vec<std::path::PathBuf> {
-    let dir = std::env::var_os("STRATA_SCENES")
-        .map(std::path::PathBuf::from)
-        .unwrap_or_else(|| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes"));
+    let dir = scene_dir();
     let mut files: Vec<_> = std::fs::read_dir(&dir)
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .map(|e| e.unwrap().path())

@@ -3,6 +3,8 @@
 //! its image must be the split pipeline's bit for bit on every backend and flat layout,
 //! with and without lights and highlights, and past 32 lights, where the lights after the
 //! 32nd are traced while shading (tests/tests/wgpu.rs adds wgpu's small caches and tiles).
+//! CUDA's fused bounce culls the spheres per warp (kernels-ptx/src/stages/packet.rs), so
+//! on CUDA this also checks that the culling leaves out only spheres that change nothing.
 
 use strata::backend::{Accumulate, AnyBackend, Compact, Pipeline};
 use strata::scene::gpu::GpuScene;
@@ -17,7 +19,6 @@ fn bits(b: &mut AnyBackend, scene: &Scene, pipeline: Pipeline) -> Vec<u32> {
 
 backend_test!(fused_equals_split_bit_for_bit, |b| {
     b.set_accumulate(Accumulate::Stack);
-    b.set_compact(Compact::Off);
     let busy = field(64, 48, 3, 30, 3);
     let mut dark = busy.clone();
     dark.lights.clear();
@@ -30,14 +31,107 @@ backend_test!(fused_equals_split_bit_for_bit, |b| {
         ("no highlights", &dull),
         ("40 lights", &crowd),
     ] {
+        b.set_compact(Compact::Off);
         let split = bits(b, scene, Pipeline::Split);
-        let fused = bits(b, scene, Pipeline::Fused);
-        let differ = split.iter().zip(&fused).filter(|(a, b)| a != b).count();
-        assert!(
-            differ == 0,
-            "{}: {name}: {differ} of {} channels of the fused image differ from the split one",
-            b.describe(),
-            split.len()
-        );
+        // Over every pixel and over work lists (CUDA's lists come in its packet order).
+        for compact in [Compact::Off, Compact::On] {
+            b.set_compact(compact);
+            let fused = bits(b, scene, Pipeline::Fused);
+            let differ = split.iter().zip(&fused).filter(|(a, b)| a != b).count();
+            assert!(
+                differ == 0,
+                "{}: {name}, compaction {compact:?}: {differ} of {} channels of the fused image differ from the split one",
+                b.describe(),
+                split.len()
+            );
+        }
     }
 });
+
+/// Where the fused bounce culls per warp or subgroup (CUDA; wgpu's naive layout on an
+/// adapter with subgroups, lavapipe's included): every scene of scenes/ and of the stress
+/// suite (tiny, huge, far, grazing, nested), with each root formulation and the f64 test,
+/// fused over every pixel and over work lists, is the split image bit for bit. `most`
+/// caps the image size (lavapipe), the stress scenes being smaller still.
+fn every_scene(b: &mut AnyBackend, most: Option<(u32, u32)>) {
+    use strata::backend::{Intersect, Precision};
+    b.set_accumulate(Accumulate::Stack);
+    let stress = strata_tests::scene_dir().join("stress");
+    let mut files = strata_tests::scene_files();
+    let mut more: Vec<_> = std::fs::read_dir(&stress)
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    more.sort();
+    files.extend(more);
+    let mut failed = Vec::new();
+    for file in &files {
+        let mut scene = strata::scene::load(file).unwrap_or_else(|e| panic!("{e}"));
+        if let Some((w, h)) = most.filter(|&(w, h)| scene.width > w || scene.height > h) {
+            (scene.width, scene.height) = (w, h);
+        }
+        for (intersect, precision) in [
+            (Intersect::Robust, Precision::F32),
+            (Intersect::Textbook, Precision::F32),
+            (Intersect::Robust, Precision::F64),
+        ] {
+            let gpu = precision.apply(
+                &scene,
+                intersect.apply(GpuScene::new(&scene, scene.max_bounces)),
+            );
+            let mut image = |pipeline, compact| {
+                b.set_compact(compact);
+                b.set_pipeline(pipeline).unwrap();
+                b.render(&gpu).map(|i| strata_tests::image_bits(&i))
+            };
+            let split = match image(Pipeline::Split, Compact::Off) {
+                Ok(split) => split,
+                Err(e) if precision == Precision::F64 => {
+                    eprintln!("{}: f64 not run here: {e}", file.display());
+                    continue;
+                }
+                Err(e) => panic!("{}: {e}", file.display()),
+            };
+            for compact in [Compact::Off, Compact::On] {
+                let fused = image(Pipeline::Fused, compact).unwrap();
+                let differ = split.iter().zip(&fused).filter(|(a, b)| a != b).count();
+                if differ != 0 {
+                    failed.push(format!(
+                        "{} {intersect:?} {precision:?} compaction {compact:?}: {differ} channels differ",
+                        file.display()
+                    ));
+                }
+            }
+        }
+    }
+    eprintln!(
+        "{}: {} scenes, 3 sphere tests each",
+        b.describe(),
+        files.len()
+    );
+    assert!(
+        failed.is_empty(),
+        "fused differs from split:\n{}",
+        failed.join("\n")
+    );
+}
+
+#[test]
+#[ignore = "needs a CUDA GPU: ci/gpu-check.sh runs it with --include-ignored"]
+fn cuda_fused_equals_split_on_every_scene() {
+    use strata::backend::{BackendKind, Layout};
+    every_scene(
+        &mut strata_tests::open(BackendKind::Cuda, Layout::Naive),
+        None,
+    );
+}
+
+#[test]
+fn wgpu_fused_equals_split_on_every_scene() {
+    use strata::backend::{BackendKind, Layout};
+    every_scene(
+        &mut strata_tests::open(BackendKind::Wgpu, Layout::Naive),
+        Some((128, 96)),
+    );
+}

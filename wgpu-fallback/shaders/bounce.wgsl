@@ -72,16 +72,25 @@ fn shade(ray: Ray, hit: Hit) -> vec4<f32> {
     if hit.sphere >= params.num_spheres {
         return vec4<f32>(params.background, 0.0);
     }
-    let s = spheres[hit.sphere];
-    let n = hit.normal;
-    let v = -ray.dir;
-    let origin = offset_origin(hit.point, n);
+    let origin = offset_origin(hit.point, hit.normal);
     var word = 0u;
     for (var k = 0u; k < min(params.num_lights, 32u); k++) {
         if !occluded(origin, lights[k], hit) {
             word |= 1u << k;
         }
     }
+    return shade_with_word(ray, hit, word);
+}
+
+// `shade` with the first 32 lights' visibility bits given (packet.wgsl finds them).
+fn shade_with_word(ray: Ray, hit: Hit, word: u32) -> vec4<f32> {
+    if hit.sphere >= params.num_spheres {
+        return vec4<f32>(params.background, 0.0);
+    }
+    let s = spheres[hit.sphere];
+    let n = hit.normal;
+    let v = -ray.dir;
+    let origin = offset_origin(hit.point, n);
     var local = s.color * params.ambient;
     for (var k = 0u; k < params.num_lights; k++) {
         let light = lights[k];

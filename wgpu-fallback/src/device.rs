@@ -112,6 +112,9 @@ pub struct Gpu {
     /// f64 in shaders (SHADER_F64), which `--precision f64` needs; requested whenever
     /// the adapter has it.
     pub shader_f64: bool,
+    /// Subgroup operations (SUBGROUP), which the fused bounce's culling uses
+    /// (packet.wgsl); requested whenever the adapter has them.
+    pub subgroups: bool,
     faults: Arc<Mutex<Faults>>,
 }
 
@@ -176,6 +179,10 @@ impl Gpu {
         if shader_f64 {
             features |= wgpu::Features::SHADER_F64;
         }
+        let subgroups = adapter.features().contains(wgpu::Features::SUBGROUP);
+        if subgroups {
+            features |= wgpu::Features::SUBGROUP;
+        }
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("strata"),
             required_features: features,
@@ -212,6 +219,7 @@ impl Gpu {
             limits,
             timestamps,
             shader_f64,
+            subgroups,
             faults,
         })
     }

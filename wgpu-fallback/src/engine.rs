@@ -41,10 +41,12 @@ fn on_layout(stage: registry::Stage, layout: Layout) -> (Stage, &'static str) {
 }
 
 /// The fused stage's file ([`Stage::of`]) and entry point (bounce_fused.wgsl has one
-/// entry per layout of the sphere list; CUDA's one kernel serves them all).
-fn fused_stage(layout: Layout) -> (Stage, &'static str) {
+/// entry per layout of the sphere list; CUDA's one kernel serves them all). The naive
+/// layout's is culled per subgroup (packet.wgsl) where the adapter has `subgroups`.
+fn fused_stage(layout: Layout, subgroups: bool) -> (Stage, &'static str) {
     let module = Stage::of(registry::Stage::FusedBounce, layout).expect("a WGSL file");
     let entry = match layout {
+        Layout::Naive if subgroups => "bounce_fused_packet",
         Layout::Naive => "bounce_fused_naive",
         Layout::Incremental => "bounce_fused_incremental",
         Layout::Hybrid => "bounce_fused_hybrid",
@@ -1058,7 +1060,7 @@ impl Engine {
                 });
             }
         }
-        let (stage, entry) = fused_stage(self.layout);
+        let (stage, entry) = fused_stage(self.layout, self.gpu.subgroups);
         let listed = f.active.is_some();
         let slot = match listed {
             false => &mut self.pipelines.fused[f.specular as usize],
@@ -1391,7 +1393,7 @@ fn make_pipeline(
     precision: u32,
 ) -> Result<wgpu::ComputePipeline, WgpuError> {
     let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let source = module_source_for(stage, shared_capacity, listed, precision);
+    let source = module_source_for(stage, shared_capacity, listed, precision, gpu.subgroups);
     let module = gpu
         .device
         .create_shader_module(wgpu::ShaderModuleDescriptor {

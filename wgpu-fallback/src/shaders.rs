@@ -48,6 +48,10 @@ pub const BVH: &str = include_str!("../shaders/bvh.wgsl");
 /// One bounce of one pixel (closest hit, shadow rays, the texel, the next ray), prepended
 /// to the fused stages' and the megakernel's modules only.
 pub const BOUNCE: &str = include_str!("../shaders/bounce.wgsl");
+/// The fused bounce culled per subgroup (its entry `bounce_fused_packet`), prepended to
+/// the fused stage's module where the adapter has subgroups (naga takes the subgroup
+/// builtins behind the device's SUBGROUP feature, with no `enable` directive).
+pub const PACKET: &str = include_str!("../shaders/packet.wgsl");
 
 impl Stage {
     pub const ALL: [Stage; 14] = [
@@ -141,6 +145,7 @@ impl Stage {
 
 /// `pixel_index` of a module over every tile pixel: the thread's own index.
 const EVERY_PIXEL: &str = "
+const LISTED_WORK: bool = false;
 fn pixel_index(wg: vec3<u32>, groups: vec3<u32>, lid: u32) -> u32 {
     return thread_index(wg, groups, lid);
 }
@@ -151,6 +156,7 @@ fn pixel_index(wg: vec3<u32>, groups: vec3<u32>, lid: u32) -> u32 {
 /// `i >= tile pixels` check leaves out) for threads past the count.
 const LISTED: &str = "
 @group(1) @binding(0) var<storage, read> work: array<u32>;
+const LISTED_WORK: bool = true;
 fn pixel_index(wg: vec3<u32>, groups: vec3<u32>, lid: u32) -> u32 {
     let j = thread_index(wg, groups, lid);
     if j >= work[0] {
@@ -165,15 +171,17 @@ fn pixel_index(wg: vec3<u32>, groups: vec3<u32>, lid: u32) -> u32 {
 /// `precision` (`Params::test_precision`: the one place it is switched on), the thread's
 /// pixel, the bvh walks and the bounce body where the stage uses them, the stage.
 pub fn module_source(stage: Stage, shared_capacity: u32, precision: u32) -> String {
-    module_source_for(stage, shared_capacity, false, precision)
+    module_source_for(stage, shared_capacity, false, precision, false)
 }
 
-/// [`module_source`], its stage over the work list bound at group 1 when `listed`.
+/// [`module_source`], its stage over the work list bound at group 1 when `listed`, and
+/// the fused stage's module with packet.wgsl when `subgroups` (the adapter has them).
 pub fn module_source_for(
     stage: Stage,
     shared_capacity: u32,
     listed: bool,
     precision: u32,
+    subgroups: bool,
 ) -> String {
     let work = if listed { LISTED } else { EVERY_PIXEL };
     let bvh = match stage {
@@ -189,8 +197,12 @@ pub fn module_source_for(
     } else {
         SPHERE_F32
     };
+    let packet = match subgroups && stage == Stage::BounceFused {
+        true => PACKET,
+        false => "",
+    };
     format!(
-        "const SHARED_CAPACITY: u32 = {shared_capacity}u;\n{TYPES}\n{MATH}\n{sphere}\n{work}\n{bvh}\n{bounce}\n{}",
+        "const SHARED_CAPACITY: u32 = {shared_capacity}u;\n{TYPES}\n{MATH}\n{sphere}\n{work}\n{bvh}\n{bounce}\n{packet}\n{}",
         stage.source()
     )
 }

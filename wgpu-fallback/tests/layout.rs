@@ -88,12 +88,19 @@ fn every_stage_module_validates() {
             .into_iter()
             .flat_map(|c| [(c, false), (c, true)]);
         for (capacity, listed) in variants {
-            for (precision, caps) in precisions {
-                let src = module_source_for(stage, capacity, listed, precision);
+            // With and without subgroups (packet.wgsl, in the fused stage's module).
+            for ((precision, caps), subgroups) in
+                precisions.into_iter().flat_map(|p| [(p, false), (p, true)])
+            {
+                let src = module_source_for(stage, capacity, listed, precision, subgroups);
                 let name = format!(
-                    "{}.wgsl, listed {listed}, precision {precision}",
+                    "{}.wgsl, listed {listed}, precision {precision}, subgroups {subgroups}",
                     stage.name()
                 );
+                let caps = match subgroups {
+                    true => caps | Capabilities::SUBGROUP,
+                    false => caps,
+                };
                 let module = naga::front::wgsl::parse_str(&src)
                     .unwrap_or_else(|e| panic!("{name}: {}", e.emit_to_string(&src)));
                 naga::valid::Validator::new(naga::valid::ValidationFlags::all(), caps)

@@ -4,8 +4,9 @@
 //!
 //! A list is one u32 count followed by the tile pixels it holds. The order of its entries
 //! is whatever the appends gave (the GPUs append a block's pixels in order, blocks as they
-//! come): each entry owns its pixel and every per-pixel buffer stays indexed by pixel, so
-//! the image does not depend on it.
+//! come; CUDA's first list takes the pixels in packet order, `packet::packet_pixel`): each
+//! entry owns its pixel and every per-pixel buffer stays indexed by pixel, so the image
+//! does not depend on it.
 
 use crate::types::Ray;
 

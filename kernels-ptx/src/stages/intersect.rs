@@ -44,7 +44,7 @@ impl SphereTest {
     }
 
     #[inline(always)]
-    fn textbook(self) -> bool {
+    pub fn textbook(self) -> bool {
         self.intersect == INTERSECT_TEXTBOOK
     }
 

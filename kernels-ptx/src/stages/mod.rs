@@ -11,6 +11,7 @@ pub mod intersect;
 pub mod lerp;
 pub mod lighting;
 pub mod mega;
+pub mod packet;
 pub mod quantize;
 pub mod reflect;
 pub mod shadows;
