@@ -251,7 +251,10 @@ impl Cone {
 
 /// Calls `f(index, sphere)` for every sphere of `spheres` that `cone` may meet, in index
 /// order, until a round of [`Lanes::WIDTH`] spheres ends with `f`'s last answer false in
-/// every lane (a lane with nothing left to test answers false).
+/// every lane (a lane with nothing left to test answers false). Where the bound culls
+/// little (a wide cone, or a round in which it keeps most spheres), every sphere there
+/// is tested as the plain scan would: the candidates' loop costs more per sphere than
+/// the plain one, which reads the spheres in order.
 #[inline(always)]
 fn scan<L: Lanes>(
     lanes: L,
@@ -260,6 +263,15 @@ fn scan<L: Lanes>(
     mut busy: bool,
     mut f: impl FnMut(u32, &Sphere) -> bool,
 ) {
+    if cone.wide {
+        for (k, s) in (0..).zip(spheres) {
+            if !busy {
+                break;
+            }
+            busy = f(k, s);
+        }
+        return;
+    }
     let n = spheres.len() as u32;
     let mut first = 0;
     while first < n {
@@ -268,12 +280,21 @@ fn scan<L: Lanes>(
             None => false,
         };
         let mut mask = lanes.ballot(near);
-        while mask != 0 {
-            let k = first + mask.trailing_zeros();
-            mask &= mask - 1;
-            if let Some(s) = spheres.get(k as usize) {
+        let round = &spheres[first as usize..n.min(first + L::WIDTH) as usize];
+        if 2 * mask.count_ones() > round.len() as u32 {
+            for (k, s) in (first..).zip(round) {
                 if busy {
                     busy = f(k, s);
+                }
+            }
+        } else {
+            while mask != 0 {
+                let k = first + mask.trailing_zeros();
+                mask &= mask - 1;
+                if let Some(s) = spheres.get(k as usize) {
+                    if busy {
+                        busy = f(k, s);
+                    }
                 }
             }
         }
