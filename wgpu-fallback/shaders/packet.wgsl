@@ -7,7 +7,8 @@
 // sphere against the bound, and a ballot leaves out the spheres every invocation's exact
 // test would miss; each invocation then runs its exact test on the rest in index order,
 // so the hit and the shadow bits are the full scans'. A subgroup covers 32 spheres a
-// round at most (a ballot's first word), whatever its size.
+// round at most (a ballot's first word), whatever its size. packet.rs's plain scan where
+// the cone culls little is not here: it was measured on CUDA only.
 //
 // Every invocation of a subgroup makes the same subgroup calls in the same order: the
 // control flow here is uniform across it, and an invocation past the work carries a dead
