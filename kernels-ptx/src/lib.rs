@@ -28,6 +28,8 @@ pub mod math;
 #[cfg(not(target_os = "cuda"))]
 pub mod registry;
 pub mod stages;
+#[cfg(all(test, not(target_os = "cuda")))]
+mod testing;
 pub mod types;
 
 pub use stages::{

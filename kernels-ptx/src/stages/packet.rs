@@ -371,45 +371,27 @@ mod tests {
     use super::*;
     use crate::intersect::closest_hit_by;
     use crate::shadows::visibility_word_by;
+    use crate::testing::Lcg;
     use crate::types::OCCLUDERS_ALL;
     use std::sync::{Arc, Condvar, Mutex};
     use std::time::Duration;
     use std::vec::Vec;
 
-    /// A small linear congruential stream in [0, 1): the same cases every run.
-    struct Stream(u64);
-    impl Stream {
-        fn next(&mut self) -> f32 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (self.0 >> 40) as f32 / (1u64 << 24) as f32
-        }
-        fn range(&mut self, lo: f32, hi: f32) -> f32 {
-            lo + (hi - lo) * self.next()
-        }
-        fn unit(&mut self) -> Vec3 {
-            loop {
-                let v = Vec3::new(
-                    self.range(-1.0, 1.0),
-                    self.range(-1.0, 1.0),
-                    self.range(-1.0, 1.0),
-                );
-                let l = v.length();
-                if l > 0.1 && l <= 1.0 {
-                    return v * (1.0 / l);
-                }
-            }
-        }
-    }
-
     /// The exchange of a simulated warp: each lane puts its value in and waits for the
     /// others, so the lanes run the collective calls in step as a warp's would. A lane
     /// that waits long (the lanes made different calls) fails the test.
+    #[derive(Default)]
     struct Exchange {
-        state: Mutex<(u32, u64, [f32; 32])>,
+        state: Mutex<Round>,
         turn: Condvar,
+    }
+
+    /// One collective call: lanes arrive and put their values in, then leave with all 32.
+    #[derive(Default)]
+    struct Round {
+        arrived: u32,
+        leaving: u32,
+        values: [f32; 32],
     }
 
     #[derive(Clone)]
@@ -420,38 +402,27 @@ mod tests {
 
     impl SimWarp {
         fn all(&self, x: f32) -> [f32; 32] {
-            let mut g = self.ex.state.lock().unwrap();
-            // Wait for the previous exchange's readers to leave.
-            while g.0 >= 32 {
-                let (next, timeout) = self
+            let wait = |g, until_not: &dyn Fn(&mut Round) -> bool| {
+                let (g, timeout) = self
                     .ex
                     .turn
-                    .wait_timeout(g, Duration::from_secs(20))
+                    .wait_timeout_while(g, Duration::from_secs(20), |r| until_not(r))
                     .unwrap();
                 assert!(!timeout.timed_out(), "lane {}: the lanes parted", self.lane);
-                g = next;
-            }
-            g.2[self.lane as usize] = x;
-            g.0 += 1;
-            let generation = g.1;
-            if g.0 == 32 {
-                g.0 = 64;
-                g.1 += 1;
+                g
+            };
+            // The previous call's lanes leave before this one's arrive.
+            let mut g = wait(self.ex.state.lock().unwrap(), &|r| r.leaving > 0);
+            g.values[self.lane as usize] = x;
+            g.arrived += 1;
+            if g.arrived == 32 {
+                (g.arrived, g.leaving) = (0, 32);
                 self.ex.turn.notify_all();
             }
-            while g.1 == generation {
-                let (next, timeout) = self
-                    .ex
-                    .turn
-                    .wait_timeout(g, Duration::from_secs(20))
-                    .unwrap();
-                assert!(!timeout.timed_out(), "lane {}: the lanes parted", self.lane);
-                g = next;
-            }
-            let values = g.2;
-            g.0 -= 1;
-            if g.0 == 32 {
-                g.0 = 0;
+            let mut g = wait(g, &|r| r.leaving == 0);
+            let values = g.values;
+            g.leaving -= 1;
+            if g.leaving == 0 {
                 self.ex.turn.notify_all();
             }
             values
@@ -485,10 +456,7 @@ mod tests {
 
     /// Runs `f(lane)` on 32 threads that share one simulated warp.
     fn on_warp<T: Send + 'static>(f: impl Fn(&SimWarp) -> T + Send + Sync + 'static) -> Vec<T> {
-        let ex = Arc::new(Exchange {
-            state: Mutex::new((0, 0, [0.0; 32])),
-            turn: Condvar::new(),
-        });
+        let ex = Arc::new(Exchange::default());
         let f = Arc::new(f);
         let handles: Vec<_> = (0..32)
             .map(|lane| {
@@ -540,7 +508,7 @@ mod tests {
             SphereTest::ROBUST,
             SphereTest::f32(crate::types::INTERSECT_TEXTBOOK),
         ];
-        let mut rng = Stream(7);
+        let mut rng = Lcg(7);
         let (mut kept, mut culled) = (0, 0);
         for case in 0..240 {
             let spread = [1e-3, 1e-2, 0.2, 1.0][case % 4];
@@ -632,7 +600,7 @@ mod tests {
     /// A field of spheres and lights in front of a camera, and the camera rays of an 8x4
     /// block of pixels (a warp's packet), some of them dead.
     fn field(seed: u64, lights: usize) -> (Vec<Sphere>, Vec<Light>, Vec<Ray>) {
-        let mut rng = Stream(seed);
+        let mut rng = Lcg(seed);
         let spheres = (0..70)
             .map(|_| {
                 let c = Vec3::new(

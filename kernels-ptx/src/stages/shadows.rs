@@ -194,20 +194,9 @@ pub fn is_visible(mask: &[u32], k: usize) -> bool {
 mod tests {
     use super::*;
     use crate::intersect::closest_hit;
+    use crate::testing::Lcg;
     use crate::types::{Ray, OCCLUDERS_ALL};
     use std::vec::Vec;
-
-    /// A small linear congruential stream in [0, 1): the same scenes every run.
-    struct Lcg(u64);
-    impl Lcg {
-        fn next(&mut self) -> f32 {
-            self.0 = self
-                .0
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (self.0 >> 40) as f32 / (1u64 << 24) as f32
-        }
-    }
 
     /// The word of a scan split at `cuts` (shared batches, a hybrid prefix and its rest)
     /// is the full scan's, for hits on a crowd of spheres under lights of both kinds.
