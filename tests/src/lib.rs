@@ -188,16 +188,22 @@ pub fn scene_dir() -> std::path::PathBuf {
         .unwrap_or_else(|| std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes"))
 }
 
-/// Every scene file of scenes/ (paper51 among them), sorted. STRATA_SCENES overrides the
-/// folder: ci/gpu-check.sh runs prebuilt test binaries away from their checkout.
-pub fn scene_files() -> Vec<std::path::PathBuf> {
-    let dir = scene_dir();
-    let mut files: Vec<_> = std::fs::read_dir(&dir)
+/// The *.toml files of `dir`, sorted.
+pub fn toml_files(dir: &std::path::Path) -> Vec<std::path::PathBuf> {
+    let mut files: Vec<_> = std::fs::read_dir(dir)
         .unwrap_or_else(|e| panic!("{}: {e}", dir.display()))
         .map(|e| e.unwrap().path())
         .filter(|p| p.extension().is_some_and(|e| e == "toml"))
         .collect();
     files.sort();
+    files
+}
+
+/// Every scene file of scenes/ (paper51 among them), sorted. STRATA_SCENES overrides the
+/// folder: ci/gpu-check.sh runs prebuilt test binaries away from their checkout.
+pub fn scene_files() -> Vec<std::path::PathBuf> {
+    let dir = scene_dir();
+    let files = toml_files(&dir);
     assert!(
         files.iter().any(|p| p.ends_with("paper51.toml")),
         "paper51.toml missing from {dir:?}"

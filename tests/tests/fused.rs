@@ -56,15 +56,10 @@ backend_test!(fused_equals_split_bit_for_bit, |b| {
 fn every_scene(b: &mut AnyBackend, most: Option<(u32, u32)>) {
     use strata::backend::{Intersect, Precision};
     b.set_accumulate(Accumulate::Stack);
-    let stress = strata_tests::scene_dir().join("stress");
     let mut files = strata_tests::scene_files();
-    let mut more: Vec<_> = std::fs::read_dir(&stress)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
-        .collect();
-    more.sort();
-    files.extend(more);
+    files.extend(strata_tests::toml_files(
+        &strata_tests::scene_dir().join("stress"),
+    ));
     let mut failed = Vec::new();
     for file in &files {
         let mut scene = strata::scene::load(file).unwrap_or_else(|e| panic!("{e}"));
