@@ -1138,10 +1138,8 @@ impl Engine {
         let bytes = f.params.tile_pixels() as u64 * size_of::<Texel>() as u64;
         self.encoder()
             .copy_buffer_to_buffer(&image.texels, 0, &f.staging, 0, bytes);
-        self.submit("rendering a tile")?;
-        map_read(&self.gpu, &f.staging, bytes, "image readback", |view| {
-            use_texels(bytemuck::cast_slice(view))
-        })
+        self.submit_and_map("rendering a tile", &f.staging, bytes, "image readback")?
+            .read(|view| use_texels(bytemuck::cast_slice(view)))
     }
 
     /// [`Engine::read_with`] of the 8-bit image: quantised on the device (r, g, b, 255
@@ -1165,14 +1163,13 @@ impl Engine {
         let bytes = pixels as u64 * 4;
         self.encoder()
             .copy_buffer_to_buffer(&f.rgba8, 0, &f.staging8, 0, bytes);
-        self.submit("rendering a tile")?;
-        map_read(
-            &self.gpu,
+        self.submit_and_map(
+            "rendering a tile",
             &f.staging8,
             bytes,
             "8-bit image readback",
-            use_bytes,
-        )
+        )?
+        .read(use_bytes)
     }
 
     fn encoder(&mut self) -> &mut wgpu::CommandEncoder {
@@ -1249,15 +1246,49 @@ impl Engine {
 
     /// Submits what was recorded, waits for it, and checks for device faults.
     fn submit(&mut self, during: &'static str) -> Result<(), WgpuError> {
-        let Some(mut encoder) = self.encoder.take() else {
+        let Some(encoder) = self.encoder.take() else {
             return Ok(());
         };
+        self.submit_encoder(encoder, during, || ())
+    }
+
+    /// [`Engine::submit`] of a tile whose last command copies into `buffer`, mapped for
+    /// reading in the same wait.
+    fn submit_and_map<'b>(
+        &mut self,
+        during: &'static str,
+        buffer: &'b wgpu::Buffer,
+        bytes: u64,
+        name: &'static str,
+    ) -> Result<Mapping<'b>, WgpuError> {
+        let encoder = self
+            .encoder
+            .take()
+            .expect("the copy into the buffer was just recorded");
+        self.submit_encoder(encoder, during, || Mapping::request(buffer, bytes, name))
+    }
+
+    /// Submits `encoder`, then asks for `map()`'s mappings and the timestamps' (a buffer
+    /// may be mapped only once the submission that writes it is made), and waits once for
+    /// all of it.
+    fn submit_encoder<M>(
+        &mut self,
+        mut encoder: wgpu::CommandEncoder,
+        during: &'static str,
+        map: impl FnOnce() -> M,
+    ) -> Result<M, WgpuError> {
         self.timer.before_submit(&mut encoder);
         let start = Instant::now();
         self.gpu.queue.submit([encoder.finish()]);
+        let mapped = map();
+        let ticks = self.timer.request_map();
         self.gpu.wait(during)?;
         let wall = start.elapsed();
-        self.timer.after_submit(&self.gpu, wall)
+        let ticks = ticks
+            .map(|m| m.read(bytemuck::pod_collect_to_vec))
+            .transpose()?;
+        self.timer.record(ticks.as_deref(), wall);
+        Ok(mapped)
     }
 }
 
@@ -1317,45 +1348,52 @@ fn bind_entries(
     })
 }
 
-/// Maps the first `bytes` of a MAP_READ buffer and copies them out.
-pub(crate) fn read_mapped<T: bytemuck::Pod>(
-    gpu: &Gpu,
-    buffer: &wgpu::Buffer,
+/// A read mapping of the first `bytes` of a MAP_READ buffer, asked for before the wait
+/// that completes it: one wait then serves the image and the timestamps.
+pub(crate) struct Mapping<'a> {
+    buffer: &'a wgpu::Buffer,
     bytes: u64,
     name: &'static str,
-) -> Result<Vec<T>, WgpuError> {
-    map_read(gpu, buffer, bytes, name, bytemuck::pod_collect_to_vec)
+    done: std::sync::mpsc::Receiver<Result<(), wgpu::BufferAsyncError>>,
 }
 
-/// Maps the first `bytes` of `buffer` for reading, hands the view to `use_view`, unmaps.
-pub(crate) fn map_read<R>(
-    gpu: &Gpu,
-    buffer: &wgpu::Buffer,
-    bytes: u64,
-    name: &'static str,
-    use_view: impl FnOnce(&[u8]) -> R,
-) -> Result<R, WgpuError> {
-    let slice = buffer.slice(0..bytes);
-    let (tx, rx) = std::sync::mpsc::channel();
-    slice.map_async(wgpu::MapMode::Read, move |r| {
-        let _ = tx.send(r);
-    });
-    gpu.wait("mapping a readback buffer")?;
-    let readback = |message: String| WgpuError::Readback {
-        buffer: name,
-        message,
-    };
-    rx.recv()
-        .map_err(|_| readback("the map callback never ran".into()))?
-        .map_err(|e| readback(e.to_string()))?;
-    let out = {
-        let view = slice
-            .get_mapped_range()
+impl<'a> Mapping<'a> {
+    pub(crate) fn request(buffer: &'a wgpu::Buffer, bytes: u64, name: &'static str) -> Self {
+        let (tx, done) = std::sync::mpsc::channel();
+        buffer
+            .slice(0..bytes)
+            .map_async(wgpu::MapMode::Read, move |r| {
+                let _ = tx.send(r);
+            });
+        Mapping {
+            buffer,
+            bytes,
+            name,
+            done,
+        }
+    }
+
+    /// After a wait: hands the mapped bytes to `use_view`, then unmaps.
+    pub(crate) fn read<R>(self, use_view: impl FnOnce(&[u8]) -> R) -> Result<R, WgpuError> {
+        let readback = |message: String| WgpuError::Readback {
+            buffer: self.name,
+            message,
+        };
+        self.done
+            .try_recv()
+            .map_err(|_| readback("the map callback did not run in the wait".into()))?
             .map_err(|e| readback(e.to_string()))?;
-        use_view(&view)
-    };
-    buffer.unmap();
-    Ok(out)
+        let out = {
+            let view = self
+                .buffer
+                .slice(0..self.bytes)
+                .get_mapped_range()
+                .map_err(|e| readback(e.to_string()))?;
+            use_view(&view)
+        };
+        self.buffer.unmap();
+        Ok(out)
+    }
 }
 
 impl Engine {

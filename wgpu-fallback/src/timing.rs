@@ -5,6 +5,7 @@
 use std::time::Duration;
 
 use crate::device::Gpu;
+use crate::engine::Mapping;
 use crate::error::WgpuError;
 
 /// Pairs of queries (begin, end of one pass) per query set; a full set is resolved and
@@ -116,18 +117,27 @@ impl Timer {
         }
     }
 
-    /// After the submission finished: adds its pass times (or `wall`) to the total.
-    pub fn after_submit(&mut self, gpu: &Gpu, wall: Duration) -> Result<(), WgpuError> {
+    /// Once the submission is made: asks for the map of its timestamps (None when it
+    /// timed no pass, or without timestamp queries).
+    pub fn request_map(&self) -> Option<Mapping<'_>> {
+        let q = self.queries.as_ref().filter(|q| q.used > 0)?;
+        Some(Mapping::request(
+            &q.read,
+            2 * 8 * q.used as u64,
+            "timestamp readback",
+        ))
+    }
+
+    /// After the submission finished: adds its pass times (`ticks`, read from
+    /// [`Timer::request_map`]'s map) or, without timestamp queries, `wall` to the total.
+    pub fn record(&mut self, ticks: Option<&[u64]>, wall: Duration) {
         let Some(q) = &mut self.queries else {
             self.total += wall;
-            return Ok(());
+            return;
         };
-        if q.used == 0 {
-            return Ok(());
-        }
-        let bytes = 2 * 8 * q.used as u64;
-        let ticks: Vec<u64> =
-            crate::engine::read_mapped(gpu, &q.read, bytes, "timestamp readback")?;
+        let Some(ticks) = ticks else {
+            return;
+        };
         for (pair, label) in ticks.chunks_exact(2).zip(&q.labels) {
             let d =
                 Duration::from_nanos((pair[1].saturating_sub(pair[0]) as f64 * q.period_ns) as u64);
@@ -139,6 +149,5 @@ impl Timer {
         }
         q.used = 0;
         q.labels.clear();
-        Ok(())
     }
 }
