@@ -606,13 +606,14 @@ unsafe fn lerp_at(p: &Params, i: u32, image: *mut Texel, layer: *const Texel) {
     *px = lerp::lerp(*px, *layer.add(i as usize));
 }
 
-/// The unwound image as 8-bit rgba words, for a read-back of a quarter of the bytes.
+/// The unwound image as packed 8-bit rgb words, for a read-back of 3 bytes a pixel.
 ///
 /// # Safety
-/// See the module docs; reads `image`, writes `out[0..tile_pixels]`.
+/// See the module docs; reads `image[0..tile_pixels]`, writes
+/// `out[0..rgb8_words(tile_pixels)]`.
 ///
 /// # Thread Mapping
-/// One thread per tile pixel.
+/// One thread per output word (launched over the tile's pixels; the last quarter idle).
 #[no_mangle]
 pub unsafe extern "ptx-kernel" fn quantize(
     params: *const Params,
@@ -621,10 +622,12 @@ pub unsafe extern "ptx-kernel" fn quantize(
 ) {
     let p = &*params;
     let i = pixel_index();
-    if i >= p.tile_pixels() {
+    let pixels = p.tile_pixels();
+    if i >= quantize::rgb8_words(pixels) {
         return;
     }
-    *out.add(i as usize) = quantize::rgba8(*image.add(i as usize));
+    let image = slice::from_raw_parts(image, pixels as usize);
+    *out.add(i as usize) = quantize::rgb8_word(image, i);
 }
 
 /// One bounce of the fused pipeline: closest hit, shadow rays, the layer texel and the

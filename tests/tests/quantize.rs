@@ -43,6 +43,8 @@ fn edge_texels() -> Vec<Texel> {
         .collect()
 }
 
+/// Every tile width from n - 3 to n, so that the packed 8-bit image's last word holds 1,
+/// 2, 3 and 4 bytes of pixels.
 fn check<B: Backend>(b: &mut B) {
     let texels = edge_texels();
     let n = texels.len() as u32;
@@ -50,19 +52,25 @@ fn check<B: Backend>(b: &mut B) {
     let gpu = GpuScene::new(&scene, scene.max_bounces);
     let mut frame = b.begin(&gpu, n as u64).unwrap();
     let mut image = b.new_layer(&frame).unwrap();
-    let params = Params {
-        tile_x: 0,
-        tile_y: 0,
-        tile_width: n,
-        tile_height: 1,
-        ..gpu.params
-    };
-    b.set_tile(&mut frame, &params).unwrap();
-    b.write_layer(&mut frame, &mut image, &texels).unwrap();
-    let mut got = vec![[0u8; 3]; n as usize];
-    b.read_rgb8(&mut frame, &image, &mut got).unwrap();
-    for (t, g) in texels.iter().zip(&got) {
-        assert_eq!(*g, [t[0], t[1], t[2]].map(to_u8), "texel {t:?}");
+    for width in n - 3..=n {
+        let params = Params {
+            tile_x: 0,
+            tile_y: 0,
+            tile_width: width,
+            tile_height: 1,
+            ..gpu.params
+        };
+        b.set_tile(&mut frame, &params).unwrap();
+        b.write_layer(&mut frame, &mut image, &texels).unwrap();
+        let mut got = vec![[0u8; 3]; width as usize];
+        b.read_rgb8(&mut frame, &image, &mut got).unwrap();
+        for (t, g) in texels.iter().zip(&got) {
+            assert_eq!(
+                *g,
+                [t[0], t[1], t[2]].map(to_u8),
+                "texel {t:?}, width {width}"
+            );
+        }
     }
 }
 

@@ -205,7 +205,7 @@ pub struct Frame {
     mask: wgpu::Buffer,
     staging: wgpu::Buffer,
     /// The 8-bit image (a word per pixel) and its readback.
-    rgba8: wgpu::Buffer,
+    rgb8: wgpu::Buffer,
     staging8: wgpu::Buffer,
     camera: wgpu::BindGroup,
     /// One bind group per sphere range (loops.rs), dispatched in order.
@@ -332,8 +332,8 @@ struct PixelBytes {
     hit: u64,
     mask: u64,
     texel: u64,
-    /// The 8-bit image and its readback.
-    rgba8: u64,
+    /// The 8-bit image and its readback (a word a pixel: more than the 3 bytes used).
+    rgb8: u64,
 }
 
 impl PixelBytes {
@@ -344,12 +344,12 @@ impl PixelBytes {
             // At least a word: wgpu refuses zero-sized bindings (a scene without lights).
             mask: 4 * mask_words.max(1) as u64,
             texel: size_of::<Texel>() as u64,
-            rgba8: 2 * size_of::<u32>() as u64,
+            rgb8: 2 * size_of::<u32>() as u64,
         }
     }
     /// All of a frame's per-pixel bytes with `layers` layers, the image and the readbacks.
     fn total(&self, layers: u32) -> u64 {
-        self.ray + self.hit + self.mask + self.texel * (layers as u64 + 2) + self.rgba8
+        self.ray + self.hit + self.mask + self.texel * (layers as u64 + 2) + self.rgb8
     }
 }
 
@@ -581,7 +581,7 @@ impl Engine {
         let hits = g.buffer("hits", n * px.hit, storage)?;
         let mask = g.buffer("shadow mask", n * px.mask, storage)?;
         let staging = g.buffer("image readback", n * px.texel, U::MAP_READ | U::COPY_DST)?;
-        let rgba8 = g.buffer("8-bit image", n * 4, U::STORAGE | U::COPY_SRC)?;
+        let rgb8 = g.buffer("8-bit image", n * 4, U::STORAGE | U::COPY_SRC)?;
         let staging8 = g.buffer("8-bit image readback", n * 4, U::MAP_READ | U::COPY_DST)?;
         g.queue
             .write_buffer(&sphere_buf, 0, bytemuck::cast_slice(spheres));
@@ -655,7 +655,7 @@ impl Engine {
             hits,
             mask,
             staging,
-            rgba8,
+            rgb8,
             staging8,
             camera,
             intersect,
@@ -1142,9 +1142,9 @@ impl Engine {
             .read(|view| use_texels(bytemuck::cast_slice(view)))
     }
 
-    /// [`Engine::read_with`] of the 8-bit image: quantised on the device (r, g, b, 255
-    /// per pixel), so a quarter of the bytes come back.
-    pub fn read_rgba8_with<R>(
+    /// [`Engine::read_with`] of the 8-bit image: quantised on the device and packed r, g,
+    /// b (`quantize::rgb8_word`), so 3 bytes a pixel come back.
+    pub fn read_rgb8_with<R>(
         &mut self,
         f: &Frame,
         image: &Layer,
@@ -1155,14 +1155,14 @@ impl Engine {
                 &self.gpu,
                 &self.pipelines.quantize,
                 "quantize",
-                &[&f.params_buf, &image.texels, &f.rgba8],
+                &[&f.params_buf, &image.texels, &f.rgb8],
             )
         });
         let pixels = f.params.tile_pixels();
         self.dispatch("quantize", Stage::Quantize, group, pixels)?;
-        let bytes = pixels as u64 * 4;
+        let bytes = strata_kernels::quantize::rgb8_words(pixels) as u64 * 4;
         self.encoder()
-            .copy_buffer_to_buffer(&f.rgba8, 0, &f.staging8, 0, bytes);
+            .copy_buffer_to_buffer(&f.rgb8, 0, &f.staging8, 0, bytes);
         self.submit_and_map(
             "rendering a tile",
             &f.staging8,

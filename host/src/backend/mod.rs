@@ -784,25 +784,31 @@ pub fn quantize_rgb(texels: &[Texel], out: &mut [[u8; 3]]) {
     });
 }
 
-/// The 8-bit rgb of `bytes` read r, g, b, a per pixel (the GPU backends' quantised image)
-/// into `out`.
-pub fn unpack_rgba8(bytes: &[u8], out: &mut [[u8; 3]]) {
-    let pixels: &[[u8; 4]] = bytemuck::cast_slice(bytes);
-    each_texel(pixels, out, |&[r, g, b, _]| [r, g, b]);
+/// The 8-bit rgb of `bytes`, read r, g, b per pixel (the GPU backends' quantised image,
+/// `quantize::rgb8_word`), copied into `out` as it is.
+pub fn copy_rgb8(bytes: &[u8], out: &mut [[u8; 3]]) {
+    let out: &mut [u8] = bytemuck::cast_slice_mut(out);
+    let n = out.len();
+    each_chunk(&bytes[..n], out, |from, to| to.copy_from_slice(from));
 }
 
 /// `out[i] = pixel(texels[i])` on all cores: `out` is usually fresh memory, and first
 /// touching its pages costs more than the conversion itself.
 fn each_texel<S: Sync, T: Send>(texels: &[S], out: &mut [T], pixel: impl Fn(&S) -> T + Sync) {
+    each_chunk(texels, out, |texels, out| {
+        for (px, t) in out.iter_mut().zip(texels) {
+            *px = pixel(t);
+        }
+    });
+}
+
+/// `chunk(from, to)` over matching chunks of `from` and `out`, on all cores.
+fn each_chunk<S: Sync, T: Send>(from: &[S], out: &mut [T], chunk: impl Fn(&[S], &mut [T]) + Sync) {
     use rayon::prelude::*;
     const CHUNK: usize = 1 << 15;
     out.par_chunks_mut(CHUNK)
-        .zip(texels.par_chunks(CHUNK))
-        .for_each(|(out, texels)| {
-            for (px, t) in out.iter_mut().zip(texels) {
-                *px = pixel(t);
-            }
-        });
+        .zip(from.par_chunks(CHUNK))
+        .for_each(|(out, from)| chunk(from, out));
 }
 
 /// The device side of Algorithm 3. A frame holds one tile's rays, hits and shadow masks
@@ -919,8 +925,8 @@ pub trait Backend {
     ) -> Result<(), Self::Error>;
 
     /// [`Backend::read`] as the 8-bit image (SPEC "Output"): quantised on the device by
-    /// the CUDA backend (a quarter of the bytes read back), from the read-back memory by
-    /// the others.
+    /// the GPU backends (3 bytes a pixel read back, against 16 for the floats, and copied
+    /// into `out` as they are), on the host by the CPU backend.
     fn read_rgb8(
         &mut self,
         frame: &mut Self::Frame,

@@ -173,7 +173,7 @@ impl Backend for WgpuBackend {
         out: &mut [[u8; 3]],
     ) -> Result<(), WgpuError> {
         self.engine
-            .read_rgba8_with(frame, image, |bytes| super::unpack_rgba8(bytes, out))
+            .read_rgb8_with(frame, image, |bytes| super::copy_rgb8(bytes, out))
     }
 
     fn write_layer(

@@ -133,7 +133,7 @@ pub struct CudaFrame {
     hits: DeviceBuffer<Hit>,
     mask: DeviceBuffer<u32>,
     /// The 8-bit image of the tile, made on the first 8-bit read-back.
-    rgba8: Option<DeviceBuffer<u32>>,
+    rgb8: Option<DeviceBuffer<u32>>,
     /// Pixels the per-pixel buffers hold.
     capacity: u64,
     /// `Params::shared_spheres` for this scene and layout.
@@ -552,7 +552,7 @@ impl Backend for CudaBackend {
             rays: DeviceBuffer::zeroed(s, "rays", pixels)?,
             hits: DeviceBuffer::zeroed(s, "hits", pixels)?,
             mask: DeviceBuffer::zeroed(s, "shadow masks", pixels * words)?,
-            rgba8: None,
+            rgb8: None,
             params_host,
             capacity: tile_pixels,
             shared_spheres,
@@ -770,7 +770,7 @@ impl Backend for CudaBackend {
             + b(&f.hits)
             + b(&f.mask)
             + b(&f.bounces);
-        if let Some(r) = &f.rgba8 {
+        if let Some(r) = &f.rgb8 {
             bytes += b(r);
         }
         if let Some(t) = &f.bvh {
@@ -888,22 +888,23 @@ impl Backend for CudaBackend {
         out: &mut [[u8; 3]],
     ) -> Result<(), CudaError> {
         let px = f.params_host.tile_pixels() as usize;
-        if f.rgba8.is_none() {
-            f.rgba8 = Some(DeviceBuffer::zeroed(
+        if f.rgb8.is_none() {
+            f.rgb8 = Some(DeviceBuffer::zeroed(
                 &self.stream,
                 "8-bit image",
                 f.capacity as usize,
             )?);
         }
-        let rgba8 = f.rgba8.take().expect("allocated above");
-        let args = [&f.params.bytes, &image.texels.bytes, &rgba8.bytes];
+        let rgb8 = f.rgb8.take().expect("allocated above");
+        let args = [&f.params.bytes, &image.texels.bytes, &rgb8.bytes];
         let launched = self.run(Stage::Quantize, f, 0, &args);
         let result = launched.and_then(|()| {
-            self.read_back(&rgba8.bytes, px * 4, "8-bit image", |bytes| {
-                super::unpack_rgba8(bytes, out)
+            let words = strata_kernels::quantize::rgb8_words(px as u32) as usize;
+            self.read_back(&rgb8.bytes, words * 4, "8-bit image", |bytes| {
+                super::copy_rgb8(bytes, out)
             })
         });
-        f.rgba8 = Some(rgba8);
+        f.rgb8 = Some(rgb8);
         result
     }
 
