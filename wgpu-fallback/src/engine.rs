@@ -204,7 +204,8 @@ pub struct Frame {
     hits: wgpu::Buffer,
     mask: wgpu::Buffer,
     staging: wgpu::Buffer,
-    /// The 8-bit image (a word per pixel) and its readback.
+    /// The 8-bit image, packed r, g, b (a word a pixel allocated, 3 bytes used), and its
+    /// readback.
     rgb8: wgpu::Buffer,
     staging8: wgpu::Buffer,
     camera: wgpu::BindGroup,
