@@ -787,9 +787,10 @@ pub fn quantize_rgb(texels: &[Texel], out: &mut [[u8; 3]]) {
 /// The 8-bit rgb of `bytes`, read r, g, b per pixel (the GPU backends' quantised image,
 /// `quantize::rgb8_word`), copied into `out` as it is.
 pub fn copy_rgb8(bytes: &[u8], out: &mut [[u8; 3]]) {
-    let out: &mut [u8] = bytemuck::cast_slice_mut(out);
-    let n = out.len();
-    each_chunk(&bytes[..n], out, |from, to| to.copy_from_slice(from));
+    // Chunked by pixels, as the float conversions are (chunks of bytes would hold a third
+    // of the pixels: three times the tasks for the same image).
+    let pixels: &[[u8; 3]] = bytemuck::cast_slice(&bytes[..3 * out.len()]);
+    each_chunk(pixels, out, |from, to| to.copy_from_slice(from));
 }
 
 /// `out[i] = pixel(texels[i])` on all cores: `out` is usually fresh memory, and first
