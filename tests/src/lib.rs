@@ -233,6 +233,11 @@ pub fn image_bits(image: &strata::image_io::Image) -> Vec<u32> {
     image.pixels.iter().flatten().map(|c| c.to_bits()).collect()
 }
 
+/// How many of the channels of two `image_bits` differ.
+pub fn differing(a: &[u32], b: &[u32]) -> usize {
+    a.iter().zip(b).filter(|(a, b)| a != b).count()
+}
+
 /// Whether two images are the same size and hold the same bits.
 pub fn same_bits(a: &strata::image_io::Image, b: &strata::image_io::Image) -> bool {
     (a.width, a.height) == (b.width, b.height) && image_bits(a) == image_bits(b)

@@ -37,7 +37,7 @@ backend_test!(fused_equals_split_bit_for_bit, |b| {
         for compact in [Compact::Off, Compact::On] {
             b.set_compact(compact);
             let fused = bits(b, scene, Pipeline::Fused);
-            let differ = split.iter().zip(&fused).filter(|(a, b)| a != b).count();
+            let differ = strata_tests::differing(&split, &fused);
             assert!(
                 differ == 0,
                 "{}: {name}, compaction {compact:?}: {differ} of {} channels of the fused image differ from the split one",
@@ -90,7 +90,7 @@ fn every_scene(b: &mut AnyBackend, most: Option<(u32, u32)>) {
             };
             for compact in [Compact::Off, Compact::On] {
                 let fused = image(Pipeline::Fused, compact).unwrap();
-                let differ = split.iter().zip(&fused).filter(|(a, b)| a != b).count();
+                let differ = strata_tests::differing(&split, &fused);
                 if differ != 0 {
                     failed.push(format!(
                         "{} {intersect:?} {precision:?} compaction {compact:?}: {differ} channels differ",

@@ -378,7 +378,7 @@ fn fused_equals_split_bit_for_bit() {
             for (name, scene) in &scenes {
                 let split = render_bits(&mut b, scene, Pipeline::Split);
                 let fused = render_bits(&mut b, scene, Pipeline::Fused);
-                let differ = split.iter().zip(&fused).filter(|(a, b)| a != b).count();
+                let differ = strata_tests::differing(&split, &fused);
                 assert!(
                     differ == 0,
                     "{name}, {}{what}: {differ} of {} channels of the fused image differ \
