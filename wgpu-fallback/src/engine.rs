@@ -204,7 +204,7 @@ pub struct Frame {
     hits: wgpu::Buffer,
     mask: wgpu::Buffer,
     staging: wgpu::Buffer,
-    /// The 8-bit image, packed r, g, b (a word a pixel allocated, 3 bytes used), and its
+    /// The 8-bit image, packed r, g, b ([`strata_kernels::quantize::rgb8_words`]), and its
     /// readback.
     rgb8: wgpu::Buffer,
     staging8: wgpu::Buffer,
@@ -333,7 +333,8 @@ struct PixelBytes {
     hit: u64,
     mask: u64,
     texel: u64,
-    /// The 8-bit image and its readback (a word a pixel: more than the 3 bytes used).
+    /// The 8-bit image and its readback: 3 bytes a pixel rounded up to whole words fit in
+    /// a word a pixel, so the plan holds for any tile.
     rgb8: u64,
 }
 
@@ -582,8 +583,13 @@ impl Engine {
         let hits = g.buffer("hits", n * px.hit, storage)?;
         let mask = g.buffer("shadow mask", n * px.mask, storage)?;
         let staging = g.buffer("image readback", n * px.texel, U::MAP_READ | U::COPY_DST)?;
-        let rgb8 = g.buffer("8-bit image", n * 4, U::STORAGE | U::COPY_SRC)?;
-        let staging8 = g.buffer("8-bit image readback", n * 4, U::MAP_READ | U::COPY_DST)?;
+        let rgb8_bytes = 4 * strata_kernels::quantize::rgb8_words(n as u32) as u64;
+        let rgb8 = g.buffer("8-bit image", rgb8_bytes, U::STORAGE | U::COPY_SRC)?;
+        let staging8 = g.buffer(
+            "8-bit image readback",
+            rgb8_bytes,
+            U::MAP_READ | U::COPY_DST,
+        )?;
         g.queue
             .write_buffer(&sphere_buf, 0, bytemuck::cast_slice(spheres));
         g.queue

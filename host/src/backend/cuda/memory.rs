@@ -116,7 +116,7 @@ impl MemoryPlan {
             + size_of::<Hit>() as u64
             + 4 * scene.params.mask_words.max(1) as u64
             + texel * (layers as u64 + 1)
-            + 4; // the 8-bit image
+            + 4; // the 8-bit image: its 3 bytes a pixel rounded up to whole words fit in 4
         let fixed = size_of::<Params>() as u64
             + (size_of::<Sphere>() * scene.spheres.len().max(1)) as u64
             + (size_of::<Light>() * scene.lights.len().max(1)) as u64;

@@ -889,10 +889,12 @@ impl Backend for CudaBackend {
     ) -> Result<(), CudaError> {
         let px = f.params_host.tile_pixels() as usize;
         if f.rgb8.is_none() {
+            // The packed words of the largest tile (whose pixel count is a u32, as in Params).
+            let words = strata_kernels::quantize::rgb8_words(f.capacity as u32);
             f.rgb8 = Some(DeviceBuffer::zeroed(
                 &self.stream,
                 "8-bit image",
-                f.capacity as usize,
+                words as usize,
             )?);
         }
         let rgb8 = f.rgb8.take().expect("allocated above");
