@@ -39,9 +39,10 @@ use crate::intersect::{finish, nearest_in_by, Nearest, SphereTest, NO_HIT_RECORD
 use crate::types::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere, Texel};
 use crate::{
     accumulate, bvh, camera, compact, fused, intersect, lerp, lighting, mega, packet, quantize,
-    reflect, shadows,
+    reflect, shadows, spread,
 };
 use packet::Warp;
+use spread::{Group, WarpGroup};
 
 /// The sphere test of this launch (the root formulation and the arithmetic). The default
 /// module is built for the robust roots in f32 alone, so that its kernels carry none of the
@@ -849,7 +850,12 @@ unsafe fn shadows_bvh_at(
 /// the count.
 #[inline(always)]
 unsafe fn listed_pixel(list: *const u32) -> u32 {
-    let j = pixel_index();
+    list_entry(list, pixel_index())
+}
+
+/// Entry `j` of the work list: a tile pixel, or `u32::MAX` past the list's count.
+#[inline(always)]
+unsafe fn list_entry(list: *const u32, j: u32) -> u32 {
     if j >= *list {
         u32::MAX
     } else {
@@ -1227,13 +1233,16 @@ pub unsafe extern "ptx-kernel" fn lerp_listed(
     lerp_at(&*params, listed_pixel(list), image, layer)
 }
 
-/// [`bounce_fused_spec`] over a work list.
+/// [`bounce_fused_spec`] over a work list: one lane a ray, culled per warp, while the list
+/// holds half the tile or more; below that each ray spread over a group of lanes
+/// (stages/spread.rs), as many as the launch of one thread per tile pixel has room for.
 ///
 /// # Safety
 /// See the module docs and [`bounce_fused_spec`].
 ///
 /// # Thread Mapping
-/// One thread per list entry.
+/// One thread per list entry, or `spread::group_size` consecutive threads per entry. No
+/// thread returns before its warp's (or group's) last collective call.
 #[inline(always)]
 unsafe fn bounce_fused_listed_spec<const SPECULAR: bool>(
     params: *const Params,
@@ -1243,7 +1252,32 @@ unsafe fn bounce_fused_listed_spec<const SPECULAR: bool>(
     lights: *const Light,
     layer: *mut Texel,
 ) {
-    bounce_fused_at::<SPECULAR>(&*params, listed_pixel(list), rays, spheres, lights, layer)
+    let p = &*params;
+    let size = spread::group_size(p.tile_pixels(), *list);
+    if size == 1 {
+        return bounce_fused_at::<SPECULAR>(p, listed_pixel(list), rays, spheres, lights, layer);
+    }
+    let i = list_entry(list, pixel_index() / size);
+    let mine = i < p.tile_pixels();
+    let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
+    let lights = slice::from_raw_parts(lights, p.num_lights as usize);
+    let mut ray = match mine {
+        true => *rays.add(i as usize),
+        false => DEAD_RAY,
+    };
+    let group = WarpGroup::new(size);
+    let texel = fused::bounce_spread_spec::<SPECULAR, _>(
+        group,
+        sphere_test(p),
+        p,
+        &mut ray,
+        spheres,
+        lights,
+    );
+    if mine && group.rank() == 0 {
+        *rays.add(i as usize) = ray;
+        *layer.add(i as usize) = texel;
+    }
 }
 
 specialised_entry!(

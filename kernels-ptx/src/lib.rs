@@ -34,7 +34,7 @@ pub mod types;
 
 pub use stages::{
     accumulate, bvh, camera, compact, fused, intersect, lerp, lighting, mega, packet, quantize,
-    reflect, shadows,
+    reflect, shadows, spread,
 };
 
 pub use types::*;

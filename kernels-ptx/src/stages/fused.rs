@@ -9,6 +9,7 @@ use crate::math::Vec3;
 use crate::packet::{self, Lanes};
 use crate::reflect;
 use crate::shadows::{light_occluded_by, offset_origin, visibility_word_by};
+use crate::spread::{self, Group};
 use crate::types::{Hit, Light, Params, Ray, Sphere, Texel};
 
 /// The bounce's layer texel of `ray`, which becomes the next bounce's ray, with the sphere
@@ -55,6 +56,22 @@ pub fn bounce_packet_spec<const SPECULAR: bool, L: Lanes>(
 ) -> Texel {
     let hit = packet::closest_hit(lanes, test, ray, spheres);
     let word = packet::visibility_word(lanes, test, &hit, spheres, lights);
+    shade_and_reflect::<SPECULAR>(test, p, ray, &hit, word, spheres, lights)
+}
+
+/// [`bounce_spec`] for a ray spread over a group of lanes (the CUDA fused bounce over a
+/// short work list): the hit and the shadow word by `spread`'s shared scans.
+#[inline(always)]
+pub fn bounce_spread_spec<const SPECULAR: bool, G: Group>(
+    group: G,
+    test: SphereTest,
+    p: &Params,
+    ray: &mut Ray,
+    spheres: &[Sphere],
+    lights: &[Light],
+) -> Texel {
+    let hit = spread::closest_hit(group, test, ray, spheres);
+    let word = spread::visibility_word(group, test, &hit, spheres, lights);
     shade_and_reflect::<SPECULAR>(test, p, ray, &hit, word, spheres, lights)
 }
 

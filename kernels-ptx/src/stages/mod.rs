@@ -15,3 +15,4 @@ pub mod packet;
 pub mod quantize;
 pub mod reflect;
 pub mod shadows;
+pub mod spread;

@@ -371,74 +371,22 @@ mod tests {
     use super::*;
     use crate::intersect::closest_hit_by;
     use crate::shadows::visibility_word_by;
-    use crate::testing::Lcg;
-    use crate::types::OCCLUDERS_ALL;
-    use std::sync::{Arc, Condvar, Mutex};
-    use std::time::Duration;
+    use crate::testing::{field, on_lanes, sphere, Lcg, SimLanes};
+    use std::sync::Arc;
     use std::vec::Vec;
 
-    /// The exchange of a simulated warp: each lane puts its value in and waits for the
-    /// others, so the lanes run the collective calls in step as a warp's would. A lane
-    /// that waits long (the lanes made different calls) fails the test.
-    #[derive(Default)]
-    struct Exchange {
-        state: Mutex<Round>,
-        turn: Condvar,
-    }
-
-    /// One collective call: lanes arrive and put their values in, then leave with all 32.
-    #[derive(Default)]
-    struct Round {
-        arrived: u32,
-        leaving: u32,
-        values: [f32; 32],
-    }
-
-    #[derive(Clone)]
-    struct SimWarp {
-        lane: u32,
-        ex: Arc<Exchange>,
-    }
-
-    impl SimWarp {
-        fn all(&self, x: f32) -> [f32; 32] {
-            let wait = |g, until_not: &dyn Fn(&mut Round) -> bool| {
-                let (g, timeout) = self
-                    .ex
-                    .turn
-                    .wait_timeout_while(g, Duration::from_secs(20), |r| until_not(r))
-                    .unwrap();
-                assert!(!timeout.timed_out(), "lane {}: the lanes parted", self.lane);
-                g
-            };
-            // The previous call's lanes leave before this one's arrive.
-            let mut g = wait(self.ex.state.lock().unwrap(), &|r| r.leaving > 0);
-            g.values[self.lane as usize] = x;
-            g.arrived += 1;
-            if g.arrived == 32 {
-                (g.arrived, g.leaving) = (0, 32);
-                self.ex.turn.notify_all();
-            }
-            let mut g = wait(g, &|r| r.leaving == 0);
-            let values = g.values;
-            g.leaving -= 1;
-            if g.leaving == 0 {
-                self.ex.turn.notify_all();
-            }
-            values
-        }
-    }
+    /// A simulated warp: 32 lanes on their own threads.
+    type SimWarp = SimLanes;
 
     // The trait takes `self` by value; a simulated lane is cheap to clone but not Copy,
     // so the tests use a reference to it.
-    impl Lanes for &SimWarp {
+    impl Lanes for &SimLanes {
         const WIDTH: u32 = 32;
         fn lane(self) -> u32 {
             self.lane
         }
         fn ballot(self, pred: bool) -> u32 {
-            let v = self.all(if pred { 1.0 } else { 0.0 });
-            (0..32).filter(|&l| v[l] != 0.0).fold(0, |m, l| m | 1 << l)
+            SimLanes::ballot(self, pred)
         }
         fn sum(self, x: f32) -> f32 {
             self.all(x).iter().sum()
@@ -456,33 +404,7 @@ mod tests {
 
     /// Runs `f(lane)` on 32 threads that share one simulated warp.
     fn on_warp<T: Send + 'static>(f: impl Fn(&SimWarp) -> T + Send + Sync + 'static) -> Vec<T> {
-        let ex = Arc::new(Exchange::default());
-        let f = Arc::new(f);
-        let handles: Vec<_> = (0..32)
-            .map(|lane| {
-                let (f, w) = (
-                    f.clone(),
-                    SimWarp {
-                        lane,
-                        ex: ex.clone(),
-                    },
-                );
-                std::thread::spawn(move || f(&w))
-            })
-            .collect();
-        handles.into_iter().map(|h| h.join().unwrap()).collect()
-    }
-
-    fn sphere(c: Vec3, r: f32) -> Sphere {
-        Sphere {
-            center: c.to_array(),
-            radius: r,
-            color: [0.5, 0.6, 0.7],
-            alpha: 0.3,
-            specular: 0.5,
-            shininess: 16.0,
-            _pad: [0.0; 2],
-        }
+        on_lanes(32, f)
     }
 
     /// [`Cone::of`] over 32 lanes' (origin, direction, far) on a simulated warp, for
@@ -595,55 +517,6 @@ mod tests {
         }
         // The bound must also leave spheres out, or it is no bound.
         assert!(culled > kept / 4, "culled {culled}, kept {kept}");
-    }
-
-    /// A field of spheres and lights in front of a camera, and the camera rays of an 8x4
-    /// block of pixels (a warp's packet), some of them dead.
-    fn field(seed: u64, lights: usize) -> (Vec<Sphere>, Vec<Light>, Vec<Ray>) {
-        let mut rng = Lcg(seed);
-        let spheres = (0..70)
-            .map(|_| {
-                let c = Vec3::new(
-                    rng.range(-4.0, 4.0),
-                    rng.range(-3.0, 3.0),
-                    rng.range(2.0, 12.0),
-                );
-                sphere(c, rng.range(0.2, 1.2))
-            })
-            .collect();
-        let lights = (0..lights)
-            .map(|k| Light {
-                position: [
-                    rng.range(-8.0, 8.0),
-                    rng.range(2.0, 9.0),
-                    rng.range(-4.0, 6.0),
-                ],
-                occluders: if k == 1 {
-                    crate::types::OCCLUDERS_OWN
-                } else {
-                    OCCLUDERS_ALL
-                },
-                color: [0.5, 0.5, 0.5],
-                _pad1: 0.0,
-            })
-            .collect();
-        let (x0, y0) = (rng.range(-0.5, 0.5), rng.range(-0.4, 0.4));
-        let rays = (0..32)
-            .map(|l| {
-                let d = Vec3::new(
-                    x0 + (l % 8) as f32 * 0.004,
-                    y0 + (l / 8) as f32 * 0.004,
-                    1.0,
-                );
-                Ray {
-                    origin: [0.0, 0.0, -2.0],
-                    alive: (l % 11 != 3) as u32,
-                    dir: d.normalize().to_array(),
-                    _pad: 0,
-                }
-            })
-            .collect();
-        (spheres, lights, rays)
     }
 
     /// The packet functions on a simulated warp of 32 lanes, and alone, give each lane
