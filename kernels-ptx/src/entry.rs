@@ -1233,9 +1233,8 @@ pub unsafe extern "ptx-kernel" fn lerp_listed(
     lerp_at(&*params, listed_pixel(list), image, layer)
 }
 
-/// [`bounce_fused_spec`] over a work list: one lane a ray, culled per warp, while the list
-/// holds half the tile or more; below that each ray spread over a group of lanes
-/// (stages/spread.rs), as many as the launch of one thread per tile pixel has room for.
+/// [`bounce_fused_spec`] over a work list: one lane a ray, culled per warp, or for a short
+/// list each ray spread over a group of lanes (stages/spread.rs, `spread::group_size`).
 ///
 /// # Safety
 /// See the module docs and [`bounce_fused_spec`].

@@ -2,11 +2,11 @@
 //! short work list).
 //!
 //! After the first bounces the work list holds a fraction of the tile's rays. At one lane
-//! a ray, a launch of them fills few warps, and each lane runs its chain of closest-hit
-//! tests and each light's shadow tests one after another: the launch lasts as long as
-//! its longest chains, however few rays there are. Spread over a group of G lanes (lane
-//! j of the group tests spheres j, j + G, ...), the chains are G times shorter and the
-//! launch again about as wide as the tile ([`group_size`]).
+//! a ray, a short list fills a few warps an SM, and each lane runs its chain of
+//! closest-hit tests and each light's shadow tests one after another: the launch lasts
+//! as long as its longest chains, however few rays there are. Spread over a group of G
+//! lanes (lane j of the group tests spheres j, j + G, ...), the chains are G times
+//! shorter and G times as many warps share the work ([`group_size`] says which lists).
 //!
 //! The closest hit is the least (t, index) over the lanes' own nearest hits: strictly
 //! closer wins and the lower index on ties, as in the full scan. It is the full scan's
@@ -25,20 +25,27 @@ use crate::math::Vec3;
 use crate::shadows::{first_word_by, offset_origin, segment};
 use crate::types::{Hit, Light, Ray, Sphere, NO_HIT, OCCLUDERS_OWN};
 
-/// The most lanes a ray is spread over.
-pub const MAX_GROUP: u32 = 8;
+/// The lanes a ray of a short work list is spread over.
+pub const GROUP: u32 = 8;
 
-/// The lanes a ray is spread over when `rays` rays are traced by a launch of one thread
-/// per tile pixel (`pixels`): the largest power of two up to [`MAX_GROUP`] at which the
-/// groups still fit the launch. 1 (no spreading) from half the tile up, or for an empty
-/// list.
+/// The longest work list that is spread: about 8 warps an SM of an H100 or H200 at one
+/// lane a ray. Longer lists keep one lane a ray and the culling per warp
+/// (stages/packet.rs), which spreading gives up: in paper51's fused frame on an H200,
+/// spreading the last bounce's list (under 800 warps) over 8 lanes halved its launch,
+/// and spreading the one before (some 2000 warps) over 4 made it slower
+/// (docs/performance.md, "Spreading a short work list").
+pub const MAX_SPREAD_RAYS: u32 = 1 << 15;
+
+/// The lanes each ray of a work list of `rays` rays is spread over, in a launch of one
+/// thread per tile pixel (`pixels`): [`GROUP`] for a list of at most [`MAX_SPREAD_RAYS`]
+/// that the launch has room for at that width, else 1 (an empty list too).
 #[inline(always)]
 pub fn group_size(pixels: u32, rays: u32) -> u32 {
-    let mut g = 1;
-    while g < MAX_GROUP && rays != 0 && 2 * g as u64 * rays as u64 <= pixels as u64 {
-        g *= 2;
+    let fits = GROUP as u64 * rays as u64 <= pixels as u64;
+    match rays != 0 && rays <= MAX_SPREAD_RAYS && fits {
+        true => GROUP,
+        false => 1,
     }
-    g
 }
 
 /// The lanes that share one ray, and the collective operations they share it with. Every
@@ -310,21 +317,21 @@ mod tests {
         );
     }
 
-    /// Groups double while they fit the launch, up to the cap.
+    /// Short lists are spread when the launch has room, long ones and empty ones not.
     #[test]
-    fn groups_fill_the_launch() {
-        assert_eq!(group_size(1024, 0), 1);
-        assert_eq!(group_size(1024, 1024), 1);
-        assert_eq!(group_size(1024, 513), 1);
-        assert_eq!(group_size(1024, 512), 2);
-        assert_eq!(group_size(1024, 256), 4);
-        assert_eq!(group_size(1024, 200), 4);
-        assert_eq!(group_size(1024, 1), MAX_GROUP);
-        assert_eq!(group_size(u32::MAX, u32::MAX / 2 + 1), 1);
-        for rays in 1..2000 {
-            let g = group_size(1024, rays);
-            assert!(g.is_power_of_two() && g <= MAX_GROUP);
-            assert!(g == 1 || g * rays <= 1024, "{rays} rays: {g}");
+    fn short_lists_are_spread_where_they_fit() {
+        let tile = 512 * 512;
+        assert_eq!(group_size(tile, 0), 1);
+        assert_eq!(group_size(tile, 1), GROUP);
+        assert_eq!(group_size(tile, MAX_SPREAD_RAYS), GROUP);
+        assert_eq!(group_size(tile, MAX_SPREAD_RAYS + 1), 1);
+        assert_eq!(group_size(tile, tile), 1);
+        assert_eq!(group_size(1024, 128), GROUP);
+        assert_eq!(group_size(1024, 129), 1);
+        assert_eq!(group_size(u32::MAX, u32::MAX), 1);
+        for rays in 0..3000 {
+            let g = group_size(8 * 1000, rays);
+            assert_eq!(g == GROUP, rays != 0 && rays <= 1000, "{rays} rays: {g}");
         }
     }
 }
