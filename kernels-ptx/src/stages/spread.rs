@@ -31,8 +31,8 @@ pub const GROUP: u32 = 8;
 /// The longest work list that is spread: about 8 warps an SM of an H100 or H200 at one
 /// lane a ray. Longer lists keep one lane a ray and the culling per warp
 /// (stages/packet.rs), which spreading gives up: in paper51's fused frame on an H200,
-/// spreading the last bounce's list (under 800 warps) over 8 lanes halved its launch,
-/// and spreading the one before (some 2000 warps) over 4 made it slower
+/// spreading the last bounce's list (under 800 warps) over 8 lanes nearly halved its
+/// launch, and spreading the one before (some 2000 warps) over 4 made it slower
 /// (docs/performance.md, "Spreading a short work list").
 pub const MAX_SPREAD_RAYS: u32 = 1 << 15;
 
