@@ -673,22 +673,35 @@ unsafe fn bounce_fused_at<const SPECULAR: bool>(
     lights: *const Light,
     layer: *mut Texel,
 ) {
-    let mine = i < p.tile_pixels();
     let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
     let lights = slice::from_raw_parts(lights, p.num_lights as usize);
-    let mut ray = match mine {
+    let mut ray = fused_ray(p, i, rays);
+    let test = sphere_test(p);
+    let texel = fused::bounce_packet_spec::<SPECULAR, _>(Warp, test, p, &mut ray, spheres, lights);
+    fused_write(p, i, rays, layer, ray, texel);
+}
+
+/// The ray of tile pixel `i` for a fused bounce: a dead ray past the tile, so that the
+/// thread still meets its collective calls.
+#[inline(always)]
+unsafe fn fused_ray(p: &Params, i: u32, rays: *const Ray) -> Ray {
+    match i < p.tile_pixels() {
         true => *rays.add(i as usize),
         false => DEAD_RAY,
-    };
-    let texel = fused::bounce_packet_spec::<SPECULAR, _>(
-        Warp,
-        sphere_test(p),
-        p,
-        &mut ray,
-        spheres,
-        lights,
-    );
-    if mine {
+    }
+}
+
+/// A fused bounce's next ray and layer texel for tile pixel `i` (none past the tile).
+#[inline(always)]
+unsafe fn fused_write(
+    p: &Params,
+    i: u32,
+    rays: *mut Ray,
+    layer: *mut Texel,
+    ray: Ray,
+    texel: Texel,
+) {
+    if i < p.tile_pixels() {
         *rays.add(i as usize) = ray;
         *layer.add(i as usize) = texel;
     }
@@ -1257,25 +1270,14 @@ unsafe fn bounce_fused_listed_spec<const SPECULAR: bool>(
         return bounce_fused_at::<SPECULAR>(p, listed_pixel(list), rays, spheres, lights, layer);
     }
     let i = list_entry(list, pixel_index() / size);
-    let mine = i < p.tile_pixels();
     let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
     let lights = slice::from_raw_parts(lights, p.num_lights as usize);
-    let mut ray = match mine {
-        true => *rays.add(i as usize),
-        false => DEAD_RAY,
-    };
+    let mut ray = fused_ray(p, i, rays);
     let group = WarpGroup::new(size);
-    let texel = fused::bounce_spread_spec::<SPECULAR, _>(
-        group,
-        sphere_test(p),
-        p,
-        &mut ray,
-        spheres,
-        lights,
-    );
-    if mine && group.rank() == 0 {
-        *rays.add(i as usize) = ray;
-        *layer.add(i as usize) = texel;
+    let test = sphere_test(p);
+    let texel = fused::bounce_spread_spec::<SPECULAR, _>(group, test, p, &mut ray, spheres, lights);
+    if group.rank() == 0 {
+        fused_write(p, i, rays, layer, ray, texel);
     }
 }
 
