@@ -5,6 +5,8 @@
 use std::collections::BTreeSet;
 use std::fmt::Write;
 
+use strata_kernels::registry::Stage;
+
 use super::{Row, Summary};
 
 /// The time a row is placed at on error-against-time plots and fronts: the median wall
@@ -398,6 +400,40 @@ fn floor_table(rows: &[&Row]) -> String {
     out
 }
 
+/// Each stage's median device time, for the rows whose backend timed its stages (wgpu's
+/// passes; CUDA's launches when run without its graph, else the graph as one stage, with
+/// the quantize launch and the read-back beside it). The kernel stages in the registry's
+/// order (`Stage::ALL`), then any other (the graph, the read-back) by name.
+fn stage_table(rows: &[&Row]) -> String {
+    let mut out = String::new();
+    let timed: Vec<&&Row> = rows.iter().filter(|r| !r.stages_ms.is_empty()).collect();
+    if timed.is_empty() {
+        return out;
+    }
+    let present: BTreeSet<&str> = timed
+        .iter()
+        .flat_map(|r| r.stages_ms.keys().map(String::as_str))
+        .collect();
+    let kernels = Stage::ALL.map(Stage::label);
+    let mut columns: Vec<&str> = kernels
+        .iter()
+        .copied()
+        .filter(|s| present.contains(s))
+        .collect();
+    columns.extend(present.iter().filter(|s| !kernels.contains(s)));
+    let _ = writeln!(out, "| configuration | device | {} |", columns.join(" | "));
+    let _ = writeln!(out, "|{}", "---|".repeat(columns.len() + 2));
+    for r in timed {
+        let cells: Vec<String> = columns
+            .iter()
+            .map(|c| f(r.stages_ms.get(*c).map(|s| s.median), 3))
+            .collect();
+        let device = f(r.device_ms.map(|s| s.median), 3);
+        let _ = writeln!(out, "| {} | {device} | {} |", r.config, cells.join(" | "));
+    }
+    out
+}
+
 /// Plot file stems for a scene and a kind ("error-time", "sweep-bounces", ...).
 pub fn plot_stem(scene: &str, kind: &str) -> String {
     let clean: String = scene
@@ -442,7 +478,9 @@ included; without a GPU `ci/bench-cpu.sh` does; then
   timed (the reference fewer: `--reference-renders`, said in the notes). Wall time is the
   whole render as a caller sees it (upload, every launch, the read-back); device time is
   the GPU's own events over the stages, where the backend has them. Median, mean, min and
-  max in milliseconds.
+  max in milliseconds. \"Device time by stage\" splits it per stage, summed over the
+  frame's launches: wgpu times each pass, CUDA its replayed frame graph as one (run with
+  `STRATA_CUDA_GRAPH=0` it times each launch).
 - **Speedup**: the reference's median wall time over the configuration's median wall (or
   device) time, both measured in the same run on the same machine.
 - **Error**: of the last timed image against the recursive f64 reference at the same
@@ -518,6 +556,12 @@ pub fn markdown(rows: &[Row], plots: Option<&str>, machine_note: Option<&str>) -
                 out.push_str(&goals);
                 out.push('\n');
             }
+            let stages = stage_table(&main);
+            if !stages.is_empty() {
+                let _ = writeln!(out, "### {scene}: device time by stage (ms, medians)\n");
+                out.push_str(&stages);
+                out.push('\n');
+            }
             let floor = floor_table(&main);
             if !floor.is_empty() {
                 let _ = writeln!(out, "### {scene}: the work of one frame\n");
@@ -573,6 +617,46 @@ mod tests {
             summary(wall)
         );
         serde_json::from_str(&text).unwrap()
+    }
+
+    #[test]
+    fn stages_are_tabled_in_the_registrys_order_and_untimed_rows_left_out() {
+        let summary = |m: f64| Summary {
+            median: m,
+            mean: m,
+            min: m,
+            max: m,
+            n: 1,
+        };
+        let mut wgpu = timed("wgpu/a", Some("wgpu"), 0.3, 1.0, 1.0);
+        for (stage, ms) in [("lerp", 0.03), ("camera", 0.01), ("fused bounce", 0.2)] {
+            wgpu.stages_ms.insert(stage.into(), summary(ms));
+        }
+        let mut cuda = timed("cuda/a", Some("cuda"), 0.25, 0.5, 1.0);
+        for (stage, ms) in [
+            ("read-back", 0.07),
+            ("frame graph", 0.25),
+            ("quantize", 0.005),
+        ] {
+            cuda.stages_ms.insert(stage.into(), summary(ms));
+        }
+        let cpu = timed("cpu/a", Some("cpu"), 1.0, 1.0, 1.0);
+        let text = stage_table(&[&wgpu, &cpu, &cuda]);
+        let lines: Vec<&str> = text.lines().collect();
+        assert_eq!(
+            lines[0],
+            "| configuration | device | camera | lerp | fused bounce | quantize | frame graph | read-back |"
+        );
+        assert_eq!(
+            lines[2],
+            "| wgpu/a | 0.300 | 0.010 | 0.030 | 0.200 | – | – | – |"
+        );
+        assert_eq!(
+            lines[3],
+            "| cuda/a | 0.250 | – | – | – | 0.005 | 0.250 | 0.070 |"
+        );
+        assert_eq!(lines.len(), 4, "the CPU row has no stages: {text}");
+        assert!(stage_table(&[&cpu]).is_empty());
     }
 
     #[test]
