@@ -1371,8 +1371,10 @@ pub(crate) struct Mapping<'a> {
 
 impl Drop for Mapping<'_> {
     fn drop(&mut self) {
-        if self.held {
-            // Unmapping a pending map cancels it.
+        // A map refused before it was read holds nothing either; unmapping a pending map
+        // cancels it.
+        let refused = matches!(self.done.try_recv(), Ok(Err(_)));
+        if self.held && !refused {
             self.buffer.unmap();
         }
     }
@@ -1664,6 +1666,9 @@ mod tests {
                 ..
             })
         ));
+        let dropped = Mapping::request(&buffer, 256, "refused, dropped unread");
+        gpu.wait("mapping a third time").unwrap();
+        drop(dropped);
         assert_eq!(first.read(|view| view.len()).unwrap(), 256);
         gpu.check("after both").unwrap();
     }
