@@ -18,7 +18,7 @@
 //! and ballots are collective): the functions here keep their control flow uniform
 //! across the packet, and a lane without a live ray takes part with identity values.
 
-use crate::intersect::{blocks_by, finish, sphere_t_below_by, Nearest, SphereTest, NO_HIT_RECORD};
+use crate::intersect::{blocks_by, finish, sphere_t_below_by, Nearest, SphereTest};
 use crate::math::{fmax, sqrt, Vec3};
 use crate::shadows::{first_word_by, offset_origin, segment};
 use crate::types::{Hit, Light, Params, Ray, Sphere, NO_HIT, OCCLUDERS_OWN};
@@ -323,10 +323,8 @@ pub fn closest_hit<L: Lanes>(lanes: L, test: SphereTest, ray: &Ray, spheres: &[S
             true
         });
     }
-    match live {
-        true => finish(test, ray, best, spheres),
-        false => NO_HIT_RECORD,
-    }
+    // A dead ray's `best` is empty, and `finish` records it as no hit.
+    finish(test, ray, best, spheres)
 }
 
 /// `shadows::visibility_word_by` for the packet's hits: the same bits. Each light's

@@ -20,7 +20,7 @@
 //! There is no warp-wide bound here (stages/packet.rs culls for rays of one lane each):
 //! the rays of a short list are mirror rays, whose cones keep most spheres.
 
-use crate::intersect::{blocks_by, finish, sphere_t_below_by, Nearest, SphereTest, NO_HIT_RECORD};
+use crate::intersect::{blocks_by, finish, sphere_t_below_by, Nearest, SphereTest};
 use crate::math::Vec3;
 use crate::shadows::{first_word_by, offset_origin, segment};
 use crate::types::{Hit, Light, Ray, Sphere, NO_HIT, OCCLUDERS_OWN};
@@ -186,10 +186,8 @@ pub fn closest_hit<G: Group>(group: G, test: SphereTest, ray: &Ray, spheres: &[S
         }
     }
     (best.t, best.sphere) = group.least(best.t, best.sphere);
-    match live {
-        true => finish(test, ray, best, spheres),
-        false => NO_HIT_RECORD,
-    }
+    // A dead ray's `best` is empty, and `finish` records it as no hit.
+    finish(test, ray, best, spheres)
 }
 
 /// `shadows::visibility_word_by` for a hit spread over `group`: the same bits.
