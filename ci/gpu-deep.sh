@@ -33,7 +33,7 @@ if [ -x "$here/strata" ]; then
   root="$here"; strata="${STRATA_BIN:-$here/strata}"; extra="$here/extra"; ptx="$here"
 else
   root="$(cd "$here/.." && pwd)"; strata="${STRATA_BIN:-$root/target/release/strata}"
-  extra="$root/docs/h100/extra"; ptx="$root/kernels-ptx/ptx"
+  extra="$root/scenes/extra"; ptx="$root/kernels-ptx/ptx"
 fi
 arch="${ARCH:-sm_90}"
 . "$here/gpu-steps.sh"

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Larger configurations than the paper's, on the GPU machine: bench (CUDA layouts, wgpu)
-# of docs/h100/extra/*.toml, and an 8192x8192 paper51 rendered on both backends and
+# of scenes/extra/*.toml, and an 8192x8192 paper51 rendered on both backends and
 # compared with each other. Runs from a folder made by ci/package-gpu-check.sh:
 #   bash DIR/gpu-extra.sh        (prints everything; nothing is written but /tmp/*.p?m)
 set -uo pipefail

@@ -31,7 +31,7 @@ cp -r bench/peers "$out/peers"
 for f in /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf /usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf; do
   [ -f "$f" ] && { mkdir -p "$out/fonts"; cp "$f" "$out/fonts/"; break; }
 done
-mkdir -p "$out/extra" && cp docs/h100/extra/*.toml "$out/extra/"
+mkdir -p "$out/extra" && cp scenes/extra/*.toml "$out/extra/"
 # The Vulkan loader packages for wgpu, where they were fetched (see gpu-check.sh).
 [ -d .gl ] && cp -r .gl "$out/"
 echo "package-gpu-check: $out: strata, $(ls "$out/tests" | wc -l) test binaries, $(ls "$out/scenes" | wc -l) scenes"

@@ -19,9 +19,9 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// The deep mirror room of docs/h100/extra at `size` pixels square, written into `dir`.
+/// The deep mirror room of scenes/extra at `size` pixels square, written into `dir`.
 pub fn deep_scene(dir: &Path, size: u32) -> String {
-    let text = include_str!("../../docs/h100/extra/deep_256_b1000.toml")
+    let text = include_str!("../../scenes/extra/deep_256_b1000.toml")
         .replace("width = 256", &format!("width = {size}"))
         .replace("height = 256", &format!("height = {size}"));
     let path = dir.join("deep.toml");

@@ -42,7 +42,7 @@ fn render(scene: &str, out: &str, bounces: &str, accumulate: &str) -> u64 {
 #[test]
 fn forward_peak_memory_does_not_grow_with_bounces() {
     let dir = tempfile::tempdir().unwrap();
-    let text = include_str!("../../docs/h100/extra/deep_256_b1000.toml")
+    let text = include_str!("../../scenes/extra/deep_256_b1000.toml")
         .replace("width = 256", "width = 64")
         .replace("height = 256", "height = 64");
     let scene = dir.path().join("deep.toml");

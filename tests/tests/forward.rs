@@ -22,10 +22,10 @@ fn rounding(layers: u32) -> f64 {
     layers.max(8) as f64 * 4.0 * f32::EPSILON as f64
 }
 
-/// The closed mirror room of docs/h100/extra/deep_256_b1000.toml, `size` pixels square:
+/// The closed mirror room of scenes/extra/deep_256_b1000.toml, `size` pixels square:
 /// no ray leaves it, so every bounce is traced for every pixel.
 fn deep(size: u32, bounces: u32) -> Scene {
-    let text = include_str!("../../docs/h100/extra/deep_256_b1000.toml");
+    let text = include_str!("../../scenes/extra/deep_256_b1000.toml");
     let mut s = scene::parse(text, "deep_256_b1000.toml").unwrap();
     s.width = size;
     s.height = size;
