@@ -1,5 +1,5 @@
 //! Shared helpers of the cross-backend tests: [`backend_test!`] runs one test body on
-//! every backend (candle's test_device! habit), so a new backend gets every test at once.
+//! every backend, so a new backend gets every test at once.
 
 pub use strata;
 

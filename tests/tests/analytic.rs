@@ -1,4 +1,4 @@
-//! Scenes whose right answer is known in closed form (pbrt-v4's integrators_test habit),
+//! Scenes whose right answer is known in closed form,
 //! run on every backend.
 
 use glam::DVec3;

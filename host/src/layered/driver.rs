@@ -237,7 +237,7 @@ pub fn resolve<B: Backend>(backend: &B, scene: &GpuScene, launch: Launch) -> Res
     }
 }
 
-/// A render session (pbrt-v4's habit of buffers owned by a long-lived object): the tile
+/// A render session, the buffers of a render owned by one long-lived object: the tile
 /// plan, the scene upload, the per-pixel buffers and the layer stack are made once, and
 /// every [`Session::render`] reuses them. A scene of the same shape is re-uploaded in
 /// place when it changed; only a new shape needs a new session.

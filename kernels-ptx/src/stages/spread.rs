@@ -30,10 +30,9 @@ pub const GROUP: u32 = 8;
 
 /// The longest work list that is spread: about 8 warps an SM of an H100 or H200 at one
 /// lane a ray. Longer lists keep one lane a ray and the culling per warp
-/// (stages/packet.rs), which spreading gives up: in paper51's fused frame on an H200,
-/// spreading the last bounce's list (under 800 warps) over 8 lanes nearly halved its
-/// launch, and spreading the one before (some 2000 warps) over 4 made it slower
-/// (docs/performance.md, "Spreading a short work list").
+/// (stages/packet.rs), which spreading gives up: a list of a few warps an SM is bound by
+/// one lane's chain of tests and gains from spreading, a longer one loses more culling
+/// than it gains (docs/performance.md, "The thresholds", has the measurement).
 pub const MAX_SPREAD_RAYS: u32 = 1 << 15;
 
 /// The lanes each ray of a work list of `rays` rays is spread over, in a launch of one

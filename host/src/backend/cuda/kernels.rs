@@ -1,7 +1,7 @@
 //! The kernels of the registry (kernels-ptx's `registry::KERNELS`): a shipped PTX module is
 //! loaded once per backend and every kernel is looked up at load into [`Kernels`], so a
 //! missing or renamed entry point fails when the module loads, not in the middle of a
-//! render (candle's cuda_backend habit).
+//! render.
 //!
 //! Two modules hold the same entry points ([`Module`]): one built for the robust roots in
 //! f32, the sphere test of every scene by default, and one that reads the test from

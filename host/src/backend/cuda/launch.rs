@@ -1,5 +1,5 @@
 //! Launch configuration from the device's properties, and per-stage timing with CUDA
-//! events (pbrt-v4 gpu/util.h habit: events named after the stage).
+//! events named after the stage.
 
 use std::sync::Arc;
 use std::time::Duration;

@@ -114,8 +114,8 @@ pub struct CudaBackend {
     driver: String,
     timer: StageTimer,
     /// Page-locked host buffer the image is copied into: a DMA straight from the GPU,
-    /// several times faster than a copy into fresh pageable memory (measured on the H100:
-    /// 64 MB took 47 ms pageable). Kept between renders of the same tile size.
+    /// several times faster than a copy into fresh pageable memory. Kept between renders
+    /// of the same tile size.
     staging: Option<PinnedHostSlice<u8>>,
     /// Between start_recording and end_recording: launches go into a graph, untimed.
     recording: bool,
