@@ -97,26 +97,20 @@ impl clap::ValueEnum for LayoutChoice {
     }
 }
 
-/// Fewest spheres at which the CPU takes the bvh layout under `--layout auto`: measured
-/// between 10 (naive faster) and 51 spheres (bvh faster) on SPD's sphereflake and
-/// paper51, see docs/bvh.md.
+/// Fewest spheres at which the CPU takes the bvh layout under `--layout auto`: the CPU's
+/// crossing from naive to bvh in the sphere sweep (docs/performance.md, "The thresholds").
 pub const CPU_BVH_MIN_SPHERES: usize = 32;
-/// The same for CUDA: measured on the H100 between 64 spheres (hybrid faster) and 128
-/// (bvh faster) in the sphere sweep of docs/benchmarks.md (docs/bench/sweep-spheres.json),
-/// and at paper51 with the robust-f32 module on an H200 (naive 0.368 ms, bvh 0.459).
+/// The same for CUDA: the crossing from the paper's layouts to bvh in the sphere sweep
+/// (docs/bench/sweep-spheres.json).
 pub const CUDA_BVH_MIN_SPHERES: usize = 128;
-/// The same for wgpu: measured on the H100's Vulkan between 64 spheres (naive faster) and
-/// 128 (bvh faster) in the same sweep. On lavapipe bvh is already faster at 91 spheres;
-/// a GPU adapter is what the threshold serves.
+/// The same for wgpu. A GPU adapter is what the threshold serves: lavapipe crosses earlier.
 pub const WGPU_BVH_MIN_SPHERES: usize = 128;
 
 /// The layout `--layout auto` takes for `spheres` spheres on `backend` (an opened
 /// backend's kind), and why. Below the bvh thresholds the naive layout on every backend:
-/// on CUDA with the robust-f32 module it is the fastest of the paper's three on paper51
-/// (0.368 ms against hybrid's 0.393 and incremental's 0.392, split; 0.348 against 0.363
-/// compacted) and on mirrors and inside, and within 3-8% of hybrid on matte and sparse
-/// (docs/h200/run-2026-12-14/bench, docs/performance.md); on wgpu the shared-memory layouts
-/// are slower; the CPU has one sphere loop.
+/// on CUDA it is the fastest or within a few percent of the paper's other two on every
+/// benchmarked scene (docs/bench/*.json); on wgpu the shared-memory layouts are slower;
+/// the CPU has one sphere loop.
 pub fn choose_layout(backend: BackendKind, spheres: usize) -> (Layout, String) {
     match backend {
         BackendKind::Cuda if spheres >= CUDA_BVH_MIN_SPHERES => (

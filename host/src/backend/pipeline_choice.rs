@@ -88,11 +88,9 @@ impl clap::ValueEnum for PipelineChoice {
 /// The pipeline `--pipeline auto` takes on `backend` (an opened backend's kind) with
 /// `layout` for `spheres` spheres and `lights` lights, and why. From docs/bench/*.json:
 /// on the CPU and on wgpu fused is faster than split on every scene with the naive
-/// layout, on CUDA on every scene but paper51, and on paper51 too since CUDA's fused
-/// bounce traces a pixel's shadow rays before shading (docs/performance.md, "Shadow rays
-/// before shading"); wgpu's shared-memory layouts keep split above [`FUSED_MAX_WORK`].
-/// The CPU's and CUDA's
-/// fused bounce walk the flat sphere list (no hierarchy), so with the bvh layout they
+/// layout, on CUDA on every scene (its fused bounce traces a pixel's shadow rays before
+/// shading; docs/performance.md, "Choices, and why each stands"); wgpu's shared-memory
+/// layouts keep split above [`FUSED_MAX_WORK`]. The CPU's and CUDA's fused bounce walk the flat sphere list (no hierarchy), so with the bvh layout they
 /// keep split, which walks it. Fused supports `--compact on` and `--accumulate forward`
 /// on every backend, so neither changes the choice.
 pub fn choose_pipeline(
