@@ -39,5 +39,10 @@ cargo test --workspace --release
 echo "== strata stress (the stress suite on the CPU and wgpu: lavapipe here; docs/stability.md)"
 cargo run --release --quiet -- stress scenes/stress --backend cpu,wgpu --json target/stress.json >target/stress.txt ||
     { cat target/stress.txt; exit 1; }
+echo "== the renderer without the benchmark (--no-default-features --features cuda,wgpu)"
+cargo build --release -p strata --no-default-features --features cuda,wgpu --lib --bins
+if cargo tree -p strata --no-default-features --features cuda,wgpu -e normal | grep -E "plotters|nv-flip"; then
+    echo "the renderer without the bench feature still depends on the crates above"; exit 1
+fi
 echo "== cargo bench --no-run (the criterion benchmark builds; it is not timed in CI)"
 cargo bench -p strata --bench stages --no-run

@@ -6,8 +6,11 @@
 //! - [`backend`]: where the stages run: CPU (rayon), CUDA (cudarc), wgpu.
 //! - [`metrics`], [`image_io`]: image comparison and files; [`conditioning`]: the f64
 //!   reference's own sensitivity, the yardstick for chaotic scenes.
+//! - `bench` and `stress` (the default-on `bench` feature): the paper's benchmark, its
+//!   reports and plots, and the stress suite; the renderer builds without them.
 
 pub mod backend;
+#[cfg(feature = "bench")]
 pub mod bench;
 pub mod bvh;
 pub mod conditioning;
@@ -18,4 +21,5 @@ pub mod occluders;
 pub mod plan;
 pub mod reference;
 pub mod scene;
+#[cfg(feature = "bench")]
 pub mod stress;

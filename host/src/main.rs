@@ -34,12 +34,16 @@ enum Command {
     Check(cli::check::CheckArgs),
     /// The paper's table: every configuration timed over repeated renders, its speedup over
     /// the sequential reference and its error against the f64 reference (and sweeps).
+    #[cfg(feature = "bench")]
     Bench(Box<cli::bench::BenchArgs>),
     /// Run the stress suite (scenes/stress) on every backend against the f64 reference.
+    #[cfg(feature = "bench")]
     Stress(cli::stress::StressArgs),
     /// Write a scene as the plain text the benchmark's peers read (bench/peers/).
+    #[cfg(feature = "bench")]
     Export(cli::export::ExportArgs),
     /// Markdown tables and plots (SVG, PNG) from `strata bench --json` files.
+    #[cfg(feature = "bench")]
     Report(cli::report::ReportArgs),
     /// Write a generated scene file: SPD's sphereflake ("balls") or random spheres.
     Scene(cli::scene::SceneArgs),
@@ -118,10 +122,14 @@ fn main() -> ExitCode {
         Command::Assemble(a) => cli::jobs::assemble(a),
         Command::Info(a) => cli::info::run(a),
         Command::Check(a) => cli::check::run(a),
+        #[cfg(feature = "bench")]
         Command::Bench(a) => cli::bench::run(*a),
+        #[cfg(feature = "bench")]
         Command::Report(a) => cli::report::run(a),
+        #[cfg(feature = "bench")]
         Command::Export(a) => cli::export::run(a),
         Command::Devices(a) => cli::devices::run(a),
+        #[cfg(feature = "bench")]
         Command::Stress(a) => cli::stress::run(a),
         Command::Scene(a) => cli::scene::run(a),
     };

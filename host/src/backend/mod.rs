@@ -29,6 +29,18 @@ pub enum BackendKind {
     Wgpu,
 }
 
+impl BackendKind {
+    /// The `--backend` value, as rows and messages name the backend.
+    pub fn name(self) -> &'static str {
+        match self {
+            BackendKind::Auto => "auto",
+            BackendKind::Cpu => "cpu",
+            BackendKind::Cuda => "cuda",
+            BackendKind::Wgpu => "wgpu",
+        }
+    }
+}
+
 /// A sphere layout: defined once, in kernels-ptx's registry, for every backend.
 pub use strata_kernels::registry::Layout;
 

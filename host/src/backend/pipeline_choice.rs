@@ -121,7 +121,7 @@ pub fn choose_pipeline(
             Pipeline::Split,
             format!(
                 "the bvh layout on {}: the fused bounce walks no hierarchy",
-                crate::bench::config::backend_name(backend)
+                backend.name()
             ),
         ),
         BackendKind::Cpu => (Pipeline::Fused, "the sphere loop on the CPU".to_string()),

@@ -120,7 +120,7 @@ impl Config {
 
     /// Algorithm 3 on `backend` (not `Auto`); the CPU has no layouts.
     pub fn layered(backend: BackendKind, layout: Layout, bounces: u32) -> Config {
-        let name = backend_name(backend);
+        let name = backend.name();
         Config {
             algo: Algo::Layered,
             backend: name.into(),
@@ -291,15 +291,6 @@ impl Config {
             .and_then(Layout::from_name)
             .unwrap_or_default();
         Some((kind, layout))
-    }
-}
-
-pub fn backend_name(kind: BackendKind) -> &'static str {
-    match kind {
-        BackendKind::Auto => "auto",
-        BackendKind::Cpu => "cpu",
-        BackendKind::Cuda => "cuda",
-        BackendKind::Wgpu => "wgpu",
     }
 }
 

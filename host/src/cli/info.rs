@@ -195,7 +195,7 @@ fn describe(name: &str, s: &Scene) -> String {
         [BackendKind::Cpu, BackendKind::Cuda, BackendKind::Wgpu]
             .map(|k| {
                 let (l, _) = choose_layout(k, s.spheres.len());
-                format!("{} on {}", l.name(), strata::bench::config::backend_name(k))
+                format!("{} on {}", l.name(), k.name())
             })
             .join(", ")
             + " (auto)",
@@ -208,11 +208,7 @@ fn describe(name: &str, s: &Scene) -> String {
         [BackendKind::Cpu, BackendKind::Cuda, BackendKind::Wgpu]
             .map(|k| {
                 let (c, why) = choose_compact(k, pixels, layers);
-                format!(
-                    "{} on {} ({why})",
-                    c.name(),
-                    strata::bench::config::backend_name(k)
-                )
+                format!("{} on {} ({why})", c.name(), k.name())
             })
             .join(", ")
             + " (auto)",
@@ -222,7 +218,7 @@ fn describe(name: &str, s: &Scene) -> String {
         .map(|k| {
             let layout = LayoutChoice::default().resolve(k, s.spheres.len());
             let (p, _) = choose_pipeline(k, layout, s.spheres.len(), s.lights.len());
-            format!("{} on {}", p.name(), strata::bench::config::backend_name(k))
+            format!("{} on {}", p.name(), k.name())
         })
         .join(", ")
         + " (auto)";

@@ -1,7 +1,9 @@
+#[cfg(feature = "bench")]
 pub mod bench;
 pub mod check;
 pub mod compare;
 pub mod devices;
+#[cfg(feature = "bench")]
 pub mod export;
 pub mod frames;
 pub mod info;
@@ -10,8 +12,10 @@ pub mod multi_device;
 pub mod options;
 pub mod progress;
 pub mod render;
+#[cfg(feature = "bench")]
 pub mod report;
 pub mod scene;
+#[cfg(feature = "bench")]
 pub mod stress;
 
 /// "1 sphere", "2 spheres".
