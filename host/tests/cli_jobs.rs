@@ -174,11 +174,12 @@ fn a_tile_of_another_scene_or_settings_is_refused() {
     let tiles = render_tiles(SCENE, 3, dir.path(), &[]);
     let out = dir.path().join("out.png");
 
-    // Another scene file of the same size: the same scene with one more comment line.
+    // Another scene: the same file with the background changed.
     let other_dir = dir.path().join("other");
     std::fs::create_dir(&other_dir).unwrap();
-    let mut text = std::fs::read_to_string(root().join(SCENE)).unwrap();
-    text.push_str("# another scene\n");
+    let text = std::fs::read_to_string(root().join(SCENE))
+        .unwrap()
+        .replacen("background = [0.05,", "background = [0.07,", 1);
     let other_scene = other_dir.join("other.toml");
     std::fs::write(&other_scene, text).unwrap();
     let other = render_tiles(p(&other_scene), 3, &other_dir, &[]);
@@ -186,7 +187,7 @@ fn a_tile_of_another_scene_or_settings_is_refused() {
         &[tiles[0].clone(), other[1].clone(), tiles[2].clone()],
         &out,
     );
-    assert_fails(&o, "is of another scene file", &out);
+    assert_fails(&o, "is of another scene than", &out);
 
     // The same scene with other settings.
     let bounces_dir = dir.path().join("bounces");
@@ -196,7 +197,7 @@ fn a_tile_of_another_scene_or_settings_is_refused() {
         &[tiles[0].clone(), tiles[1].clone(), other[2].clone()],
         &out,
     );
-    assert_fails(&o, "has settings", &out);
+    assert_fails(&o, "was rendered with other settings than", &out);
 
     // Another split of the same render.
     let split_dir = dir.path().join("split");
@@ -276,5 +277,5 @@ fn tiles_cut_differently_are_refused() {
     ok(&assemble(&cut, &out));
     std::fs::remove_file(&out).unwrap();
     let o = assemble(&[cut[0].clone(), exact[1].clone()], &out);
-    assert_fails(&o, "has settings", &out);
+    assert_fails(&o, "was rendered with other settings than", &out);
 }

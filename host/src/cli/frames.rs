@@ -90,7 +90,7 @@ impl Pattern {
 
 /// `strata render SCENE --frames A..B -o out_%04d.png`.
 pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
-    if let Some(tile) = a.tile {
+    if let Some(tiles) = &a.tile {
         if frames.first != frames.last {
             bail!(
                 "--tile renders one frame's tile: give one frame, --frames K..K (not {}..{})",
@@ -99,12 +99,7 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
             );
         }
         // A tile's name may carry the frame number too (f%04d_t3.pfm).
-        let out = if a.output.to_string_lossy().contains('%') {
-            Pattern::parse("-o", &a.output)?.path(frames.first)
-        } else {
-            a.output.clone()
-        };
-        return super::jobs::render_tile_of_frame(a, tile, Some((frames.first, &out)));
+        return super::jobs::render_tiles(a, tiles, Some(frames.first));
     }
     if a.algorithm != Algorithm::Layered {
         bail!("--frames renders with --algorithm layered only");

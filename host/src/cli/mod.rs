@@ -1,3 +1,4 @@
+pub mod assemble;
 pub mod bench;
 pub mod check;
 pub mod compare;

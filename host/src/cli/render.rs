@@ -72,9 +72,10 @@ pub struct RenderArgs {
     pub float_out: Option<PathBuf>,
     /// Render only the I-th (0-based) of N bands of rows, rows [floor(I*H/N),
     /// floor((I+1)*H/N)), to -o (a .pfm) and a sidecar -o.json; `strata assemble` joins
-    /// them (docs/jobs.md).
+    /// them (docs/jobs.md). Several tiles in one process: A..B/N (both included) or
+    /// I,J,K/N, named by -o's %d or %0Nd (-o t%04d.pfm).
     #[arg(long, value_name = "I/N", value_parser = super::jobs::parse_tile)]
-    pub tile: Option<super::jobs::Tile>,
+    pub tile: Option<super::jobs::Tiles>,
     /// Render frames A through B (both included; K alone is K..K) of the scene's camera
     /// path ([[camera.key]], docs/spec.md), one file per frame: -o and --float-out name
     /// them with one %d or %0Nd (out_%04d.png); docs/jobs.md.
@@ -428,8 +429,8 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     if let Some(list) = &a.devices {
         return super::multi_device::render_devices(&a, list);
     }
-    if let Some(tile) = a.tile {
-        return super::jobs::render_tile(&a, tile);
+    if let Some(tiles) = &a.tile {
+        return super::jobs::render_tiles(&a, tiles, None);
     }
     super::options::check(a.algorithm, a.backend, a.layout.as_slice())?;
     let accumulate = accumulate_for(a.pipeline, a.accumulate, a.compact())?;
