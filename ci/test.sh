@@ -36,6 +36,14 @@ case "$ptx_rc" in
 esac
 echo "== cargo test"
 cargo test --workspace --release
+# skipped_or_failed NAME RC: a script's exit 3 is its own "SKIPPED ... (not a pass)" line.
+skipped_or_failed() { [ "$2" = 3 ] || { echo "$1 failed (exit $2)"; exit "$2"; }; }
+echo "== ci/slurm.sh (docs/jobs.md's Slurm jobs on a real one-node Slurm, and their failures)"
+rc=0; bash ci/slurm.sh target/release/strata || rc=$?
+[ "$rc" = 0 ] || skipped_or_failed ci/slurm.sh "$rc"
+echo "== ci/k8s-check.sh (docs/jobs.md's Kubernetes Jobs against the API's types, and their commands)"
+rc=0; bash ci/k8s-check.sh target/release/strata || rc=$?
+[ "$rc" = 0 ] || skipped_or_failed ci/k8s-check.sh "$rc"
 echo "== strata stress (the stress suite on the CPU and wgpu: lavapipe here; docs/stability.md)"
 cargo run --release --quiet -- stress scenes/stress --backend cpu,wgpu --json target/stress.json >target/stress.txt ||
     { cat target/stress.txt; exit 1; }
