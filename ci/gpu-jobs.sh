@@ -10,9 +10,11 @@
 #      camera path (one session, the camera updated in place; and on `--devices all`) vs
 #      still renders of each frame's camera
 #   2. split-*: the cost of splitting on one GPU: paper51 at 8192x8192 with 64 bounces
-#      rendered whole, as 64 `--tile` jobs run one after another and assembled, and with
-#      `--devices 0 --band-rows 128` (64 bands); the three images must be the same bytes;
-#      LOGDIR/split.txt has the wall times and each split's cost over the whole render
+#      rendered whole, as 64 `--tile` jobs run one after another and assembled, as 8 jobs
+#      of 8 tiles each (`--tile A..B/64`, split-tasks) assembled, and with `--devices 0
+#      --band-rows 128` (64 bands); the four images must be the same bytes;
+#      LOGDIR/split.txt has the wall times, each split's cost over the whole render and
+#      the start-up a process costs (the 64 jobs' wall less the 8 jobs', over 56)
 #   3. bench-devices: `strata bench` of that scene on CUDA (naive layout), one device as
 #      `render` opens it beside `--devices 0 --band-rows 128` (LOGDIR/bench-devices.json;
 #      RENDERS, default 3, after one warm-up)
@@ -127,10 +129,24 @@ split_devices() {
   cat "$work/devices.err"
   cmp "$work/whole.pfm" "$work/devices.pfm" && echo SAME
 }
-export -f now since ms split_whole split_tiles split_devices
+# 8 processes of 8 tiles each: the same tiles, 56 process starts fewer.
+split_tasks() {
+  local t0 t1 k per=$((tiles / 8)); mkdir -p "$work/tasks"; t0=$(now); : >"$work/tasks.err"
+  for k in $(seq 0 7); do
+    "$strata" render "$big" --backend "$backend" --bounces "$bounces" --tile "$((k * per))..$((k * per + per - 1))/$tiles" -o "$work/tasks/t%04d.pfm" 2>>"$work/tasks.err" || { cat "$work/tasks.err"; return 1; }
+  done
+  t1=$(now)
+  "$strata" assemble "$work"/tasks/t*.pfm -o "$work/tasks.pfm" || return 1
+  echo "wall $(since "$t0") renders $(awk -v a="$t0" -v b="$t1" 'BEGIN {printf "%.2f", b - a}')" >"$work/tasks.time"
+  grep 'in one session' "$work/tasks.err"
+  cmp "$work/whole.pfm" "$work/tasks.pfm" && echo SAME
+}
+export -f now since ms split_whole split_tiles split_tasks split_devices
 if timed split-whole split_whole; then
   timed split-tiles split_tiles
   rm -rf "$work/tiles"
+  timed split-tasks split_tasks
+  rm -rf "$work/tasks"
   timed split-devices split_devices
   {
     echo "paper51 ${size}x${size}, $bounces bounces, $backend, $(nvidia-smi --query-gpu=name --format=csv,noheader 2>/dev/null | head -1)"
@@ -141,13 +157,21 @@ if timed split-whole split_whole; then
       t=$(awk '{print $2}' "$work/tiles.time")
       echo "$tiles tiles + assemble: wall $t s ($(over "$w" "$t") over whole), tile jobs $(awk '{print $4}' "$work/tiles.time") s, tile renders $(ms "$work/tiles.err") ms in all"
     fi
+    if [ -f "$work/tasks.time" ]; then
+      k=$(awk '{print $2}' "$work/tasks.time")
+      echo "8 jobs of $((tiles / 8)) tiles + assemble: wall $k s ($(over "$w" "$k") over whole), tile renders $(ms "$work/tasks.err") ms in all"
+      if [ -f "$work/tiles.time" ]; then
+        echo "process start-up: $(awk -v a="$(awk '{print $4}' "$work/tiles.time")" -v b="$(awk '{print $4}' "$work/tasks.time")" -v n="$tiles" 'BEGIN {printf "%.3f", (a - b) / (n - 8)}') s a process (the $tiles jobs' renders less the 8 jobs', over $((tiles - 8)))"
+      fi
+    fi
     if [ -f "$work/devices.time" ]; then
       v=$(awk '{print $2}' "$work/devices.time")
       echo "--devices 0, $tiles bands: wall $v s ($(over "$w" "$v") over whole), render $(ms "$work/devices.err") ms"
     fi
   } | tee "$logs/split.txt" | tee -a "$summary"
 else
-  skipped split-tiles "the whole render failed"; skipped split-devices "the whole render failed"
+  skipped split-tiles "the whole render failed"; skipped split-tasks "the whole render failed"
+  skipped split-devices "the whole render failed"
 fi
 rm -f "$work"/*.pfm
 rows=$(( (size + tiles - 1) / tiles ))

@@ -404,3 +404,60 @@ fn devices_render_the_planned_scene() {
         "--devices ignored --precision"
     );
 }
+
+/// Two sessions of one backend on its device 0, as two devices of one render: the
+/// multi-device path through real device backends where the machine has one device. Each
+/// device's first band waits until both are open, so both render bands.
+fn two_sessions_on_device_0(kind: BackendKind) {
+    let scene = mirrors();
+    let expect = devices::open(kind, Layout::Naive, 0)
+        .unwrap()
+        .render(&scene)
+        .unwrap();
+    let opened = AtomicU32::new(0);
+    let both_open = || {
+        let start = Instant::now();
+        while opened.load(Ordering::SeqCst) < 2 && start.elapsed() < Duration::from_secs(60) {
+            std::thread::sleep(Duration::from_millis(1));
+        }
+        Ok(())
+    };
+    let bands = [AtomicU32::new(0), AtomicU32::new(0)];
+    let labels = vec![
+        devices::label(kind, 0) + " (session 1)",
+        devices::label(kind, 0) + " (session 2)",
+    ];
+    let open = |i: usize| {
+        let backend = devices::open(kind, Layout::Naive, 0)?;
+        opened.fetch_add(1, Ordering::SeqCst);
+        Ok(Stand {
+            backend,
+            gate: &both_open,
+            bands: &bands[i],
+        })
+    };
+    let (image, shares) = devices::render(&labels, open, &scene, 1, false, &|_, _| {}).unwrap();
+    let Rendered::Float(image) = image else {
+        panic!("asked for floats")
+    };
+    assert!(
+        image.pixels == expect.pixels,
+        "two sessions on {} differ from one",
+        labels[0]
+    );
+    assert!(shares.iter().all(|s| s.bands > 0), "{shares:?}");
+    assert_eq!(shares[0].rows + shares[1].rows, 120);
+}
+
+#[test]
+fn two_wgpu_sessions_on_one_adapter_render_the_one_device_image() {
+    two_sessions_on_device_0(BackendKind::Wgpu);
+}
+
+/// On the GPU machine: two CUDA sessions (each its own streams and buffers, on the
+/// device's primary context) on GPU 0 as two devices.
+#[test]
+#[ignore = "needs a CUDA GPU"]
+fn two_cuda_sessions_on_one_gpu_render_the_one_device_image() {
+    two_sessions_on_device_0(BackendKind::Cuda);
+}
