@@ -1,3 +1,4 @@
+pub mod assemble;
 #[cfg(feature = "bench")]
 pub mod bench;
 pub mod check;
