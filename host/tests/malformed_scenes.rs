@@ -72,6 +72,25 @@ fn malformed_scene_corpus() {
             with("max_bounces = 2", "max_bounces = 1000000000"),
             "max_bounces",
         ),
+        (
+            "bounces_past_i64",
+            with("max_bounces = 2", "max_bounces = 99999999999999999999"),
+            "render.max_bounces = 99999999999999999999: must be in 0..=1024 (line 12)",
+        ),
+        (
+            "light_table",
+            format!(
+                "{}\n[light]\nposition = [1.0, 1.0, 1.0]\ncolor = [1.0, 1.0, 1.0]\n",
+                good()
+            )
+            .into_bytes(),
+            "must be an array of tables ([[light]]), not a table",
+        ),
+        (
+            "up_zero",
+            with("up = [0.0, 1.0, 0.0]", "up = [0, 0, 0]"),
+            "camera.up = [0, 0, 0]: must not be zero",
+        ),
         ("width_0", with("width = 8", "width = 0"), "image.width"),
         (
             "width_1e6",

@@ -255,6 +255,70 @@ fn wrong_types() {
     );
 }
 
+/// An integer past i64 is refused by serde before validation sees it: the message gives
+/// the key's range as validation would, not "must be an integer, not an integer".
+#[test]
+fn integers_past_i64_give_the_range() {
+    for n in [
+        "99999999999999999999",
+        "9999999999999999999",
+        "-99999999999999999999",
+    ] {
+        assert_error(
+            &edit("max_bounces = 3", &format!("max_bounces = {n}")),
+            &format!("scenes/x.toml: render.max_bounces = {n}: must be in 0..=1024 (line 13)"),
+        );
+    }
+    assert_error(
+        &edit("width = 320", "width = 99999999999999999999"),
+        "scenes/x.toml: image.width = 99999999999999999999: must be in 1..=16384 (line 3)",
+    );
+    let e = error_of(&edit("radius = 100", "radius = 99999999999999999999"));
+    assert!(
+        e.starts_with("scenes/x.toml: sphere[3].radius = 99999999999999999999: ")
+            && !e.contains("not an integer"),
+        "{e}"
+    );
+}
+
+/// `[light]` written for `[[light]]` (and the same for the other arrays of tables).
+#[test]
+fn a_table_where_an_array_of_tables_belongs() {
+    let one_light = GOOD.replacen("[[light]]", "[light]", 1).replacen(
+        "[[light]]\nposition = [-5.0, 3.0, -2.0]\ncolor = [0.5, 0.25, 0.0]\n",
+        "",
+        1,
+    );
+    let e = error_of(&one_light);
+    assert!(
+        e.starts_with("scenes/x.toml: light")
+            && e.contains("must be an array of tables ([[light]]), not a table"),
+        "{e}"
+    );
+    let head = &GOOD[..GOOD.find("[[sphere]]").unwrap()];
+    let e = error_of(&format!(
+        "{head}[sphere]\ncenter = [0, 0, 0]\nradius = 1\ncolor = [1, 1, 1]\nalpha = 0\n"
+    ));
+    assert!(
+        e.contains("sphere") && e.contains("must be an array of tables ([[sphere]]), not a table"),
+        "{e}"
+    );
+    let e = error_of(&edit(
+        "fov_y_deg = 50.0",
+        "fov_y_deg = 50.0\n\n[camera.key]\nframe = 0\nposition = [0, 0, -5]\nlook_at = [0, 0, 0]",
+    ));
+    assert!(
+        e.contains("camera.key")
+            && e.contains("must be an array of tables ([[camera.key]]), not a table"),
+        "{e}"
+    );
+    // A vector is still "an array of 3 numbers".
+    assert!(
+        error_of(&edit("center = [0.0, 0.0, 0.0]", "center = {x = 0}"))
+            .contains("must be an array of 3 numbers, not a table")
+    );
+}
+
 #[test]
 fn toml_syntax_errors_name_file_and_line() {
     let e = error_of(&edit("width = 320", "width = = 320"));
@@ -428,10 +492,25 @@ fn up_must_not_be_parallel_to_the_view_direction() {
         "scenes/x.toml: camera.up = [0, 2, -12]: must not be parallel to look_at - position \
          ([0, -2, 12])",
     );
+    // Zero is no direction at all, and too short a `up` gives no right vector in f64.
     assert_error(
         &edit("up = [0.0, 1.0, 0.0]", "up = [0, 0, 0]"),
-        "scenes/x.toml: camera.up = [0, 0, 0]: must not be parallel to look_at - position \
-         ([0, -2, 12])",
+        "scenes/x.toml: camera.up = [0, 0, 0]: must not be zero: it gives the camera's roll",
+    );
+    for tiny in ["[1e-300, 0, 0]", "[0, 0, 1e-170]"] {
+        let e = error_of(&edit("up = [0.0, 1.0, 0.0]", &format!("up = {tiny}")));
+        assert!(
+            e.contains("camera.up = [") && e.contains("is too short"),
+            "{tiny}: {e}"
+        );
+    }
+    assert_error(
+        &edit(
+            "position = [0.0, 2.0, -12.0]",
+            "position = [0.0, 0.0, 1e-200]",
+        ),
+        "scenes/x.toml: camera.look_at = [0, 0, 0]: is too close to camera.position to give \
+         a view direction: normalize(look_at - position) underflows in f64",
     );
     // Tilted but not parallel is fine.
     parse(&edit("up = [0.0, 1.0, 0.0]", "up = [0.0, 0.0, 1.0]"), FILE).unwrap();

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use anyhow::Context;
 use strata::image_io::write_atomic;
-use strata::scene::{balls, random, write::to_toml, Scene};
+use strata::scene::{balls, random, write::write_toml, Scene};
 
 #[derive(clap::Args)]
 pub struct SceneArgs {
@@ -63,15 +63,40 @@ pub fn run(a: SceneArgs) -> anyhow::Result<()> {
             output,
         ),
     };
-    let text = to_toml(&scene, &header);
-    write_atomic(&output, |w: &mut dyn Write| w.write_all(text.as_bytes()))
-        .with_context(|| format!("writing {}", output.display()))?;
+    let mut bytes = 0u64;
+    write_atomic(&output, |w: &mut dyn Write| {
+        let mut w = Counting {
+            inner: std::io::BufWriter::with_capacity(1 << 20, w),
+            bytes: &mut bytes,
+        };
+        write_toml(&scene, &header, &mut w)?;
+        w.flush()
+    })
+    .with_context(|| format!("writing {}", output.display()))?;
     eprintln!(
         "{}: {} spheres, {} lights ({:.1} MB)",
         output.display(),
         scene.spheres.len(),
         scene.lights.len(),
-        text.len() as f64 / 1e6
+        bytes as f64 / 1e6
     );
     Ok(())
+}
+
+/// A writer that counts the bytes written through it, for the size it reports.
+struct Counting<'a, W: Write> {
+    inner: W,
+    bytes: &'a mut u64,
+}
+
+impl<W: Write> Write for Counting<'_, W> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        *self.bytes += n as u64;
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush()
+    }
 }

@@ -9,9 +9,11 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 use super::locate::{key_at, line_col};
+use super::memory::{show_bytes, Room};
 use super::path::CameraPath;
 use super::raw::RawScene;
-use super::validate::{validate, validate_with_path};
+use super::stream::{self, Source};
+use super::validate::{integer_range, validate_with_path};
 use super::Scene;
 
 #[derive(Debug, thiserror::Error)]
@@ -33,6 +35,20 @@ pub enum SceneError {
         value: Option<String>,
         rule: String,
         line: Option<usize>,
+    },
+    /// Its spheres would not fit in the memory left (refused before they are allocated).
+    #[error(
+        "{file}: {spheres} spheres need about {} of memory to load and render, and {} is \
+         left ({}): free memory, raise the limit or use a smaller scene",
+        show_bytes(*.need),
+        show_bytes(.room.bytes),
+        .room.limit
+    )]
+    TooBig {
+        file: String,
+        spheres: u64,
+        need: u64,
+        room: Room,
     },
     /// Not TOML at all (or a duplicate key): only the place can be named.
     #[error("{file}: line {line}, column {column}: {message}")]
@@ -66,34 +82,65 @@ impl fmt::Display for Line<'_> {
     }
 }
 
+/// Files up to this size whose streamed load fails are parsed again whole, so that their
+/// message is exactly the whole-file parse's (whose memory is many times the file's).
+const WHOLE_PARSE_MAX_BYTES: usize = 4 << 20;
+
 /// Reads and validates the scene at `path`; messages name the path as given.
 pub fn load(path: &Path) -> Result<Scene, SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|error| SceneError::Read {
-        path: path.to_path_buf(),
-        error,
-    })?;
-    parse(&text, &path.display().to_string())
+    load_with_path(path).map(|(scene, _)| scene)
 }
 
 /// Parses and validates scene text; `name` is the file name used in messages.
 pub fn parse(text: &str, name: &str) -> Result<Scene, SceneError> {
-    let raw: RawScene = toml::from_str(text).map_err(|e| toml_error(text, name, &e))?;
-    validate(&raw, name)
+    parse_with_path(text, name).map(|(scene, _)| scene)
 }
 
 /// [`load`], with the scene's camera path (empty when it has no `[[camera.key]]`).
 pub fn load_with_path(path: &Path) -> Result<(Scene, CameraPath), SceneError> {
-    let text = std::fs::read_to_string(path).map_err(|error| SceneError::Read {
-        path: path.to_path_buf(),
-        error,
-    })?;
     let name = path.display().to_string();
-    let raw: RawScene = toml::from_str(&text).map_err(|e| toml_error(&text, &name, &e))?;
-    validate_with_path(&raw, &name)
+    stream::load(Source::File(path), &name).or_else(|e| match e {
+        SceneError::Invalid { .. } | SceneError::Syntax { .. } => match std::fs::metadata(path) {
+            Ok(m) if m.len() <= WHOLE_PARSE_MAX_BYTES as u64 => {
+                let text = std::fs::read_to_string(path).map_err(|error| SceneError::Read {
+                    path: path.to_path_buf(),
+                    error,
+                })?;
+                parse_whole(&text, &name)
+            }
+            _ => Err(e),
+        },
+        e => Err(e),
+    })
+}
+
+/// [`parse`], with the scene's camera path.
+pub fn parse_with_path(text: &str, name: &str) -> Result<(Scene, CameraPath), SceneError> {
+    stream::load(Source::Text(text), name).or_else(|e| match e {
+        SceneError::Invalid { .. } | SceneError::Syntax { .. }
+            if text.len() <= WHOLE_PARSE_MAX_BYTES =>
+        {
+            parse_whole(text, name)
+        }
+        e => Err(e),
+    })
+}
+
+/// The streamed load alone, without the whole-file parse that small files get on an
+/// error: the messages of a file over 4 MiB.
+pub fn parse_streamed(text: &str, name: &str) -> Result<(Scene, CameraPath), SceneError> {
+    stream::load(Source::Text(text), name)
+}
+
+/// The whole text through toml at once: the reference for the streamed load's values
+/// and messages.
+pub fn parse_whole(text: &str, name: &str) -> Result<(Scene, CameraPath), SceneError> {
+    let raw: RawScene = toml::from_str(text).map_err(|e| toml_error(text, name, &e))?;
+    validate_with_path(&raw, name)
 }
 
 /// Turns toml's error (a message and a span) into one that names the key.
-fn toml_error(text: &str, file: &str, e: &toml::de::Error) -> SceneError {
+pub(super) fn toml_error(text: &str, file: &str, e: &toml::de::Error) -> SceneError {
     let pos = e.span().map_or(0, |s| s.start);
     let (line, column) = line_col(text, pos);
     let located = if e.span().is_some() {
@@ -134,6 +181,16 @@ fn toml_error(text: &str, file: &str, e: &toml::de::Error) -> SceneError {
             .map(|list| format!(" (expected {list})"))
             .unwrap_or_default();
         (join(&field), format!("unknown key{expected}"), None)
+    } else if let (Some(key), Some(expected)) = (&located, integer_past_i64(message)) {
+        // serde's words for it are "invalid type: integer, expected i64".
+        let rule = match integer_range(key) {
+            Some((lo, hi)) => format!("must be in {lo}..={hi}"),
+            None if expected == "f64" => "is past the range of a TOML integer (64 bits): \
+                                          write it as a float (1e20)"
+                .to_string(),
+            None => "is out of range".to_string(),
+        };
+        (key.clone(), rule, e.span().map(|s| snippet(&text[s])))
     } else if let (Some(key), Some(rest)) = (&located, message.strip_prefix("invalid type: ")) {
         let (found, expected) = rest.split_once(", expected ").unwrap_or((rest, "?"));
         let value = e.span().map(|s| snippet(&text[s]));
@@ -141,7 +198,7 @@ fn toml_error(text: &str, file: &str, e: &toml::de::Error) -> SceneError {
             key.clone(),
             format!(
                 "must be {}, not {}",
-                plain_type(expected),
+                plain_type(key, expected),
                 found_type(found)
             ),
             value,
@@ -171,8 +228,34 @@ fn quoted_after(message: &str, prefix: &str) -> Option<String> {
     Some(rest.split('`').next()?.to_string())
 }
 
+/// What serde expected of an integer too big for i64 ("" where it does not say), from
+/// toml's "integer number overflowed" (past u128) or serde's refusal of an i128, u128 or
+/// u64 value.
+fn integer_past_i64(message: &str) -> Option<&str> {
+    if message == "integer number overflowed" {
+        return Some("");
+    }
+    let (wide, rest) = match message.strip_prefix("invalid type: integer `") {
+        Some(rest) => (true, rest),
+        None => (false, message.strip_prefix("invalid value: integer `")?),
+    };
+    let (_, rest) = rest.split_once('`')?;
+    let rest = if wide {
+        rest.strip_prefix(" as i128")
+            .or_else(|| rest.strip_prefix(" as u128"))?
+    } else {
+        rest
+    };
+    rest.strip_prefix(", expected ")
+}
+
 /// serde's names for our raw types, in the words of the scene format.
-fn plain_type(expected: &str) -> &str {
+fn plain_type<'a>(key: &str, expected: &'a str) -> std::borrow::Cow<'a, str> {
+    // The arrays of tables: a `[light]` where `[[light]]` was meant is "a table".
+    let tables = ["light", "sphere", "camera.key"];
+    if expected == "a sequence" && tables.contains(&key) {
+        return format!("an array of tables ([[{key}]])").into();
+    }
     match expected {
         "f64" => "a number",
         "i64" => "an integer",
@@ -180,6 +263,7 @@ fn plain_type(expected: &str) -> &str {
         e if e.starts_with("struct ") => "a table",
         e => e,
     }
+    .into()
 }
 
 /// serde's "string \"x\"" / "floating point `1.5`" without the value (shown separately).

@@ -72,3 +72,11 @@ pub struct RawSphere {
     pub specular: Option<f64>,
     pub shininess: Option<f64>,
 }
+
+/// One `[[sphere]]` table parsed on its own (the streaming loader, `stream.rs`): the
+/// same shape as the whole file's, so toml's errors name `sphere[0].key`.
+#[derive(Debug, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RawSphereTable {
+    pub sphere: Vec<RawSphere>,
+}

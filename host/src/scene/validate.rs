@@ -27,12 +27,25 @@ const MIN_UP_SINE: f64 = 1e-6;
 
 type Result<T> = std::result::Result<T, SceneError>;
 
-pub fn validate(raw: &RawScene, file: &str) -> Result<Scene> {
-    validate_with_path(raw, file).map(|(scene, _)| scene)
+/// The scene of `raw` checked by every rule, with its camera path (`[[camera.key]]`,
+/// checked after `[camera]`).
+pub fn validate_with_path(raw: &RawScene, file: &str) -> Result<(Scene, CameraPath)> {
+    let (mut scene, path) = validate_head(raw, file)?;
+    if raw.sphere.is_empty() {
+        return Err(no_spheres(file));
+    }
+    scene.spheres = raw
+        .sphere
+        .iter()
+        .enumerate()
+        .map(|(i, s)| sphere(file, i, s))
+        .collect::<Result<Vec<_>>>()?;
+    Ok((scene, path))
 }
 
-/// [`validate`], with the scene's camera path (`[[camera.key]]`, checked after `[camera]`).
-pub fn validate_with_path(raw: &RawScene, file: &str) -> Result<(Scene, CameraPath)> {
+/// Every rule but the spheres' (`raw.sphere` is not read): the scene comes back with no
+/// spheres, for the caller to add them ([`sphere`] checks each).
+pub fn validate_head(raw: &RawScene, file: &str) -> Result<(Scene, CameraPath)> {
     let v = Validator { file };
     let width = v.side("image.width", raw.image.width)?;
     let height = v.side("image.height", raw.image.height)?;
@@ -54,15 +67,6 @@ pub fn validate_with_path(raw: &RawScene, file: &str) -> Result<(Scene, CameraPa
         .enumerate()
         .map(|(i, l)| v.light(i, l))
         .collect::<Result<Vec<_>>>()?;
-    if raw.sphere.is_empty() {
-        return Err(v.err("sphere", None, "at least one [[sphere]] is required"));
-    }
-    let spheres = raw
-        .sphere
-        .iter()
-        .enumerate()
-        .map(|(i, s)| v.sphere(i, s))
-        .collect::<Result<Vec<_>>>()?;
     let scene = Scene {
         width,
         height,
@@ -71,9 +75,30 @@ pub fn validate_with_path(raw: &RawScene, file: &str) -> Result<(Scene, CameraPa
         background,
         ambient,
         lights,
-        spheres,
+        spheres: Vec::new(),
     };
     Ok((scene, path))
+}
+
+/// The error of a scene without spheres.
+pub fn no_spheres(file: &str) -> SceneError {
+    Validator { file }.err("sphere", None, "at least one [[sphere]] is required")
+}
+
+/// `sphere[i]` checked by the rules of `[[sphere]]`.
+pub fn sphere(file: &str, i: usize, s: &RawSphere) -> Result<Sphere> {
+    Validator { file }.sphere(i, s)
+}
+
+/// The range of an integer key, for the message of a value past i64 (which serde refuses
+/// before validation sees it): the ranges [`validate_head`] checks.
+pub fn integer_range(key: &str) -> Option<(u32, u32)> {
+    match key {
+        "image.width" | "image.height" => Some((1, MAX_IMAGE_SIDE)),
+        "render.max_bounces" => Some((0, MAX_BOUNCES)),
+        k if k.starts_with("camera.key[") && k.ends_with("].frame") => Some((0, u32::MAX)),
+        _ => None,
+    }
 }
 
 /// The interpolated camera of a frame checked by the rules of `[camera]`, its keys named
@@ -228,7 +253,39 @@ impl Validator<'_> {
             ));
         }
         let f = (look_at - position).normalize();
-        if up == DVec3::ZERO || f.cross(up.normalize()).length() < MIN_UP_SINE {
+        if !f.is_finite() {
+            return Err(self.err(
+                &key("look_at"),
+                Some(show3(look_at)),
+                &format!(
+                    "is too close to {} to give a view direction: normalize(look_at - \
+                     position) underflows in f64",
+                    key("position")
+                ),
+            ));
+        }
+        if up == DVec3::ZERO {
+            return Err(self.err(
+                &key("up"),
+                Some(show3(up)),
+                "must not be zero: it gives the camera's roll",
+            ));
+        }
+        // The camera's right vector is normalize(cross(f, up)) (camera.rs): a `up` too
+        // short for f64 makes it NaN, which the parallel test would let through.
+        let u = up.normalize();
+        let too_short = || {
+            self.err(
+                &key("up"),
+                Some(show3(up)),
+                "is too short: the camera's right vector, normalize(cross(look_at - \
+                 position, up)), underflows in f64",
+            )
+        };
+        if !u.is_finite() {
+            return Err(too_short());
+        }
+        if f.cross(u).length() < MIN_UP_SINE {
             return Err(self.err(
                 &key("up"),
                 Some(show3(up)),
@@ -237,6 +294,9 @@ impl Validator<'_> {
                     show3(look_at - position)
                 ),
             ));
+        }
+        if !f.cross(up).normalize().is_finite() {
+            return Err(too_short());
         }
         if fov <= 0.0 || fov >= 180.0 {
             return Err(self.err(

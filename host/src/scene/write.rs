@@ -1,9 +1,9 @@
 //! A [`Scene`] as TOML text in the format of SPEC "Scene file", for the generated scenes
 //! (`strata scene`). Numbers are written as their f32 value's shortest round-trip form:
-//! the GPU backends render in f32 anyway, and it keeps a 600,000-sphere file to a size
-//! the loader reads in seconds.
+//! the GPU backends render in f32 anyway, and it keeps the files short. The spheres stay
+//! `[[sphere]]` tables, which the loader reads one at a time (`stream.rs`).
 
-use std::fmt::Write;
+use std::io::Write;
 
 use glam::DVec3;
 
@@ -26,14 +26,20 @@ fn v3(v: DVec3) -> String {
 
 /// The TOML text of `scene`, after the comment lines of `header` (each prefixed "# ").
 pub fn to_toml(scene: &Scene, header: &str) -> String {
-    let mut out = String::with_capacity(200 + 110 * scene.spheres.len());
-    let w = &mut out;
-    // Writing to a String cannot fail.
+    let mut out = Vec::with_capacity(200 + 110 * scene.spheres.len());
+    // Writing to a Vec cannot fail, and what is written is UTF-8.
+    let _ = write_toml(scene, header, &mut out);
+    String::from_utf8(out).unwrap_or_default()
+}
+
+/// [`to_toml`] into `w` as it goes, so that a file of millions of spheres is never whole
+/// in memory.
+pub fn write_toml(scene: &Scene, header: &str, w: &mut dyn Write) -> std::io::Result<()> {
     for line in header.lines() {
-        let _ = writeln!(w, "# {line}");
+        writeln!(w, "# {line}")?;
     }
     let c = &scene.camera;
-    let _ = writeln!(
+    writeln!(
         w,
         "\n[image]\nwidth = {}\nheight = {}\n\n[camera]\nposition = {}\nlook_at = {}\nup = {}\n\
          fov_y_deg = {}\n\n[render]\nmax_bounces = {}\nbackground = {}\nambient = {}\n",
@@ -46,30 +52,30 @@ pub fn to_toml(scene: &Scene, header: &str) -> String {
         scene.max_bounces,
         v3(scene.background),
         v3(scene.ambient)
-    );
+    )?;
     for l in &scene.lights {
-        let _ = writeln!(
+        writeln!(
             w,
             "[[light]]\nposition = {}\ncolor = {}\n",
             v3(l.position),
             v3(l.color)
-        );
+        )?;
     }
     for s in &scene.spheres {
-        let _ = write!(
+        write!(
             w,
             "[[sphere]]\ncenter = {}\nradius = {}\ncolor = {}\nalpha = {}\n",
             v3(s.center),
             num(s.radius),
             v3(s.color),
             num(s.alpha)
-        );
+        )?;
         if s.specular != 0.0 {
-            let _ = writeln!(w, "specular = {}", num(s.specular));
+            writeln!(w, "specular = {}", num(s.specular))?;
         }
         if s.shininess != DEFAULT_SHININESS {
-            let _ = writeln!(w, "shininess = {}", num(s.shininess));
+            writeln!(w, "shininess = {}", num(s.shininess))?;
         }
     }
-    out
+    Ok(())
 }
