@@ -102,7 +102,12 @@ pub enum ImageError {
     },
     #[error("{}: PFM: {reason}", .path.display())]
     Pfm { path: PathBuf, reason: String },
-    #[error("{}: not a PNG or PFM file (unrecognised first bytes)", .path.display())]
+    #[error("{}: OpenEXR: {cause}", .path.display())]
+    Exr {
+        path: PathBuf,
+        cause: image::ImageError,
+    },
+    #[error("{}: not a PNG, PFM or OpenEXR file (unrecognised first bytes)", .path.display())]
     UnknownFormat { path: PathBuf },
     /// An output path strata will not write (a directory, a special file, the input...).
     #[error("{}: {reason}", .path.display())]
@@ -139,23 +144,26 @@ pub enum Format {
     Png,
     /// 32-bit float RGB, unclamped linear values.
     Pfm,
+    /// OpenEXR, 32-bit float RGB, unclamped linear values, lossless.
+    Exr,
 }
 
 impl Format {
-    /// The format `path`'s extension names (`.png` or `.pfm`, any case); any other (or
+    /// The format `path`'s extension names (`.png`, `.pfm` or `.exr`, any case); any other (or
     /// none) is refused rather than written as PNG bytes under a misleading name.
     pub fn from_extension(path: &Path) -> Result<Format, ImageError> {
         let ext = path.extension().and_then(|e| e.to_str()).unwrap_or("");
         match ext.to_ascii_lowercase().as_str() {
             "png" => Ok(Format::Png),
             "pfm" => Ok(Format::Pfm),
+            "exr" => Ok(Format::Exr),
             "" => Err(refused(
                 path,
-                "no file extension: name the format with .png (8-bit) or .pfm (float)",
+                "no file extension: name the format with .png (8-bit), .pfm or .exr (float)",
             )),
             _ => Err(refused(
                 path,
-                format!("strata writes .png (8-bit) and .pfm (float) files, not .{ext}"),
+                format!("strata writes .png (8-bit), .pfm and .exr (float) files, not .{ext}"),
             )),
         }
     }
@@ -164,13 +172,22 @@ impl Format {
         match self {
             Format::Png => "PNG",
             Format::Pfm => "PFM",
+            Format::Exr => "OpenEXR",
         }
+    }
+
+    /// Whether the format holds the unclamped floats (what `--float-out` must name).
+    pub fn is_float(self) -> bool {
+        matches!(self, Format::Pfm | Format::Exr)
     }
 
     fn encode(self, img: &Image, w: &mut dyn Write) -> Result<(), EncodeError> {
         match self {
             Format::Png => encode_png(&img.to_rgb8(), w),
             Format::Pfm => encode_pfm(img, w).map_err(EncodeError::Io),
+            Format::Exr => {
+                crate::exr::encode(img, w).map_err(|e| EncodeError::Io(crate::exr::io_error(e)))
+            }
         }
     }
 }
@@ -443,9 +460,10 @@ impl Outputs {
     pub fn commit_rgb8(self, img: &Image8) -> Result<(), ImageError> {
         self.commit_with(|format, w| match format {
             Format::Png => encode_png(img, w),
-            Format::Pfm => Err(EncodeError::Io(io::Error::other(
-                "an 8-bit image has no floats to write as PFM",
-            ))),
+            Format::Pfm | Format::Exr => Err(EncodeError::Io(io::Error::other(format!(
+                "an 8-bit image has no floats to write as {}",
+                format.name()
+            )))),
         })
     }
 
@@ -560,8 +578,9 @@ pub fn write_pfm(path: &Path, img: &Image) -> Result<(), ImageError> {
     Outputs::prepare(&[(path, Some(Format::Pfm))], &[])?.commit(img)
 }
 
-/// Reads a PNG (values / 255, or / 65535 for 16-bit; alpha dropped) or a PFM (RGB or
-/// greyscale, either byte order), told apart by their first bytes.
+/// Reads a PNG (values / 255, or / 65535 for 16-bit; alpha dropped), a PFM (RGB or
+/// greyscale, either byte order) or an OpenEXR file (RGB), told apart by their first
+/// bytes.
 pub fn read(path: &Path) -> Result<Image, ImageError> {
     read_with_format(path).map(|(image, _)| image)
 }
@@ -577,6 +596,8 @@ pub fn read_with_format(path: &Path) -> Result<(Image, Format), ImageError> {
             reason,
         })?;
         Ok((image, Format::Pfm))
+    } else if crate::exr::is_exr(&bytes) {
+        Ok((crate::exr::decode(path, &bytes)?, Format::Exr))
     } else {
         Err(ImageError::UnknownFormat {
             path: path.to_path_buf(),
@@ -635,77 +656,22 @@ fn decode_png(path: &Path, bytes: &[u8]) -> Result<Image, ImageError> {
 }
 
 /// Parses a PFM: three whitespace-separated header tokens after the magic, exactly one
-/// whitespace byte, then the samples.
+/// whitespace byte, then exactly the samples the size calls for (nothing after them).
 pub fn decode_pfm(bytes: &[u8]) -> Result<Image, String> {
-    let channels = match &bytes[..2.min(bytes.len())] {
-        b"PF" => 3,
-        b"Pf" => 1,
-        _ => return Err("missing PF/Pf magic".into()),
-    };
-    let mut pos = 2;
-    let mut token = || -> Result<&str, String> {
-        while pos < bytes.len() && bytes[pos].is_ascii_whitespace() {
-            pos += 1;
-        }
-        let start = pos;
-        while pos < bytes.len() && !bytes[pos].is_ascii_whitespace() {
-            pos += 1;
-        }
-        if start == pos {
-            return Err("header ends early".into());
-        }
-        std::str::from_utf8(&bytes[start..pos]).map_err(|_| "header is not ASCII".into())
-    };
-    let width: u32 = token()?.parse().map_err(|e| format!("bad width: {e}"))?;
-    let height: u32 = token()?.parse().map_err(|e| format!("bad height: {e}"))?;
-    let scale: f32 = token()?.parse().map_err(|e| format!("bad scale: {e}"))?;
-    if scale == 0.0 || !scale.is_finite() {
-        return Err(format!("bad scale {scale}: must be finite and non-zero"));
+    let header = crate::image_stream::PfmHeader::parse(bytes)?;
+    let data = &bytes[header.data_start..];
+    header.check_length(data.len() as u64)?;
+    let row_bytes = header.width as usize * header.channels * 4;
+    let mut pixels = Vec::with_capacity(header.width as usize * header.height as usize);
+    let mut row = Vec::with_capacity(header.width as usize);
+    // File rows run bottom to top.
+    for chunk in data.chunks_exact(row_bytes.max(1)).rev() {
+        header.decode_row(chunk, &mut row);
+        pixels.extend_from_slice(&row);
     }
-    // The one whitespace byte that ends the header.
-    let data = &bytes[(pos + 1).min(bytes.len())..];
-    // Sizes checked against the file before anything is allocated: a header may claim
-    // any width and height.
-    let needed = (width as u64)
-        .checked_mul(height as u64)
-        .and_then(|n| n.checked_mul(channels as u64 * 4));
-    match needed {
-        Some(n) if n <= data.len() as u64 => {}
-        Some(n) => {
-            return Err(format!(
-                "{width}x{height} needs {n} bytes of samples, found {}",
-                data.len()
-            ))
-        }
-        None => {
-            return Err(format!(
-                "{width}x{height}: too large a size (the file has {} bytes of samples)",
-                data.len()
-            ))
-        }
-    }
-    let little = scale < 0.0;
-    let value = |i: usize| {
-        let b: [u8; 4] = data[i * 4..i * 4 + 4].try_into().unwrap();
-        if little {
-            f32::from_le_bytes(b)
-        } else {
-            f32::from_be_bytes(b)
-        }
-    };
-    let mut img = Image::new(width, height);
-    for y in 0..height {
-        // File rows run bottom to top.
-        let row = (height - 1 - y) as usize * width as usize;
-        for x in 0..width {
-            let i = (row + x as usize) * channels;
-            let c = if channels == 3 {
-                [value(i), value(i + 1), value(i + 2)]
-            } else {
-                [value(i); 3]
-            };
-            img.set(x, y, c);
-        }
-    }
-    Ok(img)
+    Ok(Image {
+        width: header.width,
+        height: header.height,
+        pixels,
+    })
 }

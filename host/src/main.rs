@@ -19,13 +19,15 @@ struct Args {
 
 #[derive(Subcommand)]
 enum Command {
-    /// Render a scene to an 8-bit PNG (and optionally a float PFM).
+    /// Render a scene to an 8-bit PNG or a float PFM or OpenEXR (and optionally a float
+    /// copy beside a PNG).
     Render(cli::render::RenderArgs),
     /// Join the tiles `strata render --tile I/N` wrote into one image, checking that they
     /// are every tile of one render, each intact (docs/jobs.md).
     Assemble(cli::jobs::AssembleArgs),
-    /// Compare two images (PNG or PFM): max abs diff, RMSE, PSNR, fractions within 1/255, 2/255;
-    /// exit 1 on NaN/infinite pixels or below --min-within / above --max-abs.
+    /// Compare two images (PNG, PFM or OpenEXR): max abs diff, RMSE, PSNR, fractions within
+    /// 1/255, 2/255; exit 1 on NaN/infinite pixels, below --min-within (default 0.999) or
+    /// above --max-abs; --report-only sets no threshold.
     Compare(cli::compare::CompareArgs),
     /// Describe a scene: counts, bounds and the features it uses.
     Info(cli::info::InfoArgs),

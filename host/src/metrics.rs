@@ -40,20 +40,62 @@ pub struct Comparison {
 
 impl Comparison {
     pub fn new(a: &Image, b: &Image) -> Result<Comparison, MetricsError> {
-        if (a.width, a.height) != (b.width, b.height) || a.pixels.len() != b.pixels.len() {
+        let mut acc = Accumulator::new((a.width, a.height), (b.width, b.height))?;
+        if a.pixels.len() != b.pixels.len() {
             return Err(MetricsError::SizeMismatch {
                 a: (a.width, a.height),
                 b: (b.width, b.height),
             });
         }
-        let (one, two) = (1.0 / 255.0, 2.0 / 255.0);
-        let (mut max_abs, mut sum_sq) = (0.0f64, 0.0f64);
-        if a.pixels.is_empty() {
+        acc.add(&a.pixels, &b.pixels, false);
+        acc.finish()
+    }
+}
+
+/// A [`Comparison`] built a run of pixels at a time (`strata compare` streams its files
+/// by rows, so that memory does not grow with the image).
+#[derive(Clone, Debug)]
+pub struct Accumulator {
+    pixels: usize,
+    max_abs: f64,
+    sum_sq: f64,
+    within_1: usize,
+    within_2: usize,
+    non_finite: usize,
+}
+
+impl Accumulator {
+    /// For images of sizes `a` and `b`, which must be equal and not empty.
+    pub fn new(a: (u32, u32), b: (u32, u32)) -> Result<Accumulator, MetricsError> {
+        if a != b {
+            return Err(MetricsError::SizeMismatch { a, b });
+        }
+        if a.0 as u64 * a.1 as u64 == 0 {
             return Err(MetricsError::Empty);
         }
-        let (mut within_1, mut within_2, mut non_finite) = (0usize, 0usize, 0usize);
-        for (pa, pb) in a.pixels.iter().zip(&b.pixels) {
-            non_finite += pa.iter().chain(pb).any(|c| !c.is_finite()) as usize;
+        Ok(Accumulator {
+            pixels: 0,
+            max_abs: 0.0,
+            sum_sq: 0.0,
+            within_1: 0,
+            within_2: 0,
+            non_finite: 0,
+        })
+    }
+
+    /// Adds the pixels of `a` against those of `b` (the same count). With `clamp`, both
+    /// are clamped to [0, 1] first; a non-finite channel is counted before that, so that
+    /// clamping never turns an infinity into agreement.
+    pub fn add(&mut self, a: &[[f32; 3]], b: &[[f32; 3]], clamp: bool) {
+        debug_assert_eq!(a.len(), b.len());
+        let (one, two) = (1.0 / 255.0, 2.0 / 255.0);
+        for (pa, pb) in a.iter().zip(b) {
+            self.non_finite += pa.iter().chain(pb).any(|c| !c.is_finite()) as usize;
+            let (pa, pb) = if clamp {
+                (pa.map(clamp_channel), pb.map(clamp_channel))
+            } else {
+                (*pa, *pb)
+            };
             // f32 - f32 in f64 is exact, so tiny differences are not rounded away.
             let mut worst = 0.0f64;
             for c in 0..3 {
@@ -64,31 +106,38 @@ impl Comparison {
                 } else {
                     worst.max(d)
                 };
-                sum_sq += d * d;
+                self.sum_sq += d * d;
             }
-            max_abs = if worst.is_nan() || max_abs.is_nan() {
+            self.max_abs = if worst.is_nan() || self.max_abs.is_nan() {
                 f64::NAN
             } else {
-                max_abs.max(worst)
+                self.max_abs.max(worst)
             };
-            within_1 += (worst <= one) as usize;
-            within_2 += (worst <= two) as usize;
+            self.within_1 += (worst <= one) as usize;
+            self.within_2 += (worst <= two) as usize;
         }
-        let n = a.pixels.len();
-        let mse = sum_sq / (3 * n) as f64;
+        self.pixels += a.len();
+    }
+
+    pub fn finish(&self) -> Result<Comparison, MetricsError> {
+        let n = self.pixels;
+        if n == 0 {
+            return Err(MetricsError::Empty);
+        }
+        let mse = self.sum_sq / (3 * n) as f64;
         let fraction = |k: usize| k as f64 / n as f64;
         Ok(Comparison {
             pixels: n,
-            max_abs,
+            max_abs: self.max_abs,
             rmse: mse.sqrt(),
             psnr: if mse == 0.0 {
                 f64::INFINITY
             } else {
                 -10.0 * mse.log10()
             },
-            within_1: fraction(within_1),
-            within_2: fraction(within_2),
-            non_finite,
+            within_1: fraction(self.within_1),
+            within_2: fraction(self.within_2),
+            non_finite: self.non_finite,
         })
     }
 }
@@ -180,15 +229,21 @@ pub fn within_1_mask(a: &Image, b: &Image) -> Result<Vec<bool>, MetricsError> {
 }
 
 /// `image` in display space: every channel clamped to [0, 1], as an 8-bit file stores it
-/// before rounding. A NaN stays NaN (so a comparison still sees it).
+/// before rounding. A NaN or an infinity stays as it is, so that a comparison still
+/// counts it as non-finite (clamping +inf to 1 would make it agree with a white pixel).
 pub fn clamp01(image: &Image) -> Image {
     Image {
         width: image.width,
         height: image.height,
-        pixels: image
-            .pixels
-            .iter()
-            .map(|p| p.map(|c| c.clamp(0.0, 1.0)))
-            .collect(),
+        pixels: image.pixels.iter().map(|p| p.map(clamp_channel)).collect(),
+    }
+}
+
+/// One channel of [`clamp01`].
+fn clamp_channel(c: f32) -> f32 {
+    if c.is_finite() {
+        c.clamp(0.0, 1.0)
+    } else {
+        c
     }
 }

@@ -79,6 +79,66 @@ fn non_finite_pixels_are_counted_and_fail() {
     assert_fails(&compare(&b, &b, &[]), "2 of 1000 pixels are not finite");
 }
 
+/// D7: clamping never turns an infinity into agreement, and no option lets a NaN or an
+/// infinity pass.
+#[test]
+fn a_non_finite_pixel_fails_whatever_the_options() {
+    let dir = tempfile::tempdir().unwrap();
+    let (inf, zero, one) = (
+        dir.path().join("inf.pfm"),
+        dir.path().join("zero.pfm"),
+        dir.path().join("one.pfm"),
+    );
+    let mut img = flat(8, 8, 0.0);
+    image_io::write_pfm(&zero, &img).unwrap();
+    image_io::write_pfm(&one, &flat(8, 8, 1.0)).unwrap();
+    img.pixels[9][2] = f32::INFINITY;
+    image_io::write_pfm(&inf, &img).unwrap();
+    for options in [
+        &["--clamp"][..],
+        &["--clamp", "--min-within", "0"],
+        &["--report-only"],
+        &["--report-only", "--clamp"],
+        &["--max-abs", "1e9", "--min-within", "0"],
+    ] {
+        let o = compare(&inf, &zero, options);
+        assert_fails(&o, "1 of 64 pixels is not finite");
+        assert!(stdout(&o).contains("NON-FINITE 1 px"), "{}", stdout(&o));
+    }
+    // +inf clamped would be 1, the value of every channel of one.pfm: still a failure.
+    let mut white = flat(8, 8, 1.0);
+    white.pixels[0] = [f32::INFINITY, 1.0, f32::NEG_INFINITY];
+    image_io::write_pfm(&inf, &white).unwrap();
+    assert_fails(
+        &compare(&inf, &one, &["--clamp"]),
+        "1 of 64 pixels is not finite",
+    );
+}
+
+/// A PFM with bytes after its samples is not the image its header describes: refused,
+/// naming the trailing bytes, whichever side it is on.
+#[test]
+fn a_pfm_with_trailing_data_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let (good, bad) = (dir.path().join("good.pfm"), dir.path().join("bad.pfm"));
+    image_io::write_pfm(&good, &flat(4, 3, 0.25)).unwrap();
+    let mut bytes = std::fs::read(&good).unwrap();
+    bytes.extend_from_slice(b"junk");
+    std::fs::write(&bad, &bytes).unwrap();
+    for (a, b) in [(&good, &bad), (&bad, &good)] {
+        let o = compare(a, b, &["--report-only"]);
+        assert_fails(&o, "4 bytes after the 4x3 image's 144 bytes of samples");
+        assert!(stderr(&o).contains("bad.pfm"), "{}", stderr(&o));
+        assert!(stdout(&o).is_empty(), "{}", stdout(&o));
+    }
+    // One byte short is refused too (as before).
+    std::fs::write(&bad, &bytes[..bytes.len() - 5]).unwrap();
+    assert_fails(
+        &compare(&good, &bad, &[]),
+        "needs 144 bytes of samples, found 143",
+    );
+}
+
 #[test]
 fn empty_images_are_an_error() {
     let dir = tempfile::tempdir().unwrap();
@@ -99,8 +159,23 @@ fn thresholds_pass_and_fail() {
     off.pixels[0] = [0.6; 3]; // 99 of 100 within 1/255, max abs 0.1
     image_io::write_pfm(&b, &off).unwrap();
 
-    assert!(compare(&a, &b, &[]).status.success());
-    for pass in [["--min-within", "0.99"], ["--max-abs", "0.2"]] {
+    // No threshold given: 99.9% within 1/255, which 99 of 100 misses.
+    assert_fails(
+        &compare(&a, &b, &[]),
+        "99.0000% of pixels within 1/255, below the 99.9000% required",
+    );
+    let o = compare(&a, &b, &["--report-only"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stdout(&o).contains("within 1/255 99.0000%"),
+        "{}",
+        stdout(&o)
+    );
+    assert!(compare(&a, &a, &[]).status.success());
+    for pass in [
+        &["--min-within", "0.99"][..],
+        &["--max-abs", "0.2", "--min-within", "0.99"],
+    ] {
         let o = compare(&a, &b, &pass);
         assert!(o.status.success(), "{pass:?}: {}", stderr(&o));
     }
@@ -109,6 +184,17 @@ fn thresholds_pass_and_fail() {
         "99.0000% of pixels within 1/255",
     );
     assert_fails(&compare(&a, &b, &["--max-abs", "0.05"]), "above the");
+    // --max-abs adds to the default --min-within rather than replacing it.
+    assert_fails(&compare(&a, &b, &["--max-abs", "0.2"]), "99.9000% required");
+    // --report-only takes no threshold.
+    for with in [
+        ["--report-only", "--min-within=0.5"],
+        ["--report-only", "--max-abs=1"],
+    ] {
+        let o = compare(&a, &b, &with);
+        assert_eq!(o.status.code(), Some(2), "{with:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains("cannot be used with"), "{}", stderr(&o));
+    }
     assert!(compare(&a, &a, &["--min-within", "1", "--max-abs", "0"])
         .status
         .success());
@@ -153,7 +239,7 @@ fn png_against_pfm_says_what_clamp_does() {
     img.pixels[0] = [3.0, 0.5, 0.5]; // a highlight the PNG clamps to 1
     image_io::write_png(&png, &img).unwrap();
     image_io::write_pfm(&pfm, &img).unwrap();
-    let o = compare(&png, &pfm, &[]);
+    let o = compare(&png, &pfm, &["--report-only"]);
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(
         stderr(&o).contains("8-bit PNG") && stderr(&o).contains("--clamp"),

@@ -325,7 +325,7 @@ fn the_extension_names_the_format() {
             dir.path().join("f.png").to_str().unwrap(),
         ],
     );
-    assert_refused(&o, "name a .pfm file");
+    assert_refused(&o, "name a .pfm or .exr file");
     assert!(listing(dir.path()).is_empty());
 
     // -o x.pfm writes a PFM, not PNG bytes under a .pfm name.

@@ -101,6 +101,86 @@ fn size(c: &Chart) -> (u32, u32) {
     (CHART.0 + columns * LEGEND_COLUMN, CHART.1)
 }
 
+/// Ten colours told apart by most eyes, colour-blind ones included (Tableau 10).
+const COLOURS: [RGBColor; 10] = [
+    RGBColor(31, 119, 180),
+    RGBColor(255, 127, 14),
+    RGBColor(44, 160, 44),
+    RGBColor(214, 39, 40),
+    RGBColor(148, 103, 189),
+    RGBColor(140, 86, 75),
+    RGBColor(227, 119, 194),
+    RGBColor(127, 127, 127),
+    RGBColor(188, 189, 34),
+    RGBColor(23, 190, 207),
+];
+
+/// The marker shapes, as polygons in pixels around the point.
+const MARKERS: usize = 5;
+
+fn marker_outline(shape: usize) -> Vec<(i32, i32)> {
+    match shape % MARKERS {
+        0 => (0..12)
+            .map(|k| {
+                let a = k as f64 * std::f64::consts::TAU / 12.0;
+                (
+                    (5.0 * a.cos()).round() as i32,
+                    (5.0 * a.sin()).round() as i32,
+                )
+            })
+            .collect(),
+        1 => vec![(-4, -4), (4, -4), (4, 4), (-4, 4)],
+        2 => vec![(0, -6), (5, 4), (-5, 4)],
+        3 => vec![(0, -6), (6, 0), (0, 6), (-6, 0)],
+        _ => vec![(-5, -4), (5, -4), (0, 6)],
+    }
+}
+
+/// Series `i`'s colour and marker: every colour with the first marker, then every colour
+/// with the next, so that no two of the first fifty series look alike.
+fn look(i: usize) -> (RGBColor, usize) {
+    (COLOURS[i % COLOURS.len()], i / COLOURS.len())
+}
+
+/// The labelled ticks (bold) and the grid lines between them (light) of a log axis over
+/// `lo..hi`: each decade, with 2 and 5 (and 3 under one decade) between decades where the
+/// axis spans few, every other decade where it spans many.
+fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
+    let (first, last) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let span = (hi / lo).log10();
+    let mantissas: &[f64] = if span < 1.0 {
+        &[1.0, 2.0, 3.0, 5.0]
+    } else if span < 3.0 {
+        &[1.0, 2.0, 5.0]
+    } else {
+        &[1.0]
+    };
+    let every = if span > 10.0 { 2 } else { 1 };
+    let inside = |v: &f64| *v >= lo && *v <= hi;
+    let mut bold = Vec::new();
+    let mut light = Vec::new();
+    for k in first..=last {
+        let decade = 10f64.powi(k);
+        if k.rem_euclid(every) == 0 {
+            bold.extend(mantissas.iter().map(|m| m * decade).filter(inside));
+        }
+        light.extend((1..10).map(|m| m as f64 * decade).filter(inside));
+    }
+    (bold, light)
+}
+
+/// A tick's label: plain digits from 0.001 to 10000, else as 1e-6.
+fn tick_label(v: f64) -> String {
+    // The nudge keeps a power of ten computed a rounding below itself in its decade.
+    let k = (v.log10() + 1e-9).floor() as i32;
+    if (-3..=4).contains(&k) {
+        format!("{:.*}", (-k).max(0) as usize, v)
+    } else {
+        let m = v / 10f64.powi(k);
+        format!("{}e{k}", (m * 10.0).round() / 10.0)
+    }
+}
+
 fn draw<DB: DrawingBackend>(
     root: DrawingArea<DB, plotters::coord::Shift>,
     c: &Chart,
@@ -108,36 +188,43 @@ fn draw<DB: DrawingBackend>(
 where
     DB::ErrorType: 'static,
 {
-    root.fill(&WHITE).map_err(|e| anyhow::anyhow!("{e}"))?;
+    let e = |e: DrawingAreaErrorKind<DB::ErrorType>| anyhow::anyhow!("{e}");
+    root.fill(&WHITE).map_err(e)?;
     let (plot, legend) = root.split_horizontally(CHART.0);
     let root = plot;
     let xs = bounds(c.series.iter().flat_map(|s| s.points.iter().map(|p| p.0)));
     let ys = bounds(c.series.iter().flat_map(|s| s.points.iter().map(|p| p.1)));
+    let (x_bold, x_light) = log_ticks(xs.0, xs.1);
+    let (y_bold, y_light) = log_ticks(ys.0, ys.1);
     let mut chart = ChartBuilder::on(&root)
         .caption(c.title, ("sans-serif", 20))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(70)
-        .build_cartesian_2d((xs.0..xs.1).log_scale(), (ys.0..ys.1).log_scale())
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+        .build_cartesian_2d(
+            (xs.0..xs.1)
+                .log_scale()
+                .with_key_points(x_bold)
+                .with_light_points(x_light),
+            (ys.0..ys.1)
+                .log_scale()
+                .with_key_points(y_bold)
+                .with_light_points(y_light),
+        )
+        .map_err(e)?;
     chart
         .configure_mesh()
+        .bold_line_style(RGBColor(200, 200, 200))
         .light_line_style(RGBColor(238, 238, 238))
         .x_desc(c.x_label)
         .y_desc(c.y_label)
-        .x_label_formatter(&|v| {
-            // Sphere counts and widths as integers, times with the digits they need.
-            if *v >= 100.0 {
-                format!("{v:.0}")
-            } else {
-                format!("{v:.3}")
-            }
-        })
-        .y_label_formatter(&|v| format!("{v:.1e}"))
+        .x_label_formatter(&|v| tick_label(*v))
+        .y_label_formatter(&|v| tick_label(*v))
+        .label_style(("sans-serif", 13))
         .draw()
-        .map_err(|e| anyhow::anyhow!("{e}"))?;
+        .map_err(e)?;
     for (i, s) in c.series.iter().enumerate() {
-        let color = Palette99::pick(i).to_rgba();
+        let (colour, shape) = look(i);
         let pts: Vec<(f64, f64)> = s
             .points
             .iter()
@@ -151,32 +238,51 @@ where
         );
         if s.line {
             chart
-                .draw_series(LineSeries::new(pts.clone(), color.stroke_width(2)))
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
-            chart
-                .draw_series(pts.iter().map(|&p| Circle::new(p, 3, color.filled())))
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
+                .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))
+                .map_err(e)?;
             legend
                 .draw(&PathElement::new(
                     [(lx, ly), (lx + 16, ly)],
-                    color.stroke_width(2),
+                    colour.stroke_width(2),
                 ))
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
-        } else {
-            chart
-                .draw_series(pts.iter().map(|&p| Circle::new(p, 5, color.filled())))
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
-            legend
-                .draw(&Circle::new((lx + 8, ly), 5, color.filled()))
-                .map_err(|e| anyhow::anyhow!("{e}"))?;
+                .map_err(e)?;
         }
+        let outline = marker_outline(shape);
+        chart
+            .draw_series(pts.iter().map(|&p| {
+                EmptyElement::at(p)
+                    + Polygon::new(outline.clone(), colour.filled())
+                    + PathElement::new(
+                        outline
+                            .iter()
+                            .chain(outline.first())
+                            .copied()
+                            .collect::<Vec<_>>(),
+                        BLACK.mix(0.6),
+                    )
+            }))
+            .map_err(e)?;
+        legend
+            .draw(
+                &(EmptyElement::at((lx + 8, ly))
+                    + Polygon::new(outline.clone(), colour.filled())
+                    + PathElement::new(
+                        outline
+                            .iter()
+                            .chain(outline.first())
+                            .copied()
+                            .collect::<Vec<_>>(),
+                        BLACK.mix(0.6),
+                    )),
+            )
+            .map_err(e)?;
         legend
             .draw(&Text::new(
                 s.label.clone(),
                 (lx + 22, ly - 7),
                 ("sans-serif", 12).into_font().color(&BLACK),
             ))
-            .map_err(|e| anyhow::anyhow!("{e}"))?;
+            .map_err(e)?;
         for (p, l) in s.points.iter().zip(&s.point_labels) {
             if p.0 > 0.0 && p.1 > 0.0 {
                 chart
@@ -185,11 +291,11 @@ where
                         *p,
                         ("sans-serif", 11).into_font().color(&BLACK),
                     )))
-                    .map_err(|e| anyhow::anyhow!("{e}"))?;
+                    .map_err(e)?;
             }
         }
     }
-    root.present().map_err(|e| anyhow::anyhow!("{e}"))?;
+    root.present().map_err(e)?;
     Ok(())
 }
 
@@ -331,5 +437,52 @@ pub fn sweep(scene: &str, kind: &str, rows: &[&Row]) -> Chart<'static> {
         x_label,
         y_label,
         series,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every axis range a report draws gets at least two labels, at most a dozen, none
+    /// repeated, each short (labels that ran together read `5.0006.0007.000`).
+    #[test]
+    fn log_axes_have_a_few_distinct_short_labels() {
+        for (lo, hi) in [
+            (5.0, 7.0),
+            (0.2, 0.8),
+            (0.004, 0.03),
+            (300.0, 900.0),
+            (64.0, 4096.0),
+            (10.0, 1e6),
+            (1e-12, 1.0),
+            (2e-7, 3e-4),
+        ] {
+            let (lo, hi) = bounds([lo, hi].into_iter());
+            let (bold, light) = log_ticks(lo, hi);
+            let labels: Vec<String> = bold.iter().map(|&v| tick_label(v)).collect();
+            assert!((2..=12).contains(&labels.len()), "{lo}..{hi}: {labels:?}");
+            let mut unique = labels.clone();
+            unique.dedup();
+            assert_eq!(unique, labels, "{lo}..{hi}");
+            assert!(
+                labels.iter().all(|l| l.len() <= 6),
+                "{lo}..{hi}: {labels:?}"
+            );
+            assert!(bold.iter().chain(&light).all(|v| (lo..=hi).contains(v)));
+        }
+        assert_eq!(tick_label(0.001), "0.001");
+        assert_eq!(tick_label(0.5), "0.5");
+        assert_eq!(tick_label(1000.0), "1000");
+        assert_eq!(tick_label(1e-6), "1e-6");
+        assert_eq!(tick_label(2e5), "2e5");
+    }
+
+    #[test]
+    fn the_first_fifty_series_look_different() {
+        let looks: Vec<_> = (0..50).map(look).map(|(c, m)| (c, m % MARKERS)).collect();
+        for (i, a) in looks.iter().enumerate() {
+            assert!(!looks[..i].contains(a), "series {i} repeats {a:?}");
+        }
     }
 }

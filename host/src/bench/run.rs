@@ -45,44 +45,36 @@ pub fn work(scene: &Scene, bounces: u32) -> f64 {
     scene.pixels() as f64 * scene.spheres.len().max(1) as f64 * (bounces as f64 + 1.0)
 }
 
-/// A progress bar on stderr that appears once the run has taken a second (and only on a
-/// terminal: indicatif draws nothing elsewhere).
+/// A progress bar on stderr of the renders done, with the time so far ticking while a
+/// long render runs (only on a terminal: indicatif draws nothing elsewhere).
 pub struct Progress {
     bar: ProgressBar,
-    start: Instant,
-    shown: bool,
 }
 
 impl Progress {
     pub fn new(total: u64) -> Progress {
-        let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::hidden());
+        let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
         bar.set_style(
             ProgressStyle::with_template("{elapsed_precise} [{bar:30}] {pos}/{len} {msg}")
                 .unwrap_or_else(|_| ProgressStyle::default_bar())
                 .progress_chars("=> "),
         );
-        Progress {
-            bar,
-            start: Instant::now(),
-            shown: false,
-        }
+        bar.enable_steady_tick(Duration::from_millis(200));
+        Progress { bar }
     }
 
+    /// One render of `msg` done.
     pub fn inc(&mut self, msg: &str) {
-        if !self.shown && self.start.elapsed() > Duration::from_secs(1) {
-            self.bar.set_draw_target(ProgressDrawTarget::stderr());
-            self.shown = true;
-        }
         self.bar.set_message(msg.to_string());
         self.bar.inc(1);
     }
 
     /// Prints `line` above the bar (straight to stderr while it is hidden).
     pub fn println(&self, line: &str) {
-        if self.shown {
-            self.bar.println(line);
-        } else {
+        if self.bar.is_hidden() {
             eprintln!("{line}");
+        } else {
+            self.bar.println(line);
         }
     }
 

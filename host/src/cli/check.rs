@@ -83,7 +83,7 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     let precision = a.precision.resolve(&scene, bounces);
     let gpu = precision.apply(&scene, GpuScene::new(&scene, bounces));
     let rule = Rule::check(a.min_within);
-    println!(
+    say!(
         "check {}: {}, precision {}{}; pass: >= {:.2}% of pixels within 1/255 of the reference, none NaN or infinite, \
          or else the conditioned criterion for chaotic scenes (docs/spec.md)",
         a.scene.display(),
@@ -92,9 +92,12 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
         if a.precision == Precision::Auto { " (auto)" } else { "" },
         a.min_within * 100.0,
     );
+    let _activity = super::progress::Activity::start(&format!("check {}", a.scene.display()), None);
+    super::progress::doing("the recursive f64 reference");
     let t = Instant::now();
     let reference = recursive::render(&scene, bounces);
-    println!(
+    super::progress::step();
+    say!(
         "  reference: recursive f64 ({:.2} s)",
         t.elapsed().as_secs_f64()
     );
@@ -103,10 +106,12 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     let mut sensitivity: Option<Sensitivity> = None;
     let sensitivity_of = |sensitivity: &mut Option<Sensitivity>| -> anyhow::Result<()> {
         if sensitivity.is_none() {
+            super::progress::doing("the reference with the camera moved to 8 corners");
             let t = Instant::now();
             let s = Sensitivity::of(&scene, bounces, &reference, conditioning::CHECK_ULPS)
                 .context("the perturbed reference")?;
-            println!(
+            super::progress::step();
+            say!(
                 "  conditioning: the reference with the camera moved {} f32 ulps to each of 8 corners: {:.4}% of pixels beyond 1/255 \
                  in one move, {:.4}% in some (ill-conditioned); allowed beyond: {:.4}% ({:.2} s)",
                 conditioning::CHECK_ULPS,
@@ -116,7 +121,7 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
                 t.elapsed().as_secs_f64()
             );
             if s.fraction > rule.max_ill {
-                println!(
+                say!(
                     "  conditioning: more than {}% ill-conditioned: too chaotic for the conditioned criterion",
                     rule.max_ill * 100.0
                 );
@@ -167,7 +172,7 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
                 }
             )
         });
-        println!("  {label:<18} vs {what:<10} {verdict}  {c}{tail}");
+        say!("  {label:<18} vs {what:<10} {verdict}  {c}{tail}");
         if !plain && conditioned {
             by_conditioning.push(format!("{label} vs {what}"));
         }
@@ -205,7 +210,7 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
         row("cpu fused", &fused, &reference, "reference")?;
         accumulations(&mut cpu, &gpu, "cpu", acc, &image, &reference, &mut row)?;
     } else if sphere_loop {
-        println!(
+        say!(
             "  cpu layered        left out: {} spheres > {CPU_SPHERE_LOOP_MAX} (the sphere loop would take minutes)",
             scene.spheres.len()
         );
@@ -243,7 +248,7 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
                     images.push((label, image));
                 }
                 Err(e) if !required => {
-                    println!("  {label:<18} SKIPPED: {e}");
+                    say!("  {label:<18} SKIPPED: {e}");
                     skipped.push(label);
                 }
                 Err(e) => {
@@ -263,17 +268,17 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
         row(lb, b, a, la)?;
     }
     if !by_conditioning.is_empty() {
-        println!(
+        say!(
             "check {}: passed by the conditioned criterion only (chaotic pixels): {}",
             a.scene.display(),
             by_conditioning.join(", ")
         );
     }
     if failed.is_empty() && skipped.is_empty() {
-        println!("check {}: all passed", a.scene.display());
+        say!("check {}: all passed", a.scene.display());
         Ok(())
     } else if failed.is_empty() {
-        println!(
+        say!(
             "check {}: passed what ran; SKIPPED (not checked): {}",
             a.scene.display(),
             skipped.join(", ")
@@ -294,13 +299,15 @@ fn other_pipelines(
     split: &Image,
     row: &mut impl FnMut(&str, &Image, &Image, &str) -> anyhow::Result<()>,
 ) -> anyhow::Result<Image> {
+    super::progress::doing(&format!("{name} 8-bit"));
     let (rgb8, _) = b
         .render_rgb8_timed(gpu)
         .with_context(|| format!("rendering the 8-bit image with {name}"))?;
+    super::progress::step();
     let quantised = split.to_rgb8();
     let pairs = rgb8.pixels.iter().zip(&quantised.pixels);
     let differ = pairs.filter(|(a, b)| a != b).count();
-    println!(
+    say!(
         "  {:<18} vs its floats  {}  {differ} of {} pixels differ",
         format!("{name} 8-bit"),
         if differ == 0 { "PASS" } else { "FAIL" },
@@ -319,7 +326,7 @@ fn other_pipelines(
 /// those above: the default is one of the pipelines `check` has just judged.
 fn say_auto_pipeline(b: &AnyBackend, gpu: &GpuScene, name: &str) {
     let (p, why) = PipelineChoice::Auto.on(b, gpu.spheres.len(), gpu.lights.len());
-    println!(
+    say!(
         "  {:<18} takes {} ({})",
         format!("{name} auto"),
         p.name(),
@@ -383,15 +390,17 @@ fn accumulations(
 
 /// One render, with its wall (and device, where measured) time printed.
 fn timed(b: &mut AnyBackend, gpu: &GpuScene, label: &str) -> anyhow::Result<Image> {
+    super::progress::doing(label);
     let t = Instant::now();
     let image = b
         .render(gpu)
         .with_context(|| format!("rendering with {label}"))?;
+    super::progress::step();
     let device = b
         .device_time()
         .map(|d| format!(", device {:.3} ms", d.as_secs_f64() * 1e3))
         .unwrap_or_default();
-    println!(
+    say!(
         "  {label:<18} {} (wall {:.3} ms{device})",
         b.describe(),
         t.elapsed().as_secs_f64() * 1e3

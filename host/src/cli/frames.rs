@@ -122,12 +122,7 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
     let float_out = match &a.float_out {
         Some(pfm) => {
             let pattern = Pattern::parse("--float-out", pfm)?;
-            if Format::from_extension(&pattern.path(frames.first))? != Format::Pfm {
-                bail!(
-                    "--float-out {}: the float image is written as PFM; name a .pfm file",
-                    pfm.display()
-                );
-            }
+            super::check_float_out(&pattern.path(frames.first))?;
             Some(pattern)
         }
         None => None,

@@ -189,22 +189,14 @@ pub fn render_tile_of_frame(
         eprint!("{}", super::render::plan_for(&gpu, &b, &how));
     }
     let band = rows(tile.index, tile.count, scene.height);
-    let bar = super::progress::start(
-        &format!(
-            "rendering tile {}/{} of {}{}",
-            tile.index,
-            tile.count,
-            a.scene.display(),
-            frame.map_or(String::new(), |(k, _)| format!(", frame {k}"))
-        ),
-        Some(0),
-    );
-    let progress = |done: u64, total: u64| {
-        if let Some(bar) = &bar {
-            bar.set_length(total);
-            bar.set_position(done);
-        }
-    };
+    let bar = super::progress::start(&format!(
+        "rendering tile {}/{} of {}{}",
+        tile.index,
+        tile.count,
+        a.scene.display(),
+        frame.map_or(String::new(), |(k, _)| format!(", frame {k}"))
+    ));
+    let progress = |done: u64, total: u64| super::progress::update(&bar, done, total);
     let start = Instant::now();
     let rendered = b.render_rows_progress(&gpu, band.clone(), &progress);
     if let Some(bar) = &bar {
@@ -272,10 +264,10 @@ pub struct AssembleArgs {
     /// The tiles (the .pfm files `strata render --tile` wrote; each with its .json sidecar).
     #[arg(required = true)]
     pub tiles: Vec<PathBuf>,
-    /// The whole image: .png (8-bit) or .pfm (float).
+    /// The whole image: .png (8-bit), .pfm or .exr (float).
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Also write the unclamped linear image to this .pfm file.
+    /// Also write the unclamped linear image to this .pfm or .exr file.
     #[arg(long)]
     pub float_out: Option<PathBuf>,
 }
@@ -351,12 +343,7 @@ fn read_tile(path: &Path) -> anyhow::Result<(Sidecar, Image)> {
 pub fn assemble(a: AssembleArgs) -> anyhow::Result<()> {
     let mut outputs = vec![(a.output.as_path(), None)];
     if let Some(pfm) = &a.float_out {
-        if Format::from_extension(pfm)? != Format::Pfm {
-            bail!(
-                "--float-out {}: the float image is written as PFM; name a .pfm file",
-                pfm.display()
-            );
-        }
+        super::check_float_out(pfm)?;
         outputs.push((pfm.as_path(), None));
     }
     let sidecars: Vec<PathBuf> = a.tiles.iter().map(|t| sidecar_path(t)).collect();

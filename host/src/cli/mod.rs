@@ -1,3 +1,10 @@
+/// `println!` with the progress line of `check` or `stress` (if any) out of its way.
+macro_rules! say {
+    ($($arg:tt)*) => {
+        $crate::cli::progress::say(|| println!($($arg)*))
+    };
+}
+
 pub mod bench;
 pub mod check;
 pub mod compare;
@@ -43,4 +50,15 @@ pub fn non_negative(s: &str) -> Result<f64, String> {
     } else {
         Err(format!("{s} is not a finite number >= 0"))
     }
+}
+
+/// Refuses a `--float-out` path that names no float format (.pfm or .exr).
+pub fn check_float_out(path: &std::path::Path) -> anyhow::Result<()> {
+    if !strata::image_io::Format::from_extension(path)?.is_float() {
+        anyhow::bail!(
+            "--float-out {}: the float image is written as PFM or OpenEXR; name a .pfm or .exr file",
+            path.display()
+        );
+    }
+    Ok(())
 }

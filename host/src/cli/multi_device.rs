@@ -77,12 +77,7 @@ pub fn render_devices(a: &RenderArgs, list: &DeviceList) -> anyhow::Result<()> {
     let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
     let mut outputs = vec![(a.output.as_path(), None)];
     if let Some(pfm) = &a.float_out {
-        if Format::from_extension(pfm)? != Format::Pfm {
-            bail!(
-                "--float-out {}: the float image is written as PFM; name a .pfm file",
-                pfm.display()
-            );
-        }
+        super::check_float_out(pfm)?;
         outputs.push((pfm.as_path(), None));
     }
     let pending = Outputs::prepare(&outputs, &[a.scene.as_path()])?;
@@ -101,20 +96,12 @@ pub fn render_devices(a: &RenderArgs, list: &DeviceList) -> anyhow::Result<()> {
     let how = super::render::Layered::of(a, plan.layout.into(), accumulate);
     let gpu = super::render::planned_scene(&scene, bounces, &how);
     let rgb8 = a.float_out.is_none() && Format::from_extension(&a.output)? == Format::Png;
-    let bar = super::progress::start(
-        &format!(
-            "rendering {} on {}",
-            a.scene.display(),
-            plan.labels.join(", ")
-        ),
-        Some(0),
-    );
-    let progress = |done: u64, total: u64| {
-        if let Some(bar) = &bar {
-            bar.set_length(total);
-            bar.set_position(done);
-        }
-    };
+    let bar = super::progress::start(&format!(
+        "rendering {} on {}",
+        a.scene.display(),
+        plan.labels.join(", ")
+    ));
+    let progress = |done: u64, total: u64| super::progress::update(&bar, done, total);
     let open = |i: usize| {
         let mut b = devices::open(a.backend, plan.layout, plan.ordinals[i])?;
         let chose = b.set_pipeline_for(a.pipeline, scene.spheres.len(), scene.lights.len())?;

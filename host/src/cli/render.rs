@@ -24,8 +24,9 @@ pub enum Algorithm {
 pub struct RenderArgs {
     /// The scene file (TOML; the format is in docs/spec.md).
     pub scene: PathBuf,
-    /// Output image: .png (8-bit, clamped, no gamma) or .pfm (float, unclamped). An
-    /// existing file is replaced only once the render and every output are complete.
+    /// Output image: .png (8-bit, clamped, no gamma), .pfm or .exr (OpenEXR; float,
+    /// unclamped). An existing file is replaced only once the render and every output are
+    /// complete.
     #[arg(short, long)]
     pub output: PathBuf,
     /// Where the layered algorithm runs (auto: CUDA, then a wgpu GPU, then the CPU).
@@ -67,7 +68,8 @@ pub struct RenderArgs {
     /// Override the scene's max_bounces.
     #[arg(long, value_parser = bounces_parser())]
     pub bounces: Option<u32>,
-    /// Also write the unclamped linear image to this .pfm file (for error measurement).
+    /// Also write the unclamped linear image to this .pfm or .exr (OpenEXR) file (for
+    /// error measurement).
     #[arg(long)]
     pub float_out: Option<PathBuf>,
     /// Render only the I-th (0-based) of N bands of rows, rows [floor(I*H/N),
@@ -446,25 +448,11 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     }
     let pending = Outputs::prepare(&outputs, &[a.scene.as_path()])?;
     if let Some(pfm) = &a.float_out {
-        if Format::from_extension(pfm)? != Format::Pfm {
-            anyhow::bail!(
-                "--float-out {}: the float image is written as PFM; name a .pfm file",
-                pfm.display()
-            );
-        }
+        super::check_float_out(pfm)?;
     }
 
-    let layered = a.algorithm == Algorithm::Layered;
-    let bar = super::progress::start(
-        &format!("rendering {}", a.scene.display()),
-        layered.then_some(0),
-    );
-    let progress = |done: u64, total: u64| {
-        if let Some(bar) = &bar {
-            bar.set_length(total);
-            bar.set_position(done);
-        }
-    };
+    let bar = super::progress::start(&format!("rendering {}", a.scene.display()));
+    let progress = |done: u64, total: u64| super::progress::update(&bar, done, total);
     let start = Instant::now();
     let rendered = render_progress(
         &scene,

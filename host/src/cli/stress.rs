@@ -136,6 +136,8 @@ pub fn run(a: StressArgs) -> anyhow::Result<()> {
         "time_ms"
     );
     let mut rows: Vec<Row> = Vec::new();
+    let runs = files.len() * runners.len() * precisions.len() * intersects.len();
+    let _activity = super::progress::Activity::start("stress", Some(runs as u64));
     for file in &files {
         let reference = Reference::new(file);
         for runner in &mut runners {
@@ -143,8 +145,17 @@ pub fn run(a: StressArgs) -> anyhow::Result<()> {
                 .iter()
                 .flat_map(|p| intersects.iter().map(move |i| (p, i)))
             {
-                for r in run::run(file, &reference, runner, intersect, precision) {
-                    println!(
+                super::progress::doing(&format!(
+                    "{} on {}, {} {}",
+                    file.name,
+                    runner.name,
+                    precision.name(),
+                    intersect.name()
+                ));
+                let results = run::run(file, &reference, runner, intersect, precision);
+                super::progress::step();
+                for r in results {
+                    say!(
                         "{:<24} {:<7} {:<9} {:<9} {:<9} {:>10} {:>10} {:<6} {:>9.1}  {}",
                         r.scene,
                         r.backend,

@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use strata_kernels::Params;
 
-use crate::backend::{choose_compact, Accumulate, Backend, Compact, Pipeline};
+use crate::backend::{choose_compact, Accumulate, Backend, BackendKind, Compact, Pipeline};
 use crate::image_io::Image;
 use crate::plan::Features;
 use crate::scene::gpu::GpuScene;
@@ -352,9 +352,9 @@ impl<B: Backend> Session<B> {
 
     /// Renders `scene` (of the session's shape, see [`Session::fits`]) into `out`,
     /// width x height pixels; returns the host time of the launch and read phases.
-    /// `progress(done, total)` is called after each tile's bounces (one step each) and
-    /// after its read-back (one step); a GPU backend's bounces count when issued, its
-    /// read-back waits for them.
+    /// `progress(done, total)` counts each tile's bounces (one step each) and its
+    /// read-back (one step), as they finish: the CPU's bounce by bounce, a GPU backend's
+    /// at the read-back that waits for them.
     pub fn render(
         &mut self,
         backend: &mut B,
@@ -417,6 +417,9 @@ impl<B: Backend> Session<B> {
         let layers = self.shape.layers as u64;
         let steps = tiles.len() as u64 * (layers + 1);
         let mut done = 0;
+        // The CPU runs each stage as it is issued; a GPU backend only queues it, so its
+        // bounces are reported done once the tile's read-back has waited for them.
+        let runs_when_issued = B::KIND == BackendKind::Cpu;
         for (x, band_y, w, h) in tiles {
             let y = rows.start + band_y;
             let params = Params {
@@ -429,7 +432,9 @@ impl<B: Backend> Session<B> {
             backend.set_tile(&mut self.frame, &params)?;
             let mut step = || {
                 done += 1;
-                progress(done, steps);
+                if runs_when_issued {
+                    progress(done, steps);
+                }
             };
             if replayable && backend.replay(&mut self.frame)? {
                 (0..layers).for_each(|_| step());
