@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context};
 use serde::{Deserialize, Serialize};
-use strata::image_io::{self, Format, Image, Outputs};
+use strata::image_io::{self, Image, Outputs};
 
 use super::jobs::rows;
 
@@ -136,10 +136,10 @@ pub struct AssembleArgs {
     /// The tiles (the .pfm files `strata render --tile` wrote; each with its .json sidecar).
     #[arg(required = true)]
     pub tiles: Vec<PathBuf>,
-    /// The whole image: .png (8-bit) or .pfm (float).
+    /// The whole image: .png (8-bit), .pfm or .exr (float).
     #[arg(short, long)]
     pub output: PathBuf,
-    /// Also write the unclamped linear image to this .pfm file.
+    /// Also write the unclamped linear image to this .pfm or .exr file.
     #[arg(long)]
     pub float_out: Option<PathBuf>,
 }
@@ -282,12 +282,7 @@ fn show_hash(hash: &str) -> &str {
 pub fn assemble(a: AssembleArgs) -> anyhow::Result<()> {
     let mut outputs = vec![(a.output.as_path(), None)];
     if let Some(pfm) = &a.float_out {
-        if Format::from_extension(pfm)? != Format::Pfm {
-            bail!(
-                "--float-out {}: the float image is written as PFM; name a .pfm file",
-                pfm.display()
-            );
-        }
+        super::check_float_out(pfm)?;
         outputs.push((pfm.as_path(), None));
     }
     let sidecars: Vec<PathBuf> = a.tiles.iter().map(|t| sidecar_path(t)).collect();

@@ -206,21 +206,13 @@ pub fn render_tiles(a: &RenderArgs, tiles: &Tiles, frame: Option<u32>) -> anyhow
         let sidecar = sidecar_path(output);
         let pending = prepare(output)?;
         let band = rows(index, tiles.count, scene.height);
-        let bar = super::progress::start(
-            &format!(
-                "rendering tile {index}/{} of {}{}",
-                tiles.count,
-                a.scene.display(),
-                frame.map_or(String::new(), |k| format!(", frame {k}"))
-            ),
-            Some(0),
-        );
-        let progress = |done: u64, total: u64| {
-            if let Some(bar) = &bar {
-                bar.set_length(total);
-                bar.set_position(done);
-            }
-        };
+        let bar = super::progress::start(&format!(
+            "rendering tile {index}/{} of {}{}",
+            tiles.count,
+            a.scene.display(),
+            frame.map_or(String::new(), |k| format!(", frame {k}"))
+        ));
+        let progress = |done: u64, total: u64| super::progress::update(&bar, done, total);
         let t = Instant::now();
         let rendered = b.render_rows_progress(&gpu, band.clone(), &progress);
         if let Some(bar) = &bar {
