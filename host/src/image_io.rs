@@ -1,15 +1,14 @@
 //! Images: the linear float [`Image`] every renderer produces, and its files (8-bit PNG,
 //! float PFM), written atomically.
 //!
-//! Every write goes to a temporary file in the target's directory and is renamed over the
-//! target only once complete, so a failed write never leaves a partial file and never
-//! destroys a good one that was there before (rename within a directory is atomic).
-//! [`Outputs`] does this for several files at once, checking every path before the work
-//! that produces the image, and renaming only when all are written.
+//! Every write goes through the output guard of [`crate::outputs`]: to a temporary file
+//! in the target's directory, renamed over the target only once complete, so a failed
+//! write never leaves a partial file and never destroys a good one that was there before.
+//! [`Outputs`] does this for several images at once, checking every path before the work
+//! that produces them, and renaming only when all are written.
 
-use std::io::{self, BufWriter, Write};
+use std::io::{self, Write};
 use std::path::{Path, PathBuf};
-use std::sync::{Mutex, MutexGuard};
 
 use crate::scene::MAX_IMAGE_SIDE;
 
@@ -109,28 +108,7 @@ pub enum ImageError {
     Refused { path: PathBuf, reason: String },
 }
 
-fn io_err(path: &Path) -> impl FnOnce(io::Error) -> ImageError + '_ {
-    move |cause| ImageError::Io {
-        path: path.to_path_buf(),
-        cause: plain(cause),
-    }
-}
-
-/// `e` without the path tempfile adds to its messages: that path is the hidden temporary
-/// file, which means nothing to the user, whose own path the message already names.
-fn plain(e: io::Error) -> io::Error {
-    match e.raw_os_error() {
-        Some(code) => io::Error::from_raw_os_error(code),
-        None => e,
-    }
-}
-
-fn refused(path: &Path, reason: impl Into<String>) -> ImageError {
-    ImageError::Refused {
-        path: path.to_path_buf(),
-        reason: reason.into(),
-    }
-}
+use crate::outputs::{io_err, refused, OutputSet};
 
 /// The file formats strata writes, named by the output's extension.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -180,208 +158,14 @@ enum EncodeError {
     Png(image::ImageError),
 }
 
-/// The temporary files now on disk, so that a signal handler can remove them before the
-/// process exits (destructors do not run then). Creation and renaming hold the lock, so a
-/// handler never sees a file that is half registered or half renamed.
-static LIVE: Mutex<Vec<PathBuf>> = Mutex::new(Vec::new());
-
-fn live() -> MutexGuard<'static, Vec<PathBuf>> {
-    LIVE.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
-}
-
-/// Removes every temporary output file strata has open; for a SIGINT/SIGTERM handler
-/// that exits right after. Later commits of those outputs fail rather than rename.
-pub fn remove_temporaries() {
-    for path in live().drain(..) {
-        let _ = std::fs::remove_file(path);
-    }
-}
-
-/// Where an output's bytes go, and how it is recognised when it names the same file as
-/// another path.
-struct Target {
-    /// The path as the user gave it (every message names this one).
-    path: PathBuf,
-    /// The file replaced: `path`, or the file a symbolic link at `path` points to.
-    file: PathBuf,
-    /// The canonical directory of `file` joined with its name.
-    key: PathBuf,
-    /// Device and inode of the existing file, if there is one.
-    id: Option<(u64, u64)>,
-}
-
-#[cfg(unix)]
-fn file_id(m: &std::fs::Metadata) -> Option<(u64, u64)> {
-    use std::os::unix::fs::MetadataExt;
-    Some((m.dev(), m.ino()))
-}
-
-#[cfg(not(unix))]
-fn file_id(_: &std::fs::Metadata) -> Option<(u64, u64)> {
-    None
-}
-
-fn special_kind(t: std::fs::FileType) -> &'static str {
-    #[cfg(unix)]
-    {
-        use std::os::unix::fs::FileTypeExt;
-        if t.is_fifo() {
-            return "a FIFO";
-        }
-        if t.is_char_device() {
-            return "a character device";
-        }
-        if t.is_block_device() {
-            return "a block device";
-        }
-        if t.is_socket() {
-            return "a socket";
-        }
-    }
-    let _ = t;
-    "not a regular file"
-}
-
-/// Checks that `path` can take an output: a regular file (replaced), a symbolic link to
-/// one (its target is replaced, the link kept, as `cp` does), or a new name in an existing
-/// directory. Directories and special files (FIFOs, devices, sockets) are refused: an
-/// output is written beside its target and renamed over it, which would replace the
-/// special file itself with a regular one.
-fn resolve(path: &Path) -> Result<Target, ImageError> {
-    if path.as_os_str().is_empty() {
-        return Err(refused(path, "empty output path"));
-    }
-    let mut file = path.to_path_buf();
-    let meta = match std::fs::symlink_metadata(path) {
-        Ok(m) if m.file_type().is_symlink() => {
-            file = std::fs::canonicalize(path).map_err(|e| {
-                refused(
-                    path,
-                    format!(
-                        "a symbolic link whose target cannot be followed ({}); strata writes \
-                         through a link only to an existing file",
-                        plain(e)
-                    ),
-                )
-            })?;
-            Some(std::fs::metadata(&file).map_err(io_err(path))?)
-        }
-        Ok(m) => Some(m),
-        Err(e) if e.kind() == io::ErrorKind::NotFound => None,
-        Err(e) => return Err(io_err(path)(e)),
-    };
-    if let Some(m) = &meta {
-        if m.is_dir() {
-            return Err(refused(
-                path,
-                "is a directory; give a file name, e.g. DIR/out.png",
-            ));
-        }
-        if !m.is_file() {
-            return Err(refused(
-                path,
-                format!(
-                    "is {}; strata writes outputs only as regular files (it would replace \
-                     the special file with one)",
-                    special_kind(m.file_type())
-                ),
-            ));
-        }
-    }
-    let name = file
-        .file_name()
-        .ok_or_else(|| refused(path, "names no file"))?
-        .to_owned();
-    let dir = match file.parent() {
-        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-        _ => PathBuf::from("."),
-    };
-    let dir_meta = std::fs::metadata(&dir).map_err(|e| {
-        refused(
-            path,
-            format!(
-                "cannot write into directory {}: {}",
-                dir.display(),
-                plain(e)
-            ),
-        )
-    })?;
-    if !dir_meta.is_dir() {
-        return Err(refused(
-            path,
-            format!("{} is not a directory", dir.display()),
-        ));
-    }
-    let key = std::fs::canonicalize(&dir)
-        .map_err(io_err(path))?
-        .join(name);
-    Ok(Target {
-        path: path.to_path_buf(),
-        file,
-        key,
-        id: meta.as_ref().and_then(file_id),
-    })
-}
-
-impl Target {
-    fn same_file(&self, other: &Target) -> bool {
-        self.key == other.key || (self.id.is_some() && self.id == other.id)
-    }
-}
-
-/// An output's temporary file, beside its target, registered for signal cleanup.
-struct Temp {
-    file: Option<tempfile::NamedTempFile>,
-}
-
-impl Temp {
-    fn create(target: &Target) -> Result<Temp, ImageError> {
-        let dir = match target.file.parent() {
-            Some(d) if !d.as_os_str().is_empty() => d,
-            _ => Path::new("."),
-        };
-        let mut builder = tempfile::Builder::new();
-        builder.prefix(".strata-").suffix(".tmp");
-        // tempfile creates 0600 files; an image is an ordinary file (0666 less the umask).
-        #[cfg(unix)]
-        {
-            use std::os::unix::fs::PermissionsExt;
-            builder.permissions(std::fs::Permissions::from_mode(0o666));
-        }
-        let mut live = live();
-        let file = builder.tempfile_in(dir).map_err(|e| {
-            refused(
-                &target.path,
-                format!("cannot create a file in {}: {}", dir.display(), plain(e)),
-            )
-        })?;
-        live.push(file.path().to_path_buf());
-        Ok(Temp { file: Some(file) })
-    }
-
-    fn file(&mut self) -> &mut std::fs::File {
-        self.file.as_mut().expect("live temporary").as_file_mut()
-    }
-}
-
-impl Drop for Temp {
-    fn drop(&mut self) {
-        if let Some(file) = self.file.take() {
-            let mut live = live();
-            live.retain(|p| p != file.path());
-            drop(file); // removes it
-        }
-    }
-}
-
-/// Output files written as one transaction. [`Outputs::prepare`] checks every path and
-/// creates each one's temporary file before the work that produces the image, so a path
-/// that cannot be written fails at once; [`Outputs::commit`] fills and flushes every
-/// temporary and only then renames them over their targets. On any error every
-/// temporary is removed and every target is as it was; a SIGINT/SIGTERM handler calling
-/// [`remove_temporaries`] does the same.
+/// Image files written as one transaction through the output guard
+/// ([`crate::outputs`]): [`Outputs::prepare`] checks every path and creates each one's
+/// temporary file before the work that produces the image, so a path that cannot be
+/// written fails at once; [`Outputs::commit`] writes them all and renames them only when
+/// every one is complete.
 pub struct Outputs {
-    items: Vec<(Target, Format, Temp)>,
+    set: OutputSet,
+    formats: Vec<Format>,
 }
 
 impl Outputs {
@@ -392,45 +176,19 @@ impl Outputs {
         outputs: &[(&Path, Option<Format>)],
         inputs: &[&Path],
     ) -> Result<Outputs, ImageError> {
-        let mut targets: Vec<(Target, Format)> = Vec::new();
-        for &(path, format) in outputs {
-            let t = resolve(path)?;
-            for input in inputs {
-                let same = std::fs::metadata(input)
-                    .ok()
-                    .and_then(|m| file_id(&m))
-                    .is_some_and(|id| t.id == Some(id));
-                if same {
-                    return Err(refused(
-                        path,
-                        format!(
-                            "is the input {}; writing there would destroy it",
-                            input.display()
-                        ),
-                    ));
-                }
-            }
-            if let Some((other, _)) = targets.iter().find(|(o, _)| o.same_file(&t)) {
-                return Err(refused(
-                    path,
-                    format!(
-                        "names the same file as the output {}; give each output its own file",
-                        other.path.display()
-                    ),
-                ));
-            }
-            let format = match format {
-                Some(f) => f,
-                None => Format::from_extension(path)?,
-            };
-            targets.push((t, format));
-        }
-        let mut items = Vec::with_capacity(targets.len());
-        for (t, format) in targets {
-            let temp = Temp::create(&t)?;
-            items.push((t, format, temp));
-        }
-        Ok(Outputs { items })
+        let paths: Vec<&Path> = outputs.iter().map(|&(p, _)| p).collect();
+        let checked = crate::outputs::check(&paths, inputs)?;
+        let formats = outputs
+            .iter()
+            .map(|&(path, format)| match format {
+                Some(f) => Ok(f),
+                None => Format::from_extension(path),
+            })
+            .collect::<Result<Vec<_>, _>>()?;
+        Ok(Outputs {
+            set: checked.open()?,
+            formats,
+        })
     }
 
     /// Writes `img` to every output, each in its format.
@@ -449,69 +207,30 @@ impl Outputs {
         })
     }
 
-    fn commit_with<F>(mut self, mut fill: F) -> Result<(), ImageError>
+    fn commit_with<F>(self, mut fill: F) -> Result<(), ImageError>
     where
         F: FnMut(Format, &mut dyn Write) -> Result<(), EncodeError>,
     {
-        for (target, format, temp) in &mut self.items {
-            let path = target.path.as_path();
-            let file = temp.file();
-            let mut w = BufWriter::new(&mut *file);
-            match fill(*format, &mut w) {
-                Ok(()) => {}
-                Err(EncodeError::Io(e)) => return Err(io_err(path)(e)),
-                Err(EncodeError::Png(cause)) => {
-                    return Err(ImageError::Png {
-                        path: path.to_path_buf(),
-                        cause,
-                    })
-                }
-            }
-            w.flush().map_err(io_err(path))?;
-            drop(w);
-            // Durable before it becomes visible: a crash after the rename must not expose
-            // a file whose data never reached the disk.
-            file.sync_all().map_err(io_err(path))?;
-        }
-        let mut live = live();
-        // Every temporary still in place before the first rename, so that (short of a
-        // crash or a race with another process) either all outputs change or none do.
-        for (target, _, temp) in &mut self.items {
-            let file = temp.file.as_ref().expect("live temporary");
-            let open = file.as_file().metadata().map_err(io_err(&target.path))?;
-            let named = std::fs::symlink_metadata(file.path()).ok();
-            let intact = live.iter().any(|p| p == file.path())
-                && named.is_some_and(|m| file_id(&m) == file_id(&open));
-            if !intact {
-                return Err(refused(
-                    &target.path,
-                    "its temporary file disappeared before the outputs were renamed; no \
-                     output was changed",
-                ));
-            }
-        }
-        for (target, _, temp) in &mut self.items {
-            let file = temp.file.take().expect("live temporary");
-            let tmp_path = file.path().to_path_buf();
-            let result = file.persist(&target.file);
-            live.retain(|p| p != &tmp_path);
-            result.map_err(|e| io_err(&target.path)(e.error))?;
-        }
-        Ok(())
+        let formats = self.formats;
+        self.set
+            .commit_with(|i, path, w| match fill(formats[i], w) {
+                Ok(()) => Ok(()),
+                Err(EncodeError::Io(e)) => Err(io_err(path)(e)),
+                Err(EncodeError::Png(cause)) => Err(ImageError::Png {
+                    path: path.to_path_buf(),
+                    cause,
+                }),
+            })
     }
 }
 
-/// Writes `path` atomically: `fill` writes the whole content to a temporary file beside
-/// it, which replaces `path` only when `fill` and the flush succeeded. On any error the
-/// temporary file is removed and `path` is as it was. `path` is checked as
-/// [`Outputs::prepare`] checks it.
+/// Writes `path` atomically through the output guard, for an output that no input of the
+/// command could be: see [`crate::outputs::write_file`], which names the inputs.
 pub fn write_atomic<F>(path: &Path, fill: F) -> Result<(), ImageError>
 where
     F: FnOnce(&mut dyn Write) -> io::Result<()>,
 {
-    let mut fill = Some(fill);
-    Outputs::prepare(&[(path, Some(Format::Pfm))], &[])?
-        .commit_with(|_, w| (fill.take().expect("one output"))(w).map_err(EncodeError::Io))
+    crate::outputs::write_file(path, &[], fill)
 }
 
 /// The 8-bit value SPEC "Output" stores: round(clamp(c, 0, 1) * 255), no gamma (NaN -> 0);

@@ -4,8 +4,9 @@
 //! - [`reference`]: the recursive f64 oracle (Algorithm 1) and the naive loop (Algorithm 2).
 //! - [`layered`]: Algorithm 3, the host loop and layer stack, written once over [`backend`].
 //! - [`backend`]: where the stages run: CPU (rayon), CUDA (cudarc), wgpu.
-//! - [`metrics`], [`image_io`]: image comparison and files; [`conditioning`]: the f64
-//!   reference's own sensitivity, the yardstick for chaotic scenes.
+//! - [`metrics`], [`image_io`], [`outputs`]: image comparison, files, and the guard every
+//!   write goes through; [`conditioning`]: the f64 reference's own sensitivity, the
+//!   yardstick for chaotic scenes.
 
 pub mod backend;
 pub mod bench;
@@ -15,7 +16,9 @@ pub mod image_io;
 pub mod layered;
 pub mod metrics;
 pub mod occluders;
+pub mod outputs;
 pub mod plan;
 pub mod reference;
 pub mod scene;
 pub mod stress;
+pub mod words;

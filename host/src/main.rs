@@ -47,31 +47,6 @@ enum Command {
     Devices(cli::devices::DevicesArgs),
 }
 
-/// On SIGINT or SIGTERM, the temporary output files go before the process does (exit
-/// status 128 + the signal, as a shell reports a process the signal ended); the outputs
-/// that were there before are untouched, since only a complete set is ever renamed.
-fn clean_up_on_signals() {
-    #[cfg(unix)]
-    {
-        use signal_hook::consts::{SIGINT, SIGTERM};
-        match signal_hook::iterator::Signals::new([SIGINT, SIGTERM]) {
-            Ok(mut signals) => {
-                std::thread::spawn(move || {
-                    if let Some(signal) = signals.forever().next() {
-                        strata::image_io::remove_temporaries();
-                        // The progress bar may have left the cursor mid-line.
-                        if std::io::IsTerminal::is_terminal(&std::io::stderr()) {
-                            eprintln!();
-                        }
-                        std::process::exit(128 + signal);
-                    }
-                });
-            }
-            Err(e) => eprintln!("strata: warning: no SIGINT/SIGTERM handler ({e})"),
-        }
-    }
-}
-
 /// Mesa's Vulkan drivers (lavapipe among them) look for a Wayland display through
 /// libwayland on every adapter opened, and libwayland prints "error: XDG_RUNTIME_DIR is
 /// invalid or not set in the environment." (twice per adapter) when the variable is unset
@@ -101,14 +76,9 @@ fn private_runtime_dir() {
 }
 
 fn main() -> ExitCode {
-    // A closed pipe (`strata devices | grep -q ...`) should end strata quietly, as it does
-    // any Unix tool; Rust ignores SIGPIPE, so println! would panic instead.
-    #[cfg(unix)]
-    // SAFETY: restores the default action of one signal, before any other thread starts.
-    unsafe {
-        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
-    }
-    clean_up_on_signals();
+    // A closed pipe (`strata devices | grep -q ...`) ends strata quietly, as it does any
+    // Unix tool, and removes its temporary files: the handler of every terminating signal.
+    cli::signals::clean_up_on_signals();
     #[cfg(unix)]
     private_runtime_dir();
     let args = Args::parse();

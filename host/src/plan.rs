@@ -181,16 +181,23 @@ impl Plan {
         let c = &self.cut;
         if c.layers < c.max_layers && c.bound == 0.0 {
             format!(
-                "{} of {} layers traced (exact: the deeper layers weigh 0)",
-                c.layers, c.max_layers
+                "{} of {} traced (exact: the deeper layers weigh 0)",
+                c.layers,
+                crate::words::plural(c.max_layers as usize, "layer")
             )
         } else if c.layers < c.max_layers {
             format!(
-                "{} of {} layers traced (tolerance {:.3e}: deeper layers change a channel by at most {:.3e})",
-                c.layers, c.max_layers, self.tolerance, c.bound
+                "{} of {} traced (tolerance {:.3e}: deeper layers change a channel by at most {:.3e})",
+                c.layers,
+                crate::words::plural(c.max_layers as usize, "layer"),
+                self.tolerance,
+                c.bound
             )
         } else {
-            format!("all {} layers traced (exact)", c.max_layers)
+            match c.max_layers {
+                1 => "the 1 layer traced (exact)".to_string(),
+                n => format!("all {n} layers traced (exact)"),
+            }
         }
     }
 }

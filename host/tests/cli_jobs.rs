@@ -196,7 +196,8 @@ fn a_tile_of_another_scene_or_settings_is_refused() {
         &[tiles[0].clone(), tiles[1].clone(), other[2].clone()],
         &out,
     );
-    assert_fails(&o, "has settings", &out);
+    assert_fails(&o, "was rendered with bounces 2", &out);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("Settings {"));
 
     // Another split of the same render.
     let split_dir = dir.path().join("split");
@@ -276,5 +277,5 @@ fn tiles_cut_differently_are_refused() {
     ok(&assemble(&cut, &out));
     std::fs::remove_file(&out).unwrap();
     let o = assemble(&[cut[0].clone(), exact[1].clone()], &out);
-    assert_fails(&o, "has settings", &out);
+    assert_fails(&o, "was rendered with layers", &out);
 }

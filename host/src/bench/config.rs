@@ -81,6 +81,19 @@ fn compact_off() -> String {
     Compact::Off.name().into()
 }
 
+/// `v` to four significant figures in exponent form, trailing zeros dropped
+/// (1.961e-3, 1e-3): short enough for a row name, precise enough to tell options apart.
+pub fn short_figure(v: f64) -> String {
+    let full = format!("{v:.3e}");
+    match full.split_once('e') {
+        Some((mantissa, exp)) if mantissa.contains('.') => {
+            let mantissa = mantissa.trim_end_matches('0').trim_end_matches('.');
+            format!("{mantissa}e{exp}")
+        }
+        _ => full,
+    }
+}
+
 impl Config {
     pub fn recursive(bounces: u32) -> Config {
         Config {
@@ -260,7 +273,7 @@ impl Config {
         if self.output != "f32" {
             parts.push(&self.output);
         }
-        let tol = self.tolerance.map(|t| format!("tol{t:e}"));
+        let tol = self.tolerance.map(|t| format!("tol{}", short_figure(t)));
         parts.extend(tol.as_deref());
         if !self.specialise {
             parts.push("general");
@@ -397,7 +410,7 @@ mod tests {
             Config::layered(BackendKind::Cuda, Layout::Naive, 3)
                 .with_tolerance(0.5 / 255.0)
                 .name(),
-            "cuda/naive/split/f32/tol1.96078431372549e-3/b3"
+            "cuda/naive/split/f32/tol1.961e-3/b3"
         );
         assert_eq!(
             Config::layered(BackendKind::Cpu, Layout::Naive, 3)

@@ -144,10 +144,11 @@ pub fn merge_repeats(rows: Vec<Row>) -> (Vec<Row>, usize) {
     (kept, left_out)
 }
 
-/// Writes `rows` to `path` as a JSON array, atomically (temp file + rename).
-pub fn write(path: &Path, rows: &[Row]) -> anyhow::Result<()> {
+/// Writes `rows` to `path` as a JSON array, atomically (temp file + rename), through the
+/// output guard: `path` is none of `inputs`.
+pub fn write(path: &Path, rows: &[Row], inputs: &[&Path]) -> anyhow::Result<()> {
     let text = serde_json::to_string_pretty(rows)?;
-    crate::image_io::write_atomic(path, |w| {
+    crate::outputs::write_file(path, inputs, |w| {
         w.write_all(text.as_bytes())?;
         w.write_all(b"\n")
     })

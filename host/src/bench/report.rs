@@ -2,7 +2,7 @@
 //! scene (every configuration, its times, speedup and error in one row), the Pareto front
 //! of error against time, and the sweeps.
 
-use std::collections::BTreeSet;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write;
 
 use strata_kernels::registry::Stage;
@@ -49,25 +49,35 @@ fn ms(s: Option<Summary>) -> [String; 4] {
     }
 }
 
-/// The distinct machines of `rows`, one line each.
+/// The distinct machines of `rows`, one line each: a host (its CPU) with every card its
+/// rows ran on, so a host whose CPU and GPU rows both appear is listed once.
 fn machines(rows: &[Row]) -> Vec<String> {
-    let set: BTreeSet<String> = rows
-        .iter()
-        .map(|r| {
-            let m = &r.machine;
-            format!(
-                "{}{}; CPU: {} ({} cores)",
-                m.card.as_deref().unwrap_or("no GPU"),
-                m.driver
-                    .as_deref()
-                    .map(|d| format!(", driver {d}"))
-                    .unwrap_or_default(),
-                m.cpu.as_deref().unwrap_or("unknown"),
-                m.cores
-            )
+    let mut hosts: BTreeMap<(String, usize), BTreeSet<String>> = BTreeMap::new();
+    for r in rows {
+        let m = &r.machine;
+        let cards = hosts
+            .entry((m.cpu.clone().unwrap_or_else(|| "unknown".into()), m.cores))
+            .or_default();
+        if let Some(card) = &m.card {
+            let driver = m
+                .driver
+                .as_deref()
+                .map(|d| format!(", driver {d}"))
+                .unwrap_or_default();
+            cards.insert(format!("{card}{driver}"));
+        }
+    }
+    hosts
+        .into_iter()
+        .map(|((cpu, cores), cards)| {
+            let cards = if cards.is_empty() {
+                "no GPU".to_string()
+            } else {
+                cards.into_iter().collect::<Vec<_>>().join("; ")
+            };
+            format!("{cards}; CPU: {cpu} ({cores} cores)")
         })
-        .collect();
-    set.into_iter().collect()
+        .collect()
 }
 
 fn scenes(rows: &[Row]) -> Vec<String> {
@@ -532,8 +542,11 @@ pub fn markdown(rows: &[Row], plots: Option<&str>, machine_note: Option<&str>) -
             let i = &main[0].scene_info;
             let _ = writeln!(
                 out,
-                "## {scene}: {}x{}, {} spheres, {} lights\n",
-                i.width, i.height, i.spheres, i.lights
+                "## {scene}: {}x{}, {}, {}\n",
+                i.width,
+                i.height,
+                crate::words::plural(i.spheres, "sphere"),
+                crate::words::plural(i.lights, "light")
             );
             out.push_str(&table(&main));
             out.push('\n');

@@ -285,7 +285,11 @@ pub fn run_job(
                 device: None,
             };
             r.note = (n < plan.renders)
-                .then(|| format!("{n} renders (the other rows: {})", plan.renders));
+                .then(|| format!(
+                    "{} (the other rows: {})",
+                    crate::words::plural(n as usize, "render"),
+                    plan.renders
+                ));
             if let Some((against, what)) = &job.against {
                 r.error = Some(ErrorStats::new(reference.as_ref().unwrap(), against)?);
                 r.error_against = Some(what.clone());
@@ -310,7 +314,10 @@ pub fn run_job(
         None => reference.as_ref().map(|im| {
             (
                 im,
-                format!("recursive f64 reference, {} bounces", job.bounces),
+                format!(
+                    "recursive f64 reference, {}",
+                    crate::words::plural(job.bounces as usize, "bounce")
+                ),
             )
         }),
     };

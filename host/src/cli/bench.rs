@@ -551,7 +551,10 @@ fn peer_row(
     let txt = dir.path().join("scene.txt");
     let text = peer_scene::text(&GpuScene::new(scene, bounces));
     strata::image_io::write_atomic(&txt, |w| w.write_all(text.as_bytes()))?;
-    let against = format!("recursive f64 reference, {bounces} bounces");
+    let against = format!(
+        "recursive f64 reference, {}",
+        super::plural(bounces as usize, "bounce")
+    );
     if let Some(reference) = reference {
         let check = peer::run(p, &txt, dir.path(), 1, 0)?;
         let e = ErrorStats::new(&check.image, reference).context("the peer's image")?;
@@ -603,6 +606,16 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
             "--sweep-values {v}: the sphereflake's sizes are 1 ..= {max}"
         );
     }
+    // Every output checked before any work, so a bad path fails at once and no input
+    // (a scene, the floor file) can be written over.
+    let mut inputs: Vec<&Path> = a.scene.iter().map(PathBuf::as_path).collect();
+    inputs.extend(a.floor.as_deref());
+    if let Some(path) = &a.json {
+        strata::outputs::check(&[path.as_path()], &inputs)?;
+    }
+    if let Some(dir) = &a.report {
+        super::report::check_report(dir, "benchmarks.md", &inputs)?;
+    }
     // Load every scene before any work, so a bad file fails at once.
     let mut loaded = Vec::new();
     for path in &a.scene {
@@ -645,9 +658,9 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     for (name, scene, bounces, sweep, against_converged) in &jobs {
         let header = match sweep {
             None => format!(
-                "# {name}: {}; {} renders after {} warm-up (reference: {})",
+                "# {name}: {}; {} after {} warm-up (reference: {})",
                 scene_summary(scene, *bounces),
-                a.renders,
+                super::plural(a.renders as usize, "render"),
                 a.warmup,
                 a.reference_renders
             ),
@@ -753,15 +766,15 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
         "(milliseconds; dev = the backend's own device timing, where it has one; x = speedup over the\n recursive reference's median wall time; errors against the f64 reference unless a sweep says otherwise)"
     );
     if let Some(path) = &a.json {
-        record::write(path, &all_rows)?;
+        record::write(path, &all_rows, &inputs)?;
         eprintln!(
-            "strata bench: {} rows -> {}",
-            all_rows.len(),
+            "strata bench: {} -> {}",
+            super::plural(all_rows.len(), "row"),
             path.display()
         );
     }
     if let Some(dir) = &a.report {
-        super::report::write_report(&all_rows, dir, "benchmarks.md", "plots", None)
+        super::report::write_report(&all_rows, dir, "benchmarks.md", "plots", None, &inputs)
             .context("writing the report")?;
     }
     Ok(())

@@ -19,9 +19,11 @@ pub struct ExportArgs {
 }
 
 pub fn run(a: ExportArgs) -> anyhow::Result<()> {
+    let inputs = [a.scene.as_path()];
+    strata::outputs::check(&[&a.output], &inputs)?;
     let (scene, bounces) = super::render::load_scene(&a.scene, a.bounces)?;
     let text = peer_scene::text(&GpuScene::new(&scene, bounces));
-    strata::image_io::write_atomic(&a.output, |w| w.write_all(text.as_bytes()))
+    strata::outputs::write_file(&a.output, &inputs, |w| w.write_all(text.as_bytes()))
         .with_context(|| format!("writing {}", a.output.display()))?;
     Ok(())
 }

@@ -140,6 +140,19 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
         .map(|f| path.camera_at(f, &file).map(|c| (f, c)))
         .collect::<Result<Vec<_>, _>>()?;
 
+    // Every frame's outputs checked before the first render: none may be the scene, none
+    // unwritable, no two frames one file (a frame that fails must not follow others
+    // already written).
+    let all_outputs: Vec<std::path::PathBuf> = cameras
+        .iter()
+        .flat_map(|&(frame, _)| {
+            std::iter::once(output.path(frame))
+                .chain(float_out.as_ref().map(|p| p.path(frame)))
+        })
+        .collect();
+    let all: Vec<&std::path::Path> = all_outputs.iter().map(|p| p.as_path()).collect();
+    strata::outputs::check(&all, &[a.scene.as_path()])?;
+
     // Renders, writes and logs every frame, each rendered by `render`.
     let frame_loop = |render: &mut dyn FnMut(&GpuScene) -> anyhow::Result<Rendered>| {
         for &(frame, camera) in &cameras {
@@ -226,12 +239,12 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
         }
     };
     eprintln!(
-        "{file}: frames {}..{} ({}x{}, {} bounces) on {on}: {:.1} ms",
+        "{file}: frames {}..{} ({}x{}, {}) on {on}: {:.1} ms",
         frames.first,
         frames.last,
         scene.width,
         scene.height,
-        bounces,
+        super::plural(bounces as usize, "bounce"),
         start.elapsed().as_secs_f64() * 1e3
     );
     Ok(())

@@ -10,6 +10,7 @@ use anyhow::{bail, Context};
 use serde::{Deserialize, Serialize};
 use strata::backend::AnyBackend;
 use strata::image_io::{self, Format, Image, Outputs};
+use strata::outputs::OutputSet;
 
 use super::render::{load_scene, RenderArgs};
 
@@ -97,6 +98,28 @@ pub struct Settings {
     pub layers: u32,
 }
 
+/// The settings in which `a` and `b` differ, as "precision f64, bounces 4" for each.
+fn settings_difference(a: &Settings, b: &Settings) -> (String, String) {
+    let fields = |s: &Settings| match serde_json::to_value(s) {
+        Ok(serde_json::Value::Object(map)) => map,
+        _ => serde_json::Map::new(),
+    };
+    let (a, b) = (fields(a), fields(b));
+    let show = |v: Option<&serde_json::Value>| match v {
+        Some(serde_json::Value::String(s)) => s.clone(),
+        Some(v) => v.to_string(),
+        None => "-".into(),
+    };
+    let (mut this, mut that) = (Vec::new(), Vec::new());
+    for (key, value) in &a {
+        if b.get(key) != Some(value) {
+            this.push(format!("{key} {}", show(Some(value))));
+            that.push(format!("{key} {}", show(b.get(key))));
+        }
+    }
+    (this.join(", "), that.join(", "))
+}
+
 fn stack() -> String {
     "stack".into()
 }
@@ -155,16 +178,18 @@ pub fn render_tile_of_frame(
     };
     if tile.count > scene.height {
         bail!(
-            "--tile {}/{}: {} tiles of an image {} rows high; at most {} (a tile is at least one row)",
+            "--tile {}/{}: {} tiles of an image {} high; at most {} (a tile is at least one row)",
             tile.index,
             tile.count,
             tile.count,
-            scene.height,
+            super::plural(scene.height as usize, "row"),
             scene.height
         );
     }
     let sidecar = sidecar_path(output);
-    let pending = Outputs::prepare(&[(output, None)], &[a.scene.as_path()])?;
+    // The tile and its sidecar are one transaction: both checked now (neither may be the
+    // scene), both written to temporaries, and renamed only once both are complete.
+    let pending = OutputSet::prepare(&[output, sidecar.as_path()], &[a.scene.as_path()])?;
 
     let layout = a.layout.unwrap_or_default();
     let (mut b, chose) = AnyBackend::open_for(a.backend, layout, scene.spheres.len())?;
@@ -245,11 +270,11 @@ pub fn render_tile_of_frame(
         data_bytes: data.len() as u64,
         data_crc32: crc32fast::hash(&data),
     };
-    // The tile first, then its sidecar: a sidecar never describes data not yet written, and
-    // a stale one no longer matches the checksum of the new data.
-    pending.commit(&image)?;
     let json = serde_json::to_vec_pretty(&record)?;
-    image_io::write_atomic(&sidecar, |w| w.write_all(&json))?;
+    let parts = [data.as_slice(), json.as_slice()];
+    pending.commit_with(|i, path, w| {
+        w.write_all(parts[i]).map_err(strata::outputs::io_err(path))
+    })?;
     eprintln!(
         "{}: tile {}/{} (rows {}..{} of {}x{}) on {}: {:.1} ms -> {}, {}",
         a.scene.display(),
@@ -394,17 +419,14 @@ pub fn assemble(a: AssembleArgs) -> anyhow::Result<()> {
                 return Err(differs("is of", show(record.frame), show(f.frame)));
             }
             if record.settings != f.settings {
-                return Err(differs(
-                    "has settings",
-                    format!("{:?}", record.settings),
-                    format!("{:?}", f.settings),
-                ));
+                let (this, that) = settings_difference(&record.settings, &f.settings);
+                return Err(differs("was rendered with", this, that));
             }
             if record.tiles != f.tiles {
                 return Err(differs(
                     "is one of",
-                    format!("{} tiles", record.tiles),
-                    format!("{}", f.tiles),
+                    super::plural(record.tiles as usize, "tile"),
+                    super::plural(f.tiles as usize, "tile"),
                 ));
             }
             if (record.width, record.height) != (f.width, f.height) {
@@ -455,8 +477,11 @@ pub fn assemble(a: AssembleArgs) -> anyhow::Result<()> {
         written += &format!(", {}", pfm.display());
     }
     eprintln!(
-        "{}: {} tiles, {}x{} -> {written}",
-        f.scene, f.tiles, f.width, f.height
+        "{}: {}, {}x{} -> {written}",
+        f.scene,
+        super::plural(f.tiles as usize, "tile"),
+        f.width,
+        f.height
     );
     Ok(())
 }

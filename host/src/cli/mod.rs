@@ -12,16 +12,10 @@ pub mod progress;
 pub mod render;
 pub mod report;
 pub mod scene;
+pub mod signals;
 pub mod stress;
 
-/// "1 sphere", "2 spheres".
-pub fn plural(n: usize, noun: &str) -> String {
-    if n == 1 {
-        format!("{n} {noun}")
-    } else {
-        format!("{n} {noun}s")
-    }
-}
+pub use strata::words::plural;
 
 /// clap value parser: a fraction in [0, 1].
 pub fn fraction(s: &str) -> Result<f64, String> {

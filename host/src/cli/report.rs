@@ -26,15 +26,35 @@ pub struct ReportArgs {
     pub machine_note: Option<String>,
 }
 
+/// Checks, before the work, that the report can go into `dir`: a directory or a name
+/// still free, and its page `dir/name` none of `inputs`.
+pub fn check_report(dir: &Path, name: &str, inputs: &[&Path]) -> anyhow::Result<()> {
+    match std::fs::metadata(dir) {
+        Ok(m) if !m.is_dir() => {
+            anyhow::bail!(
+                "{}: is not a directory; the report is a folder (its page and plots)",
+                dir.display()
+            )
+        }
+        Ok(_) => {
+            strata::outputs::check(&[dir.join(name).as_path()], inputs)?;
+        }
+        Err(_) => {}
+    }
+    Ok(())
+}
+
 /// Writes `dir/name` and the plots under `dir/plots`; without a font the plots are left
-/// out and the page says so.
+/// out and the page says so. The page is none of `inputs`.
 pub fn write_report(
     rows: &[Row],
     dir: &Path,
     name: &str,
     plots: &str,
     machine_note: Option<&str>,
+    inputs: &[&Path],
 ) -> anyhow::Result<()> {
+    check_report(dir, name, inputs)?;
     std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
     let plot_dir = dir.join(plots);
     let font = plot::init_font();
@@ -79,18 +99,21 @@ pub fn write_report(
         eprintln!("strata report: no plots: {why}");
     }
     let path = dir.join(name);
-    strata::image_io::write_atomic(&path, |w| w.write_all(page.as_bytes()))
+    strata::outputs::write_file(&path, inputs, |w| w.write_all(page.as_bytes()))
         .with_context(|| format!("writing {}", path.display()))?;
     eprintln!(
-        "strata report: {} rows -> {} ({drawn} plot files in {})",
-        rows.len(),
+        "strata report: {} -> {} ({} in {})",
+        super::plural(rows.len(), "row"),
         path.display(),
+        super::plural(drawn, "plot file"),
         plot_dir.display()
     );
     Ok(())
 }
 
 pub fn run(a: ReportArgs) -> anyhow::Result<()> {
+    let inputs: Vec<&Path> = a.json.iter().map(PathBuf::as_path).collect();
+    check_report(&a.output, &a.name, &inputs)?;
     let mut rows = Vec::new();
     for path in &a.json {
         rows.extend(record::read(path)?);
@@ -98,7 +121,11 @@ pub fn run(a: ReportArgs) -> anyhow::Result<()> {
     let (rows, repeats) = record::merge_repeats(rows);
     if repeats > 0 {
         eprintln!(
-            "strata report: {repeats} rows repeat a configuration measured in another step: the one of the most renders is kept"
+            "strata report: {} a configuration measured in another step: the one of the most renders is kept",
+            match repeats {
+                1 => "1 row repeats".to_string(),
+                n => format!("{n} rows repeat"),
+            }
         );
     }
     anyhow::ensure!(
@@ -116,5 +143,6 @@ pub fn run(a: ReportArgs) -> anyhow::Result<()> {
         &a.name,
         &a.plots,
         a.machine_note.as_deref(),
+        &inputs,
     )
 }

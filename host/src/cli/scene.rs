@@ -27,6 +27,7 @@ pub enum SceneKind {
         /// Stand in SPD's floor polygon by a large sphere (left out by default).
         #[arg(long)]
         floor: bool,
+        /// The scene file to write (TOML: its name must end in .toml).
         #[arg(short, long)]
         output: PathBuf,
     },
@@ -35,14 +36,30 @@ pub enum SceneKind {
         /// Number of spheres, 1 ..= 10,000,000.
         #[arg(long, value_parser = clap::value_parser!(u64).range(1..=MAX_RANDOM_SPHERES as u64))]
         spheres: u64,
+        /// Seed of the random positions, radii and colours (one seed, one scene).
         #[arg(long, default_value_t = 1)]
         seed: u64,
+        /// The scene file to write (TOML: its name must end in .toml).
         #[arg(short, long)]
         output: PathBuf,
     },
 }
 
 pub fn run(a: SceneArgs) -> anyhow::Result<()> {
+    let out = match &a.kind {
+        SceneKind::Balls { output, .. } | SceneKind::Random { output, .. } => output,
+    };
+    // Checked before the scene is generated, which takes a while for big ones.
+    if !out
+        .extension()
+        .is_some_and(|x| x.eq_ignore_ascii_case("toml"))
+    {
+        anyhow::bail!(
+            "-o {}: a scene is written as TOML; name a .toml file",
+            out.display()
+        );
+    }
+    strata::outputs::check(&[out.as_path()], &[])?;
     let (scene, header, output): (Scene, String, PathBuf) = match a.kind {
         SceneKind::Balls {
             size,
@@ -67,10 +84,10 @@ pub fn run(a: SceneArgs) -> anyhow::Result<()> {
     write_atomic(&output, |w: &mut dyn Write| w.write_all(text.as_bytes()))
         .with_context(|| format!("writing {}", output.display()))?;
     eprintln!(
-        "{}: {} spheres, {} lights ({:.1} MB)",
+        "{}: {}, {} ({:.1} MB)",
         output.display(),
-        scene.spheres.len(),
-        scene.lights.len(),
+        super::plural(scene.spheres.len(), "sphere"),
+        super::plural(scene.lights.len(), "light"),
         text.len() as f64 / 1e6
     );
     Ok(())

@@ -27,9 +27,9 @@ impl StressBackend {
 
 #[derive(clap::Args)]
 pub struct StressArgs {
-    /// The suite's directory (every *.toml in it).
-    #[arg(default_value = "scenes/stress")]
-    pub dir: PathBuf,
+    /// A directory of suite scenes (every *.toml in it); without one, the suite built
+    /// into strata (the scenes of scenes/stress/).
+    pub dir: Option<PathBuf>,
     /// Backends to run (comma-separated; default every one available: the CPU, wgpu on
     /// any adapter, CUDA). A backend named here that cannot be opened is an error.
     #[arg(long, value_enum, value_delimiter = ',')]
@@ -84,7 +84,17 @@ pub fn run(a: StressArgs) -> anyhow::Result<()> {
     if let Some(dir) = &a.generate {
         return generate(dir);
     }
-    let files: Vec<_> = run::load_dir(&a.dir)?
+    let all = match &a.dir {
+        Some(dir) => run::load_dir(dir)?,
+        None => run::builtin()?,
+    };
+    // The JSON's path is checked before the suite runs: no input may be it.
+    let input_paths: Vec<PathBuf> = all.iter().map(|f| f.path.clone()).collect();
+    let inputs: Vec<&std::path::Path> = input_paths.iter().map(PathBuf::as_path).collect();
+    if let Some(path) = &a.json {
+        strata::outputs::check(&[path.as_path()], &inputs)?;
+    }
+    let files: Vec<_> = all
         .into_iter()
         .filter(|f| a.only.as_ref().is_none_or(|o| f.name.contains(o.as_str())))
         .collect();
@@ -164,12 +174,12 @@ pub fn run(a: StressArgs) -> anyhow::Result<()> {
     }
     if let Some(path) = &a.json {
         let text = serde_json::to_string_pretty(&rows)?;
-        image_io::write_atomic(path, |w| w.write_all(text.as_bytes()))?;
+        strata::outputs::write_file(path, &inputs, |w| w.write_all(text.as_bytes()))?;
     }
     let count = |s: Status| rows.iter().filter(|r| r.status == s).count();
     eprintln!(
-        "{} rows: {} pass, {} limit, {} n/a, {} FAIL",
-        rows.len(),
+        "{}: {} pass, {} limit, {} n/a, {} FAIL",
+        super::plural(rows.len(), "row"),
         count(Status::Pass),
         count(Status::Limit),
         count(Status::NotApplicable),

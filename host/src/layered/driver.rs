@@ -191,17 +191,18 @@ pub fn resolve<B: Backend>(backend: &B, scene: &GpuScene, launch: Launch) -> Res
             match backend.max_tile_pixels(scene, shape.planned_layers(counted)) {
                 Ok(tile) if tile >= total => (
                     Accumulate::Stack,
-                    Some(format!("the stack of {layers} layers fits")),
+                    Some(format!("the stack of {} fits", crate::words::plural(layers as usize, "layer"))),
                 ),
                 Ok(tile) => (
                     Accumulate::Forward,
                     Some(format!(
-                        "the stack of {layers} layers would split the image into tiles of {tile} pixels"
+                        "the stack of {} would split the image into tiles of {tile} pixels",
+                        crate::words::plural(layers as usize, "layer")
                     )),
                 ),
                 Err(_) => (
                     Accumulate::Forward,
-                    Some(format!("the stack of {layers} layers does not fit at all")),
+                    Some(format!("the stack of {} does not fit at all", crate::words::plural(layers as usize, "layer"))),
                 ),
             }
         }

@@ -38,12 +38,30 @@ pub fn load_dir(dir: &Path) -> anyhow::Result<Vec<SceneFile>> {
 pub fn load_file(path: &Path) -> anyhow::Result<SceneFile> {
     let text =
         std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    load_text(path, &text)
+}
+
+/// The suite built into the binary: the scenes of [`super::suite::cases`], the same text
+/// as scenes/stress/ (a test keeps the two equal), so `strata stress` runs from any
+/// directory. Each one's path is `stress:NAME.toml`, which no file has.
+pub fn builtin() -> anyhow::Result<Vec<SceneFile>> {
+    super::suite::cases()
+        .iter()
+        .map(|case| {
+            let path = PathBuf::from(format!("stress:{}.toml", case.name));
+            load_text(&path, &super::suite::file_text(case))
+        })
+        .collect()
+}
+
+/// A suite scene of `text`, named by `path`'s stem.
+pub fn load_text(path: &Path, text: &str) -> anyhow::Result<SceneFile> {
     let (criteria, limits) =
-        criteria::parse_header(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+        criteria::parse_header(text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     if criteria.is_empty() {
         anyhow::bail!("{}: declares no `# criterion:` line", path.display());
     }
-    let scene = scene::parse(&text, &path.display().to_string())?;
+    let scene = scene::parse(text, &path.display().to_string())?;
     let name = path
         .file_stem()
         .map(|s| s.to_string_lossy().into_owned())
