@@ -1,6 +1,7 @@
 //! A render ended by any terminating signal that can be caught removes its temporary
 //! files and output locks, writes no output, says it was interrupted and exits with
-//! 128 + the signal's number, as a shell reports a process the signal ended.
+//! 128 + the signal's number, as a shell reports a process the signal ended. A second
+//! render into the outputs of a running one is refused.
 #![cfg(unix)]
 
 use std::path::Path;
@@ -31,11 +32,9 @@ fn ours(dir: &Path) -> Vec<String> {
         .collect()
 }
 
-fn interrupt(signal: &str, number: i32) {
-    let dir = tempfile::tempdir().unwrap();
-    let scene = slow_scene(dir.path());
-    let png = dir.path().join("out.png");
-    let pfm = dir.path().join("out.pfm");
+/// Starts the slow render into `png` and `pfm`; returns once its temporaries exist.
+fn start_slow(dir: &Path, png: &Path, pfm: &Path) -> std::process::Child {
+    let scene = slow_scene(dir);
     let mut child = Command::new(env!("CARGO_BIN_EXE_strata"))
         .args([
             "render",
@@ -43,9 +42,9 @@ fn interrupt(signal: &str, number: i32) {
             "--algorithm",
             "recursive",
             "-o",
-            p(&png),
+            p(png),
             "--float-out",
-            p(&pfm),
+            p(pfm),
         ])
         .env("XDG_RUNTIME_DIR", std::env::temp_dir())
         .stdout(Stdio::null())
@@ -54,7 +53,7 @@ fn interrupt(signal: &str, number: i32) {
         .unwrap();
     // Both temporaries exist once the render has begun.
     let start = Instant::now();
-    while ours(dir.path())
+    while ours(dir)
         .iter()
         .filter(|n| n.ends_with(".tmp"))
         .count()
@@ -67,6 +66,14 @@ fn interrupt(signal: &str, number: i32) {
         assert!(child.try_wait().unwrap().is_none(), "strata ended early");
         std::thread::sleep(Duration::from_millis(20));
     }
+    child
+}
+
+fn interrupt(signal: &str, number: i32) {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("out.png");
+    let pfm = dir.path().join("out.pfm");
+    let child = start_slow(dir.path(), &png, &pfm);
     let kill = Command::new("kill")
         .args(["-s", signal, &child.id().to_string()])
         .status()
@@ -98,4 +105,38 @@ fn every_terminating_signal_cleans_up() {
     ] {
         interrupt(name, number);
     }
+}
+
+#[test]
+fn a_second_render_into_the_same_outputs_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("out.png");
+    let pfm = dir.path().join("out.pfm");
+    let first = start_slow(dir.path(), &png, &pfm);
+    // Another scene, the same float output.
+    let other_png = dir.path().join("other.png");
+    let second = common::cli::strata(&[
+        "render",
+        "scenes/single.toml",
+        "--backend",
+        "cpu",
+        "-o",
+        p(&other_png),
+        "--float-out",
+        p(&pfm),
+    ]);
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert_eq!(second.status.code(), Some(1), "{err}");
+    assert!(
+        err.contains("out.pfm: another strata process is writing this output"),
+        "{err}"
+    );
+    assert!(!other_png.exists(), "the refused render wrote its PNG");
+    Command::new("kill")
+        .args(["-s", "TERM", &first.id().to_string()])
+        .status()
+        .unwrap();
+    let out = first.wait_with_output().unwrap();
+    assert_eq!(out.status.code(), Some(128 + libc::SIGTERM));
+    assert!(ours(dir.path()).is_empty(), "left {:?}", ours(dir.path()));
 }
