@@ -242,8 +242,8 @@ fn outputs_are_renamed_only_when_all_are_written() {
     .unwrap();
     assert_eq!(
         only_file(dir.path()).len(),
-        3,
-        "a temporary beside a.png, a.png, sub"
+        4,
+        "a temporary and the output lock beside a.png, a.png, sub"
     );
     std::fs::remove_dir_all(&sub).unwrap();
     assert!(pending.commit(&gradient(3, 3)).is_err());
