@@ -227,9 +227,7 @@ fn resolve(path: &Path) -> Result<Target, ImageError> {
             format!("{} is not a directory", dir.display()),
         ));
     }
-    let key = std::fs::canonicalize(dir)
-        .map_err(io_err(path))?
-        .join(name);
+    let key = std::fs::canonicalize(dir).map_err(io_err(path))?.join(name);
     Ok(Target {
         path: path.to_path_buf(),
         file,
@@ -255,7 +253,8 @@ pub struct Checked {
 /// symbolic and hard links), and no two name one file.
 pub fn check(outputs: &[&Path], inputs: &[&Path]) -> Result<Checked, ImageError> {
     // Inputs that exist, as canonical path and device and inode.
-    let inputs: Vec<(&Path, Option<PathBuf>, Option<(u64, u64)>)> = inputs
+    type Known<'a> = (&'a Path, Option<PathBuf>, Option<(u64, u64)>);
+    let inputs: Vec<Known> = inputs
         .iter()
         .map(|&p| {
             let id = std::fs::metadata(p).ok().and_then(|m| file_id(&m));
@@ -327,10 +326,7 @@ fn lock_path(t: &Target) -> PathBuf {
     let lock = if name.len() + LOCK_SUFFIX.len() < 250 {
         format!(".{name}{LOCK_SUFFIX}")
     } else {
-        format!(
-            ".{:08x}{LOCK_SUFFIX}",
-            crc32fast::hash(name.as_bytes())
-        )
+        format!(".{:08x}{LOCK_SUFFIX}", crc32fast::hash(name.as_bytes()))
     };
     parent_of(&t.file).join(lock)
 }
@@ -557,9 +553,8 @@ where
     F: FnOnce(&mut dyn Write) -> io::Result<()>,
 {
     let mut fill = Some(fill);
-    OutputSet::prepare(&[path], inputs)?.commit_with(|_, path, w| {
-        (fill.take().expect("one output"))(w).map_err(io_err(path))
-    })
+    OutputSet::prepare(&[path], inputs)?
+        .commit_with(|_, path, w| (fill.take().expect("one output"))(w).map_err(io_err(path)))
 }
 
 /// Creates the output directory `dir` (and its parents) if it is missing, before the

@@ -86,14 +86,16 @@ fn report_lists_a_host_once_with_its_cards() {
     let out = dir.path().join("report");
     ok(&strata(&["report", p(&json), "-o", p(&out)]));
     let page = std::fs::read_to_string(out.join("benchmarks.md")).unwrap();
-    let machines: Vec<&str> = page
+    let list: Vec<&str> = page
         .split("Measured on:")
         .nth(1)
         .unwrap()
         .lines()
         .skip_while(|l| l.is_empty())
-        .take_while(|l| l.starts_with("- "))
+        .take_while(|l| l.starts_with("- ") || l.starts_with("  - "))
         .collect();
-    assert_eq!(machines.len(), 1, "{machines:?}");
-    assert!(machines[0].starts_with("- Test GPU; CPU: "), "{machines:?}");
+    let hosts: Vec<&&str> = list.iter().filter(|l| l.starts_with("- ")).collect();
+    assert_eq!(hosts.len(), 1, "{list:?}");
+    assert!(hosts[0].starts_with("- CPU: "), "{list:?}");
+    assert_eq!(list[1..], ["  - Test GPU"], "{list:?}");
 }

@@ -69,7 +69,11 @@ fn bench_json_refuses_its_scene_directly_and_through_links() {
         ]);
         assert_refused(&o, &[p(out), &format!("is the input {}", s.display())]);
         // Refused before any row was measured.
-        assert!(o.stdout.is_empty(), "{}", String::from_utf8_lossy(&o.stdout));
+        assert!(
+            o.stdout.is_empty(),
+            "{}",
+            String::from_utf8_lossy(&o.stdout)
+        );
         assert_eq!(std::fs::read(&s).unwrap(), bytes);
     }
     assert!(leftovers(dir.path()).is_empty());
@@ -170,8 +174,7 @@ fn stress_runs_its_built_in_suite_from_any_directory() {
     assert!(o.status.success(), "{err}");
     let stdout = String::from_utf8_lossy(&o.stdout);
     assert!(stdout.contains("walls_b16"), "{stdout}");
-    let rows: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
+    let rows: serde_json::Value = serde_json::from_slice(&std::fs::read(&json).unwrap()).unwrap();
     assert!(!rows.as_array().unwrap().is_empty());
 }
 
@@ -322,7 +325,10 @@ fn a_second_writer_of_the_same_outputs_is_refused() {
         "--float-out",
         p(&pfm),
     ]);
-    assert_refused(&o, &["s.pfm", "another strata process is writing this output"]);
+    assert_refused(
+        &o,
+        &["s.pfm", "another strata process is writing this output"],
+    );
     assert!(!png.exists() && !pfm.exists());
     drop(lock);
     let o = strata(&[
@@ -338,7 +344,11 @@ fn a_second_writer_of_the_same_outputs_is_refused() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(png.exists() && pfm.exists());
     // The lock went with the writer that took it; the stale one of the test is swept too.
-    assert!(leftovers(dir.path()).is_empty(), "{:?}", leftovers(dir.path()));
+    assert!(
+        leftovers(dir.path()).is_empty(),
+        "{:?}",
+        leftovers(dir.path())
+    );
 }
 
 #[test]
@@ -358,9 +368,19 @@ fn stale_temporaries_are_swept_and_live_ones_kept() {
     let other = dir.path().join(".strata-notes.txt");
     std::fs::write(&other, b"not ours").unwrap();
     let out = dir.path().join("out.png");
-    let o = strata(&["render", "scenes/single.toml", "--backend", "cpu", "-o", p(&out)]);
+    let o = strata(&[
+        "render",
+        "scenes/single.toml",
+        "--backend",
+        "cpu",
+        "-o",
+        p(&out),
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(!stale.exists(), "the stale temporary was not removed");
-    assert!(live.exists(), "a temporary its writer still holds was removed");
+    assert!(
+        live.exists(),
+        "a temporary its writer still holds was removed"
+    );
     assert!(other.exists());
 }

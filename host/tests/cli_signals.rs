@@ -53,12 +53,7 @@ fn start_slow(dir: &Path, png: &Path, pfm: &Path) -> std::process::Child {
         .unwrap();
     // Both temporaries exist once the render has begun.
     let start = Instant::now();
-    while ours(dir)
-        .iter()
-        .filter(|n| n.ends_with(".tmp"))
-        .count()
-        < 2
-    {
+    while ours(dir).iter().filter(|n| n.ends_with(".tmp")).count() < 2 {
         assert!(
             start.elapsed() < Duration::from_secs(60),
             "no temporaries appeared"
@@ -87,8 +82,15 @@ fn interrupt(signal: &str, number: i32) {
         "{signal}: {err}"
     );
     assert!(err.contains("no output was written"), "{signal}: {err}");
-    assert!(ours(dir.path()).is_empty(), "{signal}: left {:?}", ours(dir.path()));
-    assert!(!png.exists() && !pfm.exists(), "{signal}: an output was written");
+    assert!(
+        ours(dir.path()).is_empty(),
+        "{signal}: left {:?}",
+        ours(dir.path())
+    );
+    assert!(
+        !png.exists() && !pfm.exists(),
+        "{signal}: an output was written"
+    );
 }
 
 #[test]

@@ -1,7 +1,6 @@
 //! The output guard's transactions (host/src/outputs.rs): a set of files is written
 //! whole or not at all, whichever file of it fails and whenever.
 
-
 use strata::image_io::ImageError;
 use strata::outputs::{io_err, OutputSet};
 

@@ -255,11 +255,17 @@ pub fn choose_compact(backend: BackendKind, tile_pixels: u64, layers: u32) -> (C
         ),
         BackendKind::Cpu if layers >= CPU_COMPACT_MIN_LAYERS => (
             Compact::On,
-            format!("{} >= {CPU_COMPACT_MIN_LAYERS} on the CPU", crate::words::plural(layers as usize, "layer")),
+            format!(
+                "{} >= {CPU_COMPACT_MIN_LAYERS} on the CPU",
+                crate::words::plural(layers as usize, "layer")
+            ),
         ),
         BackendKind::Cpu => (
             Compact::Off,
-            format!("{} < {CPU_COMPACT_MIN_LAYERS} on the CPU", crate::words::plural(layers as usize, "layer")),
+            format!(
+                "{} < {CPU_COMPACT_MIN_LAYERS} on the CPU",
+                crate::words::plural(layers as usize, "layer")
+            ),
         ),
         BackendKind::Wgpu => (Compact::Off, "measured slower on wgpu".to_string()),
         BackendKind::Auto => (Compact::Off, "no backend opened".to_string()),

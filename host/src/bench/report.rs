@@ -49,8 +49,9 @@ fn ms(s: Option<Summary>) -> [String; 4] {
     }
 }
 
-/// The distinct machines of `rows`, one line each: a host (its CPU) with every card its
-/// rows ran on, so a host whose CPU and GPU rows both appear is listed once.
+/// The distinct machines of `rows` as markdown list items: one per host (its CPU), with
+/// the GPU its rows ran on as each backend and peer describes it, so a host whose rows
+/// name its card in several ways is still listed once.
 fn machines(rows: &[Row]) -> Vec<String> {
     let mut hosts: BTreeMap<(String, usize), BTreeSet<String>> = BTreeMap::new();
     for r in rows {
@@ -70,12 +71,16 @@ fn machines(rows: &[Row]) -> Vec<String> {
     hosts
         .into_iter()
         .map(|((cpu, cores), cards)| {
-            let cards = if cards.is_empty() {
-                "no GPU".to_string()
+            let mut item = format!("- CPU: {cpu} ({cores} cores)");
+            if cards.is_empty() {
+                item.push_str(", no GPU");
             } else {
-                cards.into_iter().collect::<Vec<_>>().join("; ")
-            };
-            format!("{cards}; CPU: {cpu} ({cores} cores)")
+                item.push_str(", with the GPU as each backend and peer names it:");
+                for card in cards {
+                    item.push_str(&format!("\n  - {card}"));
+                }
+            }
+            item
         })
         .collect()
 }
@@ -521,7 +526,7 @@ pub fn markdown(rows: &[Row], plots: Option<&str>, machine_note: Option<&str>) -
     );
     let _ = writeln!(out, "Measured on:\n");
     for m in machines(rows) {
-        let _ = writeln!(out, "- {m}");
+        let _ = writeln!(out, "{m}");
     }
     if let Some(n) = machine_note {
         let _ = writeln!(out, "\n{n}");

@@ -284,12 +284,13 @@ pub fn run_job(
                 wall: Some(1.0),
                 device: None,
             };
-            r.note = (n < plan.renders)
-                .then(|| format!(
+            r.note = (n < plan.renders).then(|| {
+                format!(
                     "{} (the other rows: {})",
-                    crate::words::plural(n as usize, "render"),
+                    crate::words::plural(n, "render"),
                     plan.renders
-                ));
+                )
+            });
             if let Some((against, what)) = &job.against {
                 r.error = Some(ErrorStats::new(reference.as_ref().unwrap(), against)?);
                 r.error_against = Some(what.clone());

@@ -660,7 +660,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
             None => format!(
                 "# {name}: {}; {} after {} warm-up (reference: {})",
                 scene_summary(scene, *bounces),
-                super::plural(a.renders as usize, "render"),
+                super::plural(a.renders, "render"),
                 a.warmup,
                 a.reference_renders
             ),

@@ -146,8 +146,7 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
     let all_outputs: Vec<std::path::PathBuf> = cameras
         .iter()
         .flat_map(|&(frame, _)| {
-            std::iter::once(output.path(frame))
-                .chain(float_out.as_ref().map(|p| p.path(frame)))
+            std::iter::once(output.path(frame)).chain(float_out.as_ref().map(|p| p.path(frame)))
         })
         .collect();
     let all: Vec<&std::path::Path> = all_outputs.iter().map(|p| p.as_path()).collect();

@@ -272,9 +272,8 @@ pub fn render_tile_of_frame(
     };
     let json = serde_json::to_vec_pretty(&record)?;
     let parts = [data.as_slice(), json.as_slice()];
-    pending.commit_with(|i, path, w| {
-        w.write_all(parts[i]).map_err(strata::outputs::io_err(path))
-    })?;
+    pending
+        .commit_with(|i, path, w| w.write_all(parts[i]).map_err(strata::outputs::io_err(path)))?;
     eprintln!(
         "{}: tile {}/{} (rows {}..{} of {}x{}) on {}: {:.1} ms -> {}, {}",
         a.scene.display(),

@@ -12,8 +12,8 @@
 fn terminating() -> Vec<libc::c_int> {
     use libc::*;
     let mut signals = vec![
-        SIGHUP, SIGINT, SIGQUIT, SIGPIPE, SIGALRM, SIGTERM, SIGUSR1, SIGUSR2, SIGVTALRM,
-        SIGXCPU, SIGXFSZ,
+        SIGHUP, SIGINT, SIGQUIT, SIGPIPE, SIGALRM, SIGTERM, SIGUSR1, SIGUSR2, SIGVTALRM, SIGXCPU,
+        SIGXFSZ,
     ];
     #[cfg(any(target_os = "linux", target_os = "android"))]
     signals.extend([SIGPOLL, SIGPWR, SIGSTKFLT]);
@@ -73,5 +73,8 @@ fn say_interrupted(signal: libc::c_int) {
     let mut err = std::io::stderr();
     // The progress bar may have left the cursor mid-line.
     let newline = if err.is_terminal() { "\n" } else { "" };
-    let _ = writeln!(err, "{newline}strata: interrupted by {name}: stopped, its temporary files removed; {written}");
+    let _ = writeln!(
+        err,
+        "{newline}strata: interrupted by {name}: stopped, its temporary files removed; {written}"
+    );
 }

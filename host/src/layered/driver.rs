@@ -191,7 +191,10 @@ pub fn resolve<B: Backend>(backend: &B, scene: &GpuScene, launch: Launch) -> Res
             match backend.max_tile_pixels(scene, shape.planned_layers(counted)) {
                 Ok(tile) if tile >= total => (
                     Accumulate::Stack,
-                    Some(format!("the stack of {} fits", crate::words::plural(layers as usize, "layer"))),
+                    Some(format!(
+                        "the stack of {} fits",
+                        crate::words::plural(layers as usize, "layer")
+                    )),
                 ),
                 Ok(tile) => (
                     Accumulate::Forward,
@@ -202,7 +205,10 @@ pub fn resolve<B: Backend>(backend: &B, scene: &GpuScene, launch: Launch) -> Res
                 ),
                 Err(_) => (
                     Accumulate::Forward,
-                    Some(format!("the stack of {} does not fit at all", crate::words::plural(layers as usize, "layer"))),
+                    Some(format!(
+                        "the stack of {} does not fit at all",
+                        crate::words::plural(layers as usize, "layer")
+                    )),
                 ),
             }
         }
