@@ -1,7 +1,7 @@
 //! The rows `strata bench --json` writes and `strata report` reads: one JSON object per
 //! configuration (and per point of a sweep), the file a JSON array of them.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
 
 use anyhow::Context;
@@ -161,4 +161,40 @@ pub fn read(path: &Path) -> anyhow::Result<Vec<Row>> {
         std::fs::read_to_string(path).with_context(|| format!("reading {}", path.display()))?;
     serde_json::from_str(&text)
         .with_context(|| format!("{}: not a strata bench JSON file", path.display()))
+}
+
+/// The distinct machines of `rows` as markdown list items: one per host (its CPU), with
+/// the GPU its rows ran on as each backend and peer describes it, so a host whose rows
+/// name its card in several ways is still listed once.
+pub fn machines(rows: &[Row]) -> Vec<String> {
+    let mut hosts: BTreeMap<(String, usize), BTreeSet<String>> = BTreeMap::new();
+    for r in rows {
+        let m = &r.machine;
+        let cards = hosts
+            .entry((m.cpu.clone().unwrap_or_else(|| "unknown".into()), m.cores))
+            .or_default();
+        if let Some(card) = &m.card {
+            let driver = m
+                .driver
+                .as_deref()
+                .map(|d| format!(", driver {d}"))
+                .unwrap_or_default();
+            cards.insert(format!("{card}{driver}"));
+        }
+    }
+    hosts
+        .into_iter()
+        .map(|((cpu, cores), cards)| {
+            let mut item = format!("- CPU: {cpu} ({cores} cores)");
+            if cards.is_empty() {
+                item.push_str(", no GPU");
+            } else {
+                item.push_str(", with the GPU as each backend and peer names it:");
+                for card in cards {
+                    item.push_str(&format!("\n  - {card}"));
+                }
+            }
+            item
+        })
+        .collect()
 }
