@@ -99,3 +99,34 @@ fn report_lists_a_host_once_with_its_cards() {
     assert!(hosts[0].starts_with("- CPU: "), "{list:?}");
     assert_eq!(list[1..], ["  - Test GPU"], "{list:?}");
 }
+
+#[test]
+fn one_thread_one_node_one_sphere_read_as_one() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = |args: &[&str]| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_strata"))
+            .args(args)
+            .current_dir(common::cli::root())
+            .env("RAYON_NUM_THREADS", "1")
+            .output()
+            .unwrap()
+    };
+    let o = run(&["info", "scenes/single.toml"]);
+    let info = String::from_utf8_lossy(&o.stdout).to_string() + &ok(&o);
+    assert!(info.contains("1 node, 1 leaf, depth 0"), "{info}");
+    assert!(info.contains("on 1 thread\n"), "{info}");
+    let png = dir.path().join("x.png");
+    let o = run(&[
+        "render",
+        "scenes/single.toml",
+        "--backend",
+        "cpu",
+        "--layout",
+        "auto",
+        "-o",
+        p(&png),
+    ]);
+    let err = ok(&o);
+    assert!(err.contains("(1 sphere < "), "{err}");
+    assert!(err.contains("f32, 1 thread)"), "{err}");
+}

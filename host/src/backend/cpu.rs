@@ -191,9 +191,9 @@ impl Backend for CpuBackend {
 
     fn describe(&self) -> String {
         format!(
-            "cpu (layered, f32, {}{} threads)",
+            "cpu (layered, f32, {}{})",
             if self.bvh { "bvh, " } else { "" },
-            rayon::current_num_threads()
+            crate::words::plural(rayon::current_num_threads(), "thread")
         )
     }
 

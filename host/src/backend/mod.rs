@@ -125,7 +125,10 @@ pub fn choose_layout(backend: BackendKind, spheres: usize) -> (Layout, String) {
         ),
         BackendKind::Cuda => (
             Layout::Naive,
-            format!("{spheres} spheres < {CUDA_BVH_MIN_SPHERES} on CUDA"),
+            format!(
+                "{} < {CUDA_BVH_MIN_SPHERES} on CUDA",
+                crate::words::plural(spheres, "sphere")
+            ),
         ),
         BackendKind::Wgpu if spheres >= WGPU_BVH_MIN_SPHERES => (
             Layout::Bvh,
@@ -133,7 +136,10 @@ pub fn choose_layout(backend: BackendKind, spheres: usize) -> (Layout, String) {
         ),
         BackendKind::Wgpu => (
             Layout::Naive,
-            format!("{spheres} spheres < {WGPU_BVH_MIN_SPHERES} on wgpu"),
+            format!(
+                "{} < {WGPU_BVH_MIN_SPHERES} on wgpu",
+                crate::words::plural(spheres, "sphere")
+            ),
         ),
         BackendKind::Cpu if spheres >= CPU_BVH_MIN_SPHERES => (
             Layout::Bvh,
@@ -141,7 +147,10 @@ pub fn choose_layout(backend: BackendKind, spheres: usize) -> (Layout, String) {
         ),
         BackendKind::Cpu => (
             Layout::Naive,
-            format!("{spheres} spheres < {CPU_BVH_MIN_SPHERES} on the CPU"),
+            format!(
+                "{} < {CPU_BVH_MIN_SPHERES} on the CPU",
+                crate::words::plural(spheres, "sphere")
+            ),
         ),
         BackendKind::Auto => (Layout::Naive, "no backend opened".to_string()),
     }

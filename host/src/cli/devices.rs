@@ -9,8 +9,8 @@ pub fn run(_a: DevicesArgs) -> anyhow::Result<()> {
     wgpu_adapters();
 
     println!(
-        "cpu: {} threads (the layered CPU backend and the f64 reference)",
-        rayon::current_num_threads()
+        "cpu: {} (the layered CPU backend and the f64 reference)",
+        super::plural(rayon::current_num_threads(), "thread")
     );
     devices_all();
     Ok(())

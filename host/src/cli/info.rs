@@ -178,14 +178,17 @@ fn describe(name: &str, s: &Scene) -> String {
     line(
         "bvh",
         format!(
-            "{} nodes, {} leaves, depth {}, {} bytes ({:.1} bytes per sphere), built in {:.1} ms on {} threads",
-            bvh.nodes.len(),
-            bvh.leaves(),
+            "{}, {}, depth {}, {} bytes ({:.1} bytes per sphere), built in {:.1} ms on {}",
+            super::plural(bvh.nodes.len(), "node"),
+            match bvh.leaves() {
+                1 => "1 leaf".to_string(),
+                n => format!("{n} leaves"),
+            },
             bvh.depth(),
             bvh.bytes(),
             bvh.bytes() as f64 / s.spheres.len() as f64,
             bvh.build_time.as_secs_f64() * 1e3,
-            rayon::current_num_threads()
+            super::plural(rayon::current_num_threads(), "thread")
         ),
     );
     // The plan `strata render` makes by default (its --tolerance), with the auto layout
