@@ -198,6 +198,7 @@ fn a_tile_of_another_scene_or_settings_is_refused() {
         &out,
     );
     assert_fails(&o, "was rendered with other settings than", &out);
+    assert!(!String::from_utf8_lossy(&o.stderr).contains("Settings {"));
 
     // Another split of the same render.
     let split_dir = dir.path().join("split");

@@ -131,7 +131,10 @@ pub fn choose_layout(backend: BackendKind, spheres: usize) -> (Layout, String) {
         ),
         BackendKind::Cuda => (
             Layout::Naive,
-            format!("{spheres} spheres < {CUDA_BVH_MIN_SPHERES} on CUDA"),
+            format!(
+                "{} < {CUDA_BVH_MIN_SPHERES} on CUDA",
+                crate::words::plural(spheres, "sphere")
+            ),
         ),
         BackendKind::Wgpu if spheres >= WGPU_BVH_MIN_SPHERES => (
             Layout::Bvh,
@@ -139,7 +142,10 @@ pub fn choose_layout(backend: BackendKind, spheres: usize) -> (Layout, String) {
         ),
         BackendKind::Wgpu => (
             Layout::Naive,
-            format!("{spheres} spheres < {WGPU_BVH_MIN_SPHERES} on wgpu"),
+            format!(
+                "{} < {WGPU_BVH_MIN_SPHERES} on wgpu",
+                crate::words::plural(spheres, "sphere")
+            ),
         ),
         BackendKind::Cpu if spheres >= CPU_BVH_MIN_SPHERES => (
             Layout::Bvh,
@@ -147,7 +153,10 @@ pub fn choose_layout(backend: BackendKind, spheres: usize) -> (Layout, String) {
         ),
         BackendKind::Cpu => (
             Layout::Naive,
-            format!("{spheres} spheres < {CPU_BVH_MIN_SPHERES} on the CPU"),
+            format!(
+                "{} < {CPU_BVH_MIN_SPHERES} on the CPU",
+                crate::words::plural(spheres, "sphere")
+            ),
         ),
         BackendKind::Auto => (Layout::Naive, "no backend opened".to_string()),
     }
@@ -261,11 +270,17 @@ pub fn choose_compact(backend: BackendKind, tile_pixels: u64, layers: u32) -> (C
         ),
         BackendKind::Cpu if layers >= CPU_COMPACT_MIN_LAYERS => (
             Compact::On,
-            format!("{layers} layers >= {CPU_COMPACT_MIN_LAYERS} on the CPU"),
+            format!(
+                "{} >= {CPU_COMPACT_MIN_LAYERS} on the CPU",
+                crate::words::plural(layers as usize, "layer")
+            ),
         ),
         BackendKind::Cpu => (
             Compact::Off,
-            format!("{layers} layers < {CPU_COMPACT_MIN_LAYERS} on the CPU"),
+            format!(
+                "{} < {CPU_COMPACT_MIN_LAYERS} on the CPU",
+                crate::words::plural(layers as usize, "layer")
+            ),
         ),
         BackendKind::Wgpu => (Compact::Off, "measured slower on wgpu".to_string()),
         BackendKind::Auto => (Compact::Off, "no backend opened".to_string()),

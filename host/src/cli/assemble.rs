@@ -344,8 +344,11 @@ pub fn assemble(a: AssembleArgs) -> anyhow::Result<()> {
         written += &format!(", {}", pfm.display());
     }
     eprintln!(
-        "{}: {} tiles, {}x{} -> {written}",
-        f.scene, f.tiles, f.width, f.height
+        "{}: {}, {}x{} -> {written}",
+        f.scene,
+        super::plural(f.tiles as usize, "tile"),
+        f.width,
+        f.height
     );
     Ok(())
 }

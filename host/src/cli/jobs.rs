@@ -8,7 +8,8 @@ use std::time::Instant;
 
 use anyhow::{bail, Context};
 use strata::backend::AnyBackend;
-use strata::image_io::{self, Format, Outputs};
+use strata::image_io::{self, Format};
+use strata::outputs::OutputSet;
 
 pub use super::assemble::{assemble, scene_hash, sidecar_path, AssembleArgs, Settings, Sidecar};
 use super::frames::Pattern;
@@ -165,16 +166,20 @@ pub fn render_tiles(a: &RenderArgs, tiles: &Tiles, frame: Option<u32>) -> anyhow
     };
     if tiles.count > scene.height {
         bail!(
-            "--tile {}: {} tiles of an image {} rows high; at most {} (a tile is at least one row)",
+            "--tile {}: {} of an image {} high; at most {} (a tile is at least one row)",
             tiles.show(),
-            tiles.count,
-            scene.height,
+            super::plural(tiles.count as usize, "tile"),
+            super::plural(scene.height as usize, "row"),
             scene.height
         );
     }
-    // Each tile's file, checked now (and let go: a set of many tiles would hold too many
+    // Each tile and its sidecar are one transaction: both checked (neither may be the
+    // scene), written to temporaries and renamed only once both are complete. Every
+    // tile's pair is checked now (and let go: a set of many tiles would hold too many
     // temporary files) so that a bad path fails before the first render.
-    let prepare = |out: &Path| Outputs::prepare(&[(out, None)], &[a.scene.as_path()]);
+    let prepare = |out: &Path| {
+        OutputSet::prepare(&[out, sidecar_path(out).as_path()], &[a.scene.as_path()])
+    };
     for out in &outputs {
         drop(prepare(out)?);
     }
@@ -203,7 +208,6 @@ pub fn render_tiles(a: &RenderArgs, tiles: &Tiles, frame: Option<u32>) -> anyhow
     }
     let start = Instant::now();
     for (&index, output) in tiles.indices.iter().zip(&outputs) {
-        let sidecar = sidecar_path(output);
         let pending = prepare(output)?;
         let band = rows(index, tiles.count, scene.height);
         let bar = super::progress::start(&format!(
@@ -255,11 +259,12 @@ pub fn render_tiles(a: &RenderArgs, tiles: &Tiles, frame: Option<u32>) -> anyhow
             data_bytes: data.len() as u64,
             data_crc32: crc32fast::hash(&data),
         };
-        // The tile first, then its sidecar: a sidecar never describes data not yet
-        // written, and a stale one no longer matches the checksum of the new data.
-        pending.commit(&image)?;
         let json = serde_json::to_vec_pretty(&record)?;
-        image_io::write_atomic(&sidecar, |w| w.write_all(&json))?;
+        let parts = [data.as_slice(), json.as_slice()];
+        pending.commit_with(|i, path, w| {
+            w.write_all(parts[i])
+                .map_err(strata::outputs::io_err(path))
+        })?;
         eprintln!(
             "{}: tile {index}/{} (rows {}..{} of {}x{}) on {}: {:.1} ms -> {}, {}",
             a.scene.display(),
@@ -271,7 +276,7 @@ pub fn render_tiles(a: &RenderArgs, tiles: &Tiles, frame: Option<u32>) -> anyhow
             b.describe(),
             elapsed.as_secs_f64() * 1e3,
             output.display(),
-            sidecar.display()
+            sidecar_path(output).display()
         );
     }
     if tiles.indices.len() > 1 {
