@@ -307,30 +307,16 @@ fn scene_refuses_a_name_that_is_not_toml() {
     assert!(help.contains("The scene file to write"), "{help}");
 }
 
+/// A writer killed by SIGKILL leaves its output lock; the lock dies with the process, so
+/// the next writer takes the file over (and removes it when done). A live writer's lock
+/// refuses a second one: tests/cli_signals.rs, with a real render holding it (a lock held
+/// by this test process would leak, for a moment, into every child another test spawns).
 #[test]
-fn a_second_writer_of_the_same_outputs_is_refused() {
+fn a_dead_writers_lock_does_not_block() {
     let dir = tempfile::tempdir().unwrap();
     let png = dir.path().join("s.png");
     let pfm = dir.path().join("s.pfm");
-    // Another process's lock on the PFM, as a concurrent `strata render` holds it.
-    let lock = std::fs::File::create(dir.path().join(".s.pfm.strata-lock")).unwrap();
-    lock.try_lock().unwrap();
-    let o = strata(&[
-        "render",
-        "scenes/single.toml",
-        "--backend",
-        "cpu",
-        "-o",
-        p(&png),
-        "--float-out",
-        p(&pfm),
-    ]);
-    assert_refused(
-        &o,
-        &["s.pfm", "another strata process is writing this output"],
-    );
-    assert!(!png.exists() && !pfm.exists());
-    drop(lock);
+    std::fs::write(dir.path().join(".s.pfm.strata-lock"), b"").unwrap();
     let o = strata(&[
         "render",
         "scenes/single.toml",
@@ -343,7 +329,6 @@ fn a_second_writer_of_the_same_outputs_is_refused() {
     ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(png.exists() && pfm.exists());
-    // The lock went with the writer that took it; the stale one of the test is swept too.
     assert!(
         leftovers(dir.path()).is_empty(),
         "{:?}",

@@ -141,4 +141,22 @@ fn a_second_render_into_the_same_outputs_is_refused() {
     let out = first.wait_with_output().unwrap();
     assert_eq!(out.status.code(), Some(128 + libc::SIGTERM));
     assert!(ours(dir.path()).is_empty(), "left {:?}", ours(dir.path()));
+    // With the first writer gone, the same outputs are free.
+    let third = common::cli::strata(&[
+        "render",
+        "scenes/single.toml",
+        "--backend",
+        "cpu",
+        "-o",
+        p(&png),
+        "--float-out",
+        p(&pfm),
+    ]);
+    assert!(
+        third.status.success(),
+        "{}",
+        String::from_utf8_lossy(&third.stderr)
+    );
+    assert!(png.exists() && pfm.exists());
+    assert!(ours(dir.path()).is_empty(), "left {:?}", ours(dir.path()));
 }
