@@ -29,8 +29,9 @@ fn layout_with_the_cpu_backend_is_refused_by_render_and_bench() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("x.png");
     let out = out.to_str().unwrap();
-    let expected = "--layout hybrid applies to the GPU backends (cuda, wgpu); the cpu backend \
-                    has one sphere loop, and the bvh layout";
+    let expected = "--layout hybrid applies to the GPU backends (cuda, wgpu): it stages \
+                    spheres through workgroup memory; the cpu backend has the naive layout (its \
+                    one sphere loop), bvh and auto";
     let o = strata(&[
         "render",
         SCENE,
@@ -95,8 +96,7 @@ fn gpu_backend_with_a_cpu_only_algorithm_is_refused_by_render_and_bench() {
     ]);
     assert_refused(
         &o,
-        "--layout incremental applies to --algorithm layered on a GPU backend, not to \
-         --algorithm naive",
+        "--layout incremental applies to --algorithm layered, not to --algorithm naive",
     );
 }
 

@@ -504,6 +504,20 @@ impl Engine {
         Ok(tile)
     }
 
+    /// Where this adapter's driver bounds shader loops and one fused-bounce invocation
+    /// for `spheres` spheres and `lights` lights would run past it: the iterations and the
+    /// budget (the test [`Engine::fused_bounce`] refuses by, for `--pipeline auto` to
+    /// take split instead). None where the fused bounce fits.
+    pub fn fused_past_budget(&self, spheres: u32, lights: u32) -> Option<(u64, u32)> {
+        let budget = self.loop_budget?;
+        let batch = match self.layout {
+            Layout::Naive | Layout::Bvh => 0,
+            Layout::Incremental | Layout::Hybrid => self.shared_capacity.min(spheres).max(1),
+        };
+        let iterations = loops::fused_iterations(self.layout, batch, spheres, lights);
+        (iterations > budget as u64).then_some((iterations, budget))
+    }
+
     /// The sphere ranges of the intersect and shadows dispatches (loops.rs).
     fn split(&self, spheres: u32, lights: u32, mask_words: u32) -> Result<loops::Split, WgpuError> {
         let batch = match self.layout {

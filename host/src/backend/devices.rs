@@ -44,13 +44,15 @@ pub fn parse_devices(s: &str) -> Result<DeviceList, String> {
 }
 
 /// The ordinals `list` names on `kind`, and the devices there are; an error names any
-/// ordinal past them. On the CPU backend each ordinal is one more session on the same
-/// cores (a stand-in for a device, to test the shared queue), and `all` is one.
+/// ordinal past them. The CPU is one device, 0, as `strata devices` lists it, and `all`
+/// is that one; a list of several opens one more session on the same cores per ordinal
+/// (a stand-in for devices, to test the shared queue), numbered from 0 as devices are,
+/// so `0,1` is two sessions and an ordinal past the list's length names none.
 pub fn resolve(kind: BackendKind, list: &DeviceList) -> Result<Vec<usize>, BackendError> {
     let count = match kind {
         BackendKind::Cpu => match list {
             DeviceList::All => 1,
-            DeviceList::Ordinals(v) => v.iter().max().map_or(0, |m| m + 1),
+            DeviceList::Ordinals(v) => v.len().max(1),
         },
         BackendKind::Cuda => cuda_count()?,
         BackendKind::Wgpu => wgpu_count()?,
@@ -72,11 +74,16 @@ pub fn resolve(kind: BackendKind, list: &DeviceList) -> Result<Vec<usize>, Backe
         DeviceList::All => Ok((0..count).collect()),
         DeviceList::Ordinals(v) => {
             if let Some(&bad) = v.iter().find(|&&n| n >= count) {
+                let why = match kind {
+                    BackendKind::Cpu => format!(
+                        "the cpu backend is device 0; a list of {count} opens {count} sessions \
+                         of its cores, numbered 0..{count}"
+                    ),
+                    _ => format!("devices 0..{count}; `strata devices` lists them"),
+                };
                 return Err(BackendError::Unavailable(
                     name,
-                    format!(
-                        "--devices: there is no device {bad} (devices 0..{count}; `strata devices` lists them)"
-                    ),
+                    format!("--devices: there is no device {bad} ({why})"),
                 ));
             }
             Ok(v.clone())

@@ -32,18 +32,13 @@ pub enum BackendKind {
 /// A sphere layout: defined once, in kernels-ptx's registry, for every backend.
 pub use strata_kernels::registry::Layout;
 
-/// `--layout`: one of the [`Layout`]s, or `auto`: one chosen by the scene's sphere count
-/// and the backend ([`choose_layout`]); the command says which.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// `--layout`: one of the [`Layout`]s, or `auto` (the default): one chosen by the scene's
+/// sphere count and the backend ([`choose_layout`]); the command says which.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum LayoutChoice {
+    #[default]
     Auto,
     Given(Layout),
-}
-
-impl Default for LayoutChoice {
-    fn default() -> Self {
-        LayoutChoice::Given(Layout::default())
-    }
 }
 
 impl From<Layout> for LayoutChoice {

@@ -53,7 +53,10 @@ impl PipelineChoice {
         match self {
             PipelineChoice::Auto => {
                 let (p, why) = choose_pipeline(b.kind(), b.layout(), spheres, lights);
-                (p, Some(why))
+                match b.fused_refused(spheres, lights) {
+                    Some(refused) if p == Pipeline::Fused => (Pipeline::Split, Some(refused)),
+                    _ => (p, Some(why)),
+                }
             }
             PipelineChoice::Given(p) => (p, None),
         }
@@ -150,6 +153,31 @@ impl AnyBackend {
             AnyBackend::Cuda(b) => b.backend.layout(),
             #[cfg(feature = "wgpu")]
             AnyBackend::Wgpu(b) => b.backend.engine().layout(),
+        }
+    }
+
+    /// Why this backend would refuse the fused bounce for `spheres` spheres and `lights`
+    /// lights (a wgpu driver that bounds shader loops, below the loop count of one fused
+    /// invocation), or None where it runs it.
+    pub fn fused_refused(&self, spheres: usize, lights: usize) -> Option<String> {
+        match self {
+            #[cfg(feature = "wgpu")]
+            AnyBackend::Wgpu(b) => {
+                let clamp = |n: usize| u32::try_from(n).unwrap_or(u32::MAX);
+                let (iterations, budget) = b
+                    .backend
+                    .engine()
+                    .fused_past_budget(clamp(spheres), clamp(lights))?;
+                Some(format!(
+                    "fused would run {iterations} loop iterations per invocation, and this \
+                     adapter's driver stops every shader loop after {budget}; split runs the \
+                     sphere list in ranges"
+                ))
+            }
+            _ => {
+                let _ = (spheres, lights);
+                None
+            }
         }
     }
 

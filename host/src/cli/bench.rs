@@ -8,7 +8,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Context;
 use strata::backend::{
-    Accumulate, BackendKind, Compact, Layout, LayoutChoice, Pipeline, PipelineChoice, Precision,
+    choose_layout, Accumulate, BackendKind, Compact, Layout, LayoutChoice, Pipeline,
+    PipelineChoice, Precision,
 };
 use strata::bench::config::{self, Algo, Config};
 use strata::bench::peer::{self, PeerSpec};
@@ -42,7 +43,7 @@ pub enum ConfigSet {
 
 #[derive(clap::Args)]
 pub struct BenchArgs {
-    /// Scene files (TOML, SPEC.md); each gets its own table.
+    /// Scene files (TOML, docs/spec.md); each gets its own table.
     #[arg(required = true)]
     pub scene: Vec<PathBuf>,
     /// Backends of the layered rows (repeatable); a named backend that cannot be opened
@@ -53,7 +54,9 @@ pub struct BenchArgs {
     /// Algorithms (repeatable); the recursive reference always runs as the baseline.
     #[arg(long, value_enum)]
     pub algorithm: Vec<Algorithm>,
-    /// Sphere layouts of the GPU rows (repeatable); default: all three.
+    /// Sphere layouts of the layered rows (repeatable: naive, incremental, hybrid, bvh;
+    /// the CPU has naive and bvh); default: the one `--layout auto` takes on each backend
+    /// for the scene, as `render` does.
     #[arg(long, value_enum)]
     pub layout: Vec<LayoutChoice>,
     /// Pipelines of the layered rows (repeatable); default: split (auto is refused: a
@@ -79,7 +82,8 @@ pub struct BenchArgs {
     /// The --band-rows of the --devices rows.
     #[arg(long, value_name = "ROWS", requires = "devices", value_parser = clap::value_parser!(u32).range(1..))]
     pub band_rows: Option<u32>,
-    /// Sphere-test precisions of the layered rows (repeatable: f32, f64); default: f32.
+    /// Sphere-test precisions of the layered rows (repeatable: f32, f64); default: the
+    /// one `--precision auto` takes for the scene, as `render` does.
     #[arg(long, value_enum)]
     pub precision: Vec<Precision>,
     /// Tolerances of the bounce cut-off of the layered rows (repeatable, or
@@ -94,20 +98,20 @@ pub struct BenchArgs {
     #[arg(long, value_enum)]
     pub configs: Option<ConfigSet>,
     /// Timed renders per configuration (the paper times 30).
-    #[arg(long, default_value_t = 30)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 30)]
     pub renders: usize,
     /// Untimed renders before them (module load, allocation, caches).
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1)]
     pub warmup: usize,
     /// Timed renders of the recursive reference (slow: one thread, f64).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 5)]
     pub reference_renders: usize,
     /// Skip the recursive reference (and the errors against it) where pixels x spheres x
     /// (bounces + 1) exceeds this.
     #[arg(long, default_value_t = 2.5e8)]
     pub reference_max_work: f64,
     /// Reflections after the primary hit, instead of the scene's max_bounces (0 ..= 1024).
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = super::render::bounces_parser())]
     pub bounces: Option<u32>,
     /// Scaling sweeps to run as well (repeatable).
     #[arg(long, value_enum)]
@@ -137,8 +141,8 @@ pub struct BenchArgs {
     pub report: Option<PathBuf>,
 }
 
-/// The configurations the options select, at `bounces`.
-pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
+/// The configurations the options select for `scene` at `bounces`.
+pub fn select(a: &BenchArgs, scene: &Scene, bounces: u32) -> anyhow::Result<Vec<Config>> {
     if a.configs == Some(ConfigSet::All)
         || (a.backend.is_empty()
             && a.layout.is_empty()
@@ -214,14 +218,11 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                 } else {
                     a.backend.clone()
                 };
-                let layouts: Vec<Layout> = if a.layout.is_empty() {
-                    Layout::PAPER.to_vec()
-                } else {
-                    a.layout
-                        .iter()
-                        .map(|l| l.resolve(BackendKind::Auto, 0))
-                        .collect()
-                };
+                let given: Vec<Layout> = a
+                    .layout
+                    .iter()
+                    .map(|l| l.resolve(BackendKind::Auto, 0))
+                    .collect();
                 let accumulates = if a.accumulate.is_empty() {
                     vec![Accumulate::Stack]
                 } else {
@@ -239,7 +240,7 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                         .collect()
                 };
                 let precisions = if a.precision.is_empty() {
-                    vec![Precision::F32]
+                    vec![Precision::Auto.resolve(scene, bounces)]
                 } else {
                     a.precision.clone()
                 };
@@ -249,16 +250,17 @@ pub fn select(a: &BenchArgs, bounces: u32) -> anyhow::Result<Vec<Config>> {
                     a.compact.clone()
                 };
                 for kind in backends {
-                    // The CPU's one sphere loop serves the paper's three layouts.
-                    let cpu: Vec<Layout> = match layouts.contains(&Layout::Bvh) {
-                        true => vec![Layout::Naive, Layout::Bvh],
-                        false => vec![Layout::Naive],
+                    // By default the layout `render` takes there; the CPU's one sphere
+                    // loop serves the paper's three layouts.
+                    let layouts: Vec<Layout> = match (kind, given.is_empty()) {
+                        (_, true) => vec![choose_layout(kind, scene.spheres.len()).0],
+                        (BackendKind::Cpu, false) if given.contains(&Layout::Bvh) => {
+                            vec![Layout::Naive, Layout::Bvh]
+                        }
+                        (BackendKind::Cpu, false) => vec![Layout::Naive],
+                        (_, false) => given.clone(),
                     };
-                    let layouts = match kind {
-                        BackendKind::Cpu => &cpu[..],
-                        _ => &layouts,
-                    };
-                    for &l in layouts {
+                    for &l in &layouts {
                         // Mega, and the fused pipeline on the CPU and CUDA, read the spheres
                         // as the naive layout does (the CPU's loop); wgpu's fused bounce
                         // finds the closest hit in each layout, as its intersect does.
@@ -635,7 +637,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     }
     let total: u64 = jobs
         .iter()
-        .map(|(_, _, b, _, _)| Ok(run::planned_renders(&select(&a, *b)?, &plan)))
+        .map(|(_, s, b, _, _)| Ok(run::planned_renders(&select(&a, s, *b)?, &plan)))
         .sum::<anyhow::Result<u64>>()?;
     let mut progress = Progress::new(total);
     let mut all_rows = Vec::new();
@@ -686,7 +688,7 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
             sweep: sweep.clone(),
             against,
         };
-        let configs = select(&a, *bounces)?;
+        let configs = select(&a, scene, *bounces)?;
         let mut rows = run::run_job(&job, &configs, &plan, &mut progress)?;
         if a.count && sweep.is_none() {
             // Per `--specialise`: the specialised kernels skip the spheres the plan proved

@@ -32,7 +32,7 @@ pub struct CheckArgs {
     /// The scene file (TOML; the format is in docs/spec.md).
     pub scene: PathBuf,
     /// Override the scene's max_bounces.
-    #[arg(long, value_parser = super::render::bounces_parser())]
+    #[arg(long, allow_negative_numbers = true, value_parser = super::render::bounces_parser())]
     pub bounces: Option<u32>,
     /// Least fraction of pixels within 1/255 of the reference that passes (in [0, 1]).
     /// A pixel that is NaN or infinite always fails.
@@ -52,9 +52,9 @@ pub struct CheckArgs {
     /// `render --compact auto` chooses per backend; the image is the same bit for bit).
     #[arg(long, value_enum, default_value_t = Compact::Auto)]
     pub compact: Compact,
-    /// The sphere test's arithmetic on every backend (auto: f64 where `strata info`'s
-    /// rule says the scene needs it).
-    #[arg(long, value_enum, default_value_t = Precision::F32)]
+    /// The sphere test's arithmetic on every backend (auto, the default: f64 where
+    /// `strata info`'s rule says the scene needs it, as `render` takes it).
+    #[arg(long, value_enum, default_value_t = Precision::Auto)]
     pub precision: Precision,
     /// Render the perturbed f64 reference (the camera moved one f32 ulp) up front and
     /// print every row's conditioned figures; by default it is rendered only once a row
@@ -79,8 +79,11 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
         .into_iter()
         .filter(|&l| a.layout.is_empty() || a.layout.contains(&l.into()))
         .collect();
+    // Options that cannot go together are refused before the reference is rendered.
+    super::render::accumulate_for(Pipeline::Split.into(), Some(a.accumulate), a.compact)?;
     let (scene, bounces) = super::render::load_scene(&a.scene, a.bounces)?;
     let precision = a.precision.resolve(&scene, bounces);
+    super::render::say_precision(&scene, bounces, a.precision);
     let gpu = precision.apply(&scene, GpuScene::new(&scene, bounces));
     let rule = Rule::check(a.min_within);
     println!(
@@ -178,7 +181,6 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     };
 
     let acc = a.accumulate;
-    super::render::accumulate_for(Pipeline::Split.into(), Some(acc), a.compact)?;
     let tree = if layouts.contains(&Layout::Bvh) {
         let mut cpu_bvh = AnyBackend::open(BackendKind::Cpu, Layout::Bvh)?;
         cpu_bvh.set_accumulate(acc);

@@ -8,13 +8,13 @@ use strata::scene::gpu::GpuScene;
 
 #[derive(clap::Args)]
 pub struct ExportArgs {
-    /// Scene file (TOML, SPEC.md).
+    /// Scene file (TOML, docs/spec.md).
     pub scene: PathBuf,
     /// The plain-text scene to write (format: host/src/bench/peer_scene.rs).
     #[arg(short, long)]
     pub output: PathBuf,
     /// Reflections after the primary hit, instead of the scene's max_bounces.
-    #[arg(long)]
+    #[arg(long, allow_negative_numbers = true, value_parser = super::render::bounces_parser())]
     pub bounces: Option<u32>,
 }
 

@@ -3,7 +3,10 @@
 use std::path::PathBuf;
 
 use glam::DVec3;
-use strata::backend::{choose_compact, choose_layout, choose_pipeline, BackendKind, LayoutChoice};
+use strata::backend::{
+    choose_compact, choose_layout, choose_pipeline, AnyBackend, BackendKind, Compact,
+    LayoutChoice, PipelineChoice, Precision,
+};
 use strata::plan::{Plan, DEFAULT_TOLERANCE};
 use strata::scene::stats::{
     light_bounds, primary_hits_in, sphere_bounds, spheres_containing, Aabb,
@@ -190,7 +193,9 @@ fn describe(name: &str, s: &Scene) -> String {
     );
     // The plan `strata render` makes by default (its --tolerance), with the auto layout
     // and pipeline per backend, since no backend is opened here.
-    let mut plan = Plan::of(&gpu.clone().with_tolerance(DEFAULT_TOLERANCE));
+    let planned = Precision::Auto.apply(s, gpu.clone().with_tolerance(DEFAULT_TOLERANCE));
+    let mut plan = Plan::of(&planned);
+    plan.precision += " (auto)";
     plan.layout = Some(
         [BackendKind::Cpu, BackendKind::Cuda, BackendKind::Wgpu]
             .map(|k| {
@@ -200,14 +205,19 @@ fn describe(name: &str, s: &Scene) -> String {
             .join(", ")
             + " (auto)",
     );
-    // --compact auto per backend, for the image as one tile (a device that must split
-    // it compacts by its tile, which `render --plan` shows).
+    // --compact auto per backend. On the CPU by the function `render --plan` asks, on a
+    // CPU backend opened as render opens it (no device is touched); CUDA and wgpu are not
+    // opened here, so theirs is for the image as one tile (a device that must split it
+    // compacts by its tile, which `render --plan` shows).
     let pixels = s.width as u64 * s.height as u64;
     let layers = plan.cut.layers;
     plan.compact = Some(
         [BackendKind::Cpu, BackendKind::Cuda, BackendKind::Wgpu]
             .map(|k| {
-                let (c, why) = choose_compact(k, pixels, layers);
+                let (c, why) = match k {
+                    BackendKind::Cpu => cpu_compact(&planned),
+                    _ => choose_compact(k, pixels, layers),
+                };
                 format!(
                     "{} on {} ({why})",
                     c.name(),
@@ -228,4 +238,20 @@ fn describe(name: &str, s: &Scene) -> String {
         + " (auto)";
     out.push_str(&plan.to_string());
     out
+}
+
+/// What `render --backend cpu` takes for `--compact auto` on `gpu` with its default layout
+/// and pipeline: the backend's own answer ([`AnyBackend::compact_for`]).
+fn cpu_compact(gpu: &GpuScene) -> (Compact, String) {
+    let spheres = gpu.spheres.len();
+    let (mut b, _) = match AnyBackend::open_for(BackendKind::Cpu, LayoutChoice::Auto, spheres) {
+        Ok(opened) => opened,
+        Err(e) => return (Compact::Off, format!("the cpu backend did not open: {e}")),
+    };
+    let _ = b.set_pipeline_for(PipelineChoice::Auto, spheres, gpu.lights.len());
+    b.set_compact(Compact::Auto);
+    match b.compact_for(gpu) {
+        (c, Some(why)) => (c, why),
+        (c, None) => (c, "as asked".into()),
+    }
 }

@@ -178,7 +178,7 @@ pub fn render_tile_of_frame(
     b.set_accumulate(accumulate);
     // Compaction leaves every pixel as it is: tiles with and without it join.
     b.set_compact(a.compact());
-    let precision = a.precision.resolve(&scene, bounces);
+    let precision = a.precision().resolve(&scene, bounces);
     let how = super::render::Layered {
         print_plan: a.plan,
         say_memory: a.accumulate.is_some(),

@@ -3,7 +3,7 @@
 //! naming both in their command-line spellings. (`--backend auto` choosing the CPU is the
 //! exception: the user left the choice to strata, which says where it rendered.)
 
-use strata::backend::{BackendKind, LayoutChoice};
+use strata::backend::{BackendKind, Layout, LayoutChoice};
 
 use super::render::Algorithm;
 
@@ -33,18 +33,20 @@ pub fn check(
     if let Some(&layout) = layouts.first() {
         if cpu_only {
             anyhow::bail!(
-                "--layout {} applies to --algorithm layered on a GPU backend, not to \
-                 --algorithm {}",
+                "--layout {} applies to --algorithm layered, not to --algorithm {} (which \
+                 tests every sphere in its own loop)",
                 name(layout),
                 name(algorithm)
             );
         }
-        // The CPU's one sphere loop serves the paper's three layouts; it has the hierarchy.
-        let paper = matches!(layout, LayoutChoice::Given(l) if l.is_paper());
-        if backend == BackendKind::Cpu && paper {
+        // The CPU's one sphere loop is the naive layout; it has the hierarchy too, and no
+        // shared memory for the other two of the paper's layouts.
+        let shared = matches!(layout, LayoutChoice::Given(l) if l.is_paper() && l != Layout::Naive);
+        if backend == BackendKind::Cpu && shared {
             anyhow::bail!(
-                "--layout {} applies to the GPU backends (cuda, wgpu); the cpu backend has \
-                 one sphere loop, and the bvh layout",
+                "--layout {} applies to the GPU backends (cuda, wgpu): it stages spheres \
+                 through workgroup memory; the cpu backend has the naive layout (its one \
+                 sphere loop), bvh and auto",
                 name(layout)
             );
         }

@@ -33,9 +33,9 @@ pub struct RenderArgs {
     pub backend: BackendKind,
     #[arg(long, value_enum, default_value_t = Algorithm::Layered)]
     pub algorithm: Algorithm,
-    /// How the intersect and shadow stages hold the sphere list (default naive; auto:
-    /// chosen by the sphere count and the backend, and said on stderr; refused with the
-    /// CPU-only algorithms).
+    /// How the intersect and shadow stages hold the sphere list (default auto: chosen by
+    /// the sphere count and the backend, and said on stderr; refused with the CPU-only
+    /// algorithms).
     #[arg(long, value_enum)]
     pub layout: Option<LayoutChoice>,
     /// How the stages of a bounce are launched (split: the paper's kernels; fused: one
@@ -53,10 +53,11 @@ pub struct RenderArgs {
     #[arg(long, value_enum, default_value_t = Intersect::Robust)]
     pub intersect: Intersect,
     /// The layered stages' sphere-test arithmetic (f64: the test and hit record widened
-    /// from the f32 buffers; auto: f64 where the scene needs it, by the rule `strata
-    /// info` prints).
-    #[arg(long, value_enum, default_value_t = Precision::F32)]
-    pub precision: Precision,
+    /// from the f32 buffers; auto, the default: f64 where the scene needs it, by the rule
+    /// `strata info` prints, said on stderr when it takes f64). The CPU-only algorithms
+    /// have their own (recursive f64, naive f32) and refuse it.
+    #[arg(long, value_enum)]
+    pub precision: Option<Precision>,
     /// Trace only the live rays (on: after each bounce the rays that missed or met a
     /// matte sphere leave a work list kept on the device; the image is the same bit for
     /// bit). Default auto: on where it was measured faster (CUDA from 2^18 pixels a
@@ -65,7 +66,7 @@ pub struct RenderArgs {
     #[arg(long, value_enum)]
     pub compact: Option<Compact>,
     /// Override the scene's max_bounces.
-    #[arg(long, value_parser = bounces_parser())]
+    #[arg(long, allow_negative_numbers = true, value_parser = bounces_parser())]
     pub bounces: Option<u32>,
     /// Also write the unclamped linear image to this .pfm file (for error measurement).
     #[arg(long)]
@@ -92,7 +93,7 @@ pub struct RenderArgs {
     /// Leave out the layers that cannot move any channel of a pixel by this much (linear;
     /// default half an 8-bit level, 0.5/255; 0: every bounce). The bound it guarantees is
     /// printed (docs/spec.md, "Bounce cut-off").
-    #[arg(long, value_parser = tolerance_parser)]
+    #[arg(long, allow_negative_numbers = true, value_parser = tolerance_parser)]
     pub tolerance: Option<f64>,
     /// Kernels specialised for the scene's plan (on, the default) or the general ones.
     #[arg(long, value_enum)]
@@ -113,6 +114,11 @@ impl RenderArgs {
         })
     }
 
+    /// `--precision`, or its default: auto.
+    pub fn precision(&self) -> Precision {
+        self.precision.unwrap_or(Precision::Auto)
+    }
+
     /// `--tolerance`, or its default.
     pub fn tolerance(&self) -> f64 {
         self.tolerance.unwrap_or(strata::plan::DEFAULT_TOLERANCE)
@@ -129,6 +135,13 @@ impl RenderArgs {
         if self.algorithm == Algorithm::Layered {
             return Ok(());
         }
+        if let Some(p) = self.precision {
+            anyhow::bail!(
+                "--precision {} applies to --algorithm layered only; {}",
+                p.name(),
+                own_precision(self.algorithm)
+            );
+        }
         let given = [
             (self.tolerance.is_some(), "--tolerance"),
             (self.specialise.is_some(), "--specialise"),
@@ -141,6 +154,15 @@ impl RenderArgs {
             );
         }
         Ok(())
+    }
+}
+
+/// The arithmetic a CPU-only algorithm computes in, which `--precision` cannot change.
+pub fn own_precision(algorithm: Algorithm) -> &'static str {
+    match algorithm {
+        Algorithm::Recursive => "--algorithm recursive computes in f64 throughout",
+        Algorithm::Naive => "--algorithm naive computes in f32 throughout",
+        Algorithm::Layered => "--algorithm layered takes f32, f64 or auto",
     }
 }
 
@@ -214,7 +236,7 @@ impl Default for Layered {
             layout: LayoutChoice::default(),
             pipeline: PipelineChoice::default(),
             intersect: Intersect::default(),
-            precision: Precision::default(),
+            precision: Precision::Auto,
             tolerance: 0.0,
             specialise: true,
             print_plan: false,
@@ -234,7 +256,7 @@ impl Layered {
             layout,
             pipeline: a.pipeline,
             intersect: a.intersect,
-            precision: a.precision,
+            precision: a.precision(),
             compact: a.compact(),
             tolerance: a.tolerance(),
             specialise: a.specialised(),
@@ -271,6 +293,9 @@ pub fn plan_for(gpu: &GpuScene, b: &AnyBackend, how: &Layered) -> strata::plan::
         (p, Some(why)) => format!("{} (auto: {why})", p.name()),
         (p, None) => p.name().to_string(),
     };
+    if how.precision == Precision::Auto {
+        plan.precision += " (auto)";
+    }
     plan.compact = Some(match b.compact_for(gpu) {
         (c, Some(why)) => format!("{} (auto: {why})", c.name()),
         (c, None) => c.name().to_string(),
@@ -301,6 +326,19 @@ pub fn accumulate_for(
         );
     }
     Ok(a)
+}
+
+/// Says on stderr when `--precision auto` takes f64 for `scene` with `bounces`, and on
+/// which of the rule's grounds (f32, the common case, goes unsaid; `--plan` and `strata
+/// info` show it).
+pub fn say_precision(scene: &Scene, bounces: u32, precision: Precision) {
+    if precision != Precision::Auto {
+        return;
+    }
+    let need = strata::scene::precision::Need::of(scene, bounces);
+    if need.wants_f64() {
+        eprintln!("strata: --precision auto: {}", need.describe());
+    }
 }
 
 /// Says on stderr what `--pipeline auto` chose and why
@@ -355,10 +393,12 @@ pub fn render_progress(
             how.intersect.name()
         );
     }
-    if algorithm != Algorithm::Layered && how.precision != Precision::F32 {
+    // auto is the default: a CPU-only algorithm keeps its own arithmetic under it.
+    if algorithm != Algorithm::Layered && how.precision != Precision::Auto {
         anyhow::bail!(
-            "--precision {} applies to --algorithm layered only",
-            how.precision.name()
+            "--precision {} applies to --algorithm layered only; {}",
+            how.precision.name(),
+            own_precision(algorithm)
         );
     }
     if algorithm != Algorithm::Layered && how.compact != Compact::Off {
@@ -395,6 +435,7 @@ pub fn render_progress(
             b.set_compact(how.compact);
             let gpu = planned_scene(scene, bounces, &how);
             let precision = how.precision.resolve(scene, bounces);
+            say_precision(scene, bounces, how.precision);
             let plan = plan_for(&gpu, &b, &how);
             if how.print_plan {
                 eprint!("{plan}");

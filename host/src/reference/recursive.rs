@@ -99,7 +99,7 @@ pub fn closest_hit_in(ray: &Ray, spheres: &[Sphere], search: Search) -> Option<H
     let (t, i) = best?;
     let s = &spheres[i];
     let point = ray.origin + t * ray.dir;
-    let mut normal = (point - s.center) / s.radius;
+    let mut normal = unit_normal(point, s);
     if normal.dot(ray.dir) > 0.0 {
         normal = -normal;
     }
@@ -110,6 +110,26 @@ pub fn closest_hit_in(ray: &Ray, spheres: &[Sphere], search: Search) -> Option<H
         sphere: i,
     })
 }
+
+/// The outward unit normal at `point`, a hit on `s`. (p - c) / r is that to within
+/// rounding while p lies on the sphere to within rounding of r, and is kept there so the
+/// images stay as they were; a hit computed from far away lies off a small sphere by more
+/// than its radius (a ray from 1e18 reaches a radius-1e-3 sphere 100 units off in f64),
+/// and (p - c) / r is then far from unit length, which lets the shading leave its bound:
+/// there the vector is normalised.
+pub fn unit_normal(point: DVec3, s: &Sphere) -> DVec3 {
+    let n = (point - s.center) / s.radius;
+    let len2 = n.length_squared();
+    if (len2 - 1.0).abs() <= UNIT_SLACK {
+        n
+    } else {
+        n / len2.sqrt()
+    }
+}
+
+/// How far |(p - c) / r|^2 may stray from 1 before [`unit_normal`] normalises: far above
+/// the rounding of a hit on the sphere (about 2^-52 (|p| / r)), far below a visible error.
+const UNIT_SLACK: f64 = 1.0 / (1u64 << 30) as f64;
 
 /// SPEC's secondary-ray origin: p + n eps with eps relative to the point's magnitude.
 pub fn offset_origin(p: DVec3, n: DVec3) -> DVec3 {
