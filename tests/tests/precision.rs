@@ -1,11 +1,13 @@
 //! `--precision f32|f64|auto` on every backend: the f64 sphere test renders the stress
 //! suite's radius-1e4 walls as the f64 reference does where f32 cannot; a session that
 //! switches precision between frames renders each frame in its own; and `auto` chooses
-//! f64 for the walls only, not for paper51 or the small scenes.
+//! f64 for the walls and the scenes far from the origin, not for paper51, the small
+//! scenes or the scaled ones.
 
 use strata::backend::Precision;
 use strata::reference::recursive;
-use strata::scene::{self, gpu::GpuScene, precision::Need};
+use strata::scene::precision::{Need, Term};
+use strata::scene::{self, gpu::GpuScene};
 use strata::stress::{criteria, suite};
 use strata_tests::backend_test;
 
@@ -91,13 +93,17 @@ fn auto_takes_f64_for_the_walls_only() {
         assert!(!need.wants_f64(), "{name}: {}", need.describe());
         assert_eq!(Precision::Auto.resolve(&s, s.max_bounces), Precision::F32);
     }
-    for name in [
-        "far_small_1e5",
-        "translated_1e6",
-        "scaled_1e15",
-        "four_mirrors",
-    ] {
+    for name in ["scaled_1e15", "scaled_1e-15", "four_mirrors", "translated_1e3"] {
         let s = case_scene(name);
         assert!(!Need::of(&s, s.max_bounces).wants_f64(), "{name}");
+    }
+    // Far from the origin the f32 points rays start from are off by more than an 8-bit
+    // level of the spheres' radii: the point term takes f64 (which renders them closer
+    // to the reference: docs/stability.md), the root term alone would not.
+    for name in ["translated_5e4", "translated_1e6", "far_small_1e5"] {
+        let s = case_scene(name);
+        let need = Need::of(&s, s.max_bounces);
+        assert!(need.wants_f64(), "{name}: {}", need.describe());
+        assert_eq!(need.term, Term::Point, "{name}: {}", need.describe());
     }
 }
