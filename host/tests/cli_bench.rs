@@ -57,6 +57,9 @@ fn bench_writes_the_paper_table_as_json_and_the_report_draws_it() {
         "naive",
         "--algorithm",
         "layered",
+        // The sphere loop, whose counts are known (auto takes bvh for 51 spheres).
+        "--layout",
+        "naive",
         "--renders",
         "3",
         "--warmup",
@@ -192,7 +195,8 @@ fn the_bounce_sweep_measures_against_the_converged_image() {
         assert!(r["error_against"].as_str().unwrap().contains("256 bounces"));
     }
     // More bounces come closer to the converged image.
-    assert!(rmse("cpu/split/f32/b0") > rmse("cpu/split/f32/b8"));
+    // (The layout is auto's for the scene's 51 spheres on the CPU.)
+    assert!(rmse("cpu/bvh/split/f32/b0") > rmse("cpu/bvh/split/f32/b8"));
     assert!(rmse("recursive/f64/b1") > rmse("recursive/f64/b8"));
 }
 

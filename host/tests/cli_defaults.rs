@@ -111,7 +111,11 @@ fn precision_auto_is_the_default_and_takes_f64_where_f32_is_wrong() {
     // What the rule guards against: f32 leaves the radiance bound on this scene.
     assert!(max_channel(&f32) > bound, "f32 max {}", max_channel(&f32));
     assert!(max_channel(&reference) <= bound);
-    assert!(max_channel(&auto) <= bound, "auto max {}", max_channel(&auto));
+    assert!(
+        max_channel(&auto) <= bound,
+        "auto max {}",
+        max_channel(&auto)
+    );
     let c = Comparison::new(&auto, &reference).unwrap();
     assert!(c.within_1 >= 0.999, "auto vs the reference: {c:?}");
     assert_eq!(c.non_finite, 0);
@@ -187,7 +191,10 @@ fn layout_auto_is_the_default_and_takes_bvh_on_a_big_scene() {
         "-o",
         p(&out),
     ]));
-    assert!(err.contains("strata: --layout auto: bvh (70000 spheres >= "), "{err}");
+    assert!(
+        err.contains("strata: --layout auto: bvh (70000 spheres >= "),
+        "{err}"
+    );
     let layout = err
         .lines()
         .find(|l| l.starts_with("plan layout"))
@@ -238,7 +245,10 @@ fn pipeline_auto_takes_split_where_fused_would_pass_the_loop_budget() {
         assert!(err.contains("--pipeline auto: fused"), "{err}");
         return;
     }
-    assert!(err.contains("--pipeline auto: split (fused would run "), "{err}");
+    assert!(
+        err.contains("--pipeline auto: split (fused would run "),
+        "{err}"
+    );
     assert!(out.exists());
     // Fused itself is refused there, as before, naming split.
     let o = strata(&[
@@ -254,7 +264,11 @@ fn pipeline_auto_takes_split_where_fused_would_pass_the_loop_budget() {
         p(&dir.path().join("f.png")),
     ]);
     assert!(!o.status.success());
-    assert!(stderr(&o).contains("use --pipeline split"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("use --pipeline split"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 /// D6: the CPU's sphere loop is the naive layout: docs/bvh.md's commands run as written.
@@ -324,20 +338,44 @@ fn options_that_do_not_apply_say_what_does() {
         "--precision f64 applies to --algorithm layered only; --algorithm naive computes \
          in f32 throughout",
     );
+    let o = strata(&[
+        "bench",
+        "scenes/single.toml",
+        "--algorithm",
+        "recursive",
+        "--precision",
+        "f32",
+    ]);
+    refused(
+        &o,
+        "--precision f32 applies to --algorithm layered only; --algorithm recursive \
+         computes in f64 throughout",
+    );
     assert!(!Path::new(out).exists());
     // The CPU is device 0, as a wgpu adapter past the list is no device.
     let o = render(&["--backend", "cpu", "--devices", "7"]);
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
-    assert!(stderr(&o).contains("there is no device 7"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("there is no device 7"),
+        "{}",
+        stderr(&o)
+    );
     for (option, value) in [("--bounces", "-1"), ("--tolerance", "-1")] {
         let o = render(&[option, value]);
         let err = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{err}");
         assert!(!err.contains("unexpected argument"), "{err}");
-        assert!(err.contains(&format!("'{value}'")) && err.contains(option), "{err}");
+        assert!(
+            err.contains(&format!("'{value}'")) && err.contains(option),
+            "{err}"
+        );
     }
     let o = strata(&["bench", "scenes/single.toml", "--renders", "-1"]);
-    assert!(!stderr(&o).contains("unexpected argument"), "{}", stderr(&o));
+    assert!(
+        !stderr(&o).contains("unexpected argument"),
+        "{}",
+        stderr(&o)
+    );
     // Options that cannot go together are refused before the reference is rendered.
     let o = strata(&[
         "check",

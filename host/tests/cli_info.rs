@@ -26,8 +26,10 @@ fn describes_paper51() {
         "needs shadows       yes",
         "needs reflections   yes",
         "precision auto      f32: ",
-        // Every backend takes fused over the flat sphere list.
-        "plan pipeline       fused on cpu, fused on cuda, fused on wgpu (auto)",
+        // render's default layout: the CPU takes the hierarchy for 51 spheres, and split
+        // to walk it; CUDA and wgpu take fused over the flat sphere list.
+        "plan layout         bvh on cpu, naive on cuda, naive on wgpu (auto)",
+        "plan pipeline       split on cpu, fused on cuda, fused on wgpu (auto)",
     ] {
         assert!(text.contains(line), "missing {line:?} in\n{text}");
     }

@@ -372,10 +372,12 @@ fn success_line_names_every_output() {
         "{err}"
     );
     assert!(line.contains("1 bounce,"), "{line}");
-    // Not a terminal: no progress bar, only the result line after what auto chose.
-    let chose = err.lines().next().unwrap();
-    assert!(chose.starts_with("strata: --pipeline auto: "), "{err}");
-    assert_eq!(err.lines().count(), 2, "{err}");
+    // Not a terminal: no progress bar, only the result line after what the autos of the
+    // layout and the pipeline chose.
+    let chose: Vec<&str> = err.lines().take(2).collect();
+    assert!(chose[0].starts_with("strata: --layout auto: "), "{err}");
+    assert!(chose[1].starts_with("strata: --pipeline auto: "), "{err}");
+    assert_eq!(err.lines().count(), 3, "{err}");
 }
 
 /// A scene that renders for many seconds with the single-threaded recursive reference.

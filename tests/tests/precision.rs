@@ -93,7 +93,12 @@ fn auto_takes_f64_for_the_walls_only() {
         assert!(!need.wants_f64(), "{name}: {}", need.describe());
         assert_eq!(Precision::Auto.resolve(&s, s.max_bounces), Precision::F32);
     }
-    for name in ["scaled_1e15", "scaled_1e-15", "four_mirrors", "translated_1e3"] {
+    for name in [
+        "scaled_1e15",
+        "scaled_1e-15",
+        "four_mirrors",
+        "translated_1e3",
+    ] {
         let s = case_scene(name);
         assert!(!Need::of(&s, s.max_bounces).wants_f64(), "{name}");
     }

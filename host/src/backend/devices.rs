@@ -75,10 +75,10 @@ pub fn resolve(kind: BackendKind, list: &DeviceList) -> Result<Vec<usize>, Backe
         DeviceList::Ordinals(v) => {
             if let Some(&bad) = v.iter().find(|&&n| n >= count) {
                 let why = match kind {
-                    BackendKind::Cpu => format!(
-                        "the cpu backend is device 0; a list of {count} opens {count} sessions \
-                         of its cores, numbered 0..{count}"
-                    ),
+                    BackendKind::Cpu => "the cpu backend is device 0; a list of several \
+                                         opens one session of its cores per ordinal, \
+                                         numbered from 0"
+                        .to_string(),
                     _ => format!("devices 0..{count}; `strata devices` lists them"),
                 };
                 return Err(BackendError::Unavailable(

@@ -113,30 +113,34 @@ pub const WGPU_BVH_MIN_SPHERES: usize = 128;
 /// (docs/h200/run-2026-12-14/bench, docs/performance.md); on wgpu the shared-memory layouts
 /// are slower; the CPU has one sphere loop.
 pub fn choose_layout(backend: BackendKind, spheres: usize) -> (Layout, String) {
+    let n = match spheres {
+        1 => "1 sphere".to_string(),
+        _ => format!("{spheres} spheres"),
+    };
     match backend {
         BackendKind::Cuda if spheres >= CUDA_BVH_MIN_SPHERES => (
             Layout::Bvh,
-            format!("{spheres} spheres >= {CUDA_BVH_MIN_SPHERES} on CUDA"),
+            format!("{n} >= {CUDA_BVH_MIN_SPHERES} on CUDA"),
         ),
         BackendKind::Cuda => (
             Layout::Naive,
-            format!("{spheres} spheres < {CUDA_BVH_MIN_SPHERES} on CUDA"),
+            format!("{n} < {CUDA_BVH_MIN_SPHERES} on CUDA"),
         ),
         BackendKind::Wgpu if spheres >= WGPU_BVH_MIN_SPHERES => (
             Layout::Bvh,
-            format!("{spheres} spheres >= {WGPU_BVH_MIN_SPHERES} on wgpu"),
+            format!("{n} >= {WGPU_BVH_MIN_SPHERES} on wgpu"),
         ),
         BackendKind::Wgpu => (
             Layout::Naive,
-            format!("{spheres} spheres < {WGPU_BVH_MIN_SPHERES} on wgpu"),
+            format!("{n} < {WGPU_BVH_MIN_SPHERES} on wgpu"),
         ),
         BackendKind::Cpu if spheres >= CPU_BVH_MIN_SPHERES => (
             Layout::Bvh,
-            format!("{spheres} spheres >= {CPU_BVH_MIN_SPHERES} on the CPU"),
+            format!("{n} >= {CPU_BVH_MIN_SPHERES} on the CPU"),
         ),
         BackendKind::Cpu => (
             Layout::Naive,
-            format!("{spheres} spheres < {CPU_BVH_MIN_SPHERES} on the CPU"),
+            format!("{n} < {CPU_BVH_MIN_SPHERES} on the CPU"),
         ),
         BackendKind::Auto => (Layout::Naive, "no backend opened".to_string()),
     }

@@ -201,6 +201,13 @@ pub fn select(a: &BenchArgs, scene: &Scene, bounces: u32) -> anyhow::Result<Vec<
         }
         _ => {}
     }
+    if let (false, Some(&p), Some(algo)) = (layered, a.precision.first(), cpu_only) {
+        anyhow::bail!(
+            "--precision {} applies to --algorithm layered only; {}",
+            p.name(),
+            super::render::own_precision(algo)
+        );
+    }
     if let (false, Some(&compact)) = (layered, a.compact.first()) {
         anyhow::bail!(
             "--compact {} applies to --algorithm layered only",

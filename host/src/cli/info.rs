@@ -4,8 +4,8 @@ use std::path::PathBuf;
 
 use glam::DVec3;
 use strata::backend::{
-    choose_compact, choose_layout, choose_pipeline, AnyBackend, BackendKind, Compact,
-    LayoutChoice, PipelineChoice, Precision,
+    choose_compact, choose_layout, choose_pipeline, AnyBackend, BackendKind, Compact, LayoutChoice,
+    PipelineChoice, Precision,
 };
 use strata::plan::{Plan, DEFAULT_TOLERANCE};
 use strata::scene::stats::{

@@ -41,8 +41,8 @@ pub fn check(
         }
         // The CPU's one sphere loop is the naive layout; it has the hierarchy too, and no
         // shared memory for the other two of the paper's layouts.
-        let shared = matches!(layout, LayoutChoice::Given(l) if l.is_paper() && l != Layout::Naive);
-        if backend == BackendKind::Cpu && shared {
+        let shared = |l: &LayoutChoice| matches!(l, LayoutChoice::Given(l) if l.is_paper() && *l != Layout::Naive);
+        if let (BackendKind::Cpu, Some(&layout)) = (backend, layouts.iter().find(|l| shared(l))) {
             anyhow::bail!(
                 "--layout {} applies to the GPU backends (cuda, wgpu): it stages spheres \
                  through workgroup memory; the cpu backend has the naive layout (its one \

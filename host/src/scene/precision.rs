@@ -105,8 +105,7 @@ impl Need {
         };
         let mut consider = |candidate: Need| {
             // A NaN (an overflowing square) counts as needing f64.
-            if need.sphere.is_none() || candidate.ratio.is_nan() || candidate.ratio > need.ratio
-            {
+            if need.sphere.is_none() || candidate.ratio.is_nan() || candidate.ratio > need.ratio {
                 need = candidate;
             }
         };
