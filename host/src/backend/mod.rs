@@ -44,18 +44,13 @@ impl BackendKind {
 /// A sphere layout: defined once, in kernels-ptx's registry, for every backend.
 pub use strata_kernels::registry::Layout;
 
-/// `--layout`: one of the [`Layout`]s, or `auto`: one chosen by the scene's sphere count
-/// and the backend ([`choose_layout`]); the command says which.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+/// `--layout`: one of the [`Layout`]s, or `auto` (the default): one chosen by the scene's
+/// sphere count and the backend ([`choose_layout`]); the command says which.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum LayoutChoice {
+    #[default]
     Auto,
     Given(Layout),
-}
-
-impl Default for LayoutChoice {
-    fn default() -> Self {
-        LayoutChoice::Given(Layout::default())
-    }
 }
 
 impl From<Layout> for LayoutChoice {
@@ -124,39 +119,31 @@ pub const WGPU_BVH_MIN_SPHERES: usize = 128;
 /// benchmarked scene (docs/bench/*.json); on wgpu the shared-memory layouts are slower;
 /// the CPU has one sphere loop.
 pub fn choose_layout(backend: BackendKind, spheres: usize) -> (Layout, String) {
+    let n = crate::words::plural(spheres, "sphere");
     match backend {
         BackendKind::Cuda if spheres >= CUDA_BVH_MIN_SPHERES => (
             Layout::Bvh,
-            format!("{spheres} spheres >= {CUDA_BVH_MIN_SPHERES} on CUDA"),
+            format!("{n} >= {CUDA_BVH_MIN_SPHERES} on CUDA"),
         ),
         BackendKind::Cuda => (
             Layout::Naive,
-            format!(
-                "{} < {CUDA_BVH_MIN_SPHERES} on CUDA",
-                crate::words::plural(spheres, "sphere")
-            ),
+            format!("{n} < {CUDA_BVH_MIN_SPHERES} on CUDA"),
         ),
         BackendKind::Wgpu if spheres >= WGPU_BVH_MIN_SPHERES => (
             Layout::Bvh,
-            format!("{spheres} spheres >= {WGPU_BVH_MIN_SPHERES} on wgpu"),
+            format!("{n} >= {WGPU_BVH_MIN_SPHERES} on wgpu"),
         ),
         BackendKind::Wgpu => (
             Layout::Naive,
-            format!(
-                "{} < {WGPU_BVH_MIN_SPHERES} on wgpu",
-                crate::words::plural(spheres, "sphere")
-            ),
+            format!("{n} < {WGPU_BVH_MIN_SPHERES} on wgpu"),
         ),
         BackendKind::Cpu if spheres >= CPU_BVH_MIN_SPHERES => (
             Layout::Bvh,
-            format!("{spheres} spheres >= {CPU_BVH_MIN_SPHERES} on the CPU"),
+            format!("{n} >= {CPU_BVH_MIN_SPHERES} on the CPU"),
         ),
         BackendKind::Cpu => (
             Layout::Naive,
-            format!(
-                "{} < {CPU_BVH_MIN_SPHERES} on the CPU",
-                crate::words::plural(spheres, "sphere")
-            ),
+            format!("{n} < {CPU_BVH_MIN_SPHERES} on the CPU"),
         ),
         BackendKind::Auto => (Layout::Naive, "no backend opened".to_string()),
     }

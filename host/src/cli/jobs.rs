@@ -196,7 +196,7 @@ pub fn render_tiles(a: &RenderArgs, tiles: &Tiles, frame: Option<u32>) -> anyhow
     b.set_accumulate(accumulate);
     // Compaction leaves every pixel as it is: tiles with and without it join.
     b.set_compact(a.compact());
-    let precision = a.precision.resolve(&scene, bounces);
+    let precision = a.precision().resolve(&scene, bounces);
     let how = super::render::Layered {
         print_plan: a.plan,
         say_memory: a.accumulate.is_some(),
