@@ -136,10 +136,16 @@ fn marker_outline(shape: usize) -> Vec<(i32, i32)> {
     }
 }
 
-/// Series `i`'s colour and marker: every colour with the first marker, then every colour
-/// with the next, so that no two of the first fifty series look alike.
-fn look(i: usize) -> (RGBColor, usize) {
-    (COLOURS[i % COLOURS.len()], i / COLOURS.len())
+/// Series `i`'s colour, marker and whether the marker is filled: every colour with the
+/// first marker, then every colour with the next, then all of them hollow, so that no two
+/// of the first hundred series look alike.
+fn look(i: usize) -> (RGBColor, usize, bool) {
+    let n = COLOURS.len();
+    (
+        COLOURS[i % n],
+        (i / n) % MARKERS,
+        (i / (n * MARKERS)) % 2 == 0,
+    )
 }
 
 /// The labelled ticks (bold) and the grid lines between them (light) of a log axis over
@@ -169,11 +175,11 @@ fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
     (bold, light)
 }
 
-/// A tick's label: plain digits from 0.001 to 10000, else as 1e-6.
+/// A tick's label: plain digits from 0.01 to 99999, else as 1e-6.
 fn tick_label(v: f64) -> String {
     // The nudge keeps a power of ten computed a rounding below itself in its decade.
     let k = (v.log10() + 1e-9).floor() as i32;
-    if (-3..=4).contains(&k) {
+    if (-2..=4).contains(&k) {
         format!("{:.*}", (-k).max(0) as usize, v)
     } else {
         let m = v / 10f64.powi(k);
@@ -224,7 +230,12 @@ where
         .draw()
         .map_err(e)?;
     for (i, s) in c.series.iter().enumerate() {
-        let (colour, shape) = look(i);
+        let (colour, shape, filled) = look(i);
+        let (fill, edge) = if filled {
+            (colour.filled(), BLACK.mix(0.6).stroke_width(1))
+        } else {
+            (WHITE.filled(), colour.stroke_width(2))
+        };
         let pts: Vec<(f64, f64)> = s
             .points
             .iter()
@@ -248,32 +259,19 @@ where
                 .map_err(e)?;
         }
         let outline = marker_outline(shape);
+        let closed: Vec<(i32, i32)> = outline.iter().chain(outline.first()).copied().collect();
         chart
             .draw_series(pts.iter().map(|&p| {
                 EmptyElement::at(p)
-                    + Polygon::new(outline.clone(), colour.filled())
-                    + PathElement::new(
-                        outline
-                            .iter()
-                            .chain(outline.first())
-                            .copied()
-                            .collect::<Vec<_>>(),
-                        BLACK.mix(0.6),
-                    )
+                    + Polygon::new(outline.clone(), fill)
+                    + PathElement::new(closed.clone(), edge)
             }))
             .map_err(e)?;
         legend
             .draw(
                 &(EmptyElement::at((lx + 8, ly))
-                    + Polygon::new(outline.clone(), colour.filled())
-                    + PathElement::new(
-                        outline
-                            .iter()
-                            .chain(outline.first())
-                            .copied()
-                            .collect::<Vec<_>>(),
-                        BLACK.mix(0.6),
-                    )),
+                    + Polygon::new(outline.clone(), fill)
+                    + PathElement::new(closed.clone(), edge)),
             )
             .map_err(e)?;
         legend
@@ -471,7 +469,8 @@ mod tests {
             );
             assert!(bold.iter().chain(&light).all(|v| (lo..=hi).contains(v)));
         }
-        assert_eq!(tick_label(0.001), "0.001");
+        assert_eq!(tick_label(0.001), "1e-3");
+        assert_eq!(tick_label(0.05), "0.05");
         assert_eq!(tick_label(0.5), "0.5");
         assert_eq!(tick_label(1000.0), "1000");
         assert_eq!(tick_label(1e-6), "1e-6");
@@ -479,8 +478,8 @@ mod tests {
     }
 
     #[test]
-    fn the_first_fifty_series_look_different() {
-        let looks: Vec<_> = (0..50).map(look).map(|(c, m)| (c, m % MARKERS)).collect();
+    fn the_first_hundred_series_look_different() {
+        let looks: Vec<_> = (0..100).map(look).collect();
         for (i, a) in looks.iter().enumerate() {
             assert!(!looks[..i].contains(a), "series {i} repeats {a:?}");
         }
