@@ -176,7 +176,7 @@ fn thresholds_pass_and_fail() {
         &["--min-within", "0.99"][..],
         &["--max-abs", "0.2", "--min-within", "0.99"],
     ] {
-        let o = compare(&a, &b, &pass);
+        let o = compare(&a, &b, pass);
         assert!(o.status.success(), "{pass:?}: {}", stderr(&o));
     }
     assert_fails(

@@ -144,7 +144,7 @@ fn look(i: usize) -> (RGBColor, usize, bool) {
     (
         COLOURS[i % n],
         (i / n) % MARKERS,
-        (i / (n * MARKERS)) % 2 == 0,
+        (i / (n * MARKERS)).is_multiple_of(2),
     )
 }
 
