@@ -1,5 +1,5 @@
 //! Images: the linear float [`Image`] every renderer produces, and its files (8-bit PNG,
-//! float PFM), written atomically.
+//! float PFM and OpenEXR, the last in exr.rs), written atomically.
 //!
 //! Every write goes to a temporary file in the target's directory and is renamed over the
 //! target only once complete, so a failed write never leaves a partial file and never
