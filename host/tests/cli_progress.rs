@@ -200,3 +200,36 @@ fn check_and_stress_show_what_runs_on_a_terminal_only() {
     let piped = strata(&stress);
     assert!(!String::from_utf8_lossy(&piped.stderr).contains("stress ["));
 }
+
+#[test]
+fn bench_shows_its_renders_on_a_terminal_only() {
+    let bench = [
+        "bench",
+        "scenes/single.toml",
+        "--backend",
+        "cpu",
+        "--algorithm",
+        "layered",
+        "--renders",
+        "2",
+        "--warmup",
+        "0",
+        "--reference-renders",
+        "1",
+    ];
+    let (o, seen) = strata_on_terminal(&bench);
+    assert!(o.status.success(), "{seen}");
+    // "elapsed [bar] done/total label": the renders counted against all that are planned.
+    let counted = seen
+        .split("] ")
+        .skip(1)
+        .filter_map(|after| after.split_whitespace().next()?.split_once('/'))
+        .filter_map(|(a, b)| Some((a.parse::<u64>().ok()?, b.parse::<u64>().ok()?)))
+        .collect::<Vec<_>>();
+    assert!(
+        counted.iter().any(|&(done, total)| done < total) && seen.contains("00:00:"),
+        "{seen:?}"
+    );
+    let piped = strata(&bench);
+    assert!(!String::from_utf8_lossy(&piped.stderr).contains("00:00:"));
+}
