@@ -144,3 +144,64 @@ fn large_pfms_are_compared_a_row_at_a_time() {
         "peak RSS {peak} bytes for two {side}x{side} PFMs"
     );
 }
+
+/// The row reader gives the values the whole-file decoder does (the image crate's, which
+/// `strata` uses elsewhere) for every PNG colour type and depth: a PFM of the decoder's
+/// image compares equal to the PNG, to the bit.
+#[test]
+fn png_rows_match_the_whole_file_decoder_for_every_colour_type() {
+    let dir = tempfile::tempdir().unwrap();
+    let (w, h) = (7u32, 5u32);
+    for (color, depth) in [
+        (png::ColorType::Grayscale, png::BitDepth::Eight),
+        (png::ColorType::Grayscale, png::BitDepth::Sixteen),
+        (png::ColorType::Grayscale, png::BitDepth::Four),
+        (png::ColorType::GrayscaleAlpha, png::BitDepth::Eight),
+        (png::ColorType::Rgb, png::BitDepth::Sixteen),
+        (png::ColorType::Rgba, png::BitDepth::Eight),
+        (png::ColorType::Rgba, png::BitDepth::Sixteen),
+        (png::ColorType::Indexed, png::BitDepth::Eight),
+    ] {
+        let path = dir.path().join("x.png");
+        let mut encoder = png::Encoder::new(std::fs::File::create(&path).unwrap(), w, h);
+        encoder.set_color(color);
+        encoder.set_depth(depth);
+        if color == png::ColorType::Indexed {
+            encoder.set_palette(
+                (0..=255u8)
+                    .flat_map(|i| [i, 255 - i, i / 2])
+                    .collect::<Vec<_>>(),
+            );
+        }
+        let samples = match color {
+            png::ColorType::Grayscale | png::ColorType::Indexed => 1,
+            png::ColorType::GrayscaleAlpha => 2,
+            png::ColorType::Rgb => 3,
+            png::ColorType::Rgba => 4,
+        };
+        let bits = depth as usize;
+        let row_bytes = (w as usize * samples * bits).div_ceil(8);
+        let data: Vec<u8> = (0..row_bytes * h as usize)
+            .map(|i| (i * 37 + 11) as u8)
+            .collect();
+        let mut writer = encoder.write_header().unwrap();
+        writer.write_image_data(&data).unwrap();
+        writer.finish().unwrap();
+
+        let whole = strata::image_io::read(&path).unwrap();
+        let pfm = dir.path().join("x.pfm");
+        strata::image_io::write_pfm(&pfm, &whole).unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_strata"))
+            .args(["compare", "--min-within", "1", "--max-abs", "0"])
+            .arg(&path)
+            .arg(&pfm)
+            .output()
+            .unwrap();
+        let out = String::from_utf8_lossy(&o.stdout);
+        assert!(
+            o.status.success() && out.contains("max abs 0.000e0"),
+            "{color:?} {depth:?}: {out} {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    }
+}
