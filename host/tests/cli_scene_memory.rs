@@ -20,6 +20,8 @@ struct Run {
 
 /// Runs the binary with `args` (under an address-space limit of `limit` bytes if given)
 /// and returns how it ended, its stderr and its own peak resident set in bytes.
+// wait4 below reaps the child (std's wait would not give its rusage).
+#[allow(clippy::zombie_processes)]
 fn run(args: &[&str], limit: Option<u64>) -> Run {
     let mut cmd = Command::new(env!("CARGO_BIN_EXE_strata"));
     cmd.args(args).stdout(Stdio::null()).stderr(Stdio::piped());
