@@ -9,12 +9,13 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 use super::locate::{key_at, line_col};
-use super::memory::{show_bytes, Room};
+use super::memory::show_bytes;
 use super::path::CameraPath;
 use super::raw::RawScene;
 use super::stream::{self, Source};
 use super::validate::{integer_range, validate_with_path};
 use super::Scene;
+use crate::backend::memory::Available;
 
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
@@ -42,13 +43,13 @@ pub enum SceneError {
          left ({}): free memory, raise the limit or use a smaller scene",
         show_bytes(*.need),
         show_bytes(.room.bytes),
-        .room.limit
+        .room.source
     )]
     TooBig {
         file: String,
         spheres: u64,
         need: u64,
-        room: Room,
+        room: Available,
     },
     /// Not TOML at all (or a duplicate key): only the place can be named.
     #[error("{file}: line {line}, column {column}: {message}")]

@@ -20,11 +20,12 @@ use std::io::{BufRead, BufReader};
 use std::path::Path;
 
 use super::load::{toml_error, SceneError};
-use super::memory::{self, BYTES_PER_SPHERE};
+use super::memory::BYTES_PER_SPHERE;
 use super::path::CameraPath;
 use super::raw::{RawScene, RawSphereTable};
 use super::validate::{no_spheres, sphere, validate_head};
 use super::{Scene, Sphere};
+use crate::backend::memory::available;
 
 /// Where a scene's text comes from.
 #[derive(Clone, Copy)]
@@ -237,7 +238,7 @@ pub fn load(src: Source<'_>, file: &str) -> Result<(Scene, CameraPath), SceneErr
         first = false;
     }
     let need = count.saturating_mul(BYTES_PER_SPHERE);
-    if let Some(room) = memory::room().filter(|r| need > r.bytes) {
+    if let Some(room) = available().filter(|r| need > r.bytes) {
         return Err(SceneError::TooBig {
             file: file.to_string(),
             spheres: count,
