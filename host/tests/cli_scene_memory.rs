@@ -1,5 +1,5 @@
 //! Memory of loading a big scene, through the binary: the peak resident set of `strata
-//! info` grows by at most `memory::BYTES_PER_SPHERE` a sphere (the figure the loader
+//! info` and `strata render --backend cpu` grows by at most `memory::BYTES_PER_SPHERE` a sphere (the figure the loader
 //! checks against the memory left), and a scene that would not fit under the memory
 //! left is refused with a message before it is allocated, never an abort. Each child's
 //! own peak comes from wait4, so the children of other tests do not blur it.
@@ -65,19 +65,21 @@ fn run(args: &[&str], limit: Option<u64>) -> Run {
 
 const SPHERES: u64 = 200_000;
 
-fn big_scene(dir: &std::path::Path) -> String {
-    let file = dir.join("r.toml").to_str().unwrap().to_string();
-    let n = SPHERES.to_string();
+/// `strata scene random --spheres n` in `dir`: its path.
+fn random_scene(dir: &std::path::Path, n: u64) -> String {
+    let file = dir.join(format!("r{n}.toml")).to_str().unwrap().to_string();
+    let n = n.to_string();
     let r = run(&["scene", "random", "--spheres", &n, "-o", &file], None);
     assert_eq!(r.code, Some(0), "{}", r.stderr);
     file
 }
 
 #[test]
-fn info_peak_memory_grows_by_at_most_bytes_per_sphere() {
+fn info_and_render_peak_memory_grow_by_at_most_bytes_per_sphere() {
     let dir = tempfile::tempdir().unwrap();
-    let file = big_scene(dir.path());
-    let single = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/single.toml");
+    let file = random_scene(dir.path(), SPHERES);
+    // The same image, camera and lights with one sphere: what does not grow with them.
+    let single = &random_scene(dir.path(), 1);
     let small = run(&["info", single], None);
     assert_eq!(small.code, Some(0), "{}", small.stderr);
     let big = run(&["info", &file], None);
@@ -95,14 +97,43 @@ fn info_peak_memory_grows_by_at_most_bytes_per_sphere() {
         big.peak,
         small.peak
     );
+    let png = dir.path().join("x.png");
+    let png = png.to_str().unwrap();
+    let render = |scene: &str| {
+        let args = [
+            "render",
+            scene,
+            "-o",
+            png,
+            "--backend",
+            "cpu",
+            "--layout",
+            "bvh",
+        ];
+        let r = run(&[&args[..], &["--bounces", "1"]].concat(), None);
+        assert_eq!(r.code, Some(0), "{}", r.stderr);
+        r.peak
+    };
+    let (small, big) = (render(single), render(&file));
+    eprintln!(
+        "peak RSS of render: 1 sphere {:.1} MiB, {SPHERES} spheres {:.1} MiB",
+        mib(small),
+        mib(big)
+    );
+    assert!(
+        big <= small + SPHERES * BYTES_PER_SPHERE,
+        "render of {SPHERES} spheres peaked at {big} bytes, over {small} + {SPHERES} x \
+         {BYTES_PER_SPHERE}"
+    );
 }
 
 #[test]
 fn a_scene_that_does_not_fit_is_refused_before_it_is_allocated() {
     let dir = tempfile::tempdir().unwrap();
-    let file = big_scene(dir.path());
-    // Enough address space to start and read the file, not for the spheres' estimate.
-    let limit = SPHERES * BYTES_PER_SPHERE * 3 / 4;
+    let file = random_scene(dir.path(), SPHERES);
+    // The spheres' estimate as the whole address space: what the process maps already
+    // leaves less than the estimate, so it is refused (the old loader aborted).
+    let limit = SPHERES * BYTES_PER_SPHERE;
     let r = run(&["info", &file], Some(limit));
     assert_eq!(
         (r.code, r.signal),

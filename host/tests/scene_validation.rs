@@ -289,11 +289,9 @@ fn a_table_where_an_array_of_tables_belongs() {
         "",
         1,
     );
-    let e = error_of(&one_light);
-    assert!(
-        e.starts_with("scenes/x.toml: light")
-            && e.contains("must be an array of tables ([[light]]), not a table"),
-        "{e}"
+    assert_error(
+        &one_light,
+        "scenes/x.toml: light: must be an array of tables ([[light]]), not a table (line 15)",
     );
     let head = &GOOD[..GOOD.find("[[sphere]]").unwrap()];
     let e = error_of(&format!(

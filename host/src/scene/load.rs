@@ -194,7 +194,11 @@ pub(super) fn toml_error(text: &str, file: &str, e: &toml::de::Error) -> SceneEr
         (key.clone(), rule, e.span().map(|s| snippet(&text[s])))
     } else if let (Some(key), Some(rest)) = (&located, message.strip_prefix("invalid type: ")) {
         let (found, expected) = rest.split_once(", expected ").unwrap_or((rest, "?"));
-        let value = e.span().map(|s| snippet(&text[s]));
+        // A table's span is its `[header]`, which is no value to show.
+        let value = e
+            .span()
+            .filter(|_| found_type(found) != "a table")
+            .map(|s| snippet(&text[s]));
         (
             key.clone(),
             format!(

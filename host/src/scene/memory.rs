@@ -6,8 +6,8 @@
 /// What a command holds for each sphere of its scene: the f64 spheres, their f32 copy
 /// (`GpuScene`), the bounding-volume hierarchy with its reordered copy of the spheres,
 /// and the plan's per-sphere tables, with a margin. cli_scene_memory.rs checks that the
-/// peak of `strata info` stays below it.
-pub const BYTES_PER_SPHERE: u64 = 1024;
+/// peaks of `strata info` and `strata render --backend cpu` stay below it.
+pub const BYTES_PER_SPHERE: u64 = 512;
 
 /// "1.5 GB" for a message.
 pub fn show_bytes(b: u64) -> String {
