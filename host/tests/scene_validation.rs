@@ -273,11 +273,16 @@ fn integers_past_i64_give_the_range() {
         &edit("width = 320", "width = 99999999999999999999"),
         "scenes/x.toml: image.width = 99999999999999999999: must be in 1..=16384 (line 3)",
     );
-    let e = error_of(&edit("radius = 100", "radius = 99999999999999999999"));
-    assert!(
-        e.starts_with("scenes/x.toml: sphere[3].radius = 99999999999999999999: ")
-            && !e.contains("not an integer"),
-        "{e}"
+    assert_error(
+        &edit("radius = 100", "radius = 99999999999999999999"),
+        "scenes/x.toml: sphere[3].radius = 99999999999999999999: is past the range of a TOML \
+         integer (64 bits): write it as a float (99999999999999999999.0) (line 46)",
+    );
+    // As a float it is a number like any other.
+    assert_error(
+        &edit("radius = 100", "radius = 99999999999999999999.0"),
+        "scenes/x.toml: sphere[3].radius = 1e20: must be within 1e18 in absolute value: past \
+         it the f32 backends' intersection overflows (docs/spec.md, \"Representable range\")",
     );
 }
 

@@ -184,14 +184,16 @@ pub(super) fn toml_error(text: &str, file: &str, e: &toml::de::Error) -> SceneEr
         (join(&field), format!("unknown key{expected}"), None)
     } else if let (Some(key), Some(expected)) = (&located, integer_past_i64(message)) {
         // serde's words for it are "invalid type: integer, expected i64".
+        let value = e.span().map(|s| snippet(&text[s]));
         let rule = match integer_range(key) {
             Some((lo, hi)) => format!("must be in {lo}..={hi}"),
-            None if expected == "f64" => "is past the range of a TOML integer (64 bits): \
-                                          write it as a float (1e20)"
-                .to_string(),
+            None if expected == "f64" => format!(
+                "is past the range of a TOML integer (64 bits): write it as a float ({}.0)",
+                value.as_deref().unwrap_or("1e20")
+            ),
             None => "is out of range".to_string(),
         };
-        (key.clone(), rule, e.span().map(|s| snippet(&text[s])))
+        (key.clone(), rule, value)
     } else if let (Some(key), Some(rest)) = (&located, message.strip_prefix("invalid type: ")) {
         let (found, expected) = rest.split_once(", expected ").unwrap_or((rest, "?"));
         // A table's span is its `[header]`, which is no value to show.
