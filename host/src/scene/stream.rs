@@ -5,8 +5,9 @@
 //! would need many times its size. Here the text is read line by line and split at its
 //! table headers: each `[[sphere]]` table is parsed on its own (as a one-sphere file, so
 //! toml's messages stay those of the whole file once the index and line are put back),
-//! validated into a [`Sphere`] and dropped; the rest, the head (`[image]`, `[camera]`,
-//! `[render]`, `[[light]]`, `[[camera.key]]`), is parsed as one document at the end.
+//! validated into a [`Sphere`] and dropped (a batch of tables at a time, on rayon's
+//! threads, in file order); the rest, the head (`[image]`, `[camera]`, `[render]`,
+//! `[[light]]`, `[[camera.key]]`), is parsed as one document at the end.
 //!
 //! Why the split gives the whole file's values: in TOML a line that starts with `[` (after
 //! blanks) is a table header unless it continues an array, inline table or string left
@@ -109,14 +110,20 @@ fn kind(line: &[u8], first: bool) -> Kind {
 /// head's rules, then the spheres'.
 type Rank = (u8, usize);
 
+/// `[[sphere]]` tables parsed together, on rayon's threads.
+const BATCH: usize = 4096;
+
 struct Split<'f> {
     file: &'f str,
     head: String,
     /// (first line in `head`, its line in the file) for each run of head lines.
     runs: Vec<(usize, usize)>,
     head_lines: usize,
-    chunk: String,
-    chunk_line: usize,
+    /// The texts of the `[[sphere]]` tables gathered for the next batch (the first
+    /// `used`; the rest are kept for their allocations), with their index and line.
+    chunks: Vec<String>,
+    at: Vec<(usize, usize)>,
+    used: usize,
     in_sphere: bool,
     index: usize,
     spheres: Vec<Sphere>,
@@ -146,30 +153,71 @@ impl Split<'_> {
         }
     }
 
-    /// Parses and validates the `[[sphere]]` table gathered so far.
-    fn finish_chunk(&mut self) {
-        if !self.in_sphere {
-            return;
+    /// Starts the `[[sphere]]` table whose header is `line`, line `at` of the file.
+    fn start_chunk(&mut self, line: &str, at: usize) {
+        if self.used == BATCH {
+            self.flush();
         }
-        self.in_sphere = false;
+        self.in_sphere = true;
         let i = self.index;
         self.index += 1;
         // After an error only the head is still needed, to rank its errors before it.
+        if self.error.is_some() {
+            return;
+        }
+        if self.used == self.chunks.len() {
+            self.chunks.push(String::new());
+        }
+        self.chunks[self.used].clear();
+        self.chunks[self.used].push_str(line);
+        self.at.push((i, at));
+        self.used += 1;
+    }
+
+    fn push_chunk(&mut self, line: &str) {
         if self.error.is_none() {
-            match toml::from_str::<RawSphereTable>(&self.chunk) {
-                Err(e) => {
-                    let e = toml_error(&self.chunk, self.file, &e);
-                    let offset = self.chunk_line - 1;
-                    let e = relabel(e, i, &|l| l + offset);
-                    self.record(toml_rank(&e), e);
+            self.chunks[self.used - 1].push_str(line);
+        }
+    }
+
+    /// Parses and validates the gathered `[[sphere]]` tables, keeping the first error.
+    fn flush(&mut self) {
+        use rayon::prelude::*;
+        let file = self.file;
+        let results: Vec<_> = self.chunks[..self.used]
+            .par_iter()
+            .zip(&self.at)
+            .map(|(text, &(i, at))| parse_sphere(file, text, i, at))
+            .collect();
+        self.used = 0;
+        self.at.clear();
+        for r in results {
+            match r {
+                Ok(s) => self.spheres.push(s),
+                Err(b) => {
+                    let (rank, e) = *b;
+                    self.record(rank, e);
+                    return;
                 }
-                Ok(t) => match sphere(self.file, i, &t.sphere[0]) {
-                    Ok(s) => self.spheres.push(s),
-                    Err(e) => self.record((3, 0), e),
-                },
             }
         }
-        self.chunk.clear();
+    }
+}
+
+/// The `[[sphere]]` table `text`, sphere `i` at line `at` of the file, parsed and checked.
+fn parse_sphere(
+    file: &str,
+    text: &str,
+    i: usize,
+    at: usize,
+) -> Result<Sphere, Box<(Rank, SceneError)>> {
+    match toml::from_str::<RawSphereTable>(text) {
+        Err(e) => {
+            let e = toml_error(text, file, &e);
+            let e = relabel(e, i, &|l| l + at - 1);
+            Err(Box::new((toml_rank(&e), e)))
+        }
+        Ok(t) => sphere(file, i, &t.sphere[0]).map_err(|e| Box::new(((3, 0), e))),
     }
 }
 
@@ -252,8 +300,9 @@ pub fn load(src: Source<'_>, file: &str) -> Result<(Scene, CameraPath), SceneErr
         head: String::new(),
         runs: Vec::new(),
         head_lines: 0,
-        chunk: String::new(),
-        chunk_line: 0,
+        chunks: Vec::new(),
+        at: Vec::new(),
+        used: 0,
         in_sphere: false,
         index: 0,
         spheres: Vec::with_capacity(count as usize),
@@ -265,21 +314,16 @@ pub fn load(src: Source<'_>, file: &str) -> Result<(Scene, CameraPath), SceneErr
     while lines.next(&mut line).map_err(read)? {
         at += 1;
         match kind(line.as_bytes(), at == 1) {
-            Kind::Sphere => {
-                split.finish_chunk();
-                split.in_sphere = true;
-                split.chunk_line = at;
-                split.chunk.push_str(&line);
-            }
+            Kind::Sphere => split.start_chunk(&line, at),
             Kind::Header => {
-                split.finish_chunk();
+                split.in_sphere = false;
                 split.push_head(&line, at);
             }
-            Kind::Other if split.in_sphere => split.chunk.push_str(&line),
+            Kind::Other if split.in_sphere => split.push_chunk(&line),
             Kind::Other => split.push_head(&line, at),
         }
     }
-    split.finish_chunk();
+    split.flush();
 
     let head = match toml::from_str::<RawScene>(&split.head) {
         Err(e) => {
