@@ -36,6 +36,14 @@ case "$ptx_rc" in
 esac
 echo "== cargo test"
 cargo test --workspace --release
+echo "== ci/view.sh (strata view's window under Xvfb on lavapipe, driven by xdotool; docs/view.md)"
+view_rc=0
+bash ci/view.sh || view_rc=$?
+case "$view_rc" in
+    0) ;;
+    3) ;; # ci/view.sh said SKIPPED and why
+    *) exit "$view_rc" ;;
+esac
 echo "== strata stress (the stress suite on the CPU and wgpu: lavapipe here; docs/stability.md)"
 cargo run --release --quiet -- stress scenes/stress --backend cpu,wgpu --json target/stress.json >target/stress.txt ||
     { cat target/stress.txt; exit 1; }

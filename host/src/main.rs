@@ -5,6 +5,8 @@ use std::process::ExitCode;
 use clap::{Parser, Subcommand};
 
 mod cli;
+#[cfg(feature = "view")]
+mod view;
 
 #[derive(Parser)]
 #[command(
@@ -45,6 +47,11 @@ enum Command {
     Scene(cli::scene::SceneArgs),
     /// List the compute devices strata can use (CUDA GPUs, wgpu adapters, the CPU).
     Devices(cli::devices::DevicesArgs),
+    /// Open a scene in a window: the camera moved by mouse and keys, the bounces,
+    /// tolerance, precision, layout and pipeline turned live, time and error on screen;
+    /// or, with --frames N, the same loop headless (docs/view.md).
+    #[cfg(feature = "view")]
+    View(cli::view::ViewArgs),
 }
 
 /// On SIGINT or SIGTERM, the temporary output files go before the process does (exit
@@ -124,6 +131,8 @@ fn main() -> ExitCode {
         Command::Devices(a) => cli::devices::run(a),
         Command::Stress(a) => cli::stress::run(a),
         Command::Scene(a) => cli::scene::run(a),
+        #[cfg(feature = "view")]
+        Command::View(a) => cli::view::run(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -13,6 +13,8 @@ pub mod render;
 pub mod report;
 pub mod scene;
 pub mod stress;
+#[cfg(feature = "view")]
+pub mod view;
 
 /// "1 sphere", "2 spheres".
 pub fn plural(n: usize, noun: &str) -> String {
