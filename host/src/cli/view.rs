@@ -43,7 +43,12 @@ pub struct ViewArgs {
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     pub frames: Option<u32>,
     /// With --frames: write frame i to DIR/frame_%04d.png.
-    #[arg(long, value_name = "DIR", requires = "frames", conflicts_with = "no_write")]
+    #[arg(
+        long,
+        value_name = "DIR",
+        requires = "frames",
+        conflicts_with = "no_write"
+    )]
     pub record: Option<PathBuf>,
     /// With --frames: write nothing (a benchmark of the loop).
     #[arg(long, requires = "frames")]
@@ -57,7 +62,9 @@ pub fn parse_size(s: &str) -> Result<(u32, u32), String> {
         .ok_or_else(|| format!("{s:?}: give the size as WIDTHxHEIGHT (1920x1080)"))?;
     let n = |t: &str| match t.trim().parse::<u32>() {
         Ok(v) if v > 0 => Ok(v),
-        _ => Err(format!("{s:?}: {t:?} is not a positive whole number of pixels")),
+        _ => Err(format!(
+            "{s:?}: {t:?} is not a positive whole number of pixels"
+        )),
     };
     Ok((n(w)?, n(h)?))
 }

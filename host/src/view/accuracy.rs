@@ -20,10 +20,13 @@ pub struct Measured {
     pub took: Duration,
 }
 
+/// A measurement under way: the generation measured, when it started, and its result.
+type Running = (u64, Instant, Receiver<Result<Comparison, String>>);
+
 #[derive(Default)]
 pub struct Accuracy {
     pub on: bool,
-    running: Option<(u64, Instant, Receiver<Result<Comparison, String>>)>,
+    running: Option<Running>,
     pub last: Option<Measured>,
     pub error: Option<String>,
 }
@@ -84,7 +87,11 @@ impl Accuracy {
         if let Some(e) = &self.error {
             return Some(format!("error vs f64 reference: failed: {e}"));
         }
-        let busy = if self.running.is_some() { " (computing the next...)" } else { "" };
+        let busy = if self.running.is_some() {
+            " (computing the next...)"
+        } else {
+            ""
+        };
         Some(match &self.last {
             Some(m) => format!(
                 "error vs f64 reference: RMSE {:.3e}, {:.3}% within 1/255, reference {:.2} s{}{busy}",

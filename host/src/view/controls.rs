@@ -175,10 +175,18 @@ mod tests {
     #[test]
     fn pitch_stops_short_of_the_up_vector() {
         let o = orbit(camera(), 0.0, 10.0);
-        let angle = (o.position - o.look_at).angle_between(DVec3::Y).to_degrees();
-        assert!((0.99..1.01).contains(&angle) || (178.99..179.01).contains(&angle), "{angle}");
+        let angle = (o.position - o.look_at)
+            .angle_between(DVec3::Y)
+            .to_degrees();
+        assert!(
+            (0.99..1.01).contains(&angle) || (178.99..179.01).contains(&angle),
+            "{angle}"
+        );
         let forward = (o.look_at - o.position).normalize();
-        assert!(forward.cross(o.up).length() > 1e-3, "the basis stays defined");
+        assert!(
+            forward.cross(o.up).length() > 1e-3,
+            "the basis stays defined"
+        );
     }
 
     #[test]
@@ -193,7 +201,10 @@ mod tests {
         assert!(d > 0.0 && d < 1e-3, "{d}");
         let far = dolly(c, -3.0);
         assert!((far.position - far.look_at).length() > (c.position - c.look_at).length());
-        assert!(close((far.position - far.look_at).normalize(), (c.position - c.look_at).normalize()));
+        assert!(close(
+            (far.position - far.look_at).normalize(),
+            (c.position - c.look_at).normalize()
+        ));
     }
 
     #[test]

@@ -95,7 +95,9 @@ impl Gpu {
             .copied()
             .find(|f| !f.is_srgb())
             .or(caps.formats.first().copied())
-            .with_context(|| format!("{adapter_name} offers no format for this window's surface"))?;
+            .with_context(|| {
+                format!("{adapter_name} offers no format for this window's surface")
+            })?;
         let present_mode = if vsync {
             wgpu::PresentMode::Fifo
         } else {
@@ -116,7 +118,11 @@ impl Gpu {
             height: size.height.max(1),
             present_mode,
             desired_maximum_frame_latency: 2,
-            alpha_mode: caps.alpha_modes.first().copied().unwrap_or(wgpu::CompositeAlphaMode::Auto),
+            alpha_mode: caps
+                .alpha_modes
+                .first()
+                .copied()
+                .unwrap_or(wgpu::CompositeAlphaMode::Auto),
             view_formats: Vec::new(),
         };
         surface.configure(&device, &config);
@@ -207,7 +213,11 @@ impl Gpu {
     fn frame_texture(&self, w: u32, h: u32) -> (wgpu::Texture, wgpu::BindGroup) {
         let texture = self.device.create_texture(&wgpu::TextureDescriptor {
             label: Some("frame"),
-            size: wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+            size: wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
@@ -220,8 +230,14 @@ impl Gpu {
             label: Some("blit"),
             layout: &self.layout,
             entries: &[
-                wgpu::BindGroupEntry { binding: 0, resource: wgpu::BindingResource::TextureView(&view) },
-                wgpu::BindGroupEntry { binding: 1, resource: self.fit.as_entire_binding() },
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: wgpu::BindingResource::TextureView(&view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: self.fit.as_entire_binding(),
+                },
             ],
         });
         (texture, group)
@@ -240,7 +256,8 @@ impl Gpu {
         }
         self.shown = (self.shown + 1) % self.textures.len();
         self.rgba.clear();
-        self.rgba.extend(image.pixels.iter().flat_map(|&[r, g, b]| [r, g, b, 255]));
+        self.rgba
+            .extend(image.pixels.iter().flat_map(|&[r, g, b]| [r, g, b, 255]));
         let (texture, _) = &self.textures[self.shown];
         self.queue.write_texture(
             wgpu::TexelCopyTextureInfo {
@@ -250,8 +267,16 @@ impl Gpu {
                 aspect: wgpu::TextureAspect::All,
             },
             &self.rgba,
-            wgpu::TexelCopyBufferLayout { offset: 0, bytes_per_row: Some(4 * w), rows_per_image: Some(h) },
-            wgpu::Extent3d { width: w, height: h, depth_or_array_layers: 1 },
+            wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(4 * w),
+                rows_per_image: Some(h),
+            },
+            wgpu::Extent3d {
+                width: w,
+                height: h,
+                depth_or_array_layers: 1,
+            },
         );
     }
 
@@ -267,14 +292,21 @@ impl Gpu {
                 self.surface.configure(&self.device, &self.config);
                 Acquired::Ready(t)
             }
-            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => Acquired::Skip,
+            wgpu::CurrentSurfaceTexture::Timeout | wgpu::CurrentSurfaceTexture::Occluded => {
+                Acquired::Skip
+            }
             wgpu::CurrentSurfaceTexture::Outdated => {
                 self.surface.configure(&self.device, &self.config);
                 Acquired::Skip
             }
-            wgpu::CurrentSurfaceTexture::Lost => bail!("the window's surface was lost ({})", self.adapter),
+            wgpu::CurrentSurfaceTexture::Lost => {
+                bail!("the window's surface was lost ({})", self.adapter)
+            }
             wgpu::CurrentSurfaceTexture::Validation => {
-                bail!("the window's surface refused its texture (a validation error, {})", self.adapter)
+                bail!(
+                    "the window's surface refused its texture (a validation error, {})",
+                    self.adapter
+                )
             }
         })
     }
@@ -295,7 +327,12 @@ impl Gpu {
                     depth_slice: None,
                     resolve_target: None,
                     ops: wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(wgpu::Color { r: 0.1, g: 0.1, b: 0.1, a: 1.0 }),
+                        load: wgpu::LoadOp::Clear(wgpu::Color {
+                            r: 0.1,
+                            g: 0.1,
+                            b: 0.1,
+                            a: 1.0,
+                        }),
                         store: wgpu::StoreOp::Store,
                     },
                 })],
@@ -310,12 +347,20 @@ impl Gpu {
                 (texture.width(), texture.height()),
                 (self.config.width, self.config.height),
             );
-            self.queue.write_buffer(&self.fit, 0, bytemuck::cast_slice(&fit));
+            self.queue
+                .write_buffer(&self.fit, 0, bytemuck::cast_slice(&fit));
             pass.set_viewport(fit[0], fit[1], fit[2], fit[3], 0.0, 1.0);
             pass.set_pipeline(&self.pipeline);
             pass.set_bind_group(0, group, &[]);
             pass.draw(0..3, 0..1);
-            pass.set_viewport(0.0, 0.0, self.config.width as f32, self.config.height as f32, 0.0, 1.0);
+            pass.set_viewport(
+                0.0,
+                0.0,
+                self.config.width as f32,
+                self.config.height as f32,
+                0.0,
+                1.0,
+            );
         }
         then(&mut pass);
     }

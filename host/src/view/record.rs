@@ -43,7 +43,11 @@ pub fn run(viewer: &mut Viewer, frames: u32, record: Option<&Path>) -> anyhow::R
         }
     }
     let (w, h) = (viewer.scene.width, viewer.scene.height);
-    let what = if record.is_some() { "rendered and written" } else { "rendered" };
+    let what = if record.is_some() {
+        "rendered and written"
+    } else {
+        "rendered"
+    };
     let mut line = format!(
         "{}: {frames} frames {w}x{h}, {} bounces, {what} on {}: first frame {:.1} ms (opens the session)",
         viewer.file.display(),
@@ -58,7 +62,10 @@ pub fn run(viewer: &mut Viewer, frames: u32, record: Option<&Path>) -> anyhow::R
             median(&mut walls).as_secs_f64() * 1e3
         );
         if !devices.is_empty() {
-            line += &format!(", device {:.3} ms median", median(&mut devices).as_secs_f64() * 1e3);
+            line += &format!(
+                ", device {:.3} ms median",
+                median(&mut devices).as_secs_f64() * 1e3
+            );
         }
     }
     println!("{line}");
@@ -66,7 +73,11 @@ pub fn run(viewer: &mut Viewer, frames: u32, record: Option<&Path>) -> anyhow::R
         eprintln!("strata: {c}");
     }
     if let Some(dir) = record {
-        eprintln!("strata: frames -> {}/frame_0000.png..frame_{:04}.png", dir.display(), frames - 1);
+        eprintln!(
+            "strata: frames -> {}/frame_0000.png..frame_{:04}.png",
+            dir.display(),
+            frames - 1
+        );
     }
     Ok(())
 }

@@ -14,7 +14,7 @@ use strata::backend::{
 use strata::image_io::{Image, Image8, Outputs};
 use strata::scene::{self, gpu::GpuScene, path::with_camera, Camera, Scene, MAX_BOUNCES};
 
-use crate::cli::render::{accumulate_for, planned_scene, plan_for, Layered};
+use crate::cli::render::{accumulate_for, plan_for, planned_scene, Layered};
 use crate::cli::view::ViewArgs;
 
 /// The knobs a key turns.
@@ -160,14 +160,21 @@ impl Viewer {
 
     fn describe_choices(&self, gpu: &GpuScene) -> Vec<String> {
         let plan = plan_for(gpu, &self.backend, &self.how());
-        let precision = self.knobs.precision.resolve(&self.scene, self.knobs.bounces);
+        let precision = self
+            .knobs
+            .precision
+            .resolve(&self.scene, self.knobs.bounces);
         let mut lines = vec![
             format!("layout {}", plan.layout.as_deref().unwrap_or("-")),
             format!("pipeline {}", plan.pipeline),
             format!(
                 "precision {}{}",
                 precision.name(),
-                if self.knobs.precision == Precision::Auto { " (auto)" } else { "" }
+                if self.knobs.precision == Precision::Auto {
+                    " (auto)"
+                } else {
+                    ""
+                }
             ),
             format!("compact {}", plan.compact.as_deref().unwrap_or("-")),
         ];
@@ -227,7 +234,10 @@ impl Viewer {
     /// The layout from the next frame on: the backend is opened again (a layout is how
     /// its kernels were built), so the scene is uploaded anew.
     pub fn set_layout(&mut self, layout: LayoutChoice) -> anyhow::Result<()> {
-        let knobs = Knobs { layout, ..self.knobs };
+        let knobs = Knobs {
+            layout,
+            ..self.knobs
+        };
         let kind = self.backend.kind();
         // The old backend's device memory goes first (the CPU backend holds none).
         self.backend = AnyBackend::open(BackendKind::Cpu, Layout::Naive)?;
@@ -250,7 +260,9 @@ impl Viewer {
     pub fn layouts(&self) -> Vec<LayoutChoice> {
         let mut all: Vec<LayoutChoice> = Layout::ALL
             .iter()
-            .filter(|l| self.backend.kind() != BackendKind::Cpu || !l.is_paper() || **l == Layout::Naive)
+            .filter(|l| {
+                self.backend.kind() != BackendKind::Cpu || !l.is_paper() || **l == Layout::Naive
+            })
             .map(|&l| LayoutChoice::Given(l))
             .collect();
         all.push(LayoutChoice::Auto);
@@ -280,7 +292,10 @@ impl Viewer {
             }
             Err(e) => {
                 let e = format!("{e:#}");
-                eprintln!("strata: {}: not reloaded, keeping the last good scene: {e}", self.file.display());
+                eprintln!(
+                    "strata: {}: not reloaded, keeping the last good scene: {e}",
+                    self.file.display()
+                );
                 self.reload_error = Some(e);
                 false
             }
@@ -390,7 +405,12 @@ mod tests {
     fn edit(path: &Path, text: &str, secs: u64) {
         std::fs::write(path, text).unwrap();
         let t = SystemTime::UNIX_EPOCH + Duration::from_secs(1_000_000 + secs);
-        std::fs::File::options().write(true).open(path).unwrap().set_modified(t).unwrap();
+        std::fs::File::options()
+            .write(true)
+            .open(path)
+            .unwrap()
+            .set_modified(t)
+            .unwrap();
     }
 
     #[test]
@@ -400,7 +420,14 @@ mod tests {
         let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/mirrors.toml");
         let good = std::fs::read_to_string(root).unwrap();
         edit(&path, &good, 0);
-        let args = Args::parse_from(["t", path.to_str().unwrap(), "--backend", "cpu", "--size", "32x24"]);
+        let args = Args::parse_from([
+            "t",
+            path.to_str().unwrap(),
+            "--backend",
+            "cpu",
+            "--size",
+            "32x24",
+        ]);
         let mut v = Viewer::open(&args.view).unwrap();
         v.render().unwrap();
         assert!(!v.reload_if_changed(), "unchanged file");
@@ -408,7 +435,10 @@ mod tests {
 
         edit(&path, &good.replace("width = 160", "width = -3"), 1);
         assert!(!v.reload_if_changed());
-        let e = v.reload_error.clone().expect("the error is kept for the screen");
+        let e = v
+            .reload_error
+            .clone()
+            .expect("the error is kept for the screen");
         assert!(e.contains("width"), "{e}");
         assert_eq!(v.scene.spheres.len(), spheres);
         v.render().unwrap();
@@ -418,14 +448,27 @@ mod tests {
         assert!(v.reload_if_changed());
         assert!(v.reload_error.is_none());
         assert_eq!(v.camera.position.x, 1.0, "a new [camera] is taken");
-        assert_eq!((v.scene.width, v.scene.height), (32, 24), "--size still applies");
+        assert_eq!(
+            (v.scene.width, v.scene.height),
+            (32, 24),
+            "--size still applies"
+        );
         v.render().unwrap();
     }
 
     #[test]
     fn knobs_change_the_frame_through_one_backend() {
         let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/mirrors.toml");
-        let args = Args::parse_from(["t", root, "--backend", "cpu", "--size", "40x30", "--tolerance", "0"]);
+        let args = Args::parse_from([
+            "t",
+            root,
+            "--backend",
+            "cpu",
+            "--size",
+            "40x30",
+            "--tolerance",
+            "0",
+        ]);
         let mut v = Viewer::open(&args.view).unwrap();
         v.render().unwrap();
         let first = v.image.pixels.clone();
@@ -433,10 +476,15 @@ mod tests {
         v.render().unwrap();
         assert_ne!(v.image.pixels, first, "0 bounces shows no reflections");
         v.set_bounces(8);
-        v.set_pipeline(PipelineChoice::Given(Pipeline::Mega)).unwrap();
+        v.set_pipeline(PipelineChoice::Given(Pipeline::Mega))
+            .unwrap();
         v.render().unwrap();
         assert_eq!(v.image.pixels, first, "mega renders the same picture");
-        assert!(v.choices.iter().any(|c| c.contains("pipeline mega")), "{:?}", v.choices);
+        assert!(
+            v.choices.iter().any(|c| c.contains("pipeline mega")),
+            "{:?}",
+            v.choices
+        );
         v.set_layout(LayoutChoice::Given(Layout::Bvh)).unwrap();
         v.render().unwrap();
         assert_eq!(v.image.pixels, first, "the hierarchy finds the same hits");
@@ -467,10 +515,28 @@ mod tests {
             .zip(v.image.pixels.iter().flatten())
             .filter(|(a, b)| a.abs_diff(**b) > 1)
             .count();
-        assert!(far * 1000 <= 3 * 40 * 30, "{far} channels differ by more than 1/255");
-        let unmoved = Viewer::open(&Args::parse_from(["t", root, "--backend", "cpu", "--size", "40x30", "--bounces", "1"]).view);
+        assert!(
+            far * 1000 <= 3 * 40 * 30,
+            "{far} channels differ by more than 1/255"
+        );
+        let unmoved = Viewer::open(
+            &Args::parse_from([
+                "t",
+                root,
+                "--backend",
+                "cpu",
+                "--size",
+                "40x30",
+                "--bounces",
+                "1",
+            ])
+            .view,
+        );
         let mut unmoved = unmoved.unwrap();
         unmoved.render().unwrap();
-        assert_ne!(unmoved.image.pixels, again.image.pixels, "the saved camera is the moved one");
+        assert_ne!(
+            unmoved.image.pixels, again.image.pixels,
+            "the saved camera is the moved one"
+        );
     }
 }

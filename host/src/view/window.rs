@@ -144,7 +144,11 @@ impl App {
                 match v.shoot(&self.shots) {
                     Ok(p) => self.note(
                         Tone::Dim,
-                        format!("wrote {} and its camera, {}", p.display(), p.with_extension("toml").display()),
+                        format!(
+                            "wrote {} and its camera, {}",
+                            p.display(),
+                            p.with_extension("toml").display()
+                        ),
                     ),
                     Err(e) => self.note(Tone::Bad, format!("P: {e:#}")),
                 }
@@ -177,8 +181,9 @@ impl App {
     }
 
     fn key(&mut self, event: &KeyEvent, event_loop: &ActiveEventLoop) {
-        if let PhysicalKey::Code(code @ (KeyCode::KeyW | KeyCode::KeyA | KeyCode::KeyS | KeyCode::KeyD)) =
-            event.physical_key
+        if let PhysicalKey::Code(
+            code @ (KeyCode::KeyW | KeyCode::KeyA | KeyCode::KeyS | KeyCode::KeyD),
+        ) = event.physical_key
         {
             match event.state {
                 ElementState::Pressed => {
@@ -268,7 +273,8 @@ impl App {
         }
         self.accuracy.poll(&mut self.viewer);
         let lines = self.lines();
-        let (Some(gpu), Some(overlay), Some(window)) = (&mut self.gpu, &mut self.overlay, &self.window)
+        let (Some(gpu), Some(overlay), Some(window)) =
+            (&mut self.gpu, &mut self.overlay, &self.window)
         else {
             return Ok(());
         };
@@ -336,7 +342,10 @@ impl ApplicationHandler for App {
             .and_then(|window| {
                 let window = Arc::new(window);
                 let gpu = Gpu::open(window.clone(), self.vsync)?;
-                eprintln!("strata: presenting on {} ({:?})", gpu.adapter, gpu.config.present_mode);
+                eprintln!(
+                    "strata: presenting on {} ({:?})",
+                    gpu.adapter, gpu.config.present_mode
+                );
                 Ok((window, gpu))
             });
         match opened {
@@ -372,7 +381,11 @@ impl ApplicationHandler for App {
                     let (dx, dy) = (x - px, y - py);
                     let c = self.viewer.camera;
                     let moved = if self.orbiting {
-                        controls::orbit(c, dx * controls::ORBIT_PER_PIXEL, dy * controls::ORBIT_PER_PIXEL)
+                        controls::orbit(
+                            c,
+                            dx * controls::ORBIT_PER_PIXEL,
+                            dy * controls::ORBIT_PER_PIXEL,
+                        )
                     } else if self.panning {
                         controls::pan(c, dx, dy, self.viewer.scene.height)
                     } else {
