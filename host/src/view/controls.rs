@@ -135,9 +135,12 @@ pub fn next<T: PartialEq + Copy>(all: &[T], now: T) -> T {
     all[i % all.len()]
 }
 
-/// One line of key help for the overlay.
-pub const HELP: &str = "drag: orbit  right/middle drag: pan  wheel: dolly  WASD: fly  R: reset  \
-    +/-: bounces  T: tolerance  F: precision  L: layout  K: pipeline  P: PNG  E: error  H: overlay  Esc: quit";
+/// The key help of the overlay, short lines that fit a small window.
+pub const HELP: [&str; 3] = [
+    "drag: orbit  right/middle drag: pan  wheel: dolly  WASD: fly  R: reset",
+    "+/-: bounces  T: tolerance  F: precision  L: layout  K: pipeline",
+    "P: PNG and camera  E: error vs f64  H: overlay  Esc: quit",
+];
 
 #[cfg(test)]
 mod tests {

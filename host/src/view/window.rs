@@ -98,7 +98,7 @@ struct App {
     /// Input event to the present call of the first frame after it.
     latencies: Vec<Duration>,
     walls: Vec<Duration>,
-    /// Present times of the last second, for the frame rate.
+    /// Present times of the last second (at least two), for the frame rate.
     presented: VecDeque<Instant>,
     /// A passing message (a PNG written, a knob refused) and when it came.
     note: Option<(Tone, String, Instant)>,
@@ -255,9 +255,7 @@ impl App {
                 lines.push((*tone, text.clone()));
             }
         }
-        let (a, b) = controls::HELP.split_at(controls::HELP.find("+/-").unwrap_or(0));
-        lines.push((Tone::Dim, a.trim().to_string()));
-        lines.push((Tone::Dim, b.trim().to_string()));
+        lines.extend(controls::HELP.iter().map(|h| (Tone::Dim, h.to_string())));
         lines
     }
 
@@ -297,10 +295,12 @@ impl App {
             self.latencies.push(presented - at);
         }
         self.presented.push_back(presented);
-        while self
-            .presented
-            .front()
-            .is_some_and(|t| presented - *t > Duration::from_secs(1))
+        // The last second's presents, and at least the last two (a rate below 1 fps).
+        while self.presented.len() > 2
+            && self
+                .presented
+                .front()
+                .is_some_and(|t| presented - *t > Duration::from_secs(1))
         {
             self.presented.pop_front();
         }
