@@ -9,6 +9,7 @@
 #   bash DIR/gpu-jobs.sh LOGDIR (tiles, frames, devices and the cost of splitting);
 #   bash DIR/gpu-deep.sh LOGDIR; bash DIR/gpu-bvh-walk.sh LOGDIR (the bvh walks A/B);
 #   bash DIR/gpu-ab.sh BASE NEW LOGDIR [SCENE...] (two binaries before/after, interleaved)
+#   bash DIR/view-fps.sh [cuda,wgpu] [FRAMES] (strata view's headless frame rates, a table)
 set -euo pipefail
 [ $# -eq 1 ] || { echo "usage: $0 DIR" >&2; exit 2; }
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -25,7 +26,7 @@ for b in $bins; do cp "$b" "$out/tests/$(basename "$b" | sed 's/-[0-9a-f]\{16\}$
 # Symbols off: the package must travel to the GPU machine in one carry.
 command -v strip >/dev/null && strip "$out/strata" "$out"/tests/*
 cp -r scenes "$out/" 2>/dev/null || mkdir -p "$out/scenes"
-cp ci/gpu-steps.sh ci/gpu-check.sh ci/gpu-extra.sh ci/gpu-bench.sh ci/gpu-bvh.sh ci/gpu-bvh-walk.sh ci/gpu-jobs.sh ci/gpu-deep.sh ci/gpu-ab.sh ci/gpu-ab-table.py "$out/"
+cp ci/view-fps.sh ci/gpu-steps.sh ci/gpu-check.sh ci/gpu-extra.sh ci/gpu-bench.sh ci/gpu-bvh.sh ci/gpu-bvh-walk.sh ci/gpu-jobs.sh ci/gpu-deep.sh ci/gpu-ab.sh ci/gpu-ab-table.py "$out/"
 cp kernels-ptx/ptx/strata_kernels.ptx kernels-ptx/ptx/strata_kernels_any_test.ptx "$out/"
 cp -r bench/peers "$out/peers"
 for f in /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf /usr/share/fonts/truetype/liberation/LiberationSans-Regular.ttf; do

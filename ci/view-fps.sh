@@ -4,18 +4,26 @@
 # at 512x512, 1024x1024 and 1920x1080, for scenes/paper51.toml and SPD's balls at size 4,
 # on each backend named, as a markdown table:
 #   bash ci/view-fps.sh [BACKENDS] [FRAMES] [STRATA]
-# BACKENDS: comma-separated, default cuda,wgpu; FRAMES defaults to 200; STRATA to
-# target/release/strata (no cargo is run: give the binary of a GPU check package).
+# BACKENDS: comma-separated, default cuda,wgpu; FRAMES defaults to 200; STRATA to the
+# checkout's target/release/strata, or the GPU check package's strata beside this script
+# (ci/package-gpu-check.sh copies it there; no cargo is run). In the package, wgpu's
+# Vulkan loader is set up as gpu-check.sh does (gpu-steps.sh).
 # A backend that cannot open is a row saying so, and the exit status is 1.
 set -euo pipefail
-cd "$(dirname "$0")/.."
+here="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+if [ -x "$here/strata" ]; then root="$here"; else root="$(cd "$here/.." && pwd)"; fi
 backends=${1:-cuda,wgpu}
 frames=${2:-200}
-strata=${3:-target/release/strata}
+strata=${3:-}
+[ -n "$strata" ] || { [ -x "$here/strata" ] && strata="$here/strata" || strata="$root/target/release/strata"; }
 [ -x "$strata" ] || { echo "no $strata: build it (cargo build --release) or name the binary" >&2; exit 2; }
+cd "$root"
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
+if [ -f "$here/gpu-steps.sh" ] && [ -d "$here/.gl" ] && [[ ,$backends, == *,wgpu,* ]]; then
+    logs="$work" && . "$here/gpu-steps.sh" && vulkan_loader
+fi
 "$strata" scene balls --size 4 -o "$work/balls4.toml" 2>/dev/null
 rc=0
 echo "| scene | size | backend | fps | wall ms (median) | device ms (median) |"
