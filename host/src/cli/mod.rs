@@ -26,6 +26,8 @@ pub mod scene;
 pub mod signals;
 #[cfg(feature = "bench")]
 pub mod stress;
+#[cfg(feature = "view")]
+pub mod view;
 
 pub use strata::words::plural;
 
