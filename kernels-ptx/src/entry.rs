@@ -73,17 +73,306 @@ const DEAD_RAY: Ray = Ray {
     _pad: 0,
 };
 
-/// Primary rays: `rays[i]` = the camera ray of tile pixel `i`.
+/// Declares a PTX entry and, where the stage has one, its work-list twin, from the body
+/// `$at(p, i, buffers...)` that does the work of tile pixel `i`:
 ///
-/// # Safety
-/// See the module docs; writes `rays[0..tile_pixels]`.
+/// - `name = at(buffers)`: `name(params, buffers)` runs `at` for this thread's pixel.
+/// - `name, listed = at(buffers)`: also `listed(params, list, buffers)`, which runs `at`
+///   for this thread's list entry (`u32::MAX` past the count); `if block_past` first
+///   returns from a block wholly past the count (uniformly, before any barrier).
+/// - `name, listed = at / listed_at(buffers)`: the twin runs `listed_at(p, list, buffers)`
+///   (a body that reads the list itself).
+/// - `name, listed = |p, i| { body } (buffers)`: both run `body` with `p` and `i` bound
+///   (a body that regroups the buffers before the call, as the stackless walk's tree).
 ///
-/// # Thread Mapping
-/// One thread per tile pixel.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn camera(params: *const Params, rays: *mut Ray) {
-    let p = &*params;
-    let i = pixel_index();
+/// `at::<SPEC>` monomorphises a generic body (an `extern "ptx-kernel"` function cannot be
+/// generic): one entry per specialisation, which the host picks by its plan
+/// (host/src/plan.rs, the registry's `Kernel::specular`). Each entry's parameters are
+/// `params`, the work list for a twin, then the buffers in the order given here, the
+/// order of the registry's `KERNELS` row.
+macro_rules! kernel {
+    ($(#[$doc:meta])* $name:ident = $at:ident $(::<$spec:literal>)? ($($arg:ident: $ty:ty),* $(,)?)) => {
+        $(#[$doc])*
+        ///
+        /// # Safety
+        /// See the module docs.
+        #[no_mangle]
+        pub unsafe extern "ptx-kernel" fn $name(params: *const Params, $($arg: $ty),*) {
+            $at $(::<$spec>)? (&*params, pixel_index(), $($arg),*)
+        }
+    };
+    ($(#[$doc:meta])* $name:ident, $listed:ident $(if $guard:ident)? = $at:ident $(::<$spec:literal>)? ($($arg:ident: $ty:ty),* $(,)?)) => {
+        kernel!($(#[$doc])* $name = $at $(::<$spec>)? ($($arg: $ty),*));
+        #[doc = concat!("[`", stringify!($name), "`] over a work list: one thread per list entry.")]
+        ///
+        /// # Safety
+        /// See the module docs.
+        #[no_mangle]
+        pub unsafe extern "ptx-kernel" fn $listed(params: *const Params, list: *const u32, $($arg: $ty),*) {
+            $(if $guard(list) {
+                return;
+            })?
+            $at $(::<$spec>)? (&*params, listed_pixel(list), $($arg),*)
+        }
+    };
+    ($(#[$doc:meta])* $name:ident, $listed:ident = |$p:ident, $i:ident| { $($body:tt)* } ($($arg:ident: $ty:ty),* $(,)?)) => {
+        $(#[$doc])*
+        ///
+        /// # Safety
+        /// See the module docs.
+        #[no_mangle]
+        pub unsafe extern "ptx-kernel" fn $name(params: *const Params, $($arg: $ty),*) {
+            let ($p, $i) = (&*params, pixel_index());
+            $($body)*
+        }
+        #[doc = concat!("[`", stringify!($name), "`] over a work list: one thread per list entry.")]
+        ///
+        /// # Safety
+        /// See the module docs.
+        #[no_mangle]
+        pub unsafe extern "ptx-kernel" fn $listed(params: *const Params, list: *const u32, $($arg: $ty),*) {
+            let ($p, $i) = (&*params, listed_pixel(list));
+            $($body)*
+        }
+    };
+    ($(#[$doc:meta])* $name:ident, $listed:ident = $at:ident / $listed_at:ident $(::<$spec:literal>)? ($($arg:ident: $ty:ty),* $(,)?)) => {
+        kernel!($(#[$doc])* $name = $at $(::<$spec>)? ($($arg: $ty),*));
+        #[doc = concat!("[`", stringify!($name), "`] over a work list.")]
+        ///
+        /// # Safety
+        /// See the module docs.
+        #[no_mangle]
+        pub unsafe extern "ptx-kernel" fn $listed(params: *const Params, list: *const u32, $($arg: $ty),*) {
+            $listed_at $(::<$spec>)? (&*params, list, $($arg),*)
+        }
+    };
+}
+
+// ---- The entries: one row per kernel and its work-list twin -------------------------
+
+kernel!(
+    /// Primary rays: `rays[i]` = the camera ray of tile pixel `i`.
+    camera = camera_at(rays: *mut Ray)
+);
+kernel!(
+    /// Closest hit with every sphere read from global memory (the paper's naive layout).
+    /// Each thread walks the whole sphere list.
+    intersect_naive, intersect_naive_listed =
+        intersect_naive_at(rays: *const Ray, spheres: *const Sphere, hits: *mut Hit)
+);
+kernel!(
+    /// Closest hit with the spheres staged through shared memory in batches of
+    /// `params.shared_spheres` (the paper's incremental layout): any sphere count, bounded
+    /// shared memory. Needs `shared_spheres >= 1` and `shared_spheres * 48` bytes of
+    /// dynamic shared memory. Every thread of the block, in range or not, takes part in
+    /// each batch's load and both barriers (a thread that skipped a barrier would hang or
+    /// corrupt the block); only threads with a live ray in range test the batch.
+    intersect_incremental, intersect_incremental_listed if block_past =
+        intersect_incremental_at(rays: *const Ray, spheres: *const Sphere, hits: *mut Hit)
+);
+kernel!(
+    /// Closest hit with the first `min(params.shared_spheres, num_spheres)` spheres held in
+    /// shared memory (that many times 48 bytes of dynamic shared memory) and the rest read
+    /// from global memory (the paper's hybrid layout). All threads of the block load the
+    /// prefix and meet the barrier, then live in-range threads test the prefix (shared)
+    /// and the rest (global), in index order so ties still go to the lower index.
+    intersect_hybrid, intersect_hybrid_listed if block_past =
+        intersect_hybrid_at(rays: *const Ray, spheres: *const Sphere, hits: *mut Hit)
+);
+kernel!(
+    /// Closest hit through the bounding volume hierarchy (the bvh layout): `nodes` (of
+    /// `*node_count` entries), `bvh_spheres` and `ids` (of `params.num_spheres` entries,
+    /// in leaf order) are built on the host (host/src/bvh.rs); `spheres` is the scene's
+    /// list, read for the hit record by original index. Each thread walks the tree with
+    /// its own fixed-size stack (`bvh::BVH_STACK` entries, in local memory).
+    intersect_bvh, intersect_bvh_listed = intersect_bvh_at(
+        rays: *const Ray,
+        nodes: *const BvhNode,
+        node_count: *const u32,
+        bvh_spheres: *const BvhSphere,
+        ids: *const u32,
+        spheres: *const Sphere,
+        hits: *mut Hit,
+    )
+);
+kernel!(
+    /// [`intersect_bvh`] by the stackless walk: `escape` (`*node_count` entries, built on
+    /// the host with the nodes) is each node's escape index (`bvh::closest_hit_stackless`).
+    /// No per-thread stack (no local memory).
+    intersect_bvh_stackless, intersect_bvh_stackless_listed = |p, i| {
+        let tree = (nodes, node_count, escape, bvh_spheres);
+        intersect_stackless_at(p, i, rays, tree, ids, spheres, hits)
+    } (
+        rays: *const Ray,
+        nodes: *const BvhNode,
+        node_count: *const u32,
+        escape: *const u32,
+        bvh_spheres: *const BvhSphere,
+        ids: *const u32,
+        spheres: *const Sphere,
+        hits: *mut Hit,
+    )
+);
+kernel!(
+    /// Shadow masks: bit k of word w of pixel i is set when light 32 w + k is visible,
+    /// every sphere read from global memory (the paper's naive layout). Writes
+    /// `mask[i * mask_words .. (i + 1) * mask_words]`.
+    shadows_naive, shadows_naive_listed = shadows_naive_at(
+        hits: *const Hit,
+        spheres: *const Sphere,
+        lights: *const Light,
+        mask: *mut u32,
+    )
+);
+kernel!(
+    /// Shadow masks with the spheres staged through shared memory in batches of
+    /// `params.shared_spheres` (the paper's incremental layout, as
+    /// [`intersect_incremental`], whose barrier rules it follows). The pixel's mask words
+    /// in global memory carry each light's answer from batch to batch: first the tests
+    /// before any list ([`shadows::first_word_by`]), then each batch clears the bits of
+    /// the lights it blocks; the any-hit answer is the full scan's.
+    shadows_incremental, shadows_incremental_listed if block_past = shadows_incremental_at(
+        hits: *const Hit,
+        spheres: *const Sphere,
+        lights: *const Light,
+        mask: *mut u32,
+    )
+);
+kernel!(
+    /// Shadow masks with the first `min(params.shared_spheres, num_spheres)` spheres held
+    /// in shared memory and the rest read from global memory (the paper's hybrid layout,
+    /// as [`intersect_hybrid`]); the any-hit answer over both parts is the full scan's.
+    shadows_hybrid, shadows_hybrid_listed if block_past = shadows_hybrid_at(
+        hits: *const Hit,
+        spheres: *const Sphere,
+        lights: *const Light,
+        mask: *mut u32,
+    )
+);
+kernel!(
+    /// Shadow masks through the hierarchy (any hit ends a shadow ray's walk), the buffers
+    /// as [`intersect_bvh`]'s.
+    shadows_bvh, shadows_bvh_listed = shadows_bvh_at(
+        hits: *const Hit,
+        nodes: *const BvhNode,
+        node_count: *const u32,
+        bvh_spheres: *const BvhSphere,
+        lights: *const Light,
+        spheres: *const Sphere,
+        mask: *mut u32,
+    )
+);
+kernel!(
+    /// [`shadows_bvh`] by the stackless walk (`escape` as [`intersect_bvh_stackless`]'s).
+    shadows_bvh_stackless, shadows_bvh_stackless_listed = |p, i| {
+        let tree = (nodes, node_count, escape, bvh_spheres);
+        shadows_stackless_at(p, i, hits, tree, lights, spheres, mask)
+    } (
+        hits: *const Hit,
+        nodes: *const BvhNode,
+        node_count: *const u32,
+        escape: *const u32,
+        bvh_spheres: *const BvhSphere,
+        lights: *const Light,
+        spheres: *const Sphere,
+        mask: *mut u32,
+    )
+);
+kernel!(
+    /// calculateLighting with the highlight term (any scene): this bounce's layer texel.
+    lighting, lighting_listed = lighting_at::<true>(
+        rays: *const Ray,
+        hits: *const Hit,
+        spheres: *const Sphere,
+        lights: *const Light,
+        mask: *const u32,
+        layer: *mut Texel,
+    )
+);
+kernel!(
+    /// [`lighting`] without the highlight term (no sphere with specular > 0).
+    lighting_nospec, lighting_listed_nospec = lighting_at::<false>(
+        rays: *const Ray,
+        hits: *const Hit,
+        spheres: *const Sphere,
+        lights: *const Light,
+        mask: *const u32,
+        layer: *mut Texel,
+    )
+);
+kernel!(
+    /// The next bounce's rays, in place: the mirror ray, or a dead ray after a miss or a
+    /// matte sphere (alpha 0: the unwind weighs every later layer by 0). Each thread reads
+    /// and writes only its own ray.
+    reflect, reflect_listed =
+        reflect_at(rays: *mut Ray, hits: *const Hit, spheres: *const Sphere)
+);
+kernel!(
+    /// One step of the unwind: `image[i] = lerp(image[i], layer[i])`; `image` and `layer`
+    /// are distinct buffers. Over a work list it touches only the texels its bounce wrote.
+    lerp, lerp_listed = lerp_at(image: *mut Texel, layer: *const Texel)
+);
+kernel!(
+    /// One bounce of forward accumulation: `image[i]` = `layer[i]` composited under it.
+    accumulate = accumulate_at(image: *mut Texel, layer: *const Texel)
+);
+kernel!(
+    /// The unwound image as packed 8-bit rgb words, for a read-back of 3 bytes a pixel:
+    /// one thread per output word (launched over the tile's pixels; the last quarter idle).
+    quantize = quantize_at(image: *const Texel, out: *mut u32)
+);
+kernel!(
+    /// One bounce of the fused pipeline with the highlight term: closest hit, shadow rays,
+    /// the layer texel and the next ray, with the spheres read from global memory and
+    /// culled per warp (stages/packet.rs). Over a work list, one lane a ray culled per
+    /// warp, or for a short list each ray spread over a group of lanes (stages/spread.rs).
+    bounce_fused, bounce_fused_listed = bounce_fused_packet_at / bounce_fused_listed_at::<true>(
+        rays: *mut Ray,
+        spheres: *const Sphere,
+        lights: *const Light,
+        layer: *mut Texel,
+    )
+);
+kernel!(
+    /// [`bounce_fused`] without the highlight term (no sphere with specular > 0).
+    bounce_fused_nospec, bounce_fused_listed_nospec =
+        bounce_fused_packet_at / bounce_fused_listed_at::<false>(
+            rays: *mut Ray,
+            spheres: *const Sphere,
+            lights: *const Light,
+            layer: *mut Texel,
+        )
+);
+kernel!(
+    /// The whole frame of a pixel in one launch (`--pipeline mega`): the camera ray, then
+    /// `*bounces` fused bounces composited forward into `image`, spheres read from global
+    /// memory. No rays, hits, masks or layers in memory; a thread's loop ends when its ray
+    /// dies.
+    mega = mega_at(
+        bounces: *const u32,
+        spheres: *const Sphere,
+        lights: *const Light,
+        image: *mut Texel,
+    )
+);
+kernel!(
+    /// `--compact on`: list `next` (count zeroed by the host; `tile_pixels + 1` words) gets
+    /// every pixel of the active work whose ray lives after reflect: over every tile pixel
+    /// in packet order (`packet::packet_pixel`, so that the list's runs of 32 entries hold
+    /// neighbouring pixels, as the fused bounce's packets over every pixel do), or the
+    /// entries of `list` (distinct from `next`). Needs `(blockDim.x + 1) * 4` bytes of
+    /// dynamic shared memory; every thread of a block meets its barriers.
+    compact_all, compact_listed = compact_all_at / compact_listed_at(rays: *const Ray, next: *mut u32)
+);
+
+// ---- The bodies: the work of tile pixel `i` -------------------------------------------
+//
+// A work-list twin passes `u32::MAX` past the list's count: no work, though the
+// shared-memory layouts still meet their barriers and the fused bounce its warp's
+// collective calls.
+
+#[inline(always)]
+unsafe fn camera_at(p: &Params, i: u32, rays: *mut Ray) {
     if i >= p.tile_pixels() {
         return;
     }
@@ -91,25 +380,6 @@ pub unsafe extern "ptx-kernel" fn camera(params: *const Params, rays: *mut Ray) 
     *rays.add(i as usize) = camera::primary_ray(p, px, py);
 }
 
-/// Closest hit with every sphere read from global memory (the paper's naive layout).
-///
-/// # Safety
-/// See the module docs; reads `rays`, `spheres`, writes `hits[0..tile_pixels]`.
-///
-/// # Thread Mapping
-/// One thread per tile pixel; each thread walks the whole sphere list.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn intersect_naive(
-    params: *const Params,
-    rays: *const Ray,
-    spheres: *const Sphere,
-    hits: *mut Hit,
-) {
-    intersect_naive_at(&*params, pixel_index(), rays, spheres, hits)
-}
-
-/// [`intersect_naive`] for tile pixel `i`, shared with its work-list twin (which passes `u32::MAX`
-/// past the list's count: no work, though the shared-memory layouts meet their barriers).
 #[inline(always)]
 unsafe fn intersect_naive_at(
     p: &Params,
@@ -148,30 +418,6 @@ unsafe fn ray_or_dead(p: &Params, rays: *const Ray, i: u32) -> Ray {
     }
 }
 
-/// Closest hit with the spheres staged through shared memory in batches of
-/// `params.shared_spheres` (the paper's incremental layout): any sphere count, bounded
-/// shared memory.
-///
-/// # Safety
-/// See the module docs; needs `shared_spheres >= 1` and `shared_spheres * 48` bytes of
-/// dynamic shared memory.
-///
-/// # Thread Mapping
-/// One thread per tile pixel. Every thread of the block, in range or not, takes part in
-/// each batch's load and both barriers (a thread that skipped a barrier would hang or
-/// corrupt the block); only threads with a live ray in range test the batch.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn intersect_incremental(
-    params: *const Params,
-    rays: *const Ray,
-    spheres: *const Sphere,
-    hits: *mut Hit,
-) {
-    intersect_incremental_at(&*params, pixel_index(), rays, spheres, hits)
-}
-
-/// [`intersect_incremental`] for tile pixel `i`, shared with its work-list twin (which passes `u32::MAX`
-/// past the list's count: no work, though the shared-memory layouts meet their barriers).
 #[inline(always)]
 unsafe fn intersect_incremental_at(
     p: &Params,
@@ -213,29 +459,6 @@ unsafe fn intersect_incremental_at(
     }
 }
 
-/// Closest hit with the first `min(params.shared_spheres, num_spheres)` spheres held in
-/// shared memory and the rest read from global memory (the paper's hybrid layout).
-///
-/// # Safety
-/// See the module docs; needs `min(shared_spheres, num_spheres) * 48` bytes of dynamic
-/// shared memory.
-///
-/// # Thread Mapping
-/// One thread per tile pixel; all threads of the block load the prefix and meet the
-/// barrier, then live in-range threads test the prefix (shared) and the rest (global), in
-/// index order so ties still go to the lower index.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn intersect_hybrid(
-    params: *const Params,
-    rays: *const Ray,
-    spheres: *const Sphere,
-    hits: *mut Hit,
-) {
-    intersect_hybrid_at(&*params, pixel_index(), rays, spheres, hits)
-}
-
-/// [`intersect_hybrid`] for tile pixel `i`, shared with its work-list twin (which passes `u32::MAX`
-/// past the list's count: no work, though the shared-memory layouts meet their barriers).
 #[inline(always)]
 unsafe fn intersect_hybrid_at(
     p: &Params,
@@ -280,27 +503,6 @@ unsafe fn intersect_hybrid_at(
     };
 }
 
-/// Shadow masks: bit k of word w of pixel i is set when light 32 w + k is visible, every
-/// sphere read from global memory (the paper's naive layout).
-///
-/// # Safety
-/// See the module docs; writes `mask[i * mask_words .. (i + 1) * mask_words]`.
-///
-/// # Thread Mapping
-/// One thread per tile pixel; the thread writes all of its pixel's mask words.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn shadows_naive(
-    params: *const Params,
-    hits: *const Hit,
-    spheres: *const Sphere,
-    lights: *const Light,
-    mask: *mut u32,
-) {
-    shadows_naive_at(&*params, pixel_index(), hits, spheres, lights, mask)
-}
-
-/// [`shadows_naive`] for tile pixel `i`, shared with its work-list twin (which passes `u32::MAX`
-/// past the list's count: no work, though the shared-memory layouts meet their barriers).
 #[inline(always)]
 unsafe fn shadows_naive_at(
     p: &Params,
@@ -332,32 +534,6 @@ unsafe fn hit_in_tile<'a>(p: &Params, hits: *const Hit, i: u32) -> Option<&'a Hi
     }
 }
 
-/// Shadow masks with the spheres staged through shared memory in batches of
-/// `params.shared_spheres` (the paper's incremental layout, as [`intersect_incremental`]).
-/// The pixel's mask words in global memory carry each light's answer from batch to
-/// batch: first the tests before any list ([`shadows::first_word_by`]), then each batch
-/// clears the bits of the lights it blocks; the any-hit answer is the full scan's.
-///
-/// # Safety
-/// See the module docs; as [`intersect_incremental`]; writes
-/// `mask[i * mask_words .. (i + 1) * mask_words]`.
-///
-/// # Thread Mapping
-/// One thread per tile pixel. Every thread of the block, in range or not, takes part in
-/// each batch's load and both barriers; only threads in range test the batch.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn shadows_incremental(
-    params: *const Params,
-    hits: *const Hit,
-    spheres: *const Sphere,
-    lights: *const Light,
-    mask: *mut u32,
-) {
-    shadows_incremental_at(&*params, pixel_index(), hits, spheres, lights, mask)
-}
-
-/// [`shadows_incremental`] for tile pixel `i`, shared with its work-list twin (which passes
-/// `u32::MAX` past the list's count: no work, though it meets the barriers).
 #[inline(always)]
 unsafe fn shadows_incremental_at(
     p: &Params,
@@ -398,30 +574,6 @@ unsafe fn shadows_incremental_at(
     }
 }
 
-/// Shadow masks with the first `min(params.shared_spheres, num_spheres)` spheres held in
-/// shared memory and the rest read from global memory (the paper's hybrid layout, as
-/// [`intersect_hybrid`]); the any-hit answer over both parts is the full scan's.
-///
-/// # Safety
-/// See the module docs; as [`intersect_hybrid`]; writes
-/// `mask[i * mask_words .. (i + 1) * mask_words]`.
-///
-/// # Thread Mapping
-/// One thread per tile pixel; all threads of the block load the prefix and meet the
-/// barrier, then threads in range test the prefix (shared) and the rest (global).
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn shadows_hybrid(
-    params: *const Params,
-    hits: *const Hit,
-    spheres: *const Sphere,
-    lights: *const Light,
-    mask: *mut u32,
-) {
-    shadows_hybrid_at(&*params, pixel_index(), hits, spheres, lights, mask)
-}
-
-/// [`shadows_hybrid`] for tile pixel `i`, shared with its work-list twin (which passes
-/// `u32::MAX` past the list's count: no work, though it meets the barrier).
 #[inline(always)]
 unsafe fn shadows_hybrid_at(
     p: &Params,
@@ -457,37 +609,6 @@ unsafe fn shadows_hybrid_at(
     }
 }
 
-/// calculateLighting: writes this bounce's layer texel of every tile pixel.
-///
-/// # Safety
-/// See the module docs; reads rays, hits, masks, writes `layer[0..tile_pixels]`.
-///
-/// # Thread Mapping
-/// One thread per tile pixel.
-#[inline(always)]
-unsafe fn lighting_spec<const SPECULAR: bool>(
-    params: *const Params,
-    rays: *const Ray,
-    hits: *const Hit,
-    spheres: *const Sphere,
-    lights: *const Light,
-    mask: *const u32,
-    layer: *mut Texel,
-) {
-    lighting_at::<SPECULAR>(
-        &*params,
-        pixel_index(),
-        rays,
-        hits,
-        spheres,
-        lights,
-        mask,
-        layer,
-    )
-}
-
-/// [`lighting_spec`] for tile pixel `i`, shared with its work-list twin (which passes `u32::MAX`
-/// past the list's count: no work, though the shared-memory layouts meet their barriers).
 #[inline(always)]
 unsafe fn lighting_at<const SPECULAR: bool>(
     p: &Params,
@@ -510,66 +631,6 @@ unsafe fn lighting_at<const SPECULAR: bool>(
     *layer.add(i as usize) = lighting::shade_spec::<SPECULAR>(p, ray, hit, spheres, lights, m);
 }
 
-/// One monomorphised entry per specialisation (an `extern "ptx-kernel"` function cannot
-/// be generic): `$name` calls `$body::<$spec>` with the same parameters. The host picks
-/// the entry of its plan (host/src/plan.rs, backend/cuda/kernels.rs).
-macro_rules! specialised_entry {
-    ($(#[$doc:meta])* $name:ident = $body:ident::<$spec:literal>($($arg:ident: $ty:ty),* $(,)?)) => {
-        $(#[$doc])*
-        /// # Safety
-        /// As the general entry.
-        #[no_mangle]
-        pub unsafe extern "ptx-kernel" fn $name($($arg: $ty),*) {
-            $body::<$spec>($($arg),*)
-        }
-    };
-}
-
-specialised_entry!(
-    /// [`lighting_spec`] with the highlight term (any scene).
-    lighting = lighting_spec::<true>(
-        params: *const Params,
-        rays: *const Ray,
-        hits: *const Hit,
-        spheres: *const Sphere,
-        lights: *const Light,
-        mask: *const u32,
-        layer: *mut Texel,
-    )
-);
-specialised_entry!(
-    /// [`lighting_spec`] without the highlight term (no sphere with specular > 0).
-    lighting_nospec = lighting_spec::<false>(
-        params: *const Params,
-        rays: *const Ray,
-        hits: *const Hit,
-        spheres: *const Sphere,
-        lights: *const Light,
-        mask: *const u32,
-        layer: *mut Texel,
-    )
-);
-
-/// The next bounce's rays, in place: the mirror ray, or a dead ray after a miss or a
-/// matte sphere (alpha 0: the unwind weighs every later layer by 0).
-///
-/// # Safety
-/// See the module docs; reads hits and spheres, rewrites `rays[0..tile_pixels]`.
-///
-/// # Thread Mapping
-/// One thread per tile pixel; each thread reads and writes only its own ray.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn reflect(
-    params: *const Params,
-    rays: *mut Ray,
-    hits: *const Hit,
-    spheres: *const Sphere,
-) {
-    reflect_at(&*params, pixel_index(), rays, hits, spheres)
-}
-
-/// [`reflect`] for tile pixel `i`, shared with its work-list twin (which passes `u32::MAX`
-/// past the list's count: no work, though the shared-memory layouts meet their barriers).
 #[inline(always)]
 unsafe fn reflect_at(p: &Params, i: u32, rays: *mut Ray, hits: *const Hit, spheres: *const Sphere) {
     if i >= p.tile_pixels() {
@@ -580,24 +641,6 @@ unsafe fn reflect_at(p: &Params, i: u32, rays: *mut Ray, hits: *const Hit, spher
     *ray = reflect::bounce(&*ray, &*hits.add(i as usize), spheres);
 }
 
-/// One step of the unwind: `image[i] = lerp(image[i], layer[i])`.
-///
-/// # Safety
-/// See the module docs; `image` and `layer` are distinct buffers of `tile_pixels` texels.
-///
-/// # Thread Mapping
-/// One thread per tile pixel (texel).
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn lerp(
-    params: *const Params,
-    image: *mut Texel,
-    layer: *const Texel,
-) {
-    lerp_at(&*params, pixel_index(), image, layer)
-}
-
-/// [`lerp`] for tile pixel `i`, shared with its work-list twin (which passes `u32::MAX`
-/// past the list's count: no work, though the shared-memory layouts meet their barriers).
 #[inline(always)]
 unsafe fn lerp_at(p: &Params, i: u32, image: *mut Texel, layer: *const Texel) {
     if i >= p.tile_pixels() {
@@ -607,22 +650,18 @@ unsafe fn lerp_at(p: &Params, i: u32, image: *mut Texel, layer: *const Texel) {
     *px = lerp::lerp(*px, *layer.add(i as usize));
 }
 
-/// The unwound image as packed 8-bit rgb words, for a read-back of 3 bytes a pixel.
-///
-/// # Safety
-/// See the module docs; reads `image[0..tile_pixels]`, writes
-/// `out[0..rgb8_words(tile_pixels)]`.
-///
-/// # Thread Mapping
-/// One thread per output word (launched over the tile's pixels; the last quarter idle).
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn quantize(
-    params: *const Params,
-    image: *const Texel,
-    out: *mut u32,
-) {
-    let p = &*params;
-    let i = pixel_index();
+#[inline(always)]
+unsafe fn accumulate_at(p: &Params, i: u32, image: *mut Texel, layer: *const Texel) {
+    if i >= p.tile_pixels() {
+        return;
+    }
+    let px = image.add(i as usize);
+    *px = accumulate::accumulate(*px, *layer.add(i as usize));
+}
+
+/// `i` is an output word here, not a pixel.
+#[inline(always)]
+unsafe fn quantize_at(p: &Params, i: u32, image: *const Texel, out: *mut u32) {
     let pixels = p.tile_pixels();
     if i >= quantize::rgb8_words(pixels) {
         return;
@@ -631,39 +670,68 @@ pub unsafe extern "ptx-kernel" fn quantize(
     *out.add(i as usize) = quantize::rgb8_word(image, i);
 }
 
-/// One bounce of the fused pipeline: closest hit, shadow rays, the layer texel and the
-/// next ray, with the spheres read from global memory and culled per warp
-/// (stages/packet.rs).
-///
-/// # Safety
-/// See the module docs; reads and rewrites `rays[0..tile_pixels]`, writes
-/// `layer[0..tile_pixels]`.
-///
-/// # Thread Mapping
-/// One thread per tile pixel, the pixels in packet order (`packet::packet_pixel`: a warp
-/// takes an 8x4 block of the tile). No thread returns before the warp's last collective
-/// call: a thread past the tile carries a dead ray through them.
 #[inline(always)]
-unsafe fn bounce_fused_spec<const SPECULAR: bool>(
-    params: *const Params,
+unsafe fn mega_at(
+    p: &Params,
+    i: u32,
+    bounces: *const u32,
+    spheres: *const Sphere,
+    lights: *const Light,
+    image: *mut Texel,
+) {
+    if i >= p.tile_pixels() {
+        return;
+    }
+    let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
+    let lights = slice::from_raw_parts(lights, p.num_lights as usize);
+    *image.add(i as usize) = mega::pixel(sphere_test(p), p, i, *bounces, spheres, lights);
+}
+
+/// The fused bounce over every pixel: thread `t` takes the pixels in packet order
+/// (`packet::packet_pixel`: a warp takes an 8x4 block of the tile). No thread returns
+/// before the warp's last collective call: a thread past the tile carries a dead ray
+/// through them.
+#[inline(always)]
+unsafe fn bounce_fused_packet_at<const SPECULAR: bool>(
+    p: &Params,
+    t: u32,
     rays: *mut Ray,
     spheres: *const Sphere,
     lights: *const Light,
     layer: *mut Texel,
 ) {
-    let p = &*params;
-    bounce_fused_at::<SPECULAR>(
-        p,
-        packet::packet_pixel(p, pixel_index()),
-        rays,
-        spheres,
-        lights,
-        layer,
-    )
+    let i = packet::packet_pixel(p, t);
+    bounce_fused_at::<SPECULAR>(p, i, rays, spheres, lights, layer)
 }
 
-/// [`bounce_fused_spec`] for tile pixel `i`, shared with its work-list twin (which passes
-/// `u32::MAX` past the list's count: a dead ray through the warp's collective calls).
+/// The fused bounce over work list `list`: one thread per entry, or
+/// `spread::group_size` consecutive threads per entry. No thread returns before its
+/// warp's (or group's) last collective call.
+#[inline(always)]
+unsafe fn bounce_fused_listed_at<const SPECULAR: bool>(
+    p: &Params,
+    list: *const u32,
+    rays: *mut Ray,
+    spheres: *const Sphere,
+    lights: *const Light,
+    layer: *mut Texel,
+) {
+    let size = spread::group_size(p.tile_pixels(), *list);
+    if size == 1 {
+        return bounce_fused_at::<SPECULAR>(p, listed_pixel(list), rays, spheres, lights, layer);
+    }
+    let i = list_entry(list, pixel_index() / size);
+    let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
+    let lights = slice::from_raw_parts(lights, p.num_lights as usize);
+    let mut ray = fused_ray(p, i, rays);
+    let group = WarpGroup::new(size);
+    let test = sphere_test(p);
+    let texel = fused::bounce_spread_spec::<SPECULAR, _>(group, test, p, &mut ray, spheres, lights);
+    if group.rank() == 0 {
+        fused_write(p, i, rays, layer, ray, texel);
+    }
+}
+
 #[inline(always)]
 unsafe fn bounce_fused_at<const SPECULAR: bool>(
     p: &Params,
@@ -707,65 +775,6 @@ unsafe fn fused_write(
     }
 }
 
-specialised_entry!(
-    /// [`bounce_fused_spec`] with the highlight term (any scene).
-    bounce_fused = bounce_fused_spec::<true>(
-        params: *const Params,
-        rays: *mut Ray,
-        spheres: *const Sphere,
-        lights: *const Light,
-        layer: *mut Texel,
-    )
-);
-specialised_entry!(
-    /// [`bounce_fused_spec`] without the highlight term (no sphere with specular > 0).
-    bounce_fused_nospec = bounce_fused_spec::<false>(
-        params: *const Params,
-        rays: *mut Ray,
-        spheres: *const Sphere,
-        lights: *const Light,
-        layer: *mut Texel,
-    )
-);
-
-/// Closest hit through the bounding volume hierarchy (the bvh layout): `nodes` (of
-/// `*node_count` entries), `bvh_spheres` and `ids` (of `params.num_spheres` entries, in
-/// leaf order) are built on the host (host/src/bvh.rs); `spheres` is the scene's list,
-/// read for the hit record by original index.
-///
-/// # Safety
-/// See the module docs; `node_count` points at one u32; reads rays and the hierarchy,
-/// writes `hits[0..tile_pixels]`.
-///
-/// # Thread Mapping
-/// One thread per tile pixel; each thread walks the tree with its own fixed-size stack
-/// (`bvh::BVH_STACK` entries, in local memory).
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn intersect_bvh(
-    params: *const Params,
-    rays: *const Ray,
-    nodes: *const BvhNode,
-    node_count: *const u32,
-    bvh_spheres: *const BvhSphere,
-    ids: *const u32,
-    spheres: *const Sphere,
-    hits: *mut Hit,
-) {
-    intersect_bvh_at(
-        &*params,
-        pixel_index(),
-        rays,
-        nodes,
-        node_count,
-        bvh_spheres,
-        ids,
-        spheres,
-        hits,
-    )
-}
-
-/// [`intersect_bvh`] for tile pixel `i`, shared with its work-list twin (which passes `u32::MAX`
-/// past the list's count: no work, though the shared-memory layouts meet their barriers).
 #[inline(always)]
 unsafe fn intersect_bvh_at(
     p: &Params,
@@ -796,40 +805,6 @@ unsafe fn intersect_bvh_at(
     );
 }
 
-/// Shadow masks through the hierarchy (any hit ends a shadow ray's walk).
-///
-/// # Safety
-/// See the module docs and [`intersect_bvh`]; writes
-/// `mask[i * mask_words .. (i + 1) * mask_words]`.
-///
-/// # Thread Mapping
-/// One thread per tile pixel; the thread writes all of its pixel's mask words.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn shadows_bvh(
-    params: *const Params,
-    hits: *const Hit,
-    nodes: *const BvhNode,
-    node_count: *const u32,
-    bvh_spheres: *const BvhSphere,
-    lights: *const Light,
-    spheres: *const Sphere,
-    mask: *mut u32,
-) {
-    shadows_bvh_at(
-        &*params,
-        pixel_index(),
-        hits,
-        nodes,
-        node_count,
-        bvh_spheres,
-        lights,
-        spheres,
-        mask,
-    )
-}
-
-/// [`shadows_bvh`] for tile pixel `i`, shared with its work-list twin (which passes `u32::MAX`
-/// past the list's count: no work, though the shared-memory layouts meet their barriers).
 #[inline(always)]
 unsafe fn shadows_bvh_at(
     p: &Params,
@@ -856,8 +831,6 @@ unsafe fn shadows_bvh_at(
         *out.add(w) = bvh::visibility_word(sphere_test(p).precision, hit, nodes, leaf, all, chunk);
     }
 }
-
-// ---- Work lists (`--compact on`): the stages over the live rays only -----------------
 
 /// This thread's tile pixel in work list `list` (count, then entries), or `u32::MAX` past
 /// the count.
@@ -923,486 +896,17 @@ unsafe fn append_live(p: &Params, rays: *const Ray, i: u32, next: *mut u32) {
     }
 }
 
-/// The first bounce's compaction: list `next` (count zeroed by the host) gets every tile
-/// pixel whose ray is alive after reflect.
-///
-/// # Safety
-/// See the module docs; `next` has `tile_pixels + 1` words; needs
-/// `(blockDim.x + 1) * 4` bytes of dynamic shared memory.
-///
-/// # Thread Mapping
-/// One thread per tile pixel, the pixels in packet order (`packet::packet_pixel`), so
-/// that the list's runs of 32 entries hold neighbouring pixels, as the fused bounce's
-/// packets over every pixel do; every thread of a block meets its barriers.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn compact_all(
-    params: *const Params,
-    rays: *const Ray,
-    next: *mut u32,
-) {
-    let p = &*params;
-    append_live(p, rays, packet::packet_pixel(p, pixel_index()), next);
-}
-
-/// A later bounce's compaction: list `next` gets the entries of `list` whose ray lives.
-///
-/// # Safety
-/// As [`compact_all`]; `list` and `next` are distinct lists.
-///
-/// # Thread Mapping
-/// One thread per entry of `list` (see the module docs).
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn compact_listed(
-    params: *const Params,
-    list: *const u32,
-    rays: *const Ray,
-    next: *mut u32,
-) {
-    if block_past(list) {
-        return;
-    }
-    append_live(&*params, rays, listed_pixel(list), next);
-}
-
-/// [`intersect_naive`] over a work list.
-///
-/// # Safety
-/// See the module docs.
-///
-/// # Thread Mapping
-/// One thread per list entry.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn intersect_naive_listed(
-    params: *const Params,
-    list: *const u32,
-    rays: *const Ray,
-    spheres: *const Sphere,
-    hits: *mut Hit,
-) {
-    intersect_naive_at(&*params, listed_pixel(list), rays, spheres, hits)
-}
-
-/// [`intersect_incremental`] over a work list.
-///
-/// # Safety
-/// See the module docs and [`intersect_incremental`].
-///
-/// # Thread Mapping
-/// One thread per list entry; a block wholly past the count returns before the batch
-/// loop (uniformly), the others meet every barrier as in [`intersect_incremental`].
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn intersect_incremental_listed(
-    params: *const Params,
-    list: *const u32,
-    rays: *const Ray,
-    spheres: *const Sphere,
-    hits: *mut Hit,
-) {
-    if block_past(list) {
-        return;
-    }
-    intersect_incremental_at(&*params, listed_pixel(list), rays, spheres, hits)
-}
-
-/// [`intersect_hybrid`] over a work list.
-///
-/// # Safety
-/// See the module docs and [`intersect_hybrid`].
-///
-/// # Thread Mapping
-/// One thread per list entry; a block wholly past the count returns before the barrier.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn intersect_hybrid_listed(
-    params: *const Params,
-    list: *const u32,
-    rays: *const Ray,
-    spheres: *const Sphere,
-    hits: *mut Hit,
-) {
-    if block_past(list) {
-        return;
-    }
-    intersect_hybrid_at(&*params, listed_pixel(list), rays, spheres, hits)
-}
-
-/// [`intersect_bvh`] over a work list.
-///
-/// # Safety
-/// See the module docs and [`intersect_bvh`].
-///
-/// # Thread Mapping
-/// One thread per list entry.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn intersect_bvh_listed(
-    params: *const Params,
-    list: *const u32,
-    rays: *const Ray,
-    nodes: *const BvhNode,
-    node_count: *const u32,
-    bvh_spheres: *const BvhSphere,
-    ids: *const u32,
-    spheres: *const Sphere,
-    hits: *mut Hit,
-) {
-    intersect_bvh_at(
-        &*params,
-        listed_pixel(list),
-        rays,
-        nodes,
-        node_count,
-        bvh_spheres,
-        ids,
-        spheres,
-        hits,
-    )
-}
-
-/// [`shadows_naive`] over a work list.
-///
-/// # Safety
-/// See the module docs and [`shadows_naive`].
-///
-/// # Thread Mapping
-/// One thread per list entry.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn shadows_naive_listed(
-    params: *const Params,
-    list: *const u32,
-    hits: *const Hit,
-    spheres: *const Sphere,
-    lights: *const Light,
-    mask: *mut u32,
-) {
-    shadows_naive_at(&*params, listed_pixel(list), hits, spheres, lights, mask)
-}
-
-/// [`shadows_incremental`] over a work list.
-///
-/// # Safety
-/// See the module docs and [`shadows_incremental`].
-///
-/// # Thread Mapping
-/// One thread per list entry; a block wholly past the count returns before the batch
-/// loop (uniformly), the others meet every barrier as in [`shadows_incremental`].
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn shadows_incremental_listed(
-    params: *const Params,
-    list: *const u32,
-    hits: *const Hit,
-    spheres: *const Sphere,
-    lights: *const Light,
-    mask: *mut u32,
-) {
-    if block_past(list) {
-        return;
-    }
-    shadows_incremental_at(&*params, listed_pixel(list), hits, spheres, lights, mask)
-}
-
-/// [`shadows_hybrid`] over a work list.
-///
-/// # Safety
-/// See the module docs and [`shadows_hybrid`].
-///
-/// # Thread Mapping
-/// One thread per list entry; a block wholly past the count returns before the barrier.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn shadows_hybrid_listed(
-    params: *const Params,
-    list: *const u32,
-    hits: *const Hit,
-    spheres: *const Sphere,
-    lights: *const Light,
-    mask: *mut u32,
-) {
-    if block_past(list) {
-        return;
-    }
-    shadows_hybrid_at(&*params, listed_pixel(list), hits, spheres, lights, mask)
-}
-
-/// [`shadows_bvh`] over a work list.
-///
-/// # Safety
-/// See the module docs and [`shadows_bvh`].
-///
-/// # Thread Mapping
-/// One thread per list entry.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn shadows_bvh_listed(
-    params: *const Params,
-    list: *const u32,
-    hits: *const Hit,
-    nodes: *const BvhNode,
-    node_count: *const u32,
-    bvh_spheres: *const BvhSphere,
-    lights: *const Light,
-    spheres: *const Sphere,
-    mask: *mut u32,
-) {
-    shadows_bvh_at(
-        &*params,
-        listed_pixel(list),
-        hits,
-        nodes,
-        node_count,
-        bvh_spheres,
-        lights,
-        spheres,
-        mask,
-    )
-}
-
-/// [`lighting_spec`] over a work list: writes the layer texels of the listed pixels only.
-///
-/// # Safety
-/// See the module docs and [`lighting_spec`].
-///
-/// # Thread Mapping
-/// One thread per list entry.
 #[inline(always)]
-unsafe fn lighting_listed_spec<const SPECULAR: bool>(
-    params: *const Params,
-    list: *const u32,
-    rays: *const Ray,
-    hits: *const Hit,
-    spheres: *const Sphere,
-    lights: *const Light,
-    mask: *const u32,
-    layer: *mut Texel,
-) {
-    lighting_at::<SPECULAR>(
-        &*params,
-        listed_pixel(list),
-        rays,
-        hits,
-        spheres,
-        lights,
-        mask,
-        layer,
-    )
+unsafe fn compact_all_at(p: &Params, t: u32, rays: *const Ray, next: *mut u32) {
+    append_live(p, rays, packet::packet_pixel(p, t), next);
 }
 
-specialised_entry!(
-    /// [`lighting_listed_spec`] with the highlight term (any scene).
-    lighting_listed = lighting_listed_spec::<true>(
-        params: *const Params,
-        list: *const u32,
-        rays: *const Ray,
-        hits: *const Hit,
-        spheres: *const Sphere,
-        lights: *const Light,
-        mask: *const u32,
-        layer: *mut Texel,
-    )
-);
-specialised_entry!(
-    /// [`lighting_listed_spec`] without the highlight term.
-    lighting_listed_nospec = lighting_listed_spec::<false>(
-        params: *const Params,
-        list: *const u32,
-        rays: *const Ray,
-        hits: *const Hit,
-        spheres: *const Sphere,
-        lights: *const Light,
-        mask: *const u32,
-        layer: *mut Texel,
-    )
-);
-
-/// [`reflect`] over a work list.
-///
-/// # Safety
-/// See the module docs and [`reflect`].
-///
-/// # Thread Mapping
-/// One thread per list entry; each reads and writes only its own pixel's ray.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn reflect_listed(
-    params: *const Params,
-    list: *const u32,
-    rays: *mut Ray,
-    hits: *const Hit,
-    spheres: *const Sphere,
-) {
-    reflect_at(&*params, listed_pixel(list), rays, hits, spheres)
-}
-
-/// [`lerp`] over a work list: the unwind of a layer touches only the texels its bounce
-/// wrote.
-///
-/// # Safety
-/// See the module docs and [`lerp`].
-///
-/// # Thread Mapping
-/// One thread per list entry.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn lerp_listed(
-    params: *const Params,
-    list: *const u32,
-    image: *mut Texel,
-    layer: *const Texel,
-) {
-    lerp_at(&*params, listed_pixel(list), image, layer)
-}
-
-/// [`bounce_fused_spec`] over a work list: one lane a ray, culled per warp, or for a short
-/// list each ray spread over a group of lanes (stages/spread.rs, `spread::group_size`).
-///
-/// # Safety
-/// See the module docs and [`bounce_fused_spec`].
-///
-/// # Thread Mapping
-/// One thread per list entry, or `spread::group_size` consecutive threads per entry. No
-/// thread returns before its warp's (or group's) last collective call.
 #[inline(always)]
-unsafe fn bounce_fused_listed_spec<const SPECULAR: bool>(
-    params: *const Params,
-    list: *const u32,
-    rays: *mut Ray,
-    spheres: *const Sphere,
-    lights: *const Light,
-    layer: *mut Texel,
-) {
-    let p = &*params;
-    let size = spread::group_size(p.tile_pixels(), *list);
-    if size == 1 {
-        return bounce_fused_at::<SPECULAR>(p, listed_pixel(list), rays, spheres, lights, layer);
-    }
-    let i = list_entry(list, pixel_index() / size);
-    let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
-    let lights = slice::from_raw_parts(lights, p.num_lights as usize);
-    let mut ray = fused_ray(p, i, rays);
-    let group = WarpGroup::new(size);
-    let test = sphere_test(p);
-    let texel = fused::bounce_spread_spec::<SPECULAR, _>(group, test, p, &mut ray, spheres, lights);
-    if group.rank() == 0 {
-        fused_write(p, i, rays, layer, ray, texel);
-    }
-}
-
-specialised_entry!(
-    /// [`bounce_fused_listed_spec`] with the highlight term (any scene).
-    bounce_fused_listed = bounce_fused_listed_spec::<true>(
-        params: *const Params,
-        list: *const u32,
-        rays: *mut Ray,
-        spheres: *const Sphere,
-        lights: *const Light,
-        layer: *mut Texel,
-    )
-);
-specialised_entry!(
-    /// [`bounce_fused_listed_spec`] without the highlight term.
-    bounce_fused_listed_nospec = bounce_fused_listed_spec::<false>(
-        params: *const Params,
-        list: *const u32,
-        rays: *mut Ray,
-        spheres: *const Sphere,
-        lights: *const Light,
-        layer: *mut Texel,
-    )
-);
-
-/// One bounce of forward accumulation: `image[i]` = `layer[i]` composited under it.
-///
-/// # Safety
-/// See the module docs; `image` and `layer` are distinct buffers of `tile_pixels` texels.
-///
-/// # Thread Mapping
-/// One thread per tile pixel (texel).
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn accumulate(
-    params: *const Params,
-    image: *mut Texel,
-    layer: *const Texel,
-) {
-    let p = &*params;
-    let i = pixel_index();
-    if i >= p.tile_pixels() {
+unsafe fn compact_listed_at(p: &Params, list: *const u32, rays: *const Ray, next: *mut u32) {
+    if block_past(list) {
         return;
     }
-    let px = image.add(i as usize);
-    *px = accumulate::accumulate(*px, *layer.add(i as usize));
-}
-
-/// The whole frame of a pixel in one launch (`--pipeline mega`): the camera ray, then
-/// `*bounces` fused bounces composited forward into `image`, spheres read from global
-/// memory. No rays, hits, masks or layers in memory.
-///
-/// # Safety
-/// See the module docs; `bounces` points at one u32; writes `image[0..tile_pixels]`.
-///
-/// # Thread Mapping
-/// One thread per tile pixel; a thread's loop ends when its ray dies.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn mega(
-    params: *const Params,
-    bounces: *const u32,
-    spheres: *const Sphere,
-    lights: *const Light,
-    image: *mut Texel,
-) {
-    let p = &*params;
-    let i = pixel_index();
-    if i >= p.tile_pixels() {
-        return;
-    }
-    let spheres = slice::from_raw_parts(spheres, p.num_spheres as usize);
-    let lights = slice::from_raw_parts(lights, p.num_lights as usize);
-    *image.add(i as usize) = mega::pixel(sphere_test(p), p, i, *bounces, spheres, lights);
-}
-
-// ---- The bvh layout's stackless walk (STRATA_CUDA_BVH_WALK=stackless) -------------------
-
-/// [`intersect_bvh`] by the stackless walk: `escape` (`*node_count` entries, built on the
-/// host with the nodes) is each node's escape index (`bvh::closest_hit_stackless`).
-///
-/// # Safety
-/// See the module docs and [`intersect_bvh`].
-///
-/// # Thread Mapping
-/// One thread per tile pixel; no per-thread stack (no local memory).
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn intersect_bvh_stackless(
-    params: *const Params,
-    rays: *const Ray,
-    nodes: *const BvhNode,
-    node_count: *const u32,
-    escape: *const u32,
-    bvh_spheres: *const BvhSphere,
-    ids: *const u32,
-    spheres: *const Sphere,
-    hits: *mut Hit,
-) {
-    let (p, i) = (&*params, pixel_index());
-    let tree = (nodes, node_count, escape, bvh_spheres);
-    intersect_stackless_at(p, i, rays, tree, ids, spheres, hits)
-}
-
-/// [`intersect_bvh_stackless`] over a work list.
-///
-/// # Safety
-/// See the module docs and [`intersect_bvh`].
-///
-/// # Thread Mapping
-/// One thread per list entry.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn intersect_bvh_stackless_listed(
-    params: *const Params,
-    list: *const u32,
-    rays: *const Ray,
-    nodes: *const BvhNode,
-    node_count: *const u32,
-    escape: *const u32,
-    bvh_spheres: *const BvhSphere,
-    ids: *const u32,
-    spheres: *const Sphere,
-    hits: *mut Hit,
-) {
-    let (p, i) = (&*params, listed_pixel(list));
-    let tree = (nodes, node_count, escape, bvh_spheres);
-    intersect_stackless_at(p, i, rays, tree, ids, spheres, hits)
+    append_live(p, rays, listed_pixel(list), next);
 }
 
 /// The hierarchy as the stackless kernels take it: nodes, node count, escape, spheres.
@@ -1423,7 +927,6 @@ unsafe fn stackless_tree<'a>(
     )
 }
 
-/// [`intersect_bvh_stackless`] for tile pixel `i` (`u32::MAX`: past a work list's count).
 #[inline(always)]
 unsafe fn intersect_stackless_at(
     p: &Params,
@@ -1450,56 +953,6 @@ unsafe fn intersect_stackless_at(
     );
 }
 
-/// [`shadows_bvh`] by the stackless walk (`escape` as [`intersect_bvh_stackless`]'s).
-///
-/// # Safety
-/// See the module docs and [`shadows_bvh`].
-///
-/// # Thread Mapping
-/// One thread per tile pixel; no per-thread stack (no local memory).
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn shadows_bvh_stackless(
-    params: *const Params,
-    hits: *const Hit,
-    nodes: *const BvhNode,
-    node_count: *const u32,
-    escape: *const u32,
-    bvh_spheres: *const BvhSphere,
-    lights: *const Light,
-    spheres: *const Sphere,
-    mask: *mut u32,
-) {
-    let (p, i) = (&*params, pixel_index());
-    let tree = (nodes, node_count, escape, bvh_spheres);
-    shadows_stackless_at(p, i, hits, tree, lights, spheres, mask)
-}
-
-/// [`shadows_bvh_stackless`] over a work list.
-///
-/// # Safety
-/// See the module docs and [`shadows_bvh`].
-///
-/// # Thread Mapping
-/// One thread per list entry.
-#[no_mangle]
-pub unsafe extern "ptx-kernel" fn shadows_bvh_stackless_listed(
-    params: *const Params,
-    list: *const u32,
-    hits: *const Hit,
-    nodes: *const BvhNode,
-    node_count: *const u32,
-    escape: *const u32,
-    bvh_spheres: *const BvhSphere,
-    lights: *const Light,
-    spheres: *const Sphere,
-    mask: *mut u32,
-) {
-    let (p, i) = (&*params, listed_pixel(list));
-    let tree = (nodes, node_count, escape, bvh_spheres);
-    shadows_stackless_at(p, i, hits, tree, lights, spheres, mask)
-}
-
-/// [`shadows_bvh_stackless`] for tile pixel `i` (`u32::MAX`: past a work list's count).
 #[inline(always)]
 unsafe fn shadows_stackless_at(
     p: &Params,
