@@ -20,10 +20,6 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 # sm_70 PTX: the driver JIT-compiles it for every GPU from Volta to Hopper (and later).
 arch="sm_70"
-# Every entry point, from the registry the host launches them by (its `k("NAME", ...)` and `w(...)` rows;
-# kernels-ptx's test checks the table against the shipped PTX both ways).
-mapfile -t kernels < <(grep -oE '^\s*[kw]\("[a-z0-9_]+"' "$root/kernels-ptx/src/registry.rs" | grep -oE '[a-z0-9_]+"$' | tr -d '"')
-[ "${#kernels[@]}" -gt 0 ] || { echo "build-ptx: FAILED: no kernels found in kernels-ptx/src/registry.rs" >&2; exit 1; }
 
 mode=build
 case "${1:-}" in
@@ -41,6 +37,14 @@ command -v rustup >/dev/null 2>&1 || skip "rustup is not installed"
 rustup run nightly rustc --version >/dev/null 2>&1 || skip "the nightly toolchain is not installed"
 sysroot="$(rustup run nightly rustc --print sysroot)"
 [ -d "$sysroot/lib/rustlib/src/rust/library/core" ] || skip "rust-src is not installed for nightly"
+
+# Every entry point, from the registry the host launches them by, as its table prints it
+# (kernels-ptx/examples/stage_table.rs; kernels-ptx's tests check the table against the
+# shipped PTX and entry.rs both ways). Built for the host with the default toolchain.
+table="$(cd "$root" && cargo run --release -q -p strata-kernels --example stage_table)" ||
+  { echo "build-ptx: FAILED: could not print the registry's stage table" >&2; exit 1; }
+mapfile -t kernels < <(printf '%s\n' "$table" | cut -d' ' -f1)
+[ "${#kernels[@]}" -gt 0 ] || { echo "build-ptx: FAILED: the registry's stage table is empty" >&2; exit 1; }
 
 if [ "$mode" = check ]; then
   target_dir="$(mktemp -d)"

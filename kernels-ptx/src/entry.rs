@@ -181,7 +181,7 @@ kernel!(
 );
 kernel!(
     /// Closest hit through the bounding volume hierarchy (the bvh layout): `nodes` (of
-    /// `*node_count` entries), `bvh_spheres` and `ids` (of `params.num_spheres` entries,
+    /// `*node_count` entries), `leaf_spheres` and `ids` (of `params.num_spheres` entries,
     /// in leaf order) are built on the host (host/src/bvh.rs); `spheres` is the scene's
     /// list, read for the hit record by original index. Each thread walks the tree with
     /// its own fixed-size stack (`bvh::BVH_STACK` entries, in local memory).
@@ -189,7 +189,7 @@ kernel!(
         rays: *const Ray,
         nodes: *const BvhNode,
         node_count: *const u32,
-        bvh_spheres: *const BvhSphere,
+        leaf_spheres: *const BvhSphere,
         ids: *const u32,
         spheres: *const Sphere,
         hits: *mut Hit,
@@ -200,14 +200,14 @@ kernel!(
     /// the host with the nodes) is each node's escape index (`bvh::closest_hit_stackless`).
     /// No per-thread stack (no local memory).
     intersect_bvh_stackless, intersect_bvh_stackless_listed = |p, i| {
-        let tree = (nodes, node_count, escape, bvh_spheres);
+        let tree = (nodes, node_count, escape, leaf_spheres);
         intersect_stackless_at(p, i, rays, tree, ids, spheres, hits)
     } (
         rays: *const Ray,
         nodes: *const BvhNode,
         node_count: *const u32,
         escape: *const u32,
-        bvh_spheres: *const BvhSphere,
+        leaf_spheres: *const BvhSphere,
         ids: *const u32,
         spheres: *const Sphere,
         hits: *mut Hit,
@@ -256,7 +256,7 @@ kernel!(
         hits: *const Hit,
         nodes: *const BvhNode,
         node_count: *const u32,
-        bvh_spheres: *const BvhSphere,
+        leaf_spheres: *const BvhSphere,
         lights: *const Light,
         spheres: *const Sphere,
         mask: *mut u32,
@@ -265,14 +265,14 @@ kernel!(
 kernel!(
     /// [`shadows_bvh`] by the stackless walk (`escape` as [`intersect_bvh_stackless`]'s).
     shadows_bvh_stackless, shadows_bvh_stackless_listed = |p, i| {
-        let tree = (nodes, node_count, escape, bvh_spheres);
+        let tree = (nodes, node_count, escape, leaf_spheres);
         shadows_stackless_at(p, i, hits, tree, lights, spheres, mask)
     } (
         hits: *const Hit,
         nodes: *const BvhNode,
         node_count: *const u32,
         escape: *const u32,
-        bvh_spheres: *const BvhSphere,
+        leaf_spheres: *const BvhSphere,
         lights: *const Light,
         spheres: *const Sphere,
         mask: *mut u32,
@@ -319,7 +319,7 @@ kernel!(
 kernel!(
     /// The unwound image as packed 8-bit rgb words, for a read-back of 3 bytes a pixel:
     /// one thread per output word (launched over the tile's pixels; the last quarter idle).
-    quantize = quantize_at(image: *const Texel, out: *mut u32)
+    quantize = quantize_at(image: *const Texel, rgb8: *mut u32)
 );
 kernel!(
     /// One bounce of the fused pipeline with the highlight term: closest hit, shadow rays,
@@ -661,13 +661,13 @@ unsafe fn accumulate_at(p: &Params, i: u32, image: *mut Texel, layer: *const Tex
 
 /// `i` is an output word here, not a pixel.
 #[inline(always)]
-unsafe fn quantize_at(p: &Params, i: u32, image: *const Texel, out: *mut u32) {
+unsafe fn quantize_at(p: &Params, i: u32, image: *const Texel, rgb8: *mut u32) {
     let pixels = p.tile_pixels();
     if i >= quantize::rgb8_words(pixels) {
         return;
     }
     let image = slice::from_raw_parts(image, pixels as usize);
-    *out.add(i as usize) = quantize::rgb8_word(image, i);
+    *rgb8.add(i as usize) = quantize::rgb8_word(image, i);
 }
 
 #[inline(always)]
@@ -782,7 +782,7 @@ unsafe fn intersect_bvh_at(
     rays: *const Ray,
     nodes: *const BvhNode,
     node_count: *const u32,
-    bvh_spheres: *const BvhSphere,
+    leaf_spheres: *const BvhSphere,
     ids: *const u32,
     spheres: *const Sphere,
     hits: *mut Hit,
@@ -792,7 +792,7 @@ unsafe fn intersect_bvh_at(
     }
     let n = p.num_spheres as usize;
     let nodes = slice::from_raw_parts(nodes, *node_count as usize);
-    let leaf = slice::from_raw_parts(bvh_spheres, n);
+    let leaf = slice::from_raw_parts(leaf_spheres, n);
     let ids = slice::from_raw_parts(ids, n);
     let all = slice::from_raw_parts(spheres, n);
     *hits.add(i as usize) = bvh::closest_hit(
@@ -812,7 +812,7 @@ unsafe fn shadows_bvh_at(
     hits: *const Hit,
     nodes: *const BvhNode,
     node_count: *const u32,
-    bvh_spheres: *const BvhSphere,
+    leaf_spheres: *const BvhSphere,
     lights: *const Light,
     spheres: *const Sphere,
     mask: *mut u32,
@@ -822,7 +822,7 @@ unsafe fn shadows_bvh_at(
     }
     let hit = &*hits.add(i as usize);
     let nodes = slice::from_raw_parts(nodes, *node_count as usize);
-    let leaf = slice::from_raw_parts(bvh_spheres, p.num_spheres as usize);
+    let leaf = slice::from_raw_parts(leaf_spheres, p.num_spheres as usize);
     let all = slice::from_raw_parts(spheres, p.num_spheres as usize);
     let lights = slice::from_raw_parts(lights, p.num_lights as usize);
     let words = p.mask_words as usize;

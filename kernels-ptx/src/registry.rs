@@ -1,11 +1,15 @@
 //! The registry every backend reads: the sphere layouts, the stages of a frame and the
 //! CUDA kernels, each named once.
 //!
-//! A new stage is a [`Stage`] variant (its name and facts below), its rows in [`KERNELS`]
-//! (one per PTX entry of kernels-ptx/src/entry.rs), its WGSL file in
-//! wgpu-fallback/src/shaders.rs, and one `Backend` method per backend. The CUDA backend
-//! finds every kernel through [`kernel`], so a launch names a stage and the variant it
-//! needs, never a string; a test checks the table against the shipped PTX both ways.
+//! A stage is declared once here: its [`Stage`] variant, whose name is its PTX entries'
+//! first word, its WGSL file, its timing label and its report row; its arguments in order
+//! with their types ([`Stage::args`]: CUDA's parameters and wgpu's bindings are both that
+//! list, each leaving out what only the other takes); whether it has a work-list form and
+//! its launch shape ([`Stage::launch`]); and its rows in [`KERNELS`] (one per PTX entry of
+//! kernels-ptx/src/entry.rs). The CUDA backend launches a stage by its [`Variant`] with
+//! the buffers named by [`Stage::args`]; the wgpu backend makes its bind group layouts
+//! and bind groups from the same list. Tests check the table against entry.rs, the
+//! shipped PTX and the WGSL files (tests/tests/stage_table.rs).
 //!
 //! Host only: the PTX build has no use for it (and must not grow from it).
 
@@ -132,7 +136,7 @@ pub enum Stage {
     /// Forward accumulation (`--accumulate forward`).
     Accumulate,
     /// Intersect, shadows, lighting and reflect in one kernel (`--pipeline fused`).
-    FusedBounce,
+    BounceFused,
     /// A whole frame per pixel, composited forward (`--pipeline mega`).
     Mega,
     /// The 8-bit image, packed on the device for the read-back.
@@ -150,13 +154,15 @@ impl Stage {
         Stage::Reflect,
         Stage::Lerp,
         Stage::Accumulate,
-        Stage::FusedBounce,
+        Stage::BounceFused,
         Stage::Mega,
         Stage::Quantize,
         Stage::Compact,
     ];
 
-    /// The stage's name: the first word of its kernels' names and of its WGSL file.
+    /// The stage's one name: the first word of its PTX entries' names, its WGSL file
+    /// (shaders/NAME.wgsl, and NAME_bvh.wgsl for the bvh layout's own), its label in
+    /// per-stage timings (`strata bench`, `render --timings`) and its report column.
     pub const fn name(self) -> &'static str {
         match self {
             Stage::Camera => "camera",
@@ -166,18 +172,10 @@ impl Stage {
             Stage::Reflect => "reflect",
             Stage::Lerp => "lerp",
             Stage::Accumulate => "accumulate",
-            Stage::FusedBounce => "bounce_fused",
+            Stage::BounceFused => "bounce_fused",
             Stage::Mega => "mega",
             Stage::Quantize => "quantize",
             Stage::Compact => "compact",
-        }
-    }
-
-    /// The stage's name in per-stage timings (`strata bench`, `render --timings`).
-    pub const fn label(self) -> &'static str {
-        match self {
-            Stage::FusedBounce => "fused bounce",
-            s => s.name(),
         }
     }
 
@@ -192,6 +190,315 @@ impl Stage {
             i += 1;
         }
         false
+    }
+}
+
+/// A buffer a stage takes, by the name its parameter has in entry.rs and its variable in
+/// the WGSL files.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Buf {
+    /// The tile's [`crate::Params`] (a uniform on wgpu).
+    Params,
+    Rays,
+    Hits,
+    Spheres,
+    Lights,
+    /// The shadow masks, `mask_words` words a pixel.
+    Mask,
+    /// The bounce's layer texels.
+    Layer,
+    /// The image a layer is folded into, or read from (quantize).
+    Image,
+    /// The packed 8-bit image (`quantize::rgb8_word`).
+    Rgb8,
+    /// The work list compact appends to.
+    Next,
+    /// The megakernel's bounce count (one u32).
+    Bounces,
+    /// The bvh layout's hierarchy: its nodes, their count (CUDA; wgpu reads the array's
+    /// length), each node's escape index (the stackless walk), the leaf-ordered spheres
+    /// and their original indices.
+    Nodes,
+    NodeCount,
+    Escape,
+    LeafSpheres,
+    Ids,
+    /// wgpu's sphere range of one dispatch (loops.rs there; a uniform).
+    Range,
+    /// wgpu's work list read by `list_dispatch`, and the indirect dispatch arguments it
+    /// writes (compact.wgsl).
+    List,
+    DispatchArgs,
+}
+
+impl Buf {
+    /// The parameter's name in entry.rs and the variable's in the WGSL files.
+    pub const fn name(self) -> &'static str {
+        match self {
+            Buf::Params => "params",
+            Buf::Rays => "rays",
+            Buf::Hits => "hits",
+            Buf::Spheres => "spheres",
+            Buf::Lights => "lights",
+            Buf::Mask => "mask",
+            Buf::Layer => "layer",
+            Buf::Image => "image",
+            Buf::Rgb8 => "rgb8",
+            Buf::Next => "next",
+            Buf::Bounces => "bounces",
+            Buf::Nodes => "nodes",
+            Buf::NodeCount => "node_count",
+            Buf::Escape => "escape",
+            Buf::LeafSpheres => "leaf_spheres",
+            Buf::Ids => "ids",
+            Buf::Range => "range",
+            Buf::List => "list",
+            Buf::DispatchArgs => "args",
+        }
+    }
+
+    /// The element type (the pointee of the PTX entry's parameter).
+    pub const fn element(self) -> &'static str {
+        match self {
+            Buf::Params => "Params",
+            Buf::Rays => "Ray",
+            Buf::Hits => "Hit",
+            Buf::Spheres => "Sphere",
+            Buf::Lights => "Light",
+            Buf::Layer | Buf::Image => "Texel",
+            Buf::Nodes => "BvhNode",
+            Buf::LeafSpheres => "BvhSphere",
+            Buf::Range => "SphereRange",
+            Buf::Mask | Buf::Rgb8 | Buf::Next | Buf::Bounces | Buf::NodeCount => "u32",
+            Buf::Escape | Buf::Ids | Buf::List | Buf::DispatchArgs => "u32",
+        }
+    }
+
+    /// The variable's type in WGSL.
+    pub const fn wgsl_type(self) -> &'static str {
+        match self {
+            Buf::Params => "Params",
+            Buf::Range => "SphereRange",
+            Buf::Rays => "array<Ray>",
+            Buf::Hits => "array<Hit>",
+            Buf::Spheres => "array<Sphere>",
+            Buf::Lights => "array<Light>",
+            Buf::Layer | Buf::Image => "array<vec4<f32>>",
+            Buf::Nodes => "array<BvhNode>",
+            Buf::LeafSpheres => "array<BvhSphere>",
+            // Appended to by atomic adds.
+            Buf::Next => "array<atomic<u32>>",
+            Buf::Mask | Buf::Rgb8 | Buf::Bounces | Buf::NodeCount => "array<u32>",
+            Buf::Escape | Buf::Ids | Buf::List | Buf::DispatchArgs => "array<u32>",
+        }
+    }
+
+    /// Bound as a uniform on wgpu (else as a storage buffer).
+    pub const fn uniform(self) -> bool {
+        matches!(self, Buf::Params | Buf::Range)
+    }
+}
+
+/// Which backends pass an argument.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum On {
+    Both,
+    Cuda,
+    Wgpu,
+}
+
+/// One argument of a stage: the buffer, whether the stage writes it, who passes it.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Arg {
+    pub buf: Buf,
+    pub write: bool,
+    pub on: On,
+}
+
+impl Arg {
+    pub const fn cuda(self) -> bool {
+        !matches!(self.on, On::Wgpu)
+    }
+    pub const fn wgpu(self) -> bool {
+        !matches!(self.on, On::Cuda)
+    }
+}
+
+const fn r(buf: Buf) -> Arg {
+    Arg {
+        buf,
+        write: false,
+        on: On::Both,
+    }
+}
+const fn rw(buf: Buf) -> Arg {
+    Arg {
+        buf,
+        write: true,
+        on: On::Both,
+    }
+}
+const fn only(on: On, a: Arg) -> Arg {
+    Arg { on, ..a }
+}
+
+/// Which threads a launch has and what they take.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Threads {
+    /// One thread per tile pixel, or per entry of the active work list.
+    Pixels,
+    /// One per tile pixel taken in packet order (`packet::packet_pixel`: a warp takes an
+    /// 8x4 block), or per entry of the work list (the fused bounce may spread an entry
+    /// over a group of lanes: stages/spread.rs).
+    Packets,
+    /// One per packed 8-bit output word, launched over the tile's pixels.
+    Words,
+}
+
+/// The dynamic shared (workgroup) memory a launch needs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Shared {
+    None,
+    /// The layout's sphere cache ([`Layout::shared_spheres`]): intersect and shadows over
+    /// the flat list.
+    Spheres,
+    /// compact's block scan: a word per thread and the block's run start.
+    Scan,
+}
+
+/// A stage's launch shape.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Launch {
+    pub threads: Threads,
+    pub shared: Shared,
+}
+
+const P: Arg = r(Buf::Params);
+
+/// A `&'static [Arg]` of const-evaluated arguments (a call in a slice literal is not
+/// promoted to a static by itself).
+macro_rules! args {
+    ($($a:expr),* $(,)?) => {{
+        const ARGS: &[Arg] = &[$($a),*];
+        ARGS
+    }};
+}
+
+impl Stage {
+    /// The stage's arguments in order, `params` first: a CUDA kernel's parameters are the
+    /// [`Arg::cuda`] ones (a work-list kernel takes the list after `params`), a WGSL
+    /// module's group 0 bindings 0, 1, ... the [`Arg::wgpu`] ones (the list is group 1).
+    /// `walk`: Some for the bvh layout's own kernels and modules, which walk the
+    /// hierarchy ([`Stage::walks`]); None over the flat sphere list.
+    pub const fn args(self, walk: Option<Walk>) -> &'static [Arg] {
+        use Buf::*;
+        const NODE_COUNT: Arg = only(On::Cuda, r(NodeCount));
+        const ESCAPE: Arg = only(On::Cuda, r(Escape));
+        match (self, walk) {
+            (Stage::Camera, _) => args![P, rw(Rays)],
+            (Stage::Intersect, None) => {
+                args![P, r(Rays), r(Spheres), rw(Hits), only(On::Wgpu, r(Range))]
+            }
+            (Stage::Intersect, Some(Walk::Stack)) => args![
+                P,
+                r(Rays),
+                r(Nodes),
+                NODE_COUNT,
+                r(LeafSpheres),
+                r(Ids),
+                r(Spheres),
+                rw(Hits),
+            ],
+            (Stage::Intersect, Some(Walk::Stackless)) => args![
+                P,
+                r(Rays),
+                r(Nodes),
+                NODE_COUNT,
+                ESCAPE,
+                r(LeafSpheres),
+                r(Ids),
+                r(Spheres),
+                rw(Hits),
+            ],
+            (Stage::Shadows, None) => args![
+                P,
+                r(Hits),
+                r(Spheres),
+                r(Lights),
+                rw(Mask),
+                only(On::Wgpu, r(Range)),
+            ],
+            // wgpu's module declares the ids for bvh.wgsl's closest-hit walk, which this
+            // stage does not call: bound, never read.
+            (Stage::Shadows, Some(Walk::Stack)) => args![
+                P,
+                r(Hits),
+                r(Nodes),
+                NODE_COUNT,
+                r(LeafSpheres),
+                r(Lights),
+                r(Spheres),
+                rw(Mask),
+                only(On::Wgpu, r(Ids)),
+            ],
+            (Stage::Shadows, Some(Walk::Stackless)) => args![
+                P,
+                r(Hits),
+                r(Nodes),
+                NODE_COUNT,
+                ESCAPE,
+                r(LeafSpheres),
+                r(Lights),
+                r(Spheres),
+                rw(Mask),
+            ],
+            (Stage::Lighting, _) => args![
+                P,
+                r(Rays),
+                r(Hits),
+                r(Spheres),
+                r(Lights),
+                r(Mask),
+                rw(Layer)
+            ],
+            (Stage::Reflect, _) => args![P, rw(Rays), r(Hits), r(Spheres)],
+            (Stage::Lerp | Stage::Accumulate, _) => args![P, rw(Image), r(Layer)],
+            (Stage::BounceFused, None) => args![P, rw(Rays), r(Spheres), r(Lights), rw(Layer)],
+            // wgpu's alone: CUDA's fused bounce walks the flat list on every layout.
+            (Stage::BounceFused, Some(_)) => args![
+                P,
+                rw(Rays),
+                r(Spheres),
+                r(Lights),
+                rw(Layer),
+                r(Nodes),
+                r(LeafSpheres),
+                r(Ids),
+            ],
+            (Stage::Mega, _) => args![P, r(Bounces), r(Spheres), r(Lights), rw(Image)],
+            (Stage::Quantize, _) => args![P, r(Image), rw(Rgb8)],
+            (Stage::Compact, _) => args![P, r(Rays), rw(Next)],
+        }
+    }
+
+    /// Whether the bvh layout has its own kernels or modules of this stage, which walk the
+    /// hierarchy (their own arguments and, on wgpu, file NAME_bvh.wgsl).
+    pub const fn walks(self) -> bool {
+        matches!(self, Stage::Intersect | Stage::Shadows | Stage::BounceFused)
+    }
+
+    pub const fn launch(self) -> Launch {
+        let threads = match self {
+            Stage::BounceFused | Stage::Compact => Threads::Packets,
+            Stage::Quantize => Threads::Words,
+            _ => Threads::Pixels,
+        };
+        let shared = match self {
+            Stage::Intersect | Stage::Shadows => Shared::Spheres,
+            Stage::Compact => Shared::Scan,
+            _ => Shared::None,
+        };
+        Launch { threads, shared }
     }
 }
 
@@ -246,14 +553,26 @@ pub struct Kernel {
     /// Some(false): the `*_nospec` specialisation (no highlight term); None: the stage
     /// has one kernel for both.
     pub specular: Option<bool>,
-    /// The buffers the host passes (the work list included), checked against the PTX's
-    /// parameter list when the module loads and before every launch.
-    pub params: usize,
     /// Some: a kernel that walks the hierarchy this way; None: walks none.
     pub walk: Option<Walk>,
 }
 
 impl Kernel {
+    /// The CUDA arguments of this kernel, `params` first, without the work list.
+    pub fn args(&self) -> impl Iterator<Item = Arg> {
+        self.stage
+            .args(self.walk)
+            .iter()
+            .copied()
+            .filter(|a| a.cuda())
+    }
+
+    /// The parameters the host passes (the work list included), checked against the PTX's
+    /// parameter list when the module loads and before every launch.
+    pub fn params(&self) -> usize {
+        self.args().count() + self.listed as usize
+    }
+
     pub const fn serves(&self, stage: Stage, v: Variant) -> bool {
         self.stage as u8 == stage as u8
             && self.layouts.has(v.layout)
@@ -275,7 +594,6 @@ const fn k(
     layouts: Layouts,
     listed: bool,
     specular: Option<bool>,
-    params: usize,
 ) -> Kernel {
     Kernel {
         name,
@@ -283,16 +601,15 @@ const fn k(
         layouts,
         listed,
         specular,
-        params,
         walk: None,
     }
 }
 
 /// A bvh layout kernel of `stage` that walks the hierarchy by `walk`.
-const fn w(name: &'static str, stage: Stage, walk: Walk, listed: bool, params: usize) -> Kernel {
+const fn w(name: &'static str, stage: Stage, walk: Walk, listed: bool) -> Kernel {
     Kernel {
         walk: Some(walk),
-        ..k(name, stage, Only(Layout::Bvh), listed, None, params)
+        ..k(name, stage, Only(Layout::Bvh), listed, None)
     }
 }
 
@@ -304,45 +621,45 @@ use Layouts::{Every, Only};
 /// pixel is `compact_all`.
 #[rustfmt::skip]
 pub const KERNELS: [Kernel; 38] = [
-    //  name                            stage               layouts                    listed specular     buffers
-    k("camera",                         Stage::Camera,      Every,                     false, None,        2),
-    k("intersect_naive",                Stage::Intersect,   Only(Layout::Naive),       false, None,        4),
-    k("intersect_incremental",          Stage::Intersect,   Only(Layout::Incremental), false, None,        4),
-    k("intersect_hybrid",               Stage::Intersect,   Only(Layout::Hybrid),      false, None,        4),
-    w("intersect_bvh",                 Stage::Intersect,   Walk::Stack,               false, 8),
-    w("intersect_bvh_stackless",       Stage::Intersect,   Walk::Stackless,           false, 9),
-    k("shadows_naive",                  Stage::Shadows,     Only(Layout::Naive),       false, None,        5),
-    k("shadows_incremental",            Stage::Shadows,     Only(Layout::Incremental), false, None,        5),
-    k("shadows_hybrid",                 Stage::Shadows,     Only(Layout::Hybrid),      false, None,        5),
-    w("shadows_bvh",                   Stage::Shadows,     Walk::Stack,               false, 8),
-    w("shadows_bvh_stackless",         Stage::Shadows,     Walk::Stackless,           false, 9),
-    k("lighting",                       Stage::Lighting,    Every,                     false, Some(true),  7),
-    k("lighting_nospec",                Stage::Lighting,    Every,                     false, Some(false), 7),
-    k("reflect",                        Stage::Reflect,     Every,                     false, None,        4),
-    k("lerp",                           Stage::Lerp,        Every,                     false, None,        3),
-    k("accumulate",                     Stage::Accumulate,  Every,                     false, None,        3),
-    k("bounce_fused",                   Stage::FusedBounce, Every,                     false, Some(true),  5),
-    k("bounce_fused_nospec",            Stage::FusedBounce, Every,                     false, Some(false), 5),
-    k("mega",                           Stage::Mega,        Every,                     false, None,        5),
-    k("quantize",                       Stage::Quantize,    Every,                     false, None,        3),
-    k("compact_all",                    Stage::Compact,     Every,                     false, None,        3),
-    k("compact_listed",                 Stage::Compact,     Every,                     true,  None,        4),
-    k("intersect_naive_listed",         Stage::Intersect,   Only(Layout::Naive),       true,  None,        5),
-    k("intersect_incremental_listed",   Stage::Intersect,   Only(Layout::Incremental), true,  None,        5),
-    k("intersect_hybrid_listed",        Stage::Intersect,   Only(Layout::Hybrid),      true,  None,        5),
-    w("intersect_bvh_listed",          Stage::Intersect,   Walk::Stack,               true,  9),
-    w("intersect_bvh_stackless_listed",Stage::Intersect,   Walk::Stackless,           true,  10),
-    k("shadows_naive_listed",           Stage::Shadows,     Only(Layout::Naive),       true,  None,        6),
-    k("shadows_incremental_listed",     Stage::Shadows,     Only(Layout::Incremental), true,  None,        6),
-    k("shadows_hybrid_listed",          Stage::Shadows,     Only(Layout::Hybrid),      true,  None,        6),
-    w("shadows_bvh_listed",            Stage::Shadows,     Walk::Stack,               true,  9),
-    w("shadows_bvh_stackless_listed",  Stage::Shadows,     Walk::Stackless,           true,  10),
-    k("lighting_listed",                Stage::Lighting,    Every,                     true,  Some(true),  8),
-    k("lighting_listed_nospec",         Stage::Lighting,    Every,                     true,  Some(false), 8),
-    k("reflect_listed",                 Stage::Reflect,     Every,                     true,  None,        5),
-    k("lerp_listed",                    Stage::Lerp,        Every,                     true,  None,        4),
-    k("bounce_fused_listed",            Stage::FusedBounce, Every,                     true,  Some(true),  6),
-    k("bounce_fused_listed_nospec",     Stage::FusedBounce, Every,                     true,  Some(false), 6),
+    //  name                            stage               layouts                    listed specular
+    k("camera",                         Stage::Camera,      Every,                     false, None),
+    k("intersect_naive",                Stage::Intersect,   Only(Layout::Naive),       false, None),
+    k("intersect_incremental",          Stage::Intersect,   Only(Layout::Incremental), false, None),
+    k("intersect_hybrid",               Stage::Intersect,   Only(Layout::Hybrid),      false, None),
+    w("intersect_bvh",                 Stage::Intersect,   Walk::Stack,               false),
+    w("intersect_bvh_stackless",       Stage::Intersect,   Walk::Stackless,           false),
+    k("shadows_naive",                  Stage::Shadows,     Only(Layout::Naive),       false, None),
+    k("shadows_incremental",            Stage::Shadows,     Only(Layout::Incremental), false, None),
+    k("shadows_hybrid",                 Stage::Shadows,     Only(Layout::Hybrid),      false, None),
+    w("shadows_bvh",                   Stage::Shadows,     Walk::Stack,               false),
+    w("shadows_bvh_stackless",         Stage::Shadows,     Walk::Stackless,           false),
+    k("lighting",                       Stage::Lighting,    Every,                     false, Some(true)),
+    k("lighting_nospec",                Stage::Lighting,    Every,                     false, Some(false)),
+    k("reflect",                        Stage::Reflect,     Every,                     false, None),
+    k("lerp",                           Stage::Lerp,        Every,                     false, None),
+    k("accumulate",                     Stage::Accumulate,  Every,                     false, None),
+    k("bounce_fused",                   Stage::BounceFused, Every,                     false, Some(true)),
+    k("bounce_fused_nospec",            Stage::BounceFused, Every,                     false, Some(false)),
+    k("mega",                           Stage::Mega,        Every,                     false, None),
+    k("quantize",                       Stage::Quantize,    Every,                     false, None),
+    k("compact_all",                    Stage::Compact,     Every,                     false, None),
+    k("compact_listed",                 Stage::Compact,     Every,                     true,  None),
+    k("intersect_naive_listed",         Stage::Intersect,   Only(Layout::Naive),       true,  None),
+    k("intersect_incremental_listed",   Stage::Intersect,   Only(Layout::Incremental), true,  None),
+    k("intersect_hybrid_listed",        Stage::Intersect,   Only(Layout::Hybrid),      true,  None),
+    w("intersect_bvh_listed",          Stage::Intersect,   Walk::Stack,               true),
+    w("intersect_bvh_stackless_listed",Stage::Intersect,   Walk::Stackless,           true),
+    k("shadows_naive_listed",           Stage::Shadows,     Only(Layout::Naive),       true,  None),
+    k("shadows_incremental_listed",     Stage::Shadows,     Only(Layout::Incremental), true,  None),
+    k("shadows_hybrid_listed",          Stage::Shadows,     Only(Layout::Hybrid),      true,  None),
+    w("shadows_bvh_listed",            Stage::Shadows,     Walk::Stack,               true),
+    w("shadows_bvh_stackless_listed",  Stage::Shadows,     Walk::Stackless,           true),
+    k("lighting_listed",                Stage::Lighting,    Every,                     true,  Some(true)),
+    k("lighting_listed_nospec",         Stage::Lighting,    Every,                     true,  Some(false)),
+    k("reflect_listed",                 Stage::Reflect,     Every,                     true,  None),
+    k("lerp_listed",                    Stage::Lerp,        Every,                     true,  None),
+    k("bounce_fused_listed",            Stage::BounceFused, Every,                     true,  Some(true)),
+    k("bounce_fused_listed_nospec",     Stage::BounceFused, Every,                     true,  Some(false)),
 ];
 
 /// The index in [`KERNELS`] of `stage`'s kernel for `v`, if it has one: a stage without
@@ -370,7 +687,7 @@ mod tests {
     use super::*;
     use std::collections::BTreeSet;
     use std::format;
-    use std::string::String;
+    use std::string::{String, ToString};
     use std::vec::Vec;
 
     /// kernels-ptx/src/entry.rs compiled, without and with the any-sphere-test feature
@@ -406,7 +723,7 @@ mod tests {
             assert!(!entries.is_empty());
             for k in KERNELS {
                 let found = entries.iter().find(|(n, _)| n == k.name);
-                assert_eq!(found.map(|e| e.1), Some(k.params), "kernel {}", k.name);
+                assert_eq!(found.map(|e| e.1), Some(k.params()), "kernel {}", k.name);
             }
             for (name, _) in &entries {
                 assert!(
@@ -417,6 +734,88 @@ mod tests {
         }
         let names: BTreeSet<_> = KERNELS.iter().map(|k| k.name).collect();
         assert_eq!(names.len(), KERNELS.len(), "a kernel named twice");
+    }
+
+    /// A `kernel!` row: its entries' names, and its buffers as `(name, type)`.
+    type EntryRow = (Vec<String>, Vec<(String, String)>);
+
+    /// The `kernel!` rows of entry.rs: each entry's name (and its work-list twin's) with
+    /// the buffers after `params`, as `(name, type)` in order.
+    fn entry_rows() -> Vec<EntryRow> {
+        let src = include_str!("entry.rs");
+        let body = &src[src
+            .find("// ---- The entries")
+            .expect("the entries' section")..];
+        let mut rows = Vec::new();
+        for chunk in body.split("\nkernel!(").skip(1) {
+            let end = chunk.find("\n);").expect("a kernel! row ends");
+            let row: String = chunk[..end]
+                .lines()
+                .filter(|l| !l.trim_start().starts_with("///"))
+                .collect::<Vec<_>>()
+                .join(" ");
+            let head = &row[..row.find('=').expect("a row's `=`")];
+            let names = head
+                .split(',')
+                .map(|n| n.split_whitespace().next().expect("a name").to_string())
+                .collect();
+            // The buffers: the row's last parenthesised list.
+            let close = row.rfind(')').expect("the buffers' list");
+            let mut depth = 0;
+            let open = (0..close)
+                .rev()
+                .find(|&i| match &row[i..=i] {
+                    ")" => {
+                        depth += 1;
+                        false
+                    }
+                    "(" if depth == 0 => true,
+                    "(" => {
+                        depth -= 1;
+                        false
+                    }
+                    _ => false,
+                })
+                .expect("the list opens");
+            let args = row[open + 1..close]
+                .split(',')
+                .filter(|a| !a.trim().is_empty())
+                .map(|a| {
+                    let (n, t) = a.split_once(':').expect("name: type");
+                    (
+                        n.trim().to_string(),
+                        t.split_whitespace().collect::<Vec<_>>().join(" "),
+                    )
+                })
+                .collect();
+            rows.push((names, args));
+        }
+        rows
+    }
+
+    /// Each entry of entry.rs takes `params`, the work list for a twin, then the table's
+    /// CUDA arguments ([`Stage::args`]) in order, by name and type.
+    #[test]
+    fn entry_parameters_are_the_table() {
+        let rows = entry_rows();
+        let mut seen = BTreeSet::new();
+        for (names, args) in &rows {
+            for name in names {
+                let k = kernel_named(name).unwrap_or_else(|| panic!("entry {name} not in KERNELS"));
+                let want: Vec<(String, String)> = k
+                    .args()
+                    .skip(1)
+                    .map(|a| {
+                        let ptr = if a.write { "*mut" } else { "*const" };
+                        (a.buf.name().into(), format!("{ptr} {}", a.buf.element()))
+                    })
+                    .collect();
+                assert_eq!(args, &want, "entry {name}: its buffers and the table's");
+                assert_eq!(k.args().next().map(|a| a.buf), Some(Buf::Params));
+                seen.insert(k.name);
+            }
+        }
+        assert_eq!(seen.len(), KERNELS.len(), "a kernel without a kernel! row");
     }
 
     /// The name of a kernel is made of its place in the table.

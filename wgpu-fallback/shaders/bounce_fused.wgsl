@@ -16,9 +16,9 @@
 // only skip the folding and the stores.
 
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> spheres: array<Sphere>;
-@group(0) @binding(2) var<storage, read> lights: array<Light>;
-@group(0) @binding(3) var<storage, read_write> rays: array<Ray>;
+@group(0) @binding(2) var<storage, read> spheres: array<Sphere>;
+@group(0) @binding(3) var<storage, read> lights: array<Light>;
+@group(0) @binding(1) var<storage, read_write> rays: array<Ray>;
 @group(0) @binding(4) var<storage, read_write> layer: array<vec4<f32>>;
 
 var<workgroup> cache: array<Sphere, SHARED_CAPACITY>;

@@ -3,12 +3,12 @@
 // naive layout's. Thread mapping: one thread per tile pixel, each with its own stack.
 
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> spheres: array<Sphere>;
-@group(0) @binding(2) var<storage, read> rays: array<Ray>;
-@group(0) @binding(3) var<storage, read_write> hits: array<Hit>;
-@group(0) @binding(4) var<storage, read> nodes: array<BvhNode>;
-@group(0) @binding(5) var<storage, read> leaf_spheres: array<BvhSphere>;
-@group(0) @binding(6) var<storage, read> ids: array<u32>;
+@group(0) @binding(5) var<storage, read> spheres: array<Sphere>;
+@group(0) @binding(1) var<storage, read> rays: array<Ray>;
+@group(0) @binding(6) var<storage, read_write> hits: array<Hit>;
+@group(0) @binding(2) var<storage, read> nodes: array<BvhNode>;
+@group(0) @binding(3) var<storage, read> leaf_spheres: array<BvhSphere>;
+@group(0) @binding(4) var<storage, read> ids: array<u32>;
 
 @compute @workgroup_size(WG_SIZE)
 fn intersect_bvh(

@@ -3,8 +3,8 @@
 // Thread mapping: one thread per tile texel.
 
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> layer: array<vec4<f32>>;
-@group(0) @binding(2) var<storage, read_write> image: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read> layer: array<vec4<f32>>;
+@group(0) @binding(1) var<storage, read_write> image: array<vec4<f32>>;
 
 @compute @workgroup_size(WG_SIZE)
 fn lerp(

@@ -7,11 +7,11 @@
 // Thread mapping: one thread per tile pixel; its loop ends when its ray dies.
 
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> spheres: array<Sphere>;
-@group(0) @binding(2) var<storage, read> lights: array<Light>;
-@group(0) @binding(3) var<storage, read_write> image: array<vec4<f32>>;
+@group(0) @binding(2) var<storage, read> spheres: array<Sphere>;
+@group(0) @binding(3) var<storage, read> lights: array<Light>;
+@group(0) @binding(4) var<storage, read_write> image: array<vec4<f32>>;
 // One u32: the bounces (layers) of the frame.
-@group(0) @binding(4) var<storage, read> bounces: array<u32>;
+@group(0) @binding(1) var<storage, read> bounces: array<u32>;
 
 // bounce.wgsl's shadow rays walk the sphere list.
 fn occluded(o: vec3<f32>, light: Light, hit: Hit) -> bool {

@@ -5,9 +5,9 @@
 // Thread mapping: one thread per tile pixel.
 
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> spheres: array<Sphere>;
+@group(0) @binding(3) var<storage, read> spheres: array<Sphere>;
 @group(0) @binding(2) var<storage, read> hits: array<Hit>;
-@group(0) @binding(3) var<storage, read_write> rays: array<Ray>;
+@group(0) @binding(1) var<storage, read_write> rays: array<Ray>;
 
 @compute @workgroup_size(WG_SIZE)
 fn reflect(

@@ -8,9 +8,9 @@
 // visible at the end when no sphere of any range blocks it, as with the whole list.
 
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> spheres: array<Sphere>;
-@group(0) @binding(2) var<storage, read> lights: array<Light>;
-@group(0) @binding(3) var<storage, read> hits: array<Hit>;
+@group(0) @binding(2) var<storage, read> spheres: array<Sphere>;
+@group(0) @binding(3) var<storage, read> lights: array<Light>;
+@group(0) @binding(1) var<storage, read> hits: array<Hit>;
 @group(0) @binding(4) var<storage, read_write> mask: array<u32>;
 @group(0) @binding(5) var<uniform> range: SphereRange;
 

@@ -5,13 +5,13 @@
 // shadows.wgsl.
 
 @group(0) @binding(0) var<uniform> params: Params;
-@group(0) @binding(1) var<storage, read> lights: array<Light>;
-@group(0) @binding(2) var<storage, read> hits: array<Hit>;
-@group(0) @binding(3) var<storage, read_write> mask: array<u32>;
-@group(0) @binding(4) var<storage, read> nodes: array<BvhNode>;
-@group(0) @binding(5) var<storage, read> leaf_spheres: array<BvhSphere>;
+@group(0) @binding(4) var<storage, read> lights: array<Light>;
+@group(0) @binding(1) var<storage, read> hits: array<Hit>;
+@group(0) @binding(6) var<storage, read_write> mask: array<u32>;
+@group(0) @binding(2) var<storage, read> nodes: array<BvhNode>;
+@group(0) @binding(3) var<storage, read> leaf_spheres: array<BvhSphere>;
 // The original list, where a proved light finds the hit's own sphere.
-@group(0) @binding(6) var<storage, read> spheres: array<Sphere>;
+@group(0) @binding(5) var<storage, read> spheres: array<Sphere>;
 // Read by bvh.wgsl's bvh_closest only, which this entry point does not call (so the ids
 // are not in its layout).
 @group(0) @binding(7) var<storage, read> ids: array<u32>;

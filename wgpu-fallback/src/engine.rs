@@ -10,13 +10,13 @@
 
 use std::time::{Duration, Instant};
 
-use strata_kernels::registry;
+use strata_kernels::registry::{self, Arg, Buf, Stage};
 use strata_kernels::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere, Texel};
 
 use crate::device::{AdapterChoice, Gpu};
 use crate::error::WgpuError;
 use crate::loops;
-use crate::shaders::{module_source_for, Stage};
+use crate::shaders::{module_source_for, Module, LIST_DISPATCH};
 use crate::timing::Timer;
 
 /// How intersect holds the sphere list (the paper's three layouts), or the bvh layout
@@ -24,13 +24,13 @@ use crate::timing::Timer;
 pub use strata_kernels::registry::Layout;
 
 /// The module and entry point of the registry's intersect or shadows on `layout`: its
-/// file ([`Stage::of`]) and the name of its CUDA kernel over every pixel
+/// file ([`Module::of`]) and the name of its CUDA kernel over every pixel
 /// (`intersect_hybrid`, `shadows_bvh`, ...), but for shadows over the flat list:
 /// shadows.wgsl has one entry, `shadows`, for the paper's three layouts (the engine
 /// dispatches it over sphere ranges), where CUDA has one kernel per layout.
-fn on_layout(stage: registry::Stage, layout: Layout) -> (Stage, &'static str) {
-    let module = Stage::of(stage, layout).expect("intersect and shadows have WGSL files");
-    if stage == registry::Stage::Shadows && layout.is_paper() {
+fn on_layout(stage: Stage, layout: Layout) -> (Module, &'static str) {
+    let module = Module::of(stage, layout);
+    if stage == Stage::Shadows && layout.is_paper() {
         return (module, "shadows");
     }
     let kernel = registry::kernel(stage, registry::Variant::of(layout));
@@ -40,11 +40,11 @@ fn on_layout(stage: registry::Stage, layout: Layout) -> (Stage, &'static str) {
     )
 }
 
-/// The fused stage's file ([`Stage::of`]) and entry point (bounce_fused.wgsl has one
+/// The fused stage's file ([`Module::of`]) and entry point (bounce_fused.wgsl has one
 /// entry per layout of the sphere list; CUDA's one kernel serves them all). The naive
 /// layout's is culled per subgroup (packet.wgsl) where the adapter has `subgroups`.
-fn fused_stage(layout: Layout, subgroups: bool) -> (Stage, &'static str) {
-    let module = Stage::of(registry::Stage::FusedBounce, layout).expect("a WGSL file");
+fn fused_stage(layout: Layout, subgroups: bool) -> (Module, &'static str) {
+    let module = Module::of(Stage::BounceFused, layout);
     let entry = match layout {
         Layout::Naive if subgroups => "bounce_fused_packet",
         Layout::Naive => "bounce_fused_naive",
@@ -200,9 +200,6 @@ pub struct Frame {
     params_buf: wgpu::Buffer,
     spheres: wgpu::Buffer,
     lights: wgpu::Buffer,
-    rays: wgpu::Buffer,
-    hits: wgpu::Buffer,
-    mask: wgpu::Buffer,
     staging: wgpu::Buffer,
     /// The 8-bit image, packed r, g, b ([`strata_kernels::quantize::rgb8_words`]), and its
     /// readback.
@@ -250,57 +247,53 @@ struct GroupSources {
 }
 
 impl GroupSources {
-    /// The bind groups of `[intersect, shadows, reflect]`.
-    fn groups(&self, g: &Gpu, pipelines: [&wgpu::ComputePipeline; 3]) -> StageGroups {
+    /// The frame's own buffer `b` (the scene's, the tile's, the hierarchy's), if it holds
+    /// one; a layer, the image, a work list and a sphere range are a dispatch's.
+    fn get(&self, b: Buf) -> Option<wgpu::BindingResource<'_>> {
+        let bvh = |k: usize| self.bvh.as_ref().map(|t| t[k].as_entire_binding());
+        Some(match b {
+            Buf::Params => self.params.as_entire_binding(),
+            Buf::Spheres => self.spheres.as_entire_binding(),
+            Buf::Lights => self.lights.as_entire_binding(),
+            Buf::Rays => self.rays.as_entire_binding(),
+            Buf::Hits => self.hits.as_entire_binding(),
+            Buf::Mask => self.mask.as_entire_binding(),
+            Buf::Nodes => bvh(0)?,
+            Buf::LeafSpheres => bvh(1)?,
+            Buf::Ids => bvh(2)?,
+            _ => return None,
+        })
+    }
+
+    /// The bind groups of `[intersect, shadows, reflect]` (of the modules `modules`).
+    fn groups(&self, g: &Gpu, pipelines: [(&wgpu::ComputePipeline, Module); 3]) -> StageGroups {
         let [intersect, shadows, reflect] = pipelines;
-        let range = |k: usize| wgpu::BufferBinding {
-            buffer: &self.ranges,
-            offset: k as u64 * self.slot,
-            size: wgpu::BufferSize::new(16),
+        let ranged = |(pipeline, module): (&wgpu::ComputePipeline, Module), k: usize| {
+            let range = wgpu::BufferBinding {
+                buffer: &self.ranges,
+                offset: k as u64 * self.slot,
+                size: wgpu::BufferSize::new(16),
+            };
+            bind(g, pipeline, module, |b| match b {
+                Buf::Range => Some(wgpu::BindingResource::Buffer(range.clone())),
+                b => self.get(b),
+            })
         };
-        let (params, spheres, lights) = (&self.params, &self.spheres, &self.lights);
-        let (rays, hits, mask) = (&self.rays, &self.hits, &self.mask);
         let (i, s) = match &self.bvh {
             None => (
                 (0..self.intersect_ranges)
-                    .map(|k| {
-                        bind_with_range(
-                            g,
-                            intersect,
-                            "intersect",
-                            &[params, spheres, rays, hits],
-                            range(k),
-                        )
-                    })
+                    .map(|k| ranged(intersect, k))
                     .collect(),
                 (0..self.shadows_ranges)
-                    .map(|k| {
-                        bind_with_range(
-                            g,
-                            shadows,
-                            "shadows",
-                            &[params, spheres, lights, hits, mask],
-                            range(self.intersect_ranges + k),
-                        )
-                    })
+                    .map(|k| ranged(shadows, self.intersect_ranges + k))
                     .collect(),
             ),
-            Some([nodes, leaf, ids]) => (
-                vec![bind(
-                    g,
-                    intersect,
-                    "intersect_bvh",
-                    &[params, spheres, rays, hits, nodes, leaf, ids],
-                )],
-                vec![bind(
-                    g,
-                    shadows,
-                    "shadows_bvh",
-                    &[params, lights, hits, mask, nodes, leaf, spheres],
-                )],
+            Some(_) => (
+                vec![bind(g, intersect.0, intersect.1, |b| self.get(b))],
+                vec![bind(g, shadows.0, shadows.1, |b| self.get(b))],
             ),
         };
-        let r = bind(g, reflect, "reflect", &[params, spheres, hits, rays]);
+        let r = bind(g, reflect.0, reflect.1, |b| self.get(b));
         (i, s, r)
     }
 }
@@ -637,9 +630,9 @@ impl Engine {
             params: params_buf.clone(),
             spheres: sphere_buf.clone(),
             lights: light_buf.clone(),
-            rays: rays.clone(),
-            hits: hits.clone(),
-            mask: mask.clone(),
+            rays,
+            hits,
+            mask,
             ranges: range_buf,
             slot,
             intersect_ranges: split.intersect.len(),
@@ -647,9 +640,11 @@ impl Engine {
             bvh,
         };
         let p = &self.pipelines;
-        let camera = bind(g, &p.camera, "camera", &[&params_buf, &rays]);
+        let camera = bind(g, &p.camera, Module::of(Stage::Camera, self.layout), |b| {
+            sources.get(b)
+        });
         let (intersect, shadows, reflect) =
-            sources.groups(g, [&p.intersect, &p.shadows, &p.reflect]);
+            sources.groups(g, self.groups_of([&p.intersect, &p.shadows, &p.reflect]));
         g.check("allocating the frame")?;
         Ok(Frame {
             params: *params,
@@ -658,9 +653,6 @@ impl Engine {
             params_buf,
             spheres: sphere_buf,
             lights: light_buf,
-            rays,
-            hits,
-            mask,
             staging,
             rgb8,
             staging8,
@@ -711,28 +703,14 @@ impl Engine {
             frame.capacity * size_of::<Texel>() as u64,
             U::STORAGE | U::COPY_SRC | U::COPY_DST,
         )?;
-        let buffers = [
-            &frame.params_buf,
-            &frame.spheres,
-            &frame.lights,
-            &frame.rays,
-            &frame.hits,
-            &frame.mask,
-            &texels,
-        ];
-        let lighting = bind(
-            g,
-            self.pipelines.lighting_for(frame.specular),
-            "lighting",
-            &buffers,
-        );
+        let module = Module::of(Stage::Lighting, self.layout);
+        let get = |b| match b {
+            Buf::Layer => Some(texels.as_entire_binding()),
+            b => frame.sources.get(b),
+        };
+        let lighting = bind(g, self.pipelines.lighting_for(frame.specular), module, get);
         let lighting_listed = match (&self.listed, frame.lists.is_empty()) {
-            (Some(p), false) => Some(bind(
-                g,
-                p.lighting_for(frame.specular),
-                "lighting",
-                &buffers,
-            )),
+            (Some(p), false) => Some(bind(g, p.lighting_for(frame.specular), module, get)),
             _ => None,
         };
         Ok(Layer {
@@ -775,17 +753,17 @@ impl Engine {
     }
 
     pub fn camera(&mut self, f: &Frame) -> Result<(), WgpuError> {
-        self.dispatch("camera", Stage::Camera, &f.camera, f.params.tile_pixels())
+        self.dispatch(Stage::Camera, &f.camera, f.params.tile_pixels())
     }
     pub fn intersect(&mut self, f: &Frame) -> Result<(), WgpuError> {
         for group in f.stage_groups().0 {
-            self.dispatch_work(f, "intersect", Stage::Intersect, group)?;
+            self.dispatch_work(f, Stage::Intersect, group)?;
         }
         Ok(())
     }
     pub fn shadows(&mut self, f: &Frame) -> Result<(), WgpuError> {
         for group in f.stage_groups().1 {
-            self.dispatch_work(f, "shadows", Stage::Shadows, group)?;
+            self.dispatch_work(f, Stage::Shadows, group)?;
         }
         Ok(())
     }
@@ -797,10 +775,10 @@ impl Engine {
                 .as_ref()
                 .expect("a frame with work lists makes its layers' listed groups"),
         };
-        self.dispatch_work(f, "lighting", Stage::Lighting, group)
+        self.dispatch_work(f, Stage::Lighting, group)
     }
     pub fn reflect(&mut self, f: &Frame) -> Result<(), WgpuError> {
-        self.dispatch_work(f, "reflect", Stage::Reflect, f.stage_groups().2)
+        self.dispatch_work(f, Stage::Reflect, f.stage_groups().2)
     }
 
     /// Allocates `count` work lists for the frame's tile size (`--compact on`), making
@@ -816,9 +794,9 @@ impl Engine {
         }
         let (g, p) = (&self.gpu, self.listed.as_ref().expect("made above"));
         use wgpu::BufferUsages as U;
-        f.listed_groups = Some(Box::new(
-            f.sources.groups(g, [&p.intersect, &p.shadows, &p.reflect]),
-        ));
+        let groups = self.groups_of([&p.intersect, &p.shadows, &p.reflect]);
+        f.listed_groups = Some(Box::new(f.sources.groups(g, groups)));
+        let compact = Module::of(Stage::Compact, self.layout);
         f.lists.clear();
         for _ in 0..count {
             let entries = g.buffer("work list", (f.capacity + 1) * 4, U::STORAGE | U::COPY_DST)?;
@@ -838,22 +816,22 @@ impl Engine {
                 })
             };
             let into = |pipeline: &wgpu::ComputePipeline| {
-                bind(g, pipeline, "compact", &[&f.params_buf, &f.rays, &entries])
+                bind(g, pipeline, compact, |b| match b {
+                    Buf::Next => Some(entries.as_entire_binding()),
+                    b => f.sources.get(b),
+                })
             };
-            let dispatch = g.device.create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("list dispatch"),
-                layout: &p.list_dispatch.get_bind_group_layout(0),
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 3,
-                        resource: entries.as_entire_binding(),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 4,
-                        resource: args.as_entire_binding(),
-                    },
-                ],
-            });
+            let dispatch = bind_at(
+                g,
+                &p.list_dispatch,
+                "list_dispatch",
+                list_dispatch_bindings(compact),
+                |b| match b {
+                    Buf::List => Some(entries.as_entire_binding()),
+                    Buf::DispatchArgs => Some(args.as_entire_binding()),
+                    _ => None,
+                },
+            );
             f.lists.push(WorkList {
                 work: [
                     work(&p.intersect),
@@ -894,9 +872,10 @@ impl Engine {
             p.compact.clone(),
             p.list_dispatch.clone(),
         );
+        let label = Stage::Compact.name();
         match f.active {
             None => self.pass(
-                "compact",
+                label,
                 &compact_all,
                 &[&next.into[0]],
                 Size::Direct(f.params.tile_pixels()),
@@ -904,19 +883,14 @@ impl Engine {
             Some(k) => {
                 let from = &f.lists[k];
                 self.pass(
-                    "compact",
+                    label,
                     &compact,
                     &[&next.into[1], &from.work[5]],
                     Size::Indirect(&from.args),
                 )?
             }
         }
-        self.pass(
-            "compact",
-            &list_dispatch,
-            &[&next.dispatch],
-            Size::Direct(1),
-        )
+        self.pass(label, &list_dispatch, &[&next.dispatch], Size::Direct(1))
     }
 
     /// Records `stage` with `group` over the frame's active work: every tile pixel, or
@@ -924,18 +898,17 @@ impl Engine {
     fn dispatch_work(
         &mut self,
         f: &Frame,
-        label: &'static str,
         stage: Stage,
         group: &wgpu::BindGroup,
     ) -> Result<(), WgpuError> {
         let Some(k) = f.active else {
-            return self.dispatch_spec(label, stage, f.specular, group, f.params.tile_pixels());
+            return self.dispatch_spec(stage, f.specular, group, f.params.tile_pixels());
         };
         let list = &f.lists[k];
         let p = self.listed.as_ref().expect("open_lists made the pipelines");
         let (pipeline, slot) = match stage {
-            Stage::Intersect | Stage::IntersectBvh => (&p.intersect, 0),
-            Stage::Shadows | Stage::ShadowsBvh => (&p.shadows, 1),
+            Stage::Intersect => (&p.intersect, 0),
+            Stage::Shadows => (&p.shadows, 1),
             Stage::Lighting => (p.lighting_for(f.specular), 2),
             Stage::Reflect => (&p.reflect, 3),
             Stage::Lerp => (&p.lerp, 4),
@@ -944,12 +917,11 @@ impl Engine {
             | Stage::Compact
             | Stage::Accumulate
             | Stage::Mega
-            | Stage::BounceFused
-            | Stage::BounceFusedBvh => unreachable!("{label} is not dispatched here"),
+            | Stage::BounceFused => unreachable!("{} is not dispatched here", stage.name()),
         };
         let pipeline = pipeline.clone();
         self.pass(
-            label,
+            stage.name(),
             &pipeline,
             &[group, &list.work[slot]],
             Size::Indirect(&list.args),
@@ -972,13 +944,13 @@ impl Engine {
             let group = bind(
                 &self.gpu,
                 pipeline,
-                "lerp",
-                &[&f.params_buf, &layer.texels, &image.texels],
+                Module::of(Stage::Lerp, self.layout),
+                |b| folding(image, layer, b).or_else(|| f.sources.get(b)),
             );
             *cached = Some((image.texels.clone(), group));
         }
         let (_, group) = cached.as_ref().expect("set above");
-        self.dispatch_work(f, "lerp", Stage::Lerp, group)
+        self.dispatch_work(f, Stage::Lerp, group)
     }
 
     /// Forward accumulation: `layer` composited under `image` (accumulate.wgsl).
@@ -988,21 +960,14 @@ impl Engine {
             .as_ref()
             .is_none_or(|(into, _)| *into != image.texels)
         {
-            let group = bind(
-                &self.gpu,
-                &self.pipelines.accumulate,
-                "accumulate",
-                &[&f.params_buf, &layer.texels, &image.texels],
-            );
+            let module = Module::of(Stage::Accumulate, self.layout);
+            let group = bind(&self.gpu, &self.pipelines.accumulate, module, |b| {
+                folding(image, layer, b).or_else(|| f.sources.get(b))
+            });
             *cached = Some((image.texels.clone(), group));
         }
         let (_, group) = cached.as_ref().expect("set above");
-        self.dispatch(
-            "accumulate",
-            Stage::Accumulate,
-            group,
-            f.params.tile_pixels(),
-        )
+        self.dispatch(Stage::Accumulate, group, f.params.tile_pixels())
     }
 
     /// The megakernel: the camera and `bounces` bounces of every tile pixel composited
@@ -1022,7 +987,7 @@ impl Engine {
         if self.pipelines.mega.is_none() {
             self.pipelines.mega = Some(Pipelines::make(
                 &self.gpu,
-                Stage::Mega,
+                Module::of(Stage::Mega, self.layout),
                 "mega",
                 self.shared_capacity,
                 self.precision,
@@ -1044,10 +1009,14 @@ impl Engine {
         let group = bind(
             &self.gpu,
             pipeline,
-            "mega",
-            &[&f.params_buf, &f.spheres, &f.lights, &image.texels, count],
+            Module::of(Stage::Mega, self.layout),
+            |b| match b {
+                Buf::Image => Some(image.texels.as_entire_binding()),
+                Buf::Bounces => Some(count.as_entire_binding()),
+                b => f.sources.get(b),
+            },
         );
-        self.dispatch("mega", Stage::Mega, &group, f.params.tile_pixels())
+        self.dispatch(Stage::Mega, &group, f.params.tile_pixels())
     }
 
     /// The fused pipeline's bounce (bounce_fused.wgsl, or bounce_fused_bvh.wgsl): the
@@ -1097,16 +1066,15 @@ impl Engine {
             true => &layer.fused_listed,
         };
         let group = cell.get_or_init(|| {
-            let s = &f.sources;
-            let mut buffers = vec![&s.params, &s.spheres, &s.lights, &s.rays, &layer.texels];
-            if let Some(bvh) = &s.bvh {
-                buffers.extend(bvh);
-            }
-            bind(&self.gpu, &pipeline, "fused bounce", &buffers)
+            bind(&self.gpu, &pipeline, stage, |b| match b {
+                Buf::Layer => Some(layer.texels.as_entire_binding()),
+                b => f.sources.get(b),
+            })
         });
+        let label = Stage::BounceFused.name();
         let Some(k) = f.active else {
             let pixels = f.params.tile_pixels();
-            return self.pass("fused bounce", &pipeline, &[group], Size::Direct(pixels));
+            return self.pass(label, &pipeline, &[group], Size::Direct(pixels));
         };
         let list = &f.lists[k];
         let work = list.fused.get_or_init(|| {
@@ -1121,12 +1089,7 @@ impl Engine {
                     }],
                 })
         });
-        self.pass(
-            "fused bounce",
-            &pipeline,
-            &[group, work],
-            Size::Indirect(&list.args),
-        )
+        self.pass(label, &pipeline, &[group, work], Size::Indirect(&list.args))
     }
 
     pub fn clear(&mut self, _f: &Frame, image: &Layer) -> Result<(), WgpuError> {
@@ -1158,15 +1121,15 @@ impl Engine {
         use_bytes: impl FnOnce(&[u8]) -> R,
     ) -> Result<R, WgpuError> {
         let group = image.quantize.get_or_init(|| {
-            bind(
-                &self.gpu,
-                &self.pipelines.quantize,
-                "quantize",
-                &[&f.params_buf, &image.texels, &f.rgb8],
-            )
+            let module = Module::of(Stage::Quantize, self.layout);
+            bind(&self.gpu, &self.pipelines.quantize, module, |b| match b {
+                Buf::Image => Some(image.texels.as_entire_binding()),
+                Buf::Rgb8 => Some(f.rgb8.as_entire_binding()),
+                b => f.sources.get(b),
+            })
         });
         let pixels = f.params.tile_pixels();
-        self.dispatch("quantize", Stage::Quantize, group, pixels)?;
+        self.dispatch(Stage::Quantize, group, pixels)?;
         let bytes = strata_kernels::quantize::rgb8_words(pixels) as u64 * 4;
         self.encoder()
             .copy_buffer_to_buffer(&f.rgb8, 0, &f.staging8, 0, bytes);
@@ -1188,21 +1151,20 @@ impl Engine {
         })
     }
 
-    /// Records one launch of `stage`: ceil(pixels / WORKGROUP_SIZE) workgroups.
+    /// Records one launch of `stage`: ceil(pixels / WORKGROUP_SIZE) workgroups, timed
+    /// under the stage's name.
     fn dispatch(
         &mut self,
-        label: &'static str,
         stage: Stage,
         group: &wgpu::BindGroup,
         pixels: u32,
     ) -> Result<(), WgpuError> {
-        self.dispatch_spec(label, stage, true, group, pixels)
+        self.dispatch_spec(stage, true, group, pixels)
     }
 
     /// [`Engine::dispatch`] of the stage's pipeline specialised for `specular`.
     fn dispatch_spec(
         &mut self,
-        label: &'static str,
         stage: Stage,
         specular: bool,
         group: &wgpu::BindGroup,
@@ -1214,7 +1176,7 @@ impl Engine {
             _ => p.get(stage),
         }
         .clone();
-        self.pass(label, &pipeline, &[group], Size::Direct(pixels))
+        self.pass(stage.name(), &pipeline, &[group], Size::Direct(pixels))
     }
 
     /// Records one compute pass of `pipeline` with `groups` at groups 0, 1, ...
@@ -1306,53 +1268,87 @@ fn grid(pixels: u32, max_per_dim: u32) -> (u32, u32) {
     (x, groups.div_ceil(x))
 }
 
-/// A bind group of `buffers` at bindings 0, 1, ... of the pipeline's (derived) layout.
-fn bind(
-    gpu: &Gpu,
-    pipeline: &wgpu::ComputePipeline,
-    label: &'static str,
-    buffers: &[&wgpu::Buffer],
-) -> wgpu::BindGroup {
-    bind_entries(gpu, pipeline, label, buffers, None)
+/// lerp's and accumulate's own buffers: the image folded into and the layer folded.
+fn folding<'a>(image: &'a Layer, layer: &'a Layer, b: Buf) -> Option<wgpu::BindingResource<'a>> {
+    match b {
+        Buf::Image => Some(image.texels.as_entire_binding()),
+        Buf::Layer => Some(layer.texels.as_entire_binding()),
+        _ => None,
+    }
 }
 
-/// As [`bind`], with a sphere range at the binding after the buffers.
-fn bind_with_range(
-    gpu: &Gpu,
-    pipeline: &wgpu::ComputePipeline,
-    label: &'static str,
-    buffers: &[&wgpu::Buffer],
-    range: wgpu::BufferBinding,
-) -> wgpu::BindGroup {
-    bind_entries(gpu, pipeline, label, buffers, Some(range))
+/// Group 0 of `module`'s pipelines: binding k the k-th of the registry's arguments that
+/// wgpu passes ([`Module::args`]).
+fn bindings(module: Module) -> impl Iterator<Item = (u32, Arg)> {
+    module.args().enumerate().map(|(k, a)| (k as u32, a))
 }
 
-fn bind_entries(
+/// compact.wgsl's `list_dispatch`: its bindings follow compact's.
+fn list_dispatch_bindings(compact: Module) -> impl Iterator<Item = (u32, Arg)> {
+    let after = compact.args().count() as u32;
+    (after..).zip(LIST_DISPATCH)
+}
+
+/// A bind group of `pipeline`'s group 0 for `module`: each binding the buffer `get` gives
+/// for its argument.
+fn bind<'a>(
+    gpu: &Gpu,
+    pipeline: &wgpu::ComputePipeline,
+    module: Module,
+    get: impl Fn(Buf) -> Option<wgpu::BindingResource<'a>>,
+) -> wgpu::BindGroup {
+    bind_at(gpu, pipeline, module.name(), bindings(module), get)
+}
+
+fn bind_at<'a>(
     gpu: &Gpu,
     pipeline: &wgpu::ComputePipeline,
     label: &'static str,
-    buffers: &[&wgpu::Buffer],
-    range: Option<wgpu::BufferBinding>,
+    bindings: impl Iterator<Item = (u32, Arg)>,
+    get: impl Fn(Buf) -> Option<wgpu::BindingResource<'a>>,
 ) -> wgpu::BindGroup {
-    let mut entries: Vec<_> = buffers
-        .iter()
-        .enumerate()
-        .map(|(i, b)| wgpu::BindGroupEntry {
-            binding: i as u32,
-            resource: b.as_entire_binding(),
+    let entries: Vec<_> = bindings
+        .map(|(binding, a)| wgpu::BindGroupEntry {
+            binding,
+            resource: get(a.buf)
+                .unwrap_or_else(|| panic!("{label}: no {} buffer to bind", a.buf.name())),
         })
         .collect();
-    if let Some(range) = range {
-        entries.push(wgpu::BindGroupEntry {
-            binding: buffers.len() as u32,
-            resource: wgpu::BindingResource::Buffer(range),
-        });
-    }
     gpu.device.create_bind_group(&wgpu::BindGroupDescriptor {
         label: Some(label),
         layout: &pipeline.get_bind_group_layout(0),
         entries: &entries,
     })
+}
+
+/// The bind group layout of `bindings`, as the registry declares them.
+fn group_layout(
+    gpu: &Gpu,
+    label: &'static str,
+    bindings: impl Iterator<Item = (u32, Arg)>,
+) -> wgpu::BindGroupLayout {
+    let entries: Vec<_> = bindings
+        .map(|(binding, a)| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::COMPUTE,
+            ty: wgpu::BindingType::Buffer {
+                ty: match a.buf.uniform() {
+                    true => wgpu::BufferBindingType::Uniform,
+                    false => wgpu::BufferBindingType::Storage {
+                        read_only: !a.write,
+                    },
+                },
+                has_dynamic_offset: false,
+                min_binding_size: None,
+            },
+            count: None,
+        })
+        .collect();
+    gpu.device
+        .create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some(label),
+            entries: &entries,
+        })
 }
 
 /// A read mapping of the first `bytes` of a MAP_READ buffer, asked for before the wait
@@ -1422,6 +1418,19 @@ impl<'a> Mapping<'a> {
 }
 
 impl Engine {
+    /// `[intersect, shadows, reflect]` with their modules on the engine's layout.
+    fn groups_of<'p>(
+        &self,
+        [i, s, r]: [&'p wgpu::ComputePipeline; 3],
+    ) -> [(&'p wgpu::ComputePipeline, Module); 3] {
+        let m = |stage| Module::of(stage, self.layout);
+        [
+            (i, m(Stage::Intersect)),
+            (s, m(Stage::Shadows)),
+            (r, m(Stage::Reflect)),
+        ]
+    }
+
     /// Makes the pipelines of `precision` current (built on first use; f64 needs the
     /// adapter's SHADER_F64). A frame's bind groups belong to the pipelines current when
     /// it began.
@@ -1444,31 +1453,52 @@ impl Engine {
     }
 }
 
-/// The compute pipeline of `entry` in `stage`'s module (over the work list at group 1
-/// when `listed`), or the validation error that refused it.
+/// The compute pipeline of `entry` in `module` (over the work list at group 1 when
+/// `listed`), its bind group layouts the registry's ([`group_layout`]), or the validation
+/// error that refused it.
+#[allow(clippy::too_many_arguments)]
 fn make_pipeline(
     gpu: &Gpu,
     shared_capacity: u32,
     listed: bool,
-    stage: Stage,
+    module: Module,
     entry: &str,
     constants: &[(&str, f64)],
     precision: u32,
 ) -> Result<wgpu::ComputePipeline, WgpuError> {
     let scope = gpu.device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let source = module_source_for(stage, shared_capacity, listed, precision, gpu.subgroups);
-    let module = gpu
+    let name = module.name();
+    let source = module_source_for(module, shared_capacity, listed, precision, gpu.subgroups);
+    let shader = gpu
         .device
         .create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some(stage.name()),
+            label: Some(name),
             source: wgpu::ShaderSource::Wgsl(source.into()),
+        });
+    let group0 = match entry {
+        "list_dispatch" => group_layout(gpu, name, list_dispatch_bindings(module)),
+        _ => group_layout(gpu, name, bindings(module)),
+    };
+    // The work list a listed module reads (shaders.rs, LISTED).
+    let work = [(0, LIST_DISPATCH[0])];
+    let group1 = listed.then(|| group_layout(gpu, "work list", work.into_iter()));
+    let groups: Vec<Option<&wgpu::BindGroupLayout>> = [Some(&group0), group1.as_ref()]
+        .into_iter()
+        .take(1 + listed as usize)
+        .collect();
+    let layout = gpu
+        .device
+        .create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some(name),
+            bind_group_layouts: &groups,
+            immediate_size: 0,
         });
     let pipeline = gpu
         .device
         .create_compute_pipeline(&wgpu::ComputePipelineDescriptor {
-            label: Some(stage.name()),
-            layout: None,
-            module: &module,
+            label: Some(name),
+            layout: Some(&layout),
+            module: &shader,
             entry_point: Some(entry),
             compilation_options: wgpu::PipelineCompilationOptions {
                 constants,
@@ -1478,7 +1508,7 @@ fn make_pipeline(
         });
     match pollster::block_on(scope.pop()) {
         Some(e) => Err(WgpuError::Pipeline {
-            stage: stage.name(),
+            stage: name,
             message: e.to_string(),
         }),
         None => Ok(pipeline),
@@ -1511,33 +1541,34 @@ impl Listed {
         shared_capacity: u32,
         precision: u32,
     ) -> Result<Self, WgpuError> {
-        let make = |listed, stage, entry| {
-            make_pipeline(gpu, shared_capacity, listed, stage, entry, &[], precision)
+        let make = |listed, module, entry| {
+            make_pipeline(gpu, shared_capacity, listed, module, entry, &[], precision)
         };
+        let m = |stage| Module::of(stage, layout);
         Ok(Listed {
             intersect: {
-                let (module, entry) = on_layout(registry::Stage::Intersect, layout);
+                let (module, entry) = on_layout(Stage::Intersect, layout);
                 make(true, module, entry)?
             },
             shadows: {
-                let (module, entry) = on_layout(registry::Stage::Shadows, layout);
+                let (module, entry) = on_layout(Stage::Shadows, layout);
                 make(true, module, entry)?
             },
-            lighting: make(true, Stage::Lighting, "lighting")?,
+            lighting: make(true, m(Stage::Lighting), "lighting")?,
             lighting_nospec: make_pipeline(
                 gpu,
                 shared_capacity,
                 true,
-                Stage::Lighting,
+                m(Stage::Lighting),
                 "lighting",
                 &[("SPECULAR", 0.0)],
                 precision,
             )?,
-            reflect: make(true, Stage::Reflect, "reflect")?,
-            lerp: make(true, Stage::Lerp, "lerp")?,
-            compact_all: make(false, Stage::Compact, "compact")?,
-            compact: make(true, Stage::Compact, "compact")?,
-            list_dispatch: make(false, Stage::Compact, "list_dispatch")?,
+            reflect: make(true, m(Stage::Reflect), "reflect")?,
+            lerp: make(true, m(Stage::Lerp), "lerp")?,
+            compact_all: make(false, m(Stage::Compact), "compact")?,
+            compact: make(true, m(Stage::Compact), "compact")?,
+            list_dispatch: make(false, m(Stage::Compact), "list_dispatch")?,
             fused: [None, None],
         })
     }
@@ -1548,7 +1579,7 @@ impl Pipelines {
     /// declarations.
     fn make(
         gpu: &Gpu,
-        stage: Stage,
+        module: Module,
         entry: &str,
         shared_capacity: u32,
         precision: u32,
@@ -1558,7 +1589,7 @@ impl Pipelines {
             gpu,
             shared_capacity,
             false,
-            stage,
+            module,
             entry,
             constants,
             precision,
@@ -1572,27 +1603,26 @@ impl Pipelines {
         precision: u32,
     ) -> Result<Self, WgpuError> {
         let make_with = |stage: Stage, entry: &str, constants: &[(&str, f64)]| {
-            Self::make(gpu, stage, entry, shared_capacity, precision, constants)
+            let module = Module::of(stage, layout);
+            Self::make(gpu, module, entry, shared_capacity, precision, constants)
         };
-        let make = |stage: Stage, entry: &str| make_with(stage, entry, &[]);
+        let make = |stage: Stage| make_with(stage, stage.name(), &[]);
+        let on = |stage| {
+            let (module, entry) = on_layout(stage, layout);
+            Self::make(gpu, module, entry, shared_capacity, precision, &[])
+        };
         Ok(Pipelines {
-            camera: make(Stage::Camera, "camera")?,
-            intersect: {
-                let (module, entry) = on_layout(registry::Stage::Intersect, layout);
-                make(module, entry)?
-            },
-            shadows: {
-                let (module, entry) = on_layout(registry::Stage::Shadows, layout);
-                make(module, entry)?
-            },
-            lighting: make(Stage::Lighting, "lighting")?,
+            camera: make(Stage::Camera)?,
+            intersect: on(Stage::Intersect)?,
+            shadows: on(Stage::Shadows)?,
+            lighting: make(Stage::Lighting)?,
             lighting_nospec: make_with(Stage::Lighting, "lighting", &[("SPECULAR", 0.0)])?,
-            reflect: make(Stage::Reflect, "reflect")?,
-            lerp: make(Stage::Lerp, "lerp")?,
-            accumulate: make(Stage::Accumulate, "accumulate")?,
+            reflect: make(Stage::Reflect)?,
+            lerp: make(Stage::Lerp)?,
+            accumulate: make(Stage::Accumulate)?,
             mega: None,
             fused: [None, None],
-            quantize: make(Stage::Quantize, "quantize")?,
+            quantize: make(Stage::Quantize)?,
         })
     }
 
@@ -1606,9 +1636,9 @@ impl Pipelines {
     fn get(&self, stage: Stage) -> &wgpu::ComputePipeline {
         match stage {
             Stage::Camera => &self.camera,
-            // The bvh layout's pipelines stand in for intersect and shadows.
-            Stage::Intersect | Stage::IntersectBvh => &self.intersect,
-            Stage::Shadows | Stage::ShadowsBvh => &self.shadows,
+            // On the bvh layout, its own modules' pipelines.
+            Stage::Intersect => &self.intersect,
+            Stage::Shadows => &self.shadows,
             Stage::Lighting => &self.lighting,
             Stage::Reflect => &self.reflect,
             Stage::Lerp => &self.lerp,
@@ -1616,9 +1646,7 @@ impl Pipelines {
             Stage::Mega => self.mega.as_ref().expect("made before its first dispatch"),
             Stage::Quantize => &self.quantize,
             Stage::Compact => unreachable!("compact's pipelines are the listed ones"),
-            Stage::BounceFused | Stage::BounceFusedBvh => {
-                unreachable!("the fused stage is dispatched by fused_bounce")
-            }
+            Stage::BounceFused => unreachable!("the fused stage is dispatched by fused_bounce"),
         }
     }
 }

@@ -1,5 +1,7 @@
-//! The WGSL sources, one file per stage (named as in kernels-ptx/src/stages), each built
-//! into its own module behind the shared declarations.
+//! The WGSL sources, one file per stage of the registry (named as the stage), each built
+//! into its own module behind the shared declarations. A module's bindings are the
+//! registry's arguments of its stage in order ([`Module::args`]; checked against every
+//! file by tests/stage_table.rs).
 
 /// The struct declarations every stage shares (checked against kernels-ptx by a test).
 pub const TYPES: &str = include_str!("../shaders/types.wgsl");
@@ -12,35 +14,14 @@ pub const SPHERE_F32: &str = include_str!("../shaders/sphere.wgsl");
 /// needs SHADER_F64).
 pub const SPHERE_F64: &str = include_str!("../shaders/sphere_f64.wgsl");
 
-use strata_kernels::registry::{self, Layout};
+use strata_kernels::registry::{Arg, Buf, Layout, On, Stage, Walk};
 
-/// A WGSL module: the file of a stage of the registry (`registry::Stage`, [`Stage::of`]),
-/// one per stage, and the bvh layout's own intersect and shadows (their own bindings).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Stage {
-    Camera,
-    Intersect,
-    Shadows,
-    Lighting,
-    Reflect,
-    Lerp,
-    /// Forward accumulation (`--accumulate forward`).
-    Accumulate,
-    /// The megakernel (`--pipeline mega`): a whole frame per invocation.
-    Mega,
-    /// The 8-bit image, packed on the device for the read-back.
-    Quantize,
-    /// The bvh layout's intersect and shadows (their own bindings: the hierarchy).
-    IntersectBvh,
-    ShadowsBvh,
-    /// `--compact on`: the live rays into the next bounce's work list, and the indirect
-    /// dispatch of a list.
-    Compact,
-    /// The fused pipeline (`--pipeline fused`): a whole bounce per dispatch, one entry
-    /// point per sphere layout of the list.
-    BounceFused,
-    /// The same through the bvh layout's hierarchy.
-    BounceFusedBvh,
+/// A WGSL module: the file of a stage of the registry, or the bvh layout's own file of a
+/// stage that walks the hierarchy ([`Stage::walks`]: NAME_bvh.wgsl, its own bindings).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Module {
+    pub stage: Stage,
+    pub bvh: bool,
 }
 
 /// The bvh layout's walks, prepended to the modules of its stages only.
@@ -53,92 +34,75 @@ pub const BOUNCE: &str = include_str!("../shaders/bounce.wgsl");
 /// builtins behind the device's SUBGROUP feature, with no `enable` directive).
 pub const PACKET: &str = include_str!("../shaders/packet.wgsl");
 
-impl Stage {
-    pub const ALL: [Stage; 14] = [
-        Stage::Camera,
-        Stage::Intersect,
-        Stage::Shadows,
-        Stage::Lighting,
-        Stage::Reflect,
-        Stage::Lerp,
-        Stage::Accumulate,
-        Stage::Mega,
-        Stage::Quantize,
-        Stage::IntersectBvh,
-        Stage::ShadowsBvh,
-        Stage::Compact,
-        Stage::BounceFused,
-        Stage::BounceFusedBvh,
-    ];
+/// compact.wgsl's second entry, `list_dispatch` (a work list's indirect dispatch
+/// arguments from its count): its bindings, after compact's.
+pub const LIST_DISPATCH: [Arg; 2] = [
+    Arg {
+        buf: Buf::List,
+        write: false,
+        on: On::Wgpu,
+    },
+    Arg {
+        buf: Buf::DispatchArgs,
+        write: true,
+        on: On::Wgpu,
+    },
+];
 
-    /// The registry's stage this module runs.
-    pub const fn stage(self) -> registry::Stage {
-        match self {
-            Stage::Camera => registry::Stage::Camera,
-            Stage::Intersect | Stage::IntersectBvh => registry::Stage::Intersect,
-            Stage::Shadows | Stage::ShadowsBvh => registry::Stage::Shadows,
-            Stage::Lighting => registry::Stage::Lighting,
-            Stage::Reflect => registry::Stage::Reflect,
-            Stage::Lerp => registry::Stage::Lerp,
-            Stage::Accumulate => registry::Stage::Accumulate,
-            Stage::Mega => registry::Stage::Mega,
-            Stage::Quantize => registry::Stage::Quantize,
-            Stage::Compact => registry::Stage::Compact,
-            Stage::BounceFused | Stage::BounceFusedBvh => registry::Stage::FusedBounce,
+impl Module {
+    /// Every module: each stage's file, and the bvh layout's own.
+    pub fn all() -> impl Iterator<Item = Module> {
+        Stage::ALL.into_iter().flat_map(|stage| {
+            let bvh = stage.walks().then_some(Module { stage, bvh: true });
+            [Some(Module { stage, bvh: false }), bvh]
+                .into_iter()
+                .flatten()
+        })
+    }
+
+    /// The module of `stage` on `layout`: the bvh layout's own where the stage has one.
+    pub const fn of(stage: Stage, layout: Layout) -> Module {
+        Module {
+            stage,
+            bvh: layout.hierarchy() && stage.walks(),
         }
-    }
-
-    /// Whether this is the bvh layout's module of its stage.
-    pub const fn bvh(self) -> bool {
-        matches!(
-            self,
-            Stage::IntersectBvh | Stage::ShadowsBvh | Stage::BounceFusedBvh
-        )
-    }
-
-    /// The module of the registry's `stage` on `layout` (the bvh layout's own where it
-    /// has one); None for a stage with no WGSL file.
-    pub fn of(stage: registry::Stage, layout: Layout) -> Option<Stage> {
-        Stage::ALL
-            .into_iter()
-            .find(|m| m.stage() == stage && (m.bvh() == layout.hierarchy() || !m.has_bvh_twin()))
-    }
-
-    /// Whether the bvh layout has its own module of this one's stage.
-    fn has_bvh_twin(self) -> bool {
-        Stage::ALL
-            .into_iter()
-            .any(|m| m.bvh() && m.stage() == self.stage())
     }
 
     /// The file's name (without .wgsl): the stage's name, with `_bvh` for the bvh
-    /// layout's own modules.
+    /// layout's own.
     pub fn name(self) -> &'static str {
-        match self {
-            Stage::IntersectBvh => "intersect_bvh",
-            Stage::ShadowsBvh => "shadows_bvh",
-            Stage::BounceFusedBvh => "bounce_fused_bvh",
-            s => s.stage().name(),
+        match (self.stage, self.bvh) {
+            (Stage::Intersect, true) => "intersect_bvh",
+            (Stage::Shadows, true) => "shadows_bvh",
+            (Stage::BounceFused, true) => "bounce_fused_bvh",
+            (s, _) => s.name(),
         }
+    }
+
+    /// Group 0's bindings 0, 1, ...: the registry's arguments that wgpu passes
+    /// ([`Stage::args`]; the bvh layout's modules walk with a stack).
+    pub fn args(self) -> impl Iterator<Item = Arg> {
+        let walk = self.bvh.then_some(Walk::Stack);
+        self.stage.args(walk).iter().copied().filter(|a| a.wgpu())
     }
 
     /// The stage's own file.
     pub fn source(self) -> &'static str {
-        match self {
-            Stage::Camera => include_str!("../shaders/camera.wgsl"),
-            Stage::Intersect => include_str!("../shaders/intersect.wgsl"),
-            Stage::Shadows => include_str!("../shaders/shadows.wgsl"),
-            Stage::Lighting => include_str!("../shaders/lighting.wgsl"),
-            Stage::Reflect => include_str!("../shaders/reflect.wgsl"),
-            Stage::Lerp => include_str!("../shaders/lerp.wgsl"),
-            Stage::Accumulate => include_str!("../shaders/accumulate.wgsl"),
-            Stage::Mega => include_str!("../shaders/mega.wgsl"),
-            Stage::Quantize => include_str!("../shaders/quantize.wgsl"),
-            Stage::IntersectBvh => include_str!("../shaders/intersect_bvh.wgsl"),
-            Stage::ShadowsBvh => include_str!("../shaders/shadows_bvh.wgsl"),
-            Stage::Compact => include_str!("../shaders/compact.wgsl"),
-            Stage::BounceFused => include_str!("../shaders/bounce_fused.wgsl"),
-            Stage::BounceFusedBvh => include_str!("../shaders/bounce_fused_bvh.wgsl"),
+        match (self.stage, self.bvh) {
+            (Stage::Camera, _) => include_str!("../shaders/camera.wgsl"),
+            (Stage::Intersect, false) => include_str!("../shaders/intersect.wgsl"),
+            (Stage::Shadows, false) => include_str!("../shaders/shadows.wgsl"),
+            (Stage::Lighting, _) => include_str!("../shaders/lighting.wgsl"),
+            (Stage::Reflect, _) => include_str!("../shaders/reflect.wgsl"),
+            (Stage::Lerp, _) => include_str!("../shaders/lerp.wgsl"),
+            (Stage::Accumulate, _) => include_str!("../shaders/accumulate.wgsl"),
+            (Stage::Mega, _) => include_str!("../shaders/mega.wgsl"),
+            (Stage::Quantize, _) => include_str!("../shaders/quantize.wgsl"),
+            (Stage::Intersect, true) => include_str!("../shaders/intersect_bvh.wgsl"),
+            (Stage::Shadows, true) => include_str!("../shaders/shadows_bvh.wgsl"),
+            (Stage::Compact, _) => include_str!("../shaders/compact.wgsl"),
+            (Stage::BounceFused, false) => include_str!("../shaders/bounce_fused.wgsl"),
+            (Stage::BounceFused, true) => include_str!("../shaders/bounce_fused_bvh.wgsl"),
         }
     }
 }
@@ -170,26 +134,23 @@ fn pixel_index(wg: vec3<u32>, groups: vec3<u32>, lid: u32) -> u32 {
 /// sizes workgroup arrays at shader creation), types.wgsl, math.wgsl, the sphere test of
 /// `precision` (`Params::test_precision`: the one place it is switched on), the thread's
 /// pixel, the bvh walks and the bounce body where the stage uses them, the stage.
-pub fn module_source(stage: Stage, shared_capacity: u32, precision: u32) -> String {
+pub fn module_source(stage: Module, shared_capacity: u32, precision: u32) -> String {
     module_source_for(stage, shared_capacity, false, precision, false)
 }
 
 /// [`module_source`], its stage over the work list bound at group 1 when `listed`, and
 /// the fused stage's module with packet.wgsl when `subgroups` (the adapter has them).
 pub fn module_source_for(
-    stage: Stage,
+    stage: Module,
     shared_capacity: u32,
     listed: bool,
     precision: u32,
     subgroups: bool,
 ) -> String {
     let work = if listed { LISTED } else { EVERY_PIXEL };
-    let bvh = match stage {
-        Stage::IntersectBvh | Stage::ShadowsBvh | Stage::BounceFusedBvh => BVH,
-        _ => "",
-    };
-    let bounce = match stage {
-        Stage::Mega | Stage::BounceFused | Stage::BounceFusedBvh => BOUNCE,
+    let bvh = if stage.bvh { BVH } else { "" };
+    let bounce = match stage.stage {
+        Stage::Mega | Stage::BounceFused => BOUNCE,
         _ => "",
     };
     let sphere = if precision == strata_kernels::PRECISION_F64 {
@@ -197,7 +158,7 @@ pub fn module_source_for(
     } else {
         SPHERE_F32
     };
-    let packet = match subgroups && stage == Stage::BounceFused {
+    let packet = match subgroups && stage == Module::of(Stage::BounceFused, Layout::Naive) {
         true => PACKET,
         false => "",
     };
@@ -211,43 +172,22 @@ pub fn module_source_for(
 mod tests {
     use super::*;
 
-    /// Every module serves one stage of the registry on the layouts it maps from, and
-    /// every stage with a WGSL file is found on every layout.
+    /// Every stage has its file on every layout, the bvh layout's own where it walks the
+    /// hierarchy, named for the stage.
     #[test]
     fn modules_map_from_the_registry() {
-        for m in Stage::ALL {
-            let layouts: Vec<_> = Layout::ALL
-                .into_iter()
-                .filter(|&l| Stage::of(m.stage(), l) == Some(m))
-                .collect();
-            assert!(!layouts.is_empty(), "{m:?} is no stage's module");
-            assert!(layouts
-                .iter()
-                .all(|l| l.hierarchy() == m.bvh() || !m.has_bvh_twin()));
+        let all: Vec<_> = Module::all().collect();
+        for stage in Stage::ALL {
+            for layout in Layout::ALL {
+                let m = Module::of(stage, layout);
+                assert!(all.contains(&m), "{m:?}");
+                assert_eq!(m.bvh, layout.hierarchy() && stage.walks());
+            }
         }
-        for stage in registry::Stage::ALL {
-            let found: Vec<_> = Layout::ALL.map(|l| Stage::of(stage, l)).into();
-            assert!(
-                found.iter().all(Option::is_some) || found.iter().all(Option::is_none),
-                "{stage:?}: {found:?}"
-            );
-        }
-        assert_eq!(
-            Stage::of(registry::Stage::Intersect, Layout::Bvh),
-            Some(Stage::IntersectBvh)
-        );
-        assert_eq!(
-            Stage::of(registry::Stage::Shadows, Layout::Hybrid),
-            Some(Stage::Shadows)
-        );
-        assert_eq!(
-            Stage::of(registry::Stage::FusedBounce, Layout::Bvh),
-            Some(Stage::BounceFusedBvh)
-        );
-        for m in Stage::ALL {
-            let file = match m.bvh() {
-                true => format!("{}_bvh", m.stage().name()),
-                false => m.stage().name().to_string(),
+        for m in all {
+            let file = match m.bvh {
+                true => format!("{}_bvh", m.stage.name()),
+                false => m.stage.name().to_string(),
             };
             assert_eq!(m.name(), file, "{m:?}");
         }

@@ -5,8 +5,9 @@
 
 use std::mem::{offset_of, size_of};
 
+use strata_kernels::registry::{Layout, Stage};
 use strata_kernels::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere};
-use strata_wgpu::shaders::{module_source, module_source_for, Stage, TYPES};
+use strata_wgpu::shaders::{module_source, module_source_for, Module, TYPES};
 
 /// (member, offset) of a Rust struct, in declaration order.
 macro_rules! members {
@@ -81,7 +82,7 @@ fn every_stage_module_validates() {
         (strata_kernels::PRECISION_F32, Capabilities::empty()),
         (strata_kernels::PRECISION_F64, Capabilities::FLOAT64),
     ];
-    for stage in Stage::ALL {
+    for stage in Module::all() {
         // The smallest and the largest workgroup cache the engine may choose.
         // Over every pixel, and over a work list (`--compact on`), in either precision.
         let variants = [1, strata_wgpu::MAX_SHARED_SPHERES]
@@ -116,15 +117,12 @@ fn every_stage_module_validates() {
 #[test]
 fn f64_modules_need_float64_and_f32_ones_do_not() {
     use naga::valid::Capabilities;
-    for stage in [
-        Stage::Intersect,
-        Stage::Shadows,
-        Stage::IntersectBvh,
-        Stage::ShadowsBvh,
-        Stage::BounceFused,
-        Stage::BounceFusedBvh,
-        Stage::Mega,
-    ] {
+    let flat_and_bvh = |s| [Module::of(s, Layout::Naive), Module::of(s, Layout::Bvh)];
+    for stage in [Stage::Intersect, Stage::Shadows, Stage::BounceFused]
+        .into_iter()
+        .flat_map(flat_and_bvh)
+        .chain([Module::of(Stage::Mega, Layout::Naive)])
+    {
         let src = module_source(stage, 1, strata_kernels::PRECISION_F64);
         let module = naga::front::wgsl::parse_str(&src).expect("parses");
         let without =

@@ -414,7 +414,7 @@ fn stage_table(rows: &[&Row]) -> String {
         .iter()
         .flat_map(|r| r.stages_ms.keys().map(String::as_str))
         .collect();
-    let kernels = Stage::ALL.map(Stage::label);
+    let kernels = Stage::ALL.map(Stage::name);
     let mut columns: Vec<&str> = kernels
         .iter()
         .copied()
@@ -629,7 +629,7 @@ mod tests {
             n: 1,
         };
         let mut wgpu = timed("wgpu/a", Some("wgpu"), 0.3, 1.0, 1.0);
-        for (stage, ms) in [("lerp", 0.03), ("camera", 0.01), ("fused bounce", 0.2)] {
+        for (stage, ms) in [("lerp", 0.03), ("camera", 0.01), ("bounce_fused", 0.2)] {
             wgpu.stages_ms.insert(stage.into(), summary(ms));
         }
         let mut cuda = timed("cuda/a", Some("cuda"), 0.25, 0.5, 1.0);
@@ -645,7 +645,7 @@ mod tests {
         let lines: Vec<&str> = text.lines().collect();
         assert_eq!(
             lines[0],
-            "| configuration | device | camera | lerp | fused bounce | quantize | frame graph | read-back |"
+            "| configuration | device | camera | lerp | bounce_fused | quantize | frame graph | read-back |"
         );
         assert_eq!(
             lines[2],

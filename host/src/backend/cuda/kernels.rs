@@ -123,10 +123,10 @@ impl Kernels {
         })?;
         let mut functions = Vec::with_capacity(KERNELS.len());
         for k in &KERNELS {
-            if ptx_arity(ptx, k.name) != Some(k.params) {
+            if ptx_arity(ptx, k.name) != Some(k.params()) {
                 return Err(CudaError::Arity {
                     kernel: k.name,
-                    passed: k.params,
+                    passed: k.params(),
                     expected: ptx_arity(ptx, k.name),
                 });
             }
@@ -185,7 +185,7 @@ mod tests {
             for k in KERNELS {
                 assert_eq!(
                     ptx_arity(ptx, k.name),
-                    Some(k.params),
+                    Some(k.params()),
                     "{m:?} kernel {}",
                     k.name
                 );

@@ -19,7 +19,7 @@ use cudarc::driver::sys::{self, CUfunction_attribute};
 use cudarc::driver::{
     CudaContext, CudaFunction, CudaGraph, CudaSlice, CudaStream, PinnedHostSlice, PushKernelArg,
 };
-use strata_kernels::registry::{Kernel, SharedSpheres, Stage, Variant, Walk};
+use strata_kernels::registry::{Buf, Kernel, Shared, SharedSpheres, Stage, Variant, Walk};
 use strata_kernels::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere, Texel};
 
 use error::Context;
@@ -158,14 +158,53 @@ pub struct CudaFrame {
 }
 
 impl CudaFrame {
-    /// `args` with the active work list after the params (the `*_listed` kernels take it
-    /// there), or as they are.
-    fn work_args<'a>(&'a self, args: &[&'a CudaSlice<u8>]) -> Vec<&'a CudaSlice<u8>> {
-        let mut out = args.to_vec();
-        if let Some(k) = self.active {
+    /// The frame's own buffer `b` (the scene's, the tile's, the hierarchy's), if it holds
+    /// one; a layer, the image, the 8-bit image and compact's list are a launch's.
+    fn buffer(&self, b: Buf) -> Option<&CudaSlice<u8>> {
+        let bvh = self.bvh.as_ref();
+        Some(match b {
+            Buf::Params => &self.params.bytes,
+            Buf::Rays => &self.rays.bytes,
+            Buf::Hits => &self.hits.bytes,
+            Buf::Spheres => &self.spheres.bytes,
+            Buf::Lights => &self.lights.bytes,
+            Buf::Mask => &self.mask.bytes,
+            Buf::Bounces => &self.bounces.bytes,
+            Buf::Nodes => &bvh?.nodes.bytes,
+            Buf::NodeCount => &bvh?.node_count.bytes,
+            Buf::Escape => &bvh?.escape.as_ref()?.bytes,
+            Buf::LeafSpheres => &bvh?.spheres.bytes,
+            Buf::Ids => &bvh?.ids.bytes,
+            Buf::Layer | Buf::Image | Buf::Rgb8 | Buf::Next => return None,
+            Buf::Range | Buf::List | Buf::DispatchArgs => return None,
+        })
+    }
+
+    /// `kernel`'s arguments in its parameters' order (the registry's [`Stage::args`]):
+    /// each the launch's own buffer of that name in `own`, else the frame's; a work-list
+    /// kernel gets the active list after the params.
+    fn args<'a>(
+        &'a self,
+        kernel: &'static Kernel,
+        own: &[(Buf, &'a CudaSlice<u8>)],
+    ) -> Result<Vec<&'a CudaSlice<u8>>, CudaError> {
+        let mut out = Vec::with_capacity(kernel.params());
+        for a in kernel.args() {
+            let found = own.iter().find(|(b, _)| *b == a.buf).map(|(_, s)| *s);
+            out.push(
+                found
+                    .or_else(|| self.buffer(a.buf))
+                    .ok_or(CudaError::Arity {
+                        kernel: kernel.name,
+                        passed: out.len(),
+                        expected: Some(kernel.params()),
+                    })?,
+            );
+        }
+        if let (true, Some(k)) = (kernel.listed, self.active) {
             out.insert(1, &self.lists[k].bytes);
         }
-        out
+        Ok(out)
     }
 }
 
@@ -358,15 +397,15 @@ impl CudaBackend {
     }
 
     /// Launches `stage`'s kernel for the frame's variant (the layout, the active work list,
-    /// the plan's features: the registry's choice) over the tile's pixels with `args`
-    /// (device pointers in the order of the kernel's parameters; a listed kernel gets the
-    /// work list after the params), timed under the stage's label.
+    /// the plan's features: the registry's choice) over the tile's pixels, its arguments
+    /// named by the registry ([`CudaFrame::args`]: the launch's `own` buffers, else the
+    /// frame's) and its shared memory by the stage's launch shape, timed under the
+    /// stage's name.
     fn run(
         &mut self,
         stage: Stage,
         f: &CudaFrame,
-        shared: u32,
-        args: &[&CudaSlice<u8>],
+        own: &[(Buf, &CudaSlice<u8>)],
     ) -> Result<(), CudaError> {
         let v = Variant {
             layout: self.layout,
@@ -375,12 +414,15 @@ impl CudaBackend {
             walk: self.walk(),
         };
         let (kernel, function) = self.kernels(f.module)?.get(stage, v)?;
-        let args = match kernel.listed {
-            true => f.work_args(args),
-            false => args.to_vec(),
+        let args = f.args(kernel, own)?;
+        let shared = match (stage.launch().shared, kernel.walk) {
+            (Shared::None, _) | (Shared::Spheres, Some(_)) => 0,
+            (Shared::Spheres, None) => self.sphere_shared_bytes(f),
+            // The block scan's flags and the block's run start.
+            (Shared::Scan, _) => (launch::BLOCK_THREADS + 1) * 4,
         };
         let px = f.params_host.tile_pixels() as u64;
-        self.launch(stage.label(), kernel, &function, px, shared, &args)
+        self.launch(stage.name(), kernel, &function, px, shared, &args)
     }
 
     /// Launches `f` over `pixels` threads with `args` (device pointers, in the order of
@@ -397,11 +439,11 @@ impl CudaBackend {
         // The driver cannot see a kernel's parameter list: a host that passes too few
         // buffers would let the kernel read garbage pointers.
         // (The PTX was checked against the same table when the module loaded.)
-        if kernel.params != args.len() {
+        if kernel.params() != args.len() {
             return Err(CudaError::Arity {
                 kernel: kernel.name,
                 passed: args.len(),
-                expected: Some(kernel.params),
+                expected: Some(kernel.params()),
             });
         }
         let kernel = kernel.name;
@@ -627,96 +669,27 @@ impl Backend for CudaBackend {
     }
 
     fn camera(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
-        self.run(Stage::Camera, f, 0, &[&f.params.bytes, &f.rays.bytes])
+        self.run(Stage::Camera, f, &[])
     }
 
     fn intersect(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
-        if let Some(b) = &f.bvh {
-            let mut args = vec![
-                &f.params.bytes,
-                &f.rays.bytes,
-                &b.nodes.bytes,
-                &b.node_count.bytes,
-            ];
-            args.extend(b.escape.as_ref().map(|e| &e.bytes));
-            args.extend([
-                &b.spheres.bytes,
-                &b.ids.bytes,
-                &f.spheres.bytes,
-                &f.hits.bytes,
-            ]);
-            return self.run(Stage::Intersect, f, 0, &args);
-        }
-        let shared = self.sphere_shared_bytes(f);
-        let args = [
-            &f.params.bytes,
-            &f.rays.bytes,
-            &f.spheres.bytes,
-            &f.hits.bytes,
-        ];
-        self.run(Stage::Intersect, f, shared, &args)
+        self.run(Stage::Intersect, f, &[])
     }
 
     fn shadows(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
-        if let Some(b) = &f.bvh {
-            let mut args = vec![
-                &f.params.bytes,
-                &f.hits.bytes,
-                &b.nodes.bytes,
-                &b.node_count.bytes,
-            ];
-            args.extend(b.escape.as_ref().map(|e| &e.bytes));
-            args.extend([
-                &b.spheres.bytes,
-                &f.lights.bytes,
-                &f.spheres.bytes,
-                &f.mask.bytes,
-            ]);
-            return self.run(Stage::Shadows, f, 0, &args);
-        }
-        let args = [
-            &f.params.bytes,
-            &f.hits.bytes,
-            &f.spheres.bytes,
-            &f.lights.bytes,
-            &f.mask.bytes,
-        ];
-        let shared = self.sphere_shared_bytes(f);
-        self.run(Stage::Shadows, f, shared, &args)
+        self.run(Stage::Shadows, f, &[])
     }
 
     fn lighting(&mut self, f: &mut CudaFrame, layer: &mut CudaLayer) -> Result<(), CudaError> {
-        let args = [
-            &f.params.bytes,
-            &f.rays.bytes,
-            &f.hits.bytes,
-            &f.spheres.bytes,
-            &f.lights.bytes,
-            &f.mask.bytes,
-            &layer.texels.bytes,
-        ];
-        self.run(Stage::Lighting, f, 0, &args)
+        self.run(Stage::Lighting, f, &[(Buf::Layer, &layer.texels.bytes)])
     }
 
     fn reflect(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
-        let args = [
-            &f.params.bytes,
-            &f.rays.bytes,
-            &f.hits.bytes,
-            &f.spheres.bytes,
-        ];
-        self.run(Stage::Reflect, f, 0, &args)
+        self.run(Stage::Reflect, f, &[])
     }
 
     fn fused_bounce(&mut self, f: &mut CudaFrame, layer: &mut CudaLayer) -> Result<(), CudaError> {
-        let args = [
-            &f.params.bytes,
-            &f.rays.bytes,
-            &f.spheres.bytes,
-            &f.lights.bytes,
-            &layer.texels.bytes,
-        ];
-        self.run(Stage::FusedBounce, f, 0, &args)
+        self.run(Stage::BounceFused, f, &[(Buf::Layer, &layer.texels.bytes)])
     }
 
     fn lerp(
@@ -725,8 +698,11 @@ impl Backend for CudaBackend {
         image: &mut CudaLayer,
         layer: &CudaLayer,
     ) -> Result<(), CudaError> {
-        let args = [&f.params.bytes, &image.texels.bytes, &layer.texels.bytes];
-        self.run(Stage::Lerp, f, 0, &args)
+        let own = [
+            (Buf::Image, &image.texels.bytes),
+            (Buf::Layer, &layer.texels.bytes),
+        ];
+        self.run(Stage::Lerp, f, &own)
     }
 
     fn accumulate(
@@ -735,8 +711,11 @@ impl Backend for CudaBackend {
         image: &mut CudaLayer,
         layer: &CudaLayer,
     ) -> Result<(), CudaError> {
-        let args = [&f.params.bytes, &image.texels.bytes, &layer.texels.bytes];
-        self.run(Stage::Accumulate, f, 0, &args)
+        let own = [
+            (Buf::Image, &image.texels.bytes),
+            (Buf::Layer, &layer.texels.bytes),
+        ];
+        self.run(Stage::Accumulate, f, &own)
     }
 
     fn mega(
@@ -749,14 +728,7 @@ impl Backend for CudaBackend {
             f.bounces.upload(&self.stream, &[bounces])?;
             f.bounces_host = bounces;
         }
-        let args = [
-            &f.params.bytes,
-            &f.bounces.bytes,
-            &f.spheres.bytes,
-            &f.lights.bytes,
-            &image.texels.bytes,
-        ];
-        self.run(Stage::Mega, f, 0, &args)
+        self.run(Stage::Mega, f, &[(Buf::Image, &image.texels.bytes)])
     }
 
     fn frame_bytes(&self, f: &CudaFrame) -> Option<u64> {
@@ -825,11 +797,8 @@ impl Backend for CudaBackend {
         if let Some(slot) = slot {
             self.timer.end(slot, &self.stream)?;
         }
-        // The block scan's flags and the block's run start.
-        let shared = (launch::BLOCK_THREADS + 1) * 4;
-        let args = [&f.params.bytes, &f.rays.bytes, &f.lists[list].bytes];
         // Over every pixel (compact_all) or the active list (compact_listed).
-        self.run(Stage::Compact, f, shared, &args)
+        self.run(Stage::Compact, f, &[(Buf::Next, &f.lists[list].bytes)])
     }
 
     fn start_recording(&mut self, f: &mut CudaFrame) -> Result<bool, CudaError> {
@@ -898,8 +867,8 @@ impl Backend for CudaBackend {
             )?);
         }
         let rgb8 = f.rgb8.take().expect("allocated above");
-        let args = [&f.params.bytes, &image.texels.bytes, &rgb8.bytes];
-        let launched = self.run(Stage::Quantize, f, 0, &args);
+        let own = [(Buf::Image, &image.texels.bytes), (Buf::Rgb8, &rgb8.bytes)];
+        let launched = self.run(Stage::Quantize, f, &own);
         let result = launched.and_then(|()| {
             let words = strata_kernels::quantize::rgb8_words(px as u32) as usize;
             self.read_back(&rgb8.bytes, words * 4, "8-bit image", |bytes| {
