@@ -129,6 +129,16 @@ impl CpuFrame {
     fn pixels(&self) -> usize {
         self.params.tile_pixels() as usize
     }
+
+    /// Runs `body` for each pixel of the active work, in parallel: every tile pixel, or
+    /// the entries of the active work list. Either way each pixel comes once, so a body
+    /// may write that pixel's elements through a [`Scatter`].
+    fn for_each_active(&self, body: impl Fn(usize) + Send + Sync) {
+        match self.active {
+            None => (0..self.pixels()).into_par_iter().for_each(body),
+            Some(k) => self.lists[k].par_iter().for_each(|&i| body(i as usize)),
+        }
+    }
 }
 
 /// Writes to distinct elements of a slice from rayon's threads: the stages over a work
@@ -157,7 +167,8 @@ impl<T> Scatter<T> {
     ///
     /// # Safety
     /// No other reference to element `i` may live while the returned one does: callers
-    /// pass each index of a work list (distinct by construction, [`compact_into`]) once.
+    /// pass each pixel of the active work once ([`CpuFrame::for_each_active`]: the tile's
+    /// pixels, or a work list's, distinct by construction, [`compact_into`]).
     #[allow(clippy::mut_from_ref)]
     unsafe fn at(&self, i: usize) -> &mut T {
         assert!(i < self.len, "work list entry {i} past {} pixels", self.len);
@@ -246,161 +257,91 @@ impl Backend for CpuBackend {
     }
 
     fn intersect(&mut self, f: &mut CpuFrame) -> Result<(), CpuError> {
-        if let Some(k) = f.active {
-            let (spheres, tree, rays) = (&f.spheres, &f.bvh, &f.rays);
-            let mode = SphereTest::of(&f.params);
-            let hits = Scatter::new(&mut f.hits);
-            f.lists[k].par_iter().for_each(|&i| {
-                let (i, ray) = (i as usize, &rays[i as usize]);
-                // SAFETY: the entries of a work list are distinct pixels.
-                let hit = unsafe { hits.at(i) };
-                *hit = match tree {
-                    Some(b) => {
-                        bvh::closest_hit(mode.precision, ray, &b.nodes, &b.spheres, &b.ids, spheres)
-                    }
-                    None => intersect::closest_hit_by(mode, ray, spheres),
-                };
-            });
-            return Ok(());
-        }
-        let n = f.pixels();
-        let (spheres, mode) = (&f.spheres, SphereTest::of(&f.params));
-        let hits = f.hits[..n].par_iter_mut().zip(&f.rays[..n]);
-        match &f.bvh {
-            Some(b) => hits.for_each(|(hit, ray)| {
-                *hit = bvh::closest_hit(mode.precision, ray, &b.nodes, &b.spheres, &b.ids, spheres)
-            }),
-            None => {
-                hits.for_each(|(hit, ray)| *hit = intersect::closest_hit_by(mode, ray, spheres))
-            }
-        }
+        let hits = Scatter::new(&mut f.hits);
+        let (spheres, tree, rays) = (&f.spheres, &f.bvh, &f.rays);
+        let mode = SphereTest::of(&f.params);
+        f.for_each_active(|i| {
+            let ray = &rays[i];
+            // SAFETY: each pixel of the active work comes once.
+            let hit = unsafe { hits.at(i) };
+            *hit = match tree {
+                Some(b) => {
+                    bvh::closest_hit(mode.precision, ray, &b.nodes, &b.spheres, &b.ids, spheres)
+                }
+                None => intersect::closest_hit_by(mode, ray, spheres),
+            };
+        });
         Ok(())
     }
 
     fn shadows(&mut self, f: &mut CpuFrame) -> Result<(), CpuError> {
-        let (n, words) = (f.pixels(), f.params.mask_words as usize);
-        let (spheres, lights, tree) = (&f.spheres, &f.lights, &f.bvh);
+        let words = f.params.mask_words as usize;
+        let mask = Scatter::new(&mut f.mask);
+        let (spheres, lights, tree, hits) = (&f.spheres, &f.lights, &f.bvh, &f.hits);
         let mode = SphereTest::of(&f.params);
-        if let Some(k) = f.active {
-            let (hits, mask) = (&f.hits, Scatter::new(&mut f.mask));
-            f.lists[k].par_iter().for_each(|&i| {
-                let (i, hit) = (i as usize, &hits[i as usize]);
-                for (w, chunk) in lights.chunks(32).enumerate().take(words) {
-                    // SAFETY: distinct pixels own distinct mask words.
-                    let word = unsafe { mask.at(i * words + w) };
-                    *word = match tree {
-                        Some(b) => bvh::visibility_word(
-                            mode.precision,
-                            hit,
-                            &b.nodes,
-                            &b.spheres,
-                            spheres,
-                            chunk,
-                        ),
-                        None => shadows::visibility_word_by(mode, hit, spheres, chunk),
-                    };
-                }
-            });
-            return Ok(());
-        }
-        f.mask[..n * words]
-            .par_chunks_mut(words)
-            .zip(&f.hits[..n])
-            .for_each(|(mask, hit)| {
-                for (word, chunk) in mask.iter_mut().zip(lights.chunks(32)) {
-                    *word = match tree {
-                        Some(b) => bvh::visibility_word(
-                            mode.precision,
-                            hit,
-                            &b.nodes,
-                            &b.spheres,
-                            spheres,
-                            chunk,
-                        ),
-                        None => shadows::visibility_word_by(mode, hit, spheres, chunk),
-                    };
-                }
-            });
+        f.for_each_active(|i| {
+            let hit = &hits[i];
+            for (w, chunk) in lights.chunks(32).enumerate().take(words) {
+                // SAFETY: distinct pixels own distinct mask words.
+                let word = unsafe { mask.at(i * words + w) };
+                *word = match tree {
+                    Some(b) => bvh::visibility_word(
+                        mode.precision,
+                        hit,
+                        &b.nodes,
+                        &b.spheres,
+                        spheres,
+                        chunk,
+                    ),
+                    None => shadows::visibility_word_by(mode, hit, spheres, chunk),
+                };
+            }
+        });
         Ok(())
     }
 
     fn lighting(&mut self, f: &mut CpuFrame, layer: &mut Vec<Texel>) -> Result<(), CpuError> {
-        let (n, words, p) = (f.pixels(), f.params.mask_words as usize, f.params);
+        let (words, p) = (f.params.mask_words as usize, f.params);
         let (spheres, lights, rays, hits, mask) =
             (&f.spheres, &f.lights, &f.rays, &f.hits, &f.mask);
         let specular = f.features.specular;
-        if let Some(k) = f.active {
-            let texels = Scatter::new(layer);
-            f.lists[k].par_iter().for_each(|&i| {
-                let i = i as usize;
-                let m = &mask[i * words..(i + 1) * words];
-                let (ray, hit) = (&rays[i], &hits[i]);
-                // SAFETY: the entries of a work list are distinct pixels.
-                let texel = unsafe { texels.at(i) };
-                *texel = match specular {
-                    true => lighting::shade_spec::<true>(&p, ray, hit, spheres, lights, m),
-                    false => lighting::shade_spec::<false>(&p, ray, hit, spheres, lights, m),
-                };
-            });
-            return Ok(());
-        }
-        layer[..n]
-            .par_iter_mut()
-            .enumerate()
-            .for_each(|(i, texel)| {
-                let m = &mask[i * words..(i + 1) * words];
-                let (ray, hit) = (&rays[i], &hits[i]);
-                *texel = match specular {
-                    true => lighting::shade_spec::<true>(&p, ray, hit, spheres, lights, m),
-                    false => lighting::shade_spec::<false>(&p, ray, hit, spheres, lights, m),
-                };
-            });
+        let texels = Scatter::new(layer);
+        f.for_each_active(|i| {
+            let m = &mask[i * words..(i + 1) * words];
+            let (ray, hit) = (&rays[i], &hits[i]);
+            // SAFETY: each pixel of the active work comes once.
+            let texel = unsafe { texels.at(i) };
+            *texel = match specular {
+                true => lighting::shade_spec::<true>(&p, ray, hit, spheres, lights, m),
+                false => lighting::shade_spec::<false>(&p, ray, hit, spheres, lights, m),
+            };
+        });
         Ok(())
     }
 
     fn reflect(&mut self, f: &mut CpuFrame) -> Result<(), CpuError> {
-        let n = f.pixels();
-        let spheres = &f.spheres;
-        if let Some(k) = f.active {
-            let (hits, rays) = (&f.hits, Scatter::new(&mut f.rays));
-            f.lists[k].par_iter().for_each(|&i| {
-                // SAFETY: the entries of a work list are distinct pixels.
-                let ray = unsafe { rays.at(i as usize) };
-                *ray = reflect::bounce(ray, &hits[i as usize], spheres);
-            });
-            return Ok(());
-        }
-        f.rays[..n]
-            .par_iter_mut()
-            .zip(&f.hits[..n])
-            .for_each(|(ray, hit)| *ray = reflect::bounce(ray, hit, spheres));
+        let rays = Scatter::new(&mut f.rays);
+        let (hits, spheres) = (&f.hits, &f.spheres);
+        f.for_each_active(|i| {
+            // SAFETY: each pixel of the active work comes once.
+            let ray = unsafe { rays.at(i) };
+            *ray = reflect::bounce(ray, &hits[i], spheres);
+        });
         Ok(())
     }
 
     fn fused_bounce(&mut self, f: &mut CpuFrame, layer: &mut Vec<Texel>) -> Result<(), CpuError> {
-        let (p, n, test) = (f.params, f.pixels(), SphereTest::of(&f.params));
+        let (p, test) = (f.params, SphereTest::of(&f.params));
+        let (rays, texels) = (Scatter::new(&mut f.rays), Scatter::new(layer));
         let (spheres, lights, specular) = (&f.spheres, &f.lights, f.features.specular);
-        if let Some(k) = f.active {
-            let (rays, texels) = (Scatter::new(&mut f.rays), Scatter::new(layer));
-            f.lists[k].par_iter().for_each(|&i| {
-                // SAFETY: the entries of a work list are distinct pixels.
-                let (ray, t) = unsafe { (rays.at(i as usize), texels.at(i as usize)) };
-                *t = match specular {
-                    true => fused::bounce_spec::<true>(test, &p, ray, spheres, lights),
-                    false => fused::bounce_spec::<false>(test, &p, ray, spheres, lights),
-                };
-            });
-            return Ok(());
-        }
-        f.rays[..n]
-            .par_iter_mut()
-            .zip(&mut layer[..n])
-            .for_each(|(ray, t)| {
-                *t = match specular {
-                    true => fused::bounce_spec::<true>(test, &p, ray, spheres, lights),
-                    false => fused::bounce_spec::<false>(test, &p, ray, spheres, lights),
-                }
-            });
+        f.for_each_active(|i| {
+            // SAFETY: each pixel of the active work comes once.
+            let (ray, t) = unsafe { (rays.at(i), texels.at(i)) };
+            *t = match specular {
+                true => fused::bounce_spec::<true>(test, &p, ray, spheres, lights),
+                false => fused::bounce_spec::<false>(test, &p, ray, spheres, lights),
+            };
+        });
         Ok(())
     }
 
@@ -410,20 +351,12 @@ impl Backend for CpuBackend {
         image: &mut Vec<Texel>,
         layer: &Vec<Texel>,
     ) -> Result<(), CpuError> {
-        let n = f.pixels();
-        if let Some(k) = f.active {
-            let px = Scatter::new(image);
-            f.lists[k].par_iter().for_each(|&i| {
-                // SAFETY: the entries of a work list are distinct pixels.
-                let px = unsafe { px.at(i as usize) };
-                *px = lerp::lerp(*px, layer[i as usize]);
-            });
-            return Ok(());
-        }
-        image[..n]
-            .par_iter_mut()
-            .zip(&layer[..n])
-            .for_each(|(px, l)| *px = lerp::lerp(*px, *l));
+        let px = Scatter::new(image);
+        f.for_each_active(|i| {
+            // SAFETY: each pixel of the active work comes once.
+            let px = unsafe { px.at(i) };
+            *px = lerp::lerp(*px, layer[i]);
+        });
         Ok(())
     }
 
