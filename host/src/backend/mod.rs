@@ -384,6 +384,20 @@ pub struct Served<B: Backend> {
     session: Option<Box<Session<B>>>,
 }
 
+/// `$body` with `$b` bound to the [`Served`] backend of `$any` (an [`AnyBackend`]),
+/// whichever backends are built in: the one dispatch of AnyBackend's methods.
+macro_rules! with_served {
+    ($any:expr, $b:ident => $body:expr) => {
+        match $any {
+            AnyBackend::Cpu($b) => $body,
+            #[cfg(feature = "cuda")]
+            AnyBackend::Cuda($b) => $body,
+            #[cfg(feature = "wgpu")]
+            AnyBackend::Wgpu($b) => $body,
+        }
+    };
+}
+
 impl<B: Backend> Served<B> {
     fn new(backend: B) -> Self {
         Served {
@@ -547,26 +561,14 @@ impl AnyBackend {
     /// Launches the bounces with `pipeline` from the next render on (every backend has
     /// every pipeline; kept fallible for a backend that would not).
     pub fn set_pipeline(&mut self, pipeline: Pipeline) -> Result<(), BackendError> {
-        match self {
-            AnyBackend::Cpu(b) => b.launch.pipeline = pipeline,
-            #[cfg(feature = "cuda")]
-            AnyBackend::Cuda(b) => b.launch.pipeline = pipeline,
-            #[cfg(feature = "wgpu")]
-            AnyBackend::Wgpu(b) => b.launch.pipeline = pipeline,
-        }
+        with_served!(self, b => b.launch.pipeline = pipeline);
         Ok(())
     }
 
     /// Composites the bounces as `accumulate` from the next render on (`auto` is
     /// resolved when the session opens: [`Self::accumulate_chosen`]).
     pub fn set_accumulate(&mut self, accumulate: Accumulate) {
-        match self {
-            AnyBackend::Cpu(b) => b.launch.accumulate = accumulate,
-            #[cfg(feature = "cuda")]
-            AnyBackend::Cuda(b) => b.launch.accumulate = accumulate,
-            #[cfg(feature = "wgpu")]
-            AnyBackend::Wgpu(b) => b.launch.accumulate = accumulate,
-        }
+        with_served!(self, b => b.launch.accumulate = accumulate)
     }
 
     /// How the last render composited its bounces (never `auto`), and why where `auto`
@@ -576,13 +578,7 @@ impl AnyBackend {
             b.session()
                 .map(|s| (s.accumulate(), s.accumulate_reason().map(str::to_string)))
         }
-        match self {
-            AnyBackend::Cpu(b) => of(b),
-            #[cfg(feature = "cuda")]
-            AnyBackend::Cuda(b) => of(b),
-            #[cfg(feature = "wgpu")]
-            AnyBackend::Wgpu(b) => of(b),
-        }
+        with_served!(self, b => of(b))
     }
 
     /// Whether the last render traced only the live rays (never `auto`), and why where
@@ -592,13 +588,7 @@ impl AnyBackend {
             b.session()
                 .map(|s| (s.compact(), s.compact_reason().map(str::to_string)))
         }
-        match self {
-            AnyBackend::Cpu(b) => of(b),
-            #[cfg(feature = "cuda")]
-            AnyBackend::Cuda(b) => of(b),
-            #[cfg(feature = "wgpu")]
-            AnyBackend::Wgpu(b) => of(b),
-        }
+        with_served!(self, b => of(b))
     }
 
     /// What a render of `scene` would take for `--compact` (never `auto`), and why where
@@ -607,13 +597,7 @@ impl AnyBackend {
         fn of<B: Backend>(b: &Served<B>, scene: &GpuScene) -> (Compact, Option<String>) {
             crate::layered::resolve(&b.backend, scene, b.launch).compact
         }
-        match self {
-            AnyBackend::Cpu(b) => of(b, scene),
-            #[cfg(feature = "cuda")]
-            AnyBackend::Cuda(b) => of(b, scene),
-            #[cfg(feature = "wgpu")]
-            AnyBackend::Wgpu(b) => of(b, scene),
-        }
+        with_served!(self, b => of(b, scene))
     }
 
     /// Bytes the kept session allocated (frame and layers), where the backend counts
@@ -622,67 +606,34 @@ impl AnyBackend {
         fn of<B: Backend>(b: &Served<B>) -> Option<u64> {
             b.session()?.allocated_bytes(&b.backend)
         }
-        match self {
-            AnyBackend::Cpu(b) => of(b),
-            #[cfg(feature = "cuda")]
-            AnyBackend::Cuda(b) => of(b),
-            #[cfg(feature = "wgpu")]
-            AnyBackend::Wgpu(b) => of(b),
-        }
+        with_served!(self, b => of(b))
     }
 
     /// Traces only the live rays (`--compact on`) or every pixel at every bounce, from
     /// the next render on; every backend has both.
     pub fn set_compact(&mut self, compact: Compact) {
-        match self {
-            AnyBackend::Cpu(b) => b.launch.compact = compact,
-            #[cfg(feature = "cuda")]
-            AnyBackend::Cuda(b) => b.launch.compact = compact,
-            #[cfg(feature = "wgpu")]
-            AnyBackend::Wgpu(b) => b.launch.compact = compact,
-        }
+        with_served!(self, b => b.launch.compact = compact)
     }
 
     pub fn describe(&self) -> String {
-        match self {
-            AnyBackend::Cpu(b) => b.describe(),
-            #[cfg(feature = "cuda")]
-            AnyBackend::Cuda(b) => b.describe(),
-            #[cfg(feature = "wgpu")]
-            AnyBackend::Wgpu(b) => b.describe(),
-        }
+        with_served!(self, b => b.describe())
     }
 
     /// Which backend this is (for `strata check`'s labels).
     pub fn kind(&self) -> BackendKind {
-        match self {
-            AnyBackend::Cpu(_) => BackendKind::Cpu,
-            #[cfg(feature = "cuda")]
-            AnyBackend::Cuda(_) => BackendKind::Cuda,
-            #[cfg(feature = "wgpu")]
-            AnyBackend::Wgpu(_) => BackendKind::Wgpu,
+        fn of<B: Backend>(_: &Served<B>) -> BackendKind {
+            B::KIND
         }
+        with_served!(self, b => of(b))
     }
 
     pub fn device_time(&self) -> Option<std::time::Duration> {
-        match self {
-            AnyBackend::Cpu(b) => b.device_time(),
-            #[cfg(feature = "cuda")]
-            AnyBackend::Cuda(b) => b.device_time(),
-            #[cfg(feature = "wgpu")]
-            AnyBackend::Wgpu(b) => b.device_time(),
-        }
+        with_served!(self, b => b.device_time())
     }
 
     /// Device time per stage of the last render, where the backend measures it.
     pub fn stage_times(&self) -> Vec<(&'static str, std::time::Duration)> {
-        match self {
-            AnyBackend::Cpu(_) => Vec::new(),
-            #[cfg(feature = "cuda")]
-            AnyBackend::Cuda(b) => b.stage_times(),
-            #[cfg(feature = "wgpu")]
-            AnyBackend::Wgpu(b) => b.stage_times(),
-        }
+        with_served!(self, b => b.stage_times())
     }
 
     /// Renders with Algorithm 3 on this backend, reusing the session of the previous
@@ -762,13 +713,7 @@ impl AnyBackend {
         out: Pixels<'_>,
         progress: &dyn Fn(u64, u64),
     ) -> Result<HostTimes, BackendError> {
-        match self {
-            AnyBackend::Cpu(b) => Ok(b.render_into(scene, rows, out, progress)?),
-            #[cfg(feature = "cuda")]
-            AnyBackend::Cuda(b) => Ok(b.render_into(scene, rows, out, progress)?),
-            #[cfg(feature = "wgpu")]
-            AnyBackend::Wgpu(b) => Ok(b.render_into(scene, rows, out, progress)?),
-        }
+        with_served!(self, b => Ok(b.render_into(scene, rows, out, progress)?))
     }
 }
 
@@ -963,5 +908,11 @@ pub trait Backend {
     /// measure it; `strata bench` reports it beside the wall time.
     fn device_time(&self) -> Option<std::time::Duration> {
         None
+    }
+
+    /// Device time per stage of the last render, by the registry's stage names (and the
+    /// backend's own phases), where the backend measures it.
+    fn stage_times(&self) -> Vec<(&'static str, std::time::Duration)> {
+        Vec::new()
     }
 }

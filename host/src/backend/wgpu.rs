@@ -43,10 +43,6 @@ impl WgpuBackend {
         self.engine.adapter()
     }
 
-    /// Device time per stage of the last render (timestamp queries; empty without them).
-    pub fn stage_times(&self) -> Vec<(&'static str, Duration)> {
-        self.engine.stage_times()
-    }
 
     pub fn engine(&self) -> &Engine {
         &self.engine
@@ -193,6 +189,11 @@ impl Backend for WgpuBackend {
     }
     fn compact(&mut self, frame: &mut Frame, list: usize) -> Result<(), WgpuError> {
         self.engine.compact(frame, list)
+    }
+
+    /// Device time per stage of the last render (timestamp queries; empty without them).
+    fn stage_times(&self) -> Vec<(&'static str, Duration)> {
+        self.engine.stage_times()
     }
 
     fn device_time(&self) -> Option<Duration> {

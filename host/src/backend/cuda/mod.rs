@@ -302,11 +302,6 @@ impl CudaBackend {
         self.layout
     }
 
-    /// Device time per stage of the last render (sums over its launches).
-    pub fn stage_times(&self) -> Vec<(&'static str, Duration)> {
-        self.timer.per_stage().unwrap_or_default()
-    }
-
     /// Copies the first `bytes` of `src` to the host, waits for it and hands them to
     /// `use_bytes`: through the pinned staging buffer (grown when too small, kept between
     /// renders: a DMA straight from the GPU), or pageable memory above MAX_STAGING_BYTES.
@@ -886,6 +881,11 @@ impl Backend for CudaBackend {
         texels: &[Texel],
     ) -> Result<(), CudaError> {
         layer.texels.upload(&self.stream, texels)
+    }
+
+    /// Device time per stage of the last render (sums over its launches).
+    fn stage_times(&self) -> Vec<(&'static str, Duration)> {
+        self.timer.per_stage().unwrap_or_default()
     }
 
     fn device_time(&self) -> Option<Duration> {
