@@ -10,15 +10,21 @@
 mod device;
 mod engine;
 mod error;
+mod frame;
+mod lists;
 mod loops;
+mod mapping;
+mod pipelines;
+mod readback;
 pub mod shaders;
+mod stages;
 mod timing;
 
 pub use device::{list_adapters, AdapterChoice, AdapterSummary};
 pub use engine::{
-    BvhArrays, Engine, Frame, Layer, Layout, Options, DEFAULT_MEMORY_BUDGET, MAX_SHARED_SPHERES,
-    WORKGROUP_SIZE,
+    Engine, Layout, Options, DEFAULT_MEMORY_BUDGET, MAX_SHARED_SPHERES, WORKGROUP_SIZE,
 };
 pub use error::WgpuError;
+pub use frame::{BvhArrays, Frame, Layer};
 pub use loops::LLVMPIPE_LOOP_LIMIT;
 pub use wgpu::{Backend as WgpuApi, DeviceType};

@@ -14,8 +14,9 @@
 //! the loop done also reaches the loop's end in llvmpipe's SIMD code), which bounds what
 //! the driver counts from above.
 
-use crate::engine::{Layout, WORKGROUP_SIZE};
 use crate::error::WgpuError;
+use crate::shaders::WORKGROUP_SIZE;
+use strata_kernels::registry::Layout;
 
 /// llvmpipe's loop iterations per invocation (Mesa's LP_MAX_TGSI_LOOP_ITERATIONS).
 pub const LLVMPIPE_LOOP_LIMIT: u32 = 65_535;

@@ -3,6 +3,9 @@
 //! registry's arguments of its stage in order ([`Module::args`]; checked against every
 //! file by tests/stage_table.rs).
 
+/// Threads per workgroup: WG_SIZE in types.wgsl.
+pub const WORKGROUP_SIZE: u32 = 64;
+
 /// The struct declarations every stage shares (checked against kernels-ptx by a test).
 pub const TYPES: &str = include_str!("../shaders/types.wgsl");
 /// Helpers more than one stage needs (kernels-ptx's math.rs and cross-stage functions).

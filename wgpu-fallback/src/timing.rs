@@ -5,8 +5,8 @@
 use std::time::Duration;
 
 use crate::device::Gpu;
-use crate::engine::Mapping;
 use crate::error::WgpuError;
+use crate::mapping::Mapping;
 
 /// Pairs of queries (begin, end of one pass) per query set; a full set is resolved and
 /// read at the next submission, so any number of passes can be timed.

@@ -43,7 +43,6 @@ impl WgpuBackend {
         self.engine.adapter()
     }
 
-
     pub fn engine(&self) -> &Engine {
         &self.engine
     }
