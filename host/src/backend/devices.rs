@@ -552,7 +552,12 @@ mod tests {
         }
         let cpu = |l| resolve(BackendKind::Cpu, &l).map_err(|e| e.to_string());
         assert_eq!(cpu(DeviceList::All), Ok(vec![0]));
-        assert_eq!(cpu(DeviceList::Ordinals(vec![0, 2])), Ok(vec![0, 2]));
+        // The CPU's sessions are numbered from 0, as a GPU's ordinals are: a gap names
+        // a device that does not exist.
+        assert_eq!(cpu(DeviceList::Ordinals(vec![0, 1])), Ok(vec![0, 1]));
+        assert!(cpu(DeviceList::Ordinals(vec![0, 2]))
+            .unwrap_err()
+            .contains("there is no device 2"));
         assert!(resolve(BackendKind::Auto, &DeviceList::All)
             .unwrap_err()
             .to_string()
