@@ -370,6 +370,8 @@ mod tests {
                 alpha,
                 specular,
                 shininess: 32.0,
+                transmission: 0.0,
+                ior: crate::scene::DEFAULT_IOR,
             }],
         };
         GpuScene::new(&s, bounces)

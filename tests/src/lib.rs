@@ -94,6 +94,8 @@ pub mod scenes {
             alpha: 0.4,
             specular: 0.0,
             shininess: 32.0,
+            transmission: 0.0,
+            ior: 1.5,
         }];
         for k in 0..n {
             let mut r = || lcg(&mut seed);
@@ -104,6 +106,8 @@ pub mod scenes {
                 alpha: if k % 3 == 0 { 0.0 } else { r() * 0.9 },
                 specular: if k % 2 == 0 { r() } else { 0.0 },
                 shininess: 4.0 + r() * 60.0,
+                transmission: 0.0,
+                ior: 1.5,
             });
         }
         let lights = (0..lights)
@@ -149,6 +153,8 @@ pub mod scenes {
                     alpha: if k % 4 == 0 { 0.5 } else { 0.0 },
                     specular: if k % 2 == 0 { r() } else { 0.0 },
                     shininess: 4.0 + r() * 60.0,
+                    transmission: 0.0,
+                    ior: 1.5,
                 }
             })
             .collect();

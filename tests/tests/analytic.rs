@@ -29,6 +29,8 @@ fn ambient_only() -> Scene {
             alpha: 0.0,
             specular: 0.0,
             shininess: 32.0,
+            transmission: 0.0,
+            ior: 1.5,
         }],
     }
 }

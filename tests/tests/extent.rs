@@ -34,6 +34,8 @@ fn at_the_limit() -> Scene {
                 alpha: 0.0,
                 specular: 0.0,
                 shininess: 32.0,
+                transmission: 0.0,
+                ior: 1.5,
             },
             Sphere {
                 center: DVec3::new(0.0, 0.0, 0.3 * e),
@@ -42,6 +44,8 @@ fn at_the_limit() -> Scene {
                 alpha: 0.5,
                 specular: 0.5,
                 shininess: 16.0,
+                transmission: 0.0,
+                ior: 1.5,
             },
         ],
     }

@@ -128,6 +128,8 @@ fn spread() -> Scene {
                 alpha: 0.5,
                 specular: 0.8,
                 shininess: 24.0,
+                transmission: 0.0,
+                ior: 1.5,
             }
         })
         .collect();

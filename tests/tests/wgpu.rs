@@ -22,6 +22,8 @@ fn busy_scene() -> Scene {
         alpha: 0.3,
         specular: 0.0,
         shininess: 32.0,
+        transmission: 0.0,
+        ior: 1.5,
     }];
     for i in 0..5 {
         for j in 0..4 {
@@ -33,6 +35,8 @@ fn busy_scene() -> Scene {
                 alpha: [0.0, 0.5, 0.9, 0.2][j],
                 specular: [0.0, 0.8, 0.3, 1.5][i % 4],
                 shininess: [32.0, 8.0, 100.0, 2.5][j],
+                transmission: 0.0,
+                ior: 1.5,
             });
         }
     }

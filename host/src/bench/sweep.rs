@@ -81,6 +81,8 @@ pub fn spheres(n: usize, width: u32, height: u32, bounces: u32, seed: u64) -> Sc
                 alpha,
                 specular: if i % 2 == 0 { 0.6 } else { 0.0 },
                 shininess: 32.0,
+                transmission: 0.0,
+                ior: crate::scene::DEFAULT_IOR,
             }
         })
         .collect();

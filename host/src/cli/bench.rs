@@ -620,6 +620,24 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     let mut loaded = Vec::new();
     for path in &a.scene {
         let (scene, bounces) = load_scene(path, a.bounces)?;
+        // A scene with glass is benched by the rows that render it right, or refused.
+        for c in select(&a, bounces)? {
+            let algorithm = match c.algo {
+                Algo::Recursive => Algorithm::Recursive,
+                Algo::Naive => Algorithm::Naive,
+                Algo::Layered => Algorithm::Layered,
+            };
+            super::glass::refuse(&scene, path, algorithm)?;
+        }
+        if !a.peer.is_empty() {
+            super::glass::refuse_command(
+                &scene,
+                path,
+                "strata bench --peer",
+                "times the peers, layered renderers like strata's",
+                "bench it with --algorithm recursive and no --peer",
+            )?;
+        }
         loaded.push((stem(path), scene, bounces));
     }
     let floor: Option<FloorFile> = match &a.floor {

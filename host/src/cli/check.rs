@@ -80,6 +80,13 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
         .filter(|&l| a.layout.is_empty() || a.layout.contains(&l.into()))
         .collect();
     let (scene, bounces) = super::render::load_scene(&a.scene, a.bounces)?;
+    super::glass::refuse_command(
+        &scene,
+        &a.scene,
+        "strata check",
+        "compares the layered backends with the reference",
+        "render it with strata render --algorithm recursive",
+    )?;
     let precision = a.precision.resolve(&scene, bounces);
     let gpu = precision.apply(&scene, GpuScene::new(&scene, bounces));
     let rule = Rule::check(a.min_within);

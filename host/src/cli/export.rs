@@ -22,6 +22,13 @@ pub fn run(a: ExportArgs) -> anyhow::Result<()> {
     let inputs = [a.scene.as_path()];
     strata::outputs::check(&[&a.output], &inputs)?;
     let (scene, bounces) = super::render::load_scene(&a.scene, a.bounces)?;
+    super::glass::refuse_command(
+        &scene,
+        &a.scene,
+        "strata export",
+        "writes the scene for the peers, which are layered renderers like strata's",
+        "nothing but strata render --algorithm recursive renders it",
+    )?;
     let text = peer_scene::text(&GpuScene::new(&scene, bounces));
     strata::outputs::write_file(&a.output, &inputs, |w| w.write_all(text.as_bytes()))
         .with_context(|| format!("writing {}", a.output.display()))?;

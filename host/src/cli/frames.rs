@@ -123,6 +123,7 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
         None => None,
     };
     let (scene, path) = scene::load_with_path(&a.scene)?;
+    super::glass::refuse(&scene, &a.scene, a.algorithm)?;
     let bounces = a.bounces.unwrap_or(scene.max_bounces);
     let file = a.scene.display().to_string();
     // Every frame's camera before the first render: a bad frame fails now, not hours in.

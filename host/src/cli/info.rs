@@ -86,6 +86,26 @@ fn yes(b: bool) -> &'static str {
     }
 }
 
+/// "no", or which spheres transmit and what renders them (docs/spec.md, "Transmission").
+fn glass(s: &Scene) -> String {
+    let Some((count, first)) = s.glass() else {
+        return "no (no sphere with transmission > 0)".into();
+    };
+    let iors = s.spheres.iter().filter(|s| s.is_glass()).map(|s| s.ior);
+    let ior_min = iors.clone().fold(f64::INFINITY, f64::min);
+    let ior_max = iors.fold(f64::NEG_INFINITY, f64::max);
+    let ior = if ior_min == ior_max {
+        format!("ior {ior_min}")
+    } else {
+        format!("ior {ior_min} ..= {ior_max}")
+    };
+    format!(
+        "yes: {} with transmission > 0 (the first sphere[{first}]), {ior}; a tree of rays per \
+         pixel, rendered by --algorithm recursive only (the layered backends refuse it)",
+        plural(count, "sphere")
+    )
+}
+
 fn describe(name: &str, s: &Scene) -> String {
     let alphas = s.spheres.iter().map(|s| s.alpha);
     let alpha_min = alphas.clone().fold(f64::INFINITY, f64::min);
@@ -129,6 +149,7 @@ fn describe(name: &str, s: &Scene) -> String {
             plural(specular, "sphere")
         ),
     );
+    line("glass", glass(s));
     line(
         "camera inside",
         if inside.is_empty() {

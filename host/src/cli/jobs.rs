@@ -156,6 +156,7 @@ pub fn render_tiles(a: &RenderArgs, tiles: &Tiles, frame: Option<u32>) -> anyhow
     let scene_bytes =
         std::fs::read(&a.scene).with_context(|| format!("cannot read {}", a.scene.display()))?;
     let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
+    super::glass::refuse(&scene, &a.scene, a.algorithm)?;
     let scene = match frame {
         Some(k) => {
             let (_, path) = strata::scene::load_with_path(&a.scene)?;

@@ -14,6 +14,7 @@ pub mod devices;
 #[cfg(feature = "bench")]
 pub mod export;
 pub mod frames;
+pub mod glass;
 pub mod info;
 pub mod jobs;
 pub mod multi_device;

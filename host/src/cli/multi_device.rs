@@ -75,6 +75,7 @@ pub fn render_devices(a: &RenderArgs, list: &DeviceList) -> anyhow::Result<()> {
         bail!("--plan prints the plan of one device's render; use it without --devices");
     }
     let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
+    super::glass::refuse(&scene, &a.scene, a.algorithm)?;
     let mut outputs = vec![(a.output.as_path(), None)];
     if let Some(pfm) = &a.float_out {
         super::check_float_out(pfm)?;

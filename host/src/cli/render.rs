@@ -441,6 +441,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     }
     a.check_plan_options()?;
     let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
+    super::glass::refuse(&scene, &a.scene, a.algorithm)?;
     // Every output is checked and its temporary file created before the render, so a
     // path that cannot be written fails now, not after a long render.
     let mut outputs = vec![(a.output.as_path(), None)];

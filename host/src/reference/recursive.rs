@@ -184,7 +184,8 @@ pub fn reflect(ray: &Ray, hit: &Hit) -> Ray {
     }
 }
 
-/// trace(ray, b) of Algorithm 1: `bounces_left` reflections may still follow this ray.
+/// trace(ray, b) of Algorithm 1: `bounces_left` reflections (or transmissions) may still
+/// follow this ray; a transparent sphere's hit traces both children, a tree of depth b.
 pub fn trace(scene: &Scene, ray: &Ray, bounces_left: i64) -> DVec3 {
     trace_in(scene, Search::All, ray, bounces_left)
 }
@@ -197,8 +198,23 @@ pub fn trace_in(scene: &Scene, search: Search, ray: &Ray, bounces_left: i64) -> 
     let Some(hit) = closest_hit_in(ray, &scene.spheres, search) else {
         return scene.background;
     };
-    let a = scene.spheres[hit.sphere].alpha;
+    let s = &scene.spheres[hit.sphere];
     let local = local_color_in(scene, search, ray, &hit);
+    if s.is_glass() {
+        // The tree (docs/spec.md, "Transmission"): each child only where it weighs > 0.
+        let w = super::refract::split_at(s, ray, &hit);
+        let mut c = w.local * local;
+        if w.reflect > 0.0 {
+            c += w.reflect * trace_in(scene, search, &reflect(ray, &hit), bounces_left - 1);
+        }
+        if let Some(dir) = w.refracted.filter(|_| w.transmit > 0.0) {
+            let through = super::refract::transmitted(&hit, dir);
+            c += w.transmit * trace_in(scene, search, &through, bounces_left - 1);
+        }
+        return c;
+    }
+    // An opaque sphere: the chain of SPEC's Algorithm 1, exactly as without transmission.
+    let a = s.alpha;
     // A mirror-free sphere needs no reflected ray: its weight is exactly 0 (and skipping it
     // keeps a 1024-bounce scene of matte spheres cheap).
     if a == 0.0 {

@@ -94,6 +94,8 @@ pub fn generate(size: u32, with_floor: bool) -> Scene {
         alpha: ks,
         specular: ks,
         shininess: phong_exponent(37.0),
+        transmission: 0.0,
+        ior: super::DEFAULT_IOR,
     };
     let dirs = child_directions();
     let mut spheres = Vec::with_capacity(sphere_count(size) + 1);
@@ -125,6 +127,8 @@ pub fn generate(size: u32, with_floor: bool) -> Scene {
             alpha: 0.0,
             specular: 0.0,
             shininess: super::DEFAULT_SHININESS,
+            transmission: 0.0,
+            ior: super::DEFAULT_IOR,
         });
     }
     let light = 1.0 / 3f64.sqrt();

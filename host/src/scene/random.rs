@@ -42,6 +42,8 @@ pub fn generate(count: usize, seed: u64) -> Scene {
                 alpha,
                 specular,
                 shininess: super::DEFAULT_SHININESS,
+                transmission: 0.0,
+                ior: super::DEFAULT_IOR,
             }
         })
         .collect();

@@ -71,6 +71,8 @@ pub struct RawSphere {
     pub alpha: f64,
     pub specular: Option<f64>,
     pub shininess: Option<f64>,
+    pub transmission: Option<f64>,
+    pub ior: Option<f64>,
 }
 
 /// One `[[sphere]]` table parsed on its own (the streaming loader, `stream.rs`): the

@@ -36,6 +36,18 @@ pub struct Sphere {
     pub alpha: f64,
     pub specular: f64,
     pub shininess: f64,
+    /// Weight of the transmitted colour, kt in [0, 1] with alpha + kt <= 1 (docs/spec.md,
+    /// "Transmission"); 0 for an opaque sphere.
+    pub transmission: f64,
+    /// Index of refraction of the sphere's medium (against vacuum outside it).
+    pub ior: f64,
+}
+
+impl Sphere {
+    /// Whether a ray can pass through it (transmission > 0): its hits split in a tree.
+    pub fn is_glass(&self) -> bool {
+        self.transmission > 0.0
+    }
 }
 
 /// Limits of SPEC.md, shared by validation and the CLI's overrides.
@@ -48,9 +60,17 @@ pub const MAX_EXTENT: f64 = 1e18;
 pub const MAX_BOUNCES: u32 = 1024;
 pub const DEFAULT_AMBIENT: [f64; 3] = [0.1, 0.1, 0.1];
 pub const DEFAULT_SHININESS: f64 = 32.0;
+pub const DEFAULT_IOR: f64 = 1.5;
 
 impl Scene {
     pub fn pixels(&self) -> usize {
         self.width as usize * self.height as usize
+    }
+
+    /// How many spheres transmit (transmission > 0), and the first of them.
+    pub fn glass(&self) -> Option<(usize, usize)> {
+        let first = self.spheres.iter().position(Sphere::is_glass)?;
+        let count = self.spheres[first..].iter().filter(|s| s.is_glass()).count();
+        Some((count, first))
     }
 }

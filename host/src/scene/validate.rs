@@ -13,7 +13,7 @@ use glam::DVec3;
 use super::path::{CameraKey, CameraPath};
 use super::raw::{RawLight, RawScene, RawSphere};
 use super::{
-    Camera, Light, Scene, SceneError, Sphere, DEFAULT_AMBIENT, DEFAULT_SHININESS, MAX_BOUNCES,
+    Camera, Light, Scene, SceneError, Sphere, DEFAULT_AMBIENT, DEFAULT_IOR, DEFAULT_SHININESS, MAX_BOUNCES,
     MAX_EXTENT, MAX_IMAGE_SIDE,
 };
 
@@ -367,6 +367,28 @@ impl Validator<'_> {
         }
         let shininess = self.scalar(&key("shininess"), s.shininess.unwrap_or(DEFAULT_SHININESS))?;
         self.positive(&key("shininess"), shininess)?;
+        let transmission = self.scalar(&key("transmission"), s.transmission.unwrap_or(0.0))?;
+        if !(0.0..=1.0).contains(&transmission) {
+            return Err(self.err(
+                &key("transmission"),
+                Some(show(transmission)),
+                "must be in [0, 1]",
+            ));
+        }
+        if alpha + transmission > 1.0 {
+            return Err(self.err(
+                &key("transmission"),
+                Some(show(transmission)),
+                &format!(
+                    "alpha + transmission must be <= 1, and alpha = {} makes it {}: the \
+                     local colour's weight is 1 - alpha - transmission",
+                    show(alpha),
+                    show(alpha + transmission)
+                ),
+            ));
+        }
+        let ior = self.scalar(&key("ior"), s.ior.unwrap_or(DEFAULT_IOR))?;
+        self.positive(&key("ior"), ior)?;
         Ok(Sphere {
             center,
             radius,
@@ -374,6 +396,8 @@ impl Validator<'_> {
             alpha,
             specular,
             shininess,
+            transmission,
+            ior,
         })
     }
 }

@@ -7,7 +7,7 @@ use std::io::Write;
 
 use glam::DVec3;
 
-use super::{Scene, DEFAULT_SHININESS};
+use super::{Scene, DEFAULT_IOR, DEFAULT_SHININESS};
 
 fn num(x: f64) -> String {
     let f = x as f32;
@@ -75,6 +75,12 @@ pub fn write_toml(scene: &Scene, header: &str, w: &mut dyn Write) -> std::io::Re
         }
         if s.shininess != DEFAULT_SHININESS {
             writeln!(w, "shininess = {}", num(s.shininess))?;
+        }
+        if s.transmission != 0.0 {
+            writeln!(w, "transmission = {}", num(s.transmission))?;
+        }
+        if s.ior != DEFAULT_IOR {
+            writeln!(w, "ior = {}", num(s.ior))?;
         }
     }
     Ok(())

@@ -18,6 +18,8 @@ pub fn sphere(center: DVec3, radius: f64, color: DVec3, alpha: f64) -> Sphere {
         alpha,
         specular: 0.0,
         shininess: 32.0,
+        transmission: 0.0,
+        ior: 1.5,
     }
 }
 
