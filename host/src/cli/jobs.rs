@@ -178,9 +178,8 @@ pub fn render_tiles(a: &RenderArgs, tiles: &Tiles, frame: Option<u32>) -> anyhow
     // scene), written to temporaries and renamed only once both are complete. Every
     // tile's pair is checked now (and let go: a set of many tiles would hold too many
     // temporary files) so that a bad path fails before the first render.
-    let prepare = |out: &Path| {
-        OutputSet::prepare(&[out, sidecar_path(out).as_path()], &[a.scene.as_path()])
-    };
+    let prepare =
+        |out: &Path| OutputSet::prepare(&[out, sidecar_path(out).as_path()], &[a.scene.as_path()]);
     for out in &outputs {
         drop(prepare(out)?);
     }
@@ -263,8 +262,7 @@ pub fn render_tiles(a: &RenderArgs, tiles: &Tiles, frame: Option<u32>) -> anyhow
         let json = serde_json::to_vec_pretty(&record)?;
         let parts = [data.as_slice(), json.as_slice()];
         pending.commit_with(|i, path, w| {
-            w.write_all(parts[i])
-                .map_err(strata::outputs::io_err(path))
+            w.write_all(parts[i]).map_err(strata::outputs::io_err(path))
         })?;
         eprintln!(
             "{}: tile {index}/{} (rows {}..{} of {}x{}) on {}: {:.1} ms -> {}, {}",

@@ -70,7 +70,10 @@ impl Scene {
     /// How many spheres transmit (transmission > 0), and the first of them.
     pub fn glass(&self) -> Option<(usize, usize)> {
         let first = self.spheres.iter().position(Sphere::is_glass)?;
-        let count = self.spheres[first..].iter().filter(|s| s.is_glass()).count();
+        let count = self.spheres[first..]
+            .iter()
+            .filter(|s| s.is_glass())
+            .count();
         Some((count, first))
     }
 }

@@ -13,8 +13,8 @@ use glam::DVec3;
 use super::path::{CameraKey, CameraPath};
 use super::raw::{RawLight, RawScene, RawSphere};
 use super::{
-    Camera, Light, Scene, SceneError, Sphere, DEFAULT_AMBIENT, DEFAULT_IOR, DEFAULT_SHININESS, MAX_BOUNCES,
-    MAX_EXTENT, MAX_IMAGE_SIDE,
+    Camera, Light, Scene, SceneError, Sphere, DEFAULT_AMBIENT, DEFAULT_IOR, DEFAULT_SHININESS,
+    MAX_BOUNCES, MAX_EXTENT, MAX_IMAGE_SIDE,
 };
 
 /// The rule broken by a position or radius past MAX_EXTENT.
