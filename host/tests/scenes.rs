@@ -178,3 +178,76 @@ fn stress_scenes_are_the_generators_output() {
         "scenes/stress holds files the generator does not make"
     );
 }
+
+/// scenes/glass/ (out of scenes/, which `strata check` and the GPU scripts run on every
+/// backend, since the layered backends refuse transmission): each is what
+/// scenes/README.md says.
+#[test]
+fn glass_scenes_are_what_the_readme_says() {
+    use strata::reference::recursive::{closest_hit, primary_ray};
+    use strata::reference::refract::split_at;
+    use strata::scene::CameraBasis;
+
+    let glass = |name: &str| scene(&format!("glass/{name}.toml"));
+    let mut names: Vec<String> = std::fs::read_dir(scenes_dir().join("glass"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .filter(|n| n.ends_with(".toml"))
+        .collect();
+    names.sort();
+    assert_eq!(names, ["bubble.toml", "diamond.toml", "glass.toml"]);
+    for n in &names {
+        let s = scene(&format!("glass/{n}"));
+        assert!(s.glass().is_some(), "{n} has no glass");
+        assert!(s.pixels() <= 320 * 240, "{n}: {} pixels", s.pixels());
+    }
+
+    let whitted = glass("glass");
+    assert!(
+        whitted.spheres.iter().any(|s| s.radius >= 1000.0),
+        "no floor"
+    );
+    assert!(
+        whitted
+            .spheres
+            .iter()
+            .any(|s| s.alpha >= 0.8 && !s.is_glass()),
+        "no mirror"
+    );
+
+    // The bubble (ior < 1) lies wholly inside the glass (ior > 1).
+    let bubble = glass("bubble");
+    let (outer, inner) = (&bubble.spheres[1], &bubble.spheres[2]);
+    assert!(outer.is_glass() && outer.ior > 1.0 && inner.is_glass() && inner.ior < 1.0);
+    assert!((inner.center - outer.center).length() + inner.radius < outer.radius);
+
+    // Inside the diamond, most primary rays meet its wall past the critical angle.
+    let diamond = glass("diamond");
+    assert_eq!(diamond.spheres[0].ior, 2.42);
+    assert_eq!(
+        spheres_containing(&diamond, diamond.camera.position),
+        vec![0]
+    );
+    let cam = CameraBasis::new(&diamond);
+    let (mut wall, mut reflected) = (0, 0);
+    for py in 0..diamond.height {
+        for px in 0..diamond.width {
+            let ray = primary_ray(&cam, px, py);
+            let Some(hit) = closest_hit(&ray, &diamond.spheres).filter(|h| h.sphere == 0) else {
+                continue;
+            };
+            wall += 1;
+            reflected += split_at(&diamond.spheres[0], &ray, &hit)
+                .refracted
+                .is_none() as usize;
+        }
+    }
+    assert!(
+        wall > diamond.pixels() / 2,
+        "{wall} primary rays reach the wall"
+    );
+    assert!(
+        reflected * 2 > wall,
+        "{reflected} of {wall} totally reflected"
+    );
+}

@@ -620,14 +620,16 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     let mut loaded = Vec::new();
     for path in &a.scene {
         let (scene, bounces) = load_scene(path, a.bounces)?;
-        // A scene with glass is benched by the rows that render it right, or refused.
-        for c in select(&a, bounces)? {
-            let algorithm = match c.algo {
-                Algo::Recursive => Algorithm::Recursive,
-                Algo::Naive => Algorithm::Naive,
-                Algo::Layered => Algorithm::Layered,
-            };
-            super::glass::refuse(&scene, path, algorithm)?;
+        // A scene with glass is benched only by the rows that render it right (the
+        // layered rows named first, as the ones a bench is for).
+        let algos: Vec<Algo> = select(&a, bounces)?.iter().map(|c| c.algo).collect();
+        for (algo, algorithm) in [
+            (Algo::Layered, Algorithm::Layered),
+            (Algo::Naive, Algorithm::Naive),
+        ] {
+            if algos.contains(&algo) {
+                super::glass::refuse(&scene, path, algorithm)?;
+            }
         }
         if !a.peer.is_empty() {
             super::glass::refuse_command(
