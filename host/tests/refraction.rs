@@ -280,3 +280,23 @@ fn opaque_spheres_take_the_chain_bit_for_bit() {
     let b = recursive::render(&keyed, 4);
     assert!(a.pixels == b.pixels);
 }
+
+#[test]
+fn written_glass_reads_back() {
+    // `strata scene`'s writer keeps the two keys (as their f32 values, like every number).
+    let mut s = backdrop(8);
+    s.spheres
+        .push(glass(v(0.0, 0.0, 4.0), 1.5, 0.25, 0.75, 2.42));
+    let text = strata::scene::write::to_toml(&s, "glass");
+    assert!(text.contains("transmission = 0.75\nior = 2.42\n"), "{text}");
+    let back = strata::scene::parse(&text, "written.toml").unwrap();
+    let g = back.spheres.last().unwrap();
+    assert_eq!(
+        (g.alpha, g.transmission, g.ior as f32),
+        (0.25, 0.75, 2.42f32)
+    );
+    assert!(back.spheres[..25]
+        .iter()
+        .all(|s| s.transmission == 0.0 && s.ior == 1.5));
+    assert!(!back.spheres[0].is_glass() && g.is_glass());
+}

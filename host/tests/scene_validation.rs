@@ -2,7 +2,7 @@
 //! (file, key with index, rule), and a good scene checked value by value.
 
 use glam::DVec3;
-use strata::scene::{parse, SceneError, DEFAULT_AMBIENT, DEFAULT_SHININESS};
+use strata::scene::{parse, SceneError, DEFAULT_AMBIENT, DEFAULT_IOR, DEFAULT_SHININESS};
 
 const FILE: &str = "scenes/x.toml";
 
@@ -109,6 +109,9 @@ fn good_scene_parses_with_defaults() {
     assert_eq!(s0.specular, 0.0, "SPEC: specular defaults to 0");
     assert_eq!(s0.shininess, DEFAULT_SHININESS);
     assert_eq!(DEFAULT_SHININESS, 32.0, "SPEC's default shininess");
+    assert_eq!((s0.transmission, s0.ior), (0.0, DEFAULT_IOR));
+    assert_eq!(DEFAULT_IOR, 1.5, "SPEC's default ior");
+    assert!(s.glass().is_none());
     assert_eq!((s.spheres[1].specular, s.spheres[1].shininess), (0.7, 8.0));
     assert_eq!(s.spheres[2].alpha, 1.0);
     // Integers are accepted where numbers are expected.
@@ -164,7 +167,7 @@ fn unknown_keys() {
     assert_error(
         &edit_nth("radius = 0.5", 0, "radus = 0.5"),
         "scenes/x.toml: sphere[1].radus: unknown key (expected center, radius, color, \
-         alpha, specular, shininess) (line 31)",
+         alpha, specular, shininess, transmission, ior) (line 31)",
     );
     assert_error(
         &edit_nth("color = [1.0, 1.0, 1.0]", 0, "colour = [1.0, 1.0, 1.0]"),
