@@ -194,6 +194,17 @@ fn the_layered_backends_and_algorithm_2_refuse_glass() {
     refused(&o, &layered, &json);
     let o = strata(&["bench", scene, "--algorithm", "naive", "--json", p(&json)]);
     refused(&o, &["--algorithm naive: Algorithm 2"], &json);
+    let o = strata(&[
+        "bench",
+        scene,
+        "--algorithm",
+        "recursive",
+        "--peer",
+        "x=true",
+        "--json",
+        p(&json),
+    ]);
+    refused(&o, &[what, "strata bench --peer times the peers"], &json);
     let txt = dir.path().join("s.txt");
     let o = strata(&["export", scene, "-o", p(&txt)]);
     refused(

@@ -620,26 +620,8 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     let mut loaded = Vec::new();
     for path in &a.scene {
         let (scene, bounces) = load_scene(path, a.bounces)?;
-        // A scene with glass is benched only by the rows that render it right (the
-        // layered rows named first, as the ones a bench is for).
         let algos: Vec<Algo> = select(&a, bounces)?.iter().map(|c| c.algo).collect();
-        for (algo, algorithm) in [
-            (Algo::Layered, Algorithm::Layered),
-            (Algo::Naive, Algorithm::Naive),
-        ] {
-            if algos.contains(&algo) {
-                super::glass::refuse(&scene, path, algorithm)?;
-            }
-        }
-        if !a.peer.is_empty() {
-            super::glass::refuse_command(
-                &scene,
-                path,
-                "strata bench --peer",
-                "times the peers, layered renderers like strata's",
-                "bench it with --algorithm recursive and no --peer",
-            )?;
-        }
+        super::glass::refuse_bench(&scene, path, &algos, !a.peer.is_empty())?;
         loaded.push((stem(path), scene, bounces));
     }
     let floor: Option<FloorFile> = match &a.floor {

@@ -6,6 +6,7 @@
 
 use std::path::Path;
 
+use strata::bench::config::Algo;
 use strata::scene::Scene;
 
 use super::options::name;
@@ -63,4 +64,28 @@ pub fn refuse_command(
             path.display()
         ),
     }
+}
+
+/// `strata bench`: a scene with glass is benched only by the rows that render it right
+/// (`algos`: the selected rows'; the layered ones named first, as what a bench is for),
+/// and not by the peers (`peers`), layered renderers too.
+pub fn refuse_bench(scene: &Scene, path: &Path, algos: &[Algo], peers: bool) -> anyhow::Result<()> {
+    for (algo, algorithm) in [
+        (Algo::Layered, Algorithm::Layered),
+        (Algo::Naive, Algorithm::Naive),
+    ] {
+        if algos.contains(&algo) {
+            refuse(scene, path, algorithm)?;
+        }
+    }
+    if peers {
+        refuse_command(
+            scene,
+            path,
+            "strata bench --peer",
+            "times the peers, layered renderers like strata's",
+            "bench it with --algorithm recursive and no --peer",
+        )?;
+    }
+    Ok(())
 }
