@@ -274,3 +274,29 @@ fn info_says_whether_the_scene_has_glass() {
         "{opaque}"
     );
 }
+
+#[cfg(feature = "view")]
+#[test]
+fn the_viewer_refuses_glass() {
+    let dir = tempfile::tempdir().unwrap();
+    let rec = dir.path().join("rec");
+    let o = strata(&[
+        "view",
+        "scenes/glass/glass.toml",
+        "--backend",
+        "cpu",
+        "--frames",
+        "1",
+        "--record",
+        p(&rec),
+    ]);
+    refused(
+        &o,
+        &[
+            "scenes/glass/glass.toml: sphere[1] has transmission 0.9",
+            "--algorithm layered: the layered backends",
+            "render it with --algorithm recursive",
+        ],
+        &rec.join("frame_0000.png"),
+    );
+}

@@ -9,12 +9,13 @@ use std::fmt;
 use std::path::{Path, PathBuf};
 
 use super::locate::{key_at, line_col};
-use super::memory::{show_bytes, Room};
+use super::memory::show_bytes;
 use super::path::CameraPath;
 use super::raw::RawScene;
 use super::stream::{self, Source};
 use super::validate::{integer_range, validate_with_path};
 use super::Scene;
+use crate::backend::memory::Available;
 
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
@@ -42,13 +43,13 @@ pub enum SceneError {
          left ({}): free memory, raise the limit or use a smaller scene",
         show_bytes(*.need),
         show_bytes(.room.bytes),
-        .room.limit
+        .room.source
     )]
     TooBig {
         file: String,
         spheres: u64,
         need: u64,
-        room: Room,
+        room: Available,
     },
     /// Not TOML at all (or a duplicate key): only the place can be named.
     #[error("{file}: line {line}, column {column}: {message}")]
@@ -183,17 +184,23 @@ pub(super) fn toml_error(text: &str, file: &str, e: &toml::de::Error) -> SceneEr
         (join(&field), format!("unknown key{expected}"), None)
     } else if let (Some(key), Some(expected)) = (&located, integer_past_i64(message)) {
         // serde's words for it are "invalid type: integer, expected i64".
+        let value = e.span().map(|s| snippet(&text[s]));
         let rule = match integer_range(key) {
             Some((lo, hi)) => format!("must be in {lo}..={hi}"),
-            None if expected == "f64" => "is past the range of a TOML integer (64 bits): \
-                                          write it as a float (1e20)"
-                .to_string(),
+            None if expected == "f64" => format!(
+                "is past the range of a TOML integer (64 bits): write it as a float ({}.0)",
+                value.as_deref().unwrap_or("1e20")
+            ),
             None => "is out of range".to_string(),
         };
-        (key.clone(), rule, e.span().map(|s| snippet(&text[s])))
+        (key.clone(), rule, value)
     } else if let (Some(key), Some(rest)) = (&located, message.strip_prefix("invalid type: ")) {
         let (found, expected) = rest.split_once(", expected ").unwrap_or((rest, "?"));
-        let value = e.span().map(|s| snippet(&text[s]));
+        // A table's span is its `[header]`, which is no value to show.
+        let value = e
+            .span()
+            .filter(|_| found_type(found) != "a table")
+            .map(|s| snippet(&text[s]));
         (
             key.clone(),
             format!(
