@@ -629,6 +629,11 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     let mut loaded = Vec::new();
     for path in &a.scene {
         let (scene, bounces) = load_scene(path, a.bounces)?;
+        let algos: Vec<Algo> = select(&a, &scene, bounces)?
+            .iter()
+            .map(|c| c.algo)
+            .collect();
+        super::glass::refuse_bench(&scene, path, &algos, !a.peer.is_empty())?;
         loaded.push((stem(path), scene, bounces));
     }
     let floor: Option<FloorFile> = match &a.floor {

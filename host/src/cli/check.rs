@@ -82,6 +82,13 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     // Options that cannot go together are refused before the reference is rendered.
     super::render::accumulate_for(Pipeline::Split.into(), Some(a.accumulate), a.compact)?;
     let (scene, bounces) = super::render::load_scene(&a.scene, a.bounces)?;
+    super::glass::refuse_command(
+        &scene,
+        &a.scene,
+        "strata check",
+        "compares the layered backends with the reference",
+        "render it with strata render --algorithm recursive",
+    )?;
     let precision = a.precision.resolve(&scene, bounces);
     super::render::say_precision(&scene, bounces, a.precision);
     let gpu = precision.apply(&scene, GpuScene::new(&scene, bounces));

@@ -61,6 +61,8 @@ pub struct Viewer {
 /// The scene at `path`, at `size` when given.
 fn load(path: &Path, size: Option<(u32, u32)>) -> anyhow::Result<Scene> {
     let mut scene = scene::load(path)?;
+    // The viewer renders with the layered backends, which do not render glass yet.
+    crate::cli::glass::refuse(&scene, path, crate::cli::render::Algorithm::Layered)?;
     if let Some((w, h)) = size {
         (scene.width, scene.height) = (w, h);
     }
