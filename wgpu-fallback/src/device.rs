@@ -94,6 +94,33 @@ pub fn list_adapters() -> Vec<AdapterSummary> {
     all
 }
 
+/// The device the engine asks `adapter` for: every limit the adapter has (tiles and the
+/// workgroup cache are sized from these, so the defaults would waste a large GPU), and
+/// timestamp queries (where `want_timestamps`), SHADER_F64 and SUBGROUP where it has them.
+/// A caller that opens the device itself (the viewer, to present on it) asks for this one.
+pub fn device_descriptor(
+    adapter: &wgpu::Adapter,
+    want_timestamps: bool,
+) -> wgpu::DeviceDescriptor<'static> {
+    let offered = adapter.features();
+    let mut features = wgpu::Features::empty();
+    for (wanted, feature) in [
+        (want_timestamps, wgpu::Features::TIMESTAMP_QUERY),
+        (true, wgpu::Features::SHADER_F64),
+        (true, wgpu::Features::SUBGROUP),
+    ] {
+        if wanted && offered.contains(feature) {
+            features |= feature;
+        }
+    }
+    wgpu::DeviceDescriptor {
+        label: Some("strata"),
+        required_features: features,
+        required_limits: adapter.limits(),
+        ..Default::default()
+    }
+}
+
 /// State the device's callbacks write and each submission reads.
 #[derive(Default)]
 struct Faults {
@@ -165,35 +192,30 @@ impl Gpu {
 
     fn open_adapter(adapter: wgpu::Adapter, want_timestamps: bool) -> Result<Gpu, WgpuError> {
         let info = AdapterSummary::of(&adapter.get_info());
-        let timestamps =
-            want_timestamps && adapter.features().contains(wgpu::Features::TIMESTAMP_QUERY);
-        // Ask for everything the adapter offers: tiles and the workgroup cache are sized
-        // from these limits, so the defaults would waste a large GPU.
-        let limits = adapter.limits();
-        let shader_f64 = adapter.features().contains(wgpu::Features::SHADER_F64);
-        let mut features = if timestamps {
-            wgpu::Features::TIMESTAMP_QUERY
-        } else {
-            wgpu::Features::empty()
-        };
-        if shader_f64 {
-            features |= wgpu::Features::SHADER_F64;
-        }
-        let subgroups = adapter.features().contains(wgpu::Features::SUBGROUP);
-        if subgroups {
-            features |= wgpu::Features::SUBGROUP;
-        }
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("strata"),
-            required_features: features,
-            required_limits: limits.clone(),
-            ..Default::default()
-        }))
-        .map_err(|source| WgpuError::RequestDevice {
-            adapter: info.to_string(),
-            source,
-        })?;
+        let descriptor = device_descriptor(&adapter, want_timestamps);
+        let (device, queue) =
+            pollster::block_on(adapter.request_device(&descriptor)).map_err(|source| {
+                WgpuError::RequestDevice {
+                    adapter: info.to_string(),
+                    source,
+                }
+            })?;
+        Ok(Self::on_device(&adapter, device, queue))
+    }
 
+    /// The engine's view of `device`, opened on `adapter` with (at least) the features
+    /// and limits of [`device_descriptor`]; what the device lacks of them is not used.
+    pub(crate) fn on_device(
+        adapter: &wgpu::Adapter,
+        device: wgpu::Device,
+        queue: wgpu::Queue,
+    ) -> Gpu {
+        let info = AdapterSummary::of(&adapter.get_info());
+        let features = device.features();
+        let limits = device.limits();
+        let timestamps = features.contains(wgpu::Features::TIMESTAMP_QUERY);
+        let shader_f64 = features.contains(wgpu::Features::SHADER_F64);
+        let subgroups = features.contains(wgpu::Features::SUBGROUP);
         let faults = Arc::new(Mutex::new(Faults::default()));
         let f = faults.clone();
         device.set_device_lost_callback(move |reason, message| {
@@ -212,7 +234,7 @@ impl Gpu {
                 f.error.get_or_insert(e.to_string());
             }
         }));
-        Ok(Gpu {
+        Gpu {
             info,
             device,
             queue,
@@ -221,7 +243,7 @@ impl Gpu {
             shader_f64,
             subgroups,
             faults,
-        })
+        }
     }
 
     /// The first fault recorded since the last check, as an error.

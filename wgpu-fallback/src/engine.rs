@@ -10,7 +10,8 @@
 //! - stages.rs: one compute pass per stage launch;
 //! - lists.rs: the work lists of `--compact on`;
 //! - readback.rs: the tile's image back to the host (mapping.rs: one buffer's mapping);
-//! - timing.rs: the passes' timestamps.
+//! - timing.rs: the passes' timestamps;
+//! - target.rs: the engine on a caller's device, its frames written into a texture there.
 //!
 //! Commands of a tile are recorded into one encoder and submitted when the tile is read
 //! back (or when the timestamp query set fills), so a tile costs one round trip, not one
@@ -93,6 +94,8 @@ pub struct Engine {
     pub(crate) rendered: bool,
     /// `--compact on`: the stages over a work list, made with the first lists.
     pub(crate) listed: Option<Box<Listed>>,
+    /// Where a tile's 8-bit image goes instead of back to the host (target.rs).
+    pub(crate) target: Option<crate::target::Target>,
 }
 
 /// How many threads a dispatch has: `pixels` of them, or what a work list's indirect
@@ -111,7 +114,11 @@ pub(crate) fn grid(pixels: u32, max_per_dim: u32) -> (u32, u32) {
 
 impl Engine {
     pub fn open(options: &Options) -> Result<Engine, WgpuError> {
-        let gpu = Gpu::open(&options.adapter, options.timestamps)?;
+        Self::with_gpu(Gpu::open(&options.adapter, options.timestamps)?, options)
+    }
+
+    /// The engine on `gpu` (its own device, or a caller's: target.rs).
+    pub(crate) fn with_gpu(gpu: Gpu, options: &Options) -> Result<Engine, WgpuError> {
         let sphere_bytes = size_of::<Sphere>() as u32;
         let shared_capacity = (gpu.limits.max_compute_workgroup_storage_size / sphere_bytes)
             .clamp(1, MAX_SHARED_SPHERES)
@@ -138,6 +145,7 @@ impl Engine {
             encoder: None,
             rendered: false,
             listed: None,
+            target: None,
         })
     }
 

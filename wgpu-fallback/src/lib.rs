@@ -18,13 +18,16 @@ mod pipelines;
 mod readback;
 pub mod shaders;
 mod stages;
+mod target;
 mod timing;
 
-pub use device::{list_adapters, AdapterChoice, AdapterSummary};
+pub use device::{device_descriptor, list_adapters, AdapterChoice, AdapterSummary};
 pub use engine::{
     Engine, Layout, Options, DEFAULT_MEMORY_BUDGET, MAX_SHARED_SPHERES, WORKGROUP_SIZE,
 };
 pub use error::WgpuError;
 pub use frame::{BvhArrays, Frame, Layer};
 pub use loops::LLVMPIPE_LOOP_LIMIT;
+pub use target::TARGET_FORMAT;
+pub use wgpu;
 pub use wgpu::{Backend as WgpuApi, DeviceType};

@@ -11,6 +11,8 @@ mod pipeline_choice;
 #[cfg(feature = "wgpu")]
 pub mod wgpu;
 
+#[cfg(feature = "wgpu")]
+pub use self::wgpu::WgpuDevice;
 pub use pipeline_choice::{choose_pipeline, PipelineChoice, FUSED_MAX_WORK};
 use strata_kernels::{Params, Texel};
 
@@ -504,17 +506,30 @@ impl AnyBackend {
         layout: LayoutChoice,
         spheres: usize,
     ) -> Result<(AnyBackend, Option<String>), BackendError> {
+        Self::open_for_on(kind, layout, spheres, &|kind, layout| {
+            Self::open(kind, layout)
+        })
+    }
+
+    /// [`Self::open_for`], each backend opened by `open` (the viewer's opens wgpu on
+    /// its own device).
+    pub fn open_for_on(
+        kind: BackendKind,
+        layout: LayoutChoice,
+        spheres: usize,
+        open: &dyn Fn(BackendKind, Layout) -> Result<AnyBackend, BackendError>,
+    ) -> Result<(AnyBackend, Option<String>), BackendError> {
         let LayoutChoice::Auto = layout else {
-            return Ok((Self::open(kind, layout.resolve(kind, spheres))?, None));
+            return Ok((open(kind, layout.resolve(kind, spheres))?, None));
         };
-        let b = Self::open(kind, Layout::Naive)?;
+        let b = open(kind, Layout::Naive)?;
         let (chosen, why) = choose_layout(b.kind(), spheres);
         let b = if chosen == Layout::Naive {
             b
         } else {
             let opened = b.kind();
             drop(b);
-            Self::open(opened, chosen)?
+            open(opened, chosen)?
         };
         Ok((b, Some(format!("--layout auto: {} ({why})", chosen.name()))))
     }
@@ -556,6 +571,47 @@ impl AnyBackend {
         options.adapter.gpu_only = gpu_only;
         let backend = wgpu::WgpuBackend::open(&options)?;
         Ok(AnyBackend::Wgpu(Served::new(backend)))
+    }
+
+    /// The wgpu backend on a device the caller opened on `adapter` (with
+    /// [`strata_wgpu::device_descriptor`]): the viewer's, so frames stay on the device it
+    /// presents with. STRATA_WGPU_MAX_TILE_PIXELS is read as for [`Self::open_wgpu`].
+    #[cfg(feature = "wgpu")]
+    pub fn open_wgpu_on(layout: Layout, device: &WgpuDevice) -> Result<AnyBackend, BackendError> {
+        let options = wgpu::WgpuBackend::options(layout);
+        Self::open_wgpu_on_with(device, &options)
+    }
+
+    /// [`Self::open_wgpu_on`] with `options` (tests of the tile split).
+    #[cfg(feature = "wgpu")]
+    pub fn open_wgpu_on_with(
+        device: &WgpuDevice,
+        options: &strata_wgpu::Options,
+    ) -> Result<AnyBackend, BackendError> {
+        let backend = wgpu::WgpuBackend::on_device(
+            &device.adapter,
+            device.device.clone(),
+            device.queue.clone(),
+            options,
+        )?;
+        Ok(AnyBackend::Wgpu(Served::new(backend)))
+    }
+
+    /// On the wgpu backend, from the next render on: the 8-bit image written into
+    /// `texture` (None: read back into the caller's image again). Returns whether this
+    /// backend does so (the others always read back).
+    #[cfg(feature = "wgpu")]
+    pub fn set_wgpu_target(
+        &mut self,
+        texture: Option<&strata_wgpu::wgpu::Texture>,
+    ) -> Result<bool, BackendError> {
+        match self {
+            AnyBackend::Wgpu(b) => {
+                b.backend.set_target(texture)?;
+                Ok(true)
+            }
+            _ => Ok(false),
+        }
     }
 
     #[cfg(not(feature = "wgpu"))]

@@ -10,6 +10,15 @@ use strata_wgpu::{Engine, Frame, Layer, Options, WgpuError};
 use super::{Backend, BackendKind, Layout};
 use crate::scene::gpu::GpuScene;
 
+/// A device a caller opened (the viewer's, to present on), for the wgpu backend to
+/// render on ([`super::AnyBackend::open_wgpu_on`]).
+#[derive(Clone, Debug)]
+pub struct WgpuDevice {
+    pub adapter: strata_wgpu::wgpu::Adapter,
+    pub device: strata_wgpu::wgpu::Device,
+    pub queue: strata_wgpu::wgpu::Queue,
+}
+
 pub struct WgpuBackend {
     // Boxed: the engine is large (device, pipelines, limits) and AnyBackend's other
     // variants are small.
@@ -21,6 +30,27 @@ impl WgpuBackend {
         Ok(WgpuBackend {
             engine: Box::new(Engine::open(options)?),
         })
+    }
+
+    /// The engine on a caller's device (the viewer's: [`strata_wgpu::Engine::on_device`]).
+    pub fn on_device(
+        adapter: &strata_wgpu::wgpu::Adapter,
+        device: strata_wgpu::wgpu::Device,
+        queue: strata_wgpu::wgpu::Queue,
+        options: &Options,
+    ) -> Result<Self, WgpuError> {
+        Ok(WgpuBackend {
+            engine: Box::new(Engine::on_device(adapter, device, queue, options)?),
+        })
+    }
+
+    /// From the next render on, the 8-bit image goes into `texture` on the device and
+    /// the host's image is left as it was ([`strata_wgpu::Engine::set_target`]).
+    pub fn set_target(
+        &mut self,
+        texture: Option<&strata_wgpu::wgpu::Texture>,
+    ) -> Result<(), WgpuError> {
+        self.engine.set_target(texture)
     }
 
     /// The default options for `layout`, with the environment's switches (read here, at
@@ -167,6 +197,9 @@ impl Backend for WgpuBackend {
         image: &Layer,
         out: &mut [[u8; 3]],
     ) -> Result<(), WgpuError> {
+        if self.engine.has_target() {
+            return self.engine.write_rgb8_to_target(frame, image);
+        }
         self.engine
             .read_rgb8_with(frame, image, |bytes| super::copy_rgb8(bytes, out))
     }

@@ -3,6 +3,8 @@
 
 mod accuracy;
 mod controls;
+#[cfg(test)]
+mod on_device;
 mod overlay;
 mod present;
 mod record;

@@ -37,6 +37,7 @@ pub struct Gpu {
     pub queue: wgpu::Queue,
     pub config: wgpu::SurfaceConfiguration,
     pub adapter: String,
+    handle: wgpu::Adapter,
     pipeline: wgpu::RenderPipeline,
     layout: wgpu::BindGroupLayout,
     fit: wgpu::Buffer,
@@ -75,11 +76,10 @@ impl Gpu {
             )
         })?;
         let adapter_name = adapter.get_info().name;
-        let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
-            label: Some("strata view"),
-            ..Default::default()
-        }))
-        .with_context(|| format!("cannot open {adapter_name} to present"))?;
+        // The device the wgpu backend asks for, so that it renders on this one.
+        let descriptor = strata_wgpu::device_descriptor(&adapter, true);
+        let (device, queue) = pollster::block_on(adapter.request_device(&descriptor))
+            .with_context(|| format!("cannot open {adapter_name} to present"))?;
         let lost = Arc::new(Mutex::new(None));
         let l = lost.clone();
         device.set_device_lost_callback(move |reason, message| {
@@ -193,6 +193,7 @@ impl Gpu {
             queue,
             config,
             adapter: adapter_name,
+            handle: adapter,
             pipeline,
             layout,
             fit,
@@ -221,8 +222,11 @@ impl Gpu {
             mip_level_count: 1,
             sample_count: 1,
             dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Rgba8Unorm,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            format: strata_wgpu::TARGET_FORMAT,
+            // STORAGE_BINDING: the wgpu backend writes its frame into it on the device.
+            usage: wgpu::TextureUsages::TEXTURE_BINDING
+                | wgpu::TextureUsages::COPY_DST
+                | wgpu::TextureUsages::STORAGE_BINDING,
             view_formats: &[],
         });
         let view = texture.create_view(&Default::default());
@@ -243,25 +247,46 @@ impl Gpu {
         (texture, group)
     }
 
-    /// Uploads `image` into the texture the last draw did not show, which the next draw
-    /// shows (both made anew on a new size).
-    pub fn upload(&mut self, image: &Image8) {
-        let (w, h) = (image.width, image.height);
+    /// The device, for the wgpu backend to render on.
+    pub fn shared(&self) -> strata::backend::WgpuDevice {
+        strata::backend::WgpuDevice {
+            adapter: self.handle.clone(),
+            device: self.device.clone(),
+            queue: self.queue.clone(),
+        }
+    }
+
+    /// The texture the last draw did not show, of `w` x `h` (both made anew on a new
+    /// size): the one the next frame goes into.
+    pub fn next_texture(&mut self, w: u32, h: u32) -> wgpu::Texture {
         let fits = self
             .textures
             .first()
             .is_some_and(|(t, _)| (t.width(), t.height()) == (w, h));
         if !fits {
             self.textures = (0..2).map(|_| self.frame_texture(w, h)).collect();
+            self.shown = 0;
         }
-        self.shown = (self.shown + 1) % self.textures.len();
+        self.textures[(self.shown + 1) % 2].0.clone()
+    }
+
+    /// The next draw shows [`Gpu::next_texture`]'s texture.
+    pub fn show_next(&mut self) {
+        self.shown = (self.shown + 1) % self.textures.len().max(1);
+    }
+
+    /// Uploads `image` into the texture the last draw did not show, which the next draw
+    /// shows.
+    pub fn upload(&mut self, image: &Image8) {
+        let (w, h) = (image.width, image.height);
+        let texture = self.next_texture(w, h);
+        self.show_next();
         self.rgba.clear();
         self.rgba
             .extend(image.pixels.iter().flat_map(|&[r, g, b]| [r, g, b, 255]));
-        let (texture, _) = &self.textures[self.shown];
         self.queue.write_texture(
             wgpu::TexelCopyTextureInfo {
-                texture,
+                texture: &texture,
                 mip_level: 0,
                 origin: wgpu::Origin3d::ZERO,
                 aspect: wgpu::TextureAspect::All,

@@ -10,6 +10,7 @@ use std::time::{Duration, Instant, SystemTime};
 use anyhow::Context;
 use strata::backend::{
     AnyBackend, BackendKind, Compact, Layout, LayoutChoice, Pipeline, PipelineChoice, Precision,
+    WgpuDevice,
 };
 use strata::image_io::{Image, Image8, Outputs};
 use strata::scene::{self, gpu::GpuScene, path::with_camera, Camera, Scene, MAX_BOUNCES};
@@ -56,6 +57,10 @@ pub struct Viewer {
     pub generation: u64,
     /// What the plan chose, one line each (layout, pipeline, precision, cut, ...).
     pub choices: Vec<String>,
+    /// The window's device, which the wgpu backend renders on ([`Viewer::present_on`]).
+    device: Option<WgpuDevice>,
+    /// The last frame went into a texture, not into [`Viewer::image`].
+    image_stale: bool,
 }
 
 /// The scene at `path`, at `size` when given.
@@ -83,7 +88,7 @@ impl Viewer {
             layout: a.layout.unwrap_or_default(),
             pipeline: a.pipeline,
         };
-        let backend = open_backend(a.backend, &knobs, &scene)?;
+        let backend = open_backend(a.backend, &knobs, &scene, None)?;
         let mut v = Viewer {
             file: a.scene.clone(),
             size: a.size,
@@ -98,6 +103,8 @@ impl Viewer {
             times: None,
             generation: 0,
             choices: Vec::new(),
+            device: None,
+            image_stale: false,
         };
         v.set_pipeline(knobs.pipeline)?;
         Ok(v)
@@ -130,6 +137,7 @@ impl Viewer {
 
     /// Renders the current frame into [`Viewer::image`] through the kept session.
     pub fn render(&mut self) -> anyhow::Result<FrameTimes> {
+        self.image_stale = false;
         let gpu = self.gpu_scene();
         let start = Instant::now();
         let rendered = self
@@ -150,6 +158,50 @@ impl Viewer {
             self.choices = self.describe_choices(&gpu);
         }
         Ok(times)
+    }
+
+    /// From now on the wgpu backend renders on `device` (the window's), so that
+    /// [`Viewer::render_to`] leaves its frames there; the other backends are kept.
+    pub fn present_on(&mut self, device: WgpuDevice) -> anyhow::Result<()> {
+        self.device = Some(device);
+        if self.backend.kind() == BackendKind::Wgpu {
+            // The old engine's device goes first.
+            self.backend = AnyBackend::open(BackendKind::Cpu, Layout::Naive)?;
+            self.backend = open_backend(
+                BackendKind::Wgpu,
+                &self.knobs,
+                &self.scene,
+                self.device.as_ref(),
+            )?;
+            self.set_pipeline(self.knobs.pipeline)?;
+        }
+        Ok(())
+    }
+
+    /// Renders the current frame: into `texture` (of [`strata_wgpu::TARGET_FORMAT`], the
+    /// frame's size, on the window's device) where the backend renders on the window's
+    /// device (the wgpu backend after [`Viewer::present_on`]), nothing read back; else
+    /// into [`Viewer::image`]. Returns the times and whether `texture` holds the frame.
+    pub fn render_to(&mut self, texture: &wgpu::Texture) -> anyhow::Result<(FrameTimes, bool)> {
+        let on_device = self.device.is_some() && self.backend.set_wgpu_target(Some(texture))?;
+        let rendered = self.render();
+        if on_device {
+            self.backend.set_wgpu_target(None)?;
+            self.image_stale |= rendered.is_ok();
+        }
+        rendered.map(|t| (t, on_device))
+    }
+
+    /// [`Viewer::image`] as the last frame shows it (rendered again into the image where
+    /// that frame went into a texture: the same camera and knobs, the same bytes).
+    pub fn refresh_image(&mut self) -> anyhow::Result<()> {
+        if self.image_stale {
+            let times = self.times;
+            self.render()?;
+            self.times = times;
+            self.image_stale = false;
+        }
+        Ok(())
     }
 
     /// The current frame as floats (unclamped), for its error against the reference.
@@ -241,13 +293,13 @@ impl Viewer {
         let kind = self.backend.kind();
         // The old backend's device memory goes first (the CPU backend holds none).
         self.backend = AnyBackend::open(BackendKind::Cpu, Layout::Naive)?;
-        match open_backend(kind, &knobs, &self.scene) {
+        match open_backend(kind, &knobs, &self.scene, self.device.as_ref()) {
             Ok(b) => {
                 self.backend = b;
                 self.knobs = knobs;
             }
             Err(e) => {
-                self.backend = open_backend(kind, &self.knobs, &self.scene)?;
+                self.backend = open_backend(kind, &self.knobs, &self.scene, self.device.as_ref())?;
                 self.set_pipeline(self.knobs.pipeline)?;
                 return Err(e.context(format!("--layout {}", layout.name())));
             }
@@ -346,7 +398,8 @@ impl Viewer {
 
     /// Writes the frame shown as `dir`/view_NNNN.png and its camera and knobs as
     /// view_NNNN.toml (NNNN the first number whose PNG is not taken); returns the PNG.
-    pub fn shoot(&self, dir: &Path) -> anyhow::Result<PathBuf> {
+    pub fn shoot(&mut self, dir: &Path) -> anyhow::Result<PathBuf> {
+        self.refresh_image()?;
         std::fs::create_dir_all(dir).with_context(|| format!("--shots {}", dir.display()))?;
         let png = (0..10_000)
             .map(|n| dir.join(format!("view_{n:04}.png")))
@@ -369,9 +422,19 @@ impl Viewer {
     }
 }
 
-/// The backend `kind` with the knobs' layout for `scene`, saying what auto chose.
-fn open_backend(kind: BackendKind, knobs: &Knobs, scene: &Scene) -> anyhow::Result<AnyBackend> {
-    let (b, chose) = AnyBackend::open_for(kind, knobs.layout, scene.spheres.len())?;
+/// The backend `kind` with the knobs' layout for `scene`, saying what auto chose; the
+/// wgpu backend on `device` where given.
+fn open_backend(
+    kind: BackendKind,
+    knobs: &Knobs,
+    scene: &Scene,
+    device: Option<&WgpuDevice>,
+) -> anyhow::Result<AnyBackend> {
+    let open = |kind, layout| match device {
+        Some(d) if kind == BackendKind::Wgpu => AnyBackend::open_wgpu_on(layout, d),
+        _ => AnyBackend::open(kind, layout),
+    };
+    let (b, chose) = AnyBackend::open_for_on(kind, knobs.layout, scene.spheres.len(), &open)?;
     if let Some(chose) = chose {
         eprintln!("strata: {chose}");
     }

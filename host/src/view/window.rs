@@ -265,9 +265,25 @@ impl App {
         self.last_tick = now;
         self.fly(dt);
         self.viewer.reload_if_changed();
-        // A failed render is shown on screen; the last good frame stays.
-        if let Ok(t) = self.viewer.render() {
-            self.walls.push(t.wall);
+        let Some(gpu) = &mut self.gpu else {
+            return Ok(());
+        };
+        // The wgpu backend renders into the texture not shown, on this device; the others
+        // into the viewer's image, uploaded into it. A failed render is shown on screen;
+        // the last good frame stays.
+        let (w, h) = (self.viewer.scene.width, self.viewer.scene.height);
+        let texture = gpu.next_texture(w, h);
+        match self.viewer.render_to(&texture) {
+            Ok((t, on_device)) => {
+                self.walls.push(t.wall);
+                if on_device {
+                    gpu.show_next();
+                } else {
+                    gpu.upload(&self.viewer.image);
+                }
+            }
+            Err(e) if lost_device(&e) => return Err(e),
+            Err(_) => {}
         }
         self.accuracy.poll(&mut self.viewer);
         let lines = self.lines();
@@ -276,7 +292,6 @@ impl App {
         else {
             return Ok(());
         };
-        gpu.upload(&self.viewer.image);
         let texture = match gpu.acquire()? {
             Acquired::Ready(t) => t,
             Acquired::Skip => return Ok(()),
@@ -327,6 +342,17 @@ impl App {
     }
 }
 
+/// Whether a render failed because the device was lost (the wgpu backend's device is the
+/// window's, and its renders are where a loss is seen).
+fn lost_device(e: &anyhow::Error) -> bool {
+    matches!(
+        e.downcast_ref::<strata::backend::BackendError>(),
+        Some(strata::backend::BackendError::Wgpu(
+            strata_wgpu::WgpuError::DeviceLost { .. }
+        ))
+    )
+}
+
 impl ApplicationHandler for App {
     fn resumed(&mut self, event_loop: &ActiveEventLoop) {
         if self.window.is_some() {
@@ -350,6 +376,9 @@ impl ApplicationHandler for App {
             });
         match opened {
             Ok((window, gpu)) => {
+                if let Err(e) = self.viewer.present_on(gpu.shared()) {
+                    return self.stop(event_loop, e);
+                }
                 self.overlay = Some(Overlay::new(&gpu.device, gpu.config.format));
                 self.gpu = Some(gpu);
                 self.window = Some(window);
