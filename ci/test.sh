@@ -45,13 +45,15 @@ echo "== ci/k8s-check.sh (docs/jobs.md's Kubernetes Jobs against the API's types
 rc=0; bash ci/k8s-check.sh target/release/strata || rc=$?
 [ "$rc" = 0 ] || skipped_or_failed ci/k8s-check.sh "$rc"
 echo "== ci/view.sh (strata view's window under Xvfb on lavapipe, driven by xdotool; docs/view.md)"
-view_rc=0
-bash ci/view.sh || view_rc=$?
-case "$view_rc" in
-    0) ;;
-    3) ;; # ci/view.sh said SKIPPED and why
-    *) exit "$view_rc" ;;
-esac
+for view_backend in wgpu cpu; do
+    view_rc=0
+    bash ci/view.sh "$view_backend" || view_rc=$?
+    case "$view_rc" in
+        0) ;;
+        3) ;; # ci/view.sh said SKIPPED and why
+        *) exit "$view_rc" ;;
+    esac
+done
 echo "== strata stress (the stress suite on the CPU and wgpu: lavapipe here; docs/stability.md)"
 cargo run --release --quiet -- stress scenes/stress --backend cpu,wgpu --json target/stress.json >target/stress.txt ||
     { cat target/stress.txt; exit 1; }

@@ -7,7 +7,9 @@
 # (the same camera and knobs; >= 99.9% of pixels within 1/255), the saved scene must hold
 # 1 bounce and a moved camera, and the screenshot must not match the scene's own camera
 # at 1 bounce (the drag took effect). Exit 3: SKIPPED (no Xvfb/xdotool/imagemagick and no
-# root to install them). Called by ci/test.sh; takes a minute or two on lavapipe.
+# root to install them). `bash ci/view.sh [BACKEND]`: wgpu (the default; its frames go
+# into the window's texture on the device) or cpu (rendered on the viewer's worker thread
+# and uploaded). Called by ci/test.sh for both; takes a minute or two on lavapipe.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -22,6 +24,7 @@ if ! need; then
     exit 3
 fi
 
+backend=${1:-wgpu}
 strata=${STRATA:-target/release/strata}
 [ -x "$strata" ] || cargo build --release --quiet -p strata --bin strata
 export XDG_RUNTIME_DIR="${XDG_RUNTIME_DIR:-$(mktemp -d)}"
@@ -44,7 +47,7 @@ xdotool getdisplaygeometry >/dev/null || { cat "$work/xvfb.log"; echo "FAIL: Xvf
 
 scene=scenes/paper51.toml
 size=256x256
-"$strata" view "$scene" --backend wgpu --size "$size" --shots "$work/shots" >"$work/view.log" 2>&1 &
+"$strata" view "$scene" --backend "$backend" --size "$size" --shots "$work/shots" >"$work/view.log" 2>&1 &
 view=$!
 pids+=($view)
 wid=$(timeout 120 xdotool search --sync --name "strata view" | head -1) ||
@@ -89,7 +92,7 @@ command=$(sed -n 's/^#   strata render //p' "$saved")
 # shellcheck disable=SC2086 # the header's options, one word each
 "$strata" render $command -o "$work/same.png" 2>/dev/null
 # The scene's own camera at the window's size (frame 0 of the headless loop).
-"$strata" view "$scene" --backend wgpu --size "$size" --bounces 1 --frames 1 --record "$work/unmoved" >/dev/null 2>&1
+"$strata" view "$scene" --backend "$backend" --size "$size" --bounces 1 --frames 1 --record "$work/unmoved" >/dev/null 2>&1
 cp "$work/unmoved/frame_0000.png" "$work/unmoved.png"
 echo "== the P key's PNG against strata render of its saved camera"
 "$strata" compare "$shot" "$work/same.png" --clamp --min-within 0.999
@@ -101,4 +104,4 @@ if "$strata" compare "$work/window.png" "$work/unmoved.png" --clamp --min-within
 fi
 mkdir -p target
 cp "$work/screen.png" target/view-screen.png
-echo "== ci/view.sh: the window presented the frame and the keys and the drag worked (screenshot: target/view-screen.png)"
+echo "== ci/view.sh $backend: the window presented the frame and the keys and the drag worked (screenshot: target/view-screen.png)"

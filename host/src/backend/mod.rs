@@ -493,6 +493,11 @@ impl AnyBackend {
         }
     }
 
+    /// The CPU backend (opening it allocates nothing until a render).
+    pub fn open_cpu(layout: Layout) -> AnyBackend {
+        Self::cpu(layout)
+    }
+
     fn cpu(layout: Layout) -> AnyBackend {
         let bvh = layout == Layout::Bvh;
         AnyBackend::Cpu(Served::new(cpu::CpuBackend { bvh }))

@@ -10,6 +10,7 @@ mod present;
 mod record;
 mod render;
 mod window;
+mod worker;
 
 use crate::cli::view::ViewArgs;
 

@@ -61,6 +61,8 @@ pub struct Viewer {
     device: Option<WgpuDevice>,
     /// The last frame went into a texture, not into [`Viewer::image`].
     image_stale: bool,
+    /// The backend's description while it is lent to the worker ([`Viewer::lend`]).
+    lent: Option<String>,
 }
 
 /// The scene at `path`, at `size` when given.
@@ -105,6 +107,7 @@ impl Viewer {
             choices: Vec::new(),
             device: None,
             image_stale: false,
+            lent: None,
         };
         v.set_pipeline(knobs.pipeline)?;
         Ok(v)
@@ -190,6 +193,49 @@ impl Viewer {
             self.image_stale |= rendered.is_ok();
         }
         rendered.map(|t| (t, on_device))
+    }
+
+    /// Whether this frame renders on the window's device ([`Viewer::render_to`]) rather
+    /// than on the worker.
+    pub fn renders_on_window_device(&self) -> bool {
+        self.device.is_some() && self.backend.kind() == BackendKind::Wgpu
+    }
+
+    /// The current frame as a job for the worker: the backend (its session) and the
+    /// image lent, until [`Viewer::take_back`]; a stand-in CPU backend holds their place.
+    pub fn lend(&mut self, input: Option<Instant>) -> super::worker::Job {
+        let scene = self.gpu_scene();
+        self.lent = Some(self.backend.describe());
+        super::worker::Job {
+            backend: std::mem::replace(&mut self.backend, AnyBackend::open_cpu(Layout::Naive)),
+            image: std::mem::replace(&mut self.image, Image8::new(1, 1)),
+            scene,
+            generation: self.generation,
+            input,
+        }
+    }
+
+    /// The backend and image back from the worker with its frame (or its error).
+    pub fn take_back(&mut self, done: super::worker::Done) -> anyhow::Result<FrameTimes> {
+        let job = done.job;
+        self.backend = job.backend;
+        self.image = job.image;
+        self.lent = None;
+        self.image_stale = job.generation != self.generation;
+        if let Err(e) = done.rendered {
+            self.render_error = Some(e.clone());
+            anyhow::bail!(e);
+        }
+        self.render_error = None;
+        let times = FrameTimes {
+            wall: done.wall,
+            device: done.device,
+        };
+        self.times = Some(times);
+        if self.choices.is_empty() {
+            self.choices = self.describe_choices(&job.scene);
+        }
+        Ok(times)
     }
 
     /// [`Viewer::image`] as the last frame shows it (rendered again into the image where
@@ -417,7 +463,7 @@ impl Viewer {
             self.file.display(),
             self.scene.width,
             self.scene.height,
-            self.backend.describe()
+            self.lent.clone().unwrap_or_else(|| self.backend.describe())
         )
     }
 }

@@ -21,6 +21,7 @@ use super::overlay::{Overlay, Tone};
 use super::present::{Acquired, Gpu};
 use super::record::median;
 use super::render::{Viewer, PIPELINES, PRECISIONS};
+use super::worker::{Done, Worker};
 use strata::scene::MAX_BOUNCES;
 
 /// Look-at distances a second that WASD flies.
@@ -48,6 +49,8 @@ pub fn run(viewer: Viewer, shots: PathBuf, vsync: bool) -> anyhow::Result<()> {
     let event_loop =
         EventLoop::new().map_err(|e| anyhow!("cannot open the display {display:?}: {e}"))?;
     let mut app = App {
+        worker: Worker::start().context("cannot start the render thread")?,
+        shown_input: None,
         viewer,
         shots,
         vsync,
@@ -79,6 +82,10 @@ pub fn run(viewer: Viewer, shots: PathBuf, vsync: bool) -> anyhow::Result<()> {
 
 struct App {
     viewer: Viewer,
+    /// Renders the CUDA and CPU backends' frames while the last one is shown.
+    worker: Worker,
+    /// The oldest input the frame about to be presented is the first to show.
+    shown_input: Option<Instant>,
     shots: PathBuf,
     vsync: bool,
     window: Option<Arc<Window>>,
@@ -120,6 +127,12 @@ impl App {
     }
 
     fn act(&mut self, action: Action, event_loop: &ActiveEventLoop) {
+        if matches!(action, Action::Layout | Action::Pipeline | Action::Shot) {
+            // These need the backend, which may be rendering on the worker.
+            if let Err(e) = self.home() {
+                return self.stop(event_loop, e);
+            }
+        }
         let v = &mut self.viewer;
         let k = v.knobs;
         let done: anyhow::Result<()> = match action {
@@ -265,27 +278,25 @@ impl App {
         self.last_tick = now;
         self.fly(dt);
         self.viewer.reload_if_changed();
-        let Some(gpu) = &mut self.gpu else {
+        if self.gpu.is_none() {
             return Ok(());
-        };
-        // The wgpu backend renders into the texture not shown, on this device; the others
-        // into the viewer's image, uploaded into it. A failed render is shown on screen;
-        // the last good frame stays.
-        let (w, h) = (self.viewer.scene.width, self.viewer.scene.height);
-        let texture = gpu.next_texture(w, h);
-        match self.viewer.render_to(&texture) {
-            Ok((t, on_device)) => {
-                self.walls.push(t.wall);
-                if on_device {
-                    gpu.show_next();
-                } else {
-                    gpu.upload(&self.viewer.image);
-                }
-            }
-            Err(e) if lost_device(&e) => return Err(e),
-            Err(_) => {}
         }
-        self.accuracy.poll(&mut self.viewer);
+        if self.viewer.renders_on_window_device() {
+            self.render_here()?;
+            self.accuracy.poll(&mut self.viewer);
+        } else {
+            // The frame the worker finished, if it has; the next one starts at once, and
+            // the last finished frame is what this present shows meanwhile.
+            if let Some(done) = self.worker.poll(Duration::from_millis(1))? {
+                self.arrived(done);
+            }
+            if !self.worker.busy {
+                // The backend is here between two frames: the reference may use it.
+                self.accuracy.poll(&mut self.viewer);
+                let job = self.viewer.lend(self.pending_input.take());
+                self.worker.send(job)?;
+            }
+        }
         let lines = self.lines();
         let (Some(gpu), Some(overlay), Some(window)) =
             (&mut self.gpu, &mut self.overlay, &self.window)
@@ -306,7 +317,7 @@ impl App {
         gpu.queue.present(texture);
         overlay.finish(prepared);
         let presented = Instant::now();
-        if let Some(at) = self.pending_input.take() {
+        if let Some(at) = self.shown_input.take() {
             self.latencies.push(presented - at);
         }
         self.presented.push_back(presented);
@@ -318,6 +329,52 @@ impl App {
                 .is_some_and(|t| presented - *t > Duration::from_secs(1))
         {
             self.presented.pop_front();
+        }
+        Ok(())
+    }
+
+    /// Renders the frame on the window's device into the texture not shown (the wgpu
+    /// backend: nothing read back), else into the viewer's image, uploaded into it. A
+    /// failed render is shown on screen; the last good frame stays.
+    fn render_here(&mut self) -> anyhow::Result<()> {
+        let Some(gpu) = &mut self.gpu else {
+            return Ok(());
+        };
+        let (w, h) = (self.viewer.scene.width, self.viewer.scene.height);
+        let texture = gpu.next_texture(w, h);
+        let input = self.pending_input.take();
+        match self.viewer.render_to(&texture) {
+            Ok((t, on_device)) => {
+                self.walls.push(t.wall);
+                if on_device {
+                    gpu.show_next();
+                } else {
+                    gpu.upload(&self.viewer.image);
+                }
+                self.shown_input = self.shown_input.or(input);
+            }
+            Err(e) if lost_device(&e) => return Err(e),
+            Err(_) => {}
+        }
+        Ok(())
+    }
+
+    /// The worker's frame taken back and uploaded into the texture not shown.
+    fn arrived(&mut self, done: Done) {
+        let input = done.job.input;
+        if let Ok(t) = self.viewer.take_back(done) {
+            self.walls.push(t.wall);
+            if let Some(gpu) = &mut self.gpu {
+                gpu.upload(&self.viewer.image);
+            }
+            self.shown_input = self.shown_input.or(input);
+        }
+    }
+
+    /// Waits for the frame on the worker, so the backend is here.
+    fn home(&mut self) -> anyhow::Result<()> {
+        if let Some(done) = self.worker.wait()? {
+            self.arrived(done);
         }
         Ok(())
     }
