@@ -120,3 +120,48 @@ impl Worker {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::cli::view::ViewArgs;
+    use crate::view::render::Viewer;
+    use clap::Parser;
+
+    #[derive(Parser)]
+    struct Args {
+        #[command(flatten)]
+        view: ViewArgs,
+    }
+
+    #[test]
+    fn a_lent_frame_comes_back_as_the_frame_rendered_here() {
+        let root = concat!(env!("CARGO_MANIFEST_DIR"), "/../scenes/mirrors.toml");
+        let args = Args::parse_from(["t", root, "--backend", "cpu", "--size", "40x30"]);
+        let mut v = Viewer::open(&args.view).unwrap();
+        let title = v.title();
+        let mut worker = Worker::start().unwrap();
+        worker.send(v.lend(None)).unwrap();
+        // While lent, the viewer names the backend it lent, not its stand-in.
+        assert_eq!(v.title(), title);
+        // The camera moves while the frame renders: the frame back is the one sent.
+        let sent = v.camera;
+        v.set_camera(crate::view::controls::orbit(sent, 0.5, 0.0));
+        let done = worker.wait().unwrap().expect("the frame sent");
+        assert!(!worker.busy);
+        v.take_back(done).unwrap();
+        let away = v.image.pixels.clone();
+        v.set_camera(sent);
+        v.render().unwrap();
+        assert!(
+            v.image.pixels == away,
+            "the worker's frame is the sent camera's"
+        );
+        v.set_camera(crate::view::controls::orbit(sent, 0.5, 0.0));
+        v.render().unwrap();
+        assert!(
+            v.image.pixels != away,
+            "the moved camera renders another frame"
+        );
+    }
+}
