@@ -3,11 +3,14 @@
 
 mod accuracy;
 mod controls;
+#[cfg(test)]
+mod on_device;
 mod overlay;
 mod present;
 mod record;
 mod render;
 mod window;
+mod worker;
 
 use crate::cli::view::ViewArgs;
 

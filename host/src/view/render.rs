@@ -10,6 +10,7 @@ use std::time::{Duration, Instant, SystemTime};
 use anyhow::Context;
 use strata::backend::{
     AnyBackend, BackendKind, Compact, Layout, LayoutChoice, Pipeline, PipelineChoice, Precision,
+    WgpuDevice,
 };
 use strata::image_io::{Image, Image8, Outputs};
 use strata::scene::{self, gpu::GpuScene, path::with_camera, Camera, Scene, MAX_BOUNCES};
@@ -56,6 +57,12 @@ pub struct Viewer {
     pub generation: u64,
     /// What the plan chose, one line each (layout, pipeline, precision, cut, ...).
     pub choices: Vec<String>,
+    /// The window's device, which the wgpu backend renders on ([`Viewer::present_on`]).
+    device: Option<WgpuDevice>,
+    /// The last frame went into a texture, not into [`Viewer::image`].
+    image_stale: bool,
+    /// The backend's description while it is lent to the worker ([`Viewer::lend`]).
+    lent: Option<String>,
 }
 
 /// The scene at `path`, at `size` when given.
@@ -85,7 +92,7 @@ impl Viewer {
             layout: a.layout.unwrap_or_default(),
             pipeline: a.pipeline,
         };
-        let backend = open_backend(a.backend, &knobs, &scene)?;
+        let backend = open_backend(a.backend, &knobs, &scene, None)?;
         let mut v = Viewer {
             file: a.scene.clone(),
             size: a.size,
@@ -100,6 +107,9 @@ impl Viewer {
             times: None,
             generation: 0,
             choices: Vec::new(),
+            device: None,
+            image_stale: false,
+            lent: None,
         };
         v.set_pipeline(knobs.pipeline)?;
         Ok(v)
@@ -132,6 +142,7 @@ impl Viewer {
 
     /// Renders the current frame into [`Viewer::image`] through the kept session.
     pub fn render(&mut self) -> anyhow::Result<FrameTimes> {
+        self.image_stale = false;
         let gpu = self.gpu_scene();
         let start = Instant::now();
         let rendered = self
@@ -152,6 +163,93 @@ impl Viewer {
             self.choices = self.describe_choices(&gpu);
         }
         Ok(times)
+    }
+
+    /// From now on the wgpu backend renders on `device` (the window's), so that
+    /// [`Viewer::render_to`] leaves its frames there; the other backends are kept.
+    pub fn present_on(&mut self, device: WgpuDevice) -> anyhow::Result<()> {
+        self.device = Some(device);
+        if self.backend.kind() == BackendKind::Wgpu {
+            // The old engine's device goes first.
+            self.backend = AnyBackend::open(BackendKind::Cpu, Layout::Naive)?;
+            self.backend = open_backend(
+                BackendKind::Wgpu,
+                &self.knobs,
+                &self.scene,
+                self.device.as_ref(),
+            )?;
+            self.set_pipeline(self.knobs.pipeline)?;
+        }
+        Ok(())
+    }
+
+    /// Renders the current frame: into `texture` (of [`strata_wgpu::TARGET_FORMAT`], the
+    /// frame's size, on the window's device) where the backend renders on the window's
+    /// device (the wgpu backend after [`Viewer::present_on`]), nothing read back; else
+    /// into [`Viewer::image`]. Returns the times and whether `texture` holds the frame.
+    pub fn render_to(&mut self, texture: &wgpu::Texture) -> anyhow::Result<(FrameTimes, bool)> {
+        let on_device = self.device.is_some() && self.backend.set_wgpu_target(Some(texture))?;
+        let rendered = self.render();
+        if on_device {
+            self.backend.set_wgpu_target(None)?;
+            self.image_stale |= rendered.is_ok();
+        }
+        rendered.map(|t| (t, on_device))
+    }
+
+    /// Whether this frame renders on the window's device ([`Viewer::render_to`]) rather
+    /// than on the worker.
+    pub fn renders_on_window_device(&self) -> bool {
+        self.device.is_some() && self.backend.kind() == BackendKind::Wgpu
+    }
+
+    /// The current frame as a job for the worker: the backend (its session) and the
+    /// image lent, until [`Viewer::take_back`]; a stand-in CPU backend holds their place.
+    pub fn lend(&mut self, input: Option<Instant>) -> super::worker::Job {
+        let scene = self.gpu_scene();
+        self.lent = Some(self.backend.describe());
+        super::worker::Job {
+            backend: std::mem::replace(&mut self.backend, AnyBackend::open_cpu(Layout::Naive)),
+            image: std::mem::replace(&mut self.image, Image8::new(1, 1)),
+            scene,
+            generation: self.generation,
+            input,
+        }
+    }
+
+    /// The backend and image back from the worker with its frame (or its error).
+    pub fn take_back(&mut self, done: super::worker::Done) -> anyhow::Result<FrameTimes> {
+        let job = done.job;
+        self.backend = job.backend;
+        self.image = job.image;
+        self.lent = None;
+        self.image_stale = job.generation != self.generation;
+        if let Err(e) = done.rendered {
+            self.render_error = Some(e.clone());
+            anyhow::bail!(e);
+        }
+        self.render_error = None;
+        let times = FrameTimes {
+            wall: done.wall,
+            device: done.device,
+        };
+        self.times = Some(times);
+        if self.choices.is_empty() {
+            self.choices = self.describe_choices(&job.scene);
+        }
+        Ok(times)
+    }
+
+    /// [`Viewer::image`] as the last frame shows it (rendered again into the image where
+    /// that frame went into a texture: the same camera and knobs, the same bytes).
+    pub fn refresh_image(&mut self) -> anyhow::Result<()> {
+        if self.image_stale {
+            let times = self.times;
+            self.render()?;
+            self.times = times;
+            self.image_stale = false;
+        }
+        Ok(())
     }
 
     /// The current frame as floats (unclamped), for its error against the reference.
@@ -243,13 +341,13 @@ impl Viewer {
         let kind = self.backend.kind();
         // The old backend's device memory goes first (the CPU backend holds none).
         self.backend = AnyBackend::open(BackendKind::Cpu, Layout::Naive)?;
-        match open_backend(kind, &knobs, &self.scene) {
+        match open_backend(kind, &knobs, &self.scene, self.device.as_ref()) {
             Ok(b) => {
                 self.backend = b;
                 self.knobs = knobs;
             }
             Err(e) => {
-                self.backend = open_backend(kind, &self.knobs, &self.scene)?;
+                self.backend = open_backend(kind, &self.knobs, &self.scene, self.device.as_ref())?;
                 self.set_pipeline(self.knobs.pipeline)?;
                 return Err(e.context(format!("--layout {}", layout.name())));
             }
@@ -348,7 +446,8 @@ impl Viewer {
 
     /// Writes the frame shown as `dir`/view_NNNN.png and its camera and knobs as
     /// view_NNNN.toml (NNNN the first number whose PNG is not taken); returns the PNG.
-    pub fn shoot(&self, dir: &Path) -> anyhow::Result<PathBuf> {
+    pub fn shoot(&mut self, dir: &Path) -> anyhow::Result<PathBuf> {
+        self.refresh_image()?;
         std::fs::create_dir_all(dir).with_context(|| format!("--shots {}", dir.display()))?;
         let png = (0..10_000)
             .map(|n| dir.join(format!("view_{n:04}.png")))
@@ -366,14 +465,24 @@ impl Viewer {
             self.file.display(),
             self.scene.width,
             self.scene.height,
-            self.backend.describe()
+            self.lent.clone().unwrap_or_else(|| self.backend.describe())
         )
     }
 }
 
-/// The backend `kind` with the knobs' layout for `scene`, saying what auto chose.
-fn open_backend(kind: BackendKind, knobs: &Knobs, scene: &Scene) -> anyhow::Result<AnyBackend> {
-    let (b, chose) = AnyBackend::open_for(kind, knobs.layout, scene.spheres.len())?;
+/// The backend `kind` with the knobs' layout for `scene`, saying what auto chose; the
+/// wgpu backend on `device` where given.
+fn open_backend(
+    kind: BackendKind,
+    knobs: &Knobs,
+    scene: &Scene,
+    device: Option<&WgpuDevice>,
+) -> anyhow::Result<AnyBackend> {
+    let open = |kind, layout| match device {
+        Some(d) if kind == BackendKind::Wgpu => AnyBackend::open_wgpu_on(layout, d),
+        _ => AnyBackend::open(kind, layout),
+    };
+    let (b, chose) = AnyBackend::open_for_on(kind, knobs.layout, scene.spheres.len(), &open)?;
     if let Some(chose) = chose {
         eprintln!("strata: {chose}");
     }
