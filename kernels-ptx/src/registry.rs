@@ -13,6 +13,8 @@
 //!
 //! Host only: the PTX build has no use for it (and must not grow from it).
 
+use crate::types::{Params, Texel};
+
 /// How the intersect stage holds the sphere list: the paper's three layouts, and the bvh
 /// layout (a hierarchy built on the host, the paper's future work).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -478,6 +480,27 @@ impl Stage {
             (Stage::Mega, _) => args![P, r(Bounces), r(Spheres), r(Lights), rw(Image)],
             (Stage::Quantize, _) => args![P, r(Image), rw(Rgb8)],
             (Stage::Compact, _) => args![P, r(Rays), rw(Next)],
+        }
+    }
+
+    /// The function of one texel of a stage over the image alone (arguments `params` and
+    /// the image, rewritten in place; every tile pixel; no work-list form): the host's
+    /// `Backend::texel_stage` runs any such stage, the CPU backend by mapping this over the
+    /// tile, the GPU backends by launching the stage's kernel or module by its name. None
+    /// for every other stage, each of which has its own `Backend` method.
+    pub fn texel(self) -> Option<fn(&Params, Texel) -> Texel> {
+        match self {
+            Stage::Camera
+            | Stage::Intersect
+            | Stage::Shadows
+            | Stage::Lighting
+            | Stage::Reflect
+            | Stage::Lerp
+            | Stage::Accumulate
+            | Stage::BounceFused
+            | Stage::Mega
+            | Stage::Quantize
+            | Stage::Compact => None,
         }
     }
 

@@ -213,16 +213,32 @@ fn every_variant_has_one_kernel() {
 /// megakernel and 8-bit passes run over every pixel.
 #[test]
 fn listed_stages_are_the_bounce_stages() {
-    let unlisted: Vec<_> = Stage::ALL.into_iter().filter(|s| !s.listed()).collect();
+    // The listed ones, so that a stage added later over every pixel leaves this alone.
+    let listed: Vec<_> = Stage::ALL.into_iter().filter(|s| s.listed()).collect();
     assert_eq!(
-        unlisted,
+        listed,
         [
-            Stage::Camera,
-            Stage::Accumulate,
-            Stage::Mega,
-            Stage::Quantize
+            Stage::Intersect,
+            Stage::Shadows,
+            Stage::Lighting,
+            Stage::Reflect,
+            Stage::Lerp,
+            Stage::BounceFused,
+            Stage::Compact,
         ]
     );
+}
+
+/// A stage over the image alone (`Stage::texel`) is what `Backend::texel_stage` launches:
+/// the params and the image written in place, one thread per pixel, no work-list form.
+#[test]
+fn texel_stages_take_the_image_alone() {
+    for s in Stage::ALL.into_iter().filter(|s| s.texel().is_some()) {
+        assert_eq!(s.args(None), [P, rw(Buf::Image)], "{s:?}");
+        assert!(!s.walks() && !s.listed(), "{s:?}");
+        assert_eq!(s.launch().threads, Threads::Pixels, "{s:?}");
+        assert_eq!(s.launch().shared, Shared::None, "{s:?}");
+    }
 }
 
 #[test]

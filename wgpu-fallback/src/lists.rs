@@ -141,12 +141,9 @@ impl Engine {
             Stage::Lighting => (p.lighting_for(f.specular), 2),
             Stage::Reflect => (&p.reflect, 3),
             Stage::Lerp => (&p.lerp, 4),
-            Stage::Camera
-            | Stage::Quantize
-            | Stage::Compact
-            | Stage::Accumulate
-            | Stage::Mega
-            | Stage::BounceFused => unreachable!("{} is not dispatched here", stage.name()),
+            // The fused bounce and compaction have their own dispatches; the others have
+            // no work-list form (`Stage::listed`).
+            _ => unreachable!("{} is not dispatched here", stage.name()),
         };
         let pipeline = pipeline.clone();
         self.pass(

@@ -89,26 +89,16 @@ impl Module {
         self.stage.args(walk).iter().copied().filter(|a| a.wgpu())
     }
 
-    /// The stage's own file.
+    /// The stage's own file, shaders/NAME.wgsl for the module's [`Module::name`] (every
+    /// module has one: `modules_map_from_the_registry`).
     pub fn source(self) -> &'static str {
-        match (self.stage, self.bvh) {
-            (Stage::Camera, _) => include_str!("../shaders/camera.wgsl"),
-            (Stage::Intersect, false) => include_str!("../shaders/intersect.wgsl"),
-            (Stage::Shadows, false) => include_str!("../shaders/shadows.wgsl"),
-            (Stage::Lighting, _) => include_str!("../shaders/lighting.wgsl"),
-            (Stage::Reflect, _) => include_str!("../shaders/reflect.wgsl"),
-            (Stage::Lerp, _) => include_str!("../shaders/lerp.wgsl"),
-            (Stage::Accumulate, _) => include_str!("../shaders/accumulate.wgsl"),
-            (Stage::Mega, _) => include_str!("../shaders/mega.wgsl"),
-            (Stage::Quantize, _) => include_str!("../shaders/quantize.wgsl"),
-            (Stage::Intersect, true) => include_str!("../shaders/intersect_bvh.wgsl"),
-            (Stage::Shadows, true) => include_str!("../shaders/shadows_bvh.wgsl"),
-            (Stage::Compact, _) => include_str!("../shaders/compact.wgsl"),
-            (Stage::BounceFused, false) => include_str!("../shaders/bounce_fused.wgsl"),
-            (Stage::BounceFused, true) => include_str!("../shaders/bounce_fused_bvh.wgsl"),
-        }
+        wgsl_file(self.name())
+            .unwrap_or_else(|| panic!("no wgpu-fallback/shaders/{}.wgsl", self.name()))
     }
 }
+
+// `wgsl_file(name)`: every shaders/*.wgsl, embedded by build.rs.
+include!(concat!(env!("OUT_DIR"), "/wgsl_files.rs"));
 
 /// `pixel_index` of a module over every tile pixel: the thread's own index.
 const EVERY_PIXEL: &str = "
@@ -193,6 +183,7 @@ mod tests {
                 false => m.stage.name().to_string(),
             };
             assert_eq!(m.name(), file, "{m:?}");
+            assert!(wgsl_file(m.name()).is_some(), "shaders/{file}.wgsl");
         }
     }
 }

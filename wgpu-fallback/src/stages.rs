@@ -227,6 +227,30 @@ impl Engine {
         Ok(())
     }
 
+    /// A stage over the image alone (`Stage::texel`: `params` and the image, rewritten in
+    /// place) over every tile pixel, its pipeline made on the first dispatch.
+    pub fn texel_stage(&mut self, f: &Frame, stage: Stage, image: &Layer) -> Result<(), WgpuError> {
+        let module = Module::of(stage, self.layout);
+        if !self.pipelines.texel.contains_key(&stage) {
+            let pipeline = Pipelines::make(
+                &self.gpu,
+                module,
+                stage.name(),
+                self.shared_capacity,
+                self.precision,
+                &[],
+            )?;
+            self.pipelines.texel.insert(stage, pipeline);
+        }
+        // One bind group a tile: cheap beside the dispatch, and nothing to keep in step
+        // with the layer.
+        let group = bind(&self.gpu, self.pipelines.get(stage), module, |b| match b {
+            Buf::Image => Some(image.texels.as_entire_binding()),
+            b => f.sources.get(b),
+        });
+        self.dispatch(stage, &group, f.params.tile_pixels())
+    }
+
     /// Records one launch of `stage`: ceil(pixels / WORKGROUP_SIZE) workgroups, timed
     /// under the stage's name.
     pub(crate) fn dispatch(

@@ -20,7 +20,7 @@ use strata_kernels::{
 };
 
 use super::memory::{self, Available};
-use super::{Backend, BackendKind};
+use super::{Backend, BackendKind, Stage};
 use crate::bvh::Bvh;
 use crate::plan::Features;
 use crate::scene::gpu::GpuScene;
@@ -357,6 +357,20 @@ impl Backend for CpuBackend {
             let px = unsafe { px.at(i) };
             *px = lerp::lerp(*px, layer[i]);
         });
+        Ok(())
+    }
+
+    fn texel_stage(
+        &mut self,
+        f: &mut CpuFrame,
+        stage: Stage,
+        image: &mut Vec<Texel>,
+    ) -> Result<(), CpuError> {
+        let at = stage
+            .texel()
+            .unwrap_or_else(|| panic!("{} is not a stage over the image alone", stage.name()));
+        let (p, n) = (f.params, f.pixels());
+        image[..n].par_iter_mut().for_each(|px| *px = at(&p, *px));
         Ok(())
     }
 

@@ -42,7 +42,7 @@ impl BackendKind {
 }
 
 /// A sphere layout: defined once, in kernels-ptx's registry, for every backend.
-pub use strata_kernels::registry::Layout;
+pub use strata_kernels::registry::{Layout, Stage};
 
 /// `--layout`: one of the [`Layout`]s, or `auto` (the default): one chosen by the scene's
 /// sphere count and the backend ([`choose_layout`]); the command says which.
@@ -861,6 +861,15 @@ pub trait Backend {
         frame: &mut Self::Frame,
         image: &mut Self::Layer,
         layer: &Self::Layer,
+    ) -> Result<(), Self::Error>;
+    /// A stage over the image alone, rewritten in place over every tile pixel: any stage
+    /// with a [`Stage::texel`] function (kernels-ptx/src/registry.rs), so that such a stage
+    /// needs no method of its own in any backend.
+    fn texel_stage(
+        &mut self,
+        frame: &mut Self::Frame,
+        stage: Stage,
+        image: &mut Self::Layer,
     ) -> Result<(), Self::Error>;
     /// Clears `image` to zero before the unwind.
     fn clear(

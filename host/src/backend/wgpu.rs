@@ -7,7 +7,7 @@ use std::time::Duration;
 use strata_kernels::{Params, Texel};
 use strata_wgpu::{Engine, Frame, Layer, Options, WgpuError};
 
-use super::{Backend, BackendKind, Layout};
+use super::{Backend, BackendKind, Layout, Stage};
 use crate::scene::gpu::GpuScene;
 
 pub struct WgpuBackend {
@@ -132,6 +132,14 @@ impl Backend for WgpuBackend {
         layer: &Layer,
     ) -> Result<(), WgpuError> {
         self.engine.lerp(frame, image, layer)
+    }
+    fn texel_stage(
+        &mut self,
+        frame: &mut Frame,
+        stage: Stage,
+        image: &mut Layer,
+    ) -> Result<(), WgpuError> {
+        self.engine.texel_stage(frame, stage, image)
     }
     fn accumulate(
         &mut self,

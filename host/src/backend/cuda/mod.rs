@@ -700,6 +700,15 @@ impl Backend for CudaBackend {
         self.run(Stage::Lerp, f, &own)
     }
 
+    fn texel_stage(
+        &mut self,
+        f: &mut CudaFrame,
+        stage: Stage,
+        image: &mut CudaLayer,
+    ) -> Result<(), CudaError> {
+        self.run(stage, f, &[(Buf::Image, &image.texels.bytes)])
+    }
+
     fn accumulate(
         &mut self,
         f: &mut CudaFrame,
