@@ -25,10 +25,15 @@ fn main() {
     );
     for name in &names {
         let path = dir.join(format!("{name}.wgsl"));
-        writeln!(out, "        {name:?} => Some(include_str!({:?})),", path.display())
-            .expect("writing to a String");
+        writeln!(
+            out,
+            "        {name:?} => Some(include_str!({:?})),",
+            path.display()
+        )
+        .expect("writing to a String");
     }
     out.push_str("        _ => None,\n    }\n}\n");
-    let target = Path::new(&std::env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("wgsl_files.rs");
+    let target =
+        Path::new(&std::env::var("OUT_DIR").expect("cargo sets OUT_DIR")).join("wgsl_files.rs");
     std::fs::write(&target, out).unwrap_or_else(|e| panic!("writing {}: {e}", target.display()));
 }
