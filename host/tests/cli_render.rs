@@ -703,3 +703,71 @@ fn compact_auto_is_off_on_wgpu() {
         stderr(&o)
     );
 }
+
+/// The PNG's 8-bit pixels as they are in the file.
+fn png_bytes(path: &Path) -> Vec<u8> {
+    image::open(path).unwrap().to_rgb8().into_raw()
+}
+
+/// `--encode srgb --exposure E` is the host's sRGB encoding of the linear image times
+/// 2^E (on the CPU the same f32 function, so bit for bit), and the default, named or not,
+/// is today's linear PNG.
+#[test]
+fn encode_and_exposure_shape_the_png() {
+    let dir = tempfile::tempdir().unwrap();
+    let at = |name: &str| dir.path().join(name);
+    let scene = "scenes/single.toml";
+    let cpu = ["--backend", "cpu"];
+    let o = render(scene, &at("lin.png"), &cpu);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let named = [&cpu[..], &["--encode", "linear", "--exposure", "0"]].concat();
+    let o = render(scene, &at("named.png"), &named);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(png_bytes(&at("lin.png")), png_bytes(&at("named.png")));
+
+    let o = render(scene, &at("f.pfm"), &cpu);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let srgb = [&cpu[..], &["--encode", "srgb", "--exposure", "1"]].concat();
+    let o = render(scene, &at("s.png"), &srgb);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let float = strata::image_io::read(&at("f.pfm")).unwrap();
+    let p = strata_kernels::Params {
+        encode: strata_kernels::ENCODE_SRGB,
+        exposure: 2.0,
+        ..Default::default()
+    };
+    let want: Vec<u8> = float
+        .pixels
+        .iter()
+        .flat_map(|c| {
+            let t = strata_kernels::stages::encode::encode(&p, [c[0], c[1], c[2], 1.0]);
+            [t[0], t[1], t[2]].map(strata::image_io::to_u8)
+        })
+        .collect();
+    let got = png_bytes(&at("s.png"));
+    assert_eq!(got, want);
+    assert_ne!(got, png_bytes(&at("lin.png")));
+}
+
+/// Where no 8-bit image is written, the encoding options are refused by name.
+#[test]
+fn encode_is_refused_without_a_png() {
+    let dir = tempfile::tempdir().unwrap();
+    let pfm = dir.path().join("a.pfm");
+    let o = render("scenes/single.toml", &pfm, &["--encode", "srgb"]);
+    assert_fails(&o, "--encode srgb applies to a PNG", &pfm);
+    let png = dir.path().join("a.png");
+    let float = dir.path().join("b.pfm");
+    let o = render(
+        "scenes/single.toml",
+        &png,
+        &["--exposure", "1", "--float-out", float.to_str().unwrap()],
+    );
+    assert_fails(&o, "--exposure 1 applies to a PNG", &png);
+    let o = render(
+        "scenes/single.toml",
+        &png,
+        &["--encode", "srgb", "--algorithm", "recursive"],
+    );
+    assert_fails(&o, "not with --algorithm recursive", &png);
+}

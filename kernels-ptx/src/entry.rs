@@ -322,6 +322,11 @@ kernel!(
     quantize = quantize_at(image: *const Texel, rgb8: *mut u32)
 );
 kernel!(
+    /// The 8-bit image's exposure and encoding, in place (stages/encode.rs), before
+    /// quantize; launched only where it changes a texel.
+    encode = encode_at(image: *mut Texel)
+);
+kernel!(
     /// One bounce of the fused pipeline with the highlight term: closest hit, shadow rays,
     /// the layer texel and the next ray, with the spheres read from global memory and
     /// culled per warp (stages/packet.rs). Over a work list, one lane a ray culled per
@@ -657,6 +662,15 @@ unsafe fn accumulate_at(p: &Params, i: u32, image: *mut Texel, layer: *const Tex
     }
     let px = image.add(i as usize);
     *px = accumulate::accumulate(*px, *layer.add(i as usize));
+}
+
+#[inline(always)]
+unsafe fn encode_at(p: &Params, i: u32, image: *mut Texel) {
+    if i >= p.tile_pixels() {
+        return;
+    }
+    let px = image.add(i as usize);
+    *px = crate::stages::encode::encode(p, *px);
 }
 
 /// `i` is an output word here, not a pixel.

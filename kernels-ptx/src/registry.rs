@@ -145,10 +145,12 @@ pub enum Stage {
     Quantize,
     /// `--compact on`: the live rays into the next bounce's work list.
     Compact,
+    /// The 8-bit image's exposure and sRGB encoding (`render --encode`, `--exposure`).
+    Encode,
 }
 
 impl Stage {
-    pub const ALL: [Stage; 11] = [
+    pub const ALL: [Stage; 12] = [
         Stage::Camera,
         Stage::Intersect,
         Stage::Shadows,
@@ -160,6 +162,7 @@ impl Stage {
         Stage::Mega,
         Stage::Quantize,
         Stage::Compact,
+        Stage::Encode,
     ];
 
     /// The stage's one name: the first word of its PTX entries' names, its WGSL file
@@ -178,6 +181,7 @@ impl Stage {
             Stage::Mega => "mega",
             Stage::Quantize => "quantize",
             Stage::Compact => "compact",
+            Stage::Encode => "encode",
         }
     }
 
@@ -480,6 +484,7 @@ impl Stage {
             (Stage::Mega, _) => args![P, r(Bounces), r(Spheres), r(Lights), rw(Image)],
             (Stage::Quantize, _) => args![P, r(Image), rw(Rgb8)],
             (Stage::Compact, _) => args![P, r(Rays), rw(Next)],
+            (Stage::Encode, _) => args![P, rw(Image)],
         }
     }
 
@@ -501,6 +506,7 @@ impl Stage {
             | Stage::Mega
             | Stage::Quantize
             | Stage::Compact => None,
+            Stage::Encode => Some(crate::stages::encode::encode),
         }
     }
 
@@ -643,7 +649,7 @@ use Layouts::{Every, Only};
 /// `_listed` over a work list, `_nospec` without the highlight term; compact over every
 /// pixel is `compact_all`.
 #[rustfmt::skip]
-pub const KERNELS: [Kernel; 38] = [
+pub const KERNELS: [Kernel; 39] = [
     //  name                            stage               layouts                    listed specular
     k("camera",                         Stage::Camera,      Every,                     false, None),
     k("intersect_naive",                Stage::Intersect,   Only(Layout::Naive),       false, None),
@@ -667,6 +673,7 @@ pub const KERNELS: [Kernel; 38] = [
     k("quantize",                       Stage::Quantize,    Every,                     false, None),
     k("compact_all",                    Stage::Compact,     Every,                     false, None),
     k("compact_listed",                 Stage::Compact,     Every,                     true,  None),
+    k("encode",                         Stage::Encode,      Every,                     false, None),
     k("intersect_naive_listed",         Stage::Intersect,   Only(Layout::Naive),       true,  None),
     k("intersect_incremental_listed",   Stage::Intersect,   Only(Layout::Incremental), true,  None),
     k("intersect_hybrid_listed",        Stage::Intersect,   Only(Layout::Hybrid),      true,  None),

@@ -139,6 +139,13 @@ pub struct Params {
     /// The arithmetic of the sphere test (closest hit, shadow rays, the bvh layout's
     /// leaves): [`PRECISION_F32`] (0, the default) or [`PRECISION_F64`].
     pub test_precision: u32,
+    /// The 8-bit image's encoding (stages/encode.rs, `render --encode`): [`ENCODE_LINEAR`]
+    /// (0, SPEC "Output") or [`ENCODE_SRGB`].
+    pub encode: u32,
+    /// The factor every channel is multiplied by before the encoding (`--exposure E`:
+    /// 2^E). `GpuScene::new` sets 1; the encode stage runs only where it changes a texel.
+    pub exposure: f32,
+    pub _pad_output: [u32; 2],
 }
 
 impl Params {
@@ -162,6 +169,11 @@ pub const PRECISION_F32: u32 = 0;
 /// (`intersect::SphereTest`); the buffers and the other stages stay f32.
 pub const PRECISION_F64: u32 = 1;
 
+/// `Params::encode`: the linear values, as SPEC "Output" writes them.
+pub const ENCODE_LINEAR: u32 = 0;
+/// `Params::encode`: the sRGB transfer function (IEC 61966-2-1).
+pub const ENCODE_SRGB: u32 = 1;
+
 /// Words of shadow mask needed for `lights` lights.
 pub const fn mask_words(lights: u32) -> u32 {
     lights.div_ceil(32)
@@ -173,7 +185,7 @@ const _: () = {
     assert!(core::mem::size_of::<Hit>() == 32);
     assert!(core::mem::size_of::<Sphere>() == 48);
     assert!(core::mem::size_of::<Light>() == 32);
-    assert!(core::mem::size_of::<Params>() == 128);
+    assert!(core::mem::size_of::<Params>() == 144);
     assert!(core::mem::size_of::<BvhNode>() == 32);
     assert!(core::mem::size_of::<BvhSphere>() == 16);
     assert!(core::mem::align_of::<Params>() == 16);

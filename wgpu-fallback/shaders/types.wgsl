@@ -80,6 +80,10 @@ struct Params {
     // PRECISION_F32 or PRECISION_F64. The engine builds the f64 modules (sphere_f64.wgsl)
     // for PRECISION_F64, so the shaders never branch on it; it is kept for the layout.
     test_precision: u32,
+    // ENCODE_LINEAR or ENCODE_SRGB, and the factor before it (encode.wgsl).
+    encode: u32,
+    exposure: f32,
+    _pad_output: vec2<u32>,
 }
 
 // The spheres [begin, end) one intersect or shadows dispatch folds: the engine splits the

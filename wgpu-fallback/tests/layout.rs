@@ -29,7 +29,8 @@ fn rust_structs() -> Vec<RustStruct> {
         members!(BvhSphere: center, radius),
         members!(Params: cam_origin, tan_half_fov, cam_forward, aspect, cam_right, width,
             cam_up, height, ambient, num_spheres, background, num_lights, tile_x, tile_y,
-            tile_width, tile_height, mask_words, shared_spheres, intersect, test_precision),
+            tile_width, tile_height, mask_words, shared_spheres, intersect, test_precision,
+            encode, exposure, _pad_output),
     ]
 }
 

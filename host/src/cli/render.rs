@@ -105,6 +105,47 @@ pub struct RenderArgs {
     /// pipeline) on stderr before rendering.
     #[arg(long)]
     pub plan: bool,
+    /// The 8-bit image's encoding, applied on the device before quantisation: linear
+    /// (the default, SPEC's output) or srgb (the sRGB transfer function, IEC 61966-2-1).
+    /// A PNG of --algorithm layered only (float images stay linear).
+    #[arg(long, value_enum, default_value_t = Encode::Linear)]
+    pub encode: Encode,
+    /// Exposure in stops: every channel multiplied by 2^E before --encode (default 0,
+    /// unchanged; 1 doubles). A PNG of --algorithm layered only.
+    #[arg(long, value_name = "E", allow_negative_numbers = true, value_parser = exposure_parser, default_value_t = 0.0)]
+    pub exposure: f64,
+}
+
+/// `--encode`: how the 8-bit image encodes the linear values (`Params::encode`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum Encode {
+    #[default]
+    Linear,
+    Srgb,
+}
+
+impl Encode {
+    pub fn name(self) -> &'static str {
+        match self {
+            Encode::Linear => "linear",
+            Encode::Srgb => "srgb",
+        }
+    }
+    pub fn code(self) -> u32 {
+        match self {
+            Encode::Linear => strata_kernels::ENCODE_LINEAR,
+            Encode::Srgb => strata_kernels::ENCODE_SRGB,
+        }
+    }
+}
+
+/// `--exposure`: stops in [-64, 64], so that 2^E is a normal f32.
+pub fn exposure_parser(s: &str) -> Result<f64, String> {
+    let e: f64 = s.parse().map_err(|_| format!("{s:?} is not a number"))?;
+    if !(-64.0..=64.0).contains(&e) {
+        return Err(format!("{s}: must be a number of stops in -64..=64"));
+    }
+    Ok(e)
 }
 
 impl RenderArgs {
@@ -130,6 +171,32 @@ impl RenderArgs {
     /// Whether the kernels are specialised (`--specialise`, default on).
     pub fn specialised(&self) -> bool {
         self.specialise != Some(Switch::Off)
+    }
+
+    /// `--encode` and `--exposure` shape the 8-bit image the layered algorithm reads back:
+    /// refused where a render writes none (the options rule of options.rs).
+    pub fn check_output_encoding(&self) -> anyhow::Result<()> {
+        let option = match (self.encode, self.exposure) {
+            (Encode::Linear, e) if e == 0.0 => return Ok(()),
+            (Encode::Linear, e) => format!("--exposure {e}"),
+            (encode, _) => format!("--encode {}", encode.name()),
+        };
+        let not_with = if self.algorithm != Algorithm::Layered {
+            format!("--algorithm {}", super::options::name(self.algorithm))
+        } else if self.float_out.is_some() {
+            "--float-out (a float image stays linear)".to_string()
+        } else if self.tile.is_some() {
+            "--tile (a tile is a float image)".to_string()
+        } else if self.frames.is_some() {
+            "--frames".to_string()
+        } else if self.devices.is_some() {
+            "--devices".to_string()
+        } else if Format::from_extension(&self.output)? != Format::Png {
+            format!("-o {} (a float image stays linear)", self.output.display())
+        } else {
+            return Ok(());
+        };
+        anyhow::bail!("{option} applies to a PNG of --algorithm layered only, not with {not_with}")
     }
 
     /// The plan's options apply to the layered algorithm only: given with another, they
@@ -231,6 +298,9 @@ pub struct Layered {
     /// Say what `--compact auto` chose on stderr (when it was named; the default's
     /// choice is in the plan).
     pub say_compact: bool,
+    /// The 8-bit image's encoding and exposure in stops (`--encode`, `--exposure`).
+    pub encode: Encode,
+    pub exposure: f64,
 }
 
 impl Default for Layered {
@@ -247,6 +317,8 @@ impl Default for Layered {
             say_memory: false,
             say_compact: false,
             compact: Compact::Off,
+            encode: Encode::Linear,
+            exposure: 0.0,
         }
     }
 }
@@ -267,6 +339,8 @@ impl Layered {
             accumulate,
             say_memory: false,
             say_compact: false,
+            encode: a.encode,
+            exposure: a.exposure,
         }
     }
 }
@@ -278,6 +352,9 @@ pub fn planned_scene(scene: &Scene, bounces: u32, how: &Layered) -> GpuScene {
         .apply(GpuScene::new(scene, bounces))
         .with_tolerance(how.tolerance);
     gpu.specialise = how.specialise;
+    gpu.params.encode = how.encode.code();
+    // Exact for whole stops; 0 gives 1, where the encode stage does not run.
+    gpu.params.exposure = how.exposure.exp2() as f32;
     how.precision.apply(scene, gpu)
 }
 
@@ -466,6 +543,7 @@ pub fn render_progress(
 }
 
 pub fn run(a: RenderArgs) -> anyhow::Result<()> {
+    a.check_output_encoding()?;
     if let Some(frames) = a.frames {
         return super::frames::render_frames(&a, frames);
     }

@@ -6,7 +6,7 @@ use std::time::{Duration, Instant};
 
 use strata_kernels::Params;
 
-use crate::backend::{choose_compact, Accumulate, Backend, BackendKind, Compact, Pipeline};
+use crate::backend::{choose_compact, Accumulate, Backend, BackendKind, Compact, Pipeline, Stage};
 use crate::image_io::Image;
 use crate::plan::Features;
 use crate::scene::gpu::GpuScene;
@@ -462,10 +462,17 @@ impl<B: Backend> Session<B> {
             let start = (band_y * p.width + x) as usize;
             let n = (w * h) as usize;
             let run = start..start + n;
-            let (frame, image) = (&mut self.frame, &self.image);
+            let (frame, image) = (&mut self.frame, &mut self.image);
             match &mut out {
                 Pixels::Float(out) => backend.read(frame, image, &mut out[run])?,
-                Pixels::Rgb8(out) => backend.read_rgb8(frame, image, &mut out[run])?,
+                Pixels::Rgb8(out) => {
+                    // The 8-bit image's exposure and encoding, launched only where they
+                    // change a texel (the float image stays linear).
+                    if strata_kernels::stages::encode::changes(&p) {
+                        backend.texel_stage(frame, Stage::Encode, image)?;
+                    }
+                    backend.read_rgb8(frame, image, &mut out[run])?
+                }
             }
             lap(&mut times.read);
             done += 1;

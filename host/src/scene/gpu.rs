@@ -115,6 +115,9 @@ impl GpuScene {
             shared_spheres: 0,
             intersect: strata_kernels::INTERSECT_ROBUST,
             test_precision: strata_kernels::PRECISION_F32,
+            encode: strata_kernels::ENCODE_LINEAR,
+            exposure: 1.0,
+            _pad_output: [0; 2],
         };
         GpuScene {
             spheres,

@@ -6,6 +6,7 @@ pub mod accumulate;
 pub mod bvh;
 pub mod camera;
 pub mod compact;
+pub mod encode;
 pub mod fused;
 pub mod intersect;
 pub mod lerp;
