@@ -177,7 +177,7 @@ impl RenderArgs {
     /// refused where a render writes none (the options rule of options.rs).
     pub fn check_output_encoding(&self) -> anyhow::Result<()> {
         let option = match (self.encode, self.exposure) {
-            (Encode::Linear, e) if e == 0.0 => return Ok(()),
+            (Encode::Linear, 0.0) => return Ok(()),
             (Encode::Linear, e) => format!("--exposure {e}"),
             (encode, _) => format!("--encode {}", encode.name()),
         };
