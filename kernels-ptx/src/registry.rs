@@ -13,6 +13,8 @@
 //!
 //! Host only: the PTX build has no use for it (and must not grow from it).
 
+use crate::types::{Params, Texel};
+
 /// How the intersect stage holds the sphere list: the paper's three layouts, and the bvh
 /// layout (a hierarchy built on the host, the paper's future work).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
@@ -143,10 +145,12 @@ pub enum Stage {
     Quantize,
     /// `--compact on`: the live rays into the next bounce's work list.
     Compact,
+    /// The 8-bit image's exposure and sRGB encoding (`render --encode`, `--exposure`).
+    Encode,
 }
 
 impl Stage {
-    pub const ALL: [Stage; 11] = [
+    pub const ALL: [Stage; 12] = [
         Stage::Camera,
         Stage::Intersect,
         Stage::Shadows,
@@ -158,6 +162,7 @@ impl Stage {
         Stage::Mega,
         Stage::Quantize,
         Stage::Compact,
+        Stage::Encode,
     ];
 
     /// The stage's one name: the first word of its PTX entries' names, its WGSL file
@@ -176,6 +181,7 @@ impl Stage {
             Stage::Mega => "mega",
             Stage::Quantize => "quantize",
             Stage::Compact => "compact",
+            Stage::Encode => "encode",
         }
     }
 
@@ -478,6 +484,29 @@ impl Stage {
             (Stage::Mega, _) => args![P, r(Bounces), r(Spheres), r(Lights), rw(Image)],
             (Stage::Quantize, _) => args![P, r(Image), rw(Rgb8)],
             (Stage::Compact, _) => args![P, r(Rays), rw(Next)],
+            (Stage::Encode, _) => args![P, rw(Image)],
+        }
+    }
+
+    /// The function of one texel of a stage over the image alone (arguments `params` and
+    /// the image, rewritten in place; every tile pixel; no work-list form): the host's
+    /// `Backend::texel_stage` runs any such stage, the CPU backend by mapping this over the
+    /// tile, the GPU backends by launching the stage's kernel or module by its name. None
+    /// for every other stage, each of which has its own `Backend` method.
+    pub fn texel(self) -> Option<fn(&Params, Texel) -> Texel> {
+        match self {
+            Stage::Camera
+            | Stage::Intersect
+            | Stage::Shadows
+            | Stage::Lighting
+            | Stage::Reflect
+            | Stage::Lerp
+            | Stage::Accumulate
+            | Stage::BounceFused
+            | Stage::Mega
+            | Stage::Quantize
+            | Stage::Compact => None,
+            Stage::Encode => Some(crate::stages::encode::encode),
         }
     }
 
@@ -620,7 +649,7 @@ use Layouts::{Every, Only};
 /// `_listed` over a work list, `_nospec` without the highlight term; compact over every
 /// pixel is `compact_all`.
 #[rustfmt::skip]
-pub const KERNELS: [Kernel; 38] = [
+pub const KERNELS: [Kernel; 39] = [
     //  name                            stage               layouts                    listed specular
     k("camera",                         Stage::Camera,      Every,                     false, None),
     k("intersect_naive",                Stage::Intersect,   Only(Layout::Naive),       false, None),
@@ -644,6 +673,7 @@ pub const KERNELS: [Kernel; 38] = [
     k("quantize",                       Stage::Quantize,    Every,                     false, None),
     k("compact_all",                    Stage::Compact,     Every,                     false, None),
     k("compact_listed",                 Stage::Compact,     Every,                     true,  None),
+    k("encode",                         Stage::Encode,      Every,                     false, None),
     k("intersect_naive_listed",         Stage::Intersect,   Only(Layout::Naive),       true,  None),
     k("intersect_incremental_listed",   Stage::Intersect,   Only(Layout::Incremental), true,  None),
     k("intersect_hybrid_listed",        Stage::Intersect,   Only(Layout::Hybrid),      true,  None),
