@@ -192,8 +192,12 @@ done
 echo "SAME: 5 frame tasks = the one-process frames"
 
 echo "== 3. a task cancelled mid-render, then resubmitted alone"
-# 16 tiles, 2 a task (the file's TILES and PER): task 5 renders tiles 10 and 11.
-d="$(run_dir cancel paper51 1280 960)"; cd "$d"
+# 16 tiles, 2 a task (the file's TILES and PER): task 5 renders tiles 10 and 11. The image
+# is large enough that a tile takes about a second: the cancel must land while tile 11
+# renders, after tile 10 is written.
+scene_of paper51 3840 2880 >"$work/cancel.toml"
+strata render "$work/cancel.toml" --backend cpu -o "$work/cancel-whole.pfm" 2>/dev/null
+d="$(run_dir cancel paper51 3840 2880)"; cd "$d"
 export TILES=16 PER=2
 job=$(sbatch --parsable tiles.sbatch)
 log="slurm-${job}_5.out"
@@ -218,7 +222,7 @@ again=$(sbatch --parsable --array=5 tiles.sbatch)
 wait_done "$again"
 only_state "$again" COMPLETED
 strata assemble tiles/t*.pfm -o out.pfm
-cmp "$work/whole.pfm" out.pfm || fail "after resubmitting task 5 the image differs"
+cmp "$work/cancel-whole.pfm" out.pfm || fail "after resubmitting task 5 the image differs"
 echo "SAME: task 5 resubmitted alone completes the one-process image"
 unset TILES PER
 
