@@ -6,6 +6,7 @@
 
 use std::path::Path;
 
+#[cfg(feature = "bench")]
 use strata::bench::config::Algo;
 use strata::scene::Scene;
 
@@ -69,6 +70,7 @@ pub fn refuse_command(
 /// `strata bench`: a scene with glass is benched only by the rows that render it right
 /// (`algos`: the selected rows'; the layered ones named first, as what a bench is for),
 /// and not by the peers (`peers`), layered renderers too.
+#[cfg(feature = "bench")]
 pub fn refuse_bench(scene: &Scene, path: &Path, algos: &[Algo], peers: bool) -> anyhow::Result<()> {
     for (algo, algorithm) in [
         (Algo::Layered, Algorithm::Layered),
