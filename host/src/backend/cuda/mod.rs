@@ -7,86 +7,38 @@
 //! the stack as a `Vec` of those buffers ([`crate::layered`]), unwinds it with the `lerp`
 //! kernel on the device, and copies each tile's final image back once.
 
+mod devices;
 mod error;
+mod frame;
 mod kernels;
 mod launch;
 mod memory;
+mod options;
 
 use std::sync::Arc;
 use std::time::Duration;
 
 use cudarc::driver::sys::{self, CUfunction_attribute};
 use cudarc::driver::{
-    CudaContext, CudaFunction, CudaGraph, CudaSlice, CudaStream, PinnedHostSlice, PushKernelArg,
+    CudaContext, CudaFunction, CudaSlice, CudaStream, PinnedHostSlice, PushKernelArg,
 };
 use strata_kernels::registry::{Buf, Kernel, Shared, SharedSpheres, Stage, Variant, Walk};
-use strata_kernels::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere, Texel};
+use strata_kernels::{Params, Sphere, Texel};
 
+use devices::driver_version;
+pub use devices::{list_devices, DeviceInfo};
 use error::Context;
 pub use error::CudaError;
+pub use frame::{CudaBvh, CudaFrame, CudaLayer};
 pub use kernels::{ptx_isa, PTX};
 use kernels::{Kernels, Module};
 use launch::{DeviceLimits, StageTimer};
 use memory::DeviceBuffer;
 pub use memory::MemoryPlan;
+pub use options::CudaOptions;
 
 use super::{Backend, BackendKind, Layout};
-use crate::plan::Features;
 use crate::scene::gpu::GpuScene;
-
-/// How a [`CudaBackend`] is opened. [`CudaOptions::from_env`] reads the debug switches.
-#[derive(Clone, Debug)]
-pub struct CudaOptions {
-    /// Device ordinal.
-    pub device: usize,
-    /// Synchronise after every launch so a fault names its kernel (STRATA_CUDA_SYNC=1).
-    pub sync: bool,
-    /// Plan with at most this many bytes of device memory (tests of the out-of-memory
-    /// error; STRATA_CUDA_MEMORY_LIMIT).
-    pub memory_limit: Option<u64>,
-    /// Force the incremental batch / hybrid prefix (tests, STRATA_CUDA_SHARED_SPHERES).
-    pub shared_spheres: Option<u32>,
-    /// Record a one-tile frame's launches once as a CUDA graph and replay it (default);
-    /// STRATA_CUDA_GRAPH=0 launches every stage from the host, timed per stage.
-    pub graph: bool,
-    /// How the bvh layout's kernels walk the hierarchy (STRATA_CUDA_BVH_WALK=stack, the
-    /// default, or stackless); Err holds a value that is neither, refused by `open`.
-    pub bvh_walk: Result<Walk, String>,
-}
-
-impl Default for CudaOptions {
-    fn default() -> Self {
-        CudaOptions {
-            device: 0,
-            sync: false,
-            memory_limit: None,
-            shared_spheres: None,
-            graph: true,
-            bvh_walk: Ok(Walk::Stack),
-        }
-    }
-}
-
-impl CudaOptions {
-    pub fn from_env() -> Self {
-        let num = |k: &str| {
-            std::env::var(k)
-                .ok()
-                .and_then(|v| v.trim().parse::<u64>().ok())
-        };
-        CudaOptions {
-            device: num("STRATA_CUDA_DEVICE").unwrap_or(0) as usize,
-            sync: std::env::var("STRATA_CUDA_SYNC").is_ok_and(|v| v == "1"),
-            memory_limit: num("STRATA_CUDA_MEMORY_LIMIT"),
-            shared_spheres: num("STRATA_CUDA_SHARED_SPHERES").map(|n| n as u32),
-            graph: std::env::var("STRATA_CUDA_GRAPH").map_or(true, |v| v != "0"),
-            bvh_walk: match std::env::var("STRATA_CUDA_BVH_WALK") {
-                Ok(v) => Walk::from_name(v.trim()).ok_or(v),
-                Err(_) => Ok(Walk::Stack),
-            },
-        }
-    }
-}
 
 /// Memory left to the driver, the module and the events: out of the free memory, never
 /// planned for layers.
@@ -123,116 +75,6 @@ pub struct CudaBackend {
 
 /// Larger tiles are read back through pageable memory rather than pinning this much.
 const MAX_STAGING_BYTES: usize = 512 << 20;
-
-pub struct CudaFrame {
-    params_host: Params,
-    params: DeviceBuffer<Params>,
-    spheres: DeviceBuffer<Sphere>,
-    lights: DeviceBuffer<Light>,
-    rays: DeviceBuffer<Ray>,
-    hits: DeviceBuffer<Hit>,
-    mask: DeviceBuffer<u32>,
-    /// The 8-bit image of the tile, made on the first 8-bit read-back.
-    rgb8: Option<DeviceBuffer<u32>>,
-    /// Pixels the per-pixel buffers hold.
-    capacity: u64,
-    /// `Params::shared_spheres` for this scene and layout.
-    shared_spheres: u32,
-    /// The tile's stages recorded once (one-tile frames), replayed every frame.
-    graph: Option<CudaGraph>,
-    /// The hierarchy, for the bvh layout only.
-    bvh: Option<CudaBvh>,
-    /// The megakernel's bounce count (one u32; `bounces_host` on the host), uploaded in
-    /// `begin` so that a recorded frame never copies from the host mid-capture.
-    bounces: DeviceBuffer<u32>,
-    bounces_host: u32,
-    /// What the scene's plan needs: the kernels specialised for it are chosen by these
-    /// (a scene needing more opens a new session, layered::Session).
-    features: Features,
-    /// The module of the scene's sphere test (likewise fixed for the session).
-    module: Module,
-    /// `--compact on`: one work list per bounce after the first (count, then up to
-    /// `capacity` tile pixels), and the one the stages run over now.
-    lists: Vec<DeviceBuffer<u32>>,
-    active: Option<usize>,
-}
-
-impl CudaFrame {
-    /// The frame's own buffer `b` (the scene's, the tile's, the hierarchy's), if it holds
-    /// one; a layer, the image, the 8-bit image and compact's list are a launch's.
-    fn buffer(&self, b: Buf) -> Option<&CudaSlice<u8>> {
-        let bvh = self.bvh.as_ref();
-        Some(match b {
-            Buf::Params => &self.params.bytes,
-            Buf::Rays => &self.rays.bytes,
-            Buf::Hits => &self.hits.bytes,
-            Buf::Spheres => &self.spheres.bytes,
-            Buf::Lights => &self.lights.bytes,
-            Buf::Mask => &self.mask.bytes,
-            Buf::Bounces => &self.bounces.bytes,
-            Buf::Nodes => &bvh?.nodes.bytes,
-            Buf::NodeCount => &bvh?.node_count.bytes,
-            Buf::Escape => &bvh?.escape.as_ref()?.bytes,
-            Buf::LeafSpheres => &bvh?.spheres.bytes,
-            Buf::Ids => &bvh?.ids.bytes,
-            Buf::Layer | Buf::Image | Buf::Rgb8 | Buf::Next => return None,
-            Buf::Range | Buf::List | Buf::DispatchArgs => return None,
-        })
-    }
-
-    /// `kernel`'s arguments in its parameters' order (the registry's [`Stage::args`]):
-    /// each the launch's own buffer of that name in `own`, else the frame's; a work-list
-    /// kernel gets the active list after the params.
-    fn args<'a>(
-        &'a self,
-        kernel: &'static Kernel,
-        own: &[(Buf, &'a CudaSlice<u8>)],
-    ) -> Result<Vec<&'a CudaSlice<u8>>, CudaError> {
-        let mut out = Vec::with_capacity(kernel.params());
-        for a in kernel.args() {
-            let found = own.iter().find(|(b, _)| *b == a.buf).map(|(_, s)| *s);
-            out.push(
-                found
-                    .or_else(|| self.buffer(a.buf))
-                    .ok_or(CudaError::Arity {
-                        kernel: kernel.name,
-                        passed: out.len(),
-                        expected: Some(kernel.params()),
-                    })?,
-            );
-        }
-        if let (true, Some(k)) = (kernel.listed, self.active) {
-            out.insert(1, &self.lists[k].bytes);
-        }
-        Ok(out)
-    }
-}
-
-/// The bvh layout's buffers (host/src/bvh.rs), uploaded once per render.
-pub struct CudaBvh {
-    nodes: DeviceBuffer<BvhNode>,
-    /// One u32: the node count.
-    node_count: DeviceBuffer<u32>,
-    spheres: DeviceBuffer<BvhSphere>,
-    ids: DeviceBuffer<u32>,
-    /// Each node's escape index, for the stackless walk only.
-    escape: Option<DeviceBuffer<u32>>,
-}
-
-/// One layer of the stack (or the image being unwound), in device memory.
-pub struct CudaLayer {
-    texels: DeviceBuffer<Texel>,
-}
-
-/// The CUDA version number of the driver as "major.minor".
-fn driver_version() -> Result<String, CudaError> {
-    let mut v = 0;
-    // SAFETY: cuDriverGetVersion writes one int; libcuda was found before this is called.
-    unsafe { sys::cuDriverGetVersion(&mut v) }
-        .result()
-        .ctx("cuDriverGetVersion")?;
-    Ok(format!("{}.{}", v / 1000, (v % 1000) / 10))
-}
 
 impl CudaBackend {
     /// The bvh layout's walk (`open` refused a bad STRATA_CUDA_BVH_WALK).
@@ -900,50 +742,4 @@ impl Backend for CudaBackend {
     fn device_time(&self) -> Option<Duration> {
         self.timer.total()
     }
-}
-
-/// One CUDA GPU as `strata devices` lists it.
-#[derive(Clone, Debug)]
-pub struct DeviceInfo {
-    pub ordinal: usize,
-    pub name: String,
-    pub compute: (i32, i32),
-    pub memory: u64,
-    /// Whether the strata kernels run on it (Volta, 7.0, or newer).
-    pub supported: bool,
-}
-
-/// The driver's CUDA version and its GPUs, without creating a context; an error says why
-/// there are none (no libcuda, no device).
-pub fn list_devices() -> Result<(String, Vec<DeviceInfo>), CudaError> {
-    // SAFETY: only tries to dlopen the library; cudarc panics later without it.
-    if !unsafe { sys::is_culib_present() } {
-        return Err(CudaError::NoDriver);
-    }
-    use cudarc::driver::result::{self, device};
-    result::init().map_err(|e| CudaError::NoDevice(format!("cuInit: {e}")))?;
-    let driver = driver_version()?;
-    let count = device::get_count().ctx("cuDeviceGetCount")?;
-    let mut out = Vec::new();
-    for ordinal in 0..count.max(0) as usize {
-        let dev = device::get(ordinal as i32).ctx(format!("cuDeviceGet({ordinal})"))?;
-        let attr = |a| {
-            // SAFETY: `dev` is a device handle the driver just returned.
-            unsafe { device::get_attribute(dev, a) }.ctx("cuDeviceGetAttribute")
-        };
-        use sys::CUdevice_attribute::*;
-        let compute = (
-            attr(CU_DEVICE_ATTRIBUTE_COMPUTE_CAPABILITY_MAJOR)?,
-            attr(CU_DEVICE_ATTRIBUTE_COMPUTE_CAPABILITY_MINOR)?,
-        );
-        out.push(DeviceInfo {
-            ordinal,
-            name: device::get_name(dev).ctx("cuDeviceGetName")?,
-            compute,
-            // SAFETY: as above.
-            memory: unsafe { device::total_mem(dev) }.ctx("cuDeviceTotalMem")? as u64,
-            supported: compute.0 >= 7,
-        });
-    }
-    Ok((driver, out))
 }
