@@ -34,22 +34,12 @@ fn device() -> WgpuDevice {
 
 /// A frame texture as the window makes them, and COPY_SRC to read it back.
 fn texture(d: &WgpuDevice, w: u32, h: u32) -> wgpu::Texture {
-    d.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("frame"),
-        size: wgpu::Extent3d {
-            width: w,
-            height: h,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: strata_wgpu::TARGET_FORMAT,
-        usage: wgpu::TextureUsages::TEXTURE_BINDING
-            | wgpu::TextureUsages::STORAGE_BINDING
-            | wgpu::TextureUsages::COPY_SRC,
-        view_formats: &[],
-    })
+    d.device
+        .create_texture(&super::present::frame_texture_descriptor(
+            w,
+            h,
+            wgpu::TextureUsages::COPY_SRC,
+        ))
 }
 
 /// The texture's rgb, row-major; its alpha must be 255 throughout.

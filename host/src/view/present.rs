@@ -212,23 +212,11 @@ impl Gpu {
     }
 
     fn frame_texture(&self, w: u32, h: u32) -> (wgpu::Texture, wgpu::BindGroup) {
-        let texture = self.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("frame"),
-            size: wgpu::Extent3d {
-                width: w,
-                height: h,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: strata_wgpu::TARGET_FORMAT,
-            // STORAGE_BINDING: the wgpu backend writes its frame into it on the device.
-            usage: wgpu::TextureUsages::TEXTURE_BINDING
-                | wgpu::TextureUsages::COPY_DST
-                | wgpu::TextureUsages::STORAGE_BINDING,
-            view_formats: &[],
-        });
+        let texture = self.device.create_texture(&frame_texture_descriptor(
+            w,
+            h,
+            wgpu::TextureUsages::COPY_DST,
+        ));
         let view = texture.create_view(&Default::default());
         let group = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("blit"),
@@ -388,6 +376,29 @@ impl Gpu {
             );
         }
         then(&mut pass);
+    }
+}
+
+/// A frame texture of `w` x `h`: sampled by the blit, written by the wgpu backend on the
+/// device (STORAGE_BINDING), and `extra` (COPY_DST for uploaded frames).
+pub fn frame_texture_descriptor(
+    w: u32,
+    h: u32,
+    extra: wgpu::TextureUsages,
+) -> wgpu::TextureDescriptor<'static> {
+    wgpu::TextureDescriptor {
+        label: Some("frame"),
+        size: wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: strata_wgpu::TARGET_FORMAT,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::STORAGE_BINDING | extra,
+        view_formats: &[],
     }
 }
 
