@@ -13,7 +13,7 @@
 #   1. device: nvidia-smi, compute-sanitizer --version
 #   2. tests: every test binary with --include-ignored (the GPU tests are #[ignore]d so
 #      that CI, which has no GPU, counts them as skipped)
-#   3. check: `strata check --require-cuda --require-wgpu` on every scene in scenes/
+#   3. check: `strata check --require-cuda --require-wgpu` on every scene in scenes/ and scenes/glass/
 #      (CUDA and wgpu, every layout, against the f64 reference and each other)
 #   4. bench: `strata bench` of paper51, 30 renders per layout on CUDA and on wgpu, and
 #      the CPU baselines (recursive f64, layered CPU) on the same machine
@@ -75,12 +75,12 @@ fi
 
 # 3. check every scene
 shopt -s nullglob
-scenes=("$scenes_dir"/*.toml)
+scenes=("$scenes_dir"/*.toml "$scenes_dir"/glass/*.toml)
 if [ ${#scenes[@]} -eq 0 ]; then
   skipped check "no scenes in $scenes_dir"
 else
   for s in "${scenes[@]}"; do
-    step "check-$(basename "$s" .toml)" "$strata" check --require-cuda $wgpu_flag "$s"
+    step "check-$(basename "$(dirname "$s")")-$(basename "$s" .toml)" "$strata" check --require-cuda $wgpu_flag "$s"
   done
 fi
 

@@ -62,10 +62,13 @@ pub struct Cut {
     /// The most any channel of any pixel differs from the render of all `max_layers`
     /// (in exact arithmetic): 0 when nothing that could matter is left out.
     pub bound: f64,
-    /// The largest alpha of any sphere.
+    /// The largest alpha + transmission of any sphere: the most a hit's children weigh.
     pub alpha_max: f64,
     /// The largest channel any trace can return (R above).
     pub radiance_max: f64,
+    /// A tree's branch cut-off: a child whose path weight is at most this is not traced
+    /// (`Params::tree_prune`); 0 keeps every child of weight > 0, and a chain has none.
+    pub prune: f64,
 }
 
 /// The largest channel value of any local colour, the background, or black (0): every
@@ -91,29 +94,44 @@ impl Cut {
     /// `tolerance`; `tolerance` 0 leaves out only what adds exactly nothing.
     pub fn of(scene: &GpuScene, tolerance: f64) -> Cut {
         let max_layers = scene.bounces + 1;
+        // A hit's children weigh alpha + kt F + kt (1 - F) = alpha + kt together (the
+        // chain's alpha where nothing transmits), so the weights of a pixel's rays at
+        // depth L sum to at most alpha_max^L, tree or chain.
         let alpha_max = scene
             .spheres
             .iter()
-            .map(|s| s.alpha as f64)
+            .map(|s| s.alpha as f64 + s.transmission as f64)
             .fold(0.0, f64::max);
         let radiance_max = radiance_bound(&scene.params, &scene.spheres, &scene.lights);
         let bound = |layers: u32| alpha_max.powi(layers as i32) * radiance_max;
+        // A tree spends half the tolerance on its depth, half on its branches (below).
+        let glass = scene.glass();
+        let depth_tolerance = if glass { tolerance / 2.0 } else { tolerance };
         // Exactly nothing only from a zero factor: alpha_max^L underflowing f64 is not 0,
         // and what f32 then makes of those layers need not be either.
         let nothing = alpha_max == 0.0 || radiance_max == 0.0;
         let layers = (1..max_layers)
-            .find(|&l| nothing || bound(l) < tolerance)
+            .find(|&l| nothing || bound(l) < depth_tolerance)
             .unwrap_or(max_layers);
+        // A tree of `layers` depths has fewer than 2^layers rays a pixel: cutting every
+        // child whose path weight W has W R at most (T / 2) / 2^layers moves a channel by
+        // less than T / 2 in all.
+        let prune = match glass && tolerance > 0.0 && radiance_max > 0.0 {
+            true => depth_tolerance / (2f64.powi(layers as i32) * radiance_max),
+            false => 0.0,
+        };
+        let depth_bound = if layers < max_layers {
+            bound(layers)
+        } else {
+            0.0
+        };
         Cut {
             layers,
             max_layers,
-            bound: if layers < max_layers {
-                bound(layers)
-            } else {
-                0.0
-            },
+            bound: depth_bound + prune * radiance_max * 2f64.powi(layers as i32),
             alpha_max,
             radiance_max,
+            prune,
         }
     }
 }
@@ -178,6 +196,22 @@ impl Plan {
 
     /// One line of how the cut-off went: what `strata render` prints.
     pub fn cut_summary(&self) -> String {
+        let c = &self.cut;
+        let layers = self.layers_summary();
+        if c.prune == 0.0 {
+            return layers;
+        }
+        format!(
+            "{}; the tree's branches of path weight <= {:.3e} cut (together they change a \
+             channel by less than {:.3e}; bound in all {:.3e})",
+            layers.replace(" (exact)", ""),
+            c.prune,
+            c.prune * c.radiance_max * 2f64.powi(c.layers as i32),
+            c.bound
+        )
+    }
+
+    fn layers_summary(&self) -> String {
         let c = &self.cut;
         if c.layers < c.max_layers && c.bound == 0.0 {
             format!(

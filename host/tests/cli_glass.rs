@@ -1,8 +1,9 @@
 //! Scenes with glass through the binary (docs/spec.md, "Transmission"): the two sphere
-//! keys' errors, each naming the sphere; every command that would run the layered
-//! backends or Algorithm 2 on glass refuses it, naming `--algorithm recursive`, and
-//! writes nothing; the recursive reference renders the scenes of scenes/glass/, the same
-//! bits every time; `strata info` says whether a scene has glass.
+//! keys' errors, each naming the sphere; the layered backends render the tree (the same
+//! bits whole, by devices, by tiles), and what cannot (Algorithm 2, the fused and mega
+//! pipelines, forward accumulation, work lists, the peers) refuses it, naming what works,
+//! and writes nothing; the recursive reference renders the scenes of scenes/glass/, the
+//! same bits every time; `strata info` says whether a scene has glass.
 
 mod common;
 
@@ -115,32 +116,35 @@ fn each_bad_key_is_an_error_naming_the_sphere() {
     }
 }
 
+/// Renders `args` (ending in `-o OUT`), and returns the image file's bytes.
+fn rendered(args: &[&str], out: &Path) -> Vec<u8> {
+    ok(&strata(args));
+    let bytes = std::fs::read(out).unwrap();
+    std::fs::remove_file(out).unwrap();
+    bytes
+}
+
 #[test]
-fn the_layered_backends_and_algorithm_2_refuse_glass() {
+fn the_layered_backends_render_glass_and_what_cannot_refuses_it() {
     let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("x.png");
+    let out = dir.path().join("x.pfm");
     let o_ = p(&out);
-    let scene = "scenes/glass/glass.toml";
-    let what = "scenes/glass/glass.toml: sphere[1] has transmission 0.9";
-    let layered = [
-        what,
-        "--algorithm layered: the layered backends (cpu, cuda, wgpu) do not render transmission yet",
-        "render it with --algorithm recursive",
-    ];
-    for args in [
-        vec!["render", scene, "-o", o_],
-        vec!["render", scene, "--backend", "cpu", "-o", o_],
-        vec![
-            "render",
-            scene,
-            "--backend",
-            "wgpu",
-            "--pipeline",
-            "fused",
-            "-o",
-            o_,
-        ],
-        vec![
+    let scene = "scenes/glass/bubble.toml";
+    let what = "scenes/glass/bubble.toml: sphere[1] has transmission";
+    // The tree on the CPU: the same bits by default, by --devices and by tiles (the
+    // tree's bands are per pixel), and --pipeline auto says it took split.
+    let o = strata(&["render", scene, "--backend", "cpu", "-o", o_]);
+    ok(&o);
+    assert!(
+        stderr(&o).contains("--pipeline auto: split (a scene with glass"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(stderr(&o).contains("the tree traced"), "{}", stderr(&o));
+    let whole = std::fs::read(&out).unwrap();
+    std::fs::remove_file(&out).unwrap();
+    let devices = rendered(
+        &[
             "render",
             scene,
             "--backend",
@@ -150,48 +154,73 @@ fn the_layered_backends_and_algorithm_2_refuse_glass() {
             "-o",
             o_,
         ],
-    ] {
-        refused(&strata(&args), &layered, &out);
+        &out,
+    );
+    assert!(devices == whole, "--devices all differs from one render");
+    for t in ["0/2", "1/2"] {
+        let tile = dir.path().join(format!("t{}.pfm", &t[..1]));
+        ok(&strata(&[
+            "render",
+            scene,
+            "--backend",
+            "cpu",
+            "--tile",
+            t,
+            "-o",
+            p(&tile),
+        ]));
     }
-    let frame = dir.path().join("f0.png");
-    let pattern = dir.path().join("f%d.png");
-    let o = strata(&["render", scene, "--frames", "0..0", "-o", p(&pattern)]);
-    refused(&o, &layered, &frame);
-    let tile = dir.path().join("t.pfm");
-    let o = strata(&[
-        "render",
-        scene,
-        "--backend",
-        "cpu",
-        "--tile",
-        "0/2",
+    let joined = dir.path().join("joined.pfm");
+    ok(&strata(&[
+        "assemble",
+        p(&dir.path().join("t0.pfm")),
+        p(&dir.path().join("t1.pfm")),
         "-o",
-        p(&tile),
-    ]);
-    refused(&o, &layered, &tile);
+        p(&joined),
+    ]));
+    assert!(
+        std::fs::read(&joined).unwrap() == whole,
+        "assembled tiles differ"
+    );
+    // What does not trace the tree is refused, naming what does.
+    let launch = ["does not trace the tree", "--pipeline split"];
+    for (args, named) in [
+        (vec!["--pipeline", "fused"], "--pipeline fused"),
+        (vec!["--pipeline", "mega"], "--pipeline mega"),
+        (vec!["--accumulate", "forward"], "--accumulate forward"),
+        (vec!["--compact", "on"], "--compact on"),
+    ] {
+        let mut all = vec!["render", scene, "--backend", "cpu"];
+        all.extend(args);
+        all.extend(["-o", o_]);
+        refused(&strata(&all), &[what, named, launch[0], launch[1]], &out);
+    }
     let o = strata(&["render", scene, "--algorithm", "naive", "-o", o_]);
     refused(
         &o,
         &[
             what,
             "--algorithm naive: Algorithm 2 follows one ray per pixel",
-            "render it with --algorithm recursive",
-        ],
-        &out,
-    );
-    let o = strata(&["check", scene]);
-    refused(
-        &o,
-        &[
-            what,
-            "strata check compares the layered backends with the reference",
-            "strata render --algorithm recursive",
+            "--algorithm layered (the default) or recursive",
         ],
         &out,
     );
     let json = dir.path().join("b.json");
-    let o = strata(&["bench", scene, "--renders", "1", "--json", p(&json)]);
-    refused(&o, &layered, &json);
+    let o = strata(&[
+        "bench",
+        scene,
+        "--backend",
+        "cpu",
+        "--pipeline",
+        "fused",
+        "--json",
+        p(&json),
+    ]);
+    refused(
+        &o,
+        &[what, "--pipeline fused does not trace the tree"],
+        &json,
+    );
     let o = strata(&["bench", scene, "--algorithm", "naive", "--json", p(&json)]);
     refused(&o, &["--algorithm naive: Algorithm 2"], &json);
     let o = strata(&[
@@ -265,7 +294,7 @@ fn info_says_whether_the_scene_has_glass() {
         "{glass}"
     );
     assert!(
-        glass.contains("rendered by --algorithm recursive only"),
+        glass.contains("traced by the layered backends a depth at a time"),
         "{glass}"
     );
     let opaque = text("scenes/single.toml");
@@ -277,10 +306,10 @@ fn info_says_whether_the_scene_has_glass() {
 
 #[cfg(feature = "view")]
 #[test]
-fn the_viewer_refuses_glass() {
+fn the_viewer_renders_glass() {
     let dir = tempfile::tempdir().unwrap();
     let rec = dir.path().join("rec");
-    let o = strata(&[
+    ok(&strata(&[
         "view",
         "scenes/glass/glass.toml",
         "--backend",
@@ -289,14 +318,6 @@ fn the_viewer_refuses_glass() {
         "1",
         "--record",
         p(&rec),
-    ]);
-    refused(
-        &o,
-        &[
-            "scenes/glass/glass.toml: sphere[1] has transmission 0.9",
-            "--algorithm layered: the layered backends",
-            "render it with --algorithm recursive",
-        ],
-        &rec.join("frame_0000.png"),
-    );
+    ]));
+    assert!(rec.join("frame_0000.png").exists());
 }

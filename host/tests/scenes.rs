@@ -195,7 +195,10 @@ fn glass_scenes_are_what_the_readme_says() {
         .filter(|n| n.ends_with(".toml"))
         .collect();
     names.sort();
-    assert_eq!(names, ["bubble.toml", "diamond.toml", "glass.toml"]);
+    assert_eq!(
+        names,
+        ["bubble.toml", "diamond.toml", "field.toml", "glass.toml"]
+    );
     for n in &names {
         let s = scene(&format!("glass/{n}"));
         assert!(s.glass().is_some(), "{n} has no glass");
@@ -214,6 +217,20 @@ fn glass_scenes_are_what_the_readme_says() {
             .any(|s| s.alpha >= 0.8 && !s.is_glass()),
         "no mirror"
     );
+
+    // The field mixes glass (of several indices) with mirrors.
+    let field = glass("field");
+    let iors: Vec<f64> = field
+        .spheres
+        .iter()
+        .filter(|s| s.is_glass())
+        .map(|s| s.ior)
+        .collect();
+    assert!(
+        iors.len() >= 5 && iors.iter().any(|&i| i != iors[0]),
+        "{iors:?}"
+    );
+    assert!(field.spheres.iter().filter(|s| s.alpha >= 0.8).count() >= 3);
 
     // The bubble (ior < 1) lies wholly inside the glass (ior > 1).
     let bubble = glass("bubble");

@@ -18,7 +18,7 @@ fn kray(o: DVec3, d: DVec3) -> Ray {
         origin: k3(o),
         alive: 1,
         dir: k3(d.normalize()),
-        _pad: 0,
+        weight: 0.0,
     }
 }
 

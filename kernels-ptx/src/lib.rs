@@ -34,7 +34,7 @@ pub mod types;
 
 pub use stages::{
     accumulate, bvh, camera, compact, fused, intersect, lerp, lighting, mega, packet, quantize,
-    reflect, shadows, spread,
+    reflect, shadows, spread, tree,
 };
 
 pub use types::*;

@@ -147,10 +147,19 @@ pub enum Stage {
     Compact,
     /// The 8-bit image's exposure and sRGB encoding (`render --encode`, `--exposure`).
     Encode,
+    /// The tree (stages/tree.rs, a scene with glass): each queue entry's node and the
+    /// children counted per chunk.
+    TreeSplit,
+    /// The tree: the chunks' counts into their first children and the total.
+    TreeScan,
+    /// The tree: the next depth's queue, each entry's children in order.
+    TreeSpawn,
+    /// The tree's unwind: a depth's values from its local colours and the depth below's.
+    TreeUnwind,
 }
 
 impl Stage {
-    pub const ALL: [Stage; 12] = [
+    pub const ALL: [Stage; 16] = [
         Stage::Camera,
         Stage::Intersect,
         Stage::Shadows,
@@ -163,6 +172,10 @@ impl Stage {
         Stage::Quantize,
         Stage::Compact,
         Stage::Encode,
+        Stage::TreeSplit,
+        Stage::TreeScan,
+        Stage::TreeSpawn,
+        Stage::TreeUnwind,
     ];
 
     /// The stage's one name: the first word of its PTX entries' names, its WGSL file
@@ -182,6 +195,10 @@ impl Stage {
             Stage::Quantize => "quantize",
             Stage::Compact => "compact",
             Stage::Encode => "encode",
+            Stage::TreeSplit => "tree_split",
+            Stage::TreeScan => "tree_scan",
+            Stage::TreeSpawn => "tree_spawn",
+            Stage::TreeUnwind => "tree_unwind",
         }
     }
 
@@ -235,6 +252,14 @@ pub enum Buf {
     /// writes (compact.wgsl).
     List,
     DispatchArgs,
+    /// The tree's nodes of one depth ([`crate::Node`], one per queue entry, in a layer).
+    Tree,
+    /// The tree's children per chunk, then each chunk's first child and the total.
+    Sums,
+    /// The tree's next queue, written by spawn and then copied into the rays.
+    Spawned,
+    /// The unwound values of the depth below (the tree's unwind reads its children's).
+    Deeper,
 }
 
 impl Buf {
@@ -260,6 +285,10 @@ impl Buf {
             Buf::Range => "range",
             Buf::List => "list",
             Buf::DispatchArgs => "args",
+            Buf::Tree => "tree",
+            Buf::Sums => "sums",
+            Buf::Spawned => "spawned",
+            Buf::Deeper => "deeper",
         }
     }
 
@@ -271,7 +300,10 @@ impl Buf {
             Buf::Hits => "Hit",
             Buf::Spheres => "Sphere",
             Buf::Lights => "Light",
-            Buf::Layer | Buf::Image => "Texel",
+            Buf::Layer | Buf::Image | Buf::Deeper => "Texel",
+            Buf::Tree => "Node",
+            Buf::Spawned => "Ray",
+            Buf::Sums => "u32",
             Buf::Nodes => "BvhNode",
             Buf::LeafSpheres => "BvhSphere",
             Buf::Range => "SphereRange",
@@ -289,7 +321,10 @@ impl Buf {
             Buf::Hits => "array<Hit>",
             Buf::Spheres => "array<Sphere>",
             Buf::Lights => "array<Light>",
-            Buf::Layer | Buf::Image => "array<vec4<f32>>",
+            Buf::Layer | Buf::Image | Buf::Deeper => "array<vec4<f32>>",
+            Buf::Tree => "array<Node>",
+            Buf::Spawned => "array<Ray>",
+            Buf::Sums => "array<u32>",
             Buf::Nodes => "array<BvhNode>",
             Buf::LeafSpheres => "array<BvhSphere>",
             // Appended to by atomic adds.
@@ -359,6 +394,21 @@ pub enum Threads {
     Packets,
     /// One per packed 8-bit output word, launched over the tile's pixels.
     Words,
+    /// One per chunk of [`crate::tree::TREE_CHUNK`] tile entries (the tree's queue).
+    Chunks,
+    /// A single thread (the tree's scan of the chunk counts).
+    One,
+}
+
+impl Threads {
+    /// Threads of a launch over a tile (or a tree queue) of `entries` entries.
+    pub const fn count(self, entries: u32) -> u32 {
+        match self {
+            Threads::Pixels | Threads::Packets | Threads::Words => entries,
+            Threads::Chunks => crate::tree::chunks(entries),
+            Threads::One => 1,
+        }
+    }
 }
 
 /// The dynamic shared (workgroup) memory a launch needs.
@@ -485,6 +535,20 @@ impl Stage {
             (Stage::Quantize, _) => args![P, r(Image), rw(Rgb8)],
             (Stage::Compact, _) => args![P, r(Rays), rw(Next)],
             (Stage::Encode, _) => args![P, rw(Image)],
+            (Stage::TreeSplit, _) => {
+                args![P, r(Rays), r(Hits), r(Spheres), rw(Tree), rw(Sums)]
+            }
+            (Stage::TreeScan, _) => args![P, rw(Sums)],
+            (Stage::TreeSpawn, _) => args![
+                P,
+                r(Rays),
+                r(Hits),
+                r(Spheres),
+                rw(Tree),
+                r(Sums),
+                rw(Spawned)
+            ],
+            (Stage::TreeUnwind, _) => args![P, r(Tree), rw(Layer), r(Deeper)],
         }
     }
 
@@ -505,7 +569,11 @@ impl Stage {
             | Stage::BounceFused
             | Stage::Mega
             | Stage::Quantize
-            | Stage::Compact => None,
+            | Stage::Compact
+            | Stage::TreeSplit
+            | Stage::TreeScan
+            | Stage::TreeSpawn
+            | Stage::TreeUnwind => None,
             Stage::Encode => Some(crate::stages::encode::encode),
         }
     }
@@ -520,6 +588,8 @@ impl Stage {
         let threads = match self {
             Stage::BounceFused | Stage::Compact => Threads::Packets,
             Stage::Quantize => Threads::Words,
+            Stage::TreeSplit | Stage::TreeSpawn => Threads::Chunks,
+            Stage::TreeScan => Threads::One,
             _ => Threads::Pixels,
         };
         let shared = match self {
@@ -649,7 +719,7 @@ use Layouts::{Every, Only};
 /// `_listed` over a work list, `_nospec` without the highlight term; compact over every
 /// pixel is `compact_all`.
 #[rustfmt::skip]
-pub const KERNELS: [Kernel; 39] = [
+pub const KERNELS: [Kernel; 43] = [
     //  name                            stage               layouts                    listed specular
     k("camera",                         Stage::Camera,      Every,                     false, None),
     k("intersect_naive",                Stage::Intersect,   Only(Layout::Naive),       false, None),
@@ -674,6 +744,10 @@ pub const KERNELS: [Kernel; 39] = [
     k("compact_all",                    Stage::Compact,     Every,                     false, None),
     k("compact_listed",                 Stage::Compact,     Every,                     true,  None),
     k("encode",                         Stage::Encode,      Every,                     false, None),
+    k("tree_split",                     Stage::TreeSplit,   Every,                     false, None),
+    k("tree_scan",                      Stage::TreeScan,    Every,                     false, None),
+    k("tree_spawn",                     Stage::TreeSpawn,   Every,                     false, None),
+    k("tree_unwind",                    Stage::TreeUnwind,  Every,                     false, None),
     k("intersect_naive_listed",         Stage::Intersect,   Only(Layout::Naive),       true,  None),
     k("intersect_incremental_listed",   Stage::Intersect,   Only(Layout::Incremental), true,  None),
     k("intersect_hybrid_listed",        Stage::Intersect,   Only(Layout::Hybrid),      true,  None),

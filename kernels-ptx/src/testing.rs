@@ -135,7 +135,8 @@ pub fn sphere(c: Vec3, r: f32) -> Sphere {
         alpha: 0.3,
         specular: 0.5,
         shininess: 16.0,
-        _pad: [0.0; 2],
+        transmission: 0.0,
+        ior: 1.5,
     }
 }
 
@@ -177,7 +178,7 @@ pub fn field(seed: u64, lights: usize) -> (Vec<Sphere>, Vec<Light>, Vec<Ray>) {
                 origin: [0.0, 0.0, -2.0],
                 alive: (l % 11 != 3) as u32,
                 dir: d.normalize().to_array(),
-                _pad: 0,
+                weight: 0.0,
             }
         })
         .collect();

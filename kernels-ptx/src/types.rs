@@ -23,7 +23,9 @@ pub struct Ray {
     pub alive: u32,
     /// Unit length.
     pub dir: [f32; 3],
-    pub _pad: u32,
+    /// The product of the weights from the camera to this ray: written by the tree's
+    /// spawn (stages/tree.rs) for its cut-off; 0 wherever the chain makes a ray (unread).
+    pub weight: f32,
 }
 
 /// The closest intersection of a pixel's ray (intersect writes it; shadows, lighting and
@@ -51,7 +53,11 @@ pub struct Sphere {
     pub alpha: f32,
     pub specular: f32,
     pub shininess: f32,
-    pub _pad: [f32; 2],
+    /// Transmission kt in [0, 1] (docs/spec.md "Transmission"); 0 for an opaque sphere,
+    /// whose hits the chain's stages handle alone.
+    pub transmission: f32,
+    /// Index of refraction (> 0), read only where `transmission` > 0.
+    pub ior: f32,
 }
 
 #[repr(C, align(16))]
@@ -145,7 +151,14 @@ pub struct Params {
     /// The factor every channel is multiplied by before the encoding (`--exposure E`:
     /// 2^E). `GpuScene::new` sets 1; the encode stage runs only where it changes a texel.
     pub exposure: f32,
-    pub _pad_output: [u32; 2],
+    /// The tree's step (stages/tree.rs): [`TREE_FIRST`] at the primary depth (the rays'
+    /// weights are 1), [`TREE_LAST`] at the deepest (no child is spawned); 0 elsewhere and
+    /// in every chain launch.
+    pub tree_step: u32,
+    /// The tree's cut-off: a child whose path weight is at most this is not spawned (its
+    /// subtree could not move a channel by the tolerance's share); 0 keeps every child of
+    /// weight > 0.
+    pub tree_prune: f32,
 }
 
 impl Params {
@@ -174,6 +187,39 @@ pub const ENCODE_LINEAR: u32 = 0;
 /// `Params::encode`: the sRGB transfer function (IEC 61966-2-1).
 pub const ENCODE_SRGB: u32 = 1;
 
+/// `Params::tree_step`: the camera's rays (path weight 1).
+pub const TREE_FIRST: u32 = 1;
+/// `Params::tree_step`: the deepest layer, whose hits spawn no children.
+pub const TREE_LAST: u32 = 2;
+
+/// One node of the tree (a ray of a depth's queue, stages/tree.rs): the weights of its
+/// local colour, its reflected and its transmitted child (a child's weight 0 where it
+/// was not spawned), and the queue index of its first spawned child at the next depth.
+#[repr(C, align(16))]
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+#[cfg_attr(not(target_os = "cuda"), derive(Pod, Zeroable))]
+pub struct Node {
+    pub weights: [f32; 3],
+    pub child: u32,
+}
+
+impl Node {
+    /// The node a tree layer's texel holds (the child index in the alpha's bits).
+    #[inline(always)]
+    pub fn from_texel(t: Texel) -> Node {
+        Node {
+            weights: [t[0], t[1], t[2]],
+            child: t[3].to_bits(),
+        }
+    }
+
+    #[inline(always)]
+    pub fn to_texel(self) -> Texel {
+        let [a, b, c] = self.weights;
+        [a, b, c, f32::from_bits(self.child)]
+    }
+}
+
 /// Words of shadow mask needed for `lights` lights.
 pub const fn mask_words(lights: u32) -> u32 {
     lights.div_ceil(32)
@@ -188,5 +234,6 @@ const _: () = {
     assert!(core::mem::size_of::<Params>() == 144);
     assert!(core::mem::size_of::<BvhNode>() == 32);
     assert!(core::mem::size_of::<BvhSphere>() == 16);
+    assert!(core::mem::size_of::<Node>() == core::mem::size_of::<Texel>());
     assert!(core::mem::align_of::<Params>() == 16);
 };

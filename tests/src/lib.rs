@@ -19,10 +19,12 @@ pub fn open(kind: BackendKind, layout: Layout) -> AnyBackend {
     }
 }
 
-/// `backend_test!(name, |backend| { ... });` defines `name::cpu`, `name::cuda_naive`,
-/// `name::cuda_incremental`, `name::cuda_hybrid` (ignored without a GPU), and
-/// `name::wgpu_naive`, `name::wgpu_incremental`, `name::wgpu_hybrid`, each running the
-/// body with that backend as `&mut AnyBackend`. The wgpu arms are not ignored: CI runs them
+/// `backend_test!(name, |backend| { ... });` defines `name::cpu`, `name::cpu_bvh`,
+/// `name::cuda_naive`, `name::cuda_incremental`, `name::cuda_hybrid`, `name::cuda_bvh`
+/// (ignored without a GPU), and `name::wgpu_naive`, `name::wgpu_incremental`,
+/// `name::wgpu_hybrid`, `name::wgpu_bvh`: every layout of [`Layout::ALL`] on each backend
+/// (the CPU's one sphere loop serves the paper's three), each running the body with that
+/// backend as `&mut AnyBackend`. The wgpu arms are not ignored: CI runs them
 /// on Mesa's lavapipe, and without any adapter they fail, naming the package to install.
 #[macro_export]
 macro_rules! backend_test {
@@ -64,6 +66,19 @@ macro_rules! backend_test {
             #[test]
             fn wgpu_hybrid() {
                 body(&mut $crate::open(BackendKind::Wgpu, Layout::Hybrid));
+            }
+            #[test]
+            fn cpu_bvh() {
+                body(&mut $crate::open(BackendKind::Cpu, Layout::Bvh));
+            }
+            #[test]
+            #[ignore = "needs a CUDA GPU: ci/gpu-check.sh runs it with --include-ignored"]
+            fn cuda_bvh() {
+                body(&mut $crate::open(BackendKind::Cuda, Layout::Bvh));
+            }
+            #[test]
+            fn wgpu_bvh() {
+                body(&mut $crate::open(BackendKind::Wgpu, Layout::Bvh));
             }
         }
     };

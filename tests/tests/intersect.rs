@@ -28,10 +28,16 @@ backend_test!(textbook_against_robust, |b| {
     let (robust, textbook) = (within(Intersect::Robust), within(Intersect::Textbook));
     eprintln!("far_small_4.1e3 within 1/255: robust {robust}, textbook {textbook}");
     assert!(robust >= 0.99, "robust: {robust}");
-    assert!(
-        textbook < 0.9,
-        "textbook should lose the far sphere: {textbook}"
-    );
+    if b.layout().is_paper() {
+        assert!(
+            textbook < 0.9,
+            "textbook should lose the far sphere: {textbook}"
+        );
+    } else {
+        // The bvh layout's leaves test with the robust roots whatever --intersect says
+        // (stages/bvh.rs takes the precision alone).
+        assert_eq!(textbook, robust, "the bvh layout's textbook rows");
+    }
 
     let near = case_scene("scaled_1e0");
     let mut render = |mode: Intersect| {

@@ -119,11 +119,11 @@ fn shade_with_word(ray: Ray, hit: Hit, word: u32) -> vec4<f32> {
 // or a matte sphere (alpha 0) ends the ray.
 fn next_ray(ray: Ray, hit: Hit) -> Ray {
     if hit.sphere >= params.num_spheres || !(spheres[hit.sphere].alpha > 0.0) {
-        return Ray(ray.origin, 0u, ray.dir, 0u);
+        return Ray(ray.origin, 0u, ray.dir, 0.0);
     }
     let d = ray.dir;
     let n = hit.normal;
     // Renormalised: over many bounces f32 would drift from |r| = 1.
     let r = unit(d - n * (2.0 * dot(d, n)));
-    return Ray(offset_origin(hit.point, n), 1u, r, 0u);
+    return Ray(offset_origin(hit.point, n), 1u, r, 0.0);
 }

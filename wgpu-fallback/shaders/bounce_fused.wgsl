@@ -33,7 +33,7 @@ fn ray_of(i: u32) -> Ray {
     if i < params.tile_width * params.tile_height {
         return rays[i];
     }
-    return Ray(vec3<f32>(0.0), 0u, vec3<f32>(0.0), 0u);
+    return Ray(vec3<f32>(0.0), 0u, vec3<f32>(0.0), 0.0);
 }
 
 // The rest of tile pixel i's bounce once its closest hit is known: the layer texel

@@ -7,7 +7,7 @@ const BVH_STACK: u32 = 32u;
 
 // The leaf-ordered sphere as sphere_t takes it (only centre and radius are read).
 fn bvh_geometry(s: BvhSphere) -> Sphere {
-    return Sphere(s.center, s.radius, vec3<f32>(0.0), 0.0, 0.0, 0.0, vec2<f32>(0.0));
+    return Sphere(s.center, s.radius, vec3<f32>(0.0), 0.0, 0.0, 0.0, 0.0, 0.0);
 }
 
 // bvh::box_entry: where the ray enters the node's box (t >= 0), or T_NONE for a miss.

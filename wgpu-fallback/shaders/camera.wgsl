@@ -19,5 +19,5 @@ fn camera(
     let sx = (2.0 * (f32(px) + 0.5) / f32(params.width) - 1.0) * params.aspect * params.tan_half_fov;
     let sy = (1.0 - 2.0 * (f32(py) + 0.5) / f32(params.height)) * params.tan_half_fov;
     let dir = unit(params.cam_forward + params.cam_right * sx + params.cam_up * sy);
-    rays[i] = Ray(params.cam_origin, 1u, dir, 0u);
+    rays[i] = Ray(params.cam_origin, 1u, dir, 0.0);
 }

@@ -67,7 +67,7 @@ fn ray_of(i: u32) -> Ray {
     if i < params.tile_width * params.tile_height {
         return rays[i];
     }
-    return Ray(vec3<f32>(0.0), 0u, vec3<f32>(0.0), 0u);
+    return Ray(vec3<f32>(0.0), 0u, vec3<f32>(0.0), 0.0);
 }
 
 @compute @workgroup_size(WG_SIZE)

@@ -29,3 +29,9 @@ fn offset_origin(p: vec3<f32>, n: vec3<f32>) -> vec3<f32> {
     let eps = 1e-4 * max(1.0, m);
     return p + n * eps;
 }
+
+// The tree's chunks of a queue of `entries` (kernels-ptx tree::chunks; TREE_CHUNK is set
+// from the Rust constant in every module's header, shaders.rs).
+fn tree_chunks(entries: u32) -> u32 {
+    return (entries + TREE_CHUNK - 1u) / TREE_CHUNK;
+}

@@ -33,7 +33,7 @@ fn mega(
     let py = params.tile_y + i / params.tile_width;
     let sx = (2.0 * (f32(px) + 0.5) / f32(params.width) - 1.0) * params.aspect * params.tan_half_fov;
     let sy = (1.0 - 2.0 * (f32(py) + 0.5) / f32(params.height)) * params.tan_half_fov;
-    var ray = Ray(params.cam_origin, 1u, unit(params.cam_forward + params.cam_right * sx + params.cam_up * sy), 0u);
+    var ray = Ray(params.cam_origin, 1u, unit(params.cam_forward + params.cam_right * sx + params.cam_up * sy), 0.0);
     var img = vec4<f32>(0.0);
     let n = bounces[0];
     for (var b = 0u; b < n; b++) {

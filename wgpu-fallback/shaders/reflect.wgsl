@@ -33,5 +33,5 @@ fn reflect(
     let n = hit.normal;
     // Renormalised: over many bounces f32 would drift from |r| = 1.
     let r = unit(d - n * (2.0 * dot(d, n)));
-    rays[i] = Ray(offset_origin(hit.point, n), 1u, r, 0u);
+    rays[i] = Ray(offset_origin(hit.point, n), 1u, r, 0.0);
 }

@@ -8,7 +8,8 @@ struct Ray {
     // 1 while traced, 0 once the ray has missed.
     alive: u32,
     dir: vec3<f32>,
-    _pad: u32,
+    // The path weight of a ray of the tree (tree_spawn.wgsl); 0 and unread in the chain.
+    weight: f32,
 }
 
 struct Hit {
@@ -27,7 +28,9 @@ struct Sphere {
     alpha: f32,
     specular: f32,
     shininess: f32,
-    _pad: vec2<f32>,
+    // Transmission kt and the index of refraction (the tree's split: tree.wgsl).
+    transmission: f32,
+    ior: f32,
 }
 
 // The bvh layout's hierarchy (kernels-ptx BvhNode / BvhSphere): depth first; an interior
@@ -83,7 +86,16 @@ struct Params {
     // ENCODE_LINEAR or ENCODE_SRGB, and the factor before it (encode.wgsl).
     encode: u32,
     exposure: f32,
-    _pad_output: vec2<u32>,
+    // The tree's step (TREE_FIRST, TREE_LAST) and cut-off (tree.wgsl).
+    tree_step: u32,
+    tree_prune: f32,
+}
+
+// One node of the tree (kernels-ptx Node): the weights of the local colour, the reflected
+// and the transmitted child (0 where not spawned), and the first spawned child's index.
+struct Node {
+    weights: vec3<f32>,
+    child: u32,
 }
 
 // The spheres [begin, end) one intersect or shadows dispatch folds: the engine splits the
@@ -96,6 +108,8 @@ struct SphereRange {
     _pad: vec2<u32>,
 }
 
+const TREE_FIRST: u32 = 1u;
+const TREE_LAST: u32 = 2u;
 const INTERSECT_ROBUST: u32 = 0u;
 const INTERSECT_TEXTBOOK: u32 = 1u;
 

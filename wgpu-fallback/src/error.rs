@@ -4,6 +4,12 @@
 /// The wgpu backend failed to open or to render.
 #[derive(Debug, thiserror::Error)]
 pub enum WgpuError {
+    #[error(
+        "the tree of one pixel has {entries} rays at one depth, over the {capacity} the \
+         frame holds: render with fewer bounces or a larger --tolerance"
+    )]
+    TreeTooWide { entries: u64, capacity: u64 },
+
     /// The text says which adapters were looked for, and what to install when none was.
     #[error("no wgpu adapter found{0}")]
     NoAdapter(String),

@@ -70,6 +70,17 @@ pub struct Frame {
     /// run over now.
     pub(crate) lists: Vec<WorkList>,
     pub(crate) active: Option<usize>,
+    /// A scene with glass: the tree's buffers (tree.rs), made by `open_tree`.
+    pub(crate) tree: Option<TreeBuffers>,
+}
+
+/// The tree's queue of spawned rays, its chunk counts and the read-back of their total.
+pub(crate) struct TreeBuffers {
+    pub(crate) spawned: wgpu::Buffer,
+    pub(crate) sums: wgpu::Buffer,
+    pub(crate) total: wgpu::Buffer,
+    /// The total the last scan read back: the next queue's length.
+    pub(crate) entries: u32,
 }
 
 /// Intersect's bind groups (one per sphere range), shadows' (likewise) and reflect's.
@@ -462,6 +473,7 @@ impl Engine {
             listed_groups: None,
             lists: Vec::new(),
             active: None,
+            tree: None,
             specular: true,
         })
     }

@@ -20,6 +20,7 @@ pub mod shaders;
 mod stages;
 mod target;
 mod timing;
+mod tree;
 
 pub use device::{device_descriptor, list_adapters, AdapterChoice, AdapterSummary};
 pub use engine::{

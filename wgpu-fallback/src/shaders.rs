@@ -32,6 +32,8 @@ pub const BVH: &str = include_str!("../shaders/bvh.wgsl");
 /// One bounce of one pixel (closest hit, shadow rays, the texel, the next ray), prepended
 /// to the fused stages' and the megakernel's modules only.
 pub const BOUNCE: &str = include_str!("../shaders/bounce.wgsl");
+/// The tree's split of a hit, prepended to the tree's split and spawn modules only.
+pub const TREE: &str = include_str!("../shaders/tree.wgsl");
 /// The fused bounce culled per subgroup (its entry `bounce_fused_packet`), prepended to
 /// the fused stage's module where the adapter has subgroups (naga takes the subgroup
 /// builtins behind the device's SUBGROUP feature, with no `enable` directive).
@@ -144,6 +146,7 @@ pub fn module_source_for(
     let bvh = if stage.bvh { BVH } else { "" };
     let bounce = match stage.stage {
         Stage::Mega | Stage::BounceFused => BOUNCE,
+        Stage::TreeSplit | Stage::TreeSpawn => TREE,
         _ => "",
     };
     let sphere = if precision == strata_kernels::PRECISION_F64 {
@@ -156,7 +159,8 @@ pub fn module_source_for(
         false => "",
     };
     format!(
-        "const SHARED_CAPACITY: u32 = {shared_capacity}u;\n{TYPES}\n{MATH}\n{sphere}\n{work}\n{bvh}\n{bounce}\n{packet}\n{}",
+        "const SHARED_CAPACITY: u32 = {shared_capacity}u;\nconst TREE_CHUNK: u32 = {}u;\n{TYPES}\n{MATH}\n{sphere}\n{work}\n{bvh}\n{bounce}\n{packet}\n{}",
+        strata_kernels::tree::TREE_CHUNK,
         stage.source()
     )
 }

@@ -6,7 +6,7 @@
 use std::mem::{offset_of, size_of};
 
 use strata_kernels::registry::{Layout, Stage};
-use strata_kernels::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere};
+use strata_kernels::{BvhNode, BvhSphere, Hit, Light, Node, Params, Ray, Sphere};
 use strata_wgpu::shaders::{module_source, module_source_for, Module, TYPES};
 
 /// (member, offset) of a Rust struct, in declaration order.
@@ -21,16 +21,17 @@ type RustStruct = (&'static str, usize, Vec<(&'static str, usize)>);
 
 fn rust_structs() -> Vec<RustStruct> {
     vec![
-        members!(Ray: origin, alive, dir, _pad),
+        members!(Ray: origin, alive, dir, weight),
         members!(Hit: point, t, normal, sphere),
-        members!(Sphere: center, radius, color, alpha, specular, shininess, _pad),
+        members!(Sphere: center, radius, color, alpha, specular, shininess, transmission, ior),
         members!(Light: position, occluders, color, _pad1),
         members!(BvhNode: min, index, max, count),
         members!(BvhSphere: center, radius),
         members!(Params: cam_origin, tan_half_fov, cam_forward, aspect, cam_right, width,
             cam_up, height, ambient, num_spheres, background, num_lights, tile_x, tile_y,
             tile_width, tile_height, mask_words, shared_spheres, intersect, test_precision,
-            encode, exposure, _pad_output),
+            encode, exposure, tree_step, tree_prune),
+        members!(Node: weights, child),
     ]
 }
 

@@ -14,9 +14,10 @@ use std::sync::Arc;
 
 use rayon::prelude::*;
 use strata_kernels::intersect::SphereTest;
+use strata_kernels::tree::{self, TREE_CHUNK};
 use strata_kernels::{
     accumulate, bvh, camera, fused, intersect, lerp, lighting, mega, reflect, shadows, Hit, Light,
-    Params, Ray, Sphere, Texel,
+    Node, Params, Ray, Sphere, Texel,
 };
 
 use super::memory::{self, Available};
@@ -55,6 +56,11 @@ pub enum CpuError {
     },
     #[error("allocating the {what} ({bytes} bytes) failed: out of memory")]
     Allocation { what: &'static str, bytes: u64 },
+    #[error(
+        "the tree of one pixel has {entries} rays at one depth, over the {capacity} the \
+         frame holds: render with fewer bounces or a larger --tolerance"
+    )]
+    TreeTooWide { entries: u64, capacity: u64 },
 }
 
 /// Bytes per pixel of a frame with `layers` layers: ray, hit, mask, the layers and the
@@ -91,8 +97,10 @@ pub fn plan_tile(
             per_pixel,
             available,
         }),
-        // At least a pixel: MAX_TILE_BYTES alone never refuses a scene.
-        _ => Ok(tile.clamp(1, pixels.max(1))),
+        // At least a pixel: MAX_TILE_BYTES alone never refuses a scene. Not capped at the
+        // image: a tree's queues hold several times its pixels (the driver takes what it
+        // needs of this).
+        _ => Ok(tile.max(1)),
     }
 }
 
@@ -121,6 +129,10 @@ pub struct CpuFrame {
     /// increasing order), and the one the stages run over now.
     lists: Vec<Vec<u32>>,
     active: Option<usize>,
+    /// The tree (a scene with glass): the next depth's queue as spawn writes it, and the
+    /// children per chunk (then each chunk's first child, the total last).
+    spawned: Vec<Ray>,
+    sums: Vec<u32>,
     /// What the scene's plan needs: the stage functions are monomorphised for it.
     features: Features,
 }
@@ -224,6 +236,8 @@ impl Backend for CpuBackend {
             bvh: self.bvh.then(|| scene.bvh()),
             lists: Vec::new(),
             active: None,
+            spawned: Vec::new(),
+            sums: Vec::new(),
             features: scene.features(),
         })
     }
@@ -408,7 +422,13 @@ impl Backend for CpuBackend {
             (v.capacity() * size_of::<T>()) as u64
         }
         Some(
-            bytes(&f.spheres) + bytes(&f.lights) + bytes(&f.rays) + bytes(&f.hits) + bytes(&f.mask),
+            bytes(&f.spheres)
+                + bytes(&f.lights)
+                + bytes(&f.rays)
+                + bytes(&f.hits)
+                + bytes(&f.mask)
+                + bytes(&f.spawned)
+                + bytes(&f.sums),
         )
     }
 
@@ -452,6 +472,94 @@ impl Backend for CpuBackend {
         let work = f.active.map(|k| f.lists[k].as_slice());
         compact_into(&mut next, work, &f.rays[..n]);
         f.lists[list] = next;
+        Ok(())
+    }
+
+    fn queue_full(entries: u64, capacity: u64) -> CpuError {
+        CpuError::TreeTooWide { entries, capacity }
+    }
+
+    fn open_tree(&mut self, f: &mut CpuFrame) -> Result<(), CpuError> {
+        let n = f.rays.len();
+        f.spawned = try_vec("tree queue", n, Ray::default())?;
+        f.sums = try_vec("tree counts", tree::chunks(n as u32) as usize + 1, 0)?;
+        Ok(())
+    }
+
+    fn tree_split(&mut self, f: &mut CpuFrame, nodes: &mut Vec<Texel>) -> Result<(), CpuError> {
+        let (p, n) = (f.params, f.pixels());
+        let chunks = tree::chunks(n as u32) as usize;
+        let (rays, hits, spheres) = (&f.rays, &f.hits, &f.spheres);
+        nodes[..n]
+            .par_chunks_mut(TREE_CHUNK as usize)
+            .zip(f.sums[..chunks].par_iter_mut())
+            .enumerate()
+            .for_each(|(j, (nodes, sum))| {
+                let mut count = 0;
+                for (k, t) in nodes.iter_mut().enumerate() {
+                    let i = j * TREE_CHUNK as usize + k;
+                    let node = tree::split(&p, &rays[i], &hits[i], spheres);
+                    count += tree::children(&node);
+                    *t = node.to_texel();
+                }
+                *sum = count;
+            });
+        Ok(())
+    }
+
+    fn tree_scan(&mut self, f: &mut CpuFrame) -> Result<u32, CpuError> {
+        let chunks = tree::chunks(f.params.tile_pixels()) as usize;
+        tree::scan(&mut f.sums[..chunks + 1], chunks);
+        Ok(f.sums[chunks])
+    }
+
+    fn tree_spawn(&mut self, f: &mut CpuFrame, nodes: &mut Vec<Texel>) -> Result<(), CpuError> {
+        let (p, n) = (f.params, f.pixels());
+        let chunks = tree::chunks(n as u32) as usize;
+        let spawned = Scatter::new(&mut f.spawned);
+        let (rays, hits, spheres, sums) = (&f.rays, &f.hits, &f.spheres, &f.sums);
+        nodes[..n]
+            .par_chunks_mut(TREE_CHUNK as usize)
+            .enumerate()
+            .for_each(|(j, nodes)| {
+                let mut next = sums[j];
+                for (k, t) in nodes.iter_mut().enumerate() {
+                    let i = j * TREE_CHUNK as usize + k;
+                    let mut node = Node::from_texel(*t);
+                    node.child = next;
+                    *t = node.to_texel();
+                    let (reflected, transmitted) =
+                        tree::spawn(&p, &rays[i], &hits[i], spheres, &node);
+                    for ray in [reflected, transmitted].into_iter().flatten() {
+                        // SAFETY: the scan gave each chunk its own run of the queue, and
+                        // each entry its own slots in it.
+                        unsafe { *spawned.at(next as usize) = ray };
+                        next += 1;
+                    }
+                }
+            });
+        let total = f.sums[chunks] as usize;
+        f.rays[..total].copy_from_slice(&f.spawned[..total]);
+        Ok(())
+    }
+
+    fn tree_unwind(
+        &mut self,
+        f: &mut CpuFrame,
+        nodes: &Vec<Texel>,
+        layer: &mut Vec<Texel>,
+        deeper: &Vec<Texel>,
+    ) -> Result<(), CpuError> {
+        let n = f.pixels();
+        layer[..n]
+            .par_iter_mut()
+            .zip(&nodes[..n])
+            .for_each(|(texel, t)| {
+                let node = Node::from_texel(*t);
+                let (r, t) = tree::child_slots(&node);
+                let value = |slot: Option<u32>| slot.map_or([0.0; 4], |c| deeper[c as usize]);
+                *texel = tree::unwind(&node, *texel, value(r), value(t));
+            });
         Ok(())
     }
 

@@ -327,6 +327,15 @@ impl AnyBackend {
         with_served!(self, b => of(b, scene))
     }
 
+    /// A scene with glass: the rays the last render traced at each depth of its tree
+    /// (None for the chain, or before any render).
+    pub fn tree_rays(&self) -> Option<Vec<u64>> {
+        fn of<B: Backend>(b: &Served<B>) -> Option<Vec<u64>> {
+            b.session()?.tree_rays().map(<[u64]>::to_vec)
+        }
+        with_served!(self, b => of(b))
+    }
+
     /// Bytes the kept session allocated (frame and layers), where the backend counts
     /// them (the CPU and CUDA backends do).
     pub fn session_bytes(&self) -> Option<u64> {
@@ -497,9 +506,10 @@ pub trait Backend {
     /// A short description of the device, for logs and `strata check`.
     fn describe(&self) -> String;
 
-    /// The largest tile (in pixels) whose buffers fit this device with `layers` layers on
-    /// the stack, or an error naming the bytes needed and available when not even one row
-    /// fits. The CPU has no such limit.
+    /// The largest tile (in pixels, or tree queue entries) whose buffers fit this device
+    /// with `layers` layers on the stack, whatever the image's size (the driver takes what
+    /// it needs of it), or an error naming the bytes needed and available when not even
+    /// one row fits.
     fn max_tile_pixels(&self, scene: &GpuScene, layers: u32) -> Result<u64, Self::Error>;
 
     /// Uploads the scene and allocates a frame for tiles of up to `tile_pixels` pixels.
@@ -639,6 +649,41 @@ pub trait Backend {
     /// Writes list `list` (its count first zeroed) with the pixels of the active work
     /// (see [`Backend::use_list`]) whose ray is still alive after reflect.
     fn compact(&mut self, frame: &mut Self::Frame, list: usize) -> Result<(), Self::Error>;
+
+    /// The tree of a scene with glass (kernels-ptx/src/stages/tree.rs): allocates the
+    /// frame's queue of spawned rays and its chunk counts, for queues of up to the frame's
+    /// tile size. The stages then run over a queue whose length is the tile's
+    /// (`set_tile` with a tile of one row of that many entries).
+    fn open_tree(&mut self, frame: &mut Self::Frame) -> Result<(), Self::Error>;
+    /// The error of a tree whose queue of one pixel's rays at some depth (`entries`)
+    /// outgrows the frame's `capacity` entries.
+    fn queue_full(entries: u64, capacity: u64) -> Self::Error;
+    /// Each queue entry's node into `tree` (a layer read as [`strata_kernels::Node`]s),
+    /// and each chunk's children counted.
+    fn tree_split(
+        &mut self,
+        frame: &mut Self::Frame,
+        tree: &mut Self::Layer,
+    ) -> Result<(), Self::Error>;
+    /// The chunks' counts into their first children; returns the children in all, the
+    /// next depth's queue (read back: the host sizes the next depth's launches by it).
+    fn tree_scan(&mut self, frame: &mut Self::Frame) -> Result<u32, Self::Error>;
+    /// The next depth's queue into the frame's rays: each entry's children in entry
+    /// order, the reflected one first; `tree`'s entries get their first child's index.
+    fn tree_spawn(
+        &mut self,
+        frame: &mut Self::Frame,
+        tree: &mut Self::Layer,
+    ) -> Result<(), Self::Error>;
+    /// One depth of the unwind, in place: `layer` (the depth's local colours) becomes the
+    /// depth's values, from `tree`'s weights and the children's values in `deeper`.
+    fn tree_unwind(
+        &mut self,
+        frame: &mut Self::Frame,
+        tree: &Self::Layer,
+        layer: &mut Self::Layer,
+        deeper: &Self::Layer,
+    ) -> Result<(), Self::Error>;
 
     /// Device time of the stages of the last render (GPU events), where the backend can
     /// measure it; `strata bench` reports it beside the wall time.

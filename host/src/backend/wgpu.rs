@@ -239,4 +239,34 @@ impl Backend for WgpuBackend {
     fn device_time(&self) -> Option<Duration> {
         self.engine.device_time()
     }
+
+    fn open_tree(&mut self, frame: &mut Frame) -> Result<(), WgpuError> {
+        self.engine.open_tree(frame)
+    }
+
+    fn queue_full(entries: u64, capacity: u64) -> WgpuError {
+        WgpuError::TreeTooWide { entries, capacity }
+    }
+
+    fn tree_split(&mut self, frame: &mut Frame, tree: &mut Layer) -> Result<(), WgpuError> {
+        self.engine.tree_split(frame, tree)
+    }
+
+    fn tree_scan(&mut self, frame: &mut Frame) -> Result<u32, WgpuError> {
+        self.engine.tree_scan(frame)
+    }
+
+    fn tree_spawn(&mut self, frame: &mut Frame, tree: &mut Layer) -> Result<(), WgpuError> {
+        self.engine.tree_spawn(frame, tree)
+    }
+
+    fn tree_unwind(
+        &mut self,
+        frame: &mut Frame,
+        tree: &Layer,
+        layer: &mut Layer,
+        deeper: &Layer,
+    ) -> Result<(), WgpuError> {
+        self.engine.tree_unwind(frame, tree, layer, deeper)
+    }
 }

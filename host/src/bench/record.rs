@@ -102,6 +102,9 @@ pub struct Row {
     /// Sphere tests and shadow tests of one frame (the floor), where counted.
     #[serde(default)]
     pub counts: Option<super::run::Counts>,
+    /// A scene with glass: the rays of the last render at each depth of its tree.
+    #[serde(default)]
+    pub tree_rays: Option<Vec<u64>>,
     /// Anything the figures need to be read with (a skipped reference, fewer renders).
     pub note: Option<String>,
 }

@@ -247,6 +247,7 @@ pub fn run_job(
         machine: host.clone(),
         sweep: job.sweep.clone(),
         counts: None,
+        tree_rays: None,
         note: None,
     };
 
@@ -322,6 +323,7 @@ pub fn run_job(
         let mut stages: Vec<(&'static str, Vec<Duration>)> = Vec::new();
         let mut last: Option<Image> = None;
         let mut clamp_reference = false;
+        let mut tree_rays = None;
         let mut machine = host.clone();
         match config.algo {
             Algo::Naive => {
@@ -434,11 +436,13 @@ pub fn run_job(
                 if rgb8 {
                     clamp_reference = true;
                 }
+                tree_rays = b.tree_rays();
             }
             Algo::Recursive => unreachable!("filtered out above"),
         }
         let mut r = row(config, &wall, &device, plan.renders);
         r.warmup = plan.warmup;
+        r.tree_rays = tree_rays;
         // A cut row states the bound its error against the reference may exceed the
         // exact row's by.
         let cut_note = config.tolerance.map(|_| {

@@ -543,6 +543,7 @@ fn failed_peer_row(
         machine: Machine::host(),
         sweep: None,
         counts: None,
+        tree_rays: None,
         note: Some(why),
     }
 }
@@ -629,11 +630,8 @@ pub fn run(a: BenchArgs) -> anyhow::Result<()> {
     let mut loaded = Vec::new();
     for path in &a.scene {
         let (scene, bounces) = load_scene(path, a.bounces)?;
-        let algos: Vec<Algo> = select(&a, &scene, bounces)?
-            .iter()
-            .map(|c| c.algo)
-            .collect();
-        super::glass::refuse_bench(&scene, path, &algos, !a.peer.is_empty())?;
+        let rows = select(&a, &scene, bounces)?;
+        super::glass::refuse_bench(&scene, path, &rows, !a.peer.is_empty())?;
         loaded.push((stem(path), scene, bounces));
     }
     let floor: Option<FloorFile> = match &a.floor {

@@ -82,13 +82,6 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
     // Options that cannot go together are refused before the reference is rendered.
     super::render::accumulate_for(Pipeline::Split.into(), Some(a.accumulate), a.compact)?;
     let (scene, bounces) = super::render::load_scene(&a.scene, a.bounces)?;
-    super::glass::refuse_command(
-        &scene,
-        &a.scene,
-        "strata check",
-        "compares the layered backends with the reference",
-        "render it with strata render --algorithm recursive",
-    )?;
     let precision = a.precision.resolve(&scene, bounces);
     super::render::say_precision(&scene, bounces, a.precision);
     let gpu = precision.apply(&scene, GpuScene::new(&scene, bounces));
@@ -215,8 +208,9 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
         if let Some(tree) = &tree {
             row("cpu bvh", tree, &image, "cpu layered")?;
         }
-        let fused = other_pipelines(&mut cpu, &gpu, "cpu", &image, &mut row)?;
-        row("cpu fused", &fused, &reference, "reference")?;
+        if let Some(fused) = other_pipelines(&mut cpu, &gpu, "cpu", &image, &mut row)? {
+            row("cpu fused", &fused, &reference, "reference")?;
+        }
         accumulations(&mut cpu, &gpu, "cpu", acc, &image, &reference, &mut row)?;
     } else if sphere_loop {
         say!(
@@ -243,9 +237,11 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
                     let image = timed(&mut b, &gpu, &label)?;
                     row(&label, &image, &reference, "reference")?;
                     if layout == Layout::Naive {
-                        let fused = other_pipelines(&mut b, &gpu, &name, &image, &mut row)?;
-                        row(&format!("{name} fused"), &fused, &reference, "reference")?;
-                    } else if kind == BackendKind::Wgpu {
+                        if let Some(fused) = other_pipelines(&mut b, &gpu, &name, &image, &mut row)?
+                        {
+                            row(&format!("{name} fused"), &fused, &reference, "reference")?;
+                        }
+                    } else if kind == BackendKind::Wgpu && !gpu.glass() {
                         // CUDA's fused bounce reads the spheres as the naive layout does;
                         // wgpu's finds the closest hit as the layout's intersect does.
                         let fused = fused_vs_split(&mut b, &gpu, &label, &image, &mut row)?;
@@ -300,14 +296,15 @@ pub fn run(a: CheckArgs) -> anyhow::Result<()> {
 
 /// The checks of one backend beyond its split-pipeline image `split`: the 8-bit image
 /// read back (quantised on the device by the GPU backends) must be the quantised floats
-/// byte for byte, and the fused pipeline's image is returned for its rows.
+/// byte for byte, and the fused pipeline's image is returned for its rows (None for a
+/// scene with glass, whose tree only split's stages trace: [`not_for_glass`]).
 fn other_pipelines(
     b: &mut AnyBackend,
     gpu: &GpuScene,
     name: &str,
     split: &Image,
     row: &mut impl FnMut(&str, &Image, &Image, &str) -> anyhow::Result<()>,
-) -> anyhow::Result<Image> {
+) -> anyhow::Result<Option<Image>> {
     super::progress::doing(&format!("{name} 8-bit"));
     let (rgb8, _) = b
         .render_rgb8_timed(gpu)
@@ -326,9 +323,25 @@ fn other_pipelines(
         differ == 0,
         "{name}: the 8-bit read-back differs from the quantised floats"
     );
+    if not_for_glass(gpu, name) {
+        return Ok(None);
+    }
     let fused = fused_vs_split(b, gpu, name, split, row)?;
     say_auto_pipeline(b, gpu, name);
-    Ok(fused)
+    Ok(Some(fused))
+}
+
+/// Whether `gpu` has glass, saying so for `name`'s rows of the other pipelines and
+/// accumulation: the tree runs with split's stages and the layer stack alone (the
+/// commands refuse the others for such a scene), so there is nothing else to compare.
+fn not_for_glass(gpu: &GpuScene, name: &str) -> bool {
+    if gpu.glass() {
+        say!(
+            "  {:<18} not run: a scene with glass traces its tree with split's stages and the stack",
+            format!("{name} fused, forward, mega")
+        );
+    }
+    gpu.glass()
 }
 
 /// What `render --pipeline auto` takes on `b` (its layout) for `gpu`, whose rows are
@@ -375,6 +388,9 @@ fn accumulations(
     reference: &Image,
     row: &mut impl FnMut(&str, &Image, &Image, &str) -> anyhow::Result<()>,
 ) -> anyhow::Result<()> {
+    if gpu.glass() {
+        return Ok(());
+    }
     let main_label = format!("{name} {}", asked.name());
     let other = match asked {
         Accumulate::Forward => Accumulate::Stack,

@@ -109,7 +109,7 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
         bail!("--plan prints the plan of one render; use it without --frames");
     }
     let accumulate = super::render::accumulate_for(a.pipeline, a.accumulate, a.compact())?;
-    let how = super::render::Layered::of(a, a.layout.unwrap_or_default(), accumulate);
+    let mut how = super::render::Layered::of(a, a.layout.unwrap_or_default(), accumulate);
     let output = Pattern::parse("-o", &a.output)?;
     // Refuses a bad extension before any render.
     let png_only =
@@ -124,6 +124,7 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
     };
     let (scene, path) = scene::load_with_path(&a.scene)?;
     super::glass::refuse(&scene, &a.scene, a.algorithm)?;
+    how.pipeline = super::glass::launch(&scene, &a.scene, a.pipeline, accumulate, a.compact())?;
     let bounces = a.bounces.unwrap_or(scene.max_bounces);
     let file = a.scene.display().to_string();
     // Every frame's camera before the first render: a bad frame fails now, not hours in.
@@ -189,7 +190,7 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
             let open = |i: usize| {
                 let mut b = devices::open(a.backend, plan.layout, plan.ordinals[i])?;
                 let chose =
-                    b.set_pipeline_for(a.pipeline, scene.spheres.len(), scene.lights.len())?;
+                    b.set_pipeline_for(how.pipeline, scene.spheres.len(), scene.lights.len())?;
                 if i == 0 {
                     super::render::say_pipeline(chose);
                 }
@@ -212,7 +213,7 @@ pub fn render_frames(a: &RenderArgs, frames: Frames) -> anyhow::Result<()> {
                 eprintln!("strata: {chose}");
             }
             super::render::say_pipeline(b.set_pipeline_for(
-                a.pipeline,
+                how.pipeline,
                 scene.spheres.len(),
                 scene.lights.len(),
             )?);

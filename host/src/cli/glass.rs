@@ -1,14 +1,17 @@
-//! Scenes with transparent spheres (docs/spec.md, "Transmission") are rendered by the
-//! f64 recursive reference only: the layered backends (cpu, cuda, wgpu) trace one ray
-//! per pixel and bounce, a chain, and Algorithm 2 likewise, so neither can hold the tree
-//! of a transparent hit. Rather than render a wrong image, every command that would
-//! run them on such a scene refuses it and names what works.
+//! Scenes with transparent spheres (docs/spec.md, "Transmission"): the layered backends
+//! trace them as a tree (host/src/layered/tree.rs), with the split pipeline's stages and
+//! the layer stack; Algorithm 2 follows one ray per pixel and cannot. Rather than render
+//! a wrong image, every command refuses what would not render the tree (Algorithm 2, the
+//! fused and mega pipelines, forward accumulation, work lists, the peers) and names what
+//! works; `--pipeline auto` takes split for such a scene and says so.
 
 use std::path::Path;
 
 #[cfg(feature = "bench")]
 use strata::bench::config::Algo;
 use strata::scene::Scene;
+
+use strata::backend::{Accumulate, Compact, Pipeline, PipelineChoice};
 
 use super::options::name;
 use super::render::Algorithm;
@@ -32,20 +35,50 @@ pub fn refuse(scene: &Scene, path: &Path, algorithm: Algorithm) -> anyhow::Resul
         return Ok(());
     };
     let why = match algorithm {
-        Algorithm::Recursive => return Ok(()),
-        Algorithm::Layered => {
-            "the layered backends (cpu, cuda, wgpu) do not render transmission yet and \
-             would give a wrong image"
-        }
+        Algorithm::Recursive | Algorithm::Layered => return Ok(()),
         Algorithm::Naive => {
             "Algorithm 2 follows one ray per pixel and has no tree of reflected and \
              transmitted rays"
         }
     };
     anyhow::bail!(
-        "{}: {glass}: --algorithm {}: {why}; render it with --algorithm recursive",
+        "{}: {glass}: --algorithm {}: {why}; render it with --algorithm layered (the \
+         default) or recursive",
         path.display(),
         name(algorithm)
+    )
+}
+
+/// The pipeline a layered render of `scene` takes: `pipeline` as it is for an opaque
+/// scene; for one with glass, split (said on stderr where auto chose it), and the fused
+/// and mega pipelines, forward accumulation and `--compact on` refused, naming split.
+pub fn launch(
+    scene: &Scene,
+    path: &Path,
+    pipeline: PipelineChoice,
+    accumulate: Accumulate,
+    compact: Compact,
+) -> anyhow::Result<PipelineChoice> {
+    let Some(glass) = which(scene) else {
+        return Ok(pipeline);
+    };
+    let refused = match (pipeline, accumulate, compact) {
+        (PipelineChoice::Given(p @ (Pipeline::Fused | Pipeline::Mega)), _, _) => {
+            format!("--pipeline {}", p.name())
+        }
+        (_, Accumulate::Forward, _) => "--accumulate forward".to_string(),
+        (_, _, Compact::On) => "--compact on".to_string(),
+        (PipelineChoice::Auto, ..) => {
+            eprintln!("strata: --pipeline auto: split (a scene with glass traces its tree with split's stages)");
+            return Ok(PipelineChoice::Given(Pipeline::Split));
+        }
+        _ => return Ok(pipeline),
+    };
+    anyhow::bail!(
+        "{}: {glass}: {refused} does not trace the tree of reflected and transmitted rays; \
+         the tree runs with --pipeline split (which auto takes), --accumulate stack and \
+         --compact off (the defaults for such a scene)",
+        path.display()
     )
 }
 
@@ -68,16 +101,29 @@ pub fn refuse_command(
 }
 
 /// `strata bench`: a scene with glass is benched only by the rows that render it right
-/// (`algos`: the selected rows'; the layered ones named first, as what a bench is for),
-/// and not by the peers (`peers`), layered renderers too.
+/// (`rows`: the selected ones): Algorithm 2 is refused, and so is a layered row that
+/// would not trace the tree (fused, mega, forward, compacted); so are the peers
+/// (`peers`), which are layered renderers like strata's chain.
 #[cfg(feature = "bench")]
-pub fn refuse_bench(scene: &Scene, path: &Path, algos: &[Algo], peers: bool) -> anyhow::Result<()> {
-    for (algo, algorithm) in [
-        (Algo::Layered, Algorithm::Layered),
-        (Algo::Naive, Algorithm::Naive),
-    ] {
-        if algos.contains(&algo) {
-            refuse(scene, path, algorithm)?;
+pub fn refuse_bench(
+    scene: &Scene,
+    path: &Path,
+    rows: &[strata::bench::config::Config],
+    peers: bool,
+) -> anyhow::Result<()> {
+    for row in rows {
+        match row.algo {
+            Algo::Naive => refuse(scene, path, Algorithm::Naive)?,
+            Algo::Layered => {
+                launch(
+                    scene,
+                    path,
+                    PipelineChoice::Given(row.pipeline_kind()),
+                    row.accumulate_kind(),
+                    row.compact_kind(),
+                )?;
+            }
+            _ => {}
         }
     }
     if peers {

@@ -104,7 +104,8 @@ fn glass(s: &Scene) -> String {
     };
     format!(
         "yes: {} with transmission > 0 (the first sphere[{first}]), {ior}; a tree of rays per \
-         pixel, rendered by --algorithm recursive only (the layered backends refuse it)",
+         pixel, traced by the layered backends a depth at a time (split's stages, the layer \
+         stack; at most 2^d rays a pixel at depth d) and by --algorithm recursive",
         plural(count, "sphere")
     )
 }

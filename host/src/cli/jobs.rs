@@ -157,6 +157,7 @@ pub fn render_tiles(a: &RenderArgs, tiles: &Tiles, frame: Option<u32>) -> anyhow
         std::fs::read(&a.scene).with_context(|| format!("cannot read {}", a.scene.display()))?;
     let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
     super::glass::refuse(&scene, &a.scene, a.algorithm)?;
+    let pipeline = super::glass::launch(&scene, &a.scene, a.pipeline, accumulate, a.compact())?;
     let scene = match frame {
         Some(k) => {
             let (_, path) = strata::scene::load_with_path(&a.scene)?;
@@ -190,9 +191,9 @@ pub fn render_tiles(a: &RenderArgs, tiles: &Tiles, frame: Option<u32>) -> anyhow
         eprintln!("strata: {chose}");
     }
     let layout = layout.resolve(b.kind(), scene.spheres.len());
-    let chose = b.set_pipeline_for(a.pipeline, scene.spheres.len(), scene.lights.len())?;
+    let chose = b.set_pipeline_for(pipeline, scene.spheres.len(), scene.lights.len())?;
     super::render::say_pipeline(chose);
-    let (pipeline, _) = a.pipeline.on(&b, scene.spheres.len(), scene.lights.len());
+    let (pipeline, _) = pipeline.on(&b, scene.spheres.len(), scene.lights.len());
     b.set_accumulate(accumulate);
     // Compaction leaves every pixel as it is: tiles with and without it join.
     b.set_compact(a.compact());

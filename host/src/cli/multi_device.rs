@@ -76,6 +76,8 @@ pub fn render_devices(a: &RenderArgs, list: &DeviceList) -> anyhow::Result<()> {
     }
     let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
     super::glass::refuse(&scene, &a.scene, a.algorithm)?;
+    let accumulate = super::render::accumulate_for(a.pipeline, a.accumulate, a.compact())?;
+    let pipeline = super::glass::launch(&scene, &a.scene, a.pipeline, accumulate, a.compact())?;
     let mut outputs = vec![(a.output.as_path(), None)];
     if let Some(pfm) = &a.float_out {
         super::check_float_out(pfm)?;
@@ -93,8 +95,10 @@ pub fn render_devices(a: &RenderArgs, list: &DeviceList) -> anyhow::Result<()> {
     if let Some(chose) = &plan.chose {
         eprintln!("strata: {chose}");
     }
-    let accumulate = super::render::accumulate_for(a.pipeline, a.accumulate, a.compact())?;
-    let how = super::render::Layered::of(a, plan.layout.into(), accumulate);
+    let how = super::render::Layered {
+        pipeline,
+        ..super::render::Layered::of(a, plan.layout.into(), accumulate)
+    };
     let gpu = super::render::planned_scene(&scene, bounces, &how);
     let rgb8 = a.float_out.is_none() && Format::from_extension(&a.output)? == Format::Png;
     let bar = super::progress::start(&format!(
@@ -105,7 +109,7 @@ pub fn render_devices(a: &RenderArgs, list: &DeviceList) -> anyhow::Result<()> {
     let progress = |done: u64, total: u64| super::progress::update(&bar, done, total);
     let open = |i: usize| {
         let mut b = devices::open(a.backend, plan.layout, plan.ordinals[i])?;
-        let chose = b.set_pipeline_for(a.pipeline, scene.spheres.len(), scene.lights.len())?;
+        let chose = b.set_pipeline_for(pipeline, scene.spheres.len(), scene.lights.len())?;
         if i == 0 {
             super::render::say_pipeline(chose);
         }

@@ -358,6 +358,17 @@ pub fn planned_scene(scene: &Scene, bounces: u32, how: &Layered) -> GpuScene {
     how.precision.apply(scene, gpu)
 }
 
+/// "the tree traced 1,234 rays: 640, 400, ... per depth" (a scene with glass).
+pub fn tree_rays_line(rays: &[u64]) -> String {
+    let per: Vec<String> = rays.iter().map(u64::to_string).collect();
+    format!(
+        "the tree traced {} rays over {}: {} per depth",
+        rays.iter().sum::<u64>(),
+        plural(rays.len(), "depth"),
+        per.join(", ")
+    )
+}
+
 /// The plan of `gpu` on the opened backend `b` with `how`'s options.
 pub fn plan_for(gpu: &GpuScene, b: &AnyBackend, how: &Layered) -> strata::plan::Plan {
     let mut plan = strata::plan::Plan::of(gpu);
@@ -529,6 +540,9 @@ pub fn render_progress(
             if how.say_compact {
                 say_compact(&b);
             }
+            if let Some(rays) = b.tree_rays() {
+                eprintln!("strata: {}", tree_rays_line(&rays));
+            }
             let chosen = match how.precision {
                 Precision::Auto => " (--precision auto)",
                 _ => "",
@@ -561,6 +575,12 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
     a.check_plan_options()?;
     let (scene, bounces) = load_scene(&a.scene, a.bounces)?;
     super::glass::refuse(&scene, &a.scene, a.algorithm)?;
+    let pipeline = match a.algorithm {
+        Algorithm::Layered => {
+            super::glass::launch(&scene, &a.scene, a.pipeline, accumulate, a.compact())?
+        }
+        _ => a.pipeline,
+    };
     // Every output is checked and its temporary file created before the render, so a
     // path that cannot be written fails now, not after a long render.
     let mut outputs = vec![(a.output.as_path(), None)];
@@ -584,6 +604,7 @@ pub fn run(a: RenderArgs) -> anyhow::Result<()> {
             say_memory: a.accumulate.is_some(),
             say_compact: a.compact.is_some(),
             print_plan: a.plan,
+            pipeline,
             ..Layered::of(&a, a.layout.unwrap_or_default(), accumulate)
         },
         // Only a PNG is asked for: the GPU backends quantise on the device.

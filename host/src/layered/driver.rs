@@ -120,6 +120,8 @@ struct Shape {
     features: Features,
     intersect: u32,
     precision: u32,
+    /// Some sphere transmits: the session traces a tree (tree.rs).
+    glass: bool,
 }
 
 impl Shape {
@@ -141,6 +143,7 @@ impl Shape {
             features: scene.features(),
             intersect: scene.params.intersect,
             precision: scene.params.test_precision,
+            glass: scene.glass(),
         }
     }
 
@@ -156,6 +159,9 @@ impl Shape {
     /// What the tile plan sizes per pixel, in layers: the stack, and the work lists at a
     /// quarter of a layer each (a 4-byte pixel index against a 16-byte texel), rounded up.
     fn planned_layers(&self, compact: Compact) -> u32 {
+        if self.glass {
+            return super::tree::planned_layers(self.layers);
+        }
         self.layers + (Shape::lists(compact, self.layers) as u32).div_ceil(4)
     }
 }
@@ -179,6 +185,19 @@ pub struct Resolved {
 /// stack alone (the measured gains are of whole tiles).
 pub fn resolve<B: Backend>(backend: &B, scene: &GpuScene, launch: Launch) -> Resolved {
     let shape = Shape::of(scene, launch);
+    if shape.glass {
+        // The tree keeps a stack of its depths' queues, traced whole (tree.rs).
+        return Resolved {
+            accumulate: (
+                Accumulate::Stack,
+                Some("a scene with glass unwinds the tree's stack".to_string()),
+            ),
+            compact: (
+                Compact::Off,
+                Some("the tree's queues hold the live rays alone".to_string()),
+            ),
+        };
+    }
     let total = shape.width as u64 * shape.height as u64;
     let counted = match launch.compact {
         Compact::On => Compact::On,
@@ -250,10 +269,10 @@ pub fn resolve<B: Backend>(backend: &B, scene: &GpuScene, launch: Launch) -> Res
 /// place when it changed; only a new shape needs a new session.
 pub struct Session<B: Backend> {
     shape: Shape,
-    tile_pixels: u64,
+    pub(super) tile_pixels: u64,
     /// The scene on the device now, to skip uploading it again.
     uploaded: GpuScene,
-    frame: B::Frame,
+    pub(super) frame: B::Frame,
     /// How the bounces are composited (stack or forward, `auto` resolved).
     accumulate: Accumulate,
     /// Why `auto` chose `accumulate`.
@@ -262,11 +281,13 @@ pub struct Session<B: Backend> {
     compact: Compact,
     /// Why `auto` chose `compact`.
     compact_reason: Option<String>,
-    /// One layer per bounce (the stack); one scratch layer reused by every bounce
-    /// (forward); none (mega).
-    stack: Vec<B::Layer>,
+    /// One layer per bounce (the stack, or the tree's depths); one scratch layer reused by
+    /// every bounce (forward); none (mega).
+    pub(super) stack: Vec<B::Layer>,
     /// The image being unwound.
-    image: B::Layer,
+    pub(super) image: B::Layer,
+    /// A scene with glass: the tree's nodes and bands (tree.rs).
+    pub(super) tree: Option<super::tree::Tree<B>>,
 }
 
 impl<B: Backend> Session<B> {
@@ -282,8 +303,10 @@ impl<B: Backend> Session<B> {
             compact: (compact, compact_reason),
         } = resolve(backend, scene, launch);
         let pipeline = launch.pipeline;
-        // Forward keeps one scratch layer for every bounce; mega none.
+        // Forward keeps one scratch layer for every bounce; mega none; the tree (any
+        // pipeline asked: the CLI refuses the others for glass) the stack and its nodes.
         let (layers, planned, lists) = match (pipeline, chosen) {
+            _ if shape.glass => (shape.layers, shape.planned_layers(compact), 0),
             (Pipeline::Mega, _) => (0, 0, 0),
             (_, Accumulate::Forward) => (1, 1, 0),
             _ => (
@@ -292,7 +315,13 @@ impl<B: Backend> Session<B> {
                 Shape::lists(compact, shape.layers),
             ),
         };
-        let tile_pixels = backend.max_tile_pixels(scene, planned)?.min(total);
+        // A tree's queues outgrow the image: its frame holds several times the pixels
+        // where memory allows (bands take the rest, tree.rs).
+        let wanted = match shape.glass {
+            true => total.saturating_mul(super::tree::QUEUE_PER_PIXEL),
+            false => total,
+        };
+        let tile_pixels = backend.max_tile_pixels(scene, planned)?.min(wanted);
         let mut frame = backend.begin(scene, tile_pixels)?;
         if lists > 0 {
             backend.open_lists(&mut frame, lists)?;
@@ -302,6 +331,20 @@ impl<B: Backend> Session<B> {
             stack.push(backend.new_layer(&frame)?);
         }
         let image = backend.new_layer(&frame)?;
+        let tree = match shape.glass {
+            false => None,
+            true => {
+                backend.open_tree(&mut frame)?;
+                let nodes = (0..layers)
+                    .map(|_| backend.new_layer(&frame))
+                    .collect::<Result<_, _>>()?;
+                Some(super::tree::Tree {
+                    nodes,
+                    band: tile_pixels,
+                    rays: Vec::new(),
+                })
+            }
+        };
         Ok(Session {
             shape,
             tile_pixels,
@@ -313,6 +356,7 @@ impl<B: Backend> Session<B> {
             compact_reason,
             stack,
             image,
+            tree,
         })
     }
 
@@ -342,6 +386,11 @@ impl<B: Backend> Session<B> {
         self.compact_reason.as_deref()
     }
 
+    /// A scene with glass: the rays the last render traced at each depth of its tree.
+    pub fn tree_rays(&self) -> Option<&[u64]> {
+        self.tree.as_ref().map(|t| t.rays.as_slice())
+    }
+
     /// The pixels of one tile (the whole image when it fits).
     pub fn tile_pixels(&self) -> u64 {
         self.tile_pixels
@@ -351,7 +400,13 @@ impl<B: Backend> Session<B> {
     /// (None where it does not).
     pub fn allocated_bytes(&self, backend: &B) -> Option<u64> {
         let mut bytes = backend.frame_bytes(&self.frame)?;
-        for layer in self.stack.iter().chain(std::iter::once(&self.image)) {
+        let nodes = self.tree.iter().flat_map(|t| &t.nodes);
+        for layer in self
+            .stack
+            .iter()
+            .chain(std::iter::once(&self.image))
+            .chain(nodes)
+        {
             bytes += backend.layer_bytes(layer)?;
         }
         Some(bytes)
@@ -414,6 +469,10 @@ impl<B: Backend> Session<B> {
         }
         backend.start_frame(&mut self.frame)?;
         lap(&mut times.setup);
+        if self.tree.is_some() {
+            self.render_tree_rows(backend, scene, rows, out, progress, &mut times)?;
+            return Ok(times);
+        }
         let p = scene.params;
         let tiles = tiles(p.width, rows.end - rows.start, self.tile_pixels);
         // One tile: the same stages on the same buffers every frame, so the backend may

@@ -81,7 +81,8 @@ impl GpuScene {
                 alpha: s.alpha as f32,
                 specular: s.specular as f32,
                 shininess: s.shininess as f32,
-                _pad: [0.0; 2],
+                transmission: s.transmission as f32,
+                ior: s.ior as f32,
             })
             .collect::<Vec<_>>();
         let lights = scene
@@ -117,7 +118,8 @@ impl GpuScene {
             test_precision: strata_kernels::PRECISION_F32,
             encode: strata_kernels::ENCODE_LINEAR,
             exposure: 1.0,
-            _pad_output: [0; 2],
+            tree_step: 0,
+            tree_prune: 0.0,
         };
         GpuScene {
             spheres,
@@ -223,6 +225,12 @@ impl GpuScene {
 
     /// The kernel features this scene's render needs: [`crate::plan::Features::ALL`] when
     /// specialisation is off.
+    /// Whether some sphere transmits (docs/spec.md "Transmission"): the layered backends
+    /// then trace a tree (host/src/layered/tree.rs).
+    pub fn glass(&self) -> bool {
+        self.spheres.iter().any(|s| s.transmission > 0.0)
+    }
+
     pub fn features(&self) -> crate::plan::Features {
         if self.specialise {
             crate::plan::Features::of(self, self.traced_layers())

@@ -21,6 +21,10 @@ pub struct SphereSpec {
     pub color: [f64; 3],
     pub alpha: f64,
     pub specular: f64,
+    /// Transmission and index of refraction (docs/spec.md "Transmission"); 0 and 1.5 for
+    /// an opaque sphere, whose file leaves both out.
+    pub transmission: f64,
+    pub ior: f64,
 }
 
 /// A scene as the generator builds it, written out as TOML.
@@ -44,6 +48,17 @@ fn sphere(center: [f64; 3], radius: f64, color: [f64; 3], alpha: f64) -> SphereS
         color,
         alpha,
         specular: 0.0,
+        transmission: 0.0,
+        ior: 1.5,
+    }
+}
+
+/// A clear glass sphere: alpha 0, transmission `kt`, index `ior`.
+fn glass(center: [f64; 3], radius: f64, kt: f64, ior: f64) -> SphereSpec {
+    SphereSpec {
+        transmission: kt,
+        ior,
+        ..sphere(center, radius, [1.0, 1.0, 1.0], 0.0)
     }
 }
 
@@ -121,6 +136,9 @@ impl Build {
             );
             if s.specular != 0.0 {
                 out += &format!("specular = {:?}\n", s.specular);
+            }
+            if s.transmission != 0.0 {
+                out += &format!("transmission = {:?}\nior = {:?}\n", s.transmission, s.ior);
             }
         }
         out
@@ -400,6 +418,64 @@ pub fn cases() -> Vec<Case> {
         vec![],
     );
 
+    // Glass (the tree of reflected and transmitted rays): a checkered backdrop of matte
+    // spheres seen through a glass sphere, at grazing incidence, with an index within
+    // 1e-6 of vacuum's and one of 1e-3 (total internal reflection from outside), a deep
+    // tree of an all-glass pair, and a glass sphere of radius 1e6 as a floor.
+    let backdrop = |b: Build| {
+        b.light([3.0, 6.0, -5.0])
+            .sphere(sphere([-1.2, 0.0, 4.0], 1.0, RED, 0.0))
+            .sphere(sphere([1.2, 0.0, 4.0], 1.0, GREEN, 0.0))
+            .sphere(sphere([0.0, -51.5, 0.0], 50.0, GREY, 0.2))
+    };
+    // The view framed on the glass sphere's limb: rays meet it at up to 90 degrees.
+    case(
+        "glass_grazing".into(),
+        "a glass sphere (ior 1.5) framed on its limb: refraction at grazing incidence".into(),
+        backdrop(Build::new([0.98, 0.0, -4.0], [0.98, 0.0, 0.0], 6.0, 6)).sphere(glass(
+            [0.0, 0.0, 0.0],
+            1.0,
+            0.95,
+            1.5,
+        )),
+        standard(0.99),
+        vec![],
+    );
+    for (label, ior) in [("1+1e-6", 1.0 + 1e-6), ("1e-3", 1e-3)] {
+        case(
+            format!("glass_ior_{label}"),
+            format!("a glass sphere of ior {ior:e} before a backdrop"),
+            backdrop(Build::new([0.0, 0.5, -5.0], [0.0, 0.0, 0.0], 40.0, 6)).sphere(glass(
+                [0.0, 0.0, 0.0],
+                1.0,
+                0.95,
+                ior,
+            )),
+            standard(0.99),
+            vec![],
+        );
+    }
+    case(
+        "glass_deep_b15".into(),
+        "two all-glass spheres (transmission 1), one inside the other, 15 bounces: a tree of 16 depths".into(),
+        backdrop(Build::new([0.0, 0.4, -5.0], [0.0, 0.0, 0.0], 40.0, 15))
+            .sphere(glass([0.0, 0.0, 0.0], 1.0, 1.0, 1.5))
+            .sphere(glass([0.2, 0.1, 0.0], 0.45, 1.0, 1.0 / 1.5)),
+        standard(0.99),
+        vec![],
+    );
+    case(
+        "glass_r1e6".into(),
+        "a glass sphere of radius 1e6 as the floor under a lit sphere".into(),
+        Build::new([0.0, 2.0, -6.0], [0.0, 0.0, 0.0], 45.0, 4)
+            .light([3.0, 6.0, -5.0])
+            .sphere(sphere([0.0, 1.0, 0.0], 1.0, RED, 0.3))
+            .sphere(glass([0.0, -1e6, 0.0], 1e6, 0.9, 1.5))
+            .sphere(sphere([0.0, -1e6 - 5.0, 0.0], 1.0, BLUE, 0.0)),
+        standard(0.99),
+        vec![],
+    );
+
     // Underflow, and the largest scale the validator accepts (positions within 1e18,
     // docs/spec.md "Representable range"; past it a scene is refused).
     for s in [1e-20, 1e16] {
@@ -469,6 +545,10 @@ fn known_limits(name: &str) -> Vec<Limit> {
             add(("*", "f64", "*"), Within1, why);
         }
         "translated_5e4" | "translated_1e5" => add(("*", "f32", "*"), Within1, far),
+        "glass_r1e6" => {
+            let why = "f32: the radius-1e6 glass floor's surface is known to about 0.06 (r * 2^-24), so the rays refracted into it and out of it start up to that far off (--precision f64 passes, and auto takes it)";
+            add(("*", "f32", "*"), Within1, why);
+        }
         "scaled_1e-9" => {
             let why = "textbook: SPEC's offset floor of 1e-4 is 1e5 radii at this scale, so every secondary ray is a small sphere far away, where b^2 - 4ac cancels";
             add(("*", "f32", "textbook"), Acne, why);

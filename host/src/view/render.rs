@@ -68,8 +68,6 @@ pub struct Viewer {
 /// The scene at `path`, at `size` when given.
 fn load(path: &Path, size: Option<(u32, u32)>) -> anyhow::Result<Scene> {
     let mut scene = scene::load(path)?;
-    // The viewer renders with the layered backends, which do not render glass yet.
-    crate::cli::glass::refuse(&scene, path, crate::cli::render::Algorithm::Layered)?;
     if let Some((w, h)) = size {
         (scene.width, scene.height) = (w, h);
     }
@@ -322,6 +320,17 @@ impl Viewer {
     /// stack, as `render` defaults them); what auto chose is said on stderr.
     pub fn set_pipeline(&mut self, pipeline: PipelineChoice) -> anyhow::Result<()> {
         let (spheres, lights) = (self.scene.spheres.len(), self.scene.lights.len());
+        // A scene with glass traces its tree with split's stages alone.
+        let pipeline = match (self.scene.glass(), pipeline) {
+            (None, p) | (Some(_), p @ PipelineChoice::Given(strata::backend::Pipeline::Split)) => p,
+            (Some(_), p) => {
+                eprintln!(
+                    "strata: --pipeline {}: a scene with glass traces its tree with split's stages; keeping split",
+                    p.name()
+                );
+                PipelineChoice::Given(strata::backend::Pipeline::Split)
+            }
+        };
         let chose = self.backend.set_pipeline_for(pipeline, spheres, lights)?;
         crate::cli::render::say_pipeline(chose);
         self.knobs.pipeline = pipeline;

@@ -22,6 +22,6 @@ pub fn primary_ray(p: &Params, px: u32, py: u32) -> Ray {
         origin: p.cam_origin,
         alive: 1,
         dir: dir.to_array(),
-        _pad: 0,
+        weight: 0.0,
     }
 }

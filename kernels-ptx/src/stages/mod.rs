@@ -17,3 +17,4 @@ pub mod quantize;
 pub mod reflect;
 pub mod shadows;
 pub mod spread;
+pub mod tree;

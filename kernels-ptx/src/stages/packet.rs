@@ -496,7 +496,7 @@ mod tests {
                                 origin: o.to_array(),
                                 alive: 1,
                                 dir: d.to_array(),
-                                _pad: 0,
+                                weight: 0.0,
                             };
                             closest_hit_by(test, &ray, core::slice::from_ref(&s)).sphere != NO_HIT
                         }

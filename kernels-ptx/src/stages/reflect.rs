@@ -18,7 +18,7 @@ pub fn reflect(ray: &Ray, hit: &Hit) -> Ray {
         origin: offset_origin(Vec3::from_array(hit.point), n).to_array(),
         alive: 1,
         dir: r.to_array(),
-        _pad: 0,
+        weight: 0.0,
     }
 }
 

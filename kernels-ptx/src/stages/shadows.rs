@@ -236,7 +236,7 @@ mod tests {
                 origin: [0.0; 3],
                 alive: 1,
                 dir: (d * (1.0 / d.length())).to_array(),
-                _pad: 0,
+                weight: 0.0,
             };
             let hit = closest_hit(&ray, &spheres);
             let full = visibility_word(&hit, &spheres, &lights);

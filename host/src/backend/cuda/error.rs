@@ -6,6 +6,11 @@ use cudarc::driver::DriverError;
 #[derive(Debug, thiserror::Error)]
 pub enum CudaError {
     #[error(
+        "cuda: the tree of one pixel has {entries} rays at one depth, over the {capacity} \
+         the frame holds: render with fewer bounces or a larger --tolerance"
+    )]
+    TreeTooWide { entries: u64, capacity: u64 },
+    #[error(
         "cuda: the CUDA driver library (libcuda.so) was not found: no NVIDIA driver is \
          installed or it is not on the loader path"
     )]

@@ -41,6 +41,16 @@ pub struct CudaFrame {
     /// `capacity` tile pixels), and the one the stages run over now.
     pub(super) lists: Vec<DeviceBuffer<u32>>,
     pub(super) active: Option<usize>,
+    /// A scene with glass: the tree's spawned queue and chunk counts (`open_tree`), and
+    /// the total the last scan read back (the next queue's length).
+    pub(super) tree: Option<CudaTree>,
+}
+
+/// The tree's buffers (kernels-ptx/src/stages/tree.rs).
+pub struct CudaTree {
+    pub(super) spawned: DeviceBuffer<Ray>,
+    pub(super) sums: DeviceBuffer<u32>,
+    pub(super) entries: u32,
 }
 
 impl CudaFrame {
@@ -61,7 +71,10 @@ impl CudaFrame {
             Buf::Escape => &bvh?.escape.as_ref()?.bytes,
             Buf::LeafSpheres => &bvh?.spheres.bytes,
             Buf::Ids => &bvh?.ids.bytes,
+            Buf::Sums => &self.tree.as_ref()?.sums.bytes,
+            Buf::Spawned => &self.tree.as_ref()?.spawned.bytes,
             Buf::Layer | Buf::Image | Buf::Rgb8 | Buf::Next => return None,
+            Buf::Tree | Buf::Deeper => return None,
             Buf::Range | Buf::List | Buf::DispatchArgs => return None,
         })
     }

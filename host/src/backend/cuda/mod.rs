@@ -14,6 +14,7 @@ mod kernels;
 mod launch;
 mod memory;
 mod options;
+mod tree;
 
 use std::sync::Arc;
 use std::time::Duration;
@@ -29,7 +30,7 @@ use devices::driver_version;
 pub use devices::{list_devices, DeviceInfo};
 use error::Context;
 pub use error::CudaError;
-pub use frame::{CudaBvh, CudaFrame, CudaLayer};
+pub use frame::{CudaBvh, CudaFrame, CudaLayer, CudaTree};
 pub use kernels::{ptx_isa, PTX};
 use kernels::{Kernels, Module};
 use launch::{DeviceLimits, StageTimer};
@@ -258,8 +259,8 @@ impl CudaBackend {
             // The block scan's flags and the block's run start.
             (Shared::Scan, _) => (launch::BLOCK_THREADS + 1) * 4,
         };
-        let px = f.params_host.tile_pixels() as u64;
-        self.launch(stage.name(), kernel, &function, px, shared, &args)
+        let threads = stage.launch().threads.count(f.params_host.tile_pixels()) as u64;
+        self.launch(stage.name(), kernel, &function, threads, shared, &args)
     }
 
     /// Launches `f` over `pixels` threads with `args` (device pointers, in the order of
@@ -364,11 +365,9 @@ impl Backend for CudaBackend {
         // The layered driver tiles by whole rows: one row is the least that must fit.
         let row = w.min(whole).max(1);
         let grid = self.limits.max_grid_x as u64 * launch::BLOCK_THREADS as u64;
-        let fits = plan
-            .pixels_in(available)
-            .min(whole)
-            .min(MAX_TILE_PIXELS)
-            .min(grid);
+        // Not capped at the image: a tree's queues hold several times its pixels (the
+        // driver takes what it needs of this).
+        let fits = plan.pixels_in(available).min(MAX_TILE_PIXELS).min(grid);
         if fits < row {
             return Err(CudaError::OutOfMemory {
                 layers,
@@ -440,6 +439,7 @@ impl Backend for CudaBackend {
             bounces_host: scene.traced_layers(),
             lists: Vec::new(),
             active: None,
+            tree: None,
             features: scene.features(),
             module,
             bvh: match self.layout {
@@ -611,6 +611,41 @@ impl Backend for CudaBackend {
         let slot = self.timer.start("clear", &self.stream)?;
         image.texels.clear(&self.stream)?;
         self.timer.end(slot, &self.stream)
+    }
+
+    fn open_tree(&mut self, f: &mut CudaFrame) -> Result<(), CudaError> {
+        self.tree_buffers(f)
+    }
+
+    fn queue_full(entries: u64, capacity: u64) -> CudaError {
+        CudaError::TreeTooWide { entries, capacity }
+    }
+
+    fn tree_split(&mut self, f: &mut CudaFrame, tree: &mut CudaLayer) -> Result<(), CudaError> {
+        self.run(Stage::TreeSplit, f, &[(Buf::Tree, &tree.texels.bytes)])
+    }
+
+    fn tree_scan(&mut self, f: &mut CudaFrame) -> Result<u32, CudaError> {
+        self.scan_and_read(f)
+    }
+
+    fn tree_spawn(&mut self, f: &mut CudaFrame, tree: &mut CudaLayer) -> Result<(), CudaError> {
+        self.spawn_into_rays(f, tree)
+    }
+
+    fn tree_unwind(
+        &mut self,
+        f: &mut CudaFrame,
+        tree: &CudaLayer,
+        layer: &mut CudaLayer,
+        deeper: &CudaLayer,
+    ) -> Result<(), CudaError> {
+        let own = [
+            (Buf::Tree, &tree.texels.bytes),
+            (Buf::Layer, &layer.texels.bytes),
+            (Buf::Deeper, &deeper.texels.bytes),
+        ];
+        self.run(Stage::TreeUnwind, f, &own)
     }
 
     fn open_lists(&mut self, f: &mut CudaFrame, lists: usize) -> Result<(), CudaError> {

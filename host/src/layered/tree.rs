@@ -1,0 +1,212 @@
+//! Algorithm 3 with a tree of rays (a scene with glass: docs/spec.md "Transmission",
+//! kernels-ptx/src/stages/tree.rs). Each depth's rays are a queue on the device, held in
+//! the frame's ray buffer: the chain's intersect, shadows and lighting run over it (the
+//! depth's layer gets each ray's local colour), split weighs each ray's children, scan
+//! counts them (the one read-back of a depth: the next depth's length), and spawn writes
+//! them as the next queue, in an order fixed by the scene alone. The stack is unwound
+//! from the deepest depth up, each ray's value made from its children's.
+//!
+//! The queues share the frame's tile: a band of pixels is traced whole when every depth's
+//! queue fits the frame, else the band is halved and traced again, so memory stays what
+//! the plan allotted and the image is the same whatever the bands (each pixel's tree is
+//! traced alone).
+
+use strata_kernels::{Params, TREE_FIRST, TREE_LAST};
+
+use super::driver::{HostTimes, Pixels, Session};
+use crate::backend::{Backend, Stage};
+use crate::scene::gpu::GpuScene;
+
+/// A tree session's own buffers: one layer of nodes per depth, and the band size.
+pub(super) struct Tree<B: Backend> {
+    pub(super) nodes: Vec<B::Layer>,
+    /// Pixels per band: the tile, halved each time a depth's queue outgrew the frame.
+    pub(super) band: u64,
+    /// Rays traced at each depth by the last render (every band's).
+    pub(super) rays: Vec<u64>,
+}
+
+/// Queue entries a tree session's frame holds per image pixel, where memory allows: the
+/// rays of every depth of most scenes' trees fit the whole image's band (glass scenes
+/// trace one to two rays a pixel per depth), and a band is halved only past it.
+pub(super) const QUEUE_PER_PIXEL: u64 = 8;
+
+/// Layers' worth of memory a tree session plans per queue entry beside its `depths`
+/// layers of local colours: a node layer per depth, the spawned queue (a ray is two
+/// texels) and the chunk counts (rounded up to a layer).
+pub(super) fn planned_layers(depths: u32) -> u32 {
+    2 * depths + 3
+}
+
+/// Where the tree's next band starts and what it covers: whole rows from the band's
+/// start where at least one row fits, else a piece of one row.
+fn next_band(width: u32, x: u32, y: u32, rows_end: u32, band: u64) -> (u32, u32, u32, u32) {
+    if x == 0 && band >= width as u64 {
+        let rows = (band / width as u64).min((rows_end - y) as u64) as u32;
+        (0, y, width, rows)
+    } else {
+        let w = (band.min((width - x) as u64)) as u32;
+        (x, y, w, 1)
+    }
+}
+
+impl<B: Backend> Session<B> {
+    /// [`Session::render_rows`] of a scene with glass: band by band, each traced as a tree
+    /// ([`Session::trace_band`]) and read back.
+    pub(super) fn render_tree_rows(
+        &mut self,
+        backend: &mut B,
+        scene: &GpuScene,
+        rows: std::ops::Range<u32>,
+        mut out: Pixels<'_>,
+        progress: &dyn Fn(u64, u64),
+        times: &mut HostTimes,
+    ) -> Result<(), B::Error> {
+        let p = scene.params;
+        let prune = scene.cut().prune as f32;
+        let lights = p.num_lights > 0;
+        let total = p.width as u64 * (rows.end - rows.start) as u64;
+        let (mut x, mut y) = (0, rows.start);
+        let mut done = 0u64;
+        self.tree.as_mut().expect("a tree session").rays.clear();
+        while y < rows.end {
+            let band = self.tree.as_ref().expect("a tree session").band;
+            let (bx, by, w, h) = next_band(p.width, x, y, rows.end, band);
+            let params = Params {
+                tile_x: bx,
+                tile_y: by,
+                tile_width: w,
+                tile_height: h,
+                tree_prune: prune,
+                ..p
+            };
+            let clock = std::time::Instant::now();
+            if let Some(needed) = self.trace_band(backend, &params, lights)? {
+                let tree = self.tree.as_mut().expect("a tree session");
+                if tree.band == 1 {
+                    return Err(B::queue_full(needed, self.tile_pixels));
+                }
+                tree.band = (tree.band / 2).max(1);
+                times.launch += clock.elapsed();
+                continue;
+            }
+            times.launch += clock.elapsed();
+            let clock = std::time::Instant::now();
+            let start = ((by - rows.start) * p.width + bx) as usize;
+            let run = start..start + (w * h) as usize;
+            let (frame, image) = (&mut self.frame, &mut self.stack[0]);
+            match &mut out {
+                Pixels::Float(out) => backend.read(frame, image, &mut out[run])?,
+                Pixels::Rgb8(out) => {
+                    if strata_kernels::stages::encode::changes(&p) {
+                        backend.texel_stage(frame, Stage::Encode, image)?;
+                    }
+                    backend.read_rgb8(frame, image, &mut out[run])?
+                }
+            }
+            times.read += clock.elapsed();
+            done += (w * h) as u64;
+            progress(done, total);
+            (x, y) = if bx + w == p.width {
+                (0, by + h)
+            } else {
+                (bx + w, by)
+            };
+        }
+        Ok(())
+    }
+
+    /// The tree of every pixel of the band `band` (a tile's params), depth by depth, then
+    /// unwound into the first layer; Ok(Some(entries)) where a depth's queue of that many
+    /// entries would outgrow the frame (nothing is written past it: the band is traced
+    /// again, smaller).
+    fn trace_band(
+        &mut self,
+        backend: &mut B,
+        band: &Params,
+        lights: bool,
+    ) -> Result<Option<u64>, B::Error> {
+        let capacity = self.tile_pixels;
+        let depths = self.stack.len();
+        let tree = self.tree.as_mut().expect("a tree session");
+        let frame = &mut self.frame;
+        // A depth's queue: one row of `entries` entries (the camera's are the band's).
+        let queue = |entries: u32, step: u32| Params {
+            tile_x: 0,
+            tile_y: 0,
+            tile_width: entries,
+            tile_height: 1,
+            tree_step: step,
+            ..*band
+        };
+        backend.set_tile(frame, band)?;
+        backend.camera(frame)?;
+        let mut entries = band.tile_pixels();
+        let mut lengths = Vec::with_capacity(depths);
+        for d in 0..depths {
+            let last = d + 1 == depths;
+            let step = if d == 0 { TREE_FIRST } else { 0 } | if last { TREE_LAST } else { 0 };
+            backend.set_tile(frame, &queue(entries, step))?;
+            backend.intersect(frame)?;
+            if lights {
+                backend.shadows(frame)?;
+            }
+            backend.lighting(frame, &mut self.stack[d])?;
+            backend.tree_split(frame, &mut tree.nodes[d])?;
+            lengths.push(entries);
+            if last {
+                break;
+            }
+            let next = backend.tree_scan(frame)?;
+            if next == 0 {
+                break;
+            }
+            if next as u64 > capacity {
+                return Ok(Some(next as u64));
+            }
+            backend.tree_spawn(frame, &mut tree.nodes[d])?;
+            entries = next;
+        }
+        // The deepest depth traced spawned nothing: its `deeper` is never read, and any
+        // other layer may stand in for it.
+        for (d, &entries) in lengths.iter().enumerate().rev() {
+            backend.set_tile(frame, &queue(entries, 0))?;
+            let (upper, lower) = self.stack.split_at_mut(d + 1);
+            let deeper = lower.first().unwrap_or(&self.image);
+            backend.tree_unwind(frame, &tree.nodes[d], &mut upper[d], deeper)?;
+        }
+        backend.set_tile(frame, band)?;
+        let rays = &mut tree.rays;
+        rays.resize(rays.len().max(lengths.len()), 0);
+        for (total, &n) in rays.iter_mut().zip(&lengths) {
+            *total += n as u64;
+        }
+        Ok(None)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::next_band;
+
+    /// Bands cover the rows once, whole rows where one fits, else pieces of a row.
+    #[test]
+    fn bands_cover_the_rows_once() {
+        for (width, rows, band) in [(7u32, 5u32, 100u64), (7, 5, 14), (7, 5, 3), (7, 5, 1)] {
+            let (mut x, mut y, mut seen) = (0, 0, 0u64);
+            while y < rows {
+                let (bx, by, w, h) = next_band(width, x, y, rows, band);
+                assert_eq!((bx, by), (x, y));
+                assert!(w as u64 * h as u64 <= band.max(width as u64));
+                assert!(w as u64 * h as u64 <= band || (bx == 0 && h == 1));
+                seen += (w * h) as u64;
+                (x, y) = if bx + w == width {
+                    (0, by + h)
+                } else {
+                    (bx + w, by)
+                };
+            }
+            assert_eq!(seen, (width * rows) as u64);
+        }
+    }
+}
