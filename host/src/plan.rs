@@ -125,10 +125,13 @@ impl Cut {
         } else {
             0.0
         };
+        // The cut branches move a channel by less than T / 2 (prune R 2^layers), where
+        // anything is cut (2^layers overflowing f64 leaves a prune of 0, and no bound).
+        let branch_bound = if prune > 0.0 { depth_tolerance } else { 0.0 };
         Cut {
             layers,
             max_layers,
-            bound: depth_bound + prune * radiance_max * 2f64.powi(layers as i32),
+            bound: depth_bound + branch_bound,
             alpha_max,
             radiance_max,
             prune,
@@ -206,14 +209,25 @@ impl Plan {
              channel by less than {:.3e}; bound in all {:.3e})",
             layers.replace(" (exact)", ""),
             c.prune,
-            c.prune * c.radiance_max * 2f64.powi(c.layers as i32),
+            c.bound - self.layers_bound(),
             c.bound
         )
     }
 
+    /// The part of the cut's bound that the layers left out account for.
+    fn layers_bound(&self) -> f64 {
+        let c = &self.cut;
+        if c.layers < c.max_layers {
+            c.alpha_max.powi(c.layers as i32) * c.radiance_max
+        } else {
+            0.0
+        }
+    }
+
     fn layers_summary(&self) -> String {
         let c = &self.cut;
-        if c.layers < c.max_layers && c.bound == 0.0 {
+        let bound = self.layers_bound();
+        if c.layers < c.max_layers && bound == 0.0 {
             format!(
                 "{} of {} traced (exact: the deeper layers weigh 0)",
                 c.layers,
@@ -225,7 +239,7 @@ impl Plan {
                 c.layers,
                 crate::words::plural(c.max_layers as usize, "layer"),
                 self.tolerance,
-                c.bound
+                bound
             )
         } else {
             match c.max_layers {
@@ -499,5 +513,32 @@ mod tests {
         assert!(!Plan::of(&scene(0.5, 1.0, 0, 2))
             .to_string()
             .contains("occluders"));
+    }
+
+    /// Glass: half the tolerance on the depth (with alpha + kt the children's weight),
+    /// half on the branches, the prune (T / 2) / (2^L R); no prune at tolerance 0; a
+    /// finite bound however deep the tree.
+    #[test]
+    fn a_tree_spends_half_the_tolerance_on_its_branches() {
+        let glass = |bounces: u32| {
+            let mut g = scene(0.1, 0.0, 1, bounces);
+            g.spheres[0].transmission = 0.8;
+            g
+        };
+        let g = glass(4);
+        let c = Cut::of(&g, 0.01);
+        assert_eq!(c.alpha_max, 0.1f32 as f64 + 0.8f32 as f64);
+        assert_eq!(c.layers, 5, "0.9^L R never falls under 0.005 by 5 layers");
+        assert_eq!(c.prune, 0.005 / (32.0 * c.radiance_max));
+        assert_eq!(c.bound, 0.005);
+        assert_eq!(Cut::of(&g, 0.0).prune, 0.0);
+        assert_eq!(Cut::of(&g, 0.0).bound, 0.0);
+        let deep = Cut::of(&glass(2000), 0.01);
+        assert!(deep.bound.is_finite() && deep.prune >= 0.0, "{deep:?}");
+        assert!(Plan::of(&g.with_tolerance(0.01))
+            .cut_summary()
+            .contains("the tree's branches"));
+        // The chain is cut as before: no prune.
+        assert_eq!(Cut::of(&scene(0.5, 1.0, 1, 20), 0.01).prune, 0.0);
     }
 }

@@ -24,6 +24,8 @@ extern crate std;
 
 #[cfg(target_os = "cuda")]
 pub mod entry;
+#[cfg(not(target_os = "cuda"))]
+pub mod frame_bytes;
 pub mod math;
 #[cfg(not(target_os = "cuda"))]
 pub mod registry;

@@ -1,8 +1,9 @@
 //! A frame on the engine: the scene and one tile's buffers, the layers, the bind groups
 //! of the stages that read only these, and the memory plan that sizes the tile.
 
+use strata_kernels::frame_bytes::{PixelBytes, RGB8_BYTES};
 use strata_kernels::registry::{Buf, Stage};
-use strata_kernels::{BvhNode, BvhSphere, Hit, Light, Params, Ray, Sphere, Texel};
+use strata_kernels::{BvhNode, BvhSphere, Light, Params, Sphere, Texel};
 
 use crate::device::Gpu;
 use crate::engine::{Engine, Layout};
@@ -181,32 +182,11 @@ pub struct Layer {
     pub(crate) fused_listed: std::cell::OnceCell<wgpu::BindGroup>,
 }
 
-/// Bytes per pixel of each tile buffer.
-pub(crate) struct PixelBytes {
-    pub(crate) ray: u64,
-    pub(crate) hit: u64,
-    pub(crate) mask: u64,
-    pub(crate) texel: u64,
-    /// The 8-bit image and its readback: 3 bytes a pixel rounded up to whole words fit in
-    /// a word a pixel, so the plan holds for any tile.
-    pub(crate) rgb8: u64,
-}
-
-impl PixelBytes {
-    pub(crate) fn new(mask_words: u32) -> Self {
-        PixelBytes {
-            ray: size_of::<Ray>() as u64,
-            hit: size_of::<Hit>() as u64,
-            // At least a word: wgpu refuses zero-sized bindings (a scene without lights).
-            mask: 4 * mask_words.max(1) as u64,
-            texel: size_of::<Texel>() as u64,
-            rgb8: 2 * size_of::<u32>() as u64,
-        }
-    }
-    /// All of a frame's per-pixel bytes with `layers` layers, the image and the readbacks.
-    pub(crate) fn total(&self, layers: u32) -> u64 {
-        self.ray + self.hit + self.mask + self.texel * (layers as u64 + 2) + self.rgb8
-    }
+/// The one memory plan (strata_kernels::frame_bytes) with wgpu's own: the image's
+/// read-back staging (a texel a pixel) and the 8-bit image with its staging (a word each).
+pub(crate) fn pixel_bytes(mask_words: u32) -> PixelBytes {
+    let px = PixelBytes::new(mask_words);
+    px.with_extra(px.texel + 2 * RGB8_BYTES)
 }
 
 /// lerp's and accumulate's own buffers: the image folded into and the layer folded.
@@ -275,7 +255,7 @@ impl Engine {
         }
         // A scene the loop budget cannot light is refused here, before any work.
         self.split(num_spheres as u32, num_lights as u32, mask_words)?;
-        let px = PixelBytes::new(mask_words);
+        let px = pixel_bytes(mask_words);
         let per_buffer = storage / px.ray.max(px.hit).max(px.mask).max(px.texel);
         let total = px.total(layers);
         let budget = self.memory_budget / total;
@@ -363,7 +343,7 @@ impl Engine {
         use wgpu::BufferUsages as U;
         let g = &self.gpu;
         let n = tile_pixels.max(1);
-        let px = PixelBytes::new(params.mask_words);
+        let px = pixel_bytes(params.mask_words);
         let storage = U::STORAGE | U::COPY_DST;
         let params_buf = g.buffer(
             "params",

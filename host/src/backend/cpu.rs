@@ -66,8 +66,7 @@ pub enum CpuError {
 /// Bytes per pixel of a frame with `layers` layers: ray, hit, mask, the layers and the
 /// image being unwound.
 pub fn tile_bytes_per_pixel(scene: &GpuScene, layers: u32) -> u64 {
-    (size_of::<Ray>() + size_of::<Hit>() + 4 * scene.params.mask_words as usize) as u64
-        + size_of::<Texel>() as u64 * (layers as u64 + 1)
+    strata_kernels::frame_bytes::PixelBytes::new(scene.params.mask_words).total(layers)
 }
 
 /// The most pixels per tile with `available` memory (None: unbounded but for

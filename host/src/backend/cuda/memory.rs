@@ -6,7 +6,7 @@ use std::sync::Arc;
 
 use bytemuck::Pod;
 use cudarc::driver::{CudaSlice, CudaStream};
-use strata_kernels::{Hit, Light, Params, Ray, Sphere, Texel};
+use strata_kernels::{Light, Params, Sphere};
 
 use super::error::CudaError;
 use crate::scene::gpu::GpuScene;
@@ -111,12 +111,10 @@ pub struct MemoryPlan {
 
 impl MemoryPlan {
     pub fn new(scene: &GpuScene, layers: u32) -> Self {
-        let texel = size_of::<Texel>() as u64;
-        let per_pixel = size_of::<Ray>() as u64
-            + size_of::<Hit>() as u64
-            + 4 * scene.params.mask_words.max(1) as u64
-            + texel * (layers as u64 + 1)
-            + 4; // the 8-bit image: its 3 bytes a pixel rounded up to whole words fit in 4
+        use strata_kernels::frame_bytes::{PixelBytes, RGB8_BYTES};
+        let per_pixel = PixelBytes::new(scene.params.mask_words)
+            .with_extra(RGB8_BYTES)
+            .total(layers);
         let fixed = size_of::<Params>() as u64
             + (size_of::<Sphere>() * scene.spheres.len().max(1)) as u64
             + (size_of::<Light>() * scene.lights.len().max(1)) as u64;
