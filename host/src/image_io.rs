@@ -285,8 +285,14 @@ fn encode_png(img: &Image8, w: &mut dyn Write) -> Result<(), EncodeError> {
 pub fn encode_pfm(img: &Image, w: &mut dyn Write) -> io::Result<()> {
     write!(w, "PF\n{} {}\n-1.0\n", img.width, img.height)?;
     for row in img.pixels.chunks(img.width.max(1) as usize).rev() {
-        for c in row.iter().flatten() {
-            w.write_all(&c.to_le_bytes())?;
+        if cfg!(target_endian = "little") {
+            // A row's floats are its little-endian bytes as they lie: one write a row,
+            // not one a float (an 8192-wide image has 201 million floats).
+            w.write_all(bytemuck::cast_slice(row))?;
+        } else {
+            for c in row.iter().flatten() {
+                w.write_all(&c.to_le_bytes())?;
+            }
         }
     }
     Ok(())
