@@ -301,3 +301,40 @@ fn pipeline_auto_in_bench_is_refused() {
         "--pipeline auto means nothing to bench: name split, fused or mega",
     );
 }
+
+/// The bvh layout tests with the robust roots alone: `--intersect textbook` refuses it
+/// when named, and takes naive (saying so) where auto would have taken bvh (paper51's 51
+/// spheres on the CPU), so the textbook form is never left out unsaid.
+#[test]
+fn intersect_textbook_refuses_the_bvh_layout_and_auto_takes_naive() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("t.png");
+    let out = out.to_str().unwrap();
+    let base = [
+        "render",
+        "scenes/paper51.toml",
+        "--backend",
+        "cpu",
+        "--intersect",
+        "textbook",
+    ];
+    let mut bvh = base.to_vec();
+    bvh.extend(["--layout", "bvh", "-o", out]);
+    assert_refused(
+        &strata(&bvh),
+        "--intersect textbook applies to the paper's layouts (naive, incremental, hybrid)",
+    );
+    let mut auto = base.to_vec();
+    auto.extend(["-o", out]);
+    let o = strata(&auto);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{err}");
+    assert!(
+        err.contains("--layout auto: naive (--intersect textbook: the bvh layout tests with the robust roots only)"),
+        "{err}"
+    );
+    assert!(
+        err.contains("on cpu (layered, f32, 2 threads)") || !err.contains("bvh,"),
+        "{err}"
+    );
+}

@@ -3,7 +3,7 @@
 //! naming both in their command-line spellings. (`--backend auto` choosing the CPU is the
 //! exception: the user left the choice to strata, which says where it rendered.)
 
-use strata::backend::{BackendKind, Layout, LayoutChoice};
+use strata::backend::{BackendKind, Intersect, Layout, LayoutChoice};
 
 use super::render::Algorithm;
 
@@ -13,6 +13,32 @@ pub fn name<T: clap::ValueEnum>(value: T) -> String {
         .to_possible_value()
         .map(|v| v.get_name().to_string())
         .unwrap_or_default()
+}
+
+/// `--layout` for `--intersect`: the bvh layout's leaves test with the robust roots alone
+/// (stages/bvh.rs takes the precision, not the formulation), so `--intersect textbook`
+/// refuses `--layout bvh` and takes naive where auto would have taken bvh (said on
+/// stderr) rather than leave the textbook form out unsaid.
+pub fn layout_for_intersect(
+    intersect: Intersect,
+    layout: Option<LayoutChoice>,
+) -> anyhow::Result<Option<LayoutChoice>> {
+    if intersect != Intersect::Textbook {
+        return Ok(layout);
+    }
+    match layout {
+        Some(LayoutChoice::Given(Layout::Bvh)) => anyhow::bail!(
+            "--intersect textbook applies to the paper's layouts (naive, incremental, \
+             hybrid): the bvh layout's leaves test with the robust roots"
+        ),
+        None | Some(LayoutChoice::Auto) => {
+            eprintln!(
+                "strata: --layout auto: naive (--intersect textbook: the bvh layout tests with the robust roots only)"
+            );
+            Ok(Some(LayoutChoice::Given(Layout::Naive)))
+        }
+        given => Ok(given),
+    }
 }
 
 /// Refuses `--backend` and `--layout` values (`layouts`: the ones given explicitly) that

@@ -556,8 +556,11 @@ pub fn render_progress(
     })
 }
 
-pub fn run(a: RenderArgs) -> anyhow::Result<()> {
+pub fn run(mut a: RenderArgs) -> anyhow::Result<()> {
     a.check_output_encoding()?;
+    if a.algorithm == Algorithm::Layered {
+        a.layout = super::options::layout_for_intersect(a.intersect, a.layout)?;
+    }
     if let Some(frames) = a.frames {
         return super::frames::render_frames(&a, frames);
     }
