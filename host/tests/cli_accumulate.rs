@@ -2,22 +2,11 @@
 //! refused naming both; `auto` says what it chose and why; `bench` names the accumulation
 //! in its rows.
 
+mod common;
+
+use common::cli::{stderr, strata_env as strata};
+
 use std::path::Path;
-use std::process::{Command, Output};
-
-fn strata(args: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_strata"));
-    c.args(args)
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
-    for (k, v) in env {
-        c.env(k, v);
-    }
-    c.output().unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 /// The deep mirror room of scenes/extra at `size` pixels square, written into `dir`.
 pub fn deep_scene(dir: &Path, size: u32) -> String {

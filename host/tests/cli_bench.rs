@@ -1,23 +1,13 @@
 //! `strata bench` and `strata report` end to end on a tiny scene: the rows of the JSON,
 //! the report's files, the sweeps, and how both fail on bad input.
 
+mod common;
+
+use common::cli::{stderr, strata};
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
 
 use serde_json::Value;
-
-fn strata(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_strata"))
-        .args(args)
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
-        .output()
-        .unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 /// scenes/paper51.toml at 16x16 (two bounces), in `dir`.
 fn tiny_scene(dir: &Path) -> PathBuf {

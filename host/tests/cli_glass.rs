@@ -10,13 +10,9 @@ mod common;
 use std::path::Path;
 use std::process::Output;
 
-use common::cli::{ok, p, strata};
+use common::cli::{ok, p, stderr, strata};
 
 const GLASS_SCENES: [&str; 3] = ["glass", "bubble", "diamond"];
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
 
 /// A scene whose sphere[1] has the keys `keys` (one per line).
 fn scene_with(dir: &Path, keys: &str) -> std::path::PathBuf {

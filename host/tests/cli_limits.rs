@@ -1,6 +1,10 @@
 //! Limits end to end: the CPU backend's memory plan (tiles within the memory the process
 //! may use, a clean refusal of what cannot fit, never an allocation abort).
 
+mod common;
+
+use common::cli::{stderr, strata_env as strata};
+
 use std::path::Path;
 use std::process::{Command, Output};
 
@@ -8,15 +12,6 @@ use strata::backend::cpu::{plan_tile, tile_bytes_per_pixel, IMAGE_BYTES_PER_PIXE
 use strata::scene::gpu::GpuScene;
 
 const ROOT: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
-
-fn strata(args: &[&str], env: &[(&str, &str)]) -> Output {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_strata"));
-    c.args(args).current_dir(ROOT);
-    for (k, v) in env {
-        c.env(k, v);
-    }
-    c.output().unwrap()
-}
 
 /// `strata ARGS` under `ulimit -v KB` (the address-space limit a user would set).
 fn strata_under_ulimit(kb: u64, args: &[&str]) -> Output {
@@ -29,10 +24,6 @@ fn strata_under_ulimit(kb: u64, args: &[&str]) -> Output {
         .current_dir(ROOT)
         .output()
         .unwrap()
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 /// A scene of `width` x `height` and `bounces` bounces with two facing mirrors (so every

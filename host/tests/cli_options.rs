@@ -2,15 +2,11 @@
 //! command-line spellings; `check`'s lines suggest no option it lacks, and it has a fused
 //! row per wgpu layout; a run without XDG_RUNTIME_DIR prints no Mesa noise.
 
-use std::process::{Command, Output};
+mod common;
 
-fn strata(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_strata"))
-        .args(args)
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-        .output()
-        .unwrap()
-}
+use common::cli::strata;
+
+use std::process::{Command, Output};
 
 #[track_caller]
 fn assert_refused(o: &Output, expected: &str) {

@@ -1,26 +1,18 @@
 //! `strata render` end to end: the files it writes, and how it fails on bad input
 //! (a message naming the cause, exit code 1, no panic, no output file left behind).
 
+mod common;
+
+use common::cli::{stderr, strata};
+
 use std::path::Path;
 use std::process::{Command, Output};
-
-fn strata(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_strata"))
-        .args(args)
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-        .output()
-        .unwrap()
-}
 
 /// `strata render SCENE -o OUT EXTRA...`
 fn render(scene: &str, out: &Path, extra: &[&str]) -> Output {
     let mut args = vec!["render", scene, "-o", out.to_str().unwrap()];
     args.extend_from_slice(extra);
     strata(&args)
-}
-
-fn stderr(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
 /// Fails like a user would want: exit 1, one `strata: error:` line naming `cause`,

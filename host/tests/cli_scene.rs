@@ -1,16 +1,9 @@
 //! `strata scene` end to end (the files it writes, its refusals), `--layout auto` saying
 //! what it chose, and `strata check` of a sphereflake with the bvh rows.
 
-use std::process::{Command, Output};
+mod common;
 
-fn strata(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_strata"))
-        .args(args)
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."))
-        .env("XDG_RUNTIME_DIR", std::env::temp_dir())
-        .output()
-        .unwrap()
-}
+use common::cli::strata;
 
 fn text(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()

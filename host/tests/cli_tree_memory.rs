@@ -4,17 +4,9 @@
 //! what one pixel's tree needs is a clear error, no abort and no file. One binary: the
 //! limit is an environment variable of the child.
 
-use std::process::{Command, Output};
+mod common;
 
-fn strata(args: &[&str], limit: Option<&str>) -> Output {
-    let mut c = Command::new(env!("CARGO_BIN_EXE_strata"));
-    c.args(args)
-        .current_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/.."));
-    if let Some(l) = limit {
-        c.env("STRATA_CPU_MEMORY_LIMIT", l);
-    }
-    c.output().unwrap()
-}
+use common::cli::{stderr, strata_env};
 
 #[test]
 fn a_tree_past_the_memory_limit_renders_in_bands_or_fails_clearly() {
@@ -28,24 +20,23 @@ fn a_tree_past_the_memory_limit_renders_in_bands_or_fails_clearly() {
     let scene = dir.path().join("deep.toml");
     std::fs::write(&scene, text).unwrap();
     let scene = scene.to_str().unwrap();
-    let render = |out: &str, limit| {
-        let o = strata(
-            &[
-                "render",
-                scene,
-                "--backend",
-                "cpu",
-                "--tolerance",
-                "0",
-                "-o",
-                out,
-            ],
-            limit,
-        );
-        (
-            o.status.code(),
-            String::from_utf8_lossy(&o.stderr).into_owned(),
-        )
+    let render = |out: &str, limit: Option<&str>| {
+        let env: Vec<_> = limit
+            .map(|l| ("STRATA_CPU_MEMORY_LIMIT", l))
+            .into_iter()
+            .collect();
+        let args = [
+            "render",
+            scene,
+            "--backend",
+            "cpu",
+            "--tolerance",
+            "0",
+            "-o",
+            out,
+        ];
+        let o = strata_env(&args, &env);
+        (o.status.code(), stderr(&o))
     };
     let free = dir.path().join("free.pfm");
     let (code, err) = render(free.to_str().unwrap(), None);

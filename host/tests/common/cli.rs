@@ -19,6 +19,24 @@ pub fn strata(args: &[&str]) -> Output {
         .unwrap()
 }
 
+/// [`strata`] with the environment variables `env` set for the child (a memory limit,
+/// a backend switch).
+pub fn strata_env(args: &[&str], env: &[(&str, &str)]) -> Output {
+    let mut c = Command::new(env!("CARGO_BIN_EXE_strata"));
+    c.args(args)
+        .current_dir(root())
+        .env("XDG_RUNTIME_DIR", std::env::temp_dir());
+    for (k, v) in env {
+        c.env(k, v);
+    }
+    c.output().unwrap()
+}
+
+/// The run's stderr as text.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
 pub fn p(path: &Path) -> &str {
     path.to_str().unwrap()
 }
