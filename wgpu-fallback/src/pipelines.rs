@@ -57,9 +57,10 @@ pub(crate) struct Pipelines {
     /// (indexed by `specular`), each made on the first fused bounce that needs it.
     pub(crate) fused: [Option<wgpu::ComputePipeline>; 2],
     pub(crate) quantize: wgpu::ComputePipeline,
-    /// The stages over the image alone (`Stage::texel`), each made on its first dispatch
-    /// (`Engine::texel_stage`): a stage added this way needs no field here.
-    pub(crate) texel: std::collections::HashMap<Stage, wgpu::ComputePipeline>,
+    /// The stages made on their first dispatch (`Engine::pipeline_on_use`): those over the
+    /// image alone (`Stage::texel`) and the tree's; a stage added this way needs no field
+    /// here.
+    pub(crate) on_use: std::collections::HashMap<Stage, wgpu::ComputePipeline>,
 }
 
 /// The pipelines of `--compact on` (shaders/compact.wgsl and each stage's module over
@@ -315,7 +316,7 @@ impl Pipelines {
             mega: None,
             fused: [None, None],
             quantize: make(Stage::Quantize)?,
-            texel: Default::default(),
+            on_use: Default::default(),
         })
     }
 
@@ -338,11 +339,10 @@ impl Pipelines {
             Stage::Accumulate => &self.accumulate,
             Stage::Mega => self.mega.as_ref().expect("made before its first dispatch"),
             Stage::Quantize => &self.quantize,
-            // The stages over the image alone, each made before its first dispatch
-            // (compact's pipelines are the listed ones; the fused stage is dispatched by
-            // fused_bounce).
+            // The stages made on first use, each before its first dispatch (compact's
+            // pipelines are the listed ones; the fused stage is dispatched by fused_bounce).
             s => self
-                .texel
+                .on_use
                 .get(&s)
                 .unwrap_or_else(|| panic!("no pipeline of {} here", s.name())),
         }

@@ -230,8 +230,21 @@ impl Engine {
     /// A stage over the image alone (`Stage::texel`: `params` and the image, rewritten in
     /// place) over every tile pixel, its pipeline made on the first dispatch.
     pub fn texel_stage(&mut self, f: &Frame, stage: Stage, image: &Layer) -> Result<(), WgpuError> {
+        let module = self.pipeline_on_use(stage)?;
+        // One bind group a tile: cheap beside the dispatch, and nothing to keep in step
+        // with the layer.
+        let group = bind(&self.gpu, self.pipelines.get(stage), module, |b| match b {
+            Buf::Image => Some(image.texels.as_entire_binding()),
+            b => f.sources.get(b),
+        });
+        self.dispatch(stage, &group, f.params.tile_pixels())
+    }
+
+    /// Makes `stage`'s pipeline (from its file, entry point its name) where it has none
+    /// yet, and returns its module: the stages that need no field of [`Pipelines`].
+    pub(crate) fn pipeline_on_use(&mut self, stage: Stage) -> Result<Module, WgpuError> {
         let module = Module::of(stage, self.layout);
-        if !self.pipelines.texel.contains_key(&stage) {
+        if !self.pipelines.on_use.contains_key(&stage) {
             let pipeline = Pipelines::make(
                 &self.gpu,
                 module,
@@ -240,15 +253,9 @@ impl Engine {
                 self.precision,
                 &[],
             )?;
-            self.pipelines.texel.insert(stage, pipeline);
+            self.pipelines.on_use.insert(stage, pipeline);
         }
-        // One bind group a tile: cheap beside the dispatch, and nothing to keep in step
-        // with the layer.
-        let group = bind(&self.gpu, self.pipelines.get(stage), module, |b| match b {
-            Buf::Image => Some(image.texels.as_entire_binding()),
-            b => f.sources.get(b),
-        });
-        self.dispatch(stage, &group, f.params.tile_pixels())
+        Ok(module)
     }
 
     /// Records one launch of `stage`: ceil(pixels / WORKGROUP_SIZE) workgroups, timed

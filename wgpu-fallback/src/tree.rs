@@ -10,8 +10,7 @@ use strata_kernels::{tree, Ray};
 use crate::engine::Engine;
 use crate::error::WgpuError;
 use crate::frame::{Frame, Layer, TreeBuffers};
-use crate::pipelines::{bind, Pipelines};
-use crate::shaders::Module;
+use crate::pipelines::bind;
 
 impl Engine {
     /// The tree's buffers for queues of up to the frame's tile size.
@@ -43,18 +42,7 @@ impl Engine {
         stage: Stage,
         own: impl Fn(Buf) -> Option<wgpu::BindingResource<'a>>,
     ) -> Result<(), WgpuError> {
-        let module = Module::of(stage, self.layout);
-        if !self.pipelines.texel.contains_key(&stage) {
-            let pipeline = Pipelines::make(
-                &self.gpu,
-                module,
-                stage.name(),
-                self.shared_capacity,
-                self.precision,
-                &[],
-            )?;
-            self.pipelines.texel.insert(stage, pipeline);
-        }
+        let module = self.pipeline_on_use(stage)?;
         let t = f.tree.as_ref().expect("open_tree made the tree's buffers");
         let group = bind(&self.gpu, self.pipelines.get(stage), module, |b| match b {
             Buf::Sums => Some(t.sums.as_entire_binding()),

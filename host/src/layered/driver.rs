@@ -521,18 +521,7 @@ impl<B: Backend> Session<B> {
             let start = (band_y * p.width + x) as usize;
             let n = (w * h) as usize;
             let run = start..start + n;
-            let (frame, image) = (&mut self.frame, &mut self.image);
-            match &mut out {
-                Pixels::Float(out) => backend.read(frame, image, &mut out[run])?,
-                Pixels::Rgb8(out) => {
-                    // The 8-bit image's exposure and encoding, launched only where they
-                    // change a texel (the float image stays linear).
-                    if strata_kernels::stages::encode::changes(&p) {
-                        backend.texel_stage(frame, Stage::Encode, image)?;
-                    }
-                    backend.read_rgb8(frame, image, &mut out[run])?
-                }
-            }
+            read_tile(backend, &mut self.frame, &mut self.image, &p, &mut out, run)?;
             lap(&mut times.read);
             done += 1;
             progress(done, steps);
@@ -654,6 +643,28 @@ impl<B: Backend> Session<B> {
             bounced();
         }
         Ok(())
+    }
+}
+
+/// The tile's unwound `image` into `out[run]`: the floats, or the 8-bit image (with its
+/// exposure and encoding, launched only where they change a texel: the float image stays
+/// linear).
+pub(super) fn read_tile<B: Backend>(
+    backend: &mut B,
+    frame: &mut B::Frame,
+    image: &mut B::Layer,
+    p: &Params,
+    out: &mut Pixels<'_>,
+    run: std::ops::Range<usize>,
+) -> Result<(), B::Error> {
+    match out {
+        Pixels::Float(out) => backend.read(frame, image, &mut out[run]),
+        Pixels::Rgb8(out) => {
+            if strata_kernels::stages::encode::changes(p) {
+                backend.texel_stage(frame, Stage::Encode, image)?;
+            }
+            backend.read_rgb8(frame, image, &mut out[run])
+        }
     }
 }
 

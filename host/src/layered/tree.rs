@@ -13,8 +13,8 @@
 
 use strata_kernels::{Params, TREE_FIRST, TREE_LAST};
 
-use super::driver::{HostTimes, Pixels, Session};
-use crate::backend::{Backend, Stage};
+use super::driver::{read_tile, HostTimes, Pixels, Session};
+use crate::backend::Backend;
 use crate::scene::gpu::GpuScene;
 
 /// A tree session's own buffers: one layer of nodes per depth, and the band size.
@@ -94,16 +94,14 @@ impl<B: Backend> Session<B> {
             let clock = std::time::Instant::now();
             let start = ((by - rows.start) * p.width + bx) as usize;
             let run = start..start + (w * h) as usize;
-            let (frame, image) = (&mut self.frame, &mut self.stack[0]);
-            match &mut out {
-                Pixels::Float(out) => backend.read(frame, image, &mut out[run])?,
-                Pixels::Rgb8(out) => {
-                    if strata_kernels::stages::encode::changes(&p) {
-                        backend.texel_stage(frame, Stage::Encode, image)?;
-                    }
-                    backend.read_rgb8(frame, image, &mut out[run])?
-                }
-            }
+            read_tile(
+                backend,
+                &mut self.frame,
+                &mut self.stack[0],
+                &p,
+                &mut out,
+                run,
+            )?;
             times.read += clock.elapsed();
             done += (w * h) as u64;
             progress(done, total);
