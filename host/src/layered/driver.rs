@@ -160,10 +160,32 @@ impl Shape {
     /// quarter of a layer each (a 4-byte pixel index against a 16-byte texel), rounded up.
     fn planned_layers(&self, compact: Compact) -> u32 {
         if self.glass {
-            return super::tree::planned_layers(self.layers);
+            return tree_planned_layers(self.layers);
         }
         self.layers + (Shape::lists(compact, self.layers) as u32).div_ceil(4)
     }
+}
+
+/// A tree session's own buffers (a scene with glass, tree.rs): one layer of nodes per
+/// depth, and the band size.
+pub(super) struct Tree<B: Backend> {
+    pub(super) nodes: Vec<B::Layer>,
+    /// Pixels per band: the tile, halved each time a depth's queue outgrew the frame.
+    pub(super) band: u64,
+    /// Rays traced at each depth by the last render (every band's).
+    pub(super) rays: Vec<u64>,
+}
+
+/// Queue entries a tree session's frame holds per image pixel, where memory allows: the
+/// rays of every depth of most scenes' trees fit the whole image's band (glass scenes
+/// trace one to two rays a pixel per depth), and a band is halved only past it.
+const QUEUE_PER_PIXEL: u64 = 8;
+
+/// Layers' worth of memory a tree session plans per queue entry beside its `depths`
+/// layers of local colours: a node layer per depth, the spawned queue (a ray is two
+/// texels) and the chunk counts (rounded up to a layer).
+fn tree_planned_layers(depths: u32) -> u32 {
+    2 * depths + 3
 }
 
 /// What a session opened for a scene takes for `--accumulate` and `--compact`, `auto`
@@ -287,7 +309,7 @@ pub struct Session<B: Backend> {
     /// The image being unwound.
     pub(super) image: B::Layer,
     /// A scene with glass: the tree's nodes and bands (tree.rs).
-    pub(super) tree: Option<super::tree::Tree<B>>,
+    pub(super) tree: Option<Tree<B>>,
 }
 
 impl<B: Backend> Session<B> {
@@ -318,7 +340,7 @@ impl<B: Backend> Session<B> {
         // A tree's queues outgrow the image: its frame holds several times the pixels
         // where memory allows (bands take the rest, tree.rs).
         let wanted = match shape.glass {
-            true => total.saturating_mul(super::tree::QUEUE_PER_PIXEL),
+            true => total.saturating_mul(QUEUE_PER_PIXEL),
             false => total,
         };
         let tile_pixels = backend.max_tile_pixels(scene, planned)?.min(wanted);
@@ -338,7 +360,7 @@ impl<B: Backend> Session<B> {
                 let nodes = (0..layers)
                     .map(|_| backend.new_layer(&frame))
                     .collect::<Result<_, _>>()?;
-                Some(super::tree::Tree {
+                Some(Tree {
                     nodes,
                     band: tile_pixels,
                     rays: Vec::new(),

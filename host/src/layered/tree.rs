@@ -9,34 +9,15 @@
 //! The queues share the frame's tile: a band of pixels is traced whole when every depth's
 //! queue fits the frame, else the band is halved and traced again, so memory stays what
 //! the plan allotted and the image is the same whatever the bands (each pixel's tree is
-//! traced alone).
+//! traced alone). The session's tree buffers and their plan are driver.rs's (`Tree`):
+//! this module adds the session's methods that trace them, and the driver imports nothing
+//! from it.
 
 use strata_kernels::{Params, TREE_FIRST, TREE_LAST};
 
 use super::driver::{read_tile, HostTimes, Pixels, Session};
 use crate::backend::Backend;
 use crate::scene::gpu::GpuScene;
-
-/// A tree session's own buffers: one layer of nodes per depth, and the band size.
-pub(super) struct Tree<B: Backend> {
-    pub(super) nodes: Vec<B::Layer>,
-    /// Pixels per band: the tile, halved each time a depth's queue outgrew the frame.
-    pub(super) band: u64,
-    /// Rays traced at each depth by the last render (every band's).
-    pub(super) rays: Vec<u64>,
-}
-
-/// Queue entries a tree session's frame holds per image pixel, where memory allows: the
-/// rays of every depth of most scenes' trees fit the whole image's band (glass scenes
-/// trace one to two rays a pixel per depth), and a band is halved only past it.
-pub(super) const QUEUE_PER_PIXEL: u64 = 8;
-
-/// Layers' worth of memory a tree session plans per queue entry beside its `depths`
-/// layers of local colours: a node layer per depth, the spawned queue (a ray is two
-/// texels) and the chunk counts (rounded up to a layer).
-pub(super) fn planned_layers(depths: u32) -> u32 {
-    2 * depths + 3
-}
 
 /// Where the tree's next band starts and what it covers: whole rows from the band's
 /// start where at least one row fits, else a piece of one row.
