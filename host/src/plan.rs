@@ -168,6 +168,8 @@ pub struct Plan {
     /// Per light, whether no sphere but the hit one can block it (crate::occluders): its
     /// shadow rays test that sphere only, in the specialised kernels.
     pub occluders: Occluders,
+    /// Some sphere transmits: the layered backends trace a tree (docs/tree.md).
+    pub glass: bool,
 }
 
 impl Plan {
@@ -194,6 +196,7 @@ impl Plan {
             },
             specialise: scene.specialise,
             occluders: (*scene.occluders()).clone(),
+            glass: scene.glass(),
         }
     }
 
@@ -338,13 +341,36 @@ impl fmt::Display for Plan {
         line(
             "layers",
             format!(
-                "{} of {} (alpha max {:.4}, radiance bound {:.4})",
-                c.layers, c.max_layers, c.alpha_max, c.radiance_max
+                "{} of {} ({} max {:.4}, radiance bound {:.4})",
+                c.layers,
+                c.max_layers,
+                if self.glass { "alpha + kt" } else { "alpha" },
+                c.alpha_max,
+                c.radiance_max
             ),
         )?;
+        if self.glass {
+            line(
+                "tree",
+                format!(
+                    "yes: at most 2^d rays a pixel at depth d ({:.0} at the deepest of {}); \
+                     branches of path weight <= {:.3e} cut",
+                    2f64.powi(c.layers as i32 - 1),
+                    count(c.layers as usize, "depth"),
+                    c.prune
+                ),
+            )?;
+        }
         line(
             "bound",
-            if c.layers < c.max_layers && c.bound == 0.0 {
+            if c.prune > 0.0 {
+                format!(
+                    "{:.3e} (the tree's cut branches {:.3e}, the layers left out {:.3e})",
+                    c.bound,
+                    c.bound - self.layers_bound(),
+                    self.layers_bound()
+                )
+            } else if c.layers < c.max_layers && c.bound == 0.0 {
                 "0 (exact: the deeper layers weigh 0)".into()
             } else if c.layers < c.max_layers {
                 format!(

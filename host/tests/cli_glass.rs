@@ -293,11 +293,18 @@ fn info_says_whether_the_scene_has_glass() {
         glass.contains("traced by the layered backends a depth at a time"),
         "{glass}"
     );
+    // The plan: the tree's widest depth and its branch cut, and the bound of both cuts.
+    assert!(
+        glass.contains("plan tree           yes: at most 2^d rays a pixel at depth d (256 at the deepest of 9 depths); branches of path weight <= "),
+        "{glass}"
+    );
+    assert!(glass.contains("(the tree's cut branches "), "{glass}");
     let opaque = text("scenes/single.toml");
     assert!(
         opaque.contains("glass               no (no sphere with transmission > 0)"),
         "{opaque}"
     );
+    assert!(!opaque.contains("plan tree"), "{opaque}");
 }
 
 #[cfg(feature = "view")]
