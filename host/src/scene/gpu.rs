@@ -35,6 +35,9 @@ pub struct GpuScene {
     cut: Memo<Mutex<Option<(CutKey, crate::plan::Cut)>>>,
     /// Whether some sphere has a highlight ([`GpuScene::any_specular`]).
     specular: Memo<OnceLock<bool>>,
+    /// Whether some sphere transmits ([`GpuScene::glass`]): asked by every frame's
+    /// session check.
+    glass: Memo<OnceLock<bool>>,
 }
 
 /// A value made from the spheres on first use and kept for this GpuScene only, under the
@@ -132,6 +135,7 @@ impl GpuScene {
             occluders: OnceLock::new(),
             cut: Memo::default(),
             specular: Memo::default(),
+            glass: Memo::default(),
         }
     }
 
@@ -228,7 +232,10 @@ impl GpuScene {
     /// Whether some sphere transmits (docs/spec.md "Transmission"): the layered backends
     /// then trace a tree (host/src/layered/tree.rs).
     pub fn glass(&self) -> bool {
-        self.spheres.iter().any(|s| s.transmission > 0.0)
+        *self
+            .glass
+            .0
+            .get_or_init(|| self.spheres.iter().any(|s| s.transmission > 0.0))
     }
 
     pub fn features(&self) -> crate::plan::Features {
