@@ -14,28 +14,37 @@ use crate::scene::gpu::GpuScene;
 /// The tiles (x, y, width, height) of a width x height image with at most `max_pixels`
 /// pixels each: whole rows when one row fits, else pieces of a row.
 pub fn tiles(width: u32, height: u32, max_pixels: u64) -> Vec<(u32, u32, u32, u32)> {
-    let max_pixels = max_pixels.max(1);
     let mut out = Vec::new();
-    if max_pixels >= width as u64 {
-        let rows = (max_pixels / width as u64).min(height as u64) as u32;
-        let mut y = 0;
-        while y < height {
-            let h = rows.min(height - y);
-            out.push((0, y, width, h));
-            y += h;
-        }
-    } else {
-        let w = max_pixels as u32;
-        for y in 0..height {
-            let mut x = 0;
-            while x < width {
-                let tw = w.min(width - x);
-                out.push((x, y, tw, 1));
-                x += tw;
-            }
-        }
+    let (mut x, mut y) = (0, 0);
+    while y < height {
+        let (tx, ty, w, h) = next_tile(width, x, y, height, max_pixels.max(1));
+        out.push((tx, ty, w, h));
+        (x, y) = if tx + w == width {
+            (0, ty + h)
+        } else {
+            (tx + w, ty)
+        };
     }
     out
+}
+
+/// The tile that starts at (x, y) of an image `width` wide, rows up to `rows_end`, of at
+/// most `max_pixels` pixels (at least 1): whole rows from a row's start where one fits,
+/// else a piece of that row. [`tiles`] is these in turn; the tree's bands take them as the
+/// band size shrinks.
+pub(super) fn next_tile(
+    width: u32,
+    x: u32,
+    y: u32,
+    rows_end: u32,
+    max_pixels: u64,
+) -> (u32, u32, u32, u32) {
+    if x == 0 && max_pixels >= width as u64 {
+        let rows = (max_pixels / width as u64).min((rows_end - y) as u64) as u32;
+        (0, y, width, rows)
+    } else {
+        (x, y, max_pixels.min((width - x) as u64) as u32, 1)
+    }
 }
 
 /// Host wall-clock time of a render's phases: where the time between the backend's own
@@ -724,7 +733,7 @@ pub fn render_progress<B: Backend>(
 
 #[cfg(test)]
 mod tests {
-    use super::tiles;
+    use super::{next_tile, tiles};
 
     /// Every pixel in exactly one tile, tiles in image order (each one run of the image,
     /// which the read-back relies on), none over the limit.
@@ -759,6 +768,27 @@ mod tests {
             (7, 5, 1 << 40),
         ] {
             check(w, h, max);
+        }
+    }
+
+    /// Bands cover the rows once, whole rows where one fits, else pieces of a row.
+    #[test]
+    fn bands_cover_the_rows_once() {
+        for (width, rows, band) in [(7u32, 5u32, 100u64), (7, 5, 14), (7, 5, 3), (7, 5, 1)] {
+            let (mut x, mut y, mut seen) = (0, 0, 0u64);
+            while y < rows {
+                let (bx, by, w, h) = next_tile(width, x, y, rows, band);
+                assert_eq!((bx, by), (x, y));
+                assert!(w as u64 * h as u64 <= band.max(width as u64));
+                assert!(w as u64 * h as u64 <= band || (bx == 0 && h == 1));
+                seen += (w * h) as u64;
+                (x, y) = if bx + w == width {
+                    (0, by + h)
+                } else {
+                    (bx + w, by)
+                };
+            }
+            assert_eq!(seen, (width * rows) as u64);
         }
     }
 }

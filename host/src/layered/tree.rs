@@ -15,21 +15,9 @@
 
 use strata_kernels::{Params, TREE_FIRST, TREE_LAST};
 
-use super::driver::{read_tile, HostTimes, Pixels, Session};
+use super::driver::{next_tile, read_tile, HostTimes, Pixels, Session};
 use crate::backend::Backend;
 use crate::scene::gpu::GpuScene;
-
-/// Where the tree's next band starts and what it covers: whole rows from the band's
-/// start where at least one row fits, else a piece of one row.
-fn next_band(width: u32, x: u32, y: u32, rows_end: u32, band: u64) -> (u32, u32, u32, u32) {
-    if x == 0 && band >= width as u64 {
-        let rows = (band / width as u64).min((rows_end - y) as u64) as u32;
-        (0, y, width, rows)
-    } else {
-        let w = (band.min((width - x) as u64)) as u32;
-        (x, y, w, 1)
-    }
-}
 
 impl<B: Backend> Session<B> {
     /// [`Session::render_rows`] of a scene with glass: band by band, each traced as a tree
@@ -52,7 +40,7 @@ impl<B: Backend> Session<B> {
         self.tree.as_mut().expect("a tree session").rays.clear();
         while y < rows.end {
             let band = self.tree.as_ref().expect("a tree session").band;
-            let (bx, by, w, h) = next_band(p.width, x, y, rows.end, band);
+            let (bx, by, w, h) = next_tile(p.width, x, y, rows.end, band);
             let params = Params {
                 tile_x: bx,
                 tile_y: by,
@@ -161,31 +149,5 @@ impl<B: Backend> Session<B> {
             *total += n as u64;
         }
         Ok(None)
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::next_band;
-
-    /// Bands cover the rows once, whole rows where one fits, else pieces of a row.
-    #[test]
-    fn bands_cover_the_rows_once() {
-        for (width, rows, band) in [(7u32, 5u32, 100u64), (7, 5, 14), (7, 5, 3), (7, 5, 1)] {
-            let (mut x, mut y, mut seen) = (0, 0, 0u64);
-            while y < rows {
-                let (bx, by, w, h) = next_band(width, x, y, rows, band);
-                assert_eq!((bx, by), (x, y));
-                assert!(w as u64 * h as u64 <= band.max(width as u64));
-                assert!(w as u64 * h as u64 <= band || (bx == 0 && h == 1));
-                seen += (w * h) as u64;
-                (x, y) = if bx + w == width {
-                    (0, by + h)
-                } else {
-                    (bx + w, by)
-                };
-            }
-            assert_eq!(seen, (width * rows) as u64);
-        }
     }
 }
