@@ -60,8 +60,13 @@ pub struct Cut {
     /// Layers the scene asks for: max_bounces + 1.
     pub max_layers: u32,
     /// The most any channel of any pixel differs from the render of all `max_layers`
-    /// (in exact arithmetic): 0 when nothing that could matter is left out.
+    /// (in exact arithmetic): 0 when nothing that could matter is left out. The sum of
+    /// the two below.
     pub bound: f64,
+    /// What the layers left out could add: alpha_max^layers R (0 when none is).
+    pub depth_bound: f64,
+    /// What a tree's cut branches could add, together (0 where none is cut).
+    pub branch_bound: f64,
     /// The largest alpha + transmission of any sphere: the most a hit's children weigh.
     pub alpha_max: f64,
     /// The largest channel any trace can return (R above).
@@ -132,6 +137,8 @@ impl Cut {
             layers,
             max_layers,
             bound: depth_bound + branch_bound,
+            depth_bound,
+            branch_bound,
             alpha_max,
             radiance_max,
             prune,
@@ -212,24 +219,14 @@ impl Plan {
              channel by less than {:.3e}; bound in all {:.3e})",
             layers.replace(" (exact)", ""),
             c.prune,
-            c.bound - self.layers_bound(),
+            c.branch_bound,
             c.bound
         )
     }
 
-    /// The part of the cut's bound that the layers left out account for.
-    fn layers_bound(&self) -> f64 {
-        let c = &self.cut;
-        if c.layers < c.max_layers {
-            c.alpha_max.powi(c.layers as i32) * c.radiance_max
-        } else {
-            0.0
-        }
-    }
-
     fn layers_summary(&self) -> String {
         let c = &self.cut;
-        let bound = self.layers_bound();
+        let bound = c.depth_bound;
         if c.layers < c.max_layers && bound == 0.0 {
             format!(
                 "{} of {} traced (exact: the deeper layers weigh 0)",
@@ -366,9 +363,7 @@ impl fmt::Display for Plan {
             if c.prune > 0.0 {
                 format!(
                     "{:.3e} (the tree's cut branches {:.3e}, the layers left out {:.3e})",
-                    c.bound,
-                    c.bound - self.layers_bound(),
-                    self.layers_bound()
+                    c.bound, c.branch_bound, c.depth_bound
                 )
             } else if c.layers < c.max_layers && c.bound == 0.0 {
                 "0 (exact: the deeper layers weigh 0)".into()
