@@ -2,7 +2,7 @@
 //! host/src/layered/tree.rs): the scan's total read back (it sizes the next depth), and
 //! the spawned queue copied into the frame's rays.
 
-use strata_kernels::registry::Stage;
+use strata_kernels::registry::{Buf, Stage};
 use strata_kernels::{tree, Ray};
 
 use super::frame::CudaTree;
@@ -53,7 +53,6 @@ impl CudaBackend {
         f: &mut CudaFrame,
         nodes: &mut CudaLayer,
     ) -> Result<(), CudaError> {
-        use strata_kernels::registry::Buf;
         self.run(Stage::TreeSpawn, f, &[(Buf::Tree, &nodes.texels.bytes)])?;
         let t = f.tree.as_ref().expect("open_tree made the tree's buffers");
         let bytes = t.entries as usize * size_of::<Ray>();
